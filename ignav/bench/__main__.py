@@ -1,0 +1,44 @@
+"""`python -m ignav.bench <name> [--json] [--quick]`: run one benchmark and print its figures."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+
+NAMES = ("sim", "features", "train", "rollout")
+
+
+def _print_table(name: str, result: dict) -> None:
+    print(f"ignav.bench {name}")
+    for key, value in result.items():
+        if isinstance(value, dict):
+            for sub, v in value.items():
+                print(f"  {key}[{sub}]: {_fmt(v)}")
+        else:
+            print(f"  {key}: {_fmt(value)}")
+
+
+def _fmt(value) -> str:
+    return f"{value:,.3f}" if isinstance(value, float) else str(value)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Parse the arguments, run the named benchmark, print JSON or a short table."""
+    parser = argparse.ArgumentParser(prog="python -m ignav.bench", description=__doc__)
+    parser.add_argument("name", choices=NAMES)
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--quick", action="store_true", help="shorter run (less stable figures)")
+    args = parser.parse_args(argv)
+    module = importlib.import_module(f"ignav.bench.{args.name}")
+    result = module.run(quick=args.quick)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        _print_table(args.name, result)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

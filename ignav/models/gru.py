@@ -1,0 +1,78 @@
+"""BC-GRU baseline: the same features and previous-action embedding as the Transformer, fed to a GRU.
+
+Same interface as GCBCTransformer (forward/act/context_length), so the module, the DataModule and the
+rollouts treat both alike. Each step's input is [feature_mlp(o_t), feature_mlp(g), emb(a_{t-1})]; the
+recurrent state starts at zero at the start of every window, exactly the context the Transformer sees.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from ignav.errors import IgnavError
+from ignav.models.policy import NUM_ACTIONS, FeatureMLP
+
+
+class BCGRU(nn.Module):
+    """Goal-conditioned GRU policy: (goal, observations, previous actions) -> logits.
+
+    Args:
+        feature_dim: encoder feature size D.
+        d_model: width of the feature/action embeddings and of the GRU state.
+        n_layers: stacked GRU layers.
+        dropout: dropout between GRU layers and on the inputs.
+        context_length: window length T (longest context `act` accepts).
+        feature_hidden: hidden width of the feature MLP (None: d_model).
+    """
+
+    def __init__(
+        self,
+        feature_dim: int,
+        d_model: int = 384,
+        n_layers: int = 2,
+        dropout: float = 0.1,
+        context_length: int = 8,
+        feature_hidden: int | None = None,
+    ):
+        super().__init__()
+        self.context_length = context_length
+        self.feature_mlp = FeatureMLP(feature_dim, feature_hidden or d_model, d_model)
+        self.action_emb = nn.Embedding(NUM_ACTIONS + 1, d_model)  # 4 actions + BOS
+        self.drop = nn.Dropout(dropout)
+        self.gru = nn.GRU(
+            3 * d_model,
+            d_model,
+            num_layers=n_layers,
+            batch_first=True,
+            dropout=dropout if n_layers > 1 else 0.0,
+        )
+        self.actor = nn.Sequential(
+            nn.Linear(d_model, d_model), nn.GELU(), nn.Linear(d_model, NUM_ACTIONS)
+        )
+
+    def num_parameters(self) -> int:
+        """Trainable parameters (the encoder is not part of the policy)."""
+        return sum(p.numel() for p in self.parameters() if p.requires_grad)
+
+    def forward(
+        self, goal: torch.Tensor, obs: torch.Tensor, prev_actions: torch.Tensor
+    ) -> torch.Tensor:
+        """Logits of a_0..a_{t-1} for goal [B,D], obs [B,t,D], prev_actions [B,t] -> [B,t,4]."""
+        t = obs.shape[1]
+        if t > self.context_length:
+            raise IgnavError(
+                f"context of {t} steps is longer than the model's context_length={self.context_length}"
+            )
+        o = self.feature_mlp(obs)  # [B, t, d]
+        g = self.feature_mlp(goal).unsqueeze(1).expand_as(o)  # [B, t, d]
+        a = self.action_emb(prev_actions)  # [B, t, d]
+        h, _ = self.gru(self.drop(torch.cat((o, g, a), dim=-1)))  # [B, t, d]
+        return self.actor(h)  # [B, t, 4]
+
+    @torch.no_grad()
+    def act(
+        self, goal: torch.Tensor, obs: torch.Tensor, prev_actions: torch.Tensor
+    ) -> torch.Tensor:
+        """Logits [B,4] of the next action after the last observation of a context of t <= T steps."""
+        return self.forward(goal, obs, prev_actions)[:, -1]

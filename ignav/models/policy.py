@@ -1,0 +1,215 @@
+"""GCBC Transformer policy: a small decoder-only Transformer over goal, observation and action tokens.
+
+Pure torch (never lightning), one file, nanoGPT-style. A window of T steps becomes the token sequence
+
+    [g, o_1, a_0, o_2, a_1, ..., o_T, a_{T-1}]        (1 + 2T tokens, a_0 = BOS)
+
+where g and o_t are encoder features mapped to d by one shared 2-layer MLP, a_{t-1} is the embedding of
+the action taken before o_t, and the same learnable position p_t is added to o_t and a_{t-1} (g has no
+position: it is the same for every step). A causal decoder runs over the sequence and the actor reads the
+logits of a_t at the token a_{t-1}, i.e. after it has seen g, o_1..o_t and a_0..a_{t-1}. Padding is only
+ever appended at the end of a window, so the causal mask alone keeps it out of every real position.
+
+Parameter count (paper: "27M excluding the encoder"). With ViT-B/14 features (3840 = 4 CLS + mean
+patch, x768) and the decoder as stated (L=12, H=8, d=384, FFN=1024) the decoder is 16.6M; the rest is
+almost all the feature MLP, whose hidden width the paper does not give. A hidden width of d (the plain
+reading) totals 18.2M; `feature_hidden=2048` (the value in conf/model/transformer.yaml) totals 25.4M,
+within 10% of the paper's figure. The other reading that lands on it: a decoder with PyTorch's default
+FFN width 2048 (nn.TransformerEncoderLayer) and a d-wide feature MLP totals 27.8M, so the paper's
+"FFN 1024" and "27M" may not describe the same model; we keep the stated FFN and widen the feature MLP.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from ignav.errors import IgnavError
+
+NUM_ACTIONS = 4  # STOP, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT (ignav.sim.agent)
+BOS = 4  # the "previous action" at an episode's first step
+
+
+class FeatureMLP(nn.Module):
+    """Two-layer MLP from encoder features to the model width (shared by goal and observations)."""
+
+    def __init__(self, feature_dim: int, hidden: int, d_model: int):
+        super().__init__()
+        self.net = nn.Sequential(
+            nn.Linear(feature_dim, hidden), nn.GELU(), nn.Linear(hidden, d_model)
+        )
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.net(x)
+
+
+class CausalSelfAttention(nn.Module):
+    """Multi-head causal self-attention on F.scaled_dot_product_attention."""
+
+    def __init__(self, d_model: int, n_heads: int, dropout: float):
+        super().__init__()
+        if d_model % n_heads:
+            raise IgnavError(f"d_model={d_model} must be divisible by n_heads={n_heads}")
+        self.n_heads = n_heads
+        self.qkv = nn.Linear(d_model, 3 * d_model)
+        self.proj = nn.Linear(d_model, d_model)
+        self.dropout = dropout
+        self.resid_drop = nn.Dropout(dropout)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        B, S, C = x.shape
+        q, k, v = self.qkv(x).split(C, dim=2)  # 3 x [B, S, C]
+        # [B, S, C] -> [B, H, S, C/H]
+        q, k, v = (t.view(B, S, self.n_heads, C // self.n_heads).transpose(1, 2) for t in (q, k, v))
+        y = F.scaled_dot_product_attention(
+            q, k, v, is_causal=True, dropout_p=self.dropout if self.training else 0.0
+        )  # [B, H, S, C/H]
+        y = y.transpose(1, 2).contiguous().view(B, S, C)
+        return self.resid_drop(self.proj(y))
+
+
+class FeedForward(nn.Module):
+    """Position-wise MLP of the decoder block."""
+
+    def __init__(self, d_model: int, d_ff: int, dropout: float):
+        super().__init__()
+        self.fc = nn.Linear(d_model, d_ff)
+        self.proj = nn.Linear(d_ff, d_model)
+        self.drop = nn.Dropout(dropout)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.drop(self.proj(F.gelu(self.fc(x))))
+
+
+class Block(nn.Module):
+    """Pre-LN decoder block: x + attn(ln(x)), then x + ffn(ln(x))."""
+
+    def __init__(self, d_model: int, n_heads: int, d_ff: int, dropout: float):
+        super().__init__()
+        self.ln1 = nn.LayerNorm(d_model)
+        self.attn = CausalSelfAttention(d_model, n_heads, dropout)
+        self.ln2 = nn.LayerNorm(d_model)
+        self.ffn = FeedForward(d_model, d_ff, dropout)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        x = x + self.attn(self.ln1(x))
+        return x + self.ffn(self.ln2(x))
+
+
+class GCBCTransformer(nn.Module):
+    """Goal-conditioned behaviour-cloning Transformer: (goal, observations, previous actions) -> logits.
+
+    Args:
+        feature_dim: encoder feature size D.
+        d_model: token width d.
+        n_layers: decoder blocks L.
+        n_heads: attention heads H.
+        d_ff: hidden width of each block's feed-forward MLP.
+        dropout: dropout on embeddings, attention and residual branches.
+        context_length: window length T (number of learnable positions).
+        feature_hidden: hidden width of the feature MLP (None: d_model).
+    """
+
+    def __init__(
+        self,
+        feature_dim: int,
+        d_model: int = 384,
+        n_layers: int = 12,
+        n_heads: int = 8,
+        d_ff: int = 1024,
+        dropout: float = 0.1,
+        context_length: int = 8,
+        feature_hidden: int | None = None,
+    ):
+        super().__init__()
+        self.context_length = context_length
+        self.feature_mlp = FeatureMLP(feature_dim, feature_hidden or d_model, d_model)
+        self.action_emb = nn.Embedding(NUM_ACTIONS + 1, d_model)  # 4 actions + BOS
+        self.pos_emb = nn.Parameter(torch.zeros(context_length, d_model))  # p_1..p_T
+        self.drop = nn.Dropout(dropout)
+        self.blocks = nn.ModuleList(
+            [Block(d_model, n_heads, d_ff, dropout) for _ in range(n_layers)]
+        )
+        self.ln_f = nn.LayerNorm(d_model)
+        self.actor = nn.Sequential(
+            nn.Linear(d_model, d_model), nn.GELU(), nn.Linear(d_model, NUM_ACTIONS)
+        )
+        self.apply(self._init_weights)
+        nn.init.normal_(self.pos_emb, std=0.02)
+        # GPT-2: scale the residual output projections so the residual stream does not grow with depth.
+        for name, p in self.named_parameters():
+            if name.endswith("proj.weight"):
+                nn.init.normal_(p, mean=0.0, std=0.02 / math.sqrt(2 * n_layers))
+
+    @staticmethod
+    def _init_weights(module: nn.Module) -> None:
+        if isinstance(module, nn.Linear):
+            nn.init.normal_(module.weight, mean=0.0, std=0.02)
+            if module.bias is not None:
+                nn.init.zeros_(module.bias)
+        elif isinstance(module, nn.Embedding):
+            nn.init.normal_(module.weight, mean=0.0, std=0.02)
+
+    def num_parameters(self) -> int:
+        """Trainable parameters (the encoder is not part of the policy)."""
+        return sum(p.numel() for p in self.parameters() if p.requires_grad)
+
+    def tokens(
+        self, goal: torch.Tensor, obs: torch.Tensor, prev_actions: torch.Tensor
+    ) -> torch.Tensor:
+        """Embed a window as [g, o_1, a_0, ..., o_t, a_{t-1}] -> [B, 1 + 2t, d]."""
+        B, t, _ = obs.shape
+        if t > self.context_length:
+            raise IgnavError(
+                f"context of {t} steps is longer than the model's context_length={self.context_length}"
+            )
+        if prev_actions.shape != (B, t):
+            raise IgnavError(
+                f"prev_actions must be [B, t] = {[B, t]}, got {list(prev_actions.shape)}"
+            )
+        pos = self.pos_emb[:t]  # [t, d], shared by o_i and a_{i-1}
+        g = self.feature_mlp(goal).unsqueeze(1)  # [B, 1, d]
+        o = self.feature_mlp(obs) + pos  # [B, t, d]
+        a = self.action_emb(prev_actions) + pos  # [B, t, d]
+        oa = torch.stack((o, a), dim=2).view(B, 2 * t, -1)  # [B, 2t, d] = o_1, a_0, o_2, a_1, ...
+        return torch.cat((g, oa), dim=1)  # [B, 1 + 2t, d]
+
+    def forward(
+        self, goal: torch.Tensor, obs: torch.Tensor, prev_actions: torch.Tensor
+    ) -> torch.Tensor:
+        """Logits of a_0..a_{t-1} for goal [B,D], obs [B,t,D], prev_actions [B,t] -> [B,t,4]."""
+        x = self.drop(self.tokens(goal, obs, prev_actions))  # [B, 1 + 2t, d]
+        for block in self.blocks:
+            x = block(x)
+        x = self.ln_f(x)
+        # The token a_{i-1} sits at index 2 + 2(i-1); it has seen o_i, so it predicts the action at o_i.
+        return self.actor(x[:, 2::2])  # [B, t, 4]
+
+    @torch.no_grad()
+    def act(
+        self, goal: torch.Tensor, obs: torch.Tensor, prev_actions: torch.Tensor
+    ) -> torch.Tensor:
+        """Logits [B,4] of the next action after the last observation of a context of t <= T steps."""
+        return self.forward(goal, obs, prev_actions)[:, -1]
+
+
+def sample_action(
+    logits: torch.Tensor,
+    k: int,
+    temperature: float = 1.0,
+    generator: torch.Generator | None = None,
+) -> torch.Tensor:
+    """Top-k sampling from logits [B,A] with temperature -> actions [B]; k=1 is greedy."""
+    if not 1 <= k <= logits.shape[-1]:
+        raise IgnavError(f"sampling k must be in 1..{logits.shape[-1]}, got {k}")
+    if temperature <= 0:
+        raise IgnavError(f"sampling temperature must be > 0, got {temperature}")
+    top, idx = logits.topk(k, dim=-1)  # [B, k]
+    if k == 1:
+        return idx[:, 0]
+    probs = F.softmax(top.float() / temperature, dim=-1)  # [B, k]
+    choice = torch.multinomial(probs, 1, generator=generator)  # [B, 1], index into the top k
+    return idx.gather(-1, choice).squeeze(-1)

@@ -1,0 +1,107 @@
+"""Summaries, the Table 2 Markdown, CSV, JSON lines and the multirun sweep table."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+
+from ignav.eval.tables import (
+    csv_columns,
+    read_jsonl,
+    summarize,
+    table2_markdown,
+    write_results,
+    write_sweep,
+)
+
+
+def _ep(i, path_type, difficulty, succ, failure=None):
+    return {
+        "episode_id": f"e{i}",
+        "path_type": path_type,
+        "difficulty": difficulty,
+        "success": float(succ),
+        "spl": 0.5 * succ,
+        "soft_spl": 0.6,
+        "nrns_success": 1.0,
+        "distance_to_goal": 0.0 if succ else 2.0,
+        "collisions": 2,
+        "episode_length": 10,
+        "failure": failure,
+    }
+
+
+@pytest.fixture
+def results():
+    return [
+        _ep(0, "straight", "easy", 1),
+        _ep(1, "straight", "easy", 0, "early_stop"),
+        _ep(2, "curved", "hard", 0, "stuck"),
+        _ep(3, "curved", "hard", 1),
+        _ep(4, "curved", "hard", 1),
+    ]
+
+
+def test_summary_rows(results):
+    rows = summarize(results, num_resamples=200)
+    assert [(r["path_type"], r["difficulty"], r["n"]) for r in rows] == [
+        ("straight", "easy", 2),
+        ("curved", "hard", 3),
+        ("overall", "overall", 5),
+    ]
+    easy, hard, overall = rows
+    assert easy["success"] == 0.5 and easy["fail_early_stop"] == 1 and easy["fail_stuck"] == 0
+    assert hard["success"] == pytest.approx(2 / 3) and hard["fail_stuck"] == 1
+    assert overall["success"] == pytest.approx(0.6) and overall["spl"] == pytest.approx(0.3)
+    assert overall["success_ci_low"] <= 0.6 <= overall["success_ci_high"]
+    assert overall["collisions"] == 2.0
+
+
+def test_table2_layout(results):
+    md = table2_markdown({"ours": summarize(results), "random": summarize(results[:1])})
+    lines = md.splitlines()
+    assert lines[0].startswith("| Method | Straight Easy |")
+    assert "Curved Hard" in lines[0] and "Overall" in lines[0]
+    assert len(lines) == 3 + 2  # header, rule, Succ/SPL header, two agents
+    ours = lines[3].split(" | ")
+    assert ours[0] == "| ours" and ours[1:3] == ["50.0", "25.0"]  # straight easy Succ, SPL
+    assert ours[3] == "–"  # no straight medium episodes
+    assert lines[4].startswith("| random | 100.0 | 50.0 |")
+
+
+def test_written_files(tmp_path, results):
+    summaries = {"ours": summarize(results), "expert": summarize(results[:2])}
+    records = [{"agent": a, **r} for a in summaries for r in results]
+    paths = write_results(tmp_path, summaries, records, extra={"overrides": ["sampling.k=2"]})
+    assert all(p.exists() for p in paths.values())
+    with open(paths["csv"]) as f:
+        rows = list(csv.DictReader(f))
+    assert list(rows[0]) == csv_columns()
+    assert [(r["agent"], r["path_type"]) for r in rows] == [
+        ("ours", "straight"),
+        ("ours", "curved"),
+        ("ours", "overall"),
+        ("expert", "straight"),
+        ("expert", "overall"),
+    ]
+    assert len(read_jsonl(paths["episodes"])) == 2 * len(results)
+    md = paths["markdown"].read_text()
+    assert "| ours |" in md and "fail: stuck" in md
+    assert json.loads(paths["summary"].read_text())["overrides"] == ["sampling.k=2"]
+
+
+def test_sweep_table(tmp_path, results):
+    for job, k in enumerate((1, 2)):
+        write_results(
+            tmp_path / str(job),
+            {"ours": summarize(results[: 3 + job])},
+            [],
+            extra={"overrides": [f"sampling.k={k}"]},
+        )
+    md = write_sweep(tmp_path).read_text()
+    rows = [line for line in md.splitlines() if line.startswith("| sampling.k=")]
+    assert [r.split(" | ")[0] for r in rows] == ["| sampling.k=1", "| sampling.k=2"]
+    assert (tmp_path / "sweep.csv").exists()
+    assert write_sweep(tmp_path / "empty") is None

@@ -62,11 +62,13 @@ class EpisodeResult:
     actions: list[int]
     path: list[tuple[float, float]]
     frames: list[np.ndarray] | None = None
+    episode: Any = dataclasses.field(default=None, repr=False)
 
     def to_json(self) -> dict[str, Any]:
-        """A JSON-serialisable dict of every field except the frames."""
-        d = dataclasses.asdict(self)
-        d.pop("frames")
+        """A JSON-serialisable dict of every field except the frames and the episode object."""
+        skip = ("frames", "episode")
+        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name not in skip}
+        d["actions"] = list(self.actions)
         d["path"] = [[round(float(x), 4), round(float(y), 4)] for x, y in self.path]
         return d
 
@@ -430,6 +432,7 @@ def _finish(env, slot: _Slot, truncated: bool, success_distance: float, nrns_rad
         actions=slot.actions,
         path=path,
         frames=slot.frames,
+        episode=ep,
     )
 
 

@@ -1,0 +1,29 @@
+"""`python -m ignav.evaluate`: online rollouts and result tables (thin Hydra app over ignav.eval.online)."""
+
+from __future__ import annotations
+
+import hydra
+import torch
+from omegaconf import DictConfig
+
+from ignav.errors import exit_on_error
+
+
+@hydra.main(version_base="1.3", config_path="../conf", config_name="evaluate")
+def main(cfg: DictConfig) -> float:
+    """Evaluate the configured agents; return the first agent's overall success (for sweepers)."""
+    from hydra.core.hydra_config import HydraConfig
+
+    from ignav.eval.online import evaluate, print_and_log
+
+    with exit_on_error():
+        torch.manual_seed(int(cfg.seed))
+        overrides = list(HydraConfig.get().overrides.task)
+        result = evaluate(cfg, cfg.paths.output_dir, overrides)
+        print_and_log(result, cfg.get("logger"))
+        first = next(iter(result["summaries"].values()))
+        return float(first[-1]["success"])
+
+
+if __name__ == "__main__":
+    main()

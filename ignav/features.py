@@ -1,0 +1,144 @@
+"""`python -m ignav.features`: cache frozen-encoder features for every frame and goal of a store.
+
+Features land in `<store>/features/<encoder.key>/` as float16, written one chunk-aligned block at a
+time with a progress attribute after each, so an interrupted run resumes where it stopped; the
+complete marker is set last. A group written by a different encoder under the same key is refused.
+A background thread reads and decodes the next block of images while the encoder runs on this one.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import queue
+import threading
+from collections.abc import Iterator
+from pathlib import Path
+
+import hydra
+import numpy as np
+import torch
+from omegaconf import DictConfig
+from tqdm import tqdm
+
+from ignav.data.store import FEATURES_CHUNK, FeatureWriter, TrajectoryStore, store_paths
+from ignav.errors import IgnavError, exit_on_error
+from ignav.models.encoder import FrozenEncoder, build_encoder
+
+log = logging.getLogger(__name__)
+SPLITS = ("train", "val", "test")
+
+
+def _prefetch(
+    read, blocks: list[tuple[int, int]], depth: int = 2
+) -> Iterator[tuple[int, np.ndarray]]:
+    """Yield (start, read(start, stop)) for each block, reading ahead in a background thread."""
+    q: queue.Queue = queue.Queue(maxsize=depth)
+    stop_flag = threading.Event()
+
+    def worker() -> None:
+        try:
+            for lo, hi in blocks:
+                if stop_flag.is_set():
+                    return
+                q.put((lo, read(lo, hi)))
+            q.put(None)
+        except BaseException as err:  # surface reader errors in the consumer thread
+            q.put(err)
+
+    thread = threading.Thread(target=worker, daemon=True)
+    thread.start()
+    try:
+        while (item := q.get()) is not None:
+            if isinstance(item, BaseException):
+                raise item
+            yield item
+    finally:
+        stop_flag.set()
+        while thread.is_alive():  # drain so a blocked put() can finish
+            with contextlib.suppress(queue.Empty):
+                q.get(timeout=0.1)
+
+
+def _encode(encoder: FrozenEncoder, images: np.ndarray, batch_size: int) -> np.ndarray:
+    """Encode uint8 images [n,H,W,3] in batches -> float16 [n, dim]."""
+    out = np.empty((len(images), encoder.dim), dtype=np.float16)
+    for i in range(0, len(images), batch_size):
+        batch = torch.from_numpy(np.ascontiguousarray(images[i : i + batch_size]))
+        out[i : i + len(batch)] = encoder(batch).cpu().numpy()
+    return out
+
+
+def _build_one(path: Path, encoder: FrozenEncoder, batch_size: int, progress: bool) -> None:
+    store = TrajectoryStore.open(path)
+    writer = FeatureWriter(path, encoder.key, encoder.dim, encoder.fingerprint)
+    if writer.complete:
+        log.info("features %s already complete in %s", encoder.key, path)
+        return
+    jobs = [
+        ("frames", writer.num_frames, lambda lo, hi: store.read_frames("rgb", lo, hi)),
+        ("goals", writer.num_goals, lambda lo, hi: store.read_goals("rgb", slice(lo, hi))),
+    ]
+    total = writer.num_frames + writer.num_goals
+    done = writer.done("frames") + writer.done("goals")
+    with tqdm(
+        total=total, initial=done, unit="img", desc=f"features {path.name}", disable=not progress
+    ) as bar:
+        for name, rows, read in jobs:
+            # Blocks start at the resume point and stay aligned to feature chunks, so every zarr
+            # chunk is written exactly once.
+            start = writer.done(name)
+            blocks = [
+                (lo, min(lo + FEATURES_CHUNK, rows)) for lo in range(start, rows, FEATURES_CHUNK)
+            ]
+            for lo, images in _prefetch(read, blocks):
+                writer.write(name, lo, _encode(encoder, images, batch_size))
+                bar.update(len(images))
+    writer.finalize()
+
+
+def build_features(
+    store_path: str | Path, encoder: FrozenEncoder, batch_size: int = 64, progress: bool = True
+) -> str:
+    """Cache `encoder` features for a store (or each shard of a folder); returns the feature key."""
+    encoder.eval()
+    for path in store_paths(store_path):
+        _build_one(path, encoder, batch_size, progress)
+    return encoder.key
+
+
+def _resolve_device(device: str) -> torch.device:
+    if device == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(device)
+
+
+def run(cfg: DictConfig) -> list[str]:
+    """Build the configured encoder and cache its features for the selected split(s)."""
+    splits = SPLITS if cfg.split == "all" else (cfg.split,)
+    if any(s not in SPLITS for s in splits):
+        raise IgnavError(f"split={cfg.split!r}; choose one of {[*SPLITS, 'all']}")
+    stores = (
+        [Path(cfg.store)]
+        if cfg.get("store")
+        else [Path(cfg.data.dir) / f"{s}.zarr" for s in splits]
+    )
+    for path in stores:  # validate everything before spending time on encoding
+        TrajectoryStore.open(path, image_size=cfg.data.image_size)
+    encoder = build_encoder(cfg.encoder).to(_resolve_device(cfg.device))
+    keys = []
+    for path in stores:
+        keys.append(build_features(path, encoder, cfg.batch_size))
+        print(f"features {keys[-1]} ({encoder.dim} dims) cached in {path}")
+    return keys
+
+
+@hydra.main(config_path="../conf", config_name="features", version_base="1.3")
+def main(cfg: DictConfig) -> None:
+    """Hydra entry point."""
+    with exit_on_error():
+        run(cfg)
+
+
+if __name__ == "__main__":
+    main()

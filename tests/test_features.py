@@ -1,0 +1,172 @@
+"""Feature cache: values equal the encoder's, resume after interruption, refusal to mix encoders."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+
+import ignav.data.store as store_mod
+import ignav.features as features
+from ignav.data.store import TrajectoryStore, TrajectoryStoreWriter
+from ignav.errors import IgnavError
+from ignav.models.encoder import build_encoder
+
+CONF = str(Path(__file__).resolve().parents[1] / "conf")
+
+
+def compose_features(tmp_path, *overrides):
+    with initialize_config_dir(CONF, version_base="1.3"):
+        return compose(
+            "features",
+            overrides=[
+                "encoder=tiny",
+                "encoder.dtype=fp32",
+                f"paths.root_dir={tmp_path}",
+                "data=smoke",
+                "batch_size=16",
+                *overrides,
+            ],
+        )
+
+
+def make_store(path: Path, steps=(20, 31, 9), size: int = 128, seed: int = 0) -> Path:
+    """A complete store of random images with the given episode lengths."""
+    rng = np.random.default_rng(seed)
+    e, n = len(steps), sum(steps)
+    writer = TrajectoryStoreWriter(path, size, {"data_name": "smoke", "split": path.stem})
+    writer.append(
+        {
+            "episode_id": [str(i) for i in range(e)],
+            "scene_id": ["gridhouse/0"] * e,
+            "path_type": ["straight"] * e,
+            "difficulty": ["easy"] * e,
+            "geodesic_distance": np.full(e, 2.0),
+            "euclidean_distance": np.full(e, 2.0),
+            "num_steps": list(steps),
+            "expert_success": np.ones(e, bool),
+            "expert_spl": np.ones(e),
+            "expert_path_length": np.full(e, 2.0),
+            "start_position": np.zeros((e, 2)),
+            "start_heading": np.zeros(e),
+        },
+        {
+            "rgb": rng.integers(0, 256, (n, size, size, 3), dtype=np.uint8),
+            "action": np.ones(n),
+            "expert_action": np.ones(n),
+            "position": np.zeros((n, 2)),
+            "heading": np.zeros(n),
+            "collided": np.zeros(n, bool),
+            "reward": np.zeros(n),
+        },
+        {
+            "rgb": rng.integers(0, 256, (e, size, size, 3), dtype=np.uint8),
+            "position": np.zeros((e, 2)),
+            "heading": np.zeros(e),
+        },
+    )
+    writer.finalize()
+    return path
+
+
+@pytest.fixture
+def small_chunks(monkeypatch):
+    # Several feature blocks per store, so resumption and prefetching are exercised.
+    monkeypatch.setattr(store_mod, "FEATURES_CHUNK", 16)
+    monkeypatch.setattr(features, "FEATURES_CHUNK", 16)
+
+
+def test_cached_features_equal_the_encoder(tmp_path, small_chunks):
+    cfg = compose_features(tmp_path)
+    path = make_store(tmp_path / "train.zarr")
+    encoder = build_encoder(cfg.encoder)
+    key = features.build_features(path, encoder, batch_size=7, progress=False)
+    assert key == encoder.key
+    store = TrajectoryStore.open(path)
+    frames, goals = store.load_features(key)
+    assert frames.shape == (60, encoder.dim) and goals.shape == (3, encoder.dim)
+    assert frames.dtype == np.float16 and goals.dtype == np.float16
+    expected = encoder(torch.from_numpy(store.read_frames("rgb", 25, 40))).numpy()
+    np.testing.assert_array_equal(frames[25:40], expected.astype(np.float16))
+    expected_goals = encoder(torch.from_numpy(store.read_goals("rgb", slice(None)))).numpy()
+    np.testing.assert_array_equal(goals, expected_goals.astype(np.float16))
+    attrs = store.feature_attrs(key)
+    assert attrs["encoder"] == "tiny" and attrs["dim"] == encoder.dim
+    assert attrs["recipe"] == {"blocks": 2, "cls": True, "pool": "grid2"}
+
+
+def test_interrupted_job_resumes_to_the_same_features(tmp_path, small_chunks):
+    cfg = compose_features(tmp_path)
+    a = make_store(tmp_path / "a" / "train.zarr")
+    b = make_store(tmp_path / "b" / "train.zarr")
+    encoder = build_encoder(cfg.encoder)
+    features.build_features(a, encoder, batch_size=16, progress=False)
+
+    calls = {"n": 0}
+    original = encoder.forward
+
+    def flaky(images):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise KeyboardInterrupt  # as if the job were stopped mid-way
+        return original(images)
+
+    encoder.forward = flaky
+    with pytest.raises(KeyboardInterrupt):
+        features.build_features(b, encoder, batch_size=16, progress=False)
+    attrs = TrajectoryStore.open(b).shards[0].root[f"features/{encoder.key}"].attrs
+    assert attrs["frames_done"] == 32 and attrs["complete"] is False
+    with pytest.raises(IgnavError, match="partial"):
+        TrajectoryStore.open(b).load_features(encoder.key)
+
+    calls["n"] = -100  # resume with a working encoder, counting only the remaining calls
+    features.build_features(b, encoder, batch_size=16, progress=False)
+    assert calls["n"] == -100 + 2 + 1  # frames 32..60 in two blocks, then one goal block
+    fa, ga = TrajectoryStore.open(a).load_features(encoder.key)
+    fb, gb = TrajectoryStore.open(b).load_features(encoder.key)
+    np.testing.assert_array_equal(fa, fb)
+    np.testing.assert_array_equal(ga, gb)
+
+
+def test_refuses_to_mix_encoders_under_one_key(tmp_path, small_chunks):
+    cfg = compose_features(tmp_path)
+    path = make_store(tmp_path / "train.zarr")
+    encoder = build_encoder(cfg.encoder)
+    writer = features.FeatureWriter(path, encoder.key, encoder.dim, encoder.fingerprint)
+    writer.write("frames", 0, np.zeros((16, encoder.dim)))
+    # A partial cache under this key written by another build (e.g. edited weights directory).
+    writer.group.attrs["fingerprint"] = '{"encoder": "something else"}'
+    with pytest.raises(IgnavError, match=r"different encoder.*refusing to mix.*Delete"):
+        features.build_features(path, encoder, progress=False)
+
+
+def test_app_builds_every_split_and_reports_missing_stores(tmp_path, capsys):
+    cfg = compose_features(tmp_path)
+    data_dir = Path(cfg.data.dir)
+    for split in ("train", "val"):
+        make_store(data_dir / f"{split}.zarr", steps=(5, 6))
+    with pytest.raises(IgnavError, match=r"no trajectory store.*collect data=smoke split=test"):
+        features.run(cfg)
+    make_store(data_dir / "test.zarr", steps=(4,))
+    keys = features.run(cfg)
+    assert len(set(keys)) == 1 and "cached in" in capsys.readouterr().out
+    for split in ("train", "val", "test"):
+        assert TrajectoryStore.open(data_dir / f"{split}.zarr").feature_keys() == keys[:1]
+    # A second run finds the cache complete and leaves it alone.
+    assert features.run(cfg) == keys
+
+
+def test_prefetch_surfaces_reader_errors():
+    def read(lo, hi):
+        if lo >= 2:
+            raise IgnavError("broken chunk")
+        return np.arange(lo, hi)
+
+    got = []
+    with pytest.raises(IgnavError, match="broken chunk"):
+        for _, block in features._prefetch(read, [(0, 2), (2, 4), (4, 6)]):
+            got.append(block)
+    np.testing.assert_array_equal(np.concatenate(got), [0, 1])

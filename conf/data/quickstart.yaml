@@ -14,4 +14,22 @@ episodes_per_category:   # per scene, per (path type, difficulty)
   test: 2
 expert:
   noise: 0.0             # probability of a random action per step (the expert then recovers)
-# DataModule keys (read by ignav.data.datamodule) are added by the training room.
+# --- DataModule (ignav.data.datamodule.TrajectoryDataModule) -------------------------------------
+context_length: 8          # window length T
+batch_size: 16
+num_workers: 0             # features are in memory: worker processes only add overhead
+path_types: [straight, curved]
+difficulties: [easy, medium, hard]
+source: features           # features (cached) | images (encode on the fly; benchmarks only)
+build: true                # ignav.train first builds missing stores/features of this dataset
+features_batch_size: 64
+datamodule:
+  _target_: ignav.data.datamodule.TrajectoryDataModule
+  dir: ${data.dir}
+  context_length: ${data.context_length}
+  batch_size: ${data.batch_size}
+  num_workers: ${data.num_workers}
+  path_types: ${data.path_types}
+  difficulties: ${data.difficulties}
+  source: ${data.source}
+  seed: ${seed}

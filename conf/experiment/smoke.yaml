@@ -1,0 +1,23 @@
+# @package _global_
+# Seconds: the smoke dataset, the tiny encoder, a 2-layer 32-wide decoder, 2 short epochs.
+defaults:
+  - override /data: smoke
+  - override /encoder: tiny
+  - override /model: transformer
+  - override /logger: csv
+experiment_name: smoke
+data:
+  batch_size: 4
+model:
+  policy:
+    d_model: 32
+    n_layers: 2
+    n_heads: 2
+    d_ff: 64
+    feature_hidden: 64
+  optimizer:
+    lr: 1.0e-3
+trainer:
+  max_epochs: 2
+  num_sanity_val_steps: 1
+  log_every_n_steps: 1

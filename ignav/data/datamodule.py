@@ -1,0 +1,195 @@
+"""TrajectoryDataModule: windows of cached encoder features from `${data.dir}/{train,val,test}.zarr`.
+
+Cached features are small (N x D float16, a few MB for the quickstart) so each split's whole array is
+loaded into memory once in `setup`; a batch is then one vectorised gather (see `windows.py`). The
+store refuses a missing or mismatched feature cache and names the command that builds it. With
+`source="images"` batches carry raw frames read from the store instead, for the module to encode on
+the fly (only the `ignav.bench train` comparison uses that).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import lightning as L
+import numpy as np
+import torch
+from torch.utils.data import DataLoader
+
+from ignav.data.store import TrajectoryStore
+from ignav.data.windows import WindowDataset, WindowSampler, passthrough
+from ignav.errors import IgnavError
+from ignav.sim.episodes import DIFFICULTIES, PATH_TYPES
+
+SPLITS = ("train", "val", "test")
+
+
+def _codes(values: np.ndarray, names: Sequence[str], what: str) -> np.ndarray:
+    unknown = sorted(set(values.tolist()) - set(names))
+    if unknown:
+        raise IgnavError(f"store has unknown {what} {unknown}; expected {list(names)}")
+    return np.array([names.index(v) for v in values.tolist()], dtype=np.int64)
+
+
+def _check_filter(values: Sequence[str] | None, names: Sequence[str], key: str) -> list[str]:
+    values = list(names if values is None else values)
+    bad = [v for v in values if v not in names]
+    if bad or not values:
+        raise IgnavError(f"data.{key}={values}: choose a non-empty subset of {list(names)}")
+    return values
+
+
+class TrajectoryDataModule(L.LightningDataModule):
+    """Serves train (random-start) and val/test (all non-overlapping) windows of T steps.
+
+    Args:
+        dir: dataset directory holding {train,val,test}.zarr.
+        encoder_key: feature cache key of the configured encoder (FrozenEncoder.key).
+        context_length: window length T.
+        batch_size: windows per batch.
+        path_types: keep only these path types (None: all).
+        difficulties: keep only these difficulties (None: all).
+        num_workers: DataLoader workers (0 is fastest for in-memory features).
+        seed: seed of the per-epoch random window starts.
+        source: "features" (cached) or "images" (raw frames, encoded by the module).
+    """
+
+    def __init__(
+        self,
+        dir: str,
+        encoder_key: str,
+        context_length: int = 8,
+        batch_size: int = 16,
+        path_types: Sequence[str] | None = None,
+        difficulties: Sequence[str] | None = None,
+        num_workers: int = 0,
+        seed: int = 0,
+        source: str = "features",
+    ):
+        super().__init__()
+        if source not in ("features", "images"):
+            raise IgnavError(f"data.source={source!r}: choose 'features' or 'images'")
+        if context_length < 1 or batch_size < 1:
+            raise IgnavError("data.context_length and data.batch_size must be >= 1")
+        self.dir, self.encoder_key = Path(dir), encoder_key
+        self.T, self.batch_size, self.num_workers = context_length, batch_size, num_workers
+        self.path_types = _check_filter(path_types, PATH_TYPES, "path_types")
+        self.difficulties = _check_filter(difficulties, DIFFICULTIES, "difficulties")
+        self.seed, self.source = seed, source
+        self.datasets: dict[str, WindowDataset] = {}
+
+    def store_path(self, split: str) -> Path:
+        """Where the split's store lives."""
+        return self.dir / f"{split}.zarr"
+
+    def setup(self, stage: str | None = None) -> None:
+        """Load the splits this stage needs (features fully into memory)."""
+        need = {"fit": ("train", "val"), "validate": ("val",), "test": ("test",)}.get(stage, SPLITS)
+        for split in need:
+            if split not in self.datasets:
+                self.datasets[split] = self._load(split)
+
+    def _load(self, split: str) -> WindowDataset:
+        path = self.store_path(split)
+        if not path.exists():
+            raise IgnavError(
+                f"no {split} store at {path}; build it with `python -m ignav.collect "
+                f"data={self.dir.name}` (or run `python -m ignav.train` with data.build=true)"
+            )
+        store = TrajectoryStore.open(path)
+        ep = store.episodes
+        path_type = _codes(ep["path_type"], PATH_TYPES, "path_type")
+        difficulty = _codes(ep["difficulty"], DIFFICULTIES, "difficulty")
+        keep_pt = [PATH_TYPES.index(p) for p in self.path_types]
+        keep_d = [DIFFICULTIES.index(d) for d in self.difficulties]
+        sel = np.flatnonzero(np.isin(path_type, keep_pt) & np.isin(difficulty, keep_d))
+        if sel.size == 0:
+            raise IgnavError(
+                f"{path}: no episodes left after filtering path_types={self.path_types}, "
+                f"difficulties={self.difficulties}"
+            )
+        episodes = {
+            "frame_start": ep["frame_start"][sel],
+            "num_steps": ep["num_steps"][sel],
+            "path_type": path_type[sel],
+            "difficulty": difficulty[sel],
+        }
+        actions = torch.from_numpy(
+            store.read_frames("action", 0, store.num_frames).astype(np.int64)
+        )
+        labels = torch.from_numpy(
+            store.read_frames("expert_action", 0, store.num_frames).astype(np.int64)
+        )
+        if self.source == "images":
+            return WindowDataset(
+                None, None, actions, labels, episodes, sel, self.T, images=_ImageReader(store)
+            )
+        frames, goals = store.load_features(self.encoder_key)  # IgnavError naming the fix
+        return WindowDataset(
+            torch.from_numpy(frames),
+            torch.from_numpy(goals),
+            actions,
+            labels,
+            episodes,
+            sel,
+            self.T,
+        )
+
+    def label_counts(self, split: str) -> np.ndarray:
+        """How often each expert action is the target over the split's (filtered) steps [4]."""
+        if split not in self.datasets:
+            self.datasets[split] = self._load(split)
+        ds = self.datasets[split]
+        idx = np.concatenate(
+            [np.arange(s, s + n) for s, n in zip(ds.frame_start.tolist(), ds.num_steps.tolist())]
+        )
+        return np.bincount(ds.labels[idx].numpy(), minlength=4)
+
+    def constant_baseline(self) -> float:
+        """Test accuracy of always predicting the train split's most frequent expert action."""
+        majority = int(np.argmax(self.label_counts("train")))
+        test = self.label_counts("test")
+        return float(test[majority] / test.sum())
+
+    def _loader(self, split: str, mode: str) -> DataLoader:
+        ds = self.datasets[split]
+        sampler = WindowSampler(ds.num_steps.numpy(), self.T, mode=mode, seed=self.seed)
+        return DataLoader(
+            ds,
+            batch_size=self.batch_size,
+            sampler=sampler,
+            collate_fn=passthrough,
+            num_workers=self.num_workers,
+            # Draw worker base seeds from a private generator, not the global RNG: a resumed run
+            # must see the same global RNG stream (dropout) as an uninterrupted one.
+            generator=torch.Generator().manual_seed(self.seed),
+            persistent_workers=self.num_workers > 0,
+        )
+
+    def train_dataloader(self) -> DataLoader:
+        return self._loader("train", "random")
+
+    def val_dataloader(self) -> DataLoader:
+        return self._loader("val", "sequential")
+
+    def test_dataloader(self) -> DataLoader:
+        return self._loader("test", "sequential")
+
+
+class _ImageReader:
+    """(frame index [B,T], goal index [B]) -> raw uint8 frames and goal images from a store."""
+
+    def __init__(self, store: TrajectoryStore):
+        self.store = store
+
+    def __call__(
+        self, frame: torch.Tensor, goal: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        rows = []
+        for f in frame.numpy():
+            lo, hi = int(f.min()), int(f.max()) + 1  # a window is one contiguous range
+            rows.append(self.store.read_frames("rgb", lo, hi)[f - lo])
+        obs = torch.from_numpy(np.stack(rows))  # [B, T, H, W, 3]
+        goals = torch.from_numpy(self.store.read_goals("rgb", goal.numpy()))  # [B, H, W, 3]
+        return obs, goals

@@ -1,0 +1,156 @@
+"""Windows of T steps cut from trajectories, and the sampler/dataset that serve them as batches.
+
+A window is a key (episode, start). Training draws one window per trajectory per epoch with a uniform
+random start (the paper's scheme), seeded by (seed, epoch) so every epoch differs but a run - and a run
+resumed from a checkpoint - sees the same windows. Validation/test use every non-overlapping window
+(starts 0, T, 2T, ...), so each step of each trajectory is scored exactly once; the last window of a
+trajectory and trajectories shorter than T are padded at the end and masked. Padding only ever comes
+last, which is what lets the causal policy ignore it without an attention mask.
+
+All randomness lives in `WindowSampler` (not in the dataset or DataLoader workers), and the sampler
+shards windows across DDP processes itself, so the trainer runs with `use_distributed_sampler=False`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+
+import numpy as np
+import torch
+from torch.utils.data import Dataset, Sampler
+
+from ignav.models.policy import BOS
+
+
+def random_starts(num_steps: np.ndarray, T: int, rng: np.random.Generator) -> np.ndarray:
+    """One uniform start per trajectory in [0, max(n - T, 0)] (a whole window wherever it fits)."""
+    return rng.integers(0, np.maximum(num_steps - T, 0) + 1)
+
+
+def sequential_windows(num_steps: np.ndarray, T: int) -> np.ndarray:
+    """All non-overlapping windows as rows (trajectory, start): starts 0, T, 2T, ... < n."""
+    counts = np.maximum((num_steps + T - 1) // T, 1)
+    traj = np.repeat(np.arange(len(num_steps)), counts)
+    first = np.cumsum(counts) - counts
+    start = (np.arange(counts.sum()) - np.repeat(first, counts)) * T
+    return np.stack([traj, start], axis=1).astype(np.int64)
+
+
+def _distributed() -> tuple[int, int]:
+    if torch.distributed.is_available() and torch.distributed.is_initialized():
+        return torch.distributed.get_rank(), torch.distributed.get_world_size()
+    return 0, 1
+
+
+class WindowSampler(Sampler):
+    """Yields window keys (trajectory, start): random per epoch (train) or all sequential (eval).
+
+    Args:
+        num_steps: steps per trajectory [E].
+        T: window length.
+        mode: "random" (one random-start window per trajectory per epoch, shuffled) or "sequential".
+        seed: base seed; epoch e uses (seed, e).
+    """
+
+    def __init__(self, num_steps: np.ndarray, T: int, mode: str = "random", seed: int = 0):
+        if mode not in ("random", "sequential"):
+            raise ValueError(f"mode must be 'random' or 'sequential', got {mode!r}")
+        self.num_steps = np.asarray(num_steps, dtype=np.int64)
+        self.T, self.mode, self.seed, self.epoch = T, mode, seed, 0
+
+    def set_epoch(self, epoch: int) -> None:
+        """Called by Lightning at the start of each training epoch."""
+        self.epoch = epoch
+
+    def keys(self) -> np.ndarray:
+        """This epoch's keys [K, 2] for this process (before batching)."""
+        if self.mode == "sequential":
+            keys = sequential_windows(self.num_steps, self.T)
+        else:
+            rng = np.random.default_rng((self.seed, self.epoch))
+            starts = random_starts(self.num_steps, self.T, rng)
+            order = rng.permutation(len(self.num_steps))
+            keys = np.stack([order, starts[order]], axis=1)
+        rank, world = _distributed()
+        # Strided shards, no padding: duplicated windows would be double-counted by eval metrics.
+        return keys[rank::world]
+
+    def __iter__(self) -> Iterator[tuple[int, int]]:
+        return iter(map(tuple, self.keys().tolist()))
+
+    def __len__(self) -> int:
+        return len(self.keys())
+
+
+class WindowDataset(Dataset):
+    """Turns window keys into batches of goal/obs features, previous/target actions and masks.
+
+    `frames` [N,D] and `goals` [E,D] hold cached features (any dtype; batches are float32) and
+    `actions` [N] the action taken at each frame (the previous-action inputs) and `labels` [N] the
+    expert's action in that state (the targets; the same unless collect injected noise). `episodes` has per-trajectory arrays
+    frame_start, num_steps, path_type, difficulty (codes) of the selected trajectories; `goal_index`
+    maps each selected trajectory to its row in `goals`. With `images` (a callable (frame_index [B,T],
+    goal_index [B]) -> (obs_rgb [B,T,H,W,3], goal_rgb [B,H,W,3]) uint8) batches carry images to be
+    encoded on the fly instead of features.
+    """
+
+    def __init__(
+        self,
+        frames: torch.Tensor | None,
+        goals: torch.Tensor | None,
+        actions: torch.Tensor,
+        labels: torch.Tensor | None,
+        episodes: dict[str, np.ndarray],
+        goal_index: np.ndarray,
+        T: int,
+        images: Callable | None = None,
+    ):
+        self.frames, self.goals, self.actions = frames, goals, actions.long()
+        self.labels = self.actions if labels is None else labels.long()
+        self.frame_start = torch.as_tensor(episodes["frame_start"], dtype=torch.long)
+        self.num_steps = torch.as_tensor(episodes["num_steps"], dtype=torch.long)
+        self.path_type = torch.as_tensor(episodes["path_type"], dtype=torch.long)
+        self.difficulty = torch.as_tensor(episodes["difficulty"], dtype=torch.long)
+        self.goal_index = torch.as_tensor(goal_index, dtype=torch.long)
+        self.T, self.images = T, images
+
+    def __len__(self) -> int:
+        return len(self.num_steps)
+
+    def __getitem__(self, key: tuple[int, int]) -> dict[str, torch.Tensor]:
+        return {k: v[0] for k, v in self.__getitems__([key]).items()}
+
+    def __getitems__(self, keys: list[tuple[int, int]]) -> dict[str, torch.Tensor]:
+        """Gather a whole batch at once (vectorised; the DataLoader's collate_fn passes it through)."""
+        keys_t = torch.as_tensor(keys, dtype=torch.long).view(-1, 2)
+        traj, start = keys_t[:, 0], keys_t[:, 1]  # [B], [B]
+        n = self.num_steps[traj]  # [B]
+        step = start[:, None] + torch.arange(self.T)  # [B, T] step within the trajectory
+        mask = step < n[:, None]  # [B, T]
+        step = torch.minimum(step, n[:, None] - 1)  # padded steps repeat the last frame
+        frame = self.frame_start[traj][:, None] + step  # [B, T] global frame index
+        target = torch.where(mask, self.labels[frame], 0)
+        prev = torch.where(step > 0, self.actions[(frame - 1).clamp_min(0)], BOS)
+        batch = {
+            "prev_actions": torch.where(mask, prev, BOS),
+            "target": target,
+            "mask": mask,
+            "trajectory": traj,
+            "start": start,
+            "window_index": start // self.T,
+            "path_type": self.path_type[traj],
+            "difficulty": self.difficulty[traj],
+        }
+        goal = self.goal_index[traj]
+        if self.images is not None:
+            batch["obs_rgb"], batch["goal_rgb"] = self.images(frame, goal)
+        else:
+            m = mask[..., None].to(self.frames.dtype)
+            batch["obs"] = (self.frames[frame] * m).float()  # [B, T, D], zeros where padded
+            batch["goal"] = self.goals[goal].float()  # [B, D]
+        return batch
+
+
+def passthrough(batch):
+    """collate_fn for WindowDataset, whose __getitems__ already returns a batch."""
+    return batch

@@ -1,0 +1,136 @@
+"""GCBCModule: masked loss, image/feature paths agree, checkpoints without encoder weights, errors."""
+
+from pathlib import Path
+
+import lightning as L
+import numpy as np
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+from hydra.utils import instantiate
+from torch.utils.data import DataLoader
+
+from ignav.data.windows import WindowDataset, WindowSampler, passthrough
+from ignav.errors import IgnavError
+from ignav.models.module import GCBCModule
+
+CONF = str(Path(__file__).parents[2] / "conf")
+
+
+def _cfg(*overrides):
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        return compose("train", overrides=list(overrides) or ["experiment=smoke"])
+
+
+def _module(*overrides) -> GCBCModule:
+    torch.manual_seed(0)
+    return instantiate(_cfg(*overrides).model)
+
+
+def _loader(module, num_steps=(9, 5, 12, 3), batch_size=2, seed=0):
+    g = torch.Generator().manual_seed(seed)
+    num_steps = np.array(num_steps)
+    N, E, D = int(num_steps.sum()), len(num_steps), module.encoder.dim
+    episodes = {
+        "frame_start": np.concatenate([[0], np.cumsum(num_steps)[:-1]]),
+        "num_steps": num_steps,
+        "path_type": np.arange(E) % 2,
+        "difficulty": np.arange(E) % 3,
+    }
+    actions = torch.randint(0, 4, (N,), generator=g)
+    ds = WindowDataset(
+        torch.randn(N, D, generator=g).half(),
+        torch.randn(E, D, generator=g).half(),
+        actions,
+        None,
+        episodes,
+        np.arange(E),
+        module.context_length,
+    )
+    sampler = WindowSampler(num_steps, module.context_length, "sequential")
+    return DataLoader(ds, batch_size=batch_size, sampler=sampler, collate_fn=passthrough)
+
+
+def test_loss_ignores_padded_steps():
+    module = _module().eval()  # no dropout: two calls must agree exactly
+    batch = next(iter(_loader(module)))
+    batch["mask"][:, -2:] = False
+    loss = module.training_step(batch, 0)
+    batch["target"][:, -2:] = (batch["target"][:, -2:] + 1) % 4
+    torch.testing.assert_close(module.training_step(batch, 0), loss)
+    loss.backward()
+    assert module.policy.feature_mlp.net[0].weight.grad is not None
+    assert all(p.grad is None for p in module.encoder.parameters())
+
+
+def test_image_batches_are_encoded_like_cached_features():
+    module = _module().eval()
+    g = torch.Generator().manual_seed(0)
+    obs_rgb = torch.randint(0, 256, (2, 8, 32, 32, 3), dtype=torch.uint8, generator=g)
+    goal_rgb = torch.randint(0, 256, (2, 32, 32, 3), dtype=torch.uint8, generator=g)
+    prev = torch.randint(0, 5, (2, 8), generator=g)
+    from_images = module({"obs_rgb": obs_rgb, "goal_rgb": goal_rgb, "prev_actions": prev})
+    feats = {
+        "obs": module.encode(obs_rgb.flatten(0, 1)).view(2, 8, -1),
+        "goal": module.encode(goal_rgb),
+        "prev_actions": prev,
+    }
+    torch.testing.assert_close(from_images, module(feats))
+
+
+def test_nan_loss_is_a_clear_error():
+    module = _module()
+    batch = next(iter(_loader(module)))
+    batch["obs"][:] = float("nan")
+    with pytest.raises(IgnavError, match="loss became nan"):
+        module.training_step(batch, 0)
+
+
+def test_checkpoint_has_no_encoder_weights_and_rebuilds_itself(tmp_path):
+    module = _module()
+    trainer = L.Trainer(
+        max_steps=2,
+        logger=False,
+        enable_checkpointing=False,
+        enable_progress_bar=False,
+        enable_model_summary=False,
+        default_root_dir=tmp_path,
+    )
+    trainer.fit(module, train_dataloaders=_loader(module))
+    path = tmp_path / "m.ckpt"
+    trainer.save_checkpoint(path)
+    ckpt = torch.load(path, weights_only=True)  # plain types only
+    assert not [k for k in ckpt["state_dict"] if k.startswith("encoder.")]
+    loaded = GCBCModule.load_from_checkpoint(path)
+    for (k, a), (_, b) in zip(module.state_dict().items(), loaded.state_dict().items()):
+        torch.testing.assert_close(a, b, msg=k)
+    images = torch.randint(0, 256, (2, 32, 32, 3), dtype=torch.uint8)
+    torch.testing.assert_close(loaded.encode(images), module.encode(images))
+    assert loaded.context_length == module.context_length
+    with pytest.raises(IgnavError, match="does not match the configured model"):
+        GCBCModule.load_from_checkpoint(
+            path, policy={**ckpt["hyper_parameters"]["policy"], "d_model": 64}
+        )
+
+
+def test_optimizer_and_epoch_schedule():
+    module = _module()
+    conf = module.configure_optimizers()
+    opt, sched = conf["optimizer"], conf["lr_scheduler"]
+    assert isinstance(opt, torch.optim.AdamW) and sched["interval"] == "epoch"
+    assert opt.param_groups[0]["weight_decay"] == 0.01 and opt.param_groups[1]["weight_decay"] == 0
+    lr0 = opt.param_groups[0]["lr"]
+    sched["scheduler"].step()
+    assert opt.param_groups[0]["lr"] < lr0
+
+
+def test_gru_model_trains_through_the_module():
+    module = _module(
+        "experiment=baseline_gru",
+        "encoder=tiny",
+        "model.policy.d_model=32",
+        "model.policy.feature_hidden=32",
+    )
+    assert type(module.policy).__name__ == "BCGRU"
+    loss = module.training_step(next(iter(_loader(module))), 0)
+    assert torch.isfinite(loss)

@@ -8,10 +8,12 @@ defaults:
   - paths: default
   - sim: default
   - data: quickstart
-  - optional eval: default
+  - eval: default
   - logger: wandb
   - optional local: default
 
+task_name: evaluate
+experiment_name: evaluate   # W&B group
 agent: learned          # learned | expert | random (ignored when ckpts is given)
 ckpt_path: null         # run dir or .ckpt of `python -m ignav.train` (agent=learned)
 label: null             # row label of the single agent (default: ours / expert / random)
@@ -19,16 +21,16 @@ ckpts: {}               # several learned rows at once: {label: run dir or .ckpt
 baselines: []           # extra rows: [expert, random]
 episodes: null          # Habitat json.gz or a store (*.zarr; its json.gz beside it); null: ${data.dir}/test.json.gz
 num_per_category: null  # seeded random sample of N episodes per path type x difficulty (null: all)
-batch_size: 16          # environments stepping together (results do not depend on it)
-context_length: null    # FIFO length T (null: the checkpoint's T; larger than the model's is an error)
+batch_size: ${eval.online.batch_size}  # environments stepping together (results do not depend on it)
+context_length: ${eval.online.context_length}  # FIFO length T (null: the checkpoint's T; larger than the model's is an error)
 sampling:
-  k: 2                  # top-k sampling; 1 = greedy
-  temperature: 1.0
-seed: 0                 # per-episode RNG = f(seed, episode_id)
+  k: ${eval.sampling.k}  # top-k sampling; 1 = greedy
+  temperature: ${eval.sampling.temperature}
+seed: ${eval.online.seed}  # per-episode RNG = f(seed, episode_id)
 device: auto            # auto | cpu | cuda
 progress: true
 bootstrap:
-  num_resamples: 1000   # 95% percentile bootstrap CIs
+  num_resamples: ${eval.online.bootstrap_resamples}  # 95% percentile bootstrap CIs
 video:
   num_episodes: 4       # episodes with a video and a final-path PNG (0: none)
   format: gif           # gif | mp4 (needs imageio-ffmpeg) | auto
@@ -36,10 +38,12 @@ video:
   path_png: true
 
 hydra:
+  job:
+    chdir: false
   run:
-    dir: ${paths.log_dir}/evaluate/${now:%Y-%m-%d_%H-%M-%S}
+    dir: ${paths.log_dir}/${task_name}/runs/${now:%Y-%m-%d}_${now:%H-%M-%S}
   sweep:
-    dir: ${paths.log_dir}/evaluate_multirun/${now:%Y-%m-%d_%H-%M-%S}
+    dir: ${paths.log_dir}/${task_name}/multiruns/${now:%Y-%m-%d}_${now:%H-%M-%S}
     subdir: ${hydra.job.num}
   callbacks:
     sweep_table:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import re
 import time
 from collections.abc import Mapping
@@ -125,9 +126,12 @@ def load_learned_module(ckpt_path, device: str = "cpu"):
     except Exception as err:
         raise IgnavError(f"{path} is not a PyTorch checkpoint ({type(err).__name__})") from None
     state = ckpt.get("state_dict") if isinstance(ckpt, dict) else None
+    hparams = ckpt.get("hyper_parameters") if isinstance(ckpt, dict) else None
+    # GCBCModule saves its encoder/policy configs and T as hyper-parameters; nothing else does.
     if (
         not isinstance(state, dict)
-        or "hyper_parameters" not in ckpt
+        or not isinstance(hparams, Mapping)
+        or not {"encoder", "policy", "context_length"} <= set(hparams)
         or not any(k.startswith("policy.") for k in state)
     ):
         raise IgnavError(
@@ -332,9 +336,20 @@ def _instantiate_loggers(logger_cfg) -> list:
         return []
     from hydra.utils import instantiate
 
-    if "_target_" in logger_cfg:
-        return [instantiate(logger_cfg)]
-    return [instantiate(c) for c in logger_cfg.values() if c and "_target_" in c]
+    cfgs = [logger_cfg] if "_target_" in logger_cfg else list(logger_cfg.values())
+    loggers = []
+    for c in cfgs:
+        if not c or "_target_" not in c:
+            continue
+        kw = {}
+        if str(c["_target_"]).endswith("WandbLogger"):
+            kw["job_type"] = "evaluate"
+            if str(c.get("offline", "auto")) == "auto":
+                # Offline unless the user asked for online W&B (API key or WANDB_MODE=online).
+                online = os.environ.get("WANDB_MODE") == "online" or "WANDB_API_KEY" in os.environ
+                kw["offline"] = not online
+        loggers.append(instantiate(c, **kw))
+    return loggers
 
 
 def _log_wandb(logger, result: dict, markdown: str) -> None:

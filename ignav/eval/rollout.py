@@ -174,7 +174,8 @@ class LearnedAgent:
     ):
         self.module, self.name = module, name
         self.policy = module.policy
-        self.encoder = module.encoder
+        # GCBCModule.encode moves images to the module's device; a bare encoder is called directly.
+        self.encoder = getattr(module, "encode", None) or module.encoder
         model_T = int(getattr(self.policy, "context_length", module.context_length))
         self.T = int(context_length) if context_length else int(module.context_length)
         if model_T < self.T:

@@ -192,11 +192,12 @@ def write_results(
 def sweep_rows(sweep_dir) -> list[dict[str, Any]]:
     """One row per (job, agent) from the `summary.json` files under a multirun directory."""
     rows = []
-    for f in sorted(
-        Path(sweep_dir).glob("*/summary.json"), key=lambda p: _job_order(p.parent.name)
-    ):
-        data = json.loads(f.read_text())
-        job = " ".join(data.get("overrides", [])) or f.parent.name
+    files = sorted(Path(sweep_dir).glob("*/summary.json"), key=lambda p: _job_order(p.parent.name))
+    datas = [json.loads(f.read_text()) for f in files]
+    # Label a job by what it sweeps: the overrides that are not shared by every job.
+    common = set.intersection(*(set(d.get("overrides", [])) for d in datas)) if datas else set()
+    for f, data in zip(files, datas):
+        job = " ".join(o for o in data.get("overrides", []) if o not in common) or f.parent.name
         for label, cats in data["agents"].items():
             o = _find(cats, OVERALL, OVERALL)
             row = {"job": job, "agent": label, "n": o["n"]}

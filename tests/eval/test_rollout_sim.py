@@ -1,0 +1,147 @@
+"""Rollouts in the real simulator: expert and random agents, env agreement, the evaluate CLI."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from omegaconf import OmegaConf
+
+from ignav.eval.rollout import ExpertAgent, RandomAgent, make_env_factory, rollout
+
+ROOT = Path(__file__).resolve().parents[2]
+SIM_CFG = OmegaConf.load(ROOT / "conf" / "sim" / "default.yaml")
+
+
+@pytest.fixture(scope="module")
+def test_episodes():
+    """Two unseen test scenes x 6 categories x 2 episodes, as collect would sample them."""
+    from ignav.sim.episodes import DIFFICULTIES, PATH_TYPES, sample_episodes
+    from ignav.sim.nav import NavGrid
+    from ignav.sim.scenes import make_scene
+
+    eps = []
+    for seed in (200000, 200001):
+        scene = make_scene(seed)
+        quotas = {(p, d): 2 for p in PATH_TYPES for d in DIFFICULTIES}
+        eps += sample_episodes(scene, NavGrid(scene), quotas, seed=seed)
+    return eps
+
+
+@pytest.fixture(scope="module")
+def episodes_file(test_episodes, tmp_path_factory):
+    from ignav.sim.episodes import save_episodes
+
+    path = tmp_path_factory.mktemp("eps") / "test.json.gz"
+    save_episodes(path, test_episodes)
+    return path
+
+
+def test_expert_succeeds_on_test_episodes(test_episodes):
+    res = rollout(ExpertAgent(), test_episodes, make_env_factory(SIM_CFG), batch_size=8)
+    assert len(res) == len(test_episodes) == 24
+    assert np.mean([r.success for r in res]) >= 0.99
+    assert np.mean([r.spl for r in res]) >= 0.9
+    assert all(r.called_stop for r in res)
+
+
+def test_metrics_agree_with_env_info(test_episodes):
+    """Our Success/SPL/SoftSPL from primitives equal the simulator's own measures."""
+    base = make_env_factory(SIM_CFG)
+    last_info = {}
+
+    class Spy:
+        def __init__(self):
+            self.env = base()
+
+        def __getattr__(self, name):
+            return getattr(self.env, name)
+
+        def reset(self, **kw):
+            return self.env.reset(**kw)
+
+        def step(self, a):
+            out = self.env.step(a)
+            last_info[self.env.episode.episode_id] = out[-1]
+            return out
+
+    eps = test_episodes[:12]
+    for agent in (ExpertAgent(), RandomAgent()):
+        for r in rollout(agent, eps, Spy, batch_size=4, seed=3):
+            info = last_info[r.episode_id]
+            assert r.success == float(info["success"]), r.episode_id
+            assert r.spl == pytest.approx(info["spl"], abs=1e-9)
+            assert r.soft_spl == pytest.approx(info["soft_spl"], abs=1e-9)
+            assert r.episode_length == info["num_steps"]
+
+
+def test_random_agent_batch_size_independent(test_episodes):
+    make = make_env_factory(SIM_CFG)
+
+    def run(bs):
+        return [(r.actions, r.spl) for r in rollout(RandomAgent(), test_episodes, make, bs, seed=5)]
+
+    assert run(1) == run(7)
+
+
+def _evaluate(tmp_path, *args, check=True):
+    cmd = [sys.executable, "-m", "ignav.evaluate", "logger=none", "progress=false"]
+    cmd += [f"paths.log_dir={tmp_path}", f"hydra.run.dir={tmp_path}/run", *args]
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    if check:
+        assert proc.returncode == 0, proc.stderr[-3000:]
+    return proc
+
+
+def test_evaluate_cli_expert_and_random(tmp_path, episodes_file):
+    proc = _evaluate(
+        tmp_path,
+        "agent=expert",
+        "baselines=[random]",
+        f"episodes={episodes_file}",
+        "num_per_category=1",
+        "batch_size=4",
+        "video.num_episodes=2",
+    )
+    run = tmp_path / "run"
+    md = (run / "results.md").read_text()
+    assert "| expert |" in md and "| random |" in md
+    assert "| expert |" in proc.stdout  # printed at the end
+    rows = (run / "results.csv").read_text().splitlines()
+    assert len(rows) == 1 + 2 * (6 + 1)  # header + 2 agents x (6 categories + overall)
+    lines = [json.loads(x) for x in (run / "episodes.jsonl").read_text().splitlines()]
+    assert len(lines) == 2 * 6
+    assert {"agent", "success", "spl", "soft_spl", "nrns_success", "failure"} <= set(lines[0])
+    expert = [x for x in lines if x["agent"] == "expert"]
+    assert np.mean([x["success"] for x in expert]) >= 0.99
+    assert len(list((run / "videos").glob("*.gif"))) == 2 * 2
+    assert len(list((run / "paths").glob("*.png"))) == 2 * 2
+
+
+def test_evaluate_bad_input(tmp_path, episodes_file):
+    proc = _evaluate(
+        tmp_path, f"ckpt_path={tmp_path}/nope.ckpt", f"episodes={episodes_file}", check=False
+    )
+    assert proc.returncode == 2 and proc.stderr.startswith("error: checkpoint")
+    assert "Traceback" not in proc.stderr
+    proc = _evaluate(tmp_path, "agent=random", f"episodes={tmp_path}/none.json.gz", check=False)
+    assert proc.returncode == 2 and "error: episode file" in proc.stderr
+
+
+def test_evaluate_multirun_sweep_table(tmp_path, episodes_file):
+    proc = subprocess.run(
+        [
+            sys.executable, "-m", "ignav.evaluate", "-m", "logger=none", "progress=false",
+            "agent=random", f"episodes={episodes_file}", "video.num_episodes=0", "seed=0,1",
+            f"hydra.sweep.dir={tmp_path}/sweep",
+        ],
+        cwd=ROOT, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    sweep = (tmp_path / "sweep" / "sweep.md").read_text()
+    assert "| seed=0 | random |" in sweep and "| seed=1 | random |" in sweep
+    assert (tmp_path / "sweep" / "0" / "results.md").exists()

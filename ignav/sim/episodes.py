@@ -361,12 +361,9 @@ def save_episodes(
     """Write episodes as Habitat json.gz, atomically (a crash never leaves a partial file)."""
     data = {"episodes": [episode_to_dict(ep, goal_radius) for ep in episodes]}
     payload = json.dumps(data, separators=(",", ":")).encode()
-    with (
-        atomic_file(path_json_gz) as tmp,
-        open(tmp, "wb") as raw,
-        gzip.GzipFile(fileobj=raw, mode="wb", mtime=0) as gz,
-    ):
-        gz.write(payload)  # mtime=0: identical episodes give identical bytes
+    blob = gzip.compress(payload, mtime=0)  # no file name, no time: same episodes, same bytes
+    with atomic_file(path_json_gz) as tmp:
+        tmp.write_bytes(blob)
 
 
 def load_episodes(path_json_gz: str | os.PathLike) -> list[Episode]:

@@ -17,7 +17,7 @@ experiment_name: evaluate   # W&B group
 agent: learned          # learned | expert | random (ignored when ckpts is given)
 ckpt_path: null         # run dir or .ckpt of `python -m ignav.train` (agent=learned)
 label: null             # row label of the single agent (default: ours / expert / random)
-ckpts: {}               # several learned rows at once: {label: run dir or .ckpt}
+ckpts: null             # several learned rows at once: {label: run dir or .ckpt}
 baselines: []           # extra rows: [expert, random]
 episodes: null          # Habitat json.gz or a store (*.zarr; its json.gz beside it); null: ${data.dir}/test.json.gz
 num_per_category: null  # seeded random sample of N episodes per path type x difficulty (null: all)

@@ -1,0 +1,101 @@
+"""A GCBC checkpoint (tiny encoder, untrained weights) rolled out in the simulator and by the CLI."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from omegaconf import OmegaConf
+
+from ignav.errors import IgnavError
+from ignav.eval.online import load_learned_module
+from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
+
+ROOT = Path(__file__).resolve().parents[2]
+SIM_CFG = OmegaConf.load(ROOT / "conf" / "sim" / "default.yaml")
+
+
+def save_tiny_checkpoint(path: Path, overrides=()) -> Path:
+    """Build the smoke experiment's GCBCModule and write it as a Lightning checkpoint."""
+    import lightning as L
+    from hydra import compose, initialize_config_dir
+    from hydra.utils import instantiate
+
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
+        cfg = compose("train", overrides=["experiment=smoke", "logger=none", *overrides])
+    module = instantiate(cfg.model)
+    trainer = L.Trainer(logger=False, enable_checkpointing=False, accelerator="cpu", devices=1)
+    trainer.strategy.connect(module)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    trainer.save_checkpoint(path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def tiny_ckpt(tmp_path_factory):
+    return save_tiny_checkpoint(tmp_path_factory.mktemp("run") / "checkpoints" / "last.ckpt")
+
+
+@pytest.fixture(scope="module")
+def few_episodes():
+    from ignav.sim.episodes import DIFFICULTIES, PATH_TYPES, sample_episodes
+    from ignav.sim.nav import NavGrid
+    from ignav.sim.scenes import make_scene
+
+    scene = make_scene(200000)
+    quotas = {(p, d): 1 for p in PATH_TYPES for d in DIFFICULTIES if d != "hard"}
+    return sample_episodes(scene, NavGrid(scene), quotas, seed=1)
+
+
+def test_learned_agent_batch_size_independent(tiny_ckpt, few_episodes):
+    module = load_learned_module(tiny_ckpt)
+    make = make_env_factory(
+        {**OmegaConf.to_container(SIM_CFG), "step_limits": {"easy": 30, "medium": 30, "hard": 30}}
+    )
+
+    def run(bs, k=2):
+        agent = LearnedAgent(module, k=k)
+        return [(r.actions, r.spl) for r in rollout(agent, few_episodes, make, bs, seed=11)]
+
+    base = run(1)
+    assert run(4) == base
+    # Greedy decoding needs no randomness at all: one run equals another with another batch size.
+    assert run(1, k=1) == run(3, k=1)
+    assert run(1, k=1) != base
+
+
+def test_context_length_from_checkpoint_and_too_long(tiny_ckpt):
+    module = load_learned_module(tiny_ckpt)
+    assert LearnedAgent(module).T == module.context_length == 8
+    assert LearnedAgent(module, context_length=4).T == 4
+    with pytest.raises(IgnavError, match="positions"):
+        LearnedAgent(module, context_length=9)
+
+
+def test_directory_resolves_to_last_ckpt(tiny_ckpt):
+    run_dir = tiny_ckpt.parent.parent
+    assert type(load_learned_module(run_dir)).__name__ == "GCBCModule"
+
+
+def _evaluate(tmp_path, *args):
+    cmd = [sys.executable, "-m", "ignav.evaluate", "logger=none", "progress=false"]
+    cmd += [f"hydra.run.dir={tmp_path}/run", "video.num_episodes=0", *args]
+    return subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+
+
+def test_cli_checkpoint_rows_and_errors(tmp_path, tiny_ckpt, few_episodes):
+    from ignav.sim.episodes import save_episodes
+
+    eps = tmp_path / "eps.json.gz"
+    save_episodes(eps, few_episodes[:2])
+    proc = _evaluate(
+        tmp_path, f"ckpts={{ours: {tiny_ckpt}, BC-GRU: {tiny_ckpt}}}", "baselines=[expert]",
+        f"episodes={eps}", "sampling.k=1", "sim.step_limits.easy=20", "sim.step_limits.medium=20",
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    md = (tmp_path / "run" / "results.md").read_text()
+    assert all(f"| {label} |" in md for label in ("ours", "BC-GRU", "expert"))
+    proc = _evaluate(tmp_path, f"ckpt_path={tiny_ckpt}", f"episodes={eps}", "context_length=64")
+    assert proc.returncode == 2 and proc.stderr.startswith("error: context_length=64")

@@ -64,7 +64,9 @@ class WindowIndexAccuracy(Metric):
 
     def compute(self) -> dict[str, torch.Tensor]:
         """mean/std/count [G, W] over windows with that index (std nan below 2 windows)."""
-        group, index, acc = (_cat(x) for x in (self.group, self.window_index, self.accuracy))
+        # Cast back: torchmetrics may hand list states over as floating tensors.
+        group, index = _cat(self.group).long(), _cat(self.window_index).long()
+        acc = _cat(self.accuracy).double()
         num_groups = int(group.max()) + 1 if group.numel() else 0
         num_windows = int(index.max()) + 1 if index.numel() else 0
         shape = (num_groups, num_windows)

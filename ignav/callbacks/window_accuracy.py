@@ -141,27 +141,30 @@ class WindowAccuracyReport(L.Callback):
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
+        from matplotlib.ticker import MaxNLocator
 
         mean, std, count = windows["mean"], windows["std"], windows["count"]
-        fig, axes = plt.subplots(1, len(PATH_TYPES), figsize=(10, 3.6), sharey=True)
+        colors = ("tab:green", "tab:orange", "tab:red")  # one colour per difficulty in every panel
+        fig, axes = plt.subplots(1, len(PATH_TYPES), figsize=(10, 4), sharey=True)
         for p, (ax, pt) in enumerate(zip(axes, PATH_TYPES)):
             for d, diff in enumerate(DIFFICULTIES):
                 g = p * len(DIFFICULTIES) + d
-                if g >= mean.shape[0]:
-                    continue
-                idx = torch.nonzero(count[g] > 0).flatten()
-                if idx.numel() == 0:
+                idx = torch.nonzero(count[g] > 0).flatten() if g < mean.shape[0] else []
+                if len(idx) == 0:
                     continue
                 m, s = mean[g, idx].numpy(), torch.nan_to_num(std[g, idx]).numpy()
                 x = idx.numpy() + 1
-                ax.plot(x, 100 * m, marker="o", label=diff)
-                ax.fill_between(x, 100 * (m - s), 100 * (m + s), alpha=0.15)
-            ax.set_title(pt)
-            ax.set_xlabel("window index (non-overlapping, T steps each)")
+                ax.plot(x, 100 * m, marker="o", color=colors[d], label=diff)
+                ax.fill_between(x, 100 * (m - s), 100 * (m + s), color=colors[d], alpha=0.15)
+            ax.set_title(f"{pt} paths")
+            ax.set_xlabel("window index (non-overlapping windows of T steps)")
+            ax.xaxis.set_major_locator(MaxNLocator(integer=True))
             ax.grid(alpha=0.3)
-        axes[0].set_ylabel("action accuracy (%)  mean ± std over trajectories")
+            if ax.get_legend_handles_labels()[0]:
+                ax.legend(title="difficulty", loc="lower left")
+        axes[0].set_ylabel("action accuracy (%), mean ± std")
         axes[0].set_ylim(0, 100)
-        axes[-1].legend(title="difficulty")
+        fig.suptitle("Offline action accuracy per window index (test split)")
         fig.tight_layout()
         path = self.output_dir / "test_window_accuracy.png"
         fig.savefig(path, dpi=120)

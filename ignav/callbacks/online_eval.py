@@ -1,0 +1,105 @@
+"""Periodic online evaluation during training: a small fixed, seeded episode list every n epochs.
+
+Logs `val/online_success` and `val/online_spl` (and SoftSPL) at the end of validation, so a
+`ModelCheckpoint(monitor="val/online_success", mode="max")` can select checkpoints on online
+success (conf/callbacks/online_eval.yaml does so). On epochs without a rollout the last figures are
+logged again: ModelCheckpoint needs its monitor every validation, and an unchanged value never beats
+the best one, so no checkpoint is saved for a stale figure. Under DDP each process rolls out its share
+of the episodes and the sums are reduced, so every process logs the same figures.
+"""
+
+from __future__ import annotations
+
+import lightning as L
+import torch
+
+from ignav.eval.online import load_eval_episodes
+from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
+
+
+class OnlineEvalCallback(L.Callback):
+    """Roll out the policy on a fixed episode sample every `every_n_epochs` and log Success/SPL.
+
+    Args:
+        episodes: Habitat json.gz of the episodes (typically `${data.dir}/val.json.gz`).
+        num_per_category: seeded sample size per path type x difficulty (None: every episode).
+        every_n_epochs: roll out after the validation of every n-th epoch (and the first).
+        batch_size: environments stepping together.
+        k: top-k sampling (1 = greedy).
+        temperature: sampling temperature.
+        seed: episode sample and per-episode RNG seed (fixed: every evaluation sees the same list).
+        sim: the `sim` config (image size, FOV, step limits, success distance).
+        prefix: metric name prefix.
+    """
+
+    def __init__(
+        self,
+        episodes: str,
+        num_per_category: int | None = 2,
+        every_n_epochs: int = 1,
+        batch_size: int = 16,
+        k: int = 2,
+        temperature: float = 1.0,
+        seed: int = 0,
+        sim: dict | None = None,
+        prefix: str = "val/online_",
+    ):
+        super().__init__()
+        self.episodes_path, self.num_per_category = episodes, num_per_category
+        self.every_n_epochs = max(1, int(every_n_epochs))
+        self.batch_size, self.k, self.temperature, self.seed = batch_size, k, temperature, seed
+        self.sim = dict(sim or {})
+        self.prefix = prefix
+        self._episodes: list | None = None
+        self.last: dict[str, float] | None = None
+        self.history: list[dict] = []
+
+    def episodes(self) -> list:
+        """The fixed episode sample (loaded on first use: the data may be built after __init__)."""
+        if self._episodes is None:
+            self._episodes = load_eval_episodes(
+                self.episodes_path, self.num_per_category, self.seed
+            )
+        return self._episodes
+
+    def _due(self, epoch: int) -> bool:
+        return epoch == 0 or (epoch + 1) % self.every_n_epochs == 0
+
+    def evaluate(self, trainer: L.Trainer, pl_module) -> dict[str, float]:
+        """Roll out this process's share of the episodes; reduce sums over processes."""
+        eps = self.episodes()[trainer.global_rank :: trainer.world_size]
+        agent = LearnedAgent(pl_module, k=self.k, temperature=self.temperature, name="online")
+        results = rollout(
+            agent,
+            eps,
+            make_env_factory(self.sim),
+            batch_size=self.batch_size,
+            seed=self.seed,
+            success_distance=float(self.sim.get("success_distance", 1.0)),
+        )
+        keys = ("success", "spl", "soft_spl")
+        sums = torch.tensor(
+            [[sum(getattr(r, m) for r in results) for m in keys] + [len(results)]],
+            dtype=torch.float64,
+            device=pl_module.device,
+        )
+        sums = trainer.strategy.reduce(sums, reduce_op="sum")
+        n = float(sums[0, -1])
+        return {m: float(sums[0, i]) / max(n, 1.0) for i, m in enumerate(keys)}
+
+    def on_validation_epoch_end(self, trainer: L.Trainer, pl_module) -> None:
+        if trainer.sanity_checking:
+            return
+        epoch = trainer.current_epoch
+        if self._due(epoch) or self.last is None:
+            self.last = self.evaluate(trainer, pl_module)
+            self.history.append({"epoch": epoch, **self.last})
+        for m, v in self.last.items():
+            pl_module.log(f"{self.prefix}{m}", v, prog_bar=(m == "success"), sync_dist=False)
+
+    def state_dict(self) -> dict:
+        return {"last": self.last, "history": self.history}
+
+    def load_state_dict(self, state_dict: dict) -> None:
+        self.last = state_dict.get("last")
+        self.history = list(state_dict.get("history", []))

@@ -1,0 +1,93 @@
+"""Rollout videos during training: a few fixed episodes every n epochs, saved and logged to W&B.
+
+Each frame is egocentric view | goal image | top-down map with the path so far (ignav.eval.video).
+Runs on the global-zero process only: videos are pictures, not metrics, so nothing is reduced.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import lightning as L
+
+from ignav.eval.online import load_eval_episodes, picture_sample
+from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
+from ignav.eval.video import topdown_frame_fn, write_video
+
+
+class RolloutVideoCallback(L.Callback):
+    """Write `<output_dir>/videos/epoch_<e>_<episode>.gif` for a fixed episode sample.
+
+    Args:
+        episodes: Habitat json.gz of the episodes (typically `${data.dir}/val.json.gz`).
+        output_dir: run directory; videos go to its `videos/` folder.
+        num_episodes: episodes per video round (round-robin over categories, seeded).
+        every_n_epochs: record after the validation of every n-th epoch (0: never).
+        k: top-k sampling (1 = greedy).
+        temperature: sampling temperature.
+        seed: episode choice and per-episode RNG seed.
+        sim: the `sim` config.
+        fmt: gif | mp4 | auto.
+        fps: frames per second.
+    """
+
+    def __init__(
+        self,
+        episodes: str,
+        output_dir: str,
+        num_episodes: int = 2,
+        every_n_epochs: int = 5,
+        k: int = 2,
+        temperature: float = 1.0,
+        seed: int = 0,
+        sim: dict | None = None,
+        fmt: str = "gif",
+        fps: int = 8,
+    ):
+        super().__init__()
+        self.episodes_path, self.output_dir = episodes, Path(output_dir)
+        self.num_episodes, self.every_n_epochs = num_episodes, int(every_n_epochs)
+        self.k, self.temperature, self.seed = k, temperature, seed
+        self.sim, self.fmt, self.fps = dict(sim or {}), fmt, fps
+        self.written: list[Path] = []
+
+    def on_validation_epoch_end(self, trainer: L.Trainer, pl_module) -> None:
+        epoch = trainer.current_epoch
+        if trainer.sanity_checking or not trainer.is_global_zero:
+            return
+        # every_n_epochs <= 0 turns videos off.
+        if self.every_n_epochs <= 0 or (epoch + 1) % self.every_n_epochs:
+            return
+        episodes = load_eval_episodes(self.episodes_path)
+        ids = set(picture_sample(episodes, self.num_episodes, self.seed))
+        chosen = [e for e in episodes if e.episode_id in ids]
+        agent = LearnedAgent(pl_module, k=self.k, temperature=self.temperature, name="video")
+        results = rollout(
+            agent,
+            chosen,
+            make_env_factory(self.sim),
+            batch_size=len(chosen),
+            seed=self.seed,
+            record=ids,
+            frame_fn=topdown_frame_fn(),
+        )
+        paths = []
+        for r in results:
+            stem = (
+                self.output_dir / "videos" / f"epoch_{epoch:03d}_{r.episode_id}".replace("/", "_")
+            )
+            paths.append(write_video(stem, r.frames, self.fps, self.fmt))
+        self.written += paths
+        for logger in trainer.loggers:
+            if type(logger).__name__ == "WandbLogger":
+                import wandb
+
+                logger.experiment.log(
+                    {
+                        f"video/{p.stem.split('_', 2)[-1]}": wandb.Video(
+                            str(p), format=p.suffix[1:]
+                        )
+                        for p in paths
+                    },
+                    commit=False,
+                )

@@ -28,59 +28,102 @@ def _frac(v):
 
 
 @numba.njit(cache=True, fastmath=True)
-def _wall_pattern(tex, u, z):
-    """Blend factor (0 base colour, 1 pattern colour) of wall texture `tex` at (along, height)."""
+def _wall_pattern(tex, z, u_stripe, u_brick0, u_brick1, u_check):
+    """Pattern bit (0 base colour, 1 pattern colour) of wall texture `tex` at height z.
+
+    The along-wall coordinate is constant in an image column, so its part of each pattern comes
+    in precomputed per column (`u_*`); only the height varies per pixel.
+    """
     if tex == 1:  # vertical stripes
-        return 1.0 if _frac(u / 0.3) < 0.5 else 0.0
+        return u_stripe
     if tex == 2:  # wainscot with a rail
-        if z < 0.85:
-            return 1.0
-        return 0.6 if z < 0.92 else 0.0
-    if tex == 3:  # bricks
-        row = math.floor(z / 0.25)
-        off = 0.25 if (int(row) & 1) == 1 else 0.0
-        if _frac(z / 0.25) < 0.1 or _frac((u + off) / 0.5) < 0.05:
-            return 1.0
-        return 0.0
+        return 1 if z < 0.92 else 0
+    if tex == 3:  # bricks, odd rows offset by half a brick
+        row = math.floor(z * 4.0)
+        if z * 4.0 - row < 0.1:
+            return 1
+        return u_brick1 if (row & 1) == 1 else u_brick0
     if tex == 4:  # large checker
-        return float((math.floor(u / 0.5) + math.floor(z / 0.5)) & 1)
+        return (u_check + math.floor(z * 2.0)) & 1
     if tex == 5:  # horizontal bands
-        return 1.0 if _frac(z / 0.2) < 0.5 else 0.0
-    return 0.0
+        return 1 if _frac(z * 5.0) < 0.5 else 0
+    return 0
 
 
 @numba.njit(cache=True, fastmath=True)
 def _floor_pattern(tex, x, y):
-    """Blend factor of floor texture `tex` at world (x, y)."""
+    """Pattern bit of floor texture `tex` at world (x, y)."""
     if tex == 0:  # checker tiles
-        return float((math.floor(x / 0.5) + math.floor(y / 0.5)) & 1)
+        return (math.floor(x * 2.0) + math.floor(y * 2.0)) & 1
     if tex == 1:  # planks along x, staggered
-        row = math.floor(y / 0.2)
-        if _frac(y / 0.2) < 0.08 or _frac((x + 0.37 * row) / 1.2) < 0.02:
-            return 1.0
-        return 0.0
+        row = math.floor(y * 5.0)
+        if y * 5.0 - row < 0.08 or _frac((x + 0.37 * row) * (1.0 / 1.2)) < 0.02:
+            return 1
+        return 0
     if tex == 2:  # tiles with grout lines
-        return 1.0 if (_frac(x / 0.6) < 0.06 or _frac(y / 0.6) < 0.06) else 0.0
+        return 1 if (_frac(x * (1.0 / 0.6)) < 0.06 or _frac(y * (1.0 / 0.6)) < 0.06) else 0
     # diamond checker
-    return float((math.floor((x + y) / 0.4) + math.floor((x - y) / 0.4)) & 1)
+    return (math.floor((x + y) * 2.5) + math.floor((x - y) * 2.5)) & 1
 
 
 @numba.njit(cache=True, fastmath=True)
-def _put(rgb, r, c, cr, cg, cb, shade):
-    s = 255.0 * shade
-    rgb[r, c, 0] = min(255, int(cr * s))
-    rgb[r, c, 1] = min(255, int(cg * s))
-    rgb[r, c, 2] = min(255, int(cb * s))
+def _put(rgb, r, c, vr, vg, vb):
+    """Write one pixel from 0..255-scaled floats (saturating)."""
+    rgb[r, c, 0] = np.uint8(vr) if vr < 255.0 else np.uint8(255)
+    rgb[r, c, 1] = np.uint8(vg) if vg < 255.0 else np.uint8(255)
+    rgb[r, c, 2] = np.uint8(vb) if vb < 255.0 else np.uint8(255)
+
+
+@numba.njit(cache=True, fastmath=True)
+def _surface(
+    rgb, depth, want_rgb, want_depth, c, r_top, r_bot, furn_i, room_i, px, py, rdx, rdy, k,
+    floor_tex, floor_lut, floor_t, furn_col, row_inv,
+):  # fmt: skip
+    """Paint rows r_top..r_bot-1 of column c with the floor of room_i or the top of block furn_i."""
+    if furn_i < 0:
+        ft = floor_tex[room_i]
+        for r in range(r_top, r_bot):
+            t = floor_t[r]
+            if want_rgb:
+                a = _floor_pattern(ft, px + rdx * t, py + rdy * t)
+                rgb[r, c, 0] = floor_lut[room_i, a, r, 0]
+                rgb[r, c, 1] = floor_lut[room_i, a, r, 1]
+                rgb[r, c, 2] = floor_lut[room_i, a, r, 2]
+            if want_depth:
+                depth[r, c] = t
+    else:
+        for r in range(r_top, r_bot):
+            t = k * row_inv[r]
+            if want_rgb:
+                sh = 1.1 / (1.0 + _FOG * t)
+                _put(
+                    rgb,
+                    r,
+                    c,
+                    furn_col[furn_i, 0] * sh,
+                    furn_col[furn_i, 1] * sh,
+                    furn_col[furn_i, 2] * sh,
+                )
+            if want_depth:
+                depth[r, c] = t
 
 
 @numba.njit(cache=True, fastmath=True)
 def render_kernel(
-    kind, height, room, furn, pic,
-    wall_tex, wall_col, floor_tex, floor_col, ceil_col, furn_col,
-    pic_u0, pic_len, pic_z0, pic_z1, pic_pattern, pic_col,
-    cell, px, py, heading, tan_half, cam_h, rgb, depth, want_rgb, want_depth,
+    kind, surf, height, room, furn, pic,
+    wall_tex, wall_col, floor_tex, floor_lut, ceil_lut, furn_col,
+    pic_u0, pic_len, pic_z0, pic_z1, pic_pattern, pic_col, cell,
+    row_inv, floor_t, ceil_t,
+    px, py, heading, tan_half, cam_h, rgb, depth, want_rgb, want_depth,
 ):  # fmt: skip
-    """Fill `rgb` [H,W,3] uint8 and/or `depth` [H,W] float32 for a camera at (px, py, heading)."""
+    """Fill `rgb` [H,W,3] uint8 and/or `depth` [H,W] float32 for a camera at (px, py, heading).
+
+    Colour tables come scaled to 0..255; `row_inv[r] = 1 / (r + 0.5 - H/2)`. On the flat floor and
+    ceiling a pixel's distance (`floor_t`, `ceil_t`) and hence its shaded colour (`floor_lut`
+    [room, pattern bit, row, rgb], `ceil_lut` [room, row, rgb]) depend only on its row, so the
+    renderer precomputes them. Runs of cells with the same surface (same room floor, same block)
+    are painted as one span, so a cell step costs only the DDA update and a few loads.
+    """
     H, W = depth.shape[0], depth.shape[1]
     if want_rgb:
         H, W = rgb.shape[0], rgb.shape[1]
@@ -88,14 +131,16 @@ def render_kernel(
     dirx, diry = math.cos(heading), math.sin(heading)
     rightx, righty = diry, -dirx
     f = 0.5 * W / tan_half
+    inv_f = 1.0 / f
     hz = 0.5 * H
     top_k = (WALL_HEIGHT - cam_h) * f
+    inv_cell = 1.0 / cell
     for c in range(W):
         s = (2.0 * (c + 0.5) / W - 1.0) * tan_half
         rdx = dirx + rightx * s
         rdy = diry + righty * s
-        mx = int(px / cell)
-        my = int(py / cell)
+        mx = int(px * inv_cell)
+        my = int(py * inv_cell)
         if rdx > 0.0:
             stx, sdx, ddx = 1, ((mx + 1) * cell - px) / rdx, cell / rdx
         elif rdx < 0.0:
@@ -109,10 +154,11 @@ def render_kernel(
         else:
             sty, sdy, ddy = 0, 1e30, 1e30
         lo = H  # rows lo..H-1 of this column are already painted (bottom-up occlusion bound)
-        t_in = 0.0
+        seg_t = 0.0  # where the current surface run started
         cur_h = 0.0
         cur_room = max(room[my, mx], 0) if 0 <= my < ny and 0 <= mx < nx else 0
         cur_furn = -1
+        cur_sid = surf[my, mx] if 0 <= my < ny and 0 <= mx < nx else -1
         for _ in range(nx + ny + 2):
             if sdx < sdy:
                 t_out = sdx
@@ -124,44 +170,28 @@ def render_kernel(
                 sdy += ddy
                 my += sty
                 side = 1
-            # Horizontal surface of the cell we are leaving (floor or block top), t_in..t_out.
+            inside = 0 <= mx < nx and 0 <= my < ny
+            if inside:
+                sid = surf[my, mx]
+                if sid == cur_sid:
+                    continue  # same surface (room floor or block): extend the run
+                kd = kind[my, mx]
+                fu = furn[my, mx]
+                rr = room[my, mx]
+            # The run of the current surface ends at t_out: paint it (floor or block top).
             if lo > 0 and t_out > 1e-9:
                 k = (cam_h - cur_h) * f
                 r_top = max(math.ceil(hz + k / t_out - 0.5), 0)
-                r_bot = lo if t_in <= 0.0 else min(lo, math.ceil(hz + k / t_in - 0.5))
-                for r in range(r_top, r_bot):
-                    t = k / (r + 0.5 - hz)
-                    if want_rgb:
-                        wx = px + rdx * t
-                        wy = py + rdy * t
-                        shade = 1.0 / (1.0 + _FOG * t)
-                        if cur_furn >= 0:
-                            _put(
-                                rgb,
-                                r,
-                                c,
-                                furn_col[cur_furn, 0],
-                                furn_col[cur_furn, 1],
-                                furn_col[cur_furn, 2],
-                                1.1 * shade,
-                            )
-                        else:
-                            a = _floor_pattern(floor_tex[cur_room], wx, wy)
-                            b = 1.0 - a
-                            _put(
-                                rgb, r, c,
-                                b * floor_col[cur_room, 0, 0] + a * floor_col[cur_room, 1, 0],
-                                b * floor_col[cur_room, 0, 1] + a * floor_col[cur_room, 1, 1],
-                                b * floor_col[cur_room, 0, 2] + a * floor_col[cur_room, 1, 2],
-                                shade,
-                            )  # fmt: skip
-                    if want_depth:
-                        depth[r, c] = t
+                r_bot = lo if seg_t <= 0.0 else min(lo, math.ceil(hz + k / seg_t - 0.5))
+                if r_top < r_bot:
+                    _surface(
+                        rgb, depth, want_rgb, want_depth, c, r_top, r_bot, cur_furn, cur_room, px, py,
+                        rdx, rdy, k, floor_tex, floor_lut, floor_t, furn_col, row_inv,
+                    )  # fmt: skip
                 if r_top < lo:
                     lo = r_top
-            if mx < 0 or my < 0 or mx >= nx or my >= ny:
+            if not inside:
                 break
-            kd = kind[my, mx]
             if kd == WALL:
                 t = max(t_out, 1e-6)
                 r_wt = max(math.ceil(hz - top_k / t - 0.5), 0)
@@ -175,54 +205,60 @@ def render_kernel(
                     face = 2 if sty > 0 else 3
                     side_shade = 0.8
                 p = pic[my, mx, face]
-                wshade = side_shade / (1.0 + _FOG * t)
+                wsh = side_shade / (1.0 + _FOG * t)
                 tex = wall_tex[cur_room]
+                # The along-wall coordinate is fixed in a column: shade both colours once.
+                b0r, b0g, b0b = (
+                    wall_col[cur_room, 0, 0] * wsh,
+                    wall_col[cur_room, 0, 1] * wsh,
+                    wall_col[cur_room, 0, 2] * wsh,
+                )
+                b1r, b1g, b1b = (
+                    wall_col[cur_room, 1, 0] * wsh,
+                    wall_col[cur_room, 1, 1] * wsh,
+                    wall_col[cur_room, 1, 2] * wsh,
+                )
+                u_stripe = 1 if _frac(u * (1.0 / 0.3)) < 0.5 else 0
+                u_brick0 = 1 if _frac(u * 2.0) < 0.05 else 0
+                u_brick1 = 1 if _frac(u * 2.0 + 0.5) < 0.05 else 0
+                u_check = math.floor(u * 2.0) & 1
+                dz = t * inv_f
+                z = cam_h - (r_wt + 0.5 - hz) * dz
                 for r in range(r_wt, r_wb):
                     if want_depth:
                         depth[r, c] = t
-                    if not want_rgb:
-                        continue
-                    z = cam_h - (r + 0.5 - hz) * t / f
-                    if p >= 0 and pic_z0[p] <= z <= pic_z1[p]:
-                        uu = (u - pic_u0[p]) / pic_len[p]
-                        vv = (z - pic_z0[p]) / (pic_z1[p] - pic_z0[p])
-                        q = _picture_colour(pic_pattern[p], uu, vv)
-                        _put(
-                            rgb, r, c, pic_col[p, q, 0], pic_col[p, q, 1], pic_col[p, q, 2], wshade
-                        )
-                    else:
-                        a = _wall_pattern(tex, u, z)
-                        b = 1.0 - a
-                        _put(
-                            rgb, r, c,
-                            b * wall_col[cur_room, 0, 0] + a * wall_col[cur_room, 1, 0],
-                            b * wall_col[cur_room, 0, 1] + a * wall_col[cur_room, 1, 1],
-                            b * wall_col[cur_room, 0, 2] + a * wall_col[cur_room, 1, 2],
-                            wshade,
-                        )  # fmt: skip
-                # Ceiling above the wall top: look up the room under each ceiling point.
+                    if want_rgb:
+                        if p >= 0 and pic_z0[p] <= z <= pic_z1[p]:
+                            uu = (u - pic_u0[p]) / pic_len[p]
+                            vv = (z - pic_z0[p]) / (pic_z1[p] - pic_z0[p])
+                            q = _picture_colour(pic_pattern[p], uu, vv)
+                            _put(
+                                rgb,
+                                r,
+                                c,
+                                pic_col[p, q, 0] * wsh,
+                                pic_col[p, q, 1] * wsh,
+                                pic_col[p, q, 2] * wsh,
+                            )
+                        elif _wall_pattern(tex, z, u_stripe, u_brick0, u_brick1, u_check) == 1:
+                            _put(rgb, r, c, b1r, b1g, b1b)
+                        else:
+                            _put(rgb, r, c, b0r, b0g, b0b)
+                    z -= dz
+                # Ceiling above the wall top, coloured by the room under each ceiling point.
                 for r in range(0, r_wt):
-                    t = top_k / (hz - (r + 0.5))
+                    t = ceil_t[r]
                     if want_depth:
                         depth[r, c] = t
                     if want_rgb:
-                        wx = px + rdx * t
-                        wy = py + rdy * t
-                        ci = min(max(int(wy / cell), 0), ny - 1)
-                        cj = min(max(int(wx / cell), 0), nx - 1)
-                        rr = room[ci, cj]
-                        if rr < 0:
-                            rr = cur_room
-                        line = 0.7 if (_frac(wx) < 0.02 or _frac(wy) < 0.02) else 1.0
-                        _put(
-                            rgb,
-                            r,
-                            c,
-                            ceil_col[rr, 0],
-                            ceil_col[rr, 1],
-                            ceil_col[rr, 2],
-                            line * 0.95 / (1.0 + _FOG * t),
-                        )
+                        ci = min(max(int((py + rdy * t) * inv_cell), 0), ny - 1)
+                        cj = min(max(int((px + rdx * t) * inv_cell), 0), nx - 1)
+                        rc = room[ci, cj]
+                        if rc < 0:
+                            rc = cur_room
+                        rgb[r, c, 0] = ceil_lut[rc, r, 0]
+                        rgb[r, c, 1] = ceil_lut[rc, r, 1]
+                        rgb[r, c, 2] = ceil_lut[rc, r, 2]
                 lo = 0
                 break
             h2 = height[my, mx]
@@ -230,34 +266,33 @@ def render_kernel(
                 # Vertical side of a block (or a step up onto a taller one) at t_out.
                 r_a = max(math.ceil(hz + (cam_h - h2) * f / t_out - 0.5), 0)
                 r_b = min(lo, math.ceil(hz + (cam_h - cur_h) * f / t_out - 0.5))
-                fi = furn[my, mx]
                 sh = (0.85 if side == 0 else 0.7) / (1.0 + _FOG * t_out)
+                dz = t_out * inv_f
+                z = cam_h - (r_a + 0.5 - hz) * dz
                 for r in range(r_a, r_b):
                     if want_rgb:
-                        z = cam_h - (r + 0.5 - hz) * t_out / f
-                        edge = (
-                            0.75 if h2 - z < 0.04 else 1.0
+                        e = (
+                            sh * 0.75 if h2 - z < 0.04 else sh
                         )  # dark lip so block tops read as edges
                         _put(
-                            rgb, r, c, furn_col[fi, 0], furn_col[fi, 1], furn_col[fi, 2], sh * edge
+                            rgb, r, c, furn_col[fu, 0] * e, furn_col[fu, 1] * e, furn_col[fu, 2] * e
                         )
                     if want_depth:
                         depth[r, c] = t_out
+                    z -= dz
                 if r_a < lo:
                     lo = r_a
             cur_h = h2
-            cur_furn = furn[my, mx] if kd == FURNITURE else -1
-            rr = room[my, mx]
+            cur_furn = fu
+            cur_sid = sid
             if rr >= 0:
                 cur_room = rr
-            t_in = t_out
+            seg_t = t_out
         # Safety: a ray that left the grid without a wall paints the rest black (never happens in
         # generated scenes, whose border is walled).
         for r in range(0, lo):
             if want_rgb:
-                rgb[r, c, 0] = 0
-                rgb[r, c, 1] = 0
-                rgb[r, c, 2] = 0
+                _put(rgb, r, c, 0.0, 0.0, 0.0)
             if want_depth:
                 depth[r, c] = np.inf
 
@@ -276,6 +311,22 @@ def _picture_colour(pattern, u, v):
     if pattern == 4:
         return 2 if u > v else 1
     return 1
+
+
+def surface_ids(scene: Scene) -> np.ndarray:
+    """int32 grid naming each cell's surface: room index (floor), rooms + block index, -1 wall."""
+    n_rooms = len(scene.rooms)
+    sid = np.where(
+        scene.kind == FURNITURE,
+        n_rooms + scene.furniture.astype(np.int32),
+        scene.room.astype(np.int32),
+    )
+    return np.ascontiguousarray(np.where(scene.kind == WALL, -1, sid).astype(np.int32))
+
+
+def _to_u8(values: np.ndarray) -> np.ndarray:
+    """0..255 floats to uint8, truncating like the kernel's per-pixel writes."""
+    return np.ascontiguousarray(np.minimum(values, 255.0).astype(np.uint8))
 
 
 class Renderer:
@@ -307,10 +358,23 @@ class Renderer:
         self.camera_height = float(camera_height)
         self._tan_half = math.tan(math.radians(self.hfov_deg) / 2.0)
         s = scene
+        # Per-row tables: on a flat floor/ceiling the distance of a pixel depends only on its row,
+        # so their shaded colours can be looked up per (room, row).
+        f = 0.5 * self.width / self._tan_half
+        rows = np.arange(self.height) + 0.5 - 0.5 * self.height
+        row_inv = np.divide(1.0, rows, out=np.zeros_like(rows), where=rows != 0)
+        floor_t = np.where(rows > 0, self.camera_height * f * row_inv, np.inf)
+        ceil_t = np.where(rows < 0, -(WALL_HEIGHT - self.camera_height) * f * row_inv, np.inf)
+        floor_s = np.where(rows > 0, 1.0 / (1.0 + _FOG * floor_t), 0.0)
+        ceil_s = np.where(rows < 0, 0.95 / (1.0 + _FOG * ceil_t), 0.0)
+        floor_lut = _to_u8(s.floor_col[:, :, None, :] * 255.0 * floor_s[None, None, :, None])
+        ceil_lut = _to_u8(s.ceil_col[:, None, :] * 255.0 * ceil_s[None, :, None])
+        # Colours pre-scaled to 0..255 so the kernel does one multiply per channel.
         self._tables = (
-            s.kind, s.height, s.room, s.furniture, s.picture,
-            s.wall_tex, s.wall_col, s.floor_tex, s.floor_col, s.ceil_col, s.furn_col,
-            s.pic_u0, s.pic_len, s.pic_z0, s.pic_z1, s.pic_pattern, s.pic_col, float(s.cell),
+            s.kind, surface_ids(s), s.height, s.room, s.furniture, s.picture,
+            s.wall_tex, s.wall_col * 255.0, s.floor_tex, floor_lut, ceil_lut,
+            s.furn_col * 255.0, s.pic_u0, s.pic_len, s.pic_z0, s.pic_z1, s.pic_pattern,
+            s.pic_col * 255.0, float(s.cell), row_inv, floor_t, ceil_t,
         )  # fmt: skip
         self._no_rgb = np.zeros((1, 1, 3), np.uint8)
         self._no_depth = np.zeros((1, 1), np.float32)

@@ -326,9 +326,12 @@ def print_and_log(result: dict, logger_cfg, title: str = "Online evaluation") ->
                 if not math.isnan(overall[key]):
                     metrics[f"online/{label}/{key}"] = overall[key]
         logger.log_metrics(metrics)
+        logger.finalize("success")
         if type(logger).__name__ == "WandbLogger":
             _log_wandb(logger, result, table2_markdown(summaries))
-        logger.finalize("success")
+            import wandb
+
+            wandb.finish()  # one W&B run per (multirun) job
 
 
 def _instantiate_loggers(logger_cfg) -> list:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -145,3 +146,18 @@ def test_evaluate_multirun_sweep_table(tmp_path, episodes_file):
     sweep = (tmp_path / "sweep" / "sweep.md").read_text()
     assert "| seed=0 | random |" in sweep and "| seed=1 | random |" in sweep
     assert (tmp_path / "sweep" / "0" / "results.md").exists()
+
+
+def test_evaluate_logs_to_wandb_offline(tmp_path, episodes_file):
+    proc = subprocess.run(
+        [
+            sys.executable, "-m", "ignav.evaluate", "logger=wandb", "progress=false", "agent=random",
+            f"episodes={episodes_file}", "video.num_episodes=0", f"hydra.run.dir={tmp_path}/run",
+        ],
+        cwd=ROOT, capture_output=True, text=True, timeout=300,
+        env={**os.environ, "WANDB_MODE": "offline", "WANDB_SILENT": "true"},
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    runs = list((tmp_path / "run" / "wandb").glob("offline-run-*"))
+    assert len(runs) == 1
+    assert list(runs[0].glob("files/media/table/online/*.table.json"))

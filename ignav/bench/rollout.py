@@ -1,0 +1,132 @@
+"""`python -m ignav.bench rollout`: batched online-rollout throughput and where its time goes.
+
+Runs the real rollout loop (ignav.eval.rollout) with a learned agent (the paper's decoder, L=12,
+d=384, random weights) over GridHouse test-scene episodes for 1, 8 and 32 parallel environments,
+with two encoders: `tiny` and ViT-S (dinov2_vits14_reg, random weights, bf16). The headline keys
+(steps_per_s, encoder_share, batch_speedup) are ViT-S's; the tiny encoder's figures and the share of
+time in simulation / encoding / decoding per encoder at each batch size are reported beside them.
+A step is one agent step (one env step). Figures are steady state: an episode ends at STOP or a short
+step limit and its slot is refilled at once, so every measured batched step has all slots busy.
+"""
+
+from __future__ import annotations
+
+import time
+
+import torch
+
+BATCH_SIZES = (1, 8, 32)
+ENCODERS = {
+    "tiny": ["encoder=tiny"],
+    "vits": ["encoder=dinov2_vits14_reg", "encoder.pretrained=false", "encoder.dtype=bf16"],
+}
+
+
+def _module(overrides: list[str], device: str):
+    from pathlib import Path
+
+    from hydra import compose, initialize_config_dir
+    from hydra.utils import instantiate
+
+    conf = Path(__file__).resolve().parents[2] / "conf"
+    with initialize_config_dir(config_dir=str(conf), version_base="1.3"):
+        cfg = compose("train", overrides=["logger=none", "model=transformer", *overrides])
+    torch.manual_seed(0)
+    return instantiate(cfg.model).to(device).eval()
+
+
+def _episodes(n: int) -> list:
+    from ignav.sim.episodes import DIFFICULTIES, PATH_TYPES, sample_episodes
+    from ignav.sim.nav import NavGrid
+    from ignav.sim.scenes import make_scene
+
+    eps: list = []
+    seed = 200000
+    while len(eps) < n:
+        scene = make_scene(seed)
+        quotas = {(p, d): 4 for p in PATH_TYPES for d in DIFFICULTIES}
+        eps += sample_episodes(scene, NavGrid(scene), quotas, seed=seed)
+        seed += 1
+    return eps[:n]
+
+
+def _measure(module, episodes: list, batch: int, steps: int, step_limit: int) -> dict:
+    """Steady-state throughput: `steps` batched steps with every slot busy (finished slots refill)."""
+    from ignav.eval.rollout import LearnedAgent, episode_seed, make_env_factory
+
+    limits = dict.fromkeys(("easy", "medium", "hard"), step_limit)
+    make_env = make_env_factory({"step_limits": limits})
+    envs = [make_env() for _ in range(batch)]
+    agent = LearnedAgent(module, k=2)
+    queue = iter(episodes * (1 + (steps * batch) // max(len(episodes), 1)))
+    sim = 0.0
+
+    def start(slots):
+        nonlocal sim
+        t = time.perf_counter()
+        eps = [next(queue) for _ in slots]
+        obs = [envs[s].reset(options={"episode": e})[0] for s, e in zip(slots, eps)]
+        sim += time.perf_counter() - t
+        agent.reset(slots, eps, obs, envs, [episode_seed(0, e.episode_id) for e in eps])
+        return obs
+
+    slots = list(range(batch))
+    obs = start(slots)
+    sync = torch.cuda.synchronize if torch.cuda.is_available() else (lambda: None)
+    sync()
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        actions = agent.act(slots, obs, envs)
+        t = time.perf_counter()
+        done = []
+        for s, a in zip(slots, actions):
+            o, _, term, trunc, _ = envs[s].step(a)
+            obs[s] = o
+            if term or trunc:
+                done.append(s)
+        sim += time.perf_counter() - t
+        if done:
+            for s, o in zip(done, start(done)):
+                obs[s] = o
+    sync()
+    wall = time.perf_counter() - t0
+    parts = {"sim": sim, **agent.timings}
+    return {"steps_per_s": steps * batch / wall, "wall": wall, "parts": parts}
+
+
+def run(quick: bool = False) -> dict:
+    """Measure steps/s per batch size for both encoders; ViT-S figures are the headline keys."""
+    device = "cuda" if torch.cuda.is_available() else "cpu"
+    steps = 6 if quick else 20  # batched steps measured per batch size
+    step_limit = 25  # episodes end at STOP or here; their slots refill at once
+    pool = _episodes(2 * max(BATCH_SIZES))
+    result: dict = {}
+    per_encoder: dict[str, dict] = {}
+    for name, overrides in ENCODERS.items():
+        module = _module(overrides, device)
+        sps, shares = {}, {}
+        for b in BATCH_SIZES:
+            # Warm-up at this batch shape: numba JIT of the renderer, oneDNN/cuDNN kernel choice.
+            _measure(module, pool, b, 2, step_limit)
+            m = _measure(module, pool, b, steps, step_limit)
+            total = sum(m["parts"].values())
+            sps[str(b)] = m["steps_per_s"]
+            shares[b] = {k: v / total for k, v in m["parts"].items()}
+        per_encoder[name] = {"steps_per_s": sps, "shares": shares}
+        result[f"{name}_steps_per_s"] = sps
+        result[f"{name}_batch_speedup"] = sps[str(BATCH_SIZES[-1])] / sps[str(BATCH_SIZES[0])]
+        for b in BATCH_SIZES:
+            result[f"{name}_share_b{b}"] = shares[b]
+        del module
+    head = per_encoder["vits"]
+    largest = BATCH_SIZES[-1]
+    return {
+        "steps_per_s": head["steps_per_s"],
+        "encoder_share": head["shares"][largest]["encode"],
+        "batch_speedup": head["steps_per_s"][str(largest)]
+        / head["steps_per_s"][str(BATCH_SIZES[0])],
+        **result,
+        "device": device,
+        "torch_threads": torch.get_num_threads(),
+        "steps_measured": steps,
+    }

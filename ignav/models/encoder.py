@@ -14,6 +14,7 @@ are read from a fixed local source and random weights are seeded.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import logging
@@ -245,12 +246,14 @@ class FrozenEncoder(nn.Module):
 
     def preprocess(self, images: torch.Tensor) -> torch.Tensor:
         """uint8 [B,H,W,3] -> normalised [B,3,S,S] in the model dtype (bilinear, antialiased)."""
-        x = images.to(self.mean.device).permute(0, 3, 1, 2).float().div_(255.0)
-        if x.shape[-2:] != (self.image_size, self.image_size):
-            x = F.interpolate(
-                x, size=(self.image_size, self.image_size), mode="bilinear", antialias=True
-            )
-        x = (x - self.mean) / self.std
+        x = images.to(self.mean.device).permute(0, 3, 1, 2).float()
+        h, w = x.shape[-2:]
+        if (h, w) != (self.image_size, self.image_size):
+            # The antialiased bilinear resize is separable and linear, so it is two small matmuls
+            # with F.interpolate's own weights: identical output, several times faster on CPU.
+            x = _resize_matrix(h, self.image_size, x.device) @ x
+            x = x @ _resize_matrix(w, self.image_size, x.device).T
+        x = (x / 255.0 - self.mean) / self.std
         return x.to(DTYPES[self.dtype_name])
 
     @torch.no_grad()
@@ -277,6 +280,15 @@ class FrozenEncoder(nn.Module):
                 pooled = F.adaptive_avg_pool2d(grid.float(), int(side))  # [B,C,g,g]
                 feats.append(pooled.flatten(2).transpose(1, 2).flatten(1))  # [B, g*g*C], cell-major
         return torch.cat([f.float() for f in feats], dim=1)
+
+
+@functools.lru_cache(maxsize=16)
+def _resize_matrix(n_in: int, n_out: int, device: torch.device) -> torch.Tensor:
+    """[n_out, n_in] weights of F.interpolate(bilinear, antialias=True) along one axis."""
+    # Resize along the last axis (a length-1 other axis keeps that axis exact).
+    eye = torch.eye(n_in, device=device).view(n_in, 1, 1, n_in)
+    out = F.interpolate(eye, size=(1, n_out), mode="bilinear", antialias=True)
+    return out[:, 0, 0, :].T.contiguous()
 
 
 def _drop_model_weights(module, state_dict, prefix, local_metadata) -> None:

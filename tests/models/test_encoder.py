@@ -161,3 +161,14 @@ def test_pretrained_from_local_directory(tmp_path):
 def test_bad_recipe_is_user_error():
     with pytest.raises(IgnavError, match=r"recipe\.pool"):
         FrozenEncoder("tiny", {"hidden_size": 32}, False, recipe={"pool": "max"})
+
+
+def test_preprocess_matches_antialiased_bilinear_resize():
+    enc = instantiate(encoder_cfg("tiny", ("encoder.dtype=fp32",)))
+    for shape in ((2, 128, 128, 3), (1, 140, 100, 3)):
+        x = torch.randint(0, 256, shape, dtype=torch.uint8)
+        ref = torch.nn.functional.interpolate(
+            x.permute(0, 3, 1, 2).float() / 255, size=(126, 126), mode="bilinear", antialias=True
+        )
+        ref = (ref - enc.mean) / enc.std
+        torch.testing.assert_close(enc.preprocess(x), ref, atol=1e-5, rtol=0)

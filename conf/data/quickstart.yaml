@@ -14,6 +14,8 @@ episodes_per_category:   # per scene, per (path type, difficulty)
   test: 2
 expert:
   noise: 0.0             # probability of a random action per step (the expert then recovers)
+  stop_radius: 0.25      # the expert walks to within this of the goal, turns to its heading, STOPs
+  keep_failed: false     # failed expert episodes are dropped (and replaced), counted in the summary
 # --- DataModule (ignav.data.datamodule.TrajectoryDataModule) -------------------------------------
 context_length: 8          # window length T
 batch_size: 16

@@ -279,10 +279,6 @@ def write_pictures(out: Path, per_agent: Mapping[str, list], picked, make_env, v
     from ignav.sim.topdown import draw_topdown
 
     wanted = set(picked)
-    by_id = {r.episode_id: r for rs in per_agent.values() for r in rs if r.episode_id in wanted}
-    # The expert's path is the shortest path at action granularity; roll it once per picked episode.
-    eps = [r.episode for r in by_id.values()]
-    expert = {r.episode_id: r for r in rollout(ExpertAgent(), eps, make_env, batch_size=len(eps))}
     env = make_env()
     written: dict[str, list[str]] = {"videos": [], "paths": []}
     for label, results in per_agent.items():
@@ -301,9 +297,14 @@ def write_pictures(out: Path, per_agent: Mapping[str, list], picked, make_env, v
             if video.get("path_png", True):
                 env.reset(options={"episode": r.episode})
                 ep = r.episode
-                common = {"start": tuple(ep.start_position), "goal": tuple(ep.goal_position)}
+                common = {
+                    "start": (*ep.start_position, ep.start_heading),
+                    "goal": (*ep.goal_position, ep.goal_heading),
+                }
+                # The geodesic polyline from the start, on the env's distance field to this goal.
+                shortest = env.field.shortest_path(tuple(ep.start_position))
                 mine = draw_topdown(env.scene, path=r.path, **common)
-                best = draw_topdown(env.scene, shortest_path=expert[r.episode_id].path, **common)
+                best = draw_topdown(env.scene, shortest_path=shortest, **common)
                 title = (
                     f"{label} {r.episode_id} ({r.path_type}/{r.difficulty}): success {r.success:.0f}, "
                     f"SPL {r.spl:.2f}, {r.episode_length} steps, geodesic {r.geodesic_distance:.2f} m"

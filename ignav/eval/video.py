@@ -25,9 +25,11 @@ def _resize_to_height(img: np.ndarray, height: int) -> np.ndarray:
     return np.asarray(Image.fromarray(img).resize((w, height), Image.NEAREST))
 
 
-def compose_frame(panels: Sequence[np.ndarray], gap: int = 2) -> np.ndarray:
-    """Side-by-side panels (uint8 RGB) at the height of the first, separated by white gaps."""
-    h = panels[0].shape[0]
+def compose_frame(
+    panels: Sequence[np.ndarray], gap: int = 2, height: int | None = None
+) -> np.ndarray:
+    """Side-by-side panels (uint8 RGB) at `height` (default: the first's), with white gaps."""
+    h = height or panels[0].shape[0]
     out = []
     for i, p in enumerate(panels):
         p = np.asarray(p)
@@ -49,10 +51,11 @@ def topdown_frame_fn(draw_topdown=None):
         top = draw_topdown(
             env.scene,
             path=list(env.path),
-            start=tuple(ep.start_position),
-            goal=tuple(ep.goal_position),
+            start=(*ep.start_position, ep.start_heading),
+            goal=(*ep.goal_position, ep.goal_heading),
         )
-        return compose_frame([obs["rgb"], obs["goal_rgb"], top])
+        # Twice the camera resolution so the map stays legible beside the two views.
+        return compose_frame([obs["rgb"], obs["goal_rgb"], top], height=2 * obs["rgb"].shape[0])
 
     return frame
 
@@ -106,7 +109,8 @@ def save_path_figure(
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(8, 4.4))
+    h, w = agent_img.shape[:2]
+    fig, axes = plt.subplots(1, 2, figsize=(8, 4.0 * h / w + 0.7))  # tight around the maps
     for ax, img, name in zip(axes, (agent_img, shortest_img), (agent_label, "shortest path")):
         ax.imshow(img)
         ax.set_title(name, fontsize=10)

@@ -23,9 +23,17 @@ def _scalar_progress(final_distance: float, geodesic: float) -> float:
     return 1.0 if final_distance <= 0 else 0.0
 
 
+_SCALARS = (int, float, bool, np.number, np.bool_)
+
+
+def _all_scalar(*values) -> bool:
+    # isinstance first: np.ndim costs microseconds, and the env calls this every step.
+    return all(isinstance(v, _SCALARS) or np.ndim(v) == 0 for v in values)
+
+
 def spl(success, geodesic, path_length):
     """Success weighted by path length: S * l / max(l, p) (float for scalars, array otherwise)."""
-    if np.ndim(success) == np.ndim(geodesic) == np.ndim(path_length) == 0:
+    if _all_scalar(success, geodesic, path_length):
         return float(success) * _scalar_eff(float(geodesic), float(path_length))
     return np.vectorize(
         lambda s, g, p: float(s) * _scalar_eff(float(g), float(p)), otypes=[np.float64]
@@ -38,6 +46,6 @@ def soft_spl(final_distance, geodesic, path_length):
     def one(d, g, p):
         return _scalar_progress(float(d), float(g)) * _scalar_eff(float(g), float(p))
 
-    if np.ndim(final_distance) == np.ndim(geodesic) == np.ndim(path_length) == 0:
+    if _all_scalar(final_distance, geodesic, path_length):
         return one(final_distance, geodesic, path_length)
     return np.vectorize(one, otypes=[np.float64])(final_distance, geodesic, path_length)

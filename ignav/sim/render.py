@@ -51,6 +51,47 @@ def _wall_pattern(tex, z, u_stripe, u_brick0, u_brick1, u_check):
 
 
 @numba.njit(cache=True, fastmath=True)
+def _fill(rgb, c, r0, r1, cr, cg, cb):
+    for r in range(r0, r1):
+        rgb[r, c, 0] = cr
+        rgb[r, c, 1] = cg
+        rgb[r, c, 2] = cb
+
+
+@numba.njit(cache=True, fastmath=True)
+def _wall_column(
+    rgb, c, r0, r1, tex, z, dz, u_stripe, u_brick0, u_brick1, u_check, b0r, b0g, b0b, b1r, b1g, b1b
+):
+    """Paint wall rows r0..r1-1 of column c; z is the height at row r0, falling by dz per row.
+
+    The texture is fixed for the column, so it is dispatched once here rather than per pixel,
+    and the textures that are constant in height become plain fills.
+    """
+    if tex == 0 or (tex == 1 and u_stripe == 0):
+        _fill(rgb, c, r0, r1, b0r, b0g, b0b)
+        return
+    if tex == 1:
+        _fill(rgb, c, r0, r1, b1r, b1g, b1b)
+        return
+    if tex == 2:  # wainscot: pattern colour below the rail height
+        split = min(max(r0 + math.floor((z - 0.92) / dz) + 1, r0), r1) if dz > 0 else r0
+        _fill(rgb, c, r0, split, b0r, b0g, b0b)
+        _fill(rgb, c, split, r1, b1r, b1g, b1b)
+        return
+    for r in range(r0, r1):
+        a = _wall_pattern(tex, z, u_stripe, u_brick0, u_brick1, u_check)
+        if a == 1:
+            rgb[r, c, 0] = b1r
+            rgb[r, c, 1] = b1g
+            rgb[r, c, 2] = b1b
+        else:
+            rgb[r, c, 0] = b0r
+            rgb[r, c, 1] = b0g
+            rgb[r, c, 2] = b0b
+        z -= dz
+
+
+@numba.njit(cache=True, fastmath=True)
 def _floor_pattern(tex, x, y):
     """Pattern bit of floor texture `tex` at world (x, y)."""
     if tex == 0:  # checker tiles
@@ -72,6 +113,11 @@ def _put(rgb, r, c, vr, vg, vb):
     rgb[r, c, 0] = np.uint8(vr) if vr < 255.0 else np.uint8(255)
     rgb[r, c, 1] = np.uint8(vg) if vg < 255.0 else np.uint8(255)
     rgb[r, c, 2] = np.uint8(vb) if vb < 255.0 else np.uint8(255)
+
+
+@numba.njit(cache=True, fastmath=True)
+def _u8(v):
+    return np.uint8(v) if v < 255.0 else np.uint8(255)
 
 
 @numba.njit(cache=True, fastmath=True)
@@ -135,6 +181,10 @@ def render_kernel(
     hz = 0.5 * H
     top_k = (WALL_HEIGHT - cam_h) * f
     inv_cell = 1.0 / cell
+    # Surface runs of the current column (end distance, room) so the ceiling can be coloured by
+    # the room it is above without a grid lookup per pixel.
+    run_end = np.empty(nx + ny + 4)
+    run_room = np.empty(nx + ny + 4, np.int64)
     for c in range(W):
         s = (2.0 * (c + 0.5) / W - 1.0) * tan_half
         rdx = dirx + rightx * s
@@ -159,6 +209,7 @@ def render_kernel(
         cur_room = max(room[my, mx], 0) if 0 <= my < ny and 0 <= mx < nx else 0
         cur_furn = -1
         cur_sid = surf[my, mx] if 0 <= my < ny and 0 <= mx < nx else -1
+        n_runs = 0
         for _ in range(nx + ny + 2):
             if sdx < sdy:
                 t_out = sdx
@@ -179,6 +230,9 @@ def render_kernel(
                 fu = furn[my, mx]
                 rr = room[my, mx]
             # The run of the current surface ends at t_out: paint it (floor or block top).
+            run_end[n_runs] = t_out
+            run_room[n_runs] = cur_room
+            n_runs += 1
             if lo > 0 and t_out > 1e-9:
                 k = (cam_h - cur_h) * f
                 r_top = max(math.ceil(hz + k / t_out - 0.5), 0)
@@ -208,54 +262,54 @@ def render_kernel(
                 wsh = side_shade / (1.0 + _FOG * t)
                 tex = wall_tex[cur_room]
                 # The along-wall coordinate is fixed in a column: shade both colours once.
-                b0r, b0g, b0b = (
-                    wall_col[cur_room, 0, 0] * wsh,
-                    wall_col[cur_room, 0, 1] * wsh,
-                    wall_col[cur_room, 0, 2] * wsh,
-                )
-                b1r, b1g, b1b = (
-                    wall_col[cur_room, 1, 0] * wsh,
-                    wall_col[cur_room, 1, 1] * wsh,
-                    wall_col[cur_room, 1, 2] * wsh,
-                )
+                b0r = _u8(wall_col[cur_room, 0, 0] * wsh)
+                b0g = _u8(wall_col[cur_room, 0, 1] * wsh)
+                b0b = _u8(wall_col[cur_room, 0, 2] * wsh)
+                b1r = _u8(wall_col[cur_room, 1, 0] * wsh)
+                b1g = _u8(wall_col[cur_room, 1, 1] * wsh)
+                b1b = _u8(wall_col[cur_room, 1, 2] * wsh)
                 u_stripe = 1 if _frac(u * (1.0 / 0.3)) < 0.5 else 0
                 u_brick0 = 1 if _frac(u * 2.0) < 0.05 else 0
                 u_brick1 = 1 if _frac(u * 2.0 + 0.5) < 0.05 else 0
                 u_check = math.floor(u * 2.0) & 1
                 dz = t * inv_f
-                z = cam_h - (r_wt + 0.5 - hz) * dz
-                for r in range(r_wt, r_wb):
-                    if want_depth:
+                if want_depth:
+                    for r in range(r_wt, r_wb):
                         depth[r, c] = t
-                    if want_rgb:
-                        if p >= 0 and pic_z0[p] <= z <= pic_z1[p]:
-                            uu = (u - pic_u0[p]) / pic_len[p]
-                            vv = (z - pic_z0[p]) / (pic_z1[p] - pic_z0[p])
-                            q = _picture_colour(pic_pattern[p], uu, vv)
+                if want_rgb:
+                    _wall_column(
+                        rgb, c, r_wt, r_wb, tex, cam_h - (r_wt + 0.5 - hz) * dz, dz,
+                        u_stripe, u_brick0, u_brick1, u_check, b0r, b0g, b0b, b1r, b1g, b1b,
+                    )  # fmt: skip
+                    if p >= 0:
+                        # The picture's rows only: pixel centres with z in [z0, z1].
+                        q = f / t
+                        ra = max(r_wt, math.ceil(hz + (cam_h - pic_z1[p]) * q - 0.5))
+                        rb = min(r_wb, math.floor(hz + (cam_h - pic_z0[p]) * q - 0.5) + 1)
+                        uu = (u - pic_u0[p]) / pic_len[p]
+                        span = pic_z1[p] - pic_z0[p]
+                        for r in range(ra, rb):
+                            vv = (cam_h - (r + 0.5 - hz) * dz - pic_z0[p]) / span
+                            k = _picture_colour(pic_pattern[p], uu, vv)
                             _put(
                                 rgb,
                                 r,
                                 c,
-                                pic_col[p, q, 0] * wsh,
-                                pic_col[p, q, 1] * wsh,
-                                pic_col[p, q, 2] * wsh,
+                                pic_col[p, k, 0] * wsh,
+                                pic_col[p, k, 1] * wsh,
+                                pic_col[p, k, 2] * wsh,
                             )
-                        elif _wall_pattern(tex, z, u_stripe, u_brick0, u_brick1, u_check) == 1:
-                            _put(rgb, r, c, b1r, b1g, b1b)
-                        else:
-                            _put(rgb, r, c, b0r, b0g, b0b)
-                    z -= dz
-                # Ceiling above the wall top, coloured by the room under each ceiling point.
+                # Ceiling above the wall top, coloured by the room under each ceiling point: rows
+                # go from near to far, so walk the column's runs along with them.
+                k = 0
                 for r in range(0, r_wt):
                     t = ceil_t[r]
                     if want_depth:
                         depth[r, c] = t
                     if want_rgb:
-                        ci = min(max(int((py + rdy * t) * inv_cell), 0), ny - 1)
-                        cj = min(max(int((px + rdx * t) * inv_cell), 0), nx - 1)
-                        rc = room[ci, cj]
-                        if rc < 0:
-                            rc = cur_room
+                        while k < n_runs - 1 and t > run_end[k]:
+                            k += 1
+                        rc = run_room[k]
                         rgb[r, c, 0] = ceil_lut[rc, r, 0]
                         rgb[r, c, 1] = ceil_lut[rc, r, 1]
                         rgb[r, c, 2] = ceil_lut[rc, r, 2]

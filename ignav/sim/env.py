@@ -126,13 +126,20 @@ class GridHouseEnv(gym.Env):
             ep = self.episodes[self._next % len(self.episodes)]
             self._next += 1
             return ep
-        seed = int(self.np_random.integers(0, 2**31))
-        scene, nav = load_scene(f"gridhouse/{seed}", self.scene_cfg)
         cat = (
             PATH_TYPES[int(self.np_random.integers(2))],
             DIFFICULTIES[int(self.np_random.integers(3))],
         )
-        return sample_episodes(scene, nav, {cat: 1}, seed=seed)[0]
+        for _ in range(10):  # a small scene may not hold the category: try another scene
+            seed = int(self.np_random.integers(0, 2**31))
+            scene, nav = load_scene(f"gridhouse/{seed}", self.scene_cfg)
+            try:
+                return sample_episodes(scene, nav, {cat: 1}, seed=seed)[0]
+            except IgnavError:
+                continue
+        raise IgnavError(
+            f"no scene of this scene_cfg holds a {cat[0]}/{cat[1]} episode; use larger scenes"
+        )
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Start the next (or the given) episode; returns (obs, info)."""

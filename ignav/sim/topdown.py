@@ -12,6 +12,7 @@ from __future__ import annotations
 import itertools
 import math
 import os
+import weakref
 
 import imageio.v3 as iio
 import numpy as np
@@ -26,7 +27,19 @@ START_RGB = (20, 170, 60)
 GOAL_RGB = (220, 40, 40)
 
 
+# Maps without overlays per scene and scale: videos draw one map per step of the same scene.
+_BASES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 def _base(scene: Scene, scale: int) -> np.ndarray:
+    """The map without overlays (cached; callers get a copy), +y up."""
+    per_scene = _BASES.setdefault(scene, {})
+    if scale not in per_scene:
+        per_scene[scale] = _draw_base(scene, scale)
+    return per_scene[scale].copy()
+
+
+def _draw_base(scene: Scene, scale: int) -> np.ndarray:
     """The map without overlays, one scene cell = `scale * cell` pixels, +y up."""
     rooms = np.clip(scene.room, 0, None)
     floor = 0.55 * scene.floor_col[rooms, 0] + 0.45  # pale room tints

@@ -28,6 +28,7 @@ sampling:
   temperature: ${eval.sampling.temperature}
 seed: ${eval.online.seed}  # per-episode RNG = f(seed, episode_id)
 device: auto            # auto | cpu | cuda
+num_threads: null       # torch CPU threads (null: torch's default; 1 is fastest on a busy shared CPU)
 progress: true
 bootstrap:
   num_resamples: ${eval.online.bootstrap_resamples}  # 95% percentile bootstrap CIs

@@ -18,6 +18,9 @@ def main(cfg: DictConfig) -> float:
 
     with exit_on_error():
         torch.manual_seed(int(cfg.seed))
+        if cfg.get("num_threads"):
+            # Small models on few shared cores lose more to thread sync than they gain.
+            torch.set_num_threads(int(cfg.num_threads))
         overrides = list(HydraConfig.get().overrides.task)
         result = evaluate(cfg, cfg.paths.output_dir, overrides)
         print_and_log(result, cfg.get("logger"))

@@ -80,7 +80,7 @@ def test_directory_resolves_to_last_ckpt(tiny_ckpt):
 
 
 def _evaluate(tmp_path, *args):
-    cmd = [sys.executable, "-m", "ignav.evaluate", "logger=none", "progress=false"]
+    cmd = [sys.executable, "-m", "ignav.evaluate", "logger=none", "progress=false", "num_threads=1"]
     cmd += [f"hydra.run.dir={tmp_path}/run", "video.num_episodes=0", *args]
     return subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
 

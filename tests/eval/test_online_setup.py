@@ -95,7 +95,7 @@ def test_missing_and_foreign_episode_files(tmp_path):
         json.dump(habitat, fh)
     with pytest.raises(IgnavError) as err:
         load_eval_episodes(f)
-    assert "gibson" in str(err.value).lower() or "GridHouse" in str(err.value)
+    assert "gibson" in str(err.value) and "gridhouse/<seed>" in str(err.value)
 
 
 def test_bad_checkpoints(tmp_path):

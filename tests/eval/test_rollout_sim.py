@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gzip
 import json
 import os
 import subprocess
@@ -90,7 +91,7 @@ def test_random_agent_batch_size_independent(test_episodes):
 
 
 def _evaluate(tmp_path, *args, check=True):
-    cmd = [sys.executable, "-m", "ignav.evaluate", "logger=none", "progress=false"]
+    cmd = [sys.executable, "-m", "ignav.evaluate", "logger=none", "progress=false", "num_threads=1"]
     cmd += [f"paths.log_dir={tmp_path}", f"hydra.run.dir={tmp_path}/run", *args]
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
     if check:
@@ -131,12 +132,31 @@ def test_evaluate_bad_input(tmp_path, episodes_file):
     assert "Traceback" not in proc.stderr
     proc = _evaluate(tmp_path, "agent=random", f"episodes={tmp_path}/none.json.gz", check=False)
     assert proc.returncode == 2 and "error: episode file" in proc.stderr
+    # Episodes of another simulator (a Habitat Gibson file).
+    habitat = {
+        "episodes": [
+            {
+                "episode_id": "0",
+                "scene_id": "data/scene_datasets/gibson/Adrian.glb",
+                "start_position": [0.0, 0.1, 0.0],
+                "start_rotation": [0.0, 0.0, 0.0, 1.0],
+                "info": {"geodesic_distance": 2.0},
+                "goals": [{"position": [1.0, 0.1, 1.0], "radius": None}],
+            }
+        ]
+    }
+    gibson = tmp_path / "gibson.json.gz"
+    with gzip.open(gibson, "wt") as f:
+        json.dump(habitat, f)
+    proc = _evaluate(tmp_path, "agent=random", f"episodes={gibson}", check=False)
+    assert proc.returncode == 2 and proc.stderr.startswith("error: ") and "gridhouse" in proc.stderr
+    assert "Traceback" not in proc.stderr
 
 
 def test_evaluate_multirun_sweep_table(tmp_path, episodes_file):
     proc = subprocess.run(
         [
-            sys.executable, "-m", "ignav.evaluate", "-m", "logger=none", "progress=false",
+            sys.executable, "-m", "ignav.evaluate", "-m", "logger=none", "progress=false", "num_threads=1",
             "agent=random", f"episodes={episodes_file}", "video.num_episodes=0", "seed=0,1",
             f"hydra.sweep.dir={tmp_path}/sweep",
         ],

@@ -43,7 +43,7 @@ from ignav.sim.agent import (
 from ignav.sim.scenes import Scene
 
 _SQRT2 = math.sqrt(2.0)
-_FIELD_CACHE = 16  # distance fields kept per NavGrid (about 1 MB each for a 16 m scene)
+_FIELD_CACHE = 32  # distance fields kept per NavGrid (about 1.2 MB each for a 16 m scene)
 
 
 @numba.njit(cache=True)
@@ -125,11 +125,11 @@ def _line_free(free, cell, ax, ay, bx, by):
 
 @numba.njit(cache=True)
 def _theta_field(free, cell, gx, gy):
-    """Lazy Theta* from the goal point: (g [my,mx] float64, parent [my*mx] int64)."""
+    """Lazy Theta* from the goal point: (g [my,mx] float64, parent [my*mx] int32)."""
     my, mx = free.shape
     n = my * mx
     g = np.full(n, np.inf)
-    parent = np.full(n, -1, np.int64)
+    parent = np.full(n, -1, np.int32)  # int32 halves the memory of cached fields
     closed = np.zeros(n, np.bool_)
     gi, gj = int(gy / cell), int(gx / cell)
     goal = gi * mx + gj

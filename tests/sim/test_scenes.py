@@ -97,3 +97,14 @@ def test_bad_config(kwargs):
 def test_bad_seed(seed):
     with pytest.raises(IgnavError, match="seed"):
         make_scene(seed)
+
+
+def test_sim_never_imports_torch():
+    import subprocess
+    import sys
+
+    code = "import sys, ignav.sim, ignav.sim.demo, ignav.sim.topdown; print('torch' in sys.modules, 'lightning' in sys.modules)"
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout.split()
+    assert out == ["False", "False"]

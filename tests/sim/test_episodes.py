@@ -202,3 +202,19 @@ def test_failed_save_leaves_old_file(tmp_path):
     with pytest.raises(AttributeError):
         save_episodes(path, [object()])
     assert path.read_bytes() == before and len(list(tmp_path.iterdir())) == 1
+
+
+def test_episodes_identical_across_processes(scene, nav, tmp_path):
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from ignav.sim.scenes import make_scene; from ignav.sim.nav import NavGrid; "
+        "from ignav.sim.episodes import sample_episodes, save_episodes; s = make_scene(1); "
+        "q = {(p, d): 2 for p in ('straight', 'curved') for d in ('easy', 'medium', 'hard')}; "
+        "save_episodes(sys.argv[1], sample_episodes(s, NavGrid(s), q, seed=4))"
+    )
+    subprocess.run([sys.executable, "-c", code, str(tmp_path / "a.json.gz")], check=True)
+    quotas = {(p, d): 2 for p in PATH_TYPES for d in DIFFICULTIES}
+    save_episodes(tmp_path / "b.json.gz", sample_episodes(scene, nav, quotas, seed=4))
+    assert (tmp_path / "a.json.gz").read_bytes() == (tmp_path / "b.json.gz").read_bytes()

@@ -306,6 +306,11 @@ def _cells(metres: float) -> int:
     return round(metres / CELL)
 
 
+def _metres(*cells: int) -> tuple[float, ...]:
+    """Cell indices to metres, rounded so that 97 cells read 9.7 m rather than 9.700000000000001."""
+    return tuple(round(c * CELL, 6) for c in cells)
+
+
 def _metre_slice(x0: float, y0: float, x1: float, y1: float) -> tuple[slice, slice]:
     return (slice(_cells(y0), _cells(y1)), slice(_cells(x0), _cells(x1)))
 
@@ -419,12 +424,12 @@ def _place_doors(rng, cfg, rooms, kind, room):
         if vertical:
             kind[start : start + w, line] = FREE
             room[start : start + w, line] = a
-            doors.append((line * CELL, start * CELL, (line + 1) * CELL, (start + w) * CELL))
+            doors.append(_metres(line, start, line + 1, start + w))
             door_cells += [(line, y) for y in range(start, start + w)]
         else:
             kind[line, start : start + w] = FREE
             room[line, start : start + w] = a
-            doors.append((start * CELL, line * CELL, (start + w) * CELL, (line + 1) * CELL))
+            doors.append(_metres(start, line, start + w, line + 1))
             door_cells += [(x, line) for x in range(start, start + w)]
     return tuple(doors), door_cells
 
@@ -467,7 +472,7 @@ def _place_furniture(rng, cfg, rooms, kind, height, furniture, door_cells):
                 height[y0:y1, x0:x1] = h
                 furniture[y0:y1, x0:x1] = f
                 placed.append((x0, y0, x1, y1))
-                boxes.append((x0 * CELL, y0 * CELL, x1 * CELL, y1 * CELL, h))
+                boxes.append((*_metres(x0, y0, x1, y1), h))
                 break
     return tuple(boxes)
 

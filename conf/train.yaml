@@ -6,7 +6,7 @@ defaults:
   - sim: default
   - data: quickstart
   - encoder: tiny
-  - model: transformer
+  - model: transformer_small
   - callbacks: default
   - logger: wandb
   - trainer: default
@@ -18,6 +18,9 @@ defaults:
 task_name: train
 experiment_name: quickstart   # W&B group; each experiment sets its own
 seed: 0
+# Intra-op CPU threads for torch (null: torch's default, one per core). 1 is fastest for these small
+# models on a shared 2-core machine: multi-threaded kernels collapse when the cores are contended.
+torch_threads: 1
 train: true
 test: true
 # Resume: ckpt_path=<run>/checkpoints/last.ckpt continues that run (its config, run dir, W&B id).

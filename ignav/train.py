@@ -13,7 +13,9 @@ directory, continues the same W&B run (id in `<run>/wandb_id.txt`) and the same 
 from __future__ import annotations
 
 import os
+import secrets
 import socket
+import string
 from pathlib import Path
 
 import hydra
@@ -132,21 +134,25 @@ def make_loggers(cfg: DictConfig, run_dir: Path) -> list:
             continue
         kwargs = {}
         if lcfg._target_.endswith("WandbLogger"):
-            import wandb.util
-
             id_file = run_dir / "wandb_id.txt"
             if id_file.is_file():
                 run_id = id_file.read_text().strip()
             else:
-                run_id = wandb.util.generate_id()
+                # W&B's id alphabet; from os.urandom, so seeding the run does not repeat ids.
+                run_id = "".join(
+                    secrets.choice(string.ascii_lowercase + string.digits) for _ in range(8)
+                )
                 if _is_rank_zero():
                     run_dir.mkdir(parents=True, exist_ok=True)
                     id_file.write_text(run_id + "\n")
             offline = lcfg.get("offline", "auto")
-            if offline == "auto":
+            if str(offline) == "auto":
                 offline = os.environ.get("WANDB_MODE") == "offline" or not _wandb_online()
-            lcfg = OmegaConf.merge(lcfg, {"offline": bool(offline)})
-            kwargs = {"id": run_id, "resume": "allow"}
+            # mode= goes straight to wandb.init; WandbLogger(offline=True) would instead set
+            # WANDB_MODE=dryrun, which this wandb version no longer accepts.
+            lcfg = OmegaConf.merge(lcfg, {"offline": False})
+            mode = "offline" if str(offline).lower() in ("true", "1") else "online"
+            kwargs = {"id": run_id, "resume": "allow", "mode": mode}
         loggers.append(_instantiate(lcfg, **kwargs))
         del name
     return loggers
@@ -160,6 +166,10 @@ def run(cfg: DictConfig) -> dict:
     if _is_rank_zero():
         run_dir.mkdir(parents=True, exist_ok=True)
         (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
+    if cfg.get("torch_threads"):
+        import torch
+
+        torch.set_num_threads(int(cfg.torch_threads))
     L.seed_everything(cfg.seed, workers=True, verbose=False)
     model = _instantiate(cfg.model)
     if cfg.data.get("build", False) and _is_rank_zero():

@@ -11,3 +11,5 @@ episodes_per_category:
   train: 1
   val: 1
   test: 1
+# DataModule: small batches so even 12 train trajectories give a few steps per epoch.
+batch_size: 4

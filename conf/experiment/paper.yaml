@@ -5,6 +5,7 @@ defaults:
   - override /encoder: dinov2_vitb14_reg
   - override /model: transformer
 experiment_name: paper
+torch_threads: null   # all cores (the paper-size model is big enough to use them)
 data:
   context_length: 8
   batch_size: 16

@@ -6,8 +6,6 @@ defaults:
   - override /model: transformer
   - override /logger: csv
 experiment_name: smoke
-data:
-  batch_size: 4
 model:
   policy:
     d_model: 32

@@ -72,7 +72,11 @@ class WindowSampler(Sampler):
             order = rng.permutation(len(self.num_steps))
             keys = np.stack([order, starts[order]], axis=1)
         rank, world = _distributed()
-        # Strided shards, no padding: duplicated windows would be double-counted by eval metrics.
+        if world > 1 and self.mode == "random":
+            # Every process must run the same number of training steps (else DDP's gradient
+            # all-reduce hangs): wrap around to a multiple of the world size.
+            keys = np.concatenate([keys, keys[: (-len(keys)) % world]])
+        # Eval shards stay unpadded: a duplicated window would be counted twice by the metrics.
         return keys[rank::world]
 
     def __iter__(self) -> Iterator[tuple[int, int]]:

@@ -1,0 +1,137 @@
+"""`python -m ignav.bench train`: training samples/s with cached features vs encoding images on the fly.
+
+Both variants train the same GCBC Transformer (paper size) with the same batch (16 windows of T=8)
+through the same TrajectoryDataModule, side by side in one run: "cached" gathers float16 features held
+in memory; "on the fly" reads the raw frames from the zarr store and runs the frozen encoder on them
+every step. The store is synthetic (random frames; cached feature values are random too, which does
+not change their cost). The encoder is DINOv2 ViT-B/14-reg (ViT-S/14-reg with --quick) with seeded
+random weights: pretrained weights cost the same and may not be on this machine.
+
+Figures: cached_samples_per_s, onthefly_samples_per_s, speedup (cached / on the fly), data_share
+(share of a cached step spent waiting for the batch; target < 10%).
+"""
+
+from __future__ import annotations
+
+import logging
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from hydra import compose, initialize_config_dir
+from hydra.utils import instantiate
+
+from ignav.data.datamodule import TrajectoryDataModule
+from ignav.data.store import FeatureWriter, TrajectoryStoreWriter
+
+CONF = Path(__file__).resolve().parents[2] / "conf"
+BATCH, T, IMAGE = 16, 8, 128
+
+
+def _write_store(path: Path, num_episodes: int, steps: int, key: str, dim: int) -> None:
+    rng = np.random.default_rng(0)
+    E, N = num_episodes, num_episodes * steps
+    kinds = [(p, d) for p in ("straight", "curved") for d in ("easy", "medium", "hard")]
+    episodes = {
+        "episode_id": np.array([f"b{i}" for i in range(E)]),
+        "scene_id": np.array(["gridhouse/0"] * E),
+        "path_type": np.array([kinds[i % 6][0] for i in range(E)]),
+        "difficulty": np.array([kinds[i % 6][1] for i in range(E)]),
+        "geodesic_distance": np.ones(E),
+        "euclidean_distance": np.ones(E),
+        "num_steps": np.full(E, steps),
+        "expert_success": np.ones(E, bool),
+        "expert_spl": np.ones(E),
+        "expert_path_length": np.ones(E),
+        "start_position": np.zeros((E, 2)),
+        "start_heading": np.zeros(E),
+    }
+    action = rng.integers(0, 4, N)
+    frames = {
+        "rgb": rng.integers(0, 256, (N, IMAGE, IMAGE, 3), dtype=np.uint8),
+        "action": action,
+        "expert_action": action,
+        "position": np.zeros((N, 2)),
+        "heading": np.zeros(N),
+        "collided": np.zeros(N, bool),
+        "reward": np.zeros(N),
+    }
+    goals = {
+        "rgb": rng.integers(0, 256, (E, IMAGE, IMAGE, 3), dtype=np.uint8),
+        "position": np.zeros((E, 2)),
+        "heading": np.zeros(E),
+    }
+    writer = TrajectoryStoreWriter(path, IMAGE, {"data_name": "bench", "split": "train"})
+    writer.append(episodes, frames, goals)
+    writer.finalize()
+    feats = FeatureWriter(path, key, dim, {"encoder": "bench"})
+    feats.write("frames", 0, rng.standard_normal((N, dim)).astype(np.float16))
+    feats.write("goals", 0, rng.standard_normal((E, dim)).astype(np.float16))
+    feats.finalize()
+
+
+def _measure(module, loader, steps: int, warmup: int = 1) -> tuple[float, float]:
+    """(seconds per step, seconds per step spent waiting for data) over `steps` timed steps."""
+    opt = torch.optim.AdamW(module.policy.parameters(), lr=1e-4)
+    module.train()
+    it = iter(loader)
+    data_s = total_s = 0.0
+    for i in range(warmup + steps):
+        t0 = time.perf_counter()
+        try:
+            batch = next(it)
+        except StopIteration:
+            it = iter(loader)
+            batch = next(it)
+        t1 = time.perf_counter()
+        logits = module(batch)
+        loss = F.cross_entropy(logits[batch["mask"]], batch["target"][batch["mask"]])
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        t2 = time.perf_counter()
+        if i >= warmup:
+            data_s += t1 - t0
+            total_s += t2 - t0
+    return total_s / steps, data_s / steps
+
+
+def run(quick: bool = False) -> dict:
+    """Measure both variants side by side; return the figures."""
+    logging.getLogger("ignav.models.encoder").setLevel(logging.ERROR)  # the random-weights warning
+    encoder = "dinov2_vits14_reg" if quick else "dinov2_vitb14_reg"
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose(
+            "train",
+            overrides=[f"encoder={encoder}", "encoder.pretrained=false", "encoder.weights=null"],
+        )
+    torch.manual_seed(0)
+    module = instantiate(cfg.model)
+    key, dim = module.encoder.key, module.encoder.dim
+    cached_steps, fly_steps = (20, 2) if quick else (50, 4)
+    with tempfile.TemporaryDirectory(prefix="ignav-bench-train-") as tmp:
+        _write_store(
+            Path(tmp) / "train.zarr", num_episodes=BATCH * 4, steps=3 * T, key=key, dim=dim
+        )
+        loaders = {}
+        for source in ("features", "images"):
+            dm = TrajectoryDataModule(tmp, key, context_length=T, batch_size=BATCH, source=source)
+            dm.datasets["train"] = dm._load("train")
+            loaders[source] = dm.train_dataloader()
+        cached_step, cached_data = _measure(module, loaders["features"], cached_steps)
+        fly_step, _ = _measure(module, loaders["images"], fly_steps)
+    cached = BATCH / cached_step
+    fly = BATCH / fly_step
+    return {
+        "cached_samples_per_s": cached,
+        "onthefly_samples_per_s": fly,
+        "speedup": cached / fly,
+        "data_share": cached_data / cached_step,
+        "encoder": encoder,
+        "batch": BATCH,
+        "context_length": T,
+        "policy_params": module.policy.num_parameters(),
+    }

@@ -261,6 +261,14 @@ def evaluate(cfg, output_dir, overrides: list[str] | None = None) -> dict[str, A
         records += [{"agent": label, **r.to_json()} for r in results]
     extra = {
         "overrides": list(overrides or []),
+        "agents_spec": [
+            {
+                "label": label,
+                "kind": kind,
+                "checkpoint": str(resolve_checkpoint(ckpt)) if ckpt else None,
+            }
+            for label, kind, ckpt in specs
+        ],
         "episodes_file": str(path),
         "num_episodes": len(episodes),
         "sampling": {"k": int(cfg.sampling.k), "temperature": float(cfg.sampling.temperature)},

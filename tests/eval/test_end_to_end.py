@@ -1,0 +1,55 @@
+"""A tiny trained checkpoint, end to end: train the smoke experiment with online eval, then evaluate."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _run(args, root: Path):
+    env = {**os.environ, "IGNAV_ROOT": str(root), "OMP_NUM_THREADS": "1", "WANDB_MODE": "offline"}
+    cmd = [sys.executable, "-m", *args]
+    return subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=900)
+
+
+@pytest.mark.slow
+def test_trained_smoke_checkpoint_evaluates(tmp_path):
+    proc = _run(
+        ["ignav.train", "experiment=smoke", "logger=none", "callbacks=online_eval",
+         f"hydra.run.dir={tmp_path}/train"],
+        tmp_path,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    run_dir = tmp_path / "train"
+    ckpt = torch.load(run_dir / "checkpoints" / "last.ckpt", weights_only=False)
+    # Checkpoints are selected on online success, which the callback logged at validation.
+    mc = next(v for k, v in ckpt["callbacks"].items() if k.startswith("ModelCheckpoint"))
+    assert mc["monitor"] == "val/online_success" and mc["best_model_score"] is not None
+    online = next(v for k, v in ckpt["callbacks"].items() if k.startswith("OnlineEvalCallback"))
+    assert online["history"][0]["epoch"] == 0
+    assert float(mc["best_model_score"]) == max(h["success"] for h in online["history"])
+    assert "val/online_succes" in proc.stdout  # shown in the progress bar / metrics
+
+    proc = _run(
+        ["ignav.evaluate", "data=smoke", "logger=none", "progress=false", f"ckpt_path={run_dir}",
+         "baselines=[expert]", "video.num_episodes=1", f"hydra.run.dir={tmp_path}/eval"],
+        tmp_path,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    out = tmp_path / "eval"
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["episodes_file"] == str(tmp_path / "data" / "smoke" / "test.json.gz")
+    assert set(summary["agents"]) == {"ours", "expert"}
+    assert summary["agents"]["expert"][-1]["success"] >= 0.99
+    lines = (out / "episodes.jsonl").read_text().splitlines()
+    assert len(lines) == 2 * summary["num_episodes"] == 2 * 6
+    assert len(list((out / "videos").glob("*.gif"))) == 2
+    assert len(list((out / "paths").glob("*.png"))) == 2

@@ -1,0 +1,150 @@
+"""`python -m ignav.bench features`: feature-cache job throughput next to the bare encoder forward.
+
+Both run the quickstart encoder over the same frames of a freshly collected GridHouse store, with
+the same batch size, alternating (bare, job, bare, job, ...) and keeping each side's fastest run.
+The job number includes opening the store, chunked reads, float16 conversion and zarr writes; the
+bare number is the encoder forward alone on frames already in memory. Target: ratio >= 0.9.
+
+Also reported: place retrieval top-1 among 200 GridHouse views (query = the view one forward step
+later; cosine similarity after centring on the gallery mean) for the encoder and for raw 32x32
+pixels, the check behind choosing a grid-pooled recipe for random-weight encoders.
+
+The encoder defaults to the quickstart's (`encoder=tiny`); set IGNAV_BENCH_ENCODER to comma-separated
+features-config overrides to measure another, e.g.
+`IGNAV_BENCH_ENCODER=encoder=dinov2_vits14_reg,encoder.pretrained=false,encoder.recipe.pool=grid2`.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from hydra import compose, initialize_config_dir
+
+CONF = str(Path(__file__).resolve().parents[2] / "conf")
+BATCH = 64
+
+
+def _compose(root: Path, *overrides: str):
+    with initialize_config_dir(CONF, version_base="1.3"):
+        return compose("features", overrides=[f"paths.root_dir={root}", *overrides])
+
+
+def _collect(root: Path, scenes: int, quota: int) -> Path:
+    from ignav.collect import collect_split
+
+    with initialize_config_dir(CONF, version_base="1.3"):
+        cfg = compose(
+            "collect",
+            overrides=[
+                f"paths.root_dir={root}",
+                "split=val",
+                f"data.scenes.val.count={scenes}",
+                f"data.episodes_per_category.val={quota}",
+                "progress=false",
+            ],
+        )
+    return collect_split(cfg, "val")
+
+
+def retrieval_views(n: int = 200, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """(gallery, queries) uint8 [n,128,128,3]: random poses in 4 unseen scenes, and one step on."""
+    from ignav.sim.agent import MOVE_FORWARD, NUM_HEADINGS, AgentState, step_agent
+    from ignav.sim.env import load_scene
+    from ignav.sim.render import Renderer
+
+    rng = np.random.default_rng(seed)
+    scenes = [load_scene(f"gridhouse/{900000 + i}") for i in range(4)]
+    renderers = [Renderer(scene) for scene, _ in scenes]
+    gallery, queries = [], []
+    while len(gallery) < n:
+        k = len(gallery) % len(scenes)
+        scene, nav = scenes[k]
+        x0, y0, x1, y1 = scene.bounds
+        x, y = rng.uniform(x0, x1), rng.uniform(y0, y1)
+        if not nav.is_free(x, y):
+            continue
+        state = AgentState(float(x), float(y), int(rng.integers(NUM_HEADINGS)))
+        moved, collided = step_agent(nav, state, MOVE_FORWARD)
+        if collided:
+            continue
+        gallery.append(renderers[k].render(state.x, state.y, state.heading))
+        queries.append(renderers[k].render(moved.x, moved.y, moved.heading))
+    return np.stack(gallery), np.stack(queries)
+
+
+def top1(gallery: torch.Tensor, queries: torch.Tensor) -> float:
+    """Share of queries whose nearest gallery feature (centred cosine) is their own place."""
+    mu = gallery.mean(0, keepdim=True)
+    g, q = F.normalize(gallery - mu, dim=1), F.normalize(queries - mu, dim=1)
+    return (torch.argmax(q @ g.T, dim=1) == torch.arange(len(g))).float().mean().item()
+
+
+def _bare(encoder, frames: torch.Tensor) -> float:
+    start = time.perf_counter()
+    for i in range(0, len(frames), BATCH):
+        encoder(frames[i : i + BATCH])
+    return time.perf_counter() - start
+
+
+def _job(encoder, store_path: Path) -> float:
+    from ignav.features import build_features
+
+    shutil.rmtree(store_path / "features", ignore_errors=True)
+    start = time.perf_counter()
+    build_features(store_path, encoder, BATCH, progress=False)
+    return time.perf_counter() - start
+
+
+def run(quick: bool = False) -> dict:
+    """Measure job and bare images/s for the quickstart encoder; returns the figures."""
+    from ignav.data.store import TrajectoryStore
+    from ignav.models.encoder import build_encoder
+
+    tmp = Path(tempfile.mkdtemp(prefix="ignav-bench-features-"))
+    try:
+        store_path = _collect(tmp, scenes=2 if quick else 4, quota=1 if quick else 2)
+        overrides = os.environ.get("IGNAV_BENCH_ENCODER", "encoder=tiny").split(",")
+        encoder = build_encoder(_compose(tmp, *overrides).encoder)
+        store = TrajectoryStore.open(store_path)
+        every = torch.from_numpy(
+            np.concatenate(
+                [
+                    store.read_frames("rgb", 0, store.num_frames),
+                    store.read_goals("rgb", slice(None)),
+                ]
+            )
+        )
+        encoder(every[:BATCH])  # warm-up (thread pools, allocator)
+        # Alternate and keep each side's fastest run: other load on the machine only ever slows a
+        # run down, so the minimum is the least noisy estimate of what each can do.
+        bare, job = [], []
+        for _ in range(2 if quick else 3):
+            bare.append(_bare(encoder, every))
+            job.append(_job(encoder, store_path))
+        bare, job, images = min(bare), min(job), len(every)
+        gallery, queries = retrieval_views(100 if quick else 200)
+        g, q = torch.from_numpy(gallery), torch.from_numpy(queries)
+
+        def pixels(x: torch.Tensor) -> torch.Tensor:
+            return F.interpolate(x.permute(0, 3, 1, 2).float(), size=32, mode="area").flatten(1)
+
+        return {
+            "encoder": encoder.key,
+            "images": images,
+            "batch_size": BATCH,
+            "job_images_per_s": images / job,
+            "bare_images_per_s": images / bare,
+            "ratio": bare / job,
+            "place_retrieval_top1": top1(encoder(g), encoder(q)),
+            "pixels_retrieval_top1": top1(pixels(g), pixels(q)),
+            "retrieval_views": len(g),
+        }
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)

@@ -285,9 +285,13 @@ def collect_split(cfg: DictConfig, split: str) -> Path:
     """Collect one split (or one shard of it) as configured; returns the dataset path to open."""
     dataset, store_path, shard, count = _out_paths(cfg, split)
     spec = _job_spec(cfg, split)
-    seeds = [list(a) for a in np.array_split(np.array(spec["scene_seeds"], dtype=np.int64), count)]
-    spec["scene_seeds"] = [int(s) for s in seeds[shard]]
+    all_seeds = spec["scene_seeds"]
+    # Contiguous scene ranges per shard, so a shard is a slice of the split's seed range.
+    chunks = np.array_split(np.array(all_seeds, dtype=np.int64), count)
+    spec["scene_seeds"] = [int(s) for s in chunks[shard]]
     spec["shard"] = {"index": shard, "count": count}
+    if not spec["scene_seeds"]:
+        log.warning("shard %d of %d has no scenes (the split has %d)", shard, count, len(all_seeds))
     fingerprint = _fingerprint(spec)
     progress = bool(cfg.get("progress", True))
     if _up_to_date(store_path, fingerprint):
@@ -515,7 +519,8 @@ def _plot_lengths(summary: dict, path: Path) -> None:
     ax.set_xlabel("episode length (steps)")
     ax.set_ylabel("episodes")
     ax.set_title("Expert episode lengths per difficulty")
-    ax.legend()
+    if any(lengths.values()):
+        ax.legend()
     fig.tight_layout()
     with atomic_file(path) as tmp:
         fig.savefig(tmp, format="png")

@@ -44,6 +44,7 @@ def test_tiny_feature_shape_and_dtype(recipe, dim):
     assert not out.requires_grad
 
 
+@pytest.mark.slow  # builds the 86M-parameter ViT-B/14
 def test_paper_recipe_dim_is_3840():
     cfg = encoder_cfg("dinov2_vitb14_reg", ("encoder.pretrained=false",))
     enc = instantiate(cfg)

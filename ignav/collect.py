@@ -269,7 +269,10 @@ def _out_paths(cfg: DictConfig, split: str) -> tuple[Path, Path, int, int]:
         raise IgnavError(f"shard={shard} num_shards={count}: need 0 <= shard < num_shards")
     if count == 1:
         if out.is_dir() and not (out / "zarr.json").exists() and any(out.glob("shard-*.zarr")):
-            raise IgnavError(f"{out} holds shards; remove it first or collect with num_shards=")
+            raise IgnavError(
+                f"{out} holds shards of an earlier sharded collection; remove it first or "
+                "collect with its num_shards"
+            )
         return out, out, 0, 1
     if (out / "zarr.json").exists():
         raise IgnavError(f"{out} is a single (unsharded) store; remove it before collecting shards")

@@ -77,10 +77,10 @@ def _trailing(shape: tuple | str, image_size: int) -> tuple:
     return (image_size, image_size, 3) if shape == "image" else shape
 
 
-def _chunk_rows(dtype: Any, trailing: tuple, group: str) -> int:
+def _chunk_rows(trailing: tuple, group: str) -> int:
     if group == "episodes":
         return 4096
-    return FRAMES_CHUNK if len(trailing) == 3 else 8192
+    return FRAMES_CHUNK if len(trailing) == 3 else 8192  # images small, scalars large
 
 
 def _is_store(path: Path) -> bool:
@@ -130,7 +130,7 @@ class TrajectoryStoreWriter:
                     name,
                     shape=(0, *trailing),
                     dtype=dtype,
-                    chunks=(_chunk_rows(dtype, trailing, group), *trailing),
+                    chunks=(_chunk_rows(trailing, group), *trailing),
                     config={"write_empty_chunks": True},
                 )
         self.num_episodes = 0

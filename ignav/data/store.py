@@ -250,8 +250,11 @@ class _Shard:
         self.arrays[key] = self._checked_array(key, shape, _store_command(self.attrs, self.path))
         return self.read(key, slice(None))
 
-    def read(self, key: str, selection: Any) -> np.ndarray:
+    def read(self, key: str, selection: Any, orthogonal: bool = False) -> np.ndarray:
+        """Read a selection (a slice, or integer rows with `orthogonal`) of one array."""
         try:
+            if orthogonal:
+                return self.arrays[key].get_orthogonal_selection(selection)
             return self.arrays[key][selection]
         except IgnavError:
             raise
@@ -364,9 +367,32 @@ class TrajectoryStore:
             return self._read_range("goals", field, 0, 0, self.num_episodes)
         if idx.min() < 0 or idx.max() >= self.num_episodes:
             raise IndexError(f"goal indices outside [0, {self.num_episodes})")
-        # Read the covering range once (goals are few and small), then gather.
-        lo, hi = int(idx.min()), int(idx.max()) + 1
-        return self._read_range("goals", field, lo, hi, self.num_episodes)[idx - lo]
+        return self._gather("goals", field, idx, self._episode_offsets)
+
+    def read_frames_at(self, field: str, indices: Sequence[int] | np.ndarray) -> np.ndarray:
+        """Frames at arbitrary indices (any order, repeats allowed), decoding only their chunks."""
+        idx = np.asarray(indices, dtype=np.int64)
+        if idx.size and (idx.min() < 0 or idx.max() >= self.num_frames):
+            raise IndexError(f"frame indices outside [0, {self.num_frames})")
+        if field not in FRAME_FIELDS:
+            raise KeyError(f"unknown frames field {field!r}; have {sorted(FRAME_FIELDS)}")
+        return self._gather("frames", field, idx, self._frame_offsets)
+
+    def _gather(self, group: str, field: str, idx: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+        """Rows `idx` of one field across shards: each needed chunk is decoded once."""
+        if idx.size == 0:
+            return self._read_range(group, field, 0, 0, 0)
+        unique, inverse = np.unique(idx, return_inverse=True)
+        parts = []
+        for i, shard in enumerate(self.shards):
+            lo, hi = np.searchsorted(unique, [offsets[i], offsets[i + 1]])
+            if lo < hi:
+                local = unique[lo:hi] - offsets[i]
+                value = shard.read(f"{group}/{field}", local, orthogonal=True)
+                if field == "episode_index":
+                    value = value + self._episode_offsets[i].astype(np.int32)
+                parts.append(value)
+        return np.concatenate(parts)[inverse]
 
     def read_episode(self, index: int, fields: Sequence[str] = ("rgb", "action")) -> dict:
         """Frames of one episode for the requested fields."""

@@ -94,6 +94,9 @@ def test_round_trip(store_path, batches):
     goals = np.concatenate([b[2]["rgb"] for b in batches])
     np.testing.assert_array_equal(store.read_goals("rgb", [4, 0, 2]), goals[[4, 0, 2]])
     np.testing.assert_array_equal(store.read_goals("rgb", slice(1, 3)), goals[1:3])
+    at = np.array([70, 3, 3, 87, 31, 32])  # any order, repeats, across chunks and batches
+    np.testing.assert_array_equal(store.read_frames_at("rgb", at), rgb[at])
+    np.testing.assert_array_equal(store.read_frames_at("episode_index", at), [3, 0, 0, 4, 1, 1])
     episode = store.read_episode(3, ("action", "rgb"))
     np.testing.assert_array_equal(episode["rgb"], rgb[52:85])
     assert store.read_frames("collided", 0, 88).dtype == np.bool_
@@ -115,6 +118,11 @@ def test_shard_folder_reads_as_one_dataset(tmp_path, batches, store_path):
     np.testing.assert_array_equal(
         sharded.read_goals("rgb", [4, 1]), single.read_goals("rgb", [4, 1])
     )
+    at = [80, 2, 45, 60]
+    for field in ("rgb", "episode_index"):
+        np.testing.assert_array_equal(
+            sharded.read_frames_at(field, at), single.read_frames_at(field, at)
+        )
     assert len(store_paths(folder)) == 2
 
 

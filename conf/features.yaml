@@ -3,7 +3,7 @@ defaults:
   - paths: default
   - sim: default
   - data: quickstart
-  - encoder: dinov2_vitb14_reg
+  - encoder: tiny        # the quickstart encoder, as in train.yaml; paper: encoder=dinov2_vitb14_reg
   - _self_
 
 split: all        # train | val | test | all

@@ -1,7 +1,7 @@
 """`python -m ignav.bench features`: feature-cache job throughput next to the bare encoder forward.
 
 Both run the quickstart encoder over the same frames of a freshly collected GridHouse store, with
-the same batch size, alternating (bare, job, bare, job, ...) and keeping each side's fastest run.
+the same batch size, interleaved (bare, job, job, bare, ...), keeping each side's fastest run.
 The job number includes opening the store, chunked reads, float16 conversion and zarr writes; the
 bare number is the encoder forward alone on frames already in memory. Target: ratio >= 0.9.
 
@@ -122,12 +122,14 @@ def run(quick: bool = False) -> dict:
             )
         )
         encoder(every[:BATCH])  # warm-up (thread pools, allocator)
-        # Alternate and keep each side's fastest run: other load on the machine only ever slows a
-        # run down, so the minimum is the least noisy estimate of what each can do.
+        # Interleave as bare, job, job, bare, ... (so a drift in machine load favours neither) and
+        # keep each side's fastest run: other load only ever slows a run down.
         bare, job = [], []
-        for _ in range(2 if quick else 3):
-            bare.append(_bare(encoder, every))
-            job.append(_job(encoder, store_path))
+        for side in "bjjb" if quick else "bjjbbj":
+            if side == "b":
+                bare.append(_bare(encoder, every))
+            else:
+                job.append(_job(encoder, store_path))
         bare, job, images = min(bare), min(job), len(every)
         gallery, queries = retrieval_views(100 if quick else 200)
         g, q = torch.from_numpy(gallery), torch.from_numpy(queries)

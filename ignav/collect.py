@@ -5,14 +5,16 @@ with the simulator's sampler, run the shortest-path follower on each (with optio
 noise: a random non-STOP action with probability `data.expert.noise`, after which the expert
 re-plans from wherever it ended up), and keep the successful ones. Failed episodes are counted and
 replaced by fresh samples (a few rounds at most), so every category meets its quota whenever the
-expert can. Each frame is the view *before* acting, the action taken, the expert's label in that
-state, the pose, whether the action was blocked, and the env's Habitat reward for it.
+expert can (`data.expert.keep_failed=true` keeps them instead, with expert_success false). Each
+frame is the view *before* acting, the action taken, the expert's label in that state, the pose,
+whether the action was blocked, and the env's Habitat reward for it.
 
 Everything random is seeded from (data.seed, scene seed), so a scene's episodes do not depend on the
 worker count or order. Finished scenes land as files in a work folder beside the output, which a
 rerun reuses (resume); the store is assembled in a temp sibling and renamed into place, then the
-work folder is removed. Scenes are split into contiguous shards (`shard=i num_shards=n`); shards
-are written as `<out>/shard-0000i-of-0000n.zarr`, a folder the reader opens as one dataset.
+work folder is removed. A rerun with an unchanged spec finds the store up to date and does nothing.
+Scenes are split into contiguous shards (`shard=i num_shards=n`), written as
+`<out>/shard-0000i-of-0000n.zarr`: a folder the reader opens as one dataset.
 """
 
 from __future__ import annotations

@@ -177,7 +177,7 @@ class TrajectoryStoreWriter:
 class _Shard:
     """One validated zarr store inside a TrajectoryStore."""
 
-    def __init__(self, path: Path, image_size: int | None):
+    def __init__(self, path: Path, image_size: int | None, check_arrays: bool = True):
         self.path = path
         if not path.exists():
             raise IgnavError(
@@ -215,11 +215,12 @@ class _Shard:
         self.num_episodes = int(self.attrs["num_episodes"])
         self.num_frames = int(self.attrs["num_frames"])
         self.arrays: dict[str, zarr.Array] = {}
-        for group, fields, rows in (
+        layout = (
             ("episodes", EPISODE_COLUMNS, self.num_episodes),
             ("frames", FRAME_FIELDS, self.num_frames),
             ("goals", GOAL_FIELDS, self.num_episodes),
-        ):
+        )
+        for group, fields, rows in layout if check_arrays else ():
             for name, (_, shape) in fields.items():
                 key = f"{group}/{name}"
                 self.arrays[key] = self._checked_array(
@@ -486,7 +487,8 @@ class FeatureWriter:
 
     def __init__(self, store_path: str | os.PathLike, key: str, dim: int, attrs: dict):
         self.path = Path(store_path)
-        shard = _Shard(self.path, None)  # validates the store itself first
+        # Attributes only: the job that writes features has just opened (and fully checked) it.
+        shard = _Shard(self.path, None, check_arrays=False)
         self.num_frames, self.num_goals = shard.num_frames, shard.num_episodes
         root = zarr.open_group(str(self.path), mode="r+")
         features = root.require_group("features")

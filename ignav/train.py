@@ -183,11 +183,12 @@ def run(cfg: DictConfig) -> dict:
         if cfg.get("train", True):
             trainer.fit(model, datamodule=datamodule, ckpt_path=cfg.get("ckpt_path"))
             result["train_metrics"] = {k: float(v) for k, v in trainer.callback_metrics.items()}
-        ckpt = trainer.checkpoint_callback
-        result["best_ckpt"] = getattr(ckpt, "best_model_path", "") or None
-        result["last_ckpt"] = getattr(ckpt, "last_model_path", "") or None
+        for ckpt in trainer.checkpoint_callbacks:
+            # The monitored callback keeps the best epoch; the monitor-less one the latest.
+            key = "best_ckpt" if ckpt.monitor else "last_ckpt"
+            result.setdefault(key, getattr(ckpt, "best_model_path", "") or None)
         if cfg.get("test", True):
-            best = result["best_ckpt"] if cfg.get("train", True) else cfg.get("ckpt_path")
+            best = result.get("best_ckpt") if cfg.get("train", True) else cfg.get("ckpt_path")
             trainer.test(model, datamodule=datamodule, ckpt_path=best or None)
             result["test_acc"] = float(trainer.callback_metrics["test/acc"])
             result["test_metrics"] = {k: float(v) for k, v in trainer.callback_metrics.items()}

@@ -5,8 +5,16 @@ model_checkpoint:
   monitor: val/acc
   mode: max
   save_top_k: 1
-  save_last: true
   auto_insert_metric_name: false
+# checkpoints/last.ckpt, rewritten at the end of every epoch (what `ckpt_path=` resumes from). A
+# second callback because Lightning's save_last only refreshes last.ckpt when a top-k one is saved.
+last_checkpoint:
+  _target_: lightning.pytorch.callbacks.ModelCheckpoint
+  dirpath: ${paths.output_dir}/checkpoints
+  filename: last
+  monitor: null
+  save_top_k: 1
+  enable_version_counter: false
 window_accuracy:
   _target_: ignav.callbacks.window_accuracy.WindowAccuracyReport
   output_dir: ${paths.output_dir}

@@ -2,6 +2,10 @@ _target_: lightning.pytorch.Trainer
 default_root_dir: ${paths.output_dir}
 min_epochs: 1
 max_epochs: 20
+max_steps: -1               # -1: no step limit
+limit_train_batches: null   # null: all batches (an int or fraction shortens an epoch)
+limit_val_batches: null
+limit_test_batches: null
 accelerator: auto
 devices: 1
 precision: 32-true

@@ -131,9 +131,10 @@ class GCBCModule(L.LightningModule):
         return loss
 
     def _last_ckpt(self) -> str:
-        cb = getattr(self._trainer, "checkpoint_callback", None)
-        path = getattr(cb, "last_model_path", "") or getattr(cb, "best_model_path", "")
-        return path or "none saved yet"
+        for cb in getattr(self._trainer, "checkpoint_callbacks", []):
+            if cb.monitor is None and cb.best_model_path:
+                return cb.best_model_path  # the monitor-less checkpoint is the latest one
+        return "none saved yet"
 
     def validation_step(self, batch: dict, batch_idx: int) -> None:
         self._step(batch, "val")

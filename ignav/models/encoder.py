@@ -61,10 +61,18 @@ def _short_hash(obj: Any) -> str:
 
 def _file_hash(directory: Path) -> str:
     """Content hash of the weight files in a model directory (identity of pretrained weights)."""
-    h = hashlib.blake2b(digest_size=4)
     files = sorted(directory.glob("*.safetensors")) or sorted(directory.glob("*.bin"))
-    for path in files:
-        with path.open("rb") as f:
+    stats = tuple((str(p.resolve()), p.stat().st_size, p.stat().st_mtime_ns) for p in files)
+    return _hash_files(stats)
+
+
+@functools.lru_cache(maxsize=8)
+def _hash_files(stats: tuple) -> str:
+    # Keyed on (path, size, mtime): rebuilding the encoder (checkpoint loads, eval) skips re-reading
+    # hundreds of MB unless the files changed.
+    h = hashlib.blake2b(digest_size=4)
+    for path, _, _ in stats:
+        with open(path, "rb") as f:
             while block := f.read(1 << 22):
                 h.update(block)
     return h.hexdigest()

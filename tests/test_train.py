@@ -65,13 +65,19 @@ def test_fit_and_test_write_the_run_directory(smoke_dir, tmp_path):
 @pytest.mark.slow
 def test_resume_gives_the_same_weights_as_an_uninterrupted_run(smoke_dir, tmp_path):
     run(_cfg(tmp_path / "a", "trainer.max_epochs=2", "test=false", data_dir=smoke_dir))
-    run(_cfg(tmp_path / "b", "trainer.max_epochs=1", "test=false", data_dir=smoke_dir))
+    b_cfg = _cfg(tmp_path / "b", "trainer.max_epochs=1", "test=false", "logger=wandb")
+    b_cfg.data.dir, b_cfg.data.build = str(smoke_dir), False
+    run(b_cfg)
     ckpt = tmp_path / "b/checkpoints/last.ckpt"
     assert torch.load(ckpt, weights_only=True)["epoch"] == 0
+    run_id = (tmp_path / "b/wandb_id.txt").read_text().strip()
     cfg = _cfg(tmp_path / "elsewhere", f"ckpt_path={ckpt}", data_dir=smoke_dir)
     cfg = resume_config(cfg, [f"ckpt_path={ckpt}", "trainer.max_epochs=2", "test=false"])
     assert cfg.paths.output_dir == str(tmp_path / "b")  # the same run directory
     run(cfg)
+    # The same W&B run continues: both sessions log under the id kept in the run directory.
+    wandb_runs = list((tmp_path / "b/wandb").glob("offline-run-*"))
+    assert len(wandb_runs) == 2 and all(p.name.endswith(run_id) for p in wandb_runs)
     a = torch.load(tmp_path / "a/checkpoints/last.ckpt", weights_only=True)
     b = torch.load(ckpt, weights_only=True)
     assert a["epoch"] == b["epoch"] == 1 and a["global_step"] == b["global_step"]

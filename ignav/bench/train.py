@@ -4,7 +4,7 @@ Both variants train the same GCBC Transformer (paper size) with the same batch (
 through the same TrajectoryDataModule, side by side in one run: "cached" gathers float16 features held
 in memory; "on the fly" reads the raw frames from the zarr store and runs the frozen encoder on them
 every step. The store is synthetic (random frames; cached feature values are random too, which does
-not change their cost). The encoder is DINOv2 ViT-B/14-reg (ViT-S/14-reg with --quick) with seeded
+not change their cost). Timings use one CPU thread (training's default). The encoder is DINOv2 ViT-B/14-reg (ViT-S/14-reg with --quick) with seeded
 random weights: pretrained weights cost the same and may not be on this machine.
 
 Figures: cached_samples_per_s, onthefly_samples_per_s, speedup (cached / on the fly), data_share
@@ -102,6 +102,9 @@ def _measure(module, loader, steps: int, warmup: int = 1) -> tuple[float, float]
 def run(quick: bool = False) -> dict:
     """Measure both variants side by side; return the figures."""
     logging.getLogger("ignav.models.encoder").setLevel(logging.ERROR)  # the random-weights warning
+    # One intra-op thread, as training runs by default (torch_threads=1): on shared cores
+    # multi-threaded kernels make both timings erratic.
+    torch.set_num_threads(1)
     encoder = "dinov2_vits14_reg" if quick else "dinov2_vitb14_reg"
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
         cfg = compose(

@@ -20,17 +20,9 @@ EXPERIMENTS = sorted(p.stem for p in (ROOT / "conf/experiment").glob("*.yaml"))
 
 
 @pytest.fixture(scope="session")
-def smoke_dir(tmp_path_factory):
-    """The smoke dataset (collect + tiny-encoder features), built once per session."""
-    root = tmp_path_factory.mktemp("train_data")
-    cfg = _cfg(root / "unused", f"paths.data_dir={root}", "data.build=true")
-    from hydra.utils import instantiate
-
-    from ignav.train import ensure_data
-
-    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
-        ensure_data(cfg, instantiate(cfg.encoder))
-    return Path(cfg.data.dir)
+def smoke_dir(tiny_data_dir):
+    """The smoke dataset with tiny-encoder features (tests/conftest.py)."""
+    return tiny_data_dir
 
 
 def _cfg(run_dir, *overrides, experiment="smoke", data_dir=None):

@@ -35,7 +35,14 @@ def _run_dir(ckpt_path, default: str) -> str:
     return str(run) if (run / "config.yaml").is_file() else default
 
 
+def _output_subdir(ckpt_path, stamp: str) -> str:
+    """hydra.output_subdir: a resume keeps the run's original .hydra/ files and adds its own."""
+    fresh = _run_dir(ckpt_path, "") == ""
+    return ".hydra" if fresh else f".hydra/resume-{stamp}"
+
+
 OmegaConf.register_new_resolver("ignav_run_dir", _run_dir, replace=True)
+OmegaConf.register_new_resolver("ignav_output_subdir", _output_subdir, replace=True)
 
 
 def _is_rank_zero() -> bool:

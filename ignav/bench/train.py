@@ -109,7 +109,12 @@ def run(quick: bool = False) -> dict:
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
         cfg = compose(
             "train",
-            overrides=[f"encoder={encoder}", "encoder.pretrained=false", "encoder.weights=null"],
+            overrides=[
+                "model=transformer",  # the paper-size policy
+                f"encoder={encoder}",
+                "encoder.pretrained=false",
+                "encoder.weights=null",
+            ],
         )
     torch.manual_seed(0)
     module = instantiate(cfg.model)

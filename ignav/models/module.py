@@ -18,6 +18,7 @@ resumes (not when a checkpoint is merely loaded for evaluation).
 from __future__ import annotations
 
 import random
+import warnings
 
 import lightning as L
 import numpy as np
@@ -190,6 +191,8 @@ class GCBCModule(L.LightningModule):
         }
 
     def on_fit_start(self) -> None:
+        # The frozen encoder stays in eval mode on purpose; Lightning would warn about it.
+        warnings.filterwarnings("ignore", message=r"Found \d+ module\(s\) in eval mode")
         n = self.policy.num_parameters()
         rank_zero_info(
             f"policy {type(self.policy).__name__}: {n:,} trainable parameters (encoder excluded)"

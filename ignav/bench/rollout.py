@@ -6,7 +6,8 @@ with two encoders: `tiny` and ViT-S (dinov2_vits14_reg, random weights, bf16). T
 (steps_per_s, encoder_share, batch_speedup) are ViT-S's; the tiny encoder's figures and the share of
 time in simulation / encoding / decoding per encoder at each batch size are reported beside them.
 A step is one agent step (one env step). Figures are steady state: an episode ends at STOP or a short
-step limit and its slot is refilled at once, so every measured batched step has all slots busy.
+step limit and its slot is refilled at once, so every measured batched step has all slots busy. Each
+figure is the best of a few repeats, since other jobs on shared cores only ever slow a run down.
 """
 
 from __future__ import annotations
@@ -97,7 +98,20 @@ def _measure(module, episodes: list, batch: int, steps: int, step_limit: int) ->
 def run(quick: bool = False) -> dict:
     """Measure steps/s per batch size for both encoders; ViT-S figures are the headline keys."""
     device = "cuda" if torch.cuda.is_available() else "cpu"
-    steps = 6 if quick else 20  # batched steps measured per batch size
+    # One CPU thread: on shared cores multi-threaded small ops stall on thread sync (figures then
+    # swing 10x between runs); one thread gives stable, per-core figures, like `bench sim`.
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        return _run(quick, device)
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _run(quick: bool, device: str) -> dict:
+    # Batched steps per measurement: about the same number of env steps at every batch size.
+    env_steps = 24 if quick else 96
+    repeats = 2 if quick else 3  # best of n: other jobs on shared cores only ever slow a run down
     step_limit = 25  # episodes end at STOP or here; their slots refill at once
     pool = _episodes(2 * max(BATCH_SIZES))
     result: dict = {}
@@ -108,7 +122,9 @@ def run(quick: bool = False) -> dict:
         for b in BATCH_SIZES:
             # Warm-up at this batch shape: numba JIT of the renderer, oneDNN/cuDNN kernel choice.
             _measure(module, pool, b, 2, step_limit)
-            m = _measure(module, pool, b, steps, step_limit)
+            steps = max(3, env_steps // b)
+            runs = [_measure(module, pool, b, steps, step_limit) for _ in range(repeats)]
+            m = max(runs, key=lambda r: r["steps_per_s"])
             total = sum(m["parts"].values())
             sps[str(b)] = m["steps_per_s"]
             shares[b] = {k: v / total for k, v in m["parts"].items()}
@@ -128,5 +144,6 @@ def run(quick: bool = False) -> dict:
         **result,
         "device": device,
         "torch_threads": torch.get_num_threads(),
-        "steps_measured": steps,
+        "env_steps_per_measurement": env_steps,
+        "repeats": repeats,
     }

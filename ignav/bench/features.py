@@ -4,6 +4,8 @@ Both run the quickstart encoder over the same frames of a freshly collected Grid
 the same batch size, interleaved (bare, job, job, bare, ...), keeping each side's fastest run.
 The job number includes opening the store, chunked reads, float16 conversion and zarr writes; the
 bare number is the encoder forward alone on frames already in memory. Target: ratio >= 0.9.
+`cpu_ratio` is the same comparison in CPU seconds of this process, which other load on a shared
+machine disturbs less than wall time.
 
 Also reported: place retrieval top-1 among 200 GridHouse views (query = the view one forward step
 later; cosine similarity after centring on the gallery mean) for the encoder and for raw 32x32
@@ -86,20 +88,26 @@ def top1(gallery: torch.Tensor, queries: torch.Tensor) -> float:
     return (torch.argmax(q @ g.T, dim=1) == torch.arange(len(g))).float().mean().item()
 
 
-def _bare(encoder, frames: torch.Tensor) -> float:
-    start = time.perf_counter()
-    for i in range(0, len(frames), BATCH):
-        encoder(frames[i : i + BATCH])
-    return time.perf_counter() - start
+def _timed(fn) -> tuple[float, float]:
+    """(wall seconds, CPU seconds of this process) of fn()."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    fn()
+    return time.perf_counter() - wall, time.process_time() - cpu
 
 
-def _job(encoder, store_path: Path) -> float:
+def _bare(encoder, frames: torch.Tensor) -> tuple[float, float]:
+    def go():
+        for i in range(0, len(frames), BATCH):
+            encoder(frames[i : i + BATCH])
+
+    return _timed(go)
+
+
+def _job(encoder, store_path: Path) -> tuple[float, float]:
     from ignav.features import build_features
 
     shutil.rmtree(store_path / "features", ignore_errors=True)
-    start = time.perf_counter()
-    build_features(store_path, encoder, BATCH, progress=False)
-    return time.perf_counter() - start
+    return _timed(lambda: build_features(store_path, encoder, BATCH, progress=False))
 
 
 def run(quick: bool = False) -> dict:
@@ -109,7 +117,7 @@ def run(quick: bool = False) -> dict:
 
     tmp = Path(tempfile.mkdtemp(prefix="ignav-bench-features-"))
     try:
-        store_path = _collect(tmp, scenes=2 if quick else 4, quota=1 if quick else 2)
+        store_path = _collect(tmp, scenes=2 if quick else 8, quota=1 if quick else 2)
         overrides = os.environ.get("IGNAV_BENCH_ENCODER", "encoder=tiny").split(",")
         encoder = build_encoder(_compose(tmp, *overrides).encoder)
         store = TrajectoryStore.open(store_path)
@@ -124,13 +132,12 @@ def run(quick: bool = False) -> dict:
         encoder(every[:BATCH])  # warm-up (thread pools, allocator)
         # Interleave as bare, job, job, bare, ... (so a drift in machine load favours neither) and
         # keep each side's fastest run: other load only ever slows a run down.
-        bare, job = [], []
-        for side in "bjjb" if quick else "bjjbbj":
-            if side == "b":
-                bare.append(_bare(encoder, every))
-            else:
-                job.append(_job(encoder, store_path))
-        bare, job, images = min(bare), min(job), len(every)
+        runs: dict[str, list[tuple[float, float]]] = {"b": [], "j": []}
+        for side in "bjjb" if quick else "bjjbbjjb":
+            runs[side].append(_bare(encoder, every) if side == "b" else _job(encoder, store_path))
+        bare, job = (min(w for w, _ in runs[k]) for k in "bj")
+        bare_cpu, job_cpu = (min(c for _, c in runs[k]) for k in "bj")
+        images = len(every)
         gallery, queries = retrieval_views(100 if quick else 200)
         g, q = torch.from_numpy(gallery), torch.from_numpy(queries)
 
@@ -144,6 +151,8 @@ def run(quick: bool = False) -> dict:
             "job_images_per_s": images / job,
             "bare_images_per_s": images / bare,
             "ratio": bare / job,
+            # CPU seconds are less disturbed by other processes on a shared machine than wall time.
+            "cpu_ratio": bare_cpu / job_cpu,
             "place_retrieval_top1": top1(encoder(g), encoder(q)),
             "pixels_retrieval_top1": top1(pixels(g), pixels(q)),
             "retrieval_views": len(g),

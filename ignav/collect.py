@@ -167,7 +167,10 @@ def collect_scene(spec: dict, scene_seed: int) -> dict[str, np.ndarray]:
         try:
             episodes = sample_episodes(scene, nav, quotas, seed=sample_seed + rnd)
         except IgnavError as err:
-            raise IgnavError(f"{err} (data.episodes_per_category.{spec['split']})") from None
+            raise IgnavError(
+                f"{err}; in this config those are data.episodes_per_category.{spec['split']} "
+                "and sim.scene.min_size/max_size"
+            ) from None
         for ep in episodes:
             pair = (ep.start_position, ep.start_heading, ep.goal_position, ep.goal_heading)
             if pair in seen:  # a later round may redraw an episode that already failed

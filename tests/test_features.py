@@ -170,3 +170,16 @@ def test_prefetch_surfaces_reader_errors():
         for _, block in features._prefetch(read, [(0, 2), (2, 4), (4, 6)]):
             got.append(block)
     np.testing.assert_array_equal(np.concatenate(got), [0, 1])
+
+
+@pytest.mark.slow  # collects a store and times the encoder several times
+def test_bench_reports_job_and_bare_throughput():
+    from ignav.bench import features as bench
+
+    result = bench.run(quick=True)
+    assert result["images"] > 300 and result["encoder"].startswith("tiny.")
+    assert result["job_images_per_s"] > 0 and result["bare_images_per_s"] > 0
+    assert result["ratio"] == pytest.approx(
+        result["job_images_per_s"] / result["bare_images_per_s"]
+    )
+    assert 0.5 < result["place_retrieval_top1"] <= 1.0

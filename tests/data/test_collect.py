@@ -202,3 +202,10 @@ def test_bad_requests_are_user_errors(tmp_path):
         collect.collect_split(collect_cfg(tmp_path, "shard=2", "num_shards=2"), "val")
     with pytest.raises(IgnavError, match="noise"):
         collect.collect_split(collect_cfg(tmp_path, "data.expert.noise=2"), "val")
+
+
+def test_impossible_quotas_name_the_config_keys(tmp_path):
+    small = ("sim.scene.min_size=3", "sim.scene.max_size=3", "+sim.scene.min_rooms=1")
+    cfg = collect_cfg(tmp_path, *small, "sim.scene.max_rooms=1")
+    with pytest.raises(IgnavError, match=r"cannot fill episode quotas.*sim\.scene\.min_size"):
+        collect.collect_split(cfg, "val")

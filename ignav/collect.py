@@ -90,9 +90,11 @@ def _fingerprint(spec: dict) -> str:
     return hashlib.blake2b(json.dumps(spec, sort_keys=True).encode(), digest_size=8).hexdigest()
 
 
-def _scene_cfg(sim: dict):
-
+def scene_config(sim: dict) -> SceneConfig | None:
+    """SceneConfig from the optional `sim.scene` overrides (None = the simulator defaults)."""
     fields = sim.get("scene") or {}
+    if not fields:
+        return None
     try:  # tuple fields come from YAML as lists; the dataclass is frozen and hashed by the sim
         return SceneConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in fields.items()})
     except TypeError as err:
@@ -108,7 +110,7 @@ def _make_env(spec: dict):
         hfov_deg=sim.get("hfov_deg", 90.0),
         step_limits=sim.get("step_limits"),
         success_distance=sim.get("success_distance", 1.0),
-        scene_cfg=_scene_cfg(sim),
+        scene_cfg=scene_config(sim),
         camera_height=sim.get("camera_height", 1.25),
     )
 

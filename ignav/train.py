@@ -155,8 +155,8 @@ def make_loggers(cfg: DictConfig, run_dir: Path) -> list:
             offline = lcfg.get("offline", "auto")
             if str(offline) == "auto":
                 offline = os.environ.get("WANDB_MODE") == "offline" or not _wandb_online()
-            # mode= goes straight to wandb.init; WandbLogger(offline=True) would instead set
-            # WANDB_MODE=dryrun, which this wandb version no longer accepts.
+            # mode= goes straight to wandb.init, so the choice made here is the one W&B uses
+            # (WandbLogger's offline= works through the WANDB_MODE environment variable instead).
             lcfg = OmegaConf.merge(lcfg, {"offline": False})
             mode = "offline" if str(offline).lower() in ("true", "1") else "online"
             kwargs = {"id": run_id, "resume": "allow", "mode": mode}

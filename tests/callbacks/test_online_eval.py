@@ -17,6 +17,15 @@ from ignav.callbacks.video import RolloutVideoCallback
 SIM = {"width": 64, "height": 64, "step_limits": {"easy": 15, "medium": 15, "hard": 15}}
 
 
+@pytest.fixture(autouse=True)
+def one_torch_thread():
+    """Tiny models on busy shared cores run far faster on one thread (no thread-sync stalls)."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
 class MeanColour(nn.Module):
     def __init__(self):
         super().__init__()
@@ -103,14 +112,13 @@ def test_fixed_episode_list_gives_repeatable_figures(val_episodes):
 
 
 def test_rollout_video_callback(tmp_path, val_episodes):
-    if not __import__("importlib").util.find_spec("ignav.sim.topdown"):
-        pytest.skip("ignav.sim.topdown not available yet")
     cb = RolloutVideoCallback(
         str(val_episodes), str(tmp_path), num_episodes=2, every_n_epochs=1, sim=SIM
     )
     trainer = L.Trainer(
         max_epochs=1, callbacks=[cb], logger=False, enable_progress_bar=False,
         enable_model_summary=False, num_sanity_val_steps=0, accelerator="cpu",
+        enable_checkpointing=False, default_root_dir=tmp_path,
     )  # fmt: skip
     trainer.fit(TinyPolicyModule(), _loader(), _loader())
     assert len(cb.written) == 2 and all(p.suffix == ".gif" and p.exists() for p in cb.written)

@@ -152,3 +152,12 @@ def fake_episodes():
 @pytest.fixture
 def tiny_module():
     return TinyModule()
+
+
+@pytest.fixture(autouse=True)
+def one_torch_thread():
+    """Tiny models on busy shared cores run ~30x faster on one thread (no thread-sync stalls)."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)

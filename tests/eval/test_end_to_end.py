@@ -21,9 +21,10 @@ def _run(args, root: Path):
 
 
 @pytest.mark.slow
-def test_trained_smoke_checkpoint_evaluates(tmp_path):
+def test_trained_smoke_checkpoint_evaluates(tmp_path, tiny_data_dir):
+    data = [f"data.dir={tiny_data_dir}", "data.build=false"]
     proc = _run(
-        ["ignav.train", "experiment=smoke", "logger=none", "callbacks=online_eval",
+        ["ignav.train", "experiment=smoke", "logger=none", "callbacks=online_eval", *data,
          f"hydra.run.dir={tmp_path}/train"],
         tmp_path,
     )  # fmt: skip
@@ -34,19 +35,19 @@ def test_trained_smoke_checkpoint_evaluates(tmp_path):
     mc = next(v for k, v in ckpt["callbacks"].items() if k.startswith("ModelCheckpoint"))
     assert mc["monitor"] == "val/online_success" and mc["best_model_score"] is not None
     online = next(v for k, v in ckpt["callbacks"].items() if k.startswith("OnlineEvalCallback"))
-    assert online["history"][0]["epoch"] == 0
+    assert [h["epoch"] for h in online["history"]] == [0, 1]  # last.ckpt is the last epoch's
     assert float(mc["best_model_score"]) == max(h["success"] for h in online["history"])
     assert "val/online_succes" in proc.stdout  # shown in the progress bar / metrics
 
     proc = _run(
-        ["ignav.evaluate", "data=smoke", "logger=none", "progress=false", f"ckpt_path={run_dir}",
+        ["ignav.evaluate", "data=smoke", *data, "logger=none", "progress=false", f"ckpt_path={run_dir}",
          "baselines=[expert]", "video.num_episodes=1", f"hydra.run.dir={tmp_path}/eval"],
         tmp_path,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-3000:]
     out = tmp_path / "eval"
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["episodes_file"] == str(tmp_path / "data" / "smoke" / "test.json.gz")
+    assert summary["episodes_file"] == str(tiny_data_dir / "test.json.gz")  # the default
     assert set(summary["agents"]) == {"ours", "expert"}
     assert summary["agents"]["expert"][-1]["success"] >= 0.99
     lines = (out / "episodes.jsonl").read_text().splitlines()

@@ -79,9 +79,12 @@ def _summary(results):
 
 @pytest.mark.parametrize("agent_kind", ["random", "learned"])
 def test_results_independent_of_batch_size(fake_episodes, agent_kind):
+    def make_env():
+        return FakeEnv(step_limits={"easy": 40, "medium": 60})  # untrained policies rarely STOP
+
     def run(bs):
         agent = RandomAgent() if agent_kind == "random" else LearnedAgent(TinyModule(), k=2)
-        return rollout(agent, fake_episodes, FakeEnv, batch_size=bs, seed=7)
+        return rollout(agent, fake_episodes, make_env, batch_size=bs, seed=7)
 
     base = run(1)
     assert [r.episode_id for r in base] == [e.episode_id for e in fake_episodes]
@@ -89,7 +92,7 @@ def test_results_independent_of_batch_size(fake_episodes, agent_kind):
         assert _summary(run(bs)) == _summary(base)
     # A different seed changes the random agent's actions.
     if agent_kind == "random":
-        other = rollout(RandomAgent(), fake_episodes, FakeEnv, batch_size=4, seed=8)
+        other = rollout(RandomAgent(), fake_episodes, make_env, batch_size=4, seed=8)
         assert _summary(other) != _summary(base)
 
 

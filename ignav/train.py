@@ -58,9 +58,44 @@ def _instantiate(cfg, **kwargs):
         return hydra.utils.instantiate(cfg, **kwargs)
     except InstantiationException as err:
         cause = err.__cause__
-        if isinstance(cause, IgnavError):
-            raise cause from None
+        while cause is not None:  # nested instantiations wrap the error once per level
+            if isinstance(cause, IgnavError):
+                raise cause from None
+            cause = cause.__cause__
         raise IgnavError(str(err).replace("\n", " ")) from None
+
+
+def _accepts(hint, value) -> bool:
+    """Whether `value` fits a (simple) type hint; anything not understood is accepted."""
+    import types
+    import typing
+
+    origin = typing.get_origin(hint)
+    if origin in (typing.Union, types.UnionType):
+        return any(_accepts(h, value) for h in typing.get_args(hint))
+    if origin is typing.Literal:
+        return value in typing.get_args(hint)
+    if hint is type(None):
+        return value is None
+    if hint is float:
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+    if isinstance(hint, type) and hint in (int, str, bool):
+        return isinstance(value, hint)
+    return True
+
+
+def check_trainer_config(trainer_cfg: DictConfig) -> None:
+    """Refuse trainer values of the wrong type (Lightning would fail later with a bare assert)."""
+    import typing
+
+    import lightning as L
+
+    hints = typing.get_type_hints(L.Trainer.__init__)
+    for key, value in trainer_cfg.items():
+        if key.startswith("_") or key not in hints or OmegaConf.is_config(value):
+            continue
+        if not _accepts(hints[key], value):
+            raise IgnavError(f"trainer.{key}={value!r} is not a valid value ({hints[key]})")
 
 
 def resume_config(cfg: DictConfig, overrides: list[str]) -> DictConfig:
@@ -184,6 +219,7 @@ def run(cfg: DictConfig) -> dict:
     datamodule = _instantiate(cfg.data.datamodule, encoder_key=model.encoder.key)
     callbacks = [_instantiate(c) for c in (cfg.get("callbacks") or {}).values() if "_target_" in c]
     loggers = make_loggers(cfg, run_dir)
+    check_trainer_config(cfg.trainer)
     trainer = _instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False)
     result: dict = {"run_dir": run_dir}
     try:

@@ -201,3 +201,25 @@ def test_multirun_one_wandb_run_per_job(launcher, smoke_dir, tmp_path):
         assert list((job_dir / "wandb").glob(f"offline-run-*-{run_id}"))
         ids.append(run_id)
     assert ids[0] != ids[1]
+
+
+@pytest.mark.parametrize(
+    ("override", "ok"),
+    [
+        ("trainer.max_epochs=abc", False),
+        ("trainer.gradient_clip_val=big", False),
+        ("trainer.precision=17", False),
+        ("trainer.devices=auto", True),
+        ("trainer.limit_val_batches=0.5", True),
+        ("trainer=ddp", True),
+    ],
+)
+def test_trainer_values_are_type_checked(override, ok, tmp_path):
+    from ignav.train import check_trainer_config
+
+    cfg = _cfg(tmp_path, override)
+    if ok:
+        check_trainer_config(cfg.trainer)
+    else:
+        with pytest.raises(IgnavError, match="is not a valid value"):
+            check_trainer_config(cfg.trainer)

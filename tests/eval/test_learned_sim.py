@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -39,6 +40,13 @@ def tiny_ckpt(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
+def gru_ckpt(tmp_path_factory):
+    # The smoke experiment's sizes, minus the keys only the Transformer takes.
+    gru = ["model=gru", "~model.policy.n_heads", "~model.policy.d_ff"]
+    return save_tiny_checkpoint(tmp_path_factory.mktemp("gru") / "checkpoints" / "last.ckpt", gru)
+
+
+@pytest.fixture(scope="module")
 def few_episodes():
     from ignav.sim.episodes import DIFFICULTIES, PATH_TYPES, sample_episodes
     from ignav.sim.nav import NavGrid
@@ -49,8 +57,9 @@ def few_episodes():
     return sample_episodes(scene, NavGrid(scene), quotas, seed=1)
 
 
-def test_learned_agent_batch_size_independent(tiny_ckpt, few_episodes):
-    module = load_learned_module(tiny_ckpt)
+@pytest.mark.parametrize("ckpt", ["tiny_ckpt", "gru_ckpt"])
+def test_learned_agent_batch_size_independent(ckpt, few_episodes, request):
+    module = load_learned_module(request.getfixturevalue(ckpt))
     make = make_env_factory(
         {**OmegaConf.to_container(SIM_CFG), "step_limits": {"easy": 30, "medium": 30, "hard": 30}}
     )
@@ -85,17 +94,23 @@ def _evaluate(tmp_path, *args):
     return subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
 
 
-def test_cli_checkpoint_rows_and_errors(tmp_path, tiny_ckpt, few_episodes):
+def test_cli_checkpoint_rows_and_errors(tmp_path, tiny_ckpt, gru_ckpt, few_episodes):
     from ignav.sim.episodes import save_episodes
 
     eps = tmp_path / "eps.json.gz"
     save_episodes(eps, few_episodes[:2])
     proc = _evaluate(
-        tmp_path, f"ckpts={{ours: {tiny_ckpt}, BC-GRU: {tiny_ckpt}}}", "baselines=[expert]",
+        tmp_path, f"ckpts={{ours: {tiny_ckpt}, BC-GRU: {gru_ckpt}}}", "baselines=[expert]",
         f"episodes={eps}", "sampling.k=1", "sim.step_limits.easy=20", "sim.step_limits.medium=20",
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-3000:]
     md = (tmp_path / "run" / "results.md").read_text()
     assert all(f"| {label} |" in md for label in ("ours", "BC-GRU", "expert"))
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert [a["checkpoint"] for a in summary["agents_spec"]] == [
+        str(tiny_ckpt),
+        str(gru_ckpt),
+        None,
+    ]
     proc = _evaluate(tmp_path, f"ckpt_path={tiny_ckpt}", f"episodes={eps}", "context_length=64")
     assert proc.returncode == 2 and proc.stderr.startswith("error: context_length=64")

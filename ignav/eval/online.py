@@ -10,6 +10,7 @@ checkpoint's own hyper-parameters (the run's saved config), never from the evalu
 from __future__ import annotations
 
 import json
+import logging
 import math
 import os
 import re
@@ -32,6 +33,7 @@ from ignav.eval.rollout import (
 from ignav.eval.tables import full_markdown, summarize, table2_markdown, write_results
 
 BASELINES = ("expert", "random")
+log = logging.getLogger(__name__)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -106,7 +108,9 @@ def sample_per_category(episodes: list, n: int | None, seed: int = 0) -> list:
 def resolve_checkpoint(ckpt_path) -> Path:
     """A .ckpt path from a checkpoint file or a run directory (its checkpoints/last.ckpt)."""
     if not ckpt_path:
-        raise IgnavError("agent=learned needs ckpt_path=<run dir or .ckpt file>")
+        raise IgnavError(
+            "agent=learned needs ckpt_path=<run dir or .ckpt file> (or agent=expert / agent=random)"
+        )
     p = Path(str(ckpt_path))
     if p.is_dir():
         p = p / "checkpoints" / "last.ckpt"
@@ -185,6 +189,7 @@ def build_agent(kind: str, ckpt: str | None, cfg, label: str):
     if kind == "random":
         return RandomAgent()
     module = load_learned_module(ckpt, pick_device(cfg.get("device", "auto")))
+    warn_sim_mismatch(resolve_checkpoint(ckpt), cfg.sim, label)
     return LearnedAgent(
         module,
         k=cfg.sampling.k,
@@ -192,6 +197,26 @@ def build_agent(kind: str, ckpt: str | None, cfg, label: str):
         context_length=cfg.get("context_length"),
         name=label,
     )
+
+
+def warn_sim_mismatch(ckpt: Path, sim_cfg, label: str) -> list[str]:
+    """Warn when the camera settings differ from those the run was trained with (its config.yaml)."""
+    from omegaconf import OmegaConf
+
+    saved = ckpt.parent.parent / "config.yaml"
+    if not saved.is_file():
+        return []
+    run_sim = OmegaConf.load(saved).get("sim") or {}
+    keys = ("width", "height", "hfov_deg", "camera_height")
+    diffs = [
+        f"sim.{k}={sim_cfg.get(k)} (trained with {run_sim.get(k)})"
+        for k in keys
+        if k in run_sim and k in sim_cfg and run_sim.get(k) != sim_cfg.get(k)
+    ]
+    if diffs:
+        # A deliberate robustness test is allowed, so this warns instead of failing.
+        log.warning("%s: observations differ from training: %s", label, ", ".join(diffs))
+    return diffs
 
 
 # ------------------------------------------------------------------------------------------------

@@ -114,3 +114,15 @@ def test_cli_checkpoint_rows_and_errors(tmp_path, tiny_ckpt, gru_ckpt, few_episo
     ]
     proc = _evaluate(tmp_path, f"ckpt_path={tiny_ckpt}", f"episodes={eps}", "context_length=64")
     assert proc.returncode == 2 and proc.stderr.startswith("error: context_length=64")
+
+
+def test_camera_mismatch_with_the_run_is_reported(tmp_path, tiny_ckpt):
+    from ignav.eval.online import warn_sim_mismatch
+
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    (run / "config.yaml").write_text("sim: {width: 128, height: 128, hfov_deg: 90.0}\n")
+    ckpt = run / "checkpoints" / "last.ckpt"
+    assert warn_sim_mismatch(ckpt, {"width": 128, "height": 128, "hfov_deg": 90.0}, "ours") == []
+    diffs = warn_sim_mismatch(ckpt, {"width": 64, "height": 128, "hfov_deg": 90.0}, "ours")
+    assert diffs == ["sim.width=64 (trained with 128)"]

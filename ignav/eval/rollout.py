@@ -202,6 +202,9 @@ class LearnedAgent:
         x = torch.from_numpy(np.stack(images)).to(self.device)
         with torch.no_grad():
             feats = self.encoder(x).float()
+        if feats.is_cuda:
+            # Kernels run asynchronously; without a sync the encoder's time would show up as decode.
+            torch.cuda.synchronize(feats.device)
         self.timings["encode"] += time.perf_counter() - t0
         return feats
 

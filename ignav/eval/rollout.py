@@ -103,22 +103,26 @@ class ContextBuffer:
         self.prev[s.to(self.prev.device)] = BOS
 
     def push(self, slots: Sequence[int], features: torch.Tensor) -> None:
-        """Append one new observation [n, D] per slot, paired with that slot's last action."""
-        for row, slot in enumerate(slots):
-            n = int(self.length[slot])
-            if n == self.T:
-                # Shift left by one step: the oldest (o, a) pair leaves the window.
-                self.obs[slot, :-1] = self.obs[slot, 1:].clone()
-                self.prev[slot, :-1] = self.prev[slot, 1:].clone()
-                n -= 1
-            self.obs[slot, n] = features[row]
-            self.prev[slot, n] = self.last_action[slot]
-            self.length[slot] = n + 1
+        """Append one new observation [n, D] per (distinct) slot, paired with its last action."""
+        s = torch.as_tensor(list(slots), dtype=torch.long)
+        dev = self.obs.device
+        full = self.length[s] == self.T
+        if bool(full.any()):
+            # Shift full windows left by one step: the oldest (o, a) pair leaves the window.
+            f = s[full].to(dev)
+            self.obs[f] = torch.roll(self.obs[f], -1, dims=1)
+            self.prev[f] = torch.roll(self.prev[f], -1, dims=1)
+            self.length[s[full]] -= 1
+        pos = self.length[s]
+        self.obs[s.to(dev), pos.to(dev)] = features.to(self.obs.dtype)
+        self.prev[s.to(dev), pos.to(dev)] = self.last_action[s].to(dev)
+        self.length[s] += 1
 
     def record_action(self, slots: Sequence[int], actions: Sequence[int]) -> None:
         """Remember the actions just taken; they pair with the slots' next observations."""
-        for slot, a in zip(slots, actions):
-            self.last_action[slot] = int(a)
+        self.last_action[torch.as_tensor(list(slots), dtype=torch.long)] = torch.as_tensor(
+            [int(a) for a in actions], dtype=torch.long
+        )
 
     def context(self, slots: Sequence[int]) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """Right-padded obs [n,t,D], prev_actions [n,t] and lengths [n] (t = longest context)."""

@@ -48,7 +48,7 @@ from ignav.sim.episodes import (
     save_episodes,
 )
 from ignav.sim.nav import ShortestPathFollower
-from ignav.sim.scenes import SceneConfig, scene_id_of
+from ignav.sim.scenes import scene_config, scene_id_of
 
 log = logging.getLogger(__name__)
 SPLITS = ("train", "val", "test")
@@ -88,17 +88,6 @@ def _job_spec(cfg: DictConfig, split: str) -> dict:
 
 def _fingerprint(spec: dict) -> str:
     return hashlib.blake2b(json.dumps(spec, sort_keys=True).encode(), digest_size=8).hexdigest()
-
-
-def scene_config(sim: dict) -> SceneConfig | None:
-    """SceneConfig from the optional `sim.scene` overrides (None = the simulator defaults)."""
-    fields = sim.get("scene") or {}
-    if not fields:
-        return None
-    try:  # tuple fields come from YAML as lists; the dataclass is frozen and hashed by the sim
-        return SceneConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in fields.items()})
-    except TypeError as err:
-        raise IgnavError(f"sim.scene: {err}") from None
 
 
 def _make_env(spec: dict):

@@ -299,13 +299,20 @@ def make_env_factory(sim_cfg) -> Callable[[], Any]:
     import inspect
 
     from ignav.sim.env import GridHouseEnv
+    from ignav.sim.scenes import scene_config
 
+    if hasattr(sim_cfg, "_metadata"):  # a DictConfig: plain containers for the frozen dataclasses
+        from omegaconf import OmegaConf
+
+        sim_cfg = OmegaConf.to_container(sim_cfg, resolve=True)
     cfg = dict(sim_cfg or {})
     if "step_limits" in cfg:
         cfg["step_limits"] = {k: int(v) for k, v in dict(cfg["step_limits"]).items()}
     # The sim config also holds keys other tools read (agent_radius...); pass what the env takes.
     accepted = inspect.signature(GridHouseEnv).parameters
     kwargs = {k: v for k, v in cfg.items() if k in accepted}
+    # Stores collected with `sim.scene.*` overrides must replay in the same scenes.
+    kwargs["scene_cfg"] = scene_config(cfg)
     return lambda: GridHouseEnv(**kwargs)
 
 

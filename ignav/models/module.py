@@ -30,6 +30,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from ignav.errors import IgnavError
 from ignav.eval.metrics import GroupAccuracy
+from ignav.models.encoder import build_encoder
 
 # Group codes: path_type * len(DIFFICULTIES) + difficulty (ignav.sim.episodes order; repeated here
 # because models/ may not import the simulator).
@@ -77,7 +78,7 @@ class GCBCModule(L.LightningModule):
                 "context_length": context_length,
             }
         )
-        self.encoder = instantiate(encoder)
+        self.encoder = build_encoder(encoder)  # unwraps the IgnavError Hydra would wrap
         self.encoder.requires_grad_(False)
         self.policy = instantiate(
             policy, feature_dim=self.encoder.dim, context_length=context_length

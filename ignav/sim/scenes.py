@@ -185,6 +185,17 @@ class Scene:
         return h.hexdigest()
 
 
+def scene_config(sim: dict) -> SceneConfig | None:
+    """SceneConfig from the optional `sim.scene` overrides (None = the simulator defaults)."""
+    fields = sim.get("scene") or {}
+    if not fields:
+        return None
+    try:  # tuple fields come from YAML as lists; the dataclass is frozen and hashed by the sim
+        return SceneConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in fields.items()})
+    except TypeError as err:
+        raise IgnavError(f"sim.scene: {err}") from None
+
+
 def scene_id_of(seed: int) -> str:
     """The scene id of a generated scene ("gridhouse/<seed>")."""
     return f"{SCENE_PREFIX}{int(seed)}"

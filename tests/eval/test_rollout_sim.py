@@ -168,6 +168,21 @@ def test_evaluate_multirun_sweep_table(tmp_path, episodes_file):
     assert (tmp_path / "sweep" / "0" / "results.md").exists()
 
 
+def test_ablate_topk_experiment_sweeps_k_in_evaluate(tmp_path, episodes_file):
+    proc = subprocess.run(
+        [
+            sys.executable, "-m", "ignav.evaluate", "-m", "+experiment=ablate_topk", "logger=none",
+            "progress=false", "num_threads=1", "agent=random", f"episodes={episodes_file}",
+            "num_per_category=1", "video.num_episodes=0", f"hydra.sweep.dir={tmp_path}/sweep",
+        ],
+        cwd=ROOT, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    sweep = (tmp_path / "sweep" / "sweep.md").read_text()
+    for k in (1, 2, 3, 4):
+        assert f"| eval.sampling.k={k} | random |" in sweep, sweep
+
+
 def test_evaluate_logs_to_wandb_offline(tmp_path, episodes_file):
     proc = subprocess.run(
         [

@@ -5,11 +5,11 @@ dir: ${paths.data_dir}/${data.name}
 image_size: 128
 seed: 0
 scenes:
-  train: {seed_start: 0, count: 16}
+  train: {seed_start: 0, count: 48}
   val: {seed_start: 100000, count: 2}
-  test: {seed_start: 200000, count: 4}
+  test: {seed_start: 200000, count: 8}
 episodes_per_category:   # per scene, per (path type, difficulty)
-  train: 3
+  train: 4
   val: 1
   test: 2
 expert:

@@ -25,48 +25,17 @@ from hydra import compose, initialize_config_dir
 from hydra.utils import instantiate
 
 from ignav.data.datamodule import TrajectoryDataModule
-from ignav.data.store import FeatureWriter, TrajectoryStoreWriter
+from ignav.data.store import FeatureWriter
+from ignav.data.synthetic import write_synthetic_store
 
 CONF = Path(__file__).resolve().parents[2] / "conf"
 BATCH, T, IMAGE = 16, 8, 128
 
 
 def _write_store(path: Path, num_episodes: int, steps: int, key: str, dim: int) -> None:
+    write_synthetic_store(path, [steps] * num_episodes, IMAGE, attrs={"data_name": "bench"})
     rng = np.random.default_rng(0)
     E, N = num_episodes, num_episodes * steps
-    kinds = [(p, d) for p in ("straight", "curved") for d in ("easy", "medium", "hard")]
-    episodes = {
-        "episode_id": np.array([f"b{i}" for i in range(E)]),
-        "scene_id": np.array(["gridhouse/0"] * E),
-        "path_type": np.array([kinds[i % 6][0] for i in range(E)]),
-        "difficulty": np.array([kinds[i % 6][1] for i in range(E)]),
-        "geodesic_distance": np.ones(E),
-        "euclidean_distance": np.ones(E),
-        "num_steps": np.full(E, steps),
-        "expert_success": np.ones(E, bool),
-        "expert_spl": np.ones(E),
-        "expert_path_length": np.ones(E),
-        "start_position": np.zeros((E, 2)),
-        "start_heading": np.zeros(E),
-    }
-    action = rng.integers(0, 4, N)
-    frames = {
-        "rgb": rng.integers(0, 256, (N, IMAGE, IMAGE, 3), dtype=np.uint8),
-        "action": action,
-        "expert_action": action,
-        "position": np.zeros((N, 2)),
-        "heading": np.zeros(N),
-        "collided": np.zeros(N, bool),
-        "reward": np.zeros(N),
-    }
-    goals = {
-        "rgb": rng.integers(0, 256, (E, IMAGE, IMAGE, 3), dtype=np.uint8),
-        "position": np.zeros((E, 2)),
-        "heading": np.zeros(E),
-    }
-    writer = TrajectoryStoreWriter(path, IMAGE, {"data_name": "bench", "split": "train"})
-    writer.append(episodes, frames, goals)
-    writer.finalize()
     feats = FeatureWriter(path, key, dim, {"encoder": "bench"})
     feats.write("frames", 0, rng.standard_normal((N, dim)).astype(np.float16))
     feats.write("goals", 0, rng.standard_normal((E, dim)).astype(np.float16))

@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from ignav.data.datamodule import TrajectoryDataModule
-from ignav.data.store import TrajectoryStoreWriter
+from ignav.data.synthetic import write_synthetic_store
 from ignav.errors import IgnavError
 
 S = 16  # image size of the synthetic frames
@@ -26,42 +26,9 @@ class _FakeEncoder(torch.nn.Module):
 
 def write_store(path: Path, num_steps, seed=0, features=True) -> None:
     """A store with E episodes of given lengths; path types/difficulties cycle through all six."""
-    rng = np.random.default_rng(seed)
-    num_steps = np.asarray(num_steps)
-    E, N = len(num_steps), int(num_steps.sum())
-    kinds = [(p, d) for p in ("straight", "curved") for d in ("easy", "medium", "hard")]
-    episodes = {
-        "episode_id": np.array([f"e{i}" for i in range(E)]),
-        "scene_id": np.array(["gridhouse/0"] * E),
-        "path_type": np.array([kinds[i % 6][0] for i in range(E)]),
-        "difficulty": np.array([kinds[i % 6][1] for i in range(E)]),
-        "geodesic_distance": np.ones(E),
-        "euclidean_distance": np.ones(E),
-        "num_steps": num_steps,
-        "expert_success": np.ones(E, bool),
-        "expert_spl": np.ones(E),
-        "expert_path_length": np.ones(E),
-        "start_position": np.zeros((E, 2)),
-        "start_heading": np.zeros(E),
-    }
-    action = rng.choice(4, N, p=[0.05, 0.65, 0.15, 0.15])
-    frames = {
-        "rgb": rng.integers(0, 256, (N, S, S, 3), dtype=np.uint8),
-        "action": action,
-        "expert_action": action,
-        "position": np.zeros((N, 2)),
-        "heading": np.zeros(N),
-        "collided": np.zeros(N, bool),
-        "reward": np.zeros(N),
-    }
-    goals = {
-        "rgb": rng.integers(0, 256, (E, S, S, 3), dtype=np.uint8),
-        "position": np.zeros((E, 2)),
-        "heading": np.zeros(E),
-    }
-    w = TrajectoryStoreWriter(path, S, {"data_name": "fake", "split": path.stem})
-    w.append(episodes, frames, goals)
-    w.finalize()
+    write_synthetic_store(
+        path, num_steps, S, seed=seed, action_probs=[0.05, 0.65, 0.15, 0.15], attrs={"data_name": "fake"}
+    )
     if features:
         from ignav.features import build_features
 

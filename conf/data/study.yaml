@@ -1,16 +1,39 @@
 # The experiments/ study (issue 6): the quickstart recipe scaled up so that collect + features +
-# train (Transformer, BC-GRU, context sweep) + online evaluation fit about 1-2 h on a 2-core CPU.
-# Test scenes are unseen (disjoint seed range); ~40 test episodes per (path type, difficulty).
-defaults:
-  - quickstart
-  - _self_
+# train (Transformer, BC-GRU, context sweep, seeds) + online evaluation fit about 1 h on a 2-core CPU.
+# Self-contained (not `defaults: [quickstart]`) so that later quickstart changes cannot alter it.
+# Dataset spec (read by ignav.collect): scene seed ranges per split are disjoint (unseen test scenes).
 name: study
+dir: ${paths.data_dir}/${data.name}
+image_size: 128
+seed: 0
 scenes:
   train: {seed_start: 0, count: 48}
   val: {seed_start: 100000, count: 4}
-  test: {seed_start: 200000, count: 10}
+  test: {seed_start: 200000, count: 10}   # unseen scenes
 episodes_per_category:   # per scene, per (path type, difficulty)
   train: 10              # 48 x 6 x 10 = 2880 train episodes
   val: 2                 # 48 val episodes
-  test: 4                # 240 test episodes, 40 per category
+  test: 4                # 240 test episodes, 40 per (path type, difficulty)
+expert:
+  noise: 0.0             # probability of a random action per step (the expert then recovers)
+  stop_radius: 0.25      # the expert walks to within this of the goal, turns to its heading, STOPs
+  keep_failed: false     # failed expert episodes are dropped (and replaced), counted in the summary
+# --- DataModule (ignav.data.datamodule.TrajectoryDataModule) -------------------------------------
+context_length: 8          # window length T
 batch_size: 32
+num_workers: 0             # features are in memory: worker processes only add overhead
+path_types: [straight, curved]
+difficulties: [easy, medium, hard]
+source: features           # features (cached) | images (encode on the fly; benchmarks only)
+build: true                # ignav.train first builds missing stores/features of this dataset
+features_batch_size: 64
+datamodule:
+  _target_: ignav.data.datamodule.TrajectoryDataModule
+  dir: ${data.dir}
+  context_length: ${data.context_length}
+  batch_size: ${data.batch_size}
+  num_workers: ${data.num_workers}
+  path_types: ${data.path_types}
+  difficulties: ${data.difficulties}
+  source: ${data.source}
+  seed: ${seed}

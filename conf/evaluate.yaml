@@ -15,9 +15,9 @@ defaults:
 task_name: evaluate
 experiment_name: evaluate   # W&B group
 agent: learned          # learned | expert | random (ignored when ckpts is given)
-ckpt_path: null         # run dir or .ckpt of `python -m ignav.train` (agent=learned)
+ckpt_path: null         # .ckpt, or a run dir of `python -m ignav.train` (its best checkpoint, as its test used)
 label: null             # row label of the single agent (default: ours / expert / random)
-ckpts: null             # several learned rows at once: {label: run dir or .ckpt}
+ckpts: null             # several learned rows at once: {label: run dir or .ckpt}  (labels: no '=' or ':')
 baselines: []           # extra rows: [expert, random]
 episodes: null          # Habitat json.gz or a store (*.zarr; its json.gz beside it); null: ${data.dir}/test.json.gz
 num_per_category: null  # seeded random sample of N episodes per path type x difficulty (null: all)

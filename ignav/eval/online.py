@@ -106,20 +106,35 @@ def sample_per_category(episodes: list, n: int | None, seed: int = 0) -> list:
 
 
 def resolve_checkpoint(ckpt_path) -> Path:
-    """A .ckpt path from a checkpoint file or a run directory (its checkpoints/last.ckpt)."""
+    """A .ckpt path from a checkpoint file, or from a run directory: the checkpoint its test used."""
     if not ckpt_path:
         raise IgnavError(
             "agent=learned needs ckpt_path=<run dir or .ckpt file> (or agent=expert / agent=random)"
         )
     p = Path(str(ckpt_path))
     if p.is_dir():
-        p = p / "checkpoints" / "last.ckpt"
+        p = _best_or_last(p / "checkpoints")
     if not p.is_file():
         raise IgnavError(
-            f"checkpoint {p} does not exist; pass ckpt_path=<run dir>/checkpoints/last.ckpt "
-            "of a `python -m ignav.train` run"
+            f"checkpoint {p} does not exist; pass ckpt_path=<run dir> or "
+            "<run dir>/checkpoints/<epoch_NNN|last>.ckpt of a `python -m ignav.train` run"
         )
     return p
+
+
+def _best_or_last(ckpt_dir: Path) -> Path:
+    """The monitored (best) checkpoint recorded in last.ckpt, so online and offline use one model."""
+    last = ckpt_dir / "last.ckpt"
+    try:
+        callbacks = torch.load(last, map_location="cpu", weights_only=False).get("callbacks", {})
+    except Exception:
+        return last  # missing or unreadable: resolve_checkpoint / load report it
+    for state in callbacks.values():
+        best = state.get("best_model_path") if state.get("monitor") else None
+        # By file name inside this run's folder: the recorded path is absolute and a run may move.
+        if best and (ckpt_dir / Path(best).name).is_file():
+            return ckpt_dir / Path(best).name
+    return last
 
 
 def load_learned_module(ckpt_path, device: str = "cpu"):
@@ -265,6 +280,7 @@ def evaluate(cfg, output_dir, overrides: list[str] | None = None) -> dict[str, A
     records: list[dict] = []
     per_agent: dict[str, list] = {}
     speed: dict[str, float] = {}
+    elapsed: dict[str, float] = {}
     for label, agent in agents:
         timings: dict = {}
         t0 = time.perf_counter()
@@ -280,7 +296,9 @@ def evaluate(cfg, output_dir, overrides: list[str] | None = None) -> dict[str, A
             progress=bool(cfg.get("progress", False)),
             timings=timings,
         )
-        speed[label] = timings.get("steps", 0) / max(time.perf_counter() - t0, 1e-9)
+        elapsed[label] = time.perf_counter() - t0
+        speed[label] = timings.get("steps", 0) / max(elapsed[label], 1e-9)
+        log.info("%s: %d episodes in %.1f s", label, len(results), elapsed[label])
         per_agent[label] = results
         summaries[label] = summarize(results, int(cfg.bootstrap.num_resamples), int(cfg.seed))
         records += [{"agent": label, **r.to_json()} for r in results]
@@ -300,6 +318,7 @@ def evaluate(cfg, output_dir, overrides: list[str] | None = None) -> dict[str, A
         "seed": int(cfg.seed),
         "batch_size": int(cfg.batch_size),
         "agent_steps_per_s": speed,
+        "agent_wall_s": elapsed,
     }
     files = write_results(out, summaries, records, extra)
     pictures = write_pictures(out, per_agent, picked, make_env, video) if picked else {}

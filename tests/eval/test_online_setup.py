@@ -17,6 +17,7 @@ from ignav.eval.online import (
     load_eval_episodes,
     load_learned_module,
     picture_sample,
+    resolve_checkpoint,
     resolve_episodes_path,
     sample_per_category,
 )
@@ -128,3 +129,18 @@ def test_video_and_path_png(tmp_path):
     assert png.read_bytes()[:4] == b"\x89PNG"
     with pytest.raises(IgnavError, match=r"video\.format"):
         write_video(tmp_path / "x", [frame], fmt="avi")
+
+
+def test_run_directory_resolves_to_the_checkpoint_its_test_used(tmp_path):
+    ckpts = tmp_path / "run" / "checkpoints"
+    ckpts.mkdir(parents=True)
+    state = {"monitor": "val/acc", "best_model_path": "/moved/away/checkpoints/epoch_003.ckpt"}
+    latest = {"monitor": None, "best_model_path": str(ckpts / "last.ckpt")}
+    torch.save(
+        {"callbacks": {"ModelCheckpoint{a}": latest, "ModelCheckpoint{b}": state}},
+        ckpts / "last.ckpt",
+    )
+    assert resolve_checkpoint(tmp_path / "run") == ckpts / "last.ckpt"  # best file not there
+    torch.save({}, ckpts / "epoch_003.ckpt")
+    assert resolve_checkpoint(tmp_path / "run") == ckpts / "epoch_003.ckpt"
+    assert resolve_checkpoint(ckpts / "last.ckpt") == ckpts / "last.ckpt"  # a file is taken as is

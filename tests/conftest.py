@@ -34,3 +34,14 @@ def tiny_data_dir(tmp_path_factory) -> Path:
         )
         ensure_data(cfg, instantiate(cfg.encoder))
     return Path(cfg.data.dir)
+
+
+@pytest.fixture
+def one_torch_thread():
+    """Tiny models on busy shared cores run ~30x faster on one thread (no thread-sync stalls)."""
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)

@@ -17,13 +17,7 @@ from ignav.callbacks.video import RolloutVideoCallback
 SIM = {"width": 64, "height": 64, "step_limits": {"easy": 15, "medium": 15, "hard": 15}}
 
 
-@pytest.fixture(autouse=True)
-def one_torch_thread():
-    """Tiny models on busy shared cores run far faster on one thread (no thread-sync stalls)."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 class MeanColour(nn.Module):

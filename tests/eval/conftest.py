@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import gzip
+import json
 import math
 
 import numpy as np
@@ -155,9 +157,19 @@ def tiny_module():
 
 
 @pytest.fixture(autouse=True)
-def one_torch_thread():
-    """Tiny models on busy shared cores run ~30x faster on one thread (no thread-sync stalls)."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+def _one_thread_for_eval_tests(one_torch_thread):
+    """Every eval test runs on one torch thread (tests/conftest.py)."""
+
+
+def write_gibson_episodes(path) -> None:
+    """A Habitat episode file of another simulator (a Gibson scene), which evaluation must refuse."""
+    episode = {
+        "episode_id": "0",
+        "scene_id": "data/scene_datasets/gibson/Adrian.glb",
+        "start_position": [0.0, 0.1, 0.0],
+        "start_rotation": [0.0, 0.0, 0.0, 1.0],
+        "info": {"geodesic_distance": 2.0},
+        "goals": [{"position": [1.0, 0.1, 1.0], "radius": None}],
+    }
+    with gzip.open(path, "wt") as fh:
+        json.dump({"episodes": [episode]}, fh)

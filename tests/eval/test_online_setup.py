@@ -2,13 +2,10 @@
 
 from __future__ import annotations
 
-import gzip
-import json
-
 import numpy as np
 import pytest
 import torch
-from conftest import make_fake_episodes
+from conftest import make_fake_episodes, write_gibson_episodes
 from omegaconf import OmegaConf
 
 from ignav.errors import IgnavError
@@ -78,22 +75,8 @@ def test_episodes_path_resolution(tmp_path):
 def test_missing_and_foreign_episode_files(tmp_path):
     with pytest.raises(IgnavError, match="does not exist"):
         load_eval_episodes(tmp_path / "nope.json.gz")
-    # A Habitat PointNav/ImageNav file of another simulator (Gibson scenes).
-    habitat = {
-        "episodes": [
-            {
-                "episode_id": "0",
-                "scene_id": "data/scene_datasets/gibson/Adrian.glb",
-                "start_position": [0.0, 0.1, 0.0],
-                "start_rotation": [0.0, 0.0, 0.0, 1.0],
-                "info": {"geodesic_distance": 2.0},
-                "goals": [{"position": [1.0, 0.1, 1.0], "radius": None}],
-            }
-        ]
-    }
-    f = tmp_path / "gibson.json.gz"
-    with gzip.open(f, "wt") as fh:
-        json.dump(habitat, fh)
+    f = tmp_path / "gibson.json.gz"  # a Habitat file of another simulator
+    write_gibson_episodes(f)
     with pytest.raises(IgnavError) as err:
         load_eval_episodes(f)
     assert "gibson" in str(err.value) and "gridhouse/<seed>" in str(err.value)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import gzip
 import json
 import os
 import subprocess
@@ -11,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import write_gibson_episodes
 from omegaconf import OmegaConf
 
 from ignav.eval.rollout import ExpertAgent, RandomAgent, make_env_factory, rollout
@@ -132,22 +132,8 @@ def test_evaluate_bad_input(tmp_path, episodes_file):
     assert "Traceback" not in proc.stderr
     proc = _evaluate(tmp_path, "agent=random", f"episodes={tmp_path}/none.json.gz", check=False)
     assert proc.returncode == 2 and "error: episode file" in proc.stderr
-    # Episodes of another simulator (a Habitat Gibson file).
-    habitat = {
-        "episodes": [
-            {
-                "episode_id": "0",
-                "scene_id": "data/scene_datasets/gibson/Adrian.glb",
-                "start_position": [0.0, 0.1, 0.0],
-                "start_rotation": [0.0, 0.0, 0.0, 1.0],
-                "info": {"geodesic_distance": 2.0},
-                "goals": [{"position": [1.0, 0.1, 1.0], "radius": None}],
-            }
-        ]
-    }
-    gibson = tmp_path / "gibson.json.gz"
-    with gzip.open(gibson, "wt") as f:
-        json.dump(habitat, f)
+    gibson = tmp_path / "gibson.json.gz"  # episodes of another simulator
+    write_gibson_episodes(gibson)
     proc = _evaluate(tmp_path, "agent=random", f"episodes={gibson}", check=False)
     assert proc.returncode == 2 and proc.stderr.startswith("error: ") and "gridhouse" in proc.stderr
     assert "Traceback" not in proc.stderr

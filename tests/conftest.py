@@ -11,6 +11,13 @@ os.environ.setdefault("WANDB_MODE", "offline")
 os.environ.setdefault("WANDB_SILENT", "true")
 os.environ.setdefault("MPLBACKEND", "Agg")
 
+if os.environ.get("IGNAV_TEST_ASSUME_AMX") == "1":
+    # Run the suite in this process as on a CPU with AMX (encoder.dtype=auto then picks bf16), to
+    # check that no test depends on the CPU model: IGNAV_TEST_ASSUME_AMX=1 python -m pytest
+    import ignav.models.encoder
+
+    ignav.models.encoder.cpu_has_amx = lambda: True
+
 
 @pytest.fixture(scope="session")
 def tiny_data_dir(tmp_path_factory) -> Path:

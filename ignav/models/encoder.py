@@ -41,18 +41,26 @@ IMAGENET_STD = (0.229, 0.224, 0.225)
 _ARCH_FIELDS = ("hidden_size", "num_hidden_layers", "patch_size", "num_register_tokens")
 
 
+def cpu_has_amx() -> bool:
+    """Whether this CPU has AMX tiles for bf16 (Linux /proc/cpuinfo; False where unreadable)."""
+    try:
+        return "amx_bf16" in Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return False
+
+
 def resolve_dtype(dtype: str) -> str:
-    """`auto` -> bf16 where it is fast (CUDA, or CPUs with AMX), else fp32."""
+    """`auto` -> bf16 where it is fast (CUDA, or CPUs with AMX), else fp32.
+
+    So with `auto` features (and results) differ slightly between machines; `encoder.dtype=fp32`
+    makes them identical everywhere.
+    """
     if dtype != "auto":
         return dtype
     if torch.cuda.is_available():
         return "bf16"
-    try:
-        # Without AMX, CPU bf16 matmuls are no faster than fp32 (measured: 141 vs 196 GFLOP/s
-        # on the project's AVX512-BF16 Xeon), so bf16 would only cost precision.
-        return "bf16" if "amx_bf16" in Path("/proc/cpuinfo").read_text() else "fp32"
-    except OSError:
-        return "fp32"
+    # Without AMX, CPU bf16 matmuls are no faster than fp32, so bf16 would only cost precision.
+    return "bf16" if cpu_has_amx() else "fp32"
 
 
 def _short_hash(obj: Any) -> str:

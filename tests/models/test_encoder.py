@@ -133,8 +133,9 @@ def test_missing_weights_message_for_the_hf_cache(tmp_path, monkeypatch):
 
 def test_pretrained_from_local_directory(tmp_path):
     # A saved random model stands in for downloaded weights: same loading path, no network.
-    src = instantiate(encoder_cfg())
-    src.model.float().save_pretrained(tmp_path / "weights")
+    # Pinned: with dtype=auto an AMX CPU would build (and round) the source weights in bf16.
+    src = instantiate(encoder_cfg("tiny", ("encoder.dtype=fp32",)))
+    src.model.save_pretrained(tmp_path / "weights")
     cfg = encoder_cfg(
         "tiny",
         (
@@ -173,3 +174,23 @@ def test_preprocess_matches_antialiased_bilinear_resize():
         )
         ref = (ref - enc.mean) / enc.std
         torch.testing.assert_close(enc.preprocess(x), ref, atol=1e-5, rtol=0)
+
+
+def test_auto_dtype_follows_the_cpu(monkeypatch):
+    import ignav.models.encoder as encoder_module
+
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
+    monkeypatch.setattr(encoder_module, "cpu_has_amx", lambda: True)
+    assert encoder_module.resolve_dtype("auto") == "bf16"
+    assert encoder_module.resolve_dtype("fp32") == "fp32"
+    monkeypatch.setattr(encoder_module, "cpu_has_amx", lambda: False)
+    assert encoder_module.resolve_dtype("auto") == "fp32"
+
+
+def test_pretrained_loading_is_exact_on_an_amx_cpu(monkeypatch, tmp_path):
+    # The same check as test_pretrained_from_local_directory on a CPU that `auto` maps to bf16.
+    import ignav.models.encoder as encoder_module
+
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
+    monkeypatch.setattr(encoder_module, "cpu_has_amx", lambda: True)
+    test_pretrained_from_local_directory(tmp_path)

@@ -37,7 +37,6 @@ from tqdm import tqdm
 from ignav.data.store import STORE_VERSION, TrajectoryStore, TrajectoryStoreWriter, shard_name
 from ignav.errors import IgnavError, exit_on_error
 from ignav.io import atomic_dir, atomic_file
-from ignav.sim.agent import ACTION_NAMES, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT
 from ignav.sim.env import GridHouseEnv, load_scene
 from ignav.sim.episodes import (
     DIFFICULTIES,
@@ -49,9 +48,9 @@ from ignav.sim.episodes import (
 )
 from ignav.sim.nav import ShortestPathFollower
 from ignav.sim.scenes import scene_config, scene_id_of
+from ignav.task import ACTION_NAMES, MOVE_FORWARD, SPLITS, TURN_LEFT, TURN_RIGHT
 
 log = logging.getLogger(__name__)
-SPLITS = ("train", "val", "test")
 RESAMPLE_ROUNDS = 5  # rounds of fresh samples that replace failed expert episodes
 
 

@@ -24,9 +24,9 @@ from tqdm import tqdm
 from ignav.data.store import FEATURES_CHUNK, FeatureWriter, TrajectoryStore, store_paths
 from ignav.errors import IgnavError, exit_on_error
 from ignav.models.encoder import FrozenEncoder, build_encoder
+from ignav.task import SPLITS
 
 log = logging.getLogger(__name__)
-SPLITS = ("train", "val", "test")
 
 
 def _prefetch(

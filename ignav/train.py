@@ -22,8 +22,8 @@ import hydra
 from omegaconf import DictConfig, OmegaConf, open_dict
 
 from ignav.errors import IgnavError, exit_on_error
+from ignav.task import SPLITS
 
-SPLITS = ("train", "val", "test")
 GROUPS = ("paths", "sim", "data", "encoder", "model", "callbacks", "logger", "trainer", "eval")
 
 

@@ -57,9 +57,10 @@ def _collect(root: Path, scenes: int, quota: int) -> Path:
 
 def retrieval_views(n: int = 200, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """(gallery, queries) uint8 [n,128,128,3]: random poses in 4 unseen scenes, and one step on."""
-    from ignav.sim.agent import MOVE_FORWARD, NUM_HEADINGS, AgentState, step_agent
+    from ignav.sim.agent import NUM_HEADINGS, AgentState, step_agent
     from ignav.sim.env import load_scene
     from ignav.sim.render import Renderer
+    from ignav.task import MOVE_FORWARD
 
     rng = np.random.default_rng(seed)
     scenes = [load_scene(f"gridhouse/{900000 + i}") for i in range(4)]

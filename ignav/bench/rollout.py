@@ -16,6 +16,8 @@ import time
 
 import torch
 
+from ignav.task import DIFFICULTIES, PATH_TYPES
+
 BATCH_SIZES = (1, 8, 32)
 ENCODERS = {
     "tiny": ["encoder=tiny"],
@@ -37,7 +39,7 @@ def _module(overrides: list[str], device: str):
 
 
 def _episodes(n: int) -> list:
-    from ignav.sim.episodes import DIFFICULTIES, PATH_TYPES, sample_episodes
+    from ignav.sim.episodes import sample_episodes
     from ignav.sim.nav import NavGrid
     from ignav.sim.scenes import make_scene
 
@@ -55,7 +57,7 @@ def _measure(module, episodes: list, batch: int, steps: int, step_limit: int) ->
     """Steady-state throughput: `steps` batched steps with every slot busy (finished slots refill)."""
     from ignav.eval.rollout import LearnedAgent, episode_seed, make_env_factory
 
-    limits = dict.fromkeys(("easy", "medium", "hard"), step_limit)
+    limits = dict.fromkeys(DIFFICULTIES, step_limit)
     make_env = make_env_factory({"step_limits": limits})
     envs = [make_env() for _ in range(batch)]
     agent = LearnedAgent(module, k=2)

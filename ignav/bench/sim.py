@@ -20,12 +20,13 @@ import time
 
 import numpy as np
 
-from ignav.sim.agent import MOVE_FORWARD, TURN_LEFT, TURN_RIGHT, heading_rad
+from ignav.sim.agent import heading_rad
 from ignav.sim.env import GridHouseEnv, load_scene
-from ignav.sim.episodes import DIFFICULTIES, PATH_TYPES, sample_episodes
+from ignav.sim.episodes import sample_episodes
 from ignav.sim.nav import NavGrid
 from ignav.sim.render import Renderer
 from ignav.sim.scenes import make_scene
+from ignav.task import DIFFICULTIES, MOVE_FORWARD, PATH_TYPES, TURN_LEFT, TURN_RIGHT
 
 SEEDS = (0, 1, 2)
 BATCH = 50

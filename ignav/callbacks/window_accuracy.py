@@ -18,10 +18,8 @@ import lightning as L
 import torch
 from torchmetrics.classification import MulticlassConfusionMatrix
 
-from ignav.eval.metrics import GroupAccuracy, WindowIndexAccuracy, stop_precision_recall
-from ignav.models.module import DIFFICULTIES, GROUPS, PATH_TYPES
-
-ACTION_NAMES = ("STOP", "MOVE_FORWARD", "TURN_LEFT", "TURN_RIGHT")
+from ignav.models.metrics import GroupAccuracy, WindowIndexAccuracy, stop_precision_recall
+from ignav.task import ACTION_NAMES, DIFFICULTIES, GROUPS, PATH_TYPES
 
 
 def _pct(x: float) -> str:

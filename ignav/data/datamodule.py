@@ -20,9 +20,8 @@ from torch.utils.data import DataLoader
 from ignav.data.store import TrajectoryStore
 from ignav.data.windows import WindowDataset, WindowSampler, passthrough
 from ignav.errors import IgnavError
-from ignav.sim.episodes import DIFFICULTIES, PATH_TYPES
+from ignav.task import DIFFICULTIES, PATH_TYPES, SPLITS
 
-SPLITS = ("train", "val", "test")
 
 
 def _codes(values: np.ndarray, names: Sequence[str], what: str) -> np.ndarray:

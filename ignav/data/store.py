@@ -31,6 +31,7 @@ import numpy as np
 import zarr
 
 from ignav.errors import IgnavError
+from ignav.task import SPLITS
 
 STORE_FORMAT = "ignav-trajectories"
 STORE_VERSION = 1
@@ -90,7 +91,7 @@ def _is_store(path: Path) -> bool:
 def _guess_command(path: Path) -> str:
     """The collect command that most likely builds `path` (from its name and folder)."""
     split = path.name.removesuffix(".zarr")
-    split = split if split in ("train", "val", "test") else "<split>"
+    split = split if split in SPLITS else "<split>"
     return f"python -m ignav.collect data={path.parent.name} split={split}"
 
 

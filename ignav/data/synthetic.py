@@ -8,8 +8,9 @@ from pathlib import Path
 import numpy as np
 
 from ignav.data.store import TrajectoryStoreWriter
+from ignav.task import DIFFICULTIES, PATH_TYPES
 
-_KINDS = [(p, d) for p in ("straight", "curved") for d in ("easy", "medium", "hard")]
+_KINDS = [(p, d) for p in PATH_TYPES for d in DIFFICULTIES]
 
 
 def write_synthetic_store(
@@ -27,8 +28,8 @@ def write_synthetic_store(
     episodes = {
         "episode_id": np.array([f"e{i}" for i in range(E)]),
         "scene_id": np.array(["gridhouse/0"] * E),
-        "path_type": np.array([_KINDS[i % 6][0] for i in range(E)]),
-        "difficulty": np.array([_KINDS[i % 6][1] for i in range(E)]),
+        "path_type": np.array([_KINDS[i % len(_KINDS)][0] for i in range(E)]),
+        "difficulty": np.array([_KINDS[i % len(_KINDS)][1] for i in range(E)]),
         "geodesic_distance": np.ones(E),
         "euclidean_distance": np.ones(E),
         "num_steps": num_steps,

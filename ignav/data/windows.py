@@ -19,7 +19,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset, Sampler
 
-from ignav.models.policy import BOS
+from ignav.task import BOS
 
 
 def random_starts(num_steps: np.ndarray, T: int, rng: np.random.Generator) -> np.ndarray:

@@ -18,10 +18,8 @@ from typing import Any
 
 from ignav.eval.metrics import FAILURE_MODES, ONLINE_METRICS, bootstrap_ci
 from ignav.io import atomic_file
+from ignav.task import DIFFICULTIES, PATH_TYPES
 
-# Same as ignav.sim.episodes.PATH_TYPES / DIFFICULTIES (spelled out so tables need no simulator).
-PATH_TYPES = ("straight", "curved")
-DIFFICULTIES = ("easy", "medium", "hard")
 OVERALL = "overall"
 # Metrics shown as percentages (rates); the others are shown in their own units.
 PERCENT = {"success", "spl", "soft_spl", "nrns_success"}

@@ -16,10 +16,8 @@ import numba
 import numpy as np
 
 from ignav.errors import IgnavError
+from ignav.task import ACTION_NAMES, MOVE_FORWARD, NUM_ACTIONS, TURN_LEFT, TURN_RIGHT
 
-STOP, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT = 0, 1, 2, 3
-NUM_ACTIONS = 4
-ACTION_NAMES = ("STOP", "MOVE_FORWARD", "TURN_LEFT", "TURN_RIGHT")
 NUM_HEADINGS = 12
 TURN_ANGLE = math.pi / 6
 FORWARD_STEP = 0.25

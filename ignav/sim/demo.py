@@ -18,9 +18,10 @@ import numpy as np
 from ignav.errors import IgnavError, exit_on_error
 from ignav.io import atomic_dir
 from ignav.sim.env import GridHouseEnv, load_scene
-from ignav.sim.episodes import DIFFICULTIES, PATH_TYPES, sample_episodes
+from ignav.sim.episodes import sample_episodes
 from ignav.sim.nav import ShortestPathFollower
 from ignav.sim.topdown import draw_topdown
+from ignav.task import DIFFICULTIES, PATH_TYPES
 
 
 def run_demo(

@@ -27,9 +27,7 @@ from ignav.errors import IgnavError
 from ignav.io import atomic_file
 from ignav.sim.agent import NUM_HEADINGS, TURN_ANGLE, heading_index, heading_rad
 from ignav.sim.scenes import Scene, parse_scene_id
-
-PATH_TYPES = ("straight", "curved")
-DIFFICULTIES = ("easy", "medium", "hard")
+from ignav.task import DIFFICULTIES, PATH_TYPES
 
 
 @dataclass(frozen=True)
@@ -386,8 +384,6 @@ def load_episodes(path_json_gz: str | os.PathLike) -> list[Episode]:
 
 
 __all__ = [
-    "DIFFICULTIES",
-    "PATH_TYPES",
     "TURN_ANGLE",
     "Episode",
     "EpisodeConfig",

@@ -29,18 +29,15 @@ from ignav.sim.agent import (
     AGENT_RADIUS,
     COS,
     FORWARD_STEP,
-    MOVE_FORWARD,
     NUM_HEADINGS,
     SIN,
-    STOP,
-    TURN_LEFT,
-    TURN_RIGHT,
     AgentState,
     disc_hits,
     heading_index,
     move_blocked,
 )
 from ignav.sim.scenes import Scene
+from ignav.task import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT
 
 _SQRT2 = math.sqrt(2.0)
 _FIELD_CACHE = 32  # distance fields kept per NavGrid (about 1.2 MB each for a 16 m scene)

@@ -61,9 +61,10 @@ class TinyPolicyModule(L.LightningModule):
 
 @pytest.fixture(scope="module")
 def val_episodes(tmp_path_factory):
-    from ignav.sim.episodes import DIFFICULTIES, PATH_TYPES, sample_episodes, save_episodes
+    from ignav.sim.episodes import sample_episodes, save_episodes
     from ignav.sim.nav import NavGrid
     from ignav.sim.scenes import make_scene
+    from ignav.task import DIFFICULTIES, PATH_TYPES
 
     scene = make_scene(100000)
     quotas = {(p, d): 2 for p in PATH_TYPES for d in DIFFICULTIES}

@@ -13,7 +13,8 @@ from omegaconf import OmegaConf, open_dict
 import ignav.collect as collect
 from ignav.data.store import EPISODE_COLUMNS, FRAME_FIELDS, GOAL_FIELDS, TrajectoryStore
 from ignav.errors import IgnavError
-from ignav.sim.episodes import DIFFICULTIES, PATH_TYPES, load_episodes
+from ignav.sim.episodes import load_episodes
+from ignav.task import DIFFICULTIES, PATH_TYPES
 
 CONF = str(Path(__file__).resolve().parents[2] / "conf")
 SIZE = 48  # small frames keep the tests fast; the layout does not depend on the size

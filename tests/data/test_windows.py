@@ -10,7 +10,7 @@ from ignav.data.windows import (
     random_starts,
     sequential_windows,
 )
-from ignav.models.policy import BOS
+from ignav.task import BOS
 
 T = 4
 

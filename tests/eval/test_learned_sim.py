@@ -48,9 +48,10 @@ def gru_ckpt(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def few_episodes():
-    from ignav.sim.episodes import DIFFICULTIES, PATH_TYPES, sample_episodes
+    from ignav.sim.episodes import sample_episodes
     from ignav.sim.nav import NavGrid
     from ignav.sim.scenes import make_scene
+    from ignav.task import DIFFICULTIES, PATH_TYPES
 
     scene = make_scene(200000)
     quotas = {(p, d): 1 for p in PATH_TYPES for d in DIFFICULTIES if d != "hard"}

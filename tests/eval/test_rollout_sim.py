@@ -22,9 +22,10 @@ SIM_CFG = OmegaConf.load(ROOT / "conf" / "sim" / "default.yaml")
 @pytest.fixture(scope="module")
 def test_episodes():
     """Two unseen test scenes x 6 categories x 2 episodes, as collect would sample them."""
-    from ignav.sim.episodes import DIFFICULTIES, PATH_TYPES, sample_episodes
+    from ignav.sim.episodes import sample_episodes
     from ignav.sim.nav import NavGrid
     from ignav.sim.scenes import make_scene
+    from ignav.task import DIFFICULTIES, PATH_TYPES
 
     eps = []
     for seed in (200000, 200001):
@@ -52,7 +53,7 @@ def test_expert_succeeds_on_test_episodes(test_episodes):
 
 
 def test_metrics_agree_with_env_info(test_episodes):
-    """Our Success/SPL/SoftSPL from primitives equal the simulator's own measures."""
+    """Results carry the env's measures of each episode's last step (not of another step or env)."""
     base = make_env_factory(SIM_CFG)
     last_info = {}
 
@@ -76,8 +77,9 @@ def test_metrics_agree_with_env_info(test_episodes):
         for r in rollout(agent, eps, Spy, batch_size=4, seed=3):
             info = last_info[r.episode_id]
             assert r.success == float(info["success"]), r.episode_id
-            assert r.spl == pytest.approx(info["spl"], abs=1e-9)
-            assert r.soft_spl == pytest.approx(info["soft_spl"], abs=1e-9)
+            assert (r.spl, r.soft_spl) == (info["spl"], info["soft_spl"])
+            assert r.distance_to_goal == info["distance_to_goal"]
+            assert r.path_length == info["path_length"]
             assert r.episode_length == info["num_steps"]
 
 

@@ -5,7 +5,7 @@ import torch
 
 from ignav.errors import IgnavError
 from ignav.models.gru import BCGRU
-from ignav.models.policy import BOS
+from ignav.task import BOS
 
 
 def test_gru_forward_act_and_causality():

@@ -9,10 +9,6 @@ import pytest
 
 from ignav.errors import IgnavError
 from ignav.sim.agent import (
-    MOVE_FORWARD,
-    STOP,
-    TURN_LEFT,
-    TURN_RIGHT,
     AgentState,
     can_stand,
     heading_index,
@@ -20,6 +16,7 @@ from ignav.sim.agent import (
     step_agent,
 )
 from ignav.sim.scenes import custom_scene
+from ignav.task import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT
 
 ROOM = custom_scene(4.0, 3.0, boxes=[(2.0, 1.0, 3.0, 2.0, 0.5)], walls=[(1.0, 2.5, 1.1, 3.1)])
 

@@ -11,8 +11,6 @@ import pytest
 
 from ignav.errors import IgnavError
 from ignav.sim.episodes import (
-    DIFFICULTIES,
-    PATH_TYPES,
     Episode,
     EpisodeConfig,
     difficulty_of,
@@ -25,6 +23,7 @@ from ignav.sim.episodes import (
 )
 from ignav.sim.nav import NavGrid
 from ignav.sim.scenes import custom_scene
+from ignav.task import DIFFICULTIES, PATH_TYPES
 
 DEG = math.pi / 180
 QUOTAS = {(p, d): 3 for p in PATH_TYPES for d in DIFFICULTIES}

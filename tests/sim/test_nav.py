@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 
 from ignav.errors import IgnavError
-from ignav.sim.agent import STOP, AgentState, heading_index, move_blocked, step_agent
-from ignav.sim.episodes import DIFFICULTIES, PATH_TYPES, sample_episodes
+from ignav.sim.agent import AgentState, heading_index, move_blocked, step_agent
+from ignav.sim.episodes import sample_episodes
 from ignav.sim.nav import NavGrid, ShortestPathFollower
 from ignav.sim.scenes import custom_scene, make_scene
+from ignav.task import DIFFICULTIES, PATH_TYPES, STOP
 
 EMPTY = NavGrid(custom_scene(4.0, 3.0))
 # A wall from the bottom up to y = 3.0 at x = 2.0..2.2; the only way round is over its top end.

@@ -1,0 +1,39 @@
+"""The task's shared names: actions, the begin-of-sequence token, episode categories and splits.
+
+Dependency-free (plain Python only), so every room - the simulator, the models, the data pipeline,
+evaluation, callbacks and the apps - imports these from here and none defines its own copy.
+"""
+
+from __future__ import annotations
+
+# Discrete actions of the agent (the env's action space is Discrete(NUM_ACTIONS)).
+STOP, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT = 0, 1, 2, 3
+NUM_ACTIONS = 4
+ACTION_NAMES = ("STOP", "MOVE_FORWARD", "TURN_LEFT", "TURN_RIGHT")
+
+# The "previous action" paired with an episode's first observation: one id past the real actions,
+# so a policy's action embedding has NUM_ACTIONS + 1 rows.
+BOS = NUM_ACTIONS
+
+# Episode categories: path type x difficulty. Stores and batches code them as indices into these
+# tuples, and a category's group code is path_type * len(DIFFICULTIES) + difficulty (GROUPS order).
+PATH_TYPES = ("straight", "curved")
+DIFFICULTIES = ("easy", "medium", "hard")
+GROUPS = tuple(f"{p}_{d}" for p in PATH_TYPES for d in DIFFICULTIES)
+
+# Dataset splits; each split draws its scenes from its own seed range, so test scenes are unseen.
+SPLITS = ("train", "val", "test")
+
+__all__ = [
+    "ACTION_NAMES",
+    "BOS",
+    "DIFFICULTIES",
+    "GROUPS",
+    "MOVE_FORWARD",
+    "NUM_ACTIONS",
+    "PATH_TYPES",
+    "SPLITS",
+    "STOP",
+    "TURN_LEFT",
+    "TURN_RIGHT",
+]

@@ -29,14 +29,9 @@ from lightning.pytorch.utilities import rank_zero_info
 from omegaconf import DictConfig, OmegaConf
 
 from ignav.errors import IgnavError
-from ignav.eval.metrics import GroupAccuracy
 from ignav.models.encoder import build_encoder
-
-# Group codes: path_type * len(DIFFICULTIES) + difficulty (ignav.sim.episodes order; repeated here
-# because models/ may not import the simulator).
-PATH_TYPES = ("straight", "curved")
-DIFFICULTIES = ("easy", "medium", "hard")
-GROUPS = tuple(f"{p}_{d}" for p in PATH_TYPES for d in DIFFICULTIES)
+from ignav.models.metrics import GroupAccuracy
+from ignav.task import DIFFICULTIES, GROUPS
 
 
 def _plain(cfg):

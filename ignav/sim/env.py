@@ -4,7 +4,8 @@ Observation: {"rgb", "goal_rgb"} uint8 [H, W, 3]; the goal image is rendered at 
 pose. Actions: Discrete(4) (STOP, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT). An episode terminates on STOP
 and is truncated at the step limit of its difficulty. Reward, as Habitat's nav task: the decrease of
 geodesic distance to the goal, minus 0.01 per step, plus 2.5 for a successful STOP. `info` carries
-the Habitat measures, computed each step (success and SPL are only non-zero once STOP was called).
+the measures of ignav.sim.metrics, computed each step (success and SPL are only non-zero once STOP
+was called); rollouts report these, so each measure has one definition.
 
 Scenes, NavGrids and renderers are cached per (scene_id, scene config) in a module-level LRU shared
 by every env of a process (32 envs side by side reuse one scene), and each NavGrid caches its
@@ -25,20 +26,13 @@ import gymnasium as gym
 import numpy as np
 
 from ignav.errors import IgnavError
-from ignav.sim.agent import (
-    MOVE_FORWARD,
-    NUM_ACTIONS,
-    STOP,
-    AgentState,
-    check_action,
-    heading_index,
-    step_agent,
-)
-from ignav.sim.episodes import DIFFICULTIES, PATH_TYPES, Episode, sample_episodes
-from ignav.sim.metrics import soft_spl, spl
+from ignav.sim.agent import AgentState, check_action, heading_index, step_agent
+from ignav.sim.episodes import Episode, sample_episodes
+from ignav.sim.metrics import soft_spl, spl, success
 from ignav.sim.nav import NavGrid
 from ignav.sim.render import Renderer
 from ignav.sim.scenes import SceneConfig, scene_from_id
+from ignav.task import DIFFICULTIES, MOVE_FORWARD, NUM_ACTIONS, PATH_TYPES, STOP
 
 DEFAULT_STEP_LIMITS = {"easy": 100, "medium": 350, "hard": 350}
 _SCENE_CACHE: OrderedDict = OrderedDict()
@@ -127,8 +121,8 @@ class GridHouseEnv(gym.Env):
             self._next += 1
             return ep
         cat = (
-            PATH_TYPES[int(self.np_random.integers(2))],
-            DIFFICULTIES[int(self.np_random.integers(3))],
+            PATH_TYPES[int(self.np_random.integers(len(PATH_TYPES)))],
+            DIFFICULTIES[int(self.np_random.integers(len(DIFFICULTIES)))],
         )
         for _ in range(10):  # a small scene may not hold the category: try another scene
             seed = int(self.np_random.integers(0, 2**31))
@@ -185,7 +179,7 @@ class GridHouseEnv(gym.Env):
         if action == STOP:
             terminated = True
             self._collided = False
-            self._success = self._distance < self.success_distance
+            self._success = bool(success(True, self._distance, self.success_distance))
         else:
             new, self._collided = step_agent(self.nav, self.state, action)
             if action == MOVE_FORWARD and not self._collided:

@@ -10,10 +10,10 @@ import pytest
 
 import ignav.sim  # noqa: F401  (registers the env id)
 from ignav.errors import IgnavError
-from ignav.sim.agent import MOVE_FORWARD, STOP, TURN_LEFT
 from ignav.sim.env import GridHouseEnv
 from ignav.sim.episodes import Episode, sample_episodes
 from ignav.sim.nav import ShortestPathFollower
+from ignav.task import MOVE_FORWARD, STOP, TURN_LEFT
 
 
 @pytest.fixture(scope="module")
@@ -142,3 +142,18 @@ def test_random_episodes_without_a_list():
     env2 = GridHouseEnv()
     env2.reset(seed=123)
     assert env2.episode == ep
+
+
+def test_episode_starting_at_the_goal_counts_as_an_efficient_success(episodes):
+    """l = p = 0: STOP at once on the goal is a success with SPL = SoftSPL = 1 (ignav.sim.metrics)."""
+    ep = episodes[0]
+    at_goal = Episode(
+        "at-goal", ep.scene_id, ep.goal_position, ep.goal_heading, ep.goal_position,
+        ep.goal_heading, 0.0, 0.0, ep.path_type, ep.difficulty,
+    )  # fmt: skip
+    env = GridHouseEnv([at_goal])
+    _, info = env.reset()
+    assert info["distance_to_goal"] == pytest.approx(0.0, abs=1e-9)
+    *_, terminated, _, info = env.step(STOP)
+    assert terminated and info["success"]
+    assert (info["spl"], info["soft_spl"], info["path_length"]) == (1.0, 1.0, 0.0)

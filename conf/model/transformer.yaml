@@ -1,5 +1,14 @@
 # GCBC Transformer, the paper's defaults (L=12, H=8, d=384, FFN=1024). Built by ignav.train as a
 # GCBCModule, which itself builds the frozen encoder and the policy from these plain configs.
+#
+# Parameter count (paper: "27M excluding the encoder"). With ViT-B/14 features (3840 = 4 CLS + mean
+# patch, x768) and the decoder as stated (L=12, H=8, d=384, FFN=1024) the decoder is 16.6M; the rest
+# is almost all the feature MLP, whose hidden width the paper does not give. A hidden width of d (the
+# plain reading) totals 18.2M; `feature_hidden: 2048` (below) totals 25.4M, within 10% of the
+# paper's figure (tests/models/test_policy.py checks this). The other reading that lands on it: a
+# decoder with PyTorch's default FFN width 2048 (nn.TransformerEncoderLayer) and a d-wide feature MLP
+# totals 27.8M, so the paper's "FFN 1024" and "27M" may not describe the same model; we keep the
+# stated FFN and widen the feature MLP.
 _target_: ignav.models.module.GCBCModule
 _recursive_: false
 encoder: ${encoder}
@@ -12,7 +21,7 @@ policy:
   d_ff: 1024
   dropout: 0.1
   # Not given by the paper; 2048 puts the ViT-B model at 25.4M parameters, near the reported 27M
-  # (see ignav/models/policy.py).
+  # (see the comment at the top of this file).
   feature_hidden: 2048
 optimizer:
   _target_: torch.optim.AdamW

@@ -75,7 +75,6 @@ class OnlineEvalCallback(L.Callback):
             make_env_factory(self.sim),
             batch_size=self.batch_size,
             seed=self.seed,
-            success_distance=float(self.sim.get("success_distance", 1.0)),
         )
         keys = ("success", "spl", "soft_spl")
         sums = torch.tensor(

@@ -290,7 +290,6 @@ def evaluate(cfg, output_dir, overrides: list[str] | None = None) -> dict[str, A
             make_env,
             batch_size=int(cfg.batch_size),
             seed=int(cfg.seed),
-            success_distance=float(cfg.sim.success_distance),
             record=set(picked),
             frame_fn=frame_fn,
             progress=bool(cfg.get("progress", False)),

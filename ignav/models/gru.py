@@ -1,7 +1,7 @@
 """BC-GRU baseline: the same features and previous-action embedding as the Transformer, fed to a GRU.
 
-Same interface as GCBCTransformer (forward/act/context_length), so the module, the DataModule and the
-rollouts treat both alike. Each step's input is [feature_mlp(o_t), feature_mlp(g), emb(a_{t-1})]; the
+Same interface as GCBCTransformer (the ignav.models.inference.Policy protocol: forward, act,
+context_length, num_parameters), so the module, the DataModule and the rollouts treat both alike. Each step's input is [feature_mlp(o_t), feature_mlp(g), emb(a_{t-1})]; the
 recurrent state starts at zero at the start of every window, exactly the context the Transformer sees.
 """
 
@@ -11,7 +11,8 @@ import torch
 from torch import nn
 
 from ignav.errors import IgnavError
-from ignav.models.policy import NUM_ACTIONS, FeatureMLP
+from ignav.models.policy import FeatureMLP, next_action_logits
+from ignav.task import NUM_ACTIONS
 
 
 class BCGRU(nn.Module):
@@ -38,7 +39,7 @@ class BCGRU(nn.Module):
         super().__init__()
         self.context_length = context_length
         self.feature_mlp = FeatureMLP(feature_dim, feature_hidden or d_model, d_model)
-        self.action_emb = nn.Embedding(NUM_ACTIONS + 1, d_model)  # 4 actions + BOS
+        self.action_emb = nn.Embedding(NUM_ACTIONS + 1, d_model)  # 4 actions + BOS (= NUM_ACTIONS)
         self.drop = nn.Dropout(dropout)
         self.gru = nn.GRU(
             3 * d_model,
@@ -72,7 +73,15 @@ class BCGRU(nn.Module):
 
     @torch.no_grad()
     def act(
-        self, goal: torch.Tensor, obs: torch.Tensor, prev_actions: torch.Tensor
+        self,
+        goal: torch.Tensor,
+        obs: torch.Tensor,
+        prev_actions: torch.Tensor,
+        lengths: torch.Tensor | None = None,
     ) -> torch.Tensor:
-        """Logits [B,4] of the next action after the last observation of a context of t <= T steps."""
-        return self.forward(goal, obs, prev_actions)[:, -1]
+        """Logits [B,4] of the next action after the last observation of a context of t <= T steps.
+
+        With `lengths` [B], contexts are right-padded and row i ends at step lengths[i] - 1 (the GRU
+        runs forward in time, so the padding after it never reaches that step).
+        """
+        return next_action_logits(self.forward(goal, obs, prev_actions), lengths)

@@ -10,13 +10,8 @@ position: it is the same for every step). A causal decoder runs over the sequenc
 logits of a_t at the token a_{t-1}, i.e. after it has seen g, o_1..o_t and a_0..a_{t-1}. Padding is only
 ever appended at the end of a window, so the causal mask alone keeps it out of every real position.
 
-Parameter count (paper: "27M excluding the encoder"). With ViT-B/14 features (3840 = 4 CLS + mean
-patch, x768) and the decoder as stated (L=12, H=8, d=384, FFN=1024) the decoder is 16.6M; the rest is
-almost all the feature MLP, whose hidden width the paper does not give. A hidden width of d (the plain
-reading) totals 18.2M; `feature_hidden=2048` (the value in conf/model/transformer.yaml) totals 25.4M,
-within 10% of the paper's figure. The other reading that lands on it: a decoder with PyTorch's default
-FFN width 2048 (nn.TransformerEncoderLayer) and a d-wide feature MLP totals 27.8M, so the paper's
-"FFN 1024" and "27M" may not describe the same model; we keep the stated FFN and widen the feature MLP.
+Both policies (this one and ignav.models.gru.BCGRU) satisfy ignav.models.inference.Policy; the
+paper's inference (FIFO context, sampling) runs them through ignav.models.inference.PolicyInference.
 """
 
 from __future__ import annotations
@@ -28,9 +23,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from ignav.errors import IgnavError
-
-NUM_ACTIONS = 4  # STOP, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT (ignav.sim.agent)
-BOS = 4  # the "previous action" at an episode's first step
+from ignav.task import NUM_ACTIONS
 
 
 class FeatureMLP(nn.Module):
@@ -127,7 +120,7 @@ class GCBCTransformer(nn.Module):
         super().__init__()
         self.context_length = context_length
         self.feature_mlp = FeatureMLP(feature_dim, feature_hidden or d_model, d_model)
-        self.action_emb = nn.Embedding(NUM_ACTIONS + 1, d_model)  # 4 actions + BOS
+        self.action_emb = nn.Embedding(NUM_ACTIONS + 1, d_model)  # 4 actions + BOS (= NUM_ACTIONS)
         self.pos_emb = nn.Parameter(torch.zeros(context_length, d_model))  # p_1..p_T
         self.drop = nn.Dropout(dropout)
         self.blocks = nn.ModuleList(
@@ -190,26 +183,22 @@ class GCBCTransformer(nn.Module):
 
     @torch.no_grad()
     def act(
-        self, goal: torch.Tensor, obs: torch.Tensor, prev_actions: torch.Tensor
+        self,
+        goal: torch.Tensor,
+        obs: torch.Tensor,
+        prev_actions: torch.Tensor,
+        lengths: torch.Tensor | None = None,
     ) -> torch.Tensor:
-        """Logits [B,4] of the next action after the last observation of a context of t <= T steps."""
-        return self.forward(goal, obs, prev_actions)[:, -1]
+        """Logits [B,4] of the next action after the last observation of a context of t <= T steps.
+
+        With `lengths` [B], contexts are right-padded and row i ends at step lengths[i] - 1.
+        """
+        return next_action_logits(self.forward(goal, obs, prev_actions), lengths)
 
 
-def sample_action(
-    logits: torch.Tensor,
-    k: int,
-    temperature: float = 1.0,
-    generator: torch.Generator | None = None,
-) -> torch.Tensor:
-    """Top-k sampling from logits [B,A] with temperature -> actions [B]; k=1 is greedy."""
-    if not 1 <= k <= logits.shape[-1]:
-        raise IgnavError(f"sampling k must be in 1..{logits.shape[-1]}, got {k}")
-    if temperature <= 0:
-        raise IgnavError(f"sampling temperature must be > 0, got {temperature}")
-    top, idx = logits.topk(k, dim=-1)  # [B, k]
-    if k == 1:
-        return idx[:, 0]
-    probs = F.softmax(top.float() / temperature, dim=-1)  # [B, k]
-    choice = torch.multinomial(probs, 1, generator=generator)  # [B, 1], index into the top k
-    return idx.gather(-1, choice).squeeze(-1)
+def next_action_logits(logits: torch.Tensor, lengths: torch.Tensor | None = None) -> torch.Tensor:
+    """Logits [B,A] at each row's last real step of per-step logits [B,t,A] (default: step t-1)."""
+    if lengths is None:
+        return logits[:, -1]
+    rows = torch.arange(logits.shape[0], device=logits.device)
+    return logits[rows, (lengths - 1).to(logits.device)]

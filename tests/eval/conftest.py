@@ -12,6 +12,8 @@ import pytest
 import torch
 from torch import nn
 
+from ignav.sim import metrics
+
 
 @dataclasses.dataclass(frozen=True)
 class FakeEpisode:
@@ -35,13 +37,17 @@ class FakeState:
 
 
 class FakeEnv:
-    """A walled 4 x 2 m room with 30-degree turns and 0.25 m steps; euclidean distance as geodesic."""
+    """A walled 4 x 2 m room with 30-degree turns and 0.25 m steps; euclidean distance as geodesic.
+
+    Its `info` carries the measures GridHouseEnv reports, from the same functions (ignav.sim.metrics).
+    """
 
     bounds = (0.0, -1.0, 4.0, 1.0)
 
-    def __init__(self, step_limits=None, size=8):
+    def __init__(self, step_limits=None, size=8, success_distance=1.0):
         self.step_limits = step_limits or {"easy": 100, "medium": 350, "hard": 350}
         self.size = size
+        self.success_distance = success_distance
 
     def _obs(self):
         img = np.zeros((self.size, self.size, 3), np.uint8)
@@ -80,9 +86,14 @@ class FakeEnv:
         self.num_steps += 1
         terminated = action == 0
         truncated = not terminated and self.num_steps >= self.step_limits[self.episode.difficulty]
+        d, geo = self._dist(), self.episode.geodesic_distance
+        succeeded = metrics.success(terminated, d, self.success_distance)
         info = {
-            "distance_to_goal": self._dist(),
+            "distance_to_goal": d,
             "collided": collided,
+            "success": bool(succeeded),
+            "spl": metrics.spl(succeeded, geo, self.path_length),
+            "soft_spl": metrics.soft_spl(d, geo, self.path_length),
             "num_steps": self.num_steps,
             "path_length": self.path_length,
         }

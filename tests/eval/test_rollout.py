@@ -1,69 +1,17 @@
-"""Rollout machinery with fakes: FIFO buffer, top-k sampling, batch-size independence, bad input."""
+"""Rollout machinery with fakes: per-episode seeds, batch-size independence, env measures, bad input.
+
+The FIFO context and the sampling rule are tested with the inference API (tests/models/test_inference.py).
+"""
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
-import torch
 from conftest import FakeEnv, TinyModule
 
 from ignav.errors import IgnavError
-from ignav.eval.rollout import (
-    BOS,
-    ContextBuffer,
-    LearnedAgent,
-    RandomAgent,
-    episode_seed,
-    rollout,
-    sample_per_episode,
-)
-
-
-def test_fifo_holds_last_t_steps_in_order():
-    T, D = 4, 3
-    buf = ContextBuffer(num_slots=2, context_length=T, dim=D)
-    buf.reset([0, 1])
-    steps = T + 3
-    for t in range(steps):
-        # Slot 0 sees observation t (features all = t) and then takes action t % 4.
-        buf.push([0], torch.full((1, D), float(t)))
-        buf.record_action([0], [t % 4])
-    obs, prev, lengths = buf.context([0])
-    assert lengths.tolist() == [T]
-    assert obs[0, :, 0].tolist() == [3.0, 4.0, 5.0, 6.0]  # the last T observations, oldest first
-    # prev[i] is the action taken before obs[i]: action t-1 for observation t.
-    assert prev[0].tolist() == [2 % 4, 3 % 4, 4 % 4, 5 % 4]
-    # The untouched slot still starts from BOS, and a reset slot starts over.
-    buf.reset([0])
-    buf.push([0], torch.zeros(1, D))
-    obs, prev, lengths = buf.context([0])
-    assert lengths.tolist() == [1] and prev[0].tolist() == [BOS]
-
-
-def test_fifo_right_pads_mixed_lengths():
-    buf = ContextBuffer(num_slots=2, context_length=4, dim=1)
-    buf.reset([0, 1])
-    buf.push([0, 1], torch.tensor([[1.0], [10.0]]))
-    buf.record_action([0, 1], [1, 2])
-    buf.push([0], torch.tensor([[2.0]]))
-    obs, prev, lengths = buf.context([0, 1])
-    assert lengths.tolist() == [2, 1]
-    assert obs.shape == (2, 2, 1)
-    assert obs[0, :, 0].tolist() == [1.0, 2.0] and prev[0].tolist() == [BOS, 1]
-    assert obs[1, 0, 0] == 10.0 and prev[1, 0] == BOS
-
-
-def test_topk_k1_is_argmax_and_k2_avoids_two_least_likely():
-    gen = torch.Generator().manual_seed(0)
-    logits = torch.randn(64, 4, generator=gen)
-    gens = [torch.Generator().manual_seed(i) for i in range(64)]
-    assert sample_per_episode(logits, 1, 1.0, gens) == logits.argmax(-1).tolist()
-    worst2 = logits.argsort(-1)[:, :2]
-    for rep in range(20):
-        actions = torch.tensor(sample_per_episode(logits, 2, 1.0, gens))
-        assert not (worst2 == actions[:, None]).any(), rep
-    # k=2 does sample both of the two most likely actions somewhere (not greedy in disguise).
-    draws = torch.tensor([sample_per_episode(logits[:1], 2, 5.0, gens[:1])[0] for _ in range(50)])
-    assert len(set(draws.tolist())) == 2
+from ignav.eval.rollout import LearnedAgent, RandomAgent, episode_seed, rollout
 
 
 def test_episode_seed_is_stable_and_distinct():
@@ -124,3 +72,28 @@ def test_context_longer_than_model_positions_is_an_error():
         LearnedAgent(TinyModule(context_length=4), context_length=9)
     with pytest.raises(IgnavError, match=r"sampling\.k"):
         LearnedAgent(TinyModule(), k=5)
+    with pytest.raises(IgnavError, match=r"sampling\.temperature"):
+        LearnedAgent(TinyModule(), temperature=0)
+
+
+def test_results_report_the_envs_measures(fake_episodes):
+    """Success/SPL/SoftSPL come from the env's last info, so a start at the goal is counted once."""
+    at_goal = dataclasses.replace(
+        fake_episodes[0], goal_position=(0.5, 0.0), geodesic_distance=0.0, euclidean_distance=0.0
+    )
+
+    class StopAtOnce:
+        name = "stop"
+
+        def reset(self, *a):
+            pass
+
+        def act(self, slots, obs, envs):
+            return [0] * len(slots)
+
+    res = rollout(StopAtOnce(), [at_goal, fake_episodes[4]], FakeEnv, batch_size=2)
+    # l = p = 0: the walked path equals the shortest one, efficiency 1 (ignav.sim.metrics).
+    assert (res[0].success, res[0].spl, res[0].soft_spl) == (1.0, 1.0, 1.0)
+    # STOP at the start 3.5 m from the goal: no success; SoftSPL 0 (no progress).
+    assert (res[1].success, res[1].spl, res[1].soft_spl) == (0.0, 0.0, 0.0)
+    assert res[1].failure == "early_stop" and res[1].called_stop

@@ -1,4 +1,4 @@
-"""GCBCTransformer: token layout, causality, shared positions, parameter count, act and sampling."""
+"""GCBCTransformer: token layout, causality, shared positions, parameter count and act."""
 
 from pathlib import Path
 
@@ -6,7 +6,8 @@ import pytest
 import torch
 
 from ignav.errors import IgnavError
-from ignav.models.policy import BOS, GCBCTransformer, sample_action
+from ignav.models.policy import GCBCTransformer
+from ignav.task import BOS
 
 D, T = 16, 8
 
@@ -116,19 +117,3 @@ def test_paper_config_parameter_count_near_27m():
         1024,
     )
     assert abs(n - 27e6) / 27e6 < 0.10
-
-
-def test_sample_action_greedy_topk_and_temperature():
-    logits = torch.tensor([[0.0, 5.0, 4.9, -3.0], [9.0, 0.0, 0.0, 8.0]])
-    torch.testing.assert_close(sample_action(logits, k=1), torch.tensor([1, 0]))
-    gen = torch.Generator().manual_seed(0)
-    draws = torch.stack([sample_action(logits, k=2, generator=gen) for _ in range(300)])
-    assert set(draws[:, 0].tolist()) == {1, 2}  # only the top 2 are ever drawn
-    assert set(draws[:, 1].tolist()) == {0, 3}
-    # A low temperature concentrates top-k sampling on the argmax.
-    cold = torch.stack([sample_action(logits, 2, 0.01, gen) for _ in range(50)])
-    assert (cold[:, 0] == 1).all()
-    with pytest.raises(IgnavError):
-        sample_action(logits, k=5)
-    with pytest.raises(IgnavError):
-        sample_action(logits, k=2, temperature=0.0)

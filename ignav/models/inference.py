@@ -1,0 +1,262 @@
+"""The paper's inference: a FIFO context of T steps per episode and a rule that picks each action.
+
+`Policy` is the typed interface every policy satisfies (GCBCTransformer, BCGRU). `PolicyInference`
+runs one policy for a batch of episodes, each in its own slot, in the spirit of lerobot's
+`reset()` / `select_action()`:
+
+    inference = PolicyInference(policy, rule=TopKSampling(k=2, temperature=1.0))
+    inference.reset(slots, goal_features, seeds)           # new episodes in these slots
+    actions = inference.select_action(slots, obs_features)  # one action per slot, recorded
+
+It owns the context buffer: row i of a slot's context pairs observation o_i with the action taken
+before it, a_{i-1}, and BOS before an episode's first observation; once T steps are held, the
+oldest drops out and positions restart at 0, which is the window the policy was trained on. Slots
+with contexts of different lengths (episodes started at different times) are decoded in one call by
+right-padding and reading each row's logits at its own last step; policies are causal, so the
+padding never reaches a real position.
+
+The action rule is a separate small callable (`ActionRule`): logits of the slots' next actions and
+their per-episode generators in, one action per slot out. `TopKSampling` is the paper's rule (k=1
+is greedy); a rule that treats STOP differently can wrap or replace it. Every episode samples from
+its own `torch.Generator`, seeded by the caller (ignav.eval.rollout derives the seed from
+(seed, episode_id)), so an episode's actions never depend on which other episodes share the batch.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from ignav.errors import IgnavError
+from ignav.task import BOS, NUM_ACTIONS
+
+
+@runtime_checkable
+class Policy(Protocol):
+    """A goal-conditioned policy over windows of (observation, previous action) steps (an nn.Module)."""
+
+    context_length: int  # T: the most steps one call may see (the learnable positions)
+
+    def forward(
+        self, goal: torch.Tensor, obs: torch.Tensor, prev_actions: torch.Tensor
+    ) -> torch.Tensor:
+        """Logits [B,t,NUM_ACTIONS] of the action at every step: goal [B,D], obs [B,t,D], prev [B,t]."""
+        ...
+
+    def act(
+        self,
+        goal: torch.Tensor,
+        obs: torch.Tensor,
+        prev_actions: torch.Tensor,
+        lengths: torch.Tensor | None = None,
+    ) -> torch.Tensor:
+        """Logits [B,NUM_ACTIONS] of the next action: at step lengths-1 of each row (default: last)."""
+        ...
+
+    def num_parameters(self) -> int:
+        """Trainable parameters (the encoder is not part of the policy)."""
+        ...
+
+
+class ActionRule(Protocol):
+    """Picks one action per row of next-action logits, each row drawing from its own generator."""
+
+    def __call__(self, logits: torch.Tensor, generators: Sequence[torch.Generator]) -> list[int]:
+        """logits [n, NUM_ACTIONS], one generator per row -> n action ids."""
+        ...
+
+
+def _is_int(x) -> bool:
+    return isinstance(x, int | np.integer) and not isinstance(x, bool)
+
+
+def _is_number(x) -> bool:
+    return isinstance(x, int | float | np.number) and not isinstance(x, bool) and math.isfinite(x)
+
+
+class TopKSampling:
+    """Top-k sampling with temperature: sample among the k most likely actions (k=1: argmax).
+
+    Args:
+        k: how many of the most likely actions may be drawn, 1..NUM_ACTIONS.
+        temperature: softmax temperature over the top k logits, > 0.
+    """
+
+    def __init__(self, k: int = 2, temperature: float = 1.0):
+        if not (_is_int(k) and 1 <= k <= NUM_ACTIONS):
+            raise IgnavError(f"sampling.k must be an integer in 1..{NUM_ACTIONS}, got {k!r}")
+        if not (_is_number(temperature) and temperature > 0):
+            raise IgnavError(f"sampling.temperature must be a number > 0, got {temperature!r}")
+        self.k, self.temperature = int(k), float(temperature)
+
+    def sample(
+        self, logits: torch.Tensor, generator: torch.Generator | None = None
+    ) -> torch.Tensor:
+        """Actions [B] for logits [B, A], all rows drawing from one generator."""
+        top, idx = logits.topk(self.k, dim=-1)  # [B, k]
+        if self.k == 1:
+            return idx[:, 0]
+        probs = F.softmax(top.float() / self.temperature, dim=-1)  # [B, k]
+        choice = torch.multinomial(probs, 1, generator=generator)  # [B, 1], index into the top k
+        return idx.gather(-1, choice).squeeze(-1)
+
+    def __call__(self, logits: torch.Tensor, generators: Sequence[torch.Generator]) -> list[int]:
+        """One action per row, row i drawing from generators[i]."""
+        logits = logits.float().cpu()
+        return [int(self.sample(logits[i : i + 1], g)[0]) for i, g in enumerate(generators)]
+
+
+class ContextBuffer:
+    """FIFO of the last T observation features and previous actions for parallel episodes (slots).
+
+    Row i of a slot's context is (o_i, a_{i-1}): the observation and the action taken before it,
+    BOS before an episode's first observation. When full, the oldest step drops out. Slots beyond
+    the current capacity are added on demand (`ensure`).
+    """
+
+    def __init__(self, num_slots: int, context_length: int, dim: int, device="cpu", dtype=None):
+        if context_length < 1:
+            raise IgnavError(f"context length must be >= 1, got {context_length}")
+        self.T = context_length
+        self.obs = torch.zeros(num_slots, context_length, dim, device=device, dtype=dtype)
+        self.prev = torch.full((num_slots, context_length), BOS, dtype=torch.long, device=device)
+        self.length = torch.zeros(num_slots, dtype=torch.long)
+        self.last_action = torch.full((num_slots,), BOS, dtype=torch.long)
+
+    @property
+    def num_slots(self) -> int:
+        return int(self.length.shape[0])
+
+    def ensure(self, num_slots: int) -> None:
+        """Grow to at least `num_slots` slots (new slots start empty)."""
+        extra = num_slots - self.num_slots
+        if extra <= 0:
+            return
+        o, p = self.obs, self.prev
+        self.obs = torch.cat((o, o.new_zeros(extra, *o.shape[1:])))
+        self.prev = torch.cat((p, p.new_full((extra, self.T), BOS)))
+        self.length = torch.cat((self.length, self.length.new_zeros(extra)))
+        self.last_action = torch.cat((self.last_action, self.last_action.new_full((extra,), BOS)))
+
+    def reset(self, slots: Sequence[int]) -> None:
+        """Start new episodes in `slots`: empty context, previous action BOS."""
+        s = torch.as_tensor(list(slots), dtype=torch.long)
+        self.length[s] = 0
+        self.last_action[s] = BOS
+        self.prev[s.to(self.prev.device)] = BOS
+
+    def push(self, slots: Sequence[int], features: torch.Tensor) -> None:
+        """Append one new observation [n, D] per (distinct) slot, paired with its last action."""
+        s = torch.as_tensor(list(slots), dtype=torch.long)
+        dev = self.obs.device
+        full = self.length[s] == self.T
+        if bool(full.any()):
+            # Shift full windows left by one step: the oldest (o, a) pair leaves the window.
+            f = s[full].to(dev)
+            self.obs[f] = torch.roll(self.obs[f], -1, dims=1)
+            self.prev[f] = torch.roll(self.prev[f], -1, dims=1)
+            self.length[s[full]] -= 1
+        pos = self.length[s]
+        self.obs[s.to(dev), pos.to(dev)] = features.to(self.obs.dtype)
+        self.prev[s.to(dev), pos.to(dev)] = self.last_action[s].to(dev)
+        self.length[s] += 1
+
+    def record_action(self, slots: Sequence[int], actions: Sequence[int]) -> None:
+        """Remember the actions just taken; they pair with the slots' next observations."""
+        self.last_action[torch.as_tensor(list(slots), dtype=torch.long)] = torch.as_tensor(
+            [int(a) for a in actions], dtype=torch.long
+        )
+
+    def context(self, slots: Sequence[int]) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Right-padded obs [n,t,D], prev_actions [n,t] and lengths [n] (t = longest context)."""
+        s = torch.as_tensor(list(slots), dtype=torch.long)
+        lengths = self.length[s]
+        t = int(lengths.max())
+        dev = s.to(self.obs.device)
+        return self.obs[dev, :t], self.prev[dev, :t], lengths
+
+
+class PolicyInference:
+    """Run a policy for a batch of episodes: per-slot goal, FIFO context, RNG and action rule.
+
+    Args:
+        policy: a `Policy` (GCBCTransformer, BCGRU).
+        rule: the action rule (default: the paper's top-k sampling, k=2, temperature 1).
+        context_length: context steps T kept per episode (default: the policy's context_length;
+            more than the policy's positions is an error).
+    """
+
+    def __init__(
+        self, policy: Policy, rule: ActionRule | None = None, context_length: int | None = None
+    ):
+        self.policy = policy
+        self.rule: ActionRule = rule if rule is not None else TopKSampling()
+        model_T = int(policy.context_length)
+        self.T = int(context_length) if context_length else model_T
+        if model_T < self.T:
+            raise IgnavError(
+                f"context_length={self.T} is larger than the model's {model_T} positions; "
+                f"use context_length<={model_T}"
+            )
+        if self.T < 1:
+            raise IgnavError(f"context_length must be >= 1, got {self.T}")
+        self.buffer: ContextBuffer | None = None
+        self.goal: torch.Tensor | None = None
+        self.generators: dict[int, torch.Generator] = {}
+        self.last_logits: torch.Tensor | None = None  # [n, NUM_ACTIONS] of the last select_action
+
+    @property
+    def device(self) -> torch.device:
+        return next(self.policy.parameters()).device
+
+    def reset(
+        self, slots: Sequence[int], goal_features: torch.Tensor, seeds: Sequence[int]
+    ) -> None:
+        """Start new episodes in `slots`: goal features [n, D], one RNG seed per episode."""
+        slots = [int(s) for s in slots]
+        n, dim = max(slots) + 1, int(goal_features.shape[1])
+        if self.buffer is None:
+            self.buffer = ContextBuffer(n, self.T, dim, device=self.device)
+            self.goal = torch.zeros(n, dim, device=self.device)
+        elif n > self.buffer.num_slots:
+            self.buffer.ensure(n)
+            self.goal = torch.cat((self.goal, self.goal.new_zeros(n - len(self.goal), dim)))
+        self.goal[torch.as_tensor(slots, device=self.device)] = goal_features.to(self.goal)
+        self.buffer.reset(slots)
+        for slot, s in zip(slots, seeds, strict=True):
+            self.generators[slot] = torch.Generator().manual_seed(int(s))
+
+    def next_logits(self, slots: Sequence[int], obs_features: torch.Tensor) -> torch.Tensor:
+        """Push each slot's new observation [n, D] and decode all contexts: logits [n, NUM_ACTIONS]."""
+        if self.buffer is None:
+            raise IgnavError("PolicyInference.reset() must start an episode before select_action()")
+        slots = [int(s) for s in slots]
+        self.buffer.push(slots, obs_features)
+        ctx, prev, lengths = self.buffer.context(slots)
+        goal = self.goal[torch.as_tensor(slots, device=self.device)]
+        was_training = self.policy.training
+        self.policy.eval()
+        logits = self.policy.act(goal, ctx, prev, lengths)  # [n, NUM_ACTIONS]
+        self.policy.train(was_training)
+        self.last_logits = logits
+        return logits
+
+    def select_action(self, slots: Sequence[int], obs_features: torch.Tensor) -> list[int]:
+        """One action per slot for its new observation [n, D]; the actions are recorded."""
+        logits = self.next_logits(slots, obs_features)
+        actions = self.rule(logits, [self.generators[int(s)] for s in slots])
+        self.record_actions(slots, actions)
+        return actions
+
+    def record_actions(self, slots: Sequence[int], actions: Sequence[int]) -> None:
+        """The actions the slots' episodes took; each pairs with that slot's next observation.
+
+        `select_action` records its own choice; call this afterwards when an episode executed
+        another action instead (e.g. an expert taking over), so the context holds what was done.
+        """
+        self.buffer.record_action(slots, actions)

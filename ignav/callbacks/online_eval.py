@@ -1,5 +1,8 @@
 """Periodic online evaluation during training: a small fixed, seeded episode list every n epochs.
 
+It runs the same path as `python -m ignav.evaluate`: a LearnedAgent (the module's encoder, then
+ignav.models.inference.PolicyInference) in ignav.eval.rollout, whose results carry the env's measures.
+
 Logs `val/online_success` and `val/online_spl` (and SoftSPL) at the end of validation, so a
 `ModelCheckpoint(monitor="val/online_success", mode="max")` can select checkpoints on online
 success (conf/callbacks/online_eval.yaml does so). On epochs without a rollout the last figures are

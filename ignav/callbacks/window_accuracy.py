@@ -16,6 +16,7 @@ from pathlib import Path
 
 import lightning as L
 import torch
+from lightning.pytorch.loggers import WandbLogger
 from torchmetrics.classification import MulticlassConfusionMatrix
 
 from ignav.models.metrics import GroupAccuracy, WindowIndexAccuracy, stop_precision_recall
@@ -135,6 +136,7 @@ class WindowAccuracyReport(L.Callback):
         self.files["confusion_md"] = path
 
     def _plot(self, windows) -> None:
+        # Deferred: matplotlib is slow to import and only needed when a plot is drawn.
         import matplotlib
 
         matplotlib.use("Agg")
@@ -170,8 +172,6 @@ class WindowAccuracyReport(L.Callback):
         self.files["window_png"] = path
 
     def _log_wandb(self, trainer, groups, total) -> None:
-        from lightning.pytorch.loggers import WandbLogger
-
         for logger in trainer.loggers:
             if not isinstance(logger, WandbLogger):
                 continue

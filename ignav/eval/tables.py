@@ -16,6 +16,8 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from hydra.experimental.callback import Callback as HydraCallback
+
 from ignav.eval.metrics import FAILURE_MODES, ONLINE_METRICS, bootstrap_ci
 from ignav.io import atomic_file
 from ignav.task import DIFFICULTIES, PATH_TYPES
@@ -246,13 +248,7 @@ def write_sweep(sweep_dir) -> Path | None:
     return out / "sweep.md"
 
 
-try:
-    from hydra.experimental.callback import Callback as _HydraCallback
-except ImportError:  # hydra is a dependency; this only keeps tables importable without it
-    _HydraCallback = object
-
-
-class SweepTable(_HydraCallback):
+class SweepTable(HydraCallback):
     """Hydra callback: after a multirun, gather every job's summary into sweep.md / sweep.csv."""
 
     def on_multirun_end(self, config, **kwargs) -> None:

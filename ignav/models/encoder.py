@@ -21,6 +21,7 @@ import logging
 from pathlib import Path
 from typing import Any
 
+import hydra
 import torch
 import torch.nn.functional as F
 from torch import nn
@@ -108,6 +109,8 @@ def _is_hub_id(weights: str) -> bool:
 
 def _load_pretrained(weights: str | None, name: str):
     """Load weights from a local directory or the local HF cache only; IgnavError when absent."""
+    # Deferred here and in DinoV2Encoder: transformers/huggingface_hub are slow to import, and the
+    # tiny encoder (tests, smoke runs) never needs them.
     from huggingface_hub import snapshot_download
     from huggingface_hub.constants import HF_HUB_CACHE
     from transformers import Dinov2WithRegistersModel
@@ -154,8 +157,6 @@ def _load_pretrained(weights: str | None, name: str):
 
 def build_encoder(cfg) -> FrozenEncoder:
     """`hydra.utils.instantiate(cfg)`, re-raising an IgnavError that Hydra wrapped."""
-    import hydra
-
     try:
         return hydra.utils.instantiate(cfg)
     except hydra.errors.InstantiationException as err:

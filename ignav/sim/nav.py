@@ -25,6 +25,7 @@ from collections import OrderedDict
 import numba
 import numpy as np
 
+from ignav.errors import IgnavError
 from ignav.sim.agent import (
     AGENT_RADIUS,
     COS,
@@ -340,8 +341,6 @@ class NavGrid:
     def __init__(
         self, scene: Scene, cell: float = 0.05, agent_radius: float = AGENT_RADIUS
     ) -> None:
-        from ignav.errors import IgnavError
-
         if not 0.01 <= cell <= 0.25:
             raise IgnavError(f"nav cell size must lie in [0.01, 0.25] m, got {cell}")
         if not 0.0 <= agent_radius <= 1.0:

@@ -17,6 +17,7 @@ import math
 import numba
 import numpy as np
 
+from ignav.errors import IgnavError
 from ignav.sim.scenes import FURNITURE, WALL, WALL_HEIGHT, Scene
 
 _FOG = 0.09  # brightness = 1 / (1 + _FOG * distance)
@@ -394,8 +395,6 @@ class Renderer:
         hfov_deg: float = 90.0,
         camera_height: float = 1.25,
     ) -> None:
-        from ignav.errors import IgnavError
-
         if (
             not (isinstance(width, int | np.integer) and isinstance(height, int | np.integer))
             or width < 1

@@ -1,8 +1,10 @@
 # python -m ignav.evaluate: online rollouts of a checkpoint, the expert or a random agent on test episodes.
-#   python -m ignav.evaluate ckpt_path=outputs/train/<run>            # one learned agent (k=2)
+#   python -m ignav.evaluate ckpt_path=outputs/train/runs/<run>        # one learned agent (k=2)
 #   python -m ignav.evaluate agent=expert                              # or agent=random
 #   python -m ignav.evaluate ckpts='{ours: runs/a, BC-GRU: runs/b}' baselines=[expert,random]
-#   python -m ignav.evaluate -m ckpt_path=runs/a sampling.k=1,2,3,4   # one row per job + sweep.md
+#   python -m ignav.evaluate -m ckpt_path=runs/a eval.sampling.k=1,2,3,4   # a row per job + sweep.md
+#   python -m ignav.evaluate -m +experiment=ablate_topk ckpt_path=runs/a   # the same, named
+# Sampling, seed, batch size, context length and bootstrap are the eval.* settings (conf/eval/).
 defaults:
   - _self_
   - paths: default
@@ -10,6 +12,7 @@ defaults:
   - data: quickstart
   - eval: default
   - logger: wandb
+  - hydra: default
   - optional local: default
 
 task_name: evaluate
@@ -21,17 +24,9 @@ ckpts: null             # several learned rows at once: {label: run dir or .ckpt
 baselines: []           # extra rows: [expert, random]
 episodes: null          # Habitat json.gz or a store (*.zarr; its json.gz beside it); null: ${data.dir}/test.json.gz
 num_per_category: null  # seeded random sample of N episodes per path type x difficulty (null: all)
-batch_size: ${eval.online.batch_size}  # environments stepping together (results do not depend on it)
-context_length: ${eval.online.context_length}  # FIFO length T (null: the checkpoint's T; larger than the model's is an error)
-sampling:
-  k: ${eval.sampling.k}  # top-k sampling; 1 = greedy
-  temperature: ${eval.sampling.temperature}
-seed: ${eval.online.seed}  # per-episode RNG = f(seed, episode_id)
 device: auto            # auto | cpu | cuda
 num_threads: null       # torch CPU threads (null: torch's default; 1 is fastest on a busy shared CPU)
 progress: true
-bootstrap:
-  num_resamples: ${eval.online.bootstrap_resamples}  # 95% percentile bootstrap CIs
 video:
   num_episodes: 4       # episodes with a video and a final-path PNG (0: none)
   format: gif           # gif | mp4 (needs imageio-ffmpeg) | auto
@@ -39,13 +34,6 @@ video:
   path_png: true
 
 hydra:
-  job:
-    chdir: false
-  run:
-    dir: ${paths.log_dir}/${task_name}/runs/${now:%Y-%m-%d}_${now:%H-%M-%S}
-  sweep:
-    dir: ${paths.log_dir}/${task_name}/multiruns/${now:%Y-%m-%d}_${now:%H-%M-%S}
-    subdir: ${hydra.job.num}
-  callbacks:
+  callbacks:            # after a multirun: sweep.md / sweep.csv, a row per (job, agent)
     sweep_table:
       _target_: ignav.eval.tables.SweepTable

@@ -1,10 +1,12 @@
 # `python -m ignav.train`: fit + test. With no arguments it runs the quickstart setting, building the
-# quickstart stores and features first when they are missing (data.build).
+# quickstart stores and features first when they are missing (build_data). A named setting:
+# `python -m ignav.train +experiment=<name>` (conf/experiment/).
 defaults:
   - _self_
   - paths: default
   - sim: default
   - data: quickstart
+  - datamodule: default
   - encoder: tiny
   - model: transformer_small
   - callbacks: default
@@ -12,7 +14,6 @@ defaults:
   - trainer: default
   - eval: default
   - hydra: default
-  - experiment: null
   - optional local: default
 
 task_name: train
@@ -23,5 +24,8 @@ seed: 0
 torch_threads: 1
 train: true
 test: true
+build_data: true           # first build the missing stores/features of ${data.name} (collect + features)
+features_batch_size: 64    # images per encoder batch when build_data caches features
 # Resume: ckpt_path=<run>/checkpoints/last.ckpt continues that run (its config, run dir, W&B id).
 ckpt_path: null
+resume_ckpt: ${ckpt_path}  # conf/hydra/default.yaml: a resumed run keeps its run directory

@@ -1,29 +1,33 @@
-"""`python -m ignav.evaluate`: online rollouts and result tables (thin Hydra app over ignav.eval.online)."""
+"""`python -m ignav.evaluate`: online rollouts and result tables (thin Hydra app over ignav.eval.online).
+
+Agents, episodes and outputs: conf/evaluate.yaml; sampling, seed, batch size, context length and
+bootstrap: the `eval.*` settings (conf/eval/default.yaml), e.g. `-m eval.sampling.k=1,2,3,4`.
+"""
 
 from __future__ import annotations
 
 import hydra
 import torch
+from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
+import ignav.utils.run_dirs  # noqa: F401  (registers the run-directory resolvers of conf/hydra)
 from ignav.errors import exit_on_error
+from ignav.eval.online import evaluate
+from ignav.eval.report import print_and_log
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="evaluate")
 def main(cfg: DictConfig) -> float:
     """Evaluate the configured agents; return the first agent's overall success (for sweepers)."""
-    from hydra.core.hydra_config import HydraConfig
-
-    from ignav.eval.online import evaluate, print_and_log
-
     with exit_on_error():
-        torch.manual_seed(int(cfg.seed))
+        torch.manual_seed(int(cfg.eval.online.seed))
         if cfg.get("num_threads"):
             # Small models on few shared cores lose more to thread sync than they gain.
             torch.set_num_threads(int(cfg.num_threads))
         overrides = list(HydraConfig.get().overrides.task)
         result = evaluate(cfg, cfg.paths.output_dir, overrides)
-        print_and_log(result, cfg.get("logger"))
+        print_and_log(result, cfg.get("logger"), cfg.paths.output_dir, job_type=cfg.task_name)
         first = next(iter(result["summaries"].values()))
         return float(first[-1]["success"])
 

@@ -21,7 +21,9 @@ import torch
 from omegaconf import DictConfig
 from tqdm import tqdm
 
-from ignav.data.store import FEATURES_CHUNK, FeatureWriter, TrajectoryStore, store_paths
+import ignav.utils.run_dirs  # noqa: F401  (registers the run-directory resolvers of conf/hydra)
+from ignav.data.features_cache import FEATURES_CHUNK, FeatureWriter
+from ignav.data.store import TrajectoryStore, store_paths
 from ignav.errors import IgnavError, exit_on_error
 from ignav.models.encoder import FrozenEncoder, build_encoder
 

@@ -12,90 +12,34 @@ directory, continues the same W&B run (id in `<run>/wandb_id.txt`) and the same 
 
 from __future__ import annotations
 
-import os
-import secrets
-import socket
-import string
 from pathlib import Path
 
 import hydra
+import lightning as L
+import torch
+from hydra import compose
+from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf, open_dict
 
+import ignav.utils.run_dirs  # noqa: F401  (registers the run-directory resolvers of conf/hydra)
+from ignav.data.collection import collect_split
+from ignav.data.features_cache import feature_keys
+from ignav.data.store import TrajectoryStore
 from ignav.errors import IgnavError, exit_on_error
+from ignav.features import build_features
+from ignav.utils.console import quiet_lightning
+from ignav.utils.instantiate import (
+    check_trainer_config,
+    instantiate,
+    is_rank_zero,
+    make_callbacks,
+    make_loggers,
+)
 
 SPLITS = ("train", "val", "test")
-GROUPS = ("paths", "sim", "data", "encoder", "model", "callbacks", "logger", "trainer", "eval")
-
-
-def _run_dir(ckpt_path, default: str) -> str:
-    """hydra.run.dir: a resumed checkpoint's own run directory, else the fresh default."""
-    if ckpt_path in (None, "", "null"):
-        return default
-    run = Path(str(ckpt_path)).expanduser().resolve().parent.parent
-    return str(run) if (run / "config.yaml").is_file() else default
-
-
-def _output_subdir(ckpt_path, stamp: str) -> str:
-    """hydra.output_subdir: a resume keeps the run's original .hydra/ files and adds its own."""
-    fresh = _run_dir(ckpt_path, "") == ""
-    return ".hydra" if fresh else f".hydra/resume-{stamp}"
-
-
-OmegaConf.register_new_resolver("ignav_run_dir", _run_dir, replace=True)
-OmegaConf.register_new_resolver("ignav_output_subdir", _output_subdir, replace=True)
-
-
-def _is_rank_zero() -> bool:
-    # Lightning's DDP launcher re-runs this script with LOCAL_RANK/NODE_RANK set in the children.
-    return os.environ.get("LOCAL_RANK", "0") == "0" and os.environ.get("NODE_RANK", "0") == "0"
-
-
-def _instantiate(cfg, **kwargs):
-    """hydra.utils.instantiate, with config errors turned into IgnavError (no traceback)."""
-    from hydra.errors import InstantiationException
-
-    try:
-        return hydra.utils.instantiate(cfg, **kwargs)
-    except InstantiationException as err:
-        cause = err.__cause__
-        while cause is not None:  # nested instantiations wrap the error once per level
-            if isinstance(cause, IgnavError):
-                raise cause from None
-            cause = cause.__cause__
-        raise IgnavError(str(err).replace("\n", " ")) from None
-
-
-def _accepts(hint, value) -> bool:
-    """Whether `value` fits a (simple) type hint; anything not understood is accepted."""
-    import types
-    import typing
-
-    origin = typing.get_origin(hint)
-    if origin in (typing.Union, types.UnionType):
-        return any(_accepts(h, value) for h in typing.get_args(hint))
-    if origin is typing.Literal:
-        return value in typing.get_args(hint)
-    if hint is type(None):
-        return value is None
-    if hint is float:
-        return isinstance(value, (int, float)) and not isinstance(value, bool)
-    if isinstance(hint, type) and hint in (int, str, bool):
-        return isinstance(value, hint)
-    return True
-
-
-def check_trainer_config(trainer_cfg: DictConfig) -> None:
-    """Refuse trainer values of the wrong type (Lightning would fail later with a bare assert)."""
-    import typing
-
-    import lightning as L
-
-    hints = typing.get_type_hints(L.Trainer.__init__)
-    for key, value in trainer_cfg.items():
-        if key.startswith("_") or key not in hints or OmegaConf.is_config(value):
-            continue
-        if not _accepts(hints[key], value):
-            raise IgnavError(f"trainer.{key}={value!r} is not a valid value ({hints[key]})")
+GROUPS = (
+    "paths", "sim", "data", "datamodule", "encoder", "model", "callbacks", "logger", "trainer", "eval"
+)  # fmt: skip
 
 
 def resume_config(cfg: DictConfig, overrides: list[str]) -> DictConfig:
@@ -118,20 +62,16 @@ def resume_config(cfg: DictConfig, overrides: list[str]) -> DictConfig:
             )
         base = OmegaConf.merge(base, OmegaConf.from_dotlist([f"{key}={value}"]))
     base.ckpt_path = str(ckpt)
+    if "resume_ckpt" in base:
+        base.resume_ckpt = str(ckpt)
     return base
 
 
 def ensure_data(cfg: DictConfig, encoder) -> None:
     """Build the dataset's missing split stores and the encoder's missing feature caches."""
-    from ignav.data.store import TrajectoryStore
-
     data_dir = Path(cfg.data.dir)
     missing = [s for s in SPLITS if not (data_dir / f"{s}.zarr").exists()]
     if missing:
-        from hydra import compose
-
-        from ignav.collect import collect_split
-
         print(
             f"ignav.train: building the {cfg.data.name} dataset ({', '.join(missing)}) in {data_dir}"
         )
@@ -145,82 +85,29 @@ def ensure_data(cfg: DictConfig, encoder) -> None:
             collect_split(collect_cfg, split)
     for split in SPLITS:
         path = data_dir / f"{split}.zarr"
-        if encoder.key not in TrajectoryStore.open(path).feature_keys():
-            from ignav.features import build_features
-
+        if encoder.key not in feature_keys(TrajectoryStore.open(path)):
             print(f"ignav.train: caching {encoder.name} features for {path}")
-            build_features(path, encoder, int(cfg.data.get("features_batch_size", 64)))
-
-
-def _wandb_online() -> bool:
-    """An API key is configured and the W&B server answers."""
-    try:
-        import wandb
-
-        if not (os.environ.get("WANDB_API_KEY") or wandb.Api().api_key):
-            return False
-    except Exception:
-        return False
-    try:
-        socket.create_connection(("api.wandb.ai", 443), timeout=2).close()
-        return True
-    except OSError:
-        return False
-
-
-def make_loggers(cfg: DictConfig, run_dir: Path) -> list:
-    """Instantiate the configured loggers; W&B gets its mode and a run id kept in the run dir."""
-    loggers = []
-    for name, lcfg in (cfg.get("logger") or {}).items():
-        if "_target_" not in lcfg:
-            continue
-        kwargs = {}
-        if lcfg._target_.endswith("WandbLogger"):
-            id_file = run_dir / "wandb_id.txt"
-            if id_file.is_file():
-                run_id = id_file.read_text().strip()
-            else:
-                # W&B's id alphabet; from os.urandom, so seeding the run does not repeat ids.
-                run_id = "".join(
-                    secrets.choice(string.ascii_lowercase + string.digits) for _ in range(8)
-                )
-                if _is_rank_zero():
-                    run_dir.mkdir(parents=True, exist_ok=True)
-                    id_file.write_text(run_id + "\n")
-            offline = lcfg.get("offline", "auto")
-            if str(offline) == "auto":
-                offline = os.environ.get("WANDB_MODE") == "offline" or not _wandb_online()
-            # mode= goes straight to wandb.init, so the choice made here is the one W&B uses
-            # (WandbLogger's offline= works through the WANDB_MODE environment variable instead).
-            lcfg = OmegaConf.merge(lcfg, {"offline": False})
-            mode = "offline" if str(offline).lower() in ("true", "1") else "online"
-            kwargs = {"id": run_id, "resume": "allow", "mode": mode}
-        loggers.append(_instantiate(lcfg, **kwargs))
-        del name
-    return loggers
+            build_features(path, encoder, int(cfg.get("features_batch_size", 64)))
 
 
 def run(cfg: DictConfig) -> dict:
     """Fit and test as configured; return the figures and paths the run produced."""
-    import lightning as L
-
+    quiet_lightning()
     run_dir = Path(cfg.paths.output_dir)
-    if _is_rank_zero():
+    if is_rank_zero():
         run_dir.mkdir(parents=True, exist_ok=True)
         (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
     if cfg.get("torch_threads"):
-        import torch
-
         torch.set_num_threads(int(cfg.torch_threads))
     L.seed_everything(cfg.seed, workers=True, verbose=False)
-    model = _instantiate(cfg.model)
-    if cfg.data.get("build", False) and _is_rank_zero():
+    model = instantiate(cfg.model)
+    if cfg.get("build_data", False) and is_rank_zero():
         ensure_data(cfg, model.encoder)
-    datamodule = _instantiate(cfg.data.datamodule, encoder_key=model.encoder.key)
-    callbacks = [_instantiate(c) for c in (cfg.get("callbacks") or {}).values() if "_target_" in c]
-    loggers = make_loggers(cfg, run_dir)
+    datamodule = instantiate(cfg.datamodule, encoder_key=model.encoder.key)
+    callbacks = make_callbacks(cfg.get("callbacks"))
+    loggers = make_loggers(cfg.get("logger"), run_dir, job_type=cfg.get("task_name"))
     check_trainer_config(cfg.trainer)
-    trainer = _instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False)
+    trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False)
     result: dict = {"run_dir": run_dir}
     try:
         if cfg.get("train", True):
@@ -240,7 +127,7 @@ def run(cfg: DictConfig) -> dict:
                 result.update(getattr(cb, "files", {}))
     finally:
         if any(type(lg).__name__ == "WandbLogger" for lg in loggers):
-            import wandb
+            import wandb  # deferred: a slow import, needed only when W&B logs
 
             wandb.finish()
     if trainer.is_global_zero:
@@ -269,20 +156,10 @@ def main(cfg: DictConfig) -> float | None:
     """Hydra entry point."""
     with exit_on_error():
         if cfg.get("ckpt_path"):
-            from hydra.core.hydra_config import HydraConfig
-
             cfg = resume_config(cfg, list(HydraConfig.get().overrides.task))
         result = run(cfg)
         return result.get("test_acc")
 
 
-def _accept_plus_experiment(argv: list[str]) -> list[str]:
-    """Let `+experiment=x` mean `experiment=x` (the defaults list already holds `experiment: null`)."""
-    return [a[1:] if a.startswith("+experiment=") else a for a in argv]
-
-
 if __name__ == "__main__":
-    import sys
-
-    sys.argv = _accept_plus_experiment(sys.argv)
     main()

@@ -33,7 +33,7 @@ def tiny_data_dir(tmp_path_factory) -> Path:
         cfg = compose(
             "train",
             overrides=[
-                "experiment=smoke",
+                "+experiment=smoke",
                 f"paths.root_dir={root}",
                 f"paths.output_dir={root}/out",
                 f"paths.data_dir={root}",

@@ -1,4 +1,4 @@
-"""Every config file composes; experiments select what they say; interpolations resolve."""
+"""Every config of every app composes; experiments select what they say; interpolations resolve."""
 
 from pathlib import Path
 
@@ -7,31 +7,77 @@ from hydra import compose, initialize_config_dir
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import OmegaConf
 
-import ignav.train  # noqa: F401  (registers the run-dir resolver)
+import ignav.utils.run_dirs  # noqa: F401  (registers the run-directory resolvers)
 
 CONF = Path(__file__).parents[1] / "conf"
-TRAIN_GROUPS = ("model", "trainer", "logger", "callbacks", "eval", "experiment", "data", "encoder")
+APPS = ("train", "evaluate", "collect", "features")
+TRAIN_GROUPS = (
+    "model", "trainer", "logger", "callbacks", "eval", "data", "datamodule", "encoder"
+)  # fmt: skip
+# The experiments each app accepts with `+experiment=<name>`: evaluate has no model or encoder
+# group, so only experiments that change no group reach it.
+APP_EXPERIMENTS = {"train": "all", "evaluate": ("ablate_topk",)}
 
 
 def _options(group: str) -> list[str]:
     return sorted(p.stem for p in (CONF / group).glob("*.yaml"))
 
 
-def _compose(overrides=(), hydra=False):
+def _compose(overrides=(), hydra=False, app="train"):
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        return compose("train", overrides=list(overrides), return_hydra_config=hydra)
+        return compose(app, overrides=list(overrides), return_hydra_config=hydra)
 
 
-@pytest.mark.parametrize(
-    "override", [f"{g}={o}" for g in TRAIN_GROUPS for o in _options(g)], ids=str
-)
-def test_train_composes_with_every_group_option(override):
-    cfg = _compose([override], hydra=True)
+def _resolved(cfg) -> dict:
     HydraConfig().set_config(cfg)
     cfg.paths.output_dir = "/tmp/run"  # what hydra.runtime.output_dir would be
     del cfg.hydra
-    resolved = OmegaConf.to_container(cfg, resolve=True)
-    assert resolved["model"]["context_length"] == resolved["data"]["context_length"]
+    return OmegaConf.to_container(cfg, resolve=True)
+
+
+def _app_overrides():
+    cases = [(app, f"{g}={o}") for app in ("collect", "features", "evaluate") for g in
+             ("data", "sim") for o in _options(g)]  # fmt: skip
+    cases += [("train", f"{g}={o}") for g in TRAIN_GROUPS for o in _options(g)]
+    for app, names in APP_EXPERIMENTS.items():
+        names = _options("experiment") if names == "all" else names
+        cases += [(app, f"+experiment={name}") for name in names]
+    return cases
+
+
+@pytest.mark.parametrize(("app", "override"), _app_overrides(), ids=str)
+def test_every_app_composes_with_every_option(app, override):
+    resolved = _resolved(_compose([override], hydra=True, app=app))
+    if app == "train":
+        assert resolved["model"]["context_length"] == resolved["datamodule"]["context_length"]
+        assert resolved["datamodule"]["dir"] == resolved["data"]["dir"]
+
+
+@pytest.mark.parametrize("app", APPS)
+def test_every_app_shares_one_hydra_convention(app):
+    cfg = _compose(hydra=True, app=app)
+    assert cfg.task_name == app
+    h = cfg.hydra
+    assert h.job.chdir is False
+    HydraConfig().set_config(cfg)
+    run_dir = OmegaConf.to_container(h.run, resolve=True)["dir"]
+    assert run_dir.startswith(f"./outputs/{app}/runs/")
+    assert h.sweep.dir.startswith(f"./outputs/{app}/multiruns/")
+    assert OmegaConf.to_container(h.sweep)["subdir"] == "${hydra.job.num}"
+
+
+def test_only_train_resumes_into_a_run_directory(tmp_path):
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    (run / "config.yaml").write_text("{}\n")
+    ckpt = run / "checkpoints" / "last.ckpt"
+    for app, expect_run in (("train", True), ("evaluate", False)):
+        cfg = _compose([f"ckpt_path={ckpt}"], hydra=True, app=app)
+        HydraConfig().set_config(cfg)
+        assert (
+            OmegaConf.to_container(cfg.hydra.run, resolve=True)["dir"] == str(run)
+        ) is expect_run
+        assert cfg.hydra.output_subdir.startswith(".hydra/resume-") is expect_run
 
 
 @pytest.mark.parametrize("launcher", ["basic", "joblib", "joblib_local", "slurm"])
@@ -40,38 +86,53 @@ def test_hydra_launcher_configs_compose(launcher):
     assert cfg.hydra.launcher._target_.startswith("hydra")
 
 
-@pytest.mark.parametrize(
-    "name",
-    [p.stem for p in CONF.glob("*.yaml")],
-)
+@pytest.mark.parametrize("name", [p.stem for p in CONF.glob("*.yaml")])
 def test_every_primary_config_composes(name):
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
         cfg = compose(name, return_hydra_config=True)
-    assert "paths" in cfg
+    assert "paths" in cfg and cfg.task_name == name
+
+
+def test_evaluate_has_one_name_per_setting():
+    cfg = _compose(app="evaluate")
+    for second_name in ("sampling", "seed", "batch_size", "context_length", "bootstrap"):
+        assert second_name not in cfg, f"evaluate.yaml repeats eval.* as `{second_name}`"
+    assert cfg.eval.sampling.k == 2 and cfg.eval.online.seed == 0
+
+
+def test_data_is_the_dataset_spec_and_datamodule_the_windows():
+    for name in _options("data"):
+        data = _compose([f"data={name}"]).data
+        assert {"name", "dir", "image_size", "scenes", "episodes_per_category", "expert"} <= set(
+            data
+        )
+        assert "datamodule" not in data and "batch_size" not in data
 
 
 def test_defaults_are_the_quickstart_and_paper_is_the_paper():
     base = _compose()
     assert base.data.name == "quickstart" and base.encoder.name == "tiny"
     assert base.experiment_name == "quickstart" and base.eval.sampling.k == 2
-    paper = _compose(["experiment=paper"])
+    paper = _compose(["+experiment=paper"])
     p = paper.model.policy
     assert (p.n_layers, p.n_heads, p.d_model, p.d_ff) == (12, 8, 384, 1024)
     assert paper.encoder.name == "dinov2_vitb14_reg" and paper.encoder.pretrained
-    assert paper.data.context_length == 8 and paper.data.batch_size == 16
+    assert paper.datamodule.context_length == 8 and paper.datamodule.batch_size == 16
     assert paper.trainer.max_epochs == 20 and paper.eval.sampling.k == 2
     assert paper.model.optimizer.lr == 1e-4 and paper.model.optimizer.weight_decay == 0.01
-    assert _compose(["experiment=baseline_gru"]).model.policy._target_.endswith("BCGRU")
+    assert _compose(["+experiment=baseline_gru"]).model.policy._target_.endswith("BCGRU")
+    assert _compose(["+experiment=smoke"]).datamodule.batch_size == 4
 
 
 @pytest.mark.parametrize(
-    ("experiment", "key", "values"),
+    ("app", "experiment", "key", "values"),
     [
-        ("ablate_topk", "eval.sampling.k", "1,2,3,4"),
-        ("ablate_context", "data.context_length", "2,4,8,16"),
-        ("ablate_decoder", "model.policy.n_layers", "3,6,12"),
+        ("train", "ablate_topk", "eval.sampling.k", "1,2,3,4"),
+        ("evaluate", "ablate_topk", "eval.sampling.k", "1,2,3,4"),
+        ("train", "ablate_context", "datamodule.context_length", "2,4,8,16"),
+        ("train", "ablate_decoder", "model.policy.n_layers", "3,6,12"),
     ],
 )
-def test_ablations_declare_their_sweeps(experiment, key, values):
-    cfg = _compose([f"experiment={experiment}"], hydra=True)
+def test_ablations_declare_their_sweeps(app, experiment, key, values):
+    cfg = _compose([f"+experiment={experiment}"], hydra=True, app=app)
     assert str(cfg.hydra.sweeper.params[key]) == values

@@ -9,8 +9,9 @@ import pytest
 import torch
 from hydra import compose, initialize_config_dir
 
-import ignav.data.store as store_mod
+import ignav.data.features_cache as cache_mod
 import ignav.features as features
+from ignav.data.features_cache import feature_attrs, feature_keys, load_features
 from ignav.data.store import TrajectoryStore, TrajectoryStoreWriter
 from ignav.errors import IgnavError
 from ignav.models.encoder import build_encoder
@@ -75,7 +76,7 @@ def make_store(path: Path, steps=(20, 31, 9), size: int = 128, seed: int = 0) ->
 @pytest.fixture
 def small_chunks(monkeypatch):
     # Several feature blocks per store, so resumption and prefetching are exercised.
-    monkeypatch.setattr(store_mod, "FEATURES_CHUNK", 16)
+    monkeypatch.setattr(cache_mod, "FEATURES_CHUNK", 16)
     monkeypatch.setattr(features, "FEATURES_CHUNK", 16)
 
 
@@ -86,14 +87,14 @@ def test_cached_features_equal_the_encoder(tmp_path, small_chunks):
     key = features.build_features(path, encoder, batch_size=7, progress=False)
     assert key == encoder.key
     store = TrajectoryStore.open(path)
-    frames, goals = store.load_features(key)
+    frames, goals = load_features(store, key)
     assert frames.shape == (60, encoder.dim) and goals.shape == (3, encoder.dim)
     assert frames.dtype == np.float16 and goals.dtype == np.float16
     expected = encoder(torch.from_numpy(store.read_frames("rgb", 25, 40))).numpy()
     np.testing.assert_array_equal(frames[25:40], expected.astype(np.float16))
     expected_goals = encoder(torch.from_numpy(store.read_goals("rgb", slice(None)))).numpy()
     np.testing.assert_array_equal(goals, expected_goals.astype(np.float16))
-    attrs = store.feature_attrs(key)
+    attrs = feature_attrs(store, key)
     assert attrs["encoder"] == "tiny" and attrs["dim"] == encoder.dim
     assert attrs["recipe"] == {"blocks": 2, "cls": True, "pool": "grid2"}
 
@@ -120,13 +121,13 @@ def test_interrupted_job_resumes_to_the_same_features(tmp_path, small_chunks):
     attrs = TrajectoryStore.open(b).shards[0].root[f"features/{encoder.key}"].attrs
     assert attrs["frames_done"] == 32 and attrs["complete"] is False
     with pytest.raises(IgnavError, match="partial"):
-        TrajectoryStore.open(b).load_features(encoder.key)
+        load_features(TrajectoryStore.open(b), encoder.key)
 
     calls["n"] = -100  # resume with a working encoder, counting only the remaining calls
     features.build_features(b, encoder, batch_size=16, progress=False)
     assert calls["n"] == -100 + 2 + 1  # frames 32..60 in two blocks, then one goal block
-    fa, ga = TrajectoryStore.open(a).load_features(encoder.key)
-    fb, gb = TrajectoryStore.open(b).load_features(encoder.key)
+    fa, ga = load_features(TrajectoryStore.open(a), encoder.key)
+    fb, gb = load_features(TrajectoryStore.open(b), encoder.key)
     np.testing.assert_array_equal(fa, fb)
     np.testing.assert_array_equal(ga, gb)
 
@@ -135,7 +136,7 @@ def test_refuses_to_mix_encoders_under_one_key(tmp_path, small_chunks):
     cfg = compose_features(tmp_path)
     path = make_store(tmp_path / "train.zarr")
     encoder = build_encoder(cfg.encoder)
-    writer = features.FeatureWriter(path, encoder.key, encoder.dim, encoder.fingerprint)
+    writer = cache_mod.FeatureWriter(path, encoder.key, encoder.dim, encoder.fingerprint)
     writer.write("frames", 0, np.zeros((16, encoder.dim)))
     # A partial cache under this key written by another build (e.g. edited weights directory).
     writer.group.attrs["fingerprint"] = '{"encoder": "something else"}'
@@ -154,7 +155,7 @@ def test_app_builds_every_split_and_reports_missing_stores(tmp_path, capsys):
     keys = features.run(cfg)
     assert len(set(keys)) == 1 and "cached in" in capsys.readouterr().out
     for split in ("train", "val", "test"):
-        assert TrajectoryStore.open(data_dir / f"{split}.zarr").feature_keys() == keys[:1]
+        assert feature_keys(TrajectoryStore.open(data_dir / f"{split}.zarr")) == keys[:1]
     # A second run finds the cache complete and leaves it alone.
     assert features.run(cfg) == keys
 

@@ -26,11 +26,11 @@ def smoke_dir(tiny_data_dir):
 
 
 def _cfg(run_dir, *overrides, experiment="smoke", data_dir=None):
-    extra = [f"data.dir={data_dir}", "data.build=false"] if data_dir else []
+    extra = [f"data.dir={data_dir}", "build_data=false"] if data_dir else []
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
         cfg = compose(
             "train",
-            overrides=[f"experiment={experiment}", "logger=none", *extra, *overrides],
+            overrides=[f"+experiment={experiment}", "logger=none", *extra, *overrides],
             return_hydra_config=True,
         )
     HydraConfig().set_config(cfg)
@@ -58,7 +58,7 @@ def test_fit_and_test_write_the_run_directory(smoke_dir, tmp_path):
 def test_resume_gives_the_same_weights_as_an_uninterrupted_run(smoke_dir, tmp_path):
     run(_cfg(tmp_path / "a", "trainer.max_epochs=2", "test=false", data_dir=smoke_dir))
     b_cfg = _cfg(tmp_path / "b", "trainer.max_epochs=1", "test=false", "logger=wandb")
-    b_cfg.data.dir, b_cfg.data.build = str(smoke_dir), False
+    b_cfg.data.dir, b_cfg.build_data = str(smoke_dir), False
     run(b_cfg)
     ckpt = tmp_path / "b/checkpoints/last.ckpt"
     assert torch.load(ckpt, weights_only=True)["epoch"] == 0
@@ -144,32 +144,32 @@ def _cli(*args, timeout=600, cwd=ROOT):
 
 
 def test_bad_input_gives_clear_errors_without_tracebacks(tmp_path):
-    out = _cli("experiment=nope", f"hydra.run.dir={tmp_path}/a")
+    out = _cli("+experiment=nope", f"hydra.run.dir={tmp_path}/a")
     assert out.returncode != 0 and "experiment/nope" in out.stderr
     assert "Traceback" not in out.stderr
     out = _cli("ckpt_path=/no/such/last.ckpt", f"hydra.run.dir={tmp_path}/b")
     assert out.returncode == 2 and "error: ckpt_path=/no/such/last.ckpt" in out.stderr
     assert "Traceback" not in out.stderr
     out = _cli(
-        "experiment=smoke",
-        "data.path_types=[diagonal]",
-        "data.build=false",
+        "+experiment=smoke",
+        "datamodule.path_types=[diagonal]",
+        "build_data=false",
         f"hydra.run.dir={tmp_path}/c",
     )
-    assert out.returncode == 2 and "error: data.path_types" in out.stderr
+    assert out.returncode == 2 and "error: datamodule.path_types" in out.stderr
     assert "Traceback" not in out.stderr
 
 
 @pytest.mark.slow
 def test_ddp_on_cpu_with_two_processes(smoke_dir, tmp_path):
     out = _cli(
-        "experiment=smoke",
+        "+experiment=smoke",
         "trainer=ddp",
         "trainer.accelerator=cpu",
         "trainer.devices=2",
         "logger=none",
         f"data.dir={smoke_dir}",
-        "data.build=false",
+        "build_data=false",
         f"hydra.run.dir={tmp_path}",
     )
     assert out.returncode == 0, out.stderr[-3000:]
@@ -184,11 +184,11 @@ def test_multirun_one_wandb_run_per_job(launcher, smoke_dir, tmp_path):
     out = _cli(
         "-m",
         "+experiment=smoke",
-        "data.context_length=2,4",
+        "datamodule.context_length=2,4",
         "logger=wandb",
         "trainer.max_epochs=1",
         f"data.dir={smoke_dir}",
-        "data.build=false",
+        "build_data=false",
         f"hydra/launcher={launcher}",
         f"hydra.sweep.dir={tmp_path}",
     )
@@ -215,7 +215,7 @@ def test_multirun_one_wandb_run_per_job(launcher, smoke_dir, tmp_path):
     ],
 )
 def test_trainer_values_are_type_checked(override, ok, tmp_path):
-    from ignav.train import check_trainer_config
+    from ignav.utils.instantiate import check_trainer_config
 
     cfg = _cfg(tmp_path, override)
     if ok:

@@ -1,4 +1,4 @@
-# A seconds-sized dataset for tests.
+# A seconds-sized dataset for tests (`+experiment=smoke` pairs it with small batches).
 defaults:
   - quickstart
   - _self_
@@ -11,5 +11,3 @@ episodes_per_category:
   train: 1
   val: 1
   test: 1
-# DataModule: small batches so even 12 train trajectories give a few steps per epoch.
-batch_size: 4

@@ -1,7 +1,9 @@
-# The experiments/ study (issue 6): the quickstart recipe scaled up so that collect + features +
-# train (Transformer, BC-GRU, context sweep, seeds) + online evaluation fit about 1 h on a 2-core CPU.
+# The experiments/ study: the quickstart recipe scaled up so that collect + features +
+# train (Transformer, BC-GRU, context sweep, seeds) + online evaluation fit a CPU budget
+# (experiments/README.md trains on it with datamodule.batch_size=32).
 # Self-contained (not `defaults: [quickstart]`) so that later quickstart changes cannot alter it.
-# Dataset spec (read by ignav.collect): scene seed ranges per split are disjoint (unseen test scenes).
+# Dataset spec (read by ignav.collect, ignav.features and ignav.train): scene seed ranges per split
+# are disjoint (unseen test scenes).
 name: study
 dir: ${paths.data_dir}/${data.name}
 image_size: 128
@@ -18,22 +20,3 @@ expert:
   noise: 0.0             # probability of a random action per step (the expert then recovers)
   stop_radius: 0.25      # the expert walks to within this of the goal, turns to its heading, STOPs
   keep_failed: false     # failed expert episodes are dropped (and replaced), counted in the summary
-# --- DataModule (ignav.data.datamodule.TrajectoryDataModule) -------------------------------------
-context_length: 8          # window length T
-batch_size: 32
-num_workers: 0             # features are in memory: worker processes only add overhead
-path_types: [straight, curved]
-difficulties: [easy, medium, hard]
-source: features           # features (cached) | images (encode on the fly; benchmarks only)
-build: true                # ignav.train first builds missing stores/features of this dataset
-features_batch_size: 64
-datamodule:
-  _target_: ignav.data.datamodule.TrajectoryDataModule
-  dir: ${data.dir}
-  context_length: ${data.context_length}
-  batch_size: ${data.batch_size}
-  num_workers: ${data.num_workers}
-  path_types: ${data.path_types}
-  difficulties: ${data.difficulties}
-  source: ${data.source}
-  seed: ${seed}

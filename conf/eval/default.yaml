@@ -1,9 +1,9 @@
-# Evaluation settings shared by training-time callbacks and ignav.evaluate.
+# Evaluation settings shared by training-time callbacks and ignav.evaluate (one name per setting).
 sampling:
   k: 2              # top-k sampling of the policy's action logits (k=1: greedy)
   temperature: 1.0
 online:             # online rollouts (ignav.evaluate and the online_eval training callback)
   batch_size: 16    # environments stepping together (results do not depend on it)
-  context_length: null   # FIFO length T (null: the checkpoint's T)
+  context_length: null   # FIFO length T (null: the checkpoint's T; larger than the model's is an error)
   seed: 0           # per-episode RNG = f(seed, episode_id)
-  bootstrap_resamples: 1000
+  bootstrap_resamples: 1000   # 95% percentile bootstrap CIs

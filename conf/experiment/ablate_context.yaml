@@ -6,4 +6,4 @@ experiment_name: ablate_context
 hydra:
   sweeper:
     params:
-      data.context_length: 2,4,8,16
+      datamodule.context_length: 2,4,8,16

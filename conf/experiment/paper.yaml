@@ -7,7 +7,7 @@ defaults:
   - override /model: transformer
 experiment_name: paper
 torch_threads: null   # all cores (the paper-size model is big enough to use them)
-data:
+datamodule:
   context_length: 8
   batch_size: 16
 model:

@@ -6,6 +6,8 @@ defaults:
   - override /model: transformer
   - override /logger: csv
 experiment_name: smoke
+datamodule:
+  batch_size: 4   # small batches so even 12 train trajectories give a few steps per epoch
 model:
   policy:
     d_model: 32

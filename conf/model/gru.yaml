@@ -2,7 +2,7 @@
 _target_: ignav.models.module.GCBCModule
 _recursive_: false
 encoder: ${encoder}
-context_length: ${data.context_length}
+context_length: ${datamodule.context_length}
 policy:
   _target_: ignav.models.gru.BCGRU
   d_model: 384

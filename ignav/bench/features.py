@@ -39,7 +39,7 @@ def _compose(root: Path, *overrides: str):
 
 
 def _collect(root: Path, scenes: int, quota: int) -> Path:
-    from ignav.collect import collect_split
+    from ignav.data.collection import collect_split
 
     with initialize_config_dir(CONF, version_base="1.3"):
         cfg = compose(

@@ -25,7 +25,7 @@ from hydra import compose, initialize_config_dir
 from hydra.utils import instantiate
 
 from ignav.data.datamodule import TrajectoryDataModule
-from ignav.data.store import FeatureWriter
+from ignav.data.features_cache import FeatureWriter
 from ignav.data.synthetic import write_synthetic_store
 
 CONF = Path(__file__).resolve().parents[2] / "conf"

@@ -13,7 +13,7 @@ from __future__ import annotations
 import lightning as L
 import torch
 
-from ignav.eval.online import load_eval_episodes
+from ignav.eval.episodes import load_eval_episodes
 from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
 
 

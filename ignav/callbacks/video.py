@@ -10,7 +10,7 @@ from pathlib import Path
 
 import lightning as L
 
-from ignav.eval.online import load_eval_episodes, picture_sample
+from ignav.eval.episodes import load_eval_episodes, picture_sample
 from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
 from ignav.eval.video import topdown_frame_fn, write_video
 

@@ -17,6 +17,7 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader
 
+from ignav.data.features_cache import load_features
 from ignav.data.store import TrajectoryStore
 from ignav.data.windows import WindowDataset, WindowSampler, passthrough
 from ignav.errors import IgnavError
@@ -36,7 +37,7 @@ def _check_filter(values: Sequence[str] | None, names: Sequence[str], key: str) 
     values = list(names if values is None else values)
     bad = [v for v in values if v not in names]
     if bad or not values:
-        raise IgnavError(f"data.{key}={values}: choose a non-empty subset of {list(names)}")
+        raise IgnavError(f"datamodule.{key}={values}: choose a non-empty subset of {list(names)}")
     return values
 
 
@@ -69,9 +70,9 @@ class TrajectoryDataModule(L.LightningDataModule):
     ):
         super().__init__()
         if source not in ("features", "images"):
-            raise IgnavError(f"data.source={source!r}: choose 'features' or 'images'")
+            raise IgnavError(f"datamodule.source={source!r}: choose 'features' or 'images'")
         if context_length < 1 or batch_size < 1:
-            raise IgnavError("data.context_length and data.batch_size must be >= 1")
+            raise IgnavError("datamodule.context_length and datamodule.batch_size must be >= 1")
         self.dir, self.encoder_key = Path(dir), encoder_key
         self.T, self.batch_size, self.num_workers = context_length, batch_size, num_workers
         self.path_types = _check_filter(path_types, PATH_TYPES, "path_types")
@@ -95,7 +96,7 @@ class TrajectoryDataModule(L.LightningDataModule):
         if not path.exists():
             raise IgnavError(
                 f"no {split} store at {path}; build it with `python -m ignav.collect "
-                f"data={self.dir.name}` (or run `python -m ignav.train` with data.build=true)"
+                f"data={self.dir.name}` (or run `python -m ignav.train` with build_data=true)"
             )
         store = TrajectoryStore.open(path)
         ep = store.episodes
@@ -125,7 +126,7 @@ class TrajectoryDataModule(L.LightningDataModule):
             return WindowDataset(
                 None, None, actions, labels, episodes, sel, self.T, images=_ImageReader(store)
             )
-        frames, goals = store.load_features(self.encoder_key)  # IgnavError naming the fix
+        frames, goals = load_features(store, self.encoder_key)  # IgnavError naming the fix
         return WindowDataset(
             torch.from_numpy(frames),
             torch.from_numpy(goals),

@@ -1,6 +1,6 @@
-"""The zarr trajectory store: a validating chunked reader (one store or a folder of shards) and writers.
+"""The zarr trajectory store: its writer and a validating chunked reader (one store or a folder of shards).
 
-Layout (DESIGN.md), one zarr v3 group per store:
+Layout, one zarr v3 group per store:
 
     attrs     format, version, image_size, complete (written last), num_episodes, num_frames,
               data_name, split, shard {index, count}, command (how to rebuild it), sim, expert, seed
@@ -12,8 +12,7 @@ Layout (DESIGN.md), one zarr v3 group per store:
               [N,2] f32 (pose *before* acting, i.e. where `rgb` was seen), heading f32 (radians),
               collided bool (the action was blocked), reward f32 (for the action), episode_index i32
     goals/    rgb [E,S,S,3] u8, position [E,2] f32, heading [E] f32
-    features/<key>/ frames [N,D] f16, goals [E,D] f16; attrs encoder, key, dim, fingerprint,
-              frames_done, goals_done, complete
+    features/<key>/ the feature cache of one encoder (ignav.data.features_cache)
 
 Every chunk is written, even all-fill ones (`write_empty_chunks`), so the reader can detect missing
 chunk files at open time instead of silently reading zeros.
@@ -21,7 +20,6 @@ chunk files at open time instead of silently reading zeros.
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -35,7 +33,6 @@ from ignav.errors import IgnavError
 STORE_FORMAT = "ignav-trajectories"
 STORE_VERSION = 1
 FRAMES_CHUNK = 32  # ~1.5 MB of 128x128 rgb: small enough that a random window decodes little
-FEATURES_CHUNK = 512
 
 # name -> (dtype, trailing shape); "image" is replaced by (S, S, 3).
 EPISODE_COLUMNS: dict[str, tuple[Any, tuple]] = {
@@ -98,13 +95,18 @@ def _store_command(attrs: dict, path: Path) -> str:
     return attrs.get("command") or _guess_command(path)
 
 
+def rebuild_error(problem: str, command: str, verb: str = "rebuild it with") -> IgnavError:
+    """The one message for an unusable store: what is wrong, then the command that fixes it."""
+    return IgnavError(f"{problem}; {verb} `{command}`")
+
+
 def _open_group(path: Path, mode: str) -> zarr.Group:
     try:
         return zarr.open_group(str(path), mode=mode)
     except Exception as err:  # zarr raises several types for unreadable metadata
-        raise IgnavError(
-            f"{path} is not a readable zarr store ({type(err).__name__}: {err}); "
-            f"rebuild it with `{_guess_command(path)}`"
+        raise rebuild_error(
+            f"{path} is not a readable zarr store ({type(err).__name__}: {err})",
+            _guess_command(path),
         ) from err
 
 
@@ -180,31 +182,28 @@ class _Shard:
     def __init__(self, path: Path, image_size: int | None, check_arrays: bool = True):
         self.path = path
         if not path.exists():
-            raise IgnavError(
-                f"no trajectory store at {path}; build it with `{_guess_command(path)}`"
-            )
+            raise rebuild_error(f"no trajectory store at {path}", _guess_command(path), "build it with")
         if not _is_store(path):
-            raise IgnavError(
-                f"{path} is not a trajectory store (no zarr.json); "
-                f"rebuild it with `{_guess_command(path)}`"
+            raise rebuild_error(
+                f"{path} is not a trajectory store (no zarr.json)", _guess_command(path)
             )
         self.root = _open_group(path, "r")
         self.attrs = dict(self.root.attrs)
         cmd = _store_command(self.attrs, path)
         if self.attrs.get("format") != STORE_FORMAT:
-            raise IgnavError(
-                f"{path} is not an ignav trajectory store (format={self.attrs.get('format')!r}); "
-                f"build one with `{cmd}`"
+            raise rebuild_error(
+                f"{path} is not an ignav trajectory store (format={self.attrs.get('format')!r})",
+                cmd,
+                "build one with",
             )
         if self.attrs.get("version") != STORE_VERSION:
-            raise IgnavError(
+            raise rebuild_error(
                 f"{path} has store version {self.attrs.get('version')!r} but this ignav reads "
-                f"version {STORE_VERSION}; rebuild it with `{cmd}`"
+                f"version {STORE_VERSION}",
+                cmd,
             )
         if self.attrs.get("complete") is not True:
-            raise IgnavError(
-                f"{path} is incomplete (an interrupted write); rerun `{cmd}` to rebuild it"
-            )
+            raise rebuild_error(f"{path} is incomplete (an interrupted write)", cmd, "rerun")
         self.image_size = int(self.attrs["image_size"])
         if image_size is not None and self.image_size != int(image_size):
             raise IgnavError(
@@ -231,23 +230,22 @@ class _Shard:
         try:
             arr = self.root[key]
         except KeyError:
-            raise IgnavError(
-                f"{self.path} is truncated: {key} is missing; rebuild it with `{cmd}`"
-            ) from None
+            raise rebuild_error(f"{self.path} is truncated: {key} is missing", cmd) from None
         if tuple(arr.shape) != shape:
-            raise IgnavError(
-                f"{self.path} is corrupted: {key} has shape {tuple(arr.shape)}, expected {shape}; "
-                f"rebuild it with `{cmd}`"
+            raise rebuild_error(
+                f"{self.path} is corrupted: {key} has shape {tuple(arr.shape)}, expected {shape}",
+                cmd,
             )
         if arr.nchunks_initialized != arr.nchunks:
-            raise IgnavError(
+            raise rebuild_error(
                 f"{self.path} is truncated: {key} has {arr.nchunks_initialized} of {arr.nchunks} "
-                f"chunks; rebuild it with `{cmd}`"
+                "chunks",
+                cmd,
             )
         return arr
 
     def read_any(self, key: str, shape: tuple) -> np.ndarray:
-        """Read a whole array outside the fixed layout (features), checked like the rest."""
+        """Read a whole array outside the fixed layout (the feature cache), checked like the rest."""
         self.arrays[key] = self._checked_array(key, shape, _store_command(self.attrs, self.path))
         return self.read(key, slice(None))
 
@@ -260,9 +258,9 @@ class _Shard:
         except IgnavError:
             raise
         except Exception as err:  # a chunk that fails to decode means the files were damaged
-            raise IgnavError(
-                f"{self.path} is corrupted: reading {key} failed ({type(err).__name__}: {err}); "
-                f"rebuild it with `{_store_command(self.attrs, self.path)}`"
+            raise rebuild_error(
+                f"{self.path} is corrupted: reading {key} failed ({type(err).__name__}: {err})",
+                _store_command(self.attrs, self.path),
             ) from err
 
 
@@ -284,21 +282,20 @@ class TrajectoryStore:
         """Open and validate a `*.zarr` store or a folder of shard stores (IgnavError if unusable)."""
         path = Path(path)
         if not path.exists():
-            raise IgnavError(
-                f"no trajectory store at {path}; build it with `{_guess_command(path)}`"
-            )
+            raise rebuild_error(f"no trajectory store at {path}", _guess_command(path), "build it with")
         if _is_store(path):
             return cls(path, [_Shard(path, image_size)])
         if not path.is_dir():
-            raise IgnavError(
-                f"{path} is not a trajectory store; build one with `{_guess_command(path)}`"
+            raise rebuild_error(
+                f"{path} is not a trajectory store", _guess_command(path), "build one with"
             )
         # Temp siblings of unfinished shard writes are dot-prefixed, so they are never picked up.
         candidates = sorted(p for p in path.iterdir() if p.name.endswith(".zarr") and p.is_dir())
         if not candidates:
-            raise IgnavError(
-                f"{path} is neither a trajectory store nor a folder of shard stores; "
-                f"build it with `{_guess_command(path)}`"
+            raise rebuild_error(
+                f"{path} is neither a trajectory store nor a folder of shard stores",
+                _guess_command(path),
+                "build it with",
             )
         shards = [_Shard(p, image_size) for p in candidates]
         _check_shard_set(path, shards)
@@ -401,64 +398,6 @@ class TrajectoryStore:
         stop = start + int(self.episodes["num_steps"][index])
         return {f: self.read_frames(f, start, stop) for f in fields}
 
-    def feature_keys(self) -> list[str]:
-        """Feature keys whose cache is complete in every shard."""
-        keys = None
-        for shard in self.shards:
-            have = set()
-            if "features" in shard.root:
-                for key, group in shard.root["features"].groups():
-                    if group.attrs.get("complete") is True:
-                        have.add(key)
-            keys = have if keys is None else keys & have
-        return sorted(keys or ())
-
-    def features_command(self, key: str) -> str:
-        """The command that builds features `key` for this store."""
-        attrs = self.attrs
-        name = key.split(".")[0]
-        data = attrs.get("data_name", self.path.parent.name)
-        split = attrs.get("split", "<split>")
-        return f"python -m ignav.features data={data} split={split} encoder={name}"
-
-    def load_features(self, key: str) -> tuple[np.ndarray, np.ndarray]:
-        """Cached (frames [N,D], goals [E,D]) float16 features; IgnavError with the fix if absent."""
-        cmd = self.features_command(key)
-        hint = f"build them with `{cmd}` (plus the same encoder.* overrides as this run)"
-        frames, goals = [], []
-        for shard in self.shards:
-            path = f"features/{key}"
-            if path not in shard.root:
-                have = self.feature_keys()
-                raise IgnavError(
-                    f"features {key!r} are not cached in {shard.path} (cached: {have or 'none'}); "
-                    f"{hint}"
-                )
-            group = shard.root[path]
-            attrs = dict(group.attrs)
-            if attrs.get("complete") is not True:
-                raise IgnavError(
-                    f"features {key!r} in {shard.path} are partial "
-                    f"({attrs.get('frames_done', 0)}/{shard.num_frames} frames); "
-                    f"rerun `{cmd}` to finish them"
-                )
-            dim = int(attrs["dim"])
-            try:
-                f = shard.read_any(f"{path}/frames", (shard.num_frames, dim))
-                g = shard.read_any(f"{path}/goals", (shard.num_episodes, dim))
-            except IgnavError as err:
-                raise IgnavError(f"{err} ({hint} after deleting {shard.path / path})") from None
-            frames.append(f)
-            goals.append(g)
-        dims = {f.shape[1] for f in frames}
-        if len(dims) > 1:
-            raise IgnavError(f"features {key!r} differ in width across shards {dims}; {hint}")
-        return np.concatenate(frames), np.concatenate(goals)
-
-    def feature_attrs(self, key: str) -> dict:
-        """Attributes of a cached feature group (encoder name, recipe, dim, fingerprint)."""
-        return dict(self.shards[0].root[f"features/{key}"].attrs)
-
 
 def _check_shard_set(path: Path, shards: list[_Shard]) -> None:
     """All shards of one collection are present, compatible and counted once."""
@@ -480,74 +419,6 @@ def _check_shard_set(path: Path, shards: list[_Shard]) -> None:
     sizes = {s.image_size for s in shards}
     if len(sizes) > 1:
         raise IgnavError(f"{path} mixes image sizes {sizes}; rebuild the shards with one size")
-
-
-class FeatureWriter:
-    """Write (or resume) one `features/<key>` group of a single store, chunk by chunk."""
-
-    def __init__(self, store_path: str | os.PathLike, key: str, dim: int, attrs: dict):
-        self.path = Path(store_path)
-        # Attributes only: the job that writes features has just opened (and fully checked) it.
-        shard = _Shard(self.path, None, check_arrays=False)
-        self.num_frames, self.num_goals = shard.num_frames, shard.num_episodes
-        root = zarr.open_group(str(self.path), mode="r+")
-        features = root.require_group("features")
-        fingerprint = json.dumps(attrs, sort_keys=True)
-        if key in features:
-            group = features[key]
-            old = group.attrs.get("fingerprint")
-            if old != fingerprint or int(group.attrs.get("dim", -1)) != dim:
-                raise IgnavError(
-                    f"{self.path}/features/{key} was written by a different encoder "
-                    f"({old}) than the configured one ({fingerprint}); refusing to mix them. "
-                    f"Delete {self.path / 'features' / key} to rebuild it"
-                )
-        else:
-            group = features.create_group(key)
-            for name, rows in (("frames", self.num_frames), ("goals", self.num_goals)):
-                group.create_array(
-                    name,
-                    shape=(rows, dim),
-                    dtype=np.float16,
-                    chunks=(FEATURES_CHUNK, dim),
-                    config={"write_empty_chunks": True},
-                )
-            group.attrs.update(
-                {
-                    **attrs,
-                    "key": key,
-                    "dim": dim,
-                    "fingerprint": fingerprint,
-                    "frames_done": 0,
-                    "goals_done": 0,
-                    "complete": False,
-                }
-            )
-        self.group = group
-        self.arrays = {name: group[name] for name in ("frames", "goals")}
-
-    @property
-    def complete(self) -> bool:
-        """Whether this group is already finished."""
-        return self.group.attrs.get("complete") is True
-
-    def done(self, name: str) -> int:
-        """Rows of `frames` or `goals` already written."""
-        return int(self.group.attrs[f"{name}_done"])
-
-    def write(self, name: str, start: int, values: np.ndarray) -> None:
-        """Write rows [start, start+len) and advance the progress marker (only forward, in order)."""
-        if start != self.done(name):
-            raise ValueError(f"{name}: writing at {start} but {self.done(name)} rows are done")
-        self.arrays[name][start : start + len(values)] = values.astype(np.float16)
-        # Progress is recorded after the data, so a crash re-does at most this block.
-        self.group.attrs[f"{name}_done"] = start + len(values)
-
-    def finalize(self) -> None:
-        """Set the complete marker once every frame and goal row is written."""
-        if self.done("frames") != self.num_frames or self.done("goals") != self.num_goals:
-            raise ValueError("finalize before all rows were written")
-        self.group.attrs["complete"] = True
 
 
 def shard_name(index: int, count: int) -> str:

@@ -54,7 +54,7 @@ def _loader(D):
 
 def test_report_against_hand_built_case(tmp_path):
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
-        cfg = compose("train", overrides=["experiment=smoke", f"data.context_length={T}"])
+        cfg = compose("train", overrides=["+experiment=smoke", f"datamodule.context_length={T}"])
     module = instantiate(cfg.model)
     module.policy = AlwaysForward()
     report = WindowAccuracyReport(str(tmp_path))

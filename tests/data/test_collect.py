@@ -10,7 +10,7 @@ import pytest
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf, open_dict
 
-import ignav.collect as collect
+from ignav.data import collection, expert
 from ignav.data.store import EPISODE_COLUMNS, FRAME_FIELDS, GOAL_FIELDS, TrajectoryStore
 from ignav.errors import IgnavError
 from ignav.sim.episodes import DIFFICULTIES, PATH_TYPES, load_episodes
@@ -63,7 +63,7 @@ def assert_same_store(a: Path, b: Path) -> None:
 def reference(tmp_path_factory):
     """One collection every test can compare against."""
     root = tmp_path_factory.mktemp("ref")
-    return collect.collect_split(collect_cfg(root), "val")
+    return collection.collect_split(collect_cfg(root), "val")
 
 
 def test_counts_match_quotas_and_outputs_exist(reference):
@@ -94,7 +94,7 @@ def test_counts_match_quotas_and_outputs_exist(reference):
 def test_replay_reproduces_poses_and_images(reference):
     store = TrajectoryStore.open(reference)
     cfg = collect_cfg(Path("/unused"))
-    env = collect._make_env(collect._job_spec(cfg, "val"))
+    env = expert.make_env(collection.job_spec(cfg, "val"))
     episodes = load_episodes(reference.with_suffix(".json.gz"))
     goal_rgb = store.read_goals("rgb", slice(None))
     for i, episode in enumerate(episodes):
@@ -113,7 +113,7 @@ def test_replay_reproduces_poses_and_images(reference):
 
 
 def test_parallel_run_is_identical(reference, tmp_path):
-    path = collect.collect_split(collect_cfg(tmp_path, "workers=2"), "val")
+    path = collection.collect_split(collect_cfg(tmp_path, "workers=2"), "val")
     assert_same_store(reference, path)
     a = (reference.with_suffix(".json.gz")).read_bytes()
     assert path.with_suffix(".json.gz").read_bytes() == a
@@ -121,7 +121,7 @@ def test_parallel_run_is_identical(reference, tmp_path):
 
 def test_interrupted_run_resumes_to_the_same_store(reference, tmp_path, monkeypatch):
     cfg = collect_cfg(tmp_path)
-    real = collect._scene_task
+    real = collection._scene_task
     calls = []
 
     def flaky(task):
@@ -130,16 +130,16 @@ def test_interrupted_run_resumes_to_the_same_store(reference, tmp_path, monkeypa
             raise KeyboardInterrupt  # stopped while the second scene was running
         return real(task)
 
-    monkeypatch.setattr(collect, "_scene_task", flaky)
+    monkeypatch.setattr(collection, "_scene_task", flaky)
     with pytest.raises(KeyboardInterrupt):
-        collect.collect_split(cfg, "val")
+        collection.collect_split(cfg, "val")
     out = Path(cfg.out)
     assert not out.exists()  # nothing half-written under the final name
     work = out.with_name(f".{out.name}.work")
     assert [p.name for p in work.glob("scene-*.npz")] == ["scene-100000.npz"]
 
     calls.clear()
-    path = collect.collect_split(cfg, "val")
+    path = collection.collect_split(cfg, "val")
     assert calls == [100001]  # the finished scene was reused, not recollected
     assert_same_store(reference, path)
     assert not work.exists()
@@ -147,20 +147,20 @@ def test_interrupted_run_resumes_to_the_same_store(reference, tmp_path, monkeypa
 
 def test_rerun_of_a_complete_store_is_a_no_op(reference, tmp_path, monkeypatch):
     cfg = collect_cfg(tmp_path)
-    path = collect.collect_split(cfg, "val")
+    path = collection.collect_split(cfg, "val")
     stamp = (path / "zarr.json").stat().st_mtime_ns
-    monkeypatch.setattr(collect, "_scene_task", lambda task: pytest.fail("recollected"))
-    assert collect.collect_split(cfg, "val") == path
+    monkeypatch.setattr(collection, "_scene_task", lambda task: pytest.fail("recollected"))
+    assert collection.collect_split(cfg, "val") == path
     assert (path / "zarr.json").stat().st_mtime_ns == stamp
     # A changed spec is not "up to date": the store is rebuilt.
     monkeypatch.undo()
-    collect.collect_split(collect_cfg(tmp_path, "data.seed=1"), "val")
+    collection.collect_split(collect_cfg(tmp_path, "data.seed=1"), "val")
     assert TrajectoryStore.open(path).attrs["seed"] == 1
 
 
 def test_shards_open_as_the_whole_split(reference, tmp_path):
     for shard in (0, 1):
-        out = collect.collect_split(collect_cfg(tmp_path, f"shard={shard}", "num_shards=2"), "val")
+        out = collection.collect_split(collect_cfg(tmp_path, f"shard={shard}", "num_shards=2"), "val")
     assert sorted(p.name for p in out.glob("*.zarr")) == [
         "shard-00000-of-00002.zarr",
         "shard-00001-of-00002.zarr",
@@ -176,7 +176,7 @@ def test_shards_open_as_the_whole_split(reference, tmp_path):
 
 
 def test_noisy_expert_records_recoveries(tmp_path):
-    path = collect.collect_split(collect_cfg(tmp_path, "data.expert.noise=0.3"), "val")
+    path = collection.collect_split(collect_cfg(tmp_path, "data.expert.noise=0.3"), "val")
     store = TrajectoryStore.open(path)
     action = store.read_frames("action", 0, store.num_frames)
     expert = store.read_frames("expert_action", 0, store.num_frames)
@@ -191,21 +191,21 @@ def test_called_from_another_app_config(tmp_path):
     plain = OmegaConf.create({k: OmegaConf.to_container(cfg[k]) for k in ("paths", "sim", "data")})
     with open_dict(plain):
         plain.progress, plain.workers = False, 1  # no out/split keys: the point of the test
-    path = collect.collect_split(plain, "val")
+    path = collection.collect_split(plain, "val")
     assert path == Path(cfg.data.dir) / "val.zarr" and TrajectoryStore.open(path).num_episodes == 12
 
 
 def test_bad_requests_are_user_errors(tmp_path):
     with pytest.raises(IgnavError, match="split='dev'"):
-        collect.collect_split(collect_cfg(tmp_path), "dev")
+        collection.collect_split(collect_cfg(tmp_path), "dev")
     with pytest.raises(IgnavError, match="shard=2 num_shards=2"):
-        collect.collect_split(collect_cfg(tmp_path, "shard=2", "num_shards=2"), "val")
+        collection.collect_split(collect_cfg(tmp_path, "shard=2", "num_shards=2"), "val")
     with pytest.raises(IgnavError, match="noise"):
-        collect.collect_split(collect_cfg(tmp_path, "data.expert.noise=2"), "val")
+        collection.collect_split(collect_cfg(tmp_path, "data.expert.noise=2"), "val")
 
 
 def test_impossible_quotas_name_the_config_keys(tmp_path):
     small = ("sim.scene.min_size=3", "sim.scene.max_size=3", "+sim.scene.min_rooms=1")
     cfg = collect_cfg(tmp_path, *small, "sim.scene.max_rooms=1")
     with pytest.raises(IgnavError, match=r"cannot fill episode quotas.*sim\.scene\.min_size"):
-        collect.collect_split(cfg, "val")
+        collection.collect_split(cfg, "val")

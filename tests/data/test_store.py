@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 import zarr
 
+from ignav.data.features_cache import FeatureWriter, feature_keys, load_features
 from ignav.data.store import (
-    FeatureWriter,
     TrajectoryStore,
     TrajectoryStoreWriter,
     shard_name,
@@ -191,22 +191,22 @@ def test_features_round_trip_and_refusals(store_path):
     with pytest.raises(
         IgnavError, match=r"python -m ignav.features data=quickstart split=train encoder=tiny"
     ):
-        store.load_features(key)
+        load_features(store, key)
     writer = FeatureWriter(store_path, key, 6, {"encoder": "tiny", "recipe": "a"})
     frames = np.random.default_rng(1).normal(size=(88, 6))
     writer.write("frames", 0, frames[:50])
     with pytest.raises(IgnavError, match=r"partial.*50/88.*rerun"):
-        store.load_features(key)
+        load_features(store, key)
     # Resuming with the same encoder continues from the progress marker.
     writer = FeatureWriter(store_path, key, 6, {"encoder": "tiny", "recipe": "a"})
     assert writer.done("frames") == 50
     writer.write("frames", 50, frames[50:])
     writer.write("goals", 0, np.ones((5, 6)))
     writer.finalize()
-    f, g = TrajectoryStore.open(store_path).load_features(key)
+    f, g = load_features(TrajectoryStore.open(store_path), key)
     assert f.dtype == np.float16 and f.shape == (88, 6) and g.shape == (5, 6)
     np.testing.assert_allclose(f, frames.astype(np.float16))
-    assert TrajectoryStore.open(store_path).feature_keys() == [key]
+    assert feature_keys(TrajectoryStore.open(store_path)) == [key]
     with pytest.raises(IgnavError, match=r"different encoder.*refusing to mix"):
         FeatureWriter(store_path, key, 6, {"encoder": "tiny", "recipe": "b"})
 

@@ -22,9 +22,9 @@ def _run(args, root: Path):
 
 @pytest.mark.slow
 def test_trained_smoke_checkpoint_evaluates(tmp_path, tiny_data_dir):
-    data = [f"data.dir={tiny_data_dir}", "data.build=false"]
+    data = [f"data.dir={tiny_data_dir}", "build_data=false"]
     proc = _run(
-        ["ignav.train", "experiment=smoke", "logger=none", "callbacks=online_eval", *data,
+        ["ignav.train", "+experiment=smoke", "logger=none", "callbacks=online_eval", *data,
          f"hydra.run.dir={tmp_path}/train"],
         tmp_path,
     )  # fmt: skip

@@ -11,7 +11,7 @@ import pytest
 from omegaconf import OmegaConf
 
 from ignav.errors import IgnavError
-from ignav.eval.online import load_learned_module
+from ignav.eval.checkpoints import load_learned_module
 from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -25,7 +25,7 @@ def save_tiny_checkpoint(path: Path, overrides=()) -> Path:
     from hydra.utils import instantiate
 
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
-        cfg = compose("train", overrides=["experiment=smoke", "logger=none", *overrides])
+        cfg = compose("train", overrides=["+experiment=smoke", "logger=none", *overrides])
     module = instantiate(cfg.model)
     trainer = L.Trainer(logger=False, enable_checkpointing=False, accelerator="cpu", devices=1)
     trainer.strategy.connect(module)
@@ -101,7 +101,7 @@ def test_cli_checkpoint_rows_and_errors(tmp_path, tiny_ckpt, gru_ckpt, few_episo
     save_episodes(eps, few_episodes[:2])
     proc = _evaluate(
         tmp_path, f"ckpts={{ours: {tiny_ckpt}, BC-GRU: {gru_ckpt}}}", "baselines=[expert]",
-        f"episodes={eps}", "sampling.k=1", "sim.step_limits.easy=20", "sim.step_limits.medium=20",
+        f"episodes={eps}", "eval.sampling.k=1", "sim.step_limits.easy=20", "sim.step_limits.medium=20",
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-3000:]
     md = (tmp_path / "run" / "results.md").read_text()
@@ -112,12 +112,15 @@ def test_cli_checkpoint_rows_and_errors(tmp_path, tiny_ckpt, gru_ckpt, few_episo
         str(gru_ckpt),
         None,
     ]
-    proc = _evaluate(tmp_path, f"ckpt_path={tiny_ckpt}", f"episodes={eps}", "context_length=64")
-    assert proc.returncode == 2 and proc.stderr.startswith("error: context_length=64")
+    proc = _evaluate(
+        tmp_path, f"ckpt_path={tiny_ckpt}", f"episodes={eps}", "eval.online.context_length=64"
+    )
+    assert proc.returncode == 2 and proc.stderr.startswith("error: ")
+    assert "context_length=64" in proc.stderr
 
 
 def test_camera_mismatch_with_the_run_is_reported(tmp_path, tiny_ckpt):
-    from ignav.eval.online import warn_sim_mismatch
+    from ignav.eval.checkpoints import warn_sim_mismatch
 
     run = tmp_path / "run"
     (run / "checkpoints").mkdir(parents=True)

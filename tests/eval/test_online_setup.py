@@ -9,12 +9,11 @@ from conftest import make_fake_episodes, write_gibson_episodes
 from omegaconf import OmegaConf
 
 from ignav.errors import IgnavError
-from ignav.eval.online import (
-    agent_specs,
+from ignav.eval.agents import agent_specs
+from ignav.eval.checkpoints import load_learned_module, resolve_checkpoint
+from ignav.eval.episodes import (
     load_eval_episodes,
-    load_learned_module,
     picture_sample,
-    resolve_checkpoint,
     resolve_episodes_path,
     sample_per_category,
 )

@@ -106,7 +106,7 @@ def test_evaluate_cli_expert_and_random(tmp_path, episodes_file):
         "baselines=[random]",
         f"episodes={episodes_file}",
         "num_per_category=1",
-        "batch_size=4",
+        "eval.online.batch_size=4",
         "video.num_episodes=2",
     )
     run = tmp_path / "run"
@@ -143,14 +143,14 @@ def test_evaluate_multirun_sweep_table(tmp_path, episodes_file):
     proc = subprocess.run(
         [
             sys.executable, "-m", "ignav.evaluate", "-m", "logger=none", "progress=false", "num_threads=1",
-            "agent=random", f"episodes={episodes_file}", "video.num_episodes=0", "seed=0,1",
+            "agent=random", f"episodes={episodes_file}", "video.num_episodes=0", "eval.online.seed=0,1",
             f"hydra.sweep.dir={tmp_path}/sweep",
         ],
         cwd=ROOT, capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-3000:]
     sweep = (tmp_path / "sweep" / "sweep.md").read_text()
-    assert "| seed=0 | random |" in sweep and "| seed=1 | random |" in sweep
+    assert "| eval.online.seed=0 | random |" in sweep and "| eval.online.seed=1 | random |" in sweep
     assert (tmp_path / "sweep" / "0" / "results.md").exists()
 
 

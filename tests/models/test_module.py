@@ -19,7 +19,7 @@ CONF = str(Path(__file__).parents[2] / "conf")
 
 def _cfg(*overrides):
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
-        return compose("train", overrides=list(overrides) or ["experiment=smoke"])
+        return compose("train", overrides=list(overrides) or ["+experiment=smoke"])
 
 
 def _module(*overrides) -> GCBCModule:
@@ -126,7 +126,7 @@ def test_optimizer_and_epoch_schedule():
 
 def test_gru_model_trains_through_the_module():
     module = _module(
-        "experiment=baseline_gru",
+        "+experiment=baseline_gru",
         "encoder=tiny",
         "model.policy.d_model=32",
         "model.policy.feature_hidden=32",

@@ -1,0 +1,10 @@
+# The training windows (ignav.data.datamodule.TrajectoryDataModule) over the stores of ${data.dir}.
+_target_: ignav.data.datamodule.TrajectoryDataModule
+dir: ${data.dir}
+context_length: 8          # window length T (the model's T follows it)
+batch_size: 16
+num_workers: 0             # features are in memory: worker processes only add overhead
+path_types: [straight, curved]
+difficulties: [easy, medium, hard]
+source: features           # features (cached) | images (encode on the fly; benchmarks only)
+seed: ${seed}

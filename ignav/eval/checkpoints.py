@@ -1,0 +1,127 @@
+"""Checkpoints of `python -m ignav.train` for evaluation: which file, and the model rebuilt from it.
+
+A run directory resolves to the checkpoint its offline test used (the monitored best recorded in
+`last.ckpt`, else `last.ckpt`). Each checkpoint file is read once: the resolved file's contents
+are kept and the model is rebuilt from them, from the checkpoint's own hyper-parameters (never from
+the evaluate config).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping
+from pathlib import Path
+
+import torch
+from omegaconf import OmegaConf
+
+from ignav.errors import IgnavError
+from ignav.models.module import GCBCModule
+
+log = logging.getLogger(__name__)
+
+
+def _read(path: Path) -> dict:
+    try:
+        return torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as err:
+        raise IgnavError(f"{path} is not a PyTorch checkpoint ({type(err).__name__})") from None
+
+
+def _resolve(ckpt_path) -> tuple[Path, dict | None]:
+    """(the .ckpt to use, its contents when resolving had to read it already)."""
+    if not ckpt_path:
+        raise IgnavError(
+            "agent=learned needs ckpt_path=<run dir or .ckpt file> (or agent=expert / agent=random)"
+        )
+    p = Path(str(ckpt_path))
+    loaded = None
+    if p.is_dir():
+        p, loaded = _best_or_last(p / "checkpoints")
+    if not p.is_file():
+        raise IgnavError(
+            f"checkpoint {p} does not exist; pass ckpt_path=<run dir> or "
+            "<run dir>/checkpoints/<epoch_NNN|last>.ckpt of a `python -m ignav.train` run"
+        )
+    return p, loaded
+
+
+def _best_or_last(ckpt_dir: Path) -> tuple[Path, dict | None]:
+    """The monitored (best) checkpoint recorded in last.ckpt, so online and offline use one model."""
+    last = ckpt_dir / "last.ckpt"
+    try:
+        ckpt = torch.load(last, map_location="cpu", weights_only=False)
+        callbacks = ckpt.get("callbacks", {})
+    except Exception:
+        return last, None  # missing or unreadable: _resolve / _read report it
+    for state in callbacks.values():
+        best = state.get("best_model_path") if state.get("monitor") else None
+        # By file name inside this run's folder: the recorded path is absolute and a run may move.
+        if best and (ckpt_dir / Path(best).name).is_file():
+            return ckpt_dir / Path(best).name, None
+    return last, ckpt
+
+
+def resolve_checkpoint(ckpt_path) -> Path:
+    """A .ckpt path from a checkpoint file, or from a run directory: the checkpoint its test used."""
+    return _resolve(ckpt_path)[0]
+
+
+def load_checkpoint(ckpt_path, device: str = "cpu") -> tuple[Path, GCBCModule]:
+    """(resolved .ckpt path, the GCBCModule rebuilt from it in eval mode on `device`)."""
+    path, ckpt = _resolve(ckpt_path)
+    if ckpt is None:
+        ckpt = _read(path)
+    state = ckpt.get("state_dict") if isinstance(ckpt, dict) else None
+    hparams = ckpt.get("hyper_parameters") if isinstance(ckpt, dict) else None
+    # GCBCModule saves its encoder/policy configs and T as hyper-parameters; nothing else does.
+    if (
+        not isinstance(state, dict)
+        or not isinstance(hparams, Mapping)
+        or not {"encoder", "policy", "context_length"} <= set(hparams)
+        or not any(k.startswith("policy.") for k in state)
+    ):
+        raise IgnavError(
+            f"{path} is not an ignav checkpoint (no GCBC policy weights and hyper-parameters); "
+            "use a checkpoint written by `python -m ignav.train`"
+        )
+    try:
+        # What LightningModule.load_from_checkpoint does, from the contents already in memory.
+        module = GCBCModule(**hparams)
+        module.on_load_checkpoint(ckpt)
+        module.load_state_dict(state)
+    except IgnavError:
+        raise
+    except Exception as err:
+        raise IgnavError(f"{path} could not be rebuilt as an ignav model: {err}") from None
+    return path, module.to(device).eval()
+
+
+def load_learned_module(ckpt_path, device: str = "cpu") -> GCBCModule:
+    """The GCBCModule of a checkpoint (file or run directory), in eval mode on `device`."""
+    return load_checkpoint(ckpt_path, device)[1]
+
+
+def pick_device(device: str) -> str:
+    """`auto` -> cuda when available, else cpu."""
+    if device == "auto":
+        return "cuda" if torch.cuda.is_available() else "cpu"
+    return device
+
+
+def warn_sim_mismatch(ckpt: Path, sim_cfg, label: str) -> list[str]:
+    """Warn when the camera settings differ from those the run was trained with (its config.yaml)."""
+    saved = ckpt.parent.parent / "config.yaml"
+    if not saved.is_file():
+        return []
+    run_sim = OmegaConf.load(saved).get("sim") or {}
+    keys = ("width", "height", "hfov_deg", "camera_height")
+    diffs = [
+        f"sim.{k}={sim_cfg.get(k)} (trained with {run_sim.get(k)})"
+        for k in keys
+        if k in run_sim and k in sim_cfg and run_sim.get(k) != sim_cfg.get(k)
+    ]
+    if diffs:
+        # A deliberate robustness test is allowed, so this warns instead of failing.
+        log.warning("%s: observations differ from training: %s", label, ", ".join(diffs))
+    return diffs

@@ -1,0 +1,51 @@
+"""Reporting an evaluation: the tables on the console, and metrics, tables and pictures to loggers."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+from ignav.eval.tables import csv_columns, full_markdown, table2_markdown
+from ignav.utils.instantiate import make_loggers
+
+
+def print_and_log(
+    result: dict, logger_cfg, run_dir, title: str = "Online evaluation", job_type: str = "evaluate"
+) -> None:
+    """Print the tables and log metrics, tables and pictures to the configured loggers."""
+    summaries = result["summaries"]
+    print(full_markdown(summaries, title))
+    print(f"results: {result['files']['markdown'].parent}")
+    for logger in make_loggers(logger_cfg, run_dir, job_type=job_type):
+        metrics = {}
+        for label, rows in summaries.items():
+            overall = rows[-1]
+            for key in ("success", "spl", "soft_spl", "nrns_success", "distance_to_goal"):
+                if not math.isnan(overall[key]):
+                    metrics[f"online/{label}/{key}"] = overall[key]
+        logger.log_metrics(metrics)
+        logger.finalize("success")
+        if type(logger).__name__ == "WandbLogger":
+            _log_wandb(logger, result, table2_markdown(summaries))
+            import wandb  # deferred: a slow import, needed only when W&B logs
+
+            wandb.finish()  # one W&B run per (multirun) job
+
+
+def _log_wandb(logger, result: dict, markdown: str) -> None:
+    import wandb  # deferred: a slow import, needed only when W&B logs
+
+    table = wandb.Table(columns=csv_columns())
+    for label, rows in result["summaries"].items():
+        for r in rows:
+            table.add_data(label, *[r[c] for c in csv_columns()[1:]])
+    payload: dict[str, Any] = {
+        "online/table": table,
+        "online/table_md": wandb.Html(f"<pre>{markdown}</pre>"),
+    }
+    for p in result["pictures"].get("videos", []):
+        payload[f"online/video/{Path(p).stem}"] = wandb.Video(p, format=Path(p).suffix[1:])
+    for p in result["pictures"].get("paths", []):
+        payload[f"online/path/{Path(p).stem}"] = wandb.Image(p)
+    logger.experiment.log(payload)

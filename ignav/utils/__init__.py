@@ -1,0 +1,1 @@
+"""Helpers the entry points share: run directories, instantiation, console output."""

@@ -22,9 +22,10 @@ def _run(args, root: Path):
 
 @pytest.mark.slow
 def test_trained_smoke_checkpoint_evaluates(tmp_path, tiny_data_dir):
-    data = [f"data.dir={tiny_data_dir}", "build_data=false"]
+    data = [f"data.dir={tiny_data_dir}"]
     proc = _run(
         ["ignav.train", "+experiment=smoke", "logger=none", "callbacks=online_eval", *data,
+         "build_data=false",
          f"hydra.run.dir={tmp_path}/train"],
         tmp_path,
     )  # fmt: skip

@@ -11,6 +11,12 @@ Habitat's format is 3D with y up and the agent looking along -z. We map the scen
 Habitat (x, 0, -y) and heading theta to a rotation about +y by theta - pi/2, so that Habitat's
 forward vector (-sin phi, 0, -cos phi) is our (cos theta, sin theta). Loading snaps rotations back to
 heading indices, so a save/load round trip is exact.
+
+Files load with habitat-lab's own classes (`PointNavDatasetV1.from_json` builds `NavigationEpisode(**e)`
+and `NavigationGoal(**g)`, which accept only Habitat's fields): a goal holds just `position` and
+`radius`, and what Habitat has no field for (the goal heading that makes goal images reproducible,
+distances, labels) lives in the episode's free-form `info` dict. Older ignav files, which kept the goal
+heading as `goals[0].rotation`, still load.
 """
 
 from __future__ import annotations
@@ -272,14 +278,10 @@ def episode_to_dict(ep: Episode, goal_radius: float = 1.0) -> dict:
         "scene_id": ep.scene_id,
         "start_position": _to_habitat_position(ep.start_position),
         "start_rotation": _to_habitat_rotation(ep.start_heading),
-        "goals": [
-            {
-                "position": _to_habitat_position(ep.goal_position),
-                "rotation": _to_habitat_rotation(ep.goal_heading),
-                "radius": goal_radius,
-            }
-        ],
+        # habitat-lab's NavigationGoal takes only position and radius; the rest goes in `info`.
+        "goals": [{"position": _to_habitat_position(ep.goal_position), "radius": goal_radius}],
         "info": {
+            "goal_rotation": _to_habitat_rotation(ep.goal_heading),
             "geodesic_distance": ep.geodesic_distance,
             "euclidean_distance": ep.euclidean_distance,
             "path_type": ep.path_type,
@@ -327,8 +329,13 @@ def episode_from_dict(d: dict) -> Episode:
         raise IgnavError(f"{where}: goals must be a non-empty list of objects")
     if not isinstance(info, dict):
         raise IgnavError(f"{where}: info must be an object")
+    # The goal heading: info.goal_rotation, or goals[0].rotation in files of older ignav versions.
+    grot_where = "info.goal_rotation" if "goal_rotation" in info else "goals[0].rotation"
     try:
-        gpos, grot = goals[0]["position"], goals[0]["rotation"]
+        gpos = goals[0]["position"]
+        grot = info["goal_rotation"] if "goal_rotation" in info else goals[0].get("rotation")
+        if grot is None:
+            raise KeyError("goal_rotation")  # the current name of the goal heading
         geo, euc, path_type, difficulty = (
             info[k] for k in ("geodesic_distance", "euclidean_distance", "path_type", "difficulty")
         )
@@ -347,7 +354,7 @@ def episode_from_dict(d: dict) -> Episode:
         start_position=(sp[0], -sp[2]),
         start_heading=_from_habitat_rotation(srot, f"{where}: start_rotation"),
         goal_position=(gp[0], -gp[2]),
-        goal_heading=_from_habitat_rotation(grot, f"{where}: goals[0].rotation"),
+        goal_heading=_from_habitat_rotation(grot, f"{where}: {grot_where}"),
         geodesic_distance=geo,
         euclidean_distance=euc,
         path_type=path_type,

@@ -5,6 +5,7 @@ from __future__ import annotations
 import gzip
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -140,8 +141,11 @@ def test_habitat_layout():
     assert d["start_position"] == [1.5, 0.0, -2.25]
     # Facing +y in the plane is facing -z in Habitat: the identity rotation.
     assert np.allclose(d["start_rotation"], [0.0, 0.0, 0.0, 1.0])
-    # Facing +x is a -90 degree turn about +y.
-    assert np.allclose(d["goals"][0]["rotation"], [0.0, -math.sqrt(0.5), 0.0, math.sqrt(0.5)])
+    # Facing +x is a -90 degree turn about +y. Habitat's goals hold only position and radius: the
+    # goal heading lives in info.
+    assert d["goals"] == [{"position": [4.0, 0.0, -1.0], "radius": 1.0}]
+    goal_rotation = d["info"].pop("goal_rotation")
+    assert np.allclose(goal_rotation, [0.0, -math.sqrt(0.5), 0.0, math.sqrt(0.5)])
     assert d["info"] == {
         "geodesic_distance": 3.5,
         "euclidean_distance": 3.0,
@@ -173,6 +177,8 @@ def _good():
         (lambda d: d.update(start_rotation=[0.0, math.sin(0.1), 0.0, math.cos(0.1)]), "30 degrees"),
         (lambda d: d["info"].update(difficulty="extreme"), "difficulty"),
         (lambda d: d["info"].pop("geodesic_distance"), "geodesic_distance"),
+        (lambda d: d["info"].pop("goal_rotation"), "'goal_rotation'"),
+        (lambda d: d["info"].update(goal_rotation=[0.0, 0.3, 0.0]), "info.goal_rotation"),
     ],
 )
 def test_malformed_episode_files(tmp_path, mutate, message):
@@ -218,3 +224,34 @@ def test_episodes_identical_across_processes(scene, nav, tmp_path):
     quotas = {(p, d): 2 for p in PATH_TYPES for d in DIFFICULTIES}
     save_episodes(tmp_path / "b.json.gz", sample_episodes(scene, nav, quotas, seed=4))
     assert (tmp_path / "a.json.gz").read_bytes() == (tmp_path / "b.json.gz").read_bytes()
+
+
+OLD_FORMAT = Path(__file__).parent / "data" / "episodes_format0.json.gz"
+
+
+def test_files_of_the_older_format_still_load(tmp_path):
+    # Written by ignav before the goal heading moved to info (goals[0].rotation, as habitat-lab
+    # refuses): same episodes, and saving them again writes the current format.
+    with gzip.open(OLD_FORMAT, "rt") as f:
+        raw = json.load(f)["episodes"]
+    assert all("rotation" in d["goals"][0] and "goal_rotation" not in d["info"] for d in raw)
+    old = load_episodes(OLD_FORMAT)
+    assert [e.episode_id for e in old] == ["1-00000", "1-00001", "1-00002"]
+    assert [round(e.goal_heading / (math.pi / 6)) for e in old] == [7, 5, 11]
+    assert [e.category for e in old] == [
+        ("straight", "easy"),
+        ("curved", "medium"),
+        ("curved", "hard"),
+    ]
+    save_episodes(tmp_path / "new.json.gz", old)
+    assert load_episodes(tmp_path / "new.json.gz") == old
+    with gzip.open(tmp_path / "new.json.gz", "rt") as f:
+        new = json.load(f)["episodes"]
+    for a, b in zip(raw, new, strict=True):
+        assert b["info"]["goal_rotation"] == a["goals"][0].pop("rotation")
+        assert a["goals"] == b["goals"]
+    # A wrong old-format heading is reported under its old name.
+    raw[0]["goals"][0]["rotation"] = [0.3, 0.0, 0.0, 0.95]
+    _write(tmp_path / "bad.json.gz", {"episodes": raw})
+    with pytest.raises(IgnavError, match=r"goals\[0\]\.rotation .* vertical axis"):
+        load_episodes(tmp_path / "bad.json.gz")

@@ -37,7 +37,7 @@ from ignav.sim.agent import (
 from ignav.sim.episodes import DIFFICULTIES, PATH_TYPES, Episode, sample_episodes
 from ignav.sim.metrics import soft_spl, spl
 from ignav.sim.nav import NavGrid
-from ignav.sim.render import Renderer
+from ignav.sim.render import Renderer, check_camera
 from ignav.sim.scenes import SceneConfig, scene_from_id
 
 DEFAULT_STEP_LIMITS = {"easy": 100, "medium": 350, "hard": 350}
@@ -77,15 +77,37 @@ class GridHouseEnv(gym.Env):
         camera_height: float = 1.25,
         render_mode: str | None = None,
     ) -> None:
+        # Every argument is checked here, before anything is built: one IgnavError naming it.
+        check_camera(width, height, hfov_deg, camera_height)
         self.episodes = list(episodes) if episodes is not None else None
         if self.episodes is not None and not self.episodes:
             raise IgnavError("GridHouseEnv got an empty episode list")
+        bad = [e for e in self.episodes or () if not isinstance(e, Episode)]
+        if bad:
+            raise IgnavError(f"episodes must be Episode objects, got a {type(bad[0]).__name__}")
         self.step_limits = dict(DEFAULT_STEP_LIMITS if step_limits is None else step_limits)
         missing = [d for d in DIFFICULTIES if d not in self.step_limits]
-        if missing or any(int(v) < 1 for v in self.step_limits.values()):
+        if missing or not all(
+            isinstance(v, int | np.integer) and not isinstance(v, bool) and v >= 1
+            for v in self.step_limits.values()
+        ):
             raise IgnavError(
-                f"step_limits needs a positive limit for each of {DIFFICULTIES}, got {self.step_limits}"
+                f"step_limits needs a positive integer limit for each of {DIFFICULTIES}, got {self.step_limits}"
             )
+        if not (
+            isinstance(success_distance, int | float)
+            and not isinstance(success_distance, bool)
+            and 0 < success_distance < math.inf
+        ):
+            raise IgnavError(
+                f"success_distance must be a positive number of metres, got {success_distance!r}"
+            )
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise IgnavError(
+                f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}"
+            )
+        if scene_cfg is not None and not isinstance(scene_cfg, SceneConfig):
+            raise IgnavError(f"scene_cfg must be a SceneConfig, got {type(scene_cfg).__name__}")
         self.success_distance = float(success_distance)
         self.scene_cfg = scene_cfg
         self.width, self.height, self.hfov_deg, self.camera_height = (

@@ -383,6 +383,30 @@ def _to_u8(values: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.minimum(values, 255.0).astype(np.uint8))
 
 
+def _is_int(v) -> bool:
+    return isinstance(v, int | np.integer) and not isinstance(v, bool)
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool)
+
+
+def check_camera(width, height, hfov_deg, camera_height) -> None:
+    """IgnavError naming the first camera setting a Renderer cannot use (sizes in pixels, fov in deg)."""
+    from ignav.errors import IgnavError
+
+    if not (_is_int(width) and _is_int(height) and width >= 1 and height >= 1):
+        raise IgnavError(
+            f"image size must be positive integers (pixels), got width={width!r} height={height!r}"
+        )
+    if not (_is_number(hfov_deg) and 1.0 <= hfov_deg <= 170.0):
+        raise IgnavError(f"hfov_deg must be a number in [1, 170] (degrees), got {hfov_deg!r}")
+    if not (_is_number(camera_height) and 0.0 < camera_height < WALL_HEIGHT):
+        raise IgnavError(
+            f"camera_height must be a number in (0, {WALL_HEIGHT}) m, got {camera_height!r}"
+        )
+
+
 class Renderer:
     """Renders RGB (uint8 [H,W,3]) and depth (float32 [H,W], metres) views of one scene."""
 
@@ -394,18 +418,7 @@ class Renderer:
         hfov_deg: float = 90.0,
         camera_height: float = 1.25,
     ) -> None:
-        from ignav.errors import IgnavError
-
-        if (
-            not (isinstance(width, int | np.integer) and isinstance(height, int | np.integer))
-            or width < 1
-            or height < 1
-        ):
-            raise IgnavError(f"image size must be positive integers, got {width}x{height}")
-        if not 1.0 <= hfov_deg <= 170.0:
-            raise IgnavError(f"hfov_deg must lie in [1, 170], got {hfov_deg}")
-        if not 0.0 < camera_height < WALL_HEIGHT:
-            raise IgnavError(f"camera_height must lie in (0, {WALL_HEIGHT}) m, got {camera_height}")
+        check_camera(width, height, hfov_deg, camera_height)
         self.scene = scene
         self.width, self.height = int(width), int(height)
         self.hfov_deg = float(hfov_deg)

@@ -142,3 +142,31 @@ def test_random_episodes_without_a_list():
     env2 = GridHouseEnv()
     env2.reset(seed=123)
     assert env2.episode == ep
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"width": -64, "height": -64}, r"image size must be positive integers .*width=-64"),
+        ({"width": 0}, "image size"),
+        ({"height": 64.5}, "image size"),
+        ({"width": "128"}, "image size"),
+        ({"width": True}, "image size"),
+        ({"hfov_deg": 0.0}, r"hfov_deg must be a number in \[1, 170\]"),
+        ({"hfov_deg": "wide"}, "hfov_deg"),
+        ({"camera_height": -1.0}, "camera_height"),
+        ({"camera_height": float("nan")}, "camera_height"),
+        ({"success_distance": 0.0}, "success_distance must be a positive number"),
+        ({"success_distance": "1"}, "success_distance"),
+        ({"step_limits": {"easy": 10, "medium": 0, "hard": 10}}, "step_limits"),
+        ({"step_limits": {"easy": "abc", "medium": 10, "hard": 10}}, "step_limits"),
+        ({"episodes": ["e0"]}, "Episode objects"),
+        ({"render_mode": "human"}, "render_mode"),
+        ({"scene_cfg": {"min_size": 6}}, "SceneConfig"),
+    ],
+)
+def test_bad_env_arguments_give_one_clear_error(kwargs, message):
+    # Checked when the env is made, before any space, scene or renderer is built.
+    with pytest.raises(IgnavError, match=message) as info:
+        GridHouseEnv(**kwargs)
+    assert "\n" not in str(info.value)

@@ -55,6 +55,9 @@ def test_configurable_size_and_fov(scene):
         Renderer(scene, hfov_deg=180.0)
     with pytest.raises(IgnavError):
         Renderer(scene, camera_height=3.0)
+    for bad in ({"width": -64, "height": -64}, {"hfov_deg": "90"}, {"camera_height": None}):
+        with pytest.raises(IgnavError):
+            Renderer(scene, **bad)
 
 
 def test_depth_of_a_wall_straight_ahead():

@@ -58,7 +58,7 @@ class OnlineEvalCallback(L.Callback):
         """The fixed episode sample (loaded on first use: the data may be built after __init__)."""
         if self._episodes is None:
             self._episodes = load_eval_episodes(
-                self.episodes_path, self.num_per_category, self.seed
+                self.episodes_path, self.num_per_category, self.seed, self.sim
             )
         return self._episodes
 

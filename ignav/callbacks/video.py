@@ -58,7 +58,7 @@ class RolloutVideoCallback(L.Callback):
         # every_n_epochs <= 0 turns videos off.
         if self.every_n_epochs <= 0 or (epoch + 1) % self.every_n_epochs:
             return
-        episodes = load_eval_episodes(self.episodes_path)
+        episodes = load_eval_episodes(self.episodes_path, sim=self.sim)
         ids = set(picture_sample(episodes, self.num_episodes, self.seed))
         chosen = [e for e in episodes if e.episode_id in ids]
         agent = LearnedAgent(pl_module, k=self.k, temperature=self.temperature, name="video")

@@ -52,8 +52,9 @@ def resolve_episodes_path(episodes: str | None, data_dir: str) -> Path:
     return p
 
 
-def load_eval_episodes(path, num_per_category: int | None = None, seed: int = 0) -> list:
+def load_eval_episodes(path, num_per_category: int | None = None, seed: int = 0, sim=None) -> list:
     """Load GridHouse episodes (IgnavError for a missing file or another simulator's episodes)."""
+    from ignav.sim.check import check_episodes  # each episode fits the scene it names (`sim`)
     from ignav.sim.episodes import load_episodes
 
     path = Path(path)
@@ -78,7 +79,7 @@ def load_eval_episodes(path, num_per_category: int | None = None, seed: int = 0)
         )
     if not episodes:
         raise IgnavError(f"{path} holds no episodes")
-    return sample_per_category(episodes, num_per_category, seed)
+    return check_episodes(sample_per_category(episodes, num_per_category, seed), sim)
 
 
 def sample_per_category(episodes: list, n: int | None, seed: int = 0) -> list:
@@ -264,7 +265,7 @@ def evaluate(cfg, output_dir, overrides: list[str] | None = None) -> dict[str, A
     """Run every configured agent on the episodes, write tables, pictures and per-episode lines."""
     out = Path(output_dir)
     path = resolve_episodes_path(cfg.get("episodes"), cfg.data.dir)
-    episodes = load_eval_episodes(path, cfg.get("num_per_category"), cfg.seed)
+    episodes = load_eval_episodes(path, cfg.get("num_per_category"), cfg.seed, cfg.sim)
     specs = agent_specs(cfg)
     agents = [(label, build_agent(kind, ckpt, cfg, label)) for label, kind, ckpt in specs]
     make_env = make_env_factory(cfg.sim)

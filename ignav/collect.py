@@ -34,6 +34,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
+from ignav.config_schema import validate_app
 from ignav.data.store import STORE_VERSION, TrajectoryStore, TrajectoryStoreWriter, shard_name
 from ignav.errors import IgnavError, exit_on_error
 from ignav.io import atomic_dir, atomic_file
@@ -561,6 +562,7 @@ def _write_dataset_outputs(dataset: Path, store_path: Path, count: int, echo: bo
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error():
+        validate_app(cfg, "collect")
         start = time.time()
         path = collect_split(cfg, cfg.split)
         print(f"collected {path} in {time.time() - start:.1f} s")

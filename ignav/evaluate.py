@@ -6,6 +6,7 @@ import hydra
 import torch
 from omegaconf import DictConfig
 
+from ignav.config_schema import validate_app
 from ignav.errors import exit_on_error
 
 
@@ -17,6 +18,7 @@ def main(cfg: DictConfig) -> float:
     from ignav.eval.online import evaluate, print_and_log
 
     with exit_on_error():
+        validate_app(cfg, "evaluate")
         torch.manual_seed(int(cfg.seed))
         if cfg.get("num_threads"):
             # Small models on few shared cores lose more to thread sync than they gain.

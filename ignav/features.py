@@ -21,6 +21,7 @@ import torch
 from omegaconf import DictConfig
 from tqdm import tqdm
 
+from ignav.config_schema import validate_app
 from ignav.data.store import FEATURES_CHUNK, FeatureWriter, TrajectoryStore, store_paths
 from ignav.errors import IgnavError, exit_on_error
 from ignav.models.encoder import FrozenEncoder, build_encoder
@@ -137,6 +138,7 @@ def run(cfg: DictConfig) -> list[str]:
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error():
+        validate_app(cfg, "features")
         run(cfg)
 
 

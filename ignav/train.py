@@ -21,6 +21,7 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig, OmegaConf, open_dict
 
+from ignav.config_schema import validate_app
 from ignav.errors import IgnavError, exit_on_error
 
 SPLITS = ("train", "val", "test")
@@ -268,6 +269,7 @@ def _print_summary(result: dict) -> None:
 def main(cfg: DictConfig) -> float | None:
     """Hydra entry point."""
     with exit_on_error():
+        validate_app(cfg, "train")
         if cfg.get("ckpt_path"):
             from hydra.core.hydra_config import HydraConfig
 

@@ -1,0 +1,288 @@
+"""Typed checks of each app's config, done once where the config is read: one `error:` line per mistake.
+
+A schema is a table of `Rule`s, one per config key (a `*` segment stands for every child of a node):
+the type, the bounds or allowed values, whether null is allowed, and what the key means, so the
+message names the key, the bad value and the fix. `validate(cfg, SCHEMAS[app])` raises one IgnavError
+for the first rule broken; each app calls it first thing in its `main`. A key absent from the config
+is skipped (collect is also run from train's config, which lacks collect's own keys); the tests check
+that every key of every schema exists in the app's composed config, so a renamed key cannot silently
+drop its check. New settings get the same treatment by adding a row here.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from ignav.errors import IgnavError
+
+_ABSENT = object()
+
+
+@dataclass(frozen=True)
+class Rule:
+    """What one config key accepts.
+
+    Args:
+        key: dotted key; a `*` segment matches every child (e.g. `data.scenes.*.count`).
+        type: "int", "float" (ints accepted), "str" or "bool".
+        ge / gt / le: inclusive lower, exclusive lower, inclusive upper bound (numbers).
+        choices: the allowed values (any type), checked after `type`.
+        special: values accepted besides the typed ones (e.g. "auto" for a worker count).
+        nullable: null is accepted (say what it means in `what`).
+        what: what the key means / what null means, shown in the message.
+        example: a valid value for the fix (`key=example`).
+        when: the rule applies only when this is true of the whole config.
+        check: an extra test of an accepted value; returns a problem (str) or None.
+    """
+
+    key: str
+    type: str
+    ge: float | None = None
+    gt: float | None = None
+    le: float | None = None
+    choices: tuple | None = None
+    special: tuple = ()
+    nullable: bool = False
+    what: str = ""
+    example: Any = None
+    when: Callable[[Any], bool] | None = None
+    check: Callable[[Any], str | None] | None = None
+
+    def expected(self) -> str:
+        """'an integer >= 1, or auto', for the message."""
+        if self.choices is not None:
+            text = "one of " + " | ".join(_show(c) for c in self.choices)
+        else:
+            text = {
+                "int": "an integer",
+                "float": "a number",
+                "str": "a string",
+                "bool": "true or false",
+            }[self.type]
+            bounds = [
+                f"{op} {_show(v)}"
+                for op, v in ((">=", self.ge), (">", self.gt), ("<=", self.le))
+                if v is not None
+            ]
+            if bounds:
+                text += " " + " and ".join(bounds)
+        extra = [_show(v) for v in self.special] + (["null"] if self.nullable else [])
+        return text + (", or " + " or ".join(extra) if extra else "")
+
+
+def _show(value) -> str:
+    """A value as the user writes it on the command line."""
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, str):
+        return value if value else "''"
+    return repr(value) if not hasattr(value, "_metadata") else str(value)
+
+
+def _type_ok(rule: Rule, value) -> bool:
+    if isinstance(value, bool):
+        return rule.type == "bool"
+    if rule.type == "int":
+        return isinstance(value, int)
+    if rule.type == "float":
+        return isinstance(value, int | float) and math.isfinite(value)
+    if rule.type == "str":
+        return isinstance(value, str)
+    if rule.type == "bool":
+        return False
+    raise ValueError(f"unknown rule type {rule.type!r} for {rule.key}")
+
+
+def problem(rule: Rule, value) -> str | None:
+    """Why `value` breaks `rule` (None if it does not)."""
+    if value is None and rule.nullable:
+        return None
+    if value in rule.special and not isinstance(value, bool):
+        return None
+    if not _type_ok(rule, value):
+        return f"expected {rule.expected()}"
+    if rule.choices is not None and value not in rule.choices:
+        return f"expected {rule.expected()}"
+    if rule.type in ("int", "float"):
+        too_small = (rule.ge is not None and value < rule.ge) or (
+            rule.gt is not None and value <= rule.gt
+        )
+        if too_small or (rule.le is not None and value > rule.le):
+            return f"expected {rule.expected()}"
+    return rule.check(value) if rule.check else None
+
+
+def _lookup(cfg, key: str) -> list[tuple[str, Any]]:
+    """(concrete key, value) pairs for a dotted key with optional `*` segments; [] if absent."""
+    found = [("", cfg)]
+    for segment in key.split("."):
+        nxt = []
+        for prefix, node in found:
+            if not hasattr(node, "keys") or node is None:
+                continue
+            names = [str(k) for k in node] if segment == "*" else [segment]
+            for name in names:
+                try:
+                    value = node.get(name, _ABSENT)
+                except Exception as err:  # an interpolation that does not resolve
+                    raise IgnavError(
+                        f"{prefix}{name}: cannot be read ({type(err).__name__}: {err})"
+                    ) from None
+                if value is not _ABSENT:
+                    nxt.append((f"{prefix}{name}.", value))
+        found = nxt
+    return [(prefix[:-1], value) for prefix, value in found]
+
+
+def validate(cfg, schema: Sequence[Rule]) -> None:
+    """Check `cfg` against `schema`; IgnavError naming the first bad key, its value and the fix."""
+    for rule in schema:
+        if rule.when is not None and not rule.when(cfg):
+            continue
+        for key, value in _lookup(cfg, rule.key):
+            why = problem(rule, value)
+            if why is None:
+                continue
+            what = f" ({rule.what})" if rule.what else ""
+            fix = f", e.g. {key}={_show(rule.example)}" if rule.example is not None else ""
+            raise IgnavError(f"{key}={_show(value)} is not valid{what}: {why}{fix}")
+
+
+def missing_keys(cfg, schema: Sequence[Rule]) -> list[str]:
+    """Schema keys with no match in `cfg` (a renamed key leaves its rule checking nothing)."""
+    return [rule.key for rule in schema if not _lookup(cfg, rule.key)]
+
+
+# ---------------------------------------------------------------------------- custom checks
+def device_problem(value) -> str | None:
+    """A torch device string this machine can use: auto, cpu, cuda or cuda:<index>."""
+    name, _, index = str(value).partition(":")
+    if name not in ("auto", "cpu", "cuda") or (index and (name != "cuda" or not index.isdigit())):
+        return "expected auto | cpu | cuda | cuda:<index>"
+    if name == "cuda":
+        import torch
+
+        if not torch.cuda.is_available():
+            return "CUDA is not available on this machine (torch.cuda.is_available() is False); use device=cpu or device=auto"
+        if index and int(index) >= torch.cuda.device_count():
+            return f"this machine has {torch.cuda.device_count()} CUDA device(s)"
+    return None
+
+
+def video_format_problem(value) -> str | None:
+    """mp4 needs imageio-ffmpeg; checked before any rollout runs."""
+    if value == "mp4":
+        from ignav.eval.video import mp4_available
+
+        if not mp4_available():
+            return "video.format=mp4 needs imageio-ffmpeg (pip install imageio-ffmpeg), or use video.format=gif"
+    return None
+
+
+def _training(cfg) -> bool:
+    return bool(cfg.get("train", True))
+
+
+# ---------------------------------------------------------------------------- the apps' schemas
+DEVICE = dict(type="str", check=device_problem, what="torch device")
+
+# The dataset spec (conf/data/*.yaml), read by collect and by train (which builds missing data).
+DATA_SPEC = (
+    Rule("data.image_size", "int", ge=1, what="frame size in pixels", example=128),
+    Rule("data.seed", "int", what="episode sampling seed", example=0),
+    Rule("data.scenes.*.seed_start", "int", ge=0, what="first scene seed of the split", example=0),
+    Rule("data.scenes.*.count", "int", ge=1, what="number of scenes of the split", example=2),
+    Rule(
+        "data.episodes_per_category.*",
+        "int",
+        ge=1,
+        what="episodes per scene per path type x difficulty",
+        example=1,
+    ),
+    Rule("data.expert.noise", "float", ge=0, le=1, what="random-action probability", example=0.0),
+)
+
+COLLECT = (
+    *DATA_SPEC,
+    Rule("split", "str", choices=("train", "val", "test"), example="train"),
+    Rule("shard", "int", ge=0, what="this job's shard index", example=0),
+    Rule("num_shards", "int", ge=1, example=1),
+    Rule("workers", "int", ge=1, special=("auto",), what="worker processes", example="auto"),
+)
+
+FEATURES = (
+    DATA_SPEC[0],  # data.image_size: the stores' frame size
+    Rule("split", "str", choices=("train", "val", "test", "all"), example="all"),
+    Rule("batch_size", "int", ge=1, what="frames per encoder batch", example=64),
+    Rule("device", **DEVICE),
+)
+
+TRAIN = (
+    *DATA_SPEC,
+    Rule("seed", "int", what="run seed", example=0),
+    Rule(
+        "trainer.max_epochs",
+        "int",
+        ge=1,
+        nullable=True,
+        what="epochs to train; to test a checkpoint without training use train=false ckpt_path=<run>",
+        example=20,
+        when=_training,
+    ),
+    Rule("data.batch_size", "int", ge=1, what="windows per batch", example=16),
+    Rule("data.context_length", "int", ge=1, what="window length T", example=8),
+    Rule("data.features_batch_size", "int", ge=1, what="frames per encoder batch", example=64),
+    Rule("data.num_workers", "int", ge=0, what="DataLoader worker processes", example=0),
+    Rule("model.optimizer.lr", "float", gt=0, what="learning rate", example=5e-4),
+)
+
+EVALUATE = (
+    Rule("seed", "int", what="per-episode RNG seed", example=0),
+    Rule(
+        "num_per_category",
+        "int",
+        ge=1,
+        nullable=True,
+        what="episodes per path type x difficulty; null: all",
+        example=10,
+    ),
+    Rule(
+        "context_length",
+        "int",
+        ge=1,
+        nullable=True,
+        what="FIFO length T; null: the checkpoint's T",
+        example="null",
+    ),
+    Rule("batch_size", "int", ge=1, what="environments stepping together", example=16),
+    Rule("device", **DEVICE),
+    Rule("video.num_episodes", "int", ge=0, what="episodes with a video; 0: none", example=4),
+    Rule("video.fps", "int", ge=1, example=8),
+    Rule(
+        "video.format",
+        "str",
+        choices=("gif", "mp4", "auto"),
+        check=video_format_problem,
+        example="gif",
+    ),
+)
+
+SCHEMAS: dict[str, tuple[Rule, ...]] = {
+    "collect": COLLECT,
+    "features": FEATURES,
+    "train": TRAIN,
+    "evaluate": EVALUATE,
+}
+
+
+def validate_app(cfg, app: str) -> None:
+    """`validate(cfg, SCHEMAS[app])`: the one call at the top of each app's main."""
+    validate(cfg, SCHEMAS[app])
+
+
+__all__ = ["SCHEMAS", "Rule", "missing_keys", "problem", "validate", "validate_app"]

@@ -1,0 +1,277 @@
+"""Each app's config is checked once, where it is read: one `error:` line naming key, value and fix."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+import ignav.train  # noqa: F401  (registers the run-dir resolver)
+from ignav.config_schema import SCHEMAS, Rule, missing_keys, problem, validate
+from ignav.errors import IgnavError
+
+ROOT = Path(__file__).resolve().parents[1]
+CONF = ROOT / "conf"
+EXPERIMENTS = sorted(p.stem for p in (CONF / "experiment").glob("*.yaml"))
+
+
+def _compose(app: str, overrides=()):
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        return compose(app, overrides=list(overrides))
+
+
+@pytest.fixture
+def no_cuda(monkeypatch):
+    import torch
+
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
+
+
+@pytest.mark.parametrize(
+    ("app", "overrides"),
+    [
+        ("collect", []),
+        ("collect", ["data=smoke", "split=test", "workers=2"]),
+        ("features", []),
+        ("evaluate", []),
+        ("evaluate", ["num_per_category=3", "context_length=4", "video.format=auto"]),
+        *[("train", [f"experiment={e}"]) for e in EXPERIMENTS],
+        ("train", []),
+        ("train", ["train=false", "trainer.max_epochs=0"]),  # testing a checkpoint trains nothing
+    ],
+    ids=str,
+)
+def test_shipped_configs_pass_and_every_schema_key_exists(app, overrides, no_cuda):
+    cfg = _compose(app, overrides)
+    validate(cfg, SCHEMAS[app])
+    # A key renamed in conf/ but not here would leave its rule checking nothing.
+    assert missing_keys(cfg, SCHEMAS[app]) == []
+
+
+BAD = [
+    # collect
+    (
+        "collect",
+        "data.image_size=-64",
+        "data.image_size=-64 is not valid (frame size in pixels): expected an integer >= 1, "
+        "e.g. data.image_size=128",
+    ),
+    (
+        "collect",
+        "data.image_size=abc",
+        "data.image_size=abc is not valid (frame size in pixels): expected an integer >= 1, "
+        "e.g. data.image_size=128",
+    ),
+    (
+        "collect",
+        "data.seed=abc",
+        "data.seed=abc is not valid (episode sampling seed): expected an integer, e.g. data.seed=0",
+    ),
+    (
+        "collect",
+        "data.episodes_per_category.train=-1",
+        "data.episodes_per_category.train=-1 is not valid (episodes per scene per path type x "
+        "difficulty): expected an integer >= 1, e.g. data.episodes_per_category.train=1",
+    ),
+    (
+        "collect",
+        "data.episodes_per_category.val=0",
+        "data.episodes_per_category.val=0 is not valid",
+    ),
+    (
+        "collect",
+        "data.scenes.train.count=0",
+        "data.scenes.train.count=0 is not valid (number of scenes of the split): expected an "
+        "integer >= 1, e.g. data.scenes.train.count=2",
+    ),
+    (
+        "collect",
+        "workers=abc",
+        "workers=abc is not valid (worker processes): expected an integer >= 1, or auto, "
+        "e.g. workers=auto",
+    ),
+    ("collect", "workers=0", "workers=0 is not valid"),
+    ("collect", "workers=true", "workers=true is not valid"),
+    # features
+    (
+        "features",
+        "batch_size=0",
+        "batch_size=0 is not valid (frames per encoder batch): expected an integer >= 1, "
+        "e.g. batch_size=64",
+    ),
+    (
+        "features",
+        "device=cuda",
+        "device=cuda is not valid (torch device): CUDA is not available on this machine "
+        "(torch.cuda.is_available() is False); use device=cpu or device=auto",
+    ),
+    ("features", "device=gpu", "device=gpu is not valid (torch device): expected auto | cpu"),
+    # train
+    (
+        "train",
+        "trainer.max_epochs=-1",
+        "trainer.max_epochs=-1 is not valid (epochs to train; to test a checkpoint without "
+        "training use train=false ckpt_path=<run>): expected an integer >= 1, or null, "
+        "e.g. trainer.max_epochs=20",
+    ),
+    ("train", "trainer.max_epochs=0", "trainer.max_epochs=0 is not valid"),
+    (
+        "train",
+        "data.batch_size=abc",
+        "data.batch_size=abc is not valid (windows per batch): expected an integer >= 1, "
+        "e.g. data.batch_size=16",
+    ),
+    (
+        "train",
+        "data.context_length=-4",
+        "data.context_length=-4 is not valid (window length T): expected an integer >= 1, "
+        "e.g. data.context_length=8",
+    ),
+    (
+        "train",
+        "model.optimizer.lr=-1",
+        "model.optimizer.lr=-1 is not valid (learning rate): expected a number > 0, "
+        "e.g. model.optimizer.lr=0.0005",
+    ),
+    ("train", "model.optimizer.lr=nan", "model.optimizer.lr=nan is not valid"),
+    (
+        "train",
+        "seed=abc",
+        "seed=abc is not valid (run seed): expected an integer, e.g. seed=0",
+    ),
+    ("train", "data.image_size=0", "data.image_size=0 is not valid"),
+    # evaluate
+    (
+        "evaluate",
+        "num_per_category=0",
+        "num_per_category=0 is not valid (episodes per path type x difficulty; null: all): "
+        "expected an integer >= 1, or null, e.g. num_per_category=10",
+    ),
+    ("evaluate", "num_per_category=abc", "num_per_category=abc is not valid"),
+    ("evaluate", "num_per_category=-3", "num_per_category=-3 is not valid"),
+    (
+        "evaluate",
+        "context_length=0",
+        "context_length=0 is not valid (FIFO length T; null: the checkpoint's T): expected an "
+        "integer >= 1, or null, e.g. context_length=null",
+    ),
+    (
+        "evaluate",
+        "eval.online.context_length=0",  # the key context_length interpolates
+        "context_length=0 is not valid",
+    ),
+    (
+        "evaluate",
+        "device=cuda",
+        "device=cuda is not valid (torch device): CUDA is not available on this machine",
+    ),
+    (
+        "evaluate",
+        "video.format=mkv",
+        "video.format=mkv is not valid: expected one of gif | mp4 | auto, e.g. video.format=gif",
+    ),
+    ("evaluate", "batch_size=0", "batch_size=0 is not valid"),
+]
+
+
+@pytest.mark.parametrize(("app", "override", "message"), BAD, ids=[f"{a}:{o}" for a, o, _ in BAD])
+def test_bad_values_give_one_line_naming_key_value_and_fix(app, override, message, no_cuda):
+    cfg = _compose(app, ["experiment=smoke", override] if app == "train" else [override])
+    with pytest.raises(IgnavError) as info:
+        validate(cfg, SCHEMAS[app])
+    text = str(info.value)
+    assert text.startswith(message), text
+    assert "\n" not in text
+
+
+def test_cuda_is_accepted_where_it_exists(monkeypatch):
+    import torch
+
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: True)
+    monkeypatch.setattr(torch.cuda, "device_count", lambda: 2)
+    validate(_compose("features", ["device=cuda:1"]), SCHEMAS["features"])
+    with pytest.raises(IgnavError, match=r"device=cuda:2 is not valid .* has 2 CUDA device"):
+        validate(_compose("evaluate", ["device=cuda:2"]), SCHEMAS["evaluate"])
+
+
+def test_mp4_without_imageio_ffmpeg_is_refused_up_front(monkeypatch):
+    import ignav.eval.video
+
+    monkeypatch.setattr(ignav.eval.video, "mp4_available", lambda: False)
+    with pytest.raises(IgnavError, match=r"video\.format=mp4 needs imageio-ffmpeg"):
+        validate(_compose("evaluate", ["video.format=mp4"]), SCHEMAS["evaluate"])
+    validate(_compose("evaluate", ["video.format=auto"]), SCHEMAS["evaluate"])
+
+
+@pytest.mark.parametrize(
+    ("rule", "good", "bad"),
+    [
+        (Rule("k", "int", ge=1), [1, 7], [0, -1, 1.0, True, "1", None]),
+        (
+            Rule("k", "float", gt=0, le=1),
+            [1, 0.5, 1e-9],
+            [0, 1.5, float("inf"), float("nan"), False],
+        ),
+        (Rule("k", "int", ge=1, special=("auto",)), [3, "auto"], ["Auto", 0]),
+        (Rule("k", "int", nullable=True), [None, -5], ["null", 2.5]),
+        (Rule("k", "str", choices=("a", "b")), ["a"], ["c", 1]),
+        (Rule("k", "bool"), [True, False], [0, "true"]),
+    ],
+)
+def test_rule_semantics(rule, good, bad):
+    assert [problem(rule, v) for v in good] == [None] * len(good)
+    assert all(problem(rule, v) for v in bad)
+
+
+def test_wildcards_absent_keys_and_conditions():
+    cfg = OmegaConf.create({"a": {"x": {"n": 1}, "y": {"n": 0}}, "train": False, "m": -1})
+    with pytest.raises(IgnavError, match=r"^a\.y\.n=0 is not valid"):
+        validate(cfg, [Rule("a.*.n", "int", ge=1)])
+    validate(cfg, [Rule("absent.key", "int", ge=1), Rule("a.*.missing", "int")])
+    assert missing_keys(cfg, [Rule("absent.key", "int"), Rule("a.*.n", "int")]) == ["absent.key"]
+    validate(cfg, [Rule("m", "int", ge=1, when=lambda c: bool(c.train))])
+    with pytest.raises(IgnavError, match="m=-1"):
+        validate(cfg, [Rule("m", "int", ge=1, when=lambda c: not c.train)])
+
+
+# ---------------------------------------------------------------------------- end to end
+ENV = {**os.environ, "PYTHONPATH": str(ROOT), "WANDB_MODE": "offline", "CUDA_VISIBLE_DEVICES": ""}
+
+
+def _run(module: str, tmp_path: Path, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", module, f"paths.root_dir={tmp_path}", *args],
+        env=ENV,
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=600,
+    )
+
+
+E2E = [
+    ("ignav.collect", ("data=smoke", "data.image_size=-64"), "data.image_size=-64 is not valid"),
+    ("ignav.collect", ("data=smoke", "workers=abc"), "workers=abc is not valid"),
+    ("ignav.features", ("data=smoke", "batch_size=0"), "batch_size=0 is not valid"),
+    ("ignav.train", ("+experiment=smoke", "trainer.max_epochs=0"), "trainer.max_epochs=0 is not"),
+    ("ignav.evaluate", ("agent=expert", "context_length=0"), "context_length=0 is not valid"),
+    ("ignav.evaluate", ("agent=expert", "video.format=mkv"), "video.format=mkv is not valid"),
+    ("ignav.evaluate", ("agent=expert", "device=cuda"), "device=cuda is not valid"),
+]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("module", "args", "message"), E2E, ids=[f"{m}:{a[-1]}" for m, a, _ in E2E]
+)
+def test_apps_exit_2_with_one_error_line_and_write_nothing(tmp_path, module, args, message):
+    proc = _run(module, tmp_path, *args)
+    assert proc.returncode == 2, proc.stderr[-3000:]
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith(f"error: {message}"), proc.stderr[-3000:]
+    assert not (tmp_path / "data").exists()  # no store, work folder or episode file begun

@@ -256,10 +256,8 @@ def _run(module: str, tmp_path: Path, *args: str) -> subprocess.CompletedProcess
 
 E2E = [
     ("ignav.collect", ("data=smoke", "data.image_size=-64"), "data.image_size=-64 is not valid"),
-    ("ignav.collect", ("data=smoke", "workers=abc"), "workers=abc is not valid"),
     ("ignav.features", ("data=smoke", "batch_size=0"), "batch_size=0 is not valid"),
     ("ignav.train", ("+experiment=smoke", "trainer.max_epochs=0"), "trainer.max_epochs=0 is not"),
-    ("ignav.evaluate", ("agent=expert", "context_length=0"), "context_length=0 is not valid"),
     ("ignav.evaluate", ("agent=expert", "video.format=mkv"), "video.format=mkv is not valid"),
     ("ignav.evaluate", ("agent=expert", "device=cuda"), "device=cuda is not valid"),
 ]

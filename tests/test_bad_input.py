@@ -1,0 +1,256 @@
+"""Bad input never damages data: refused commands exit 2 with one `error:` line and touch nothing.
+
+The typed config checks have their own file (test_config_schema.py). The `xfail(strict=True)` tests
+here are cases that still go wrong; each names what it waits for, and fails the suite once it passes
+(then drop its marker).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import gzip
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+
+import ignav.train  # noqa: F401  (registers the run-dir resolver)
+from ignav.errors import IgnavError
+from ignav.sim.episodes import load_episodes, save_episodes
+
+ROOT = Path(__file__).resolve().parents[1]
+CONF = str(ROOT / "conf")
+EPISODES = ROOT / "tests" / "sim" / "data" / "episodes_format0.json.gz"  # 3 episodes, gridhouse/1
+ENV = {**os.environ, "PYTHONPATH": str(ROOT), "WANDB_MODE": "offline", "CUDA_VISIBLE_DEVICES": ""}
+TINY = ("+sim.scene.min_size=6", "+sim.scene.max_size=7", "+sim.scene.max_rooms=3")
+
+
+def _run(module: str, cwd: Path, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", module, *args],
+        env=ENV,
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=600,
+    )
+
+
+def _one_error_line(proc: subprocess.CompletedProcess, message: str) -> None:
+    assert proc.returncode == 2, proc.stderr[-3000:]
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith(f"error: {message}"), proc.stderr[-3000:]
+
+
+def _snapshot(folder: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(folder)): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+
+
+def _collect_cfg(root: Path, *overrides: str):
+    with initialize_config_dir(CONF, version_base="1.3"):
+        return compose(
+            "collect",
+            overrides=[
+                f"paths.root_dir={root}",
+                "data=smoke",
+                "data.image_size=32",
+                "split=val",
+                "workers=1",
+                "progress=false",
+                *TINY,
+                *overrides,
+            ],
+        )
+
+
+# ---------------------------------------------------------------------------- done
+@pytest.mark.slow
+def test_evaluate_refuses_episodes_of_a_scene_that_is_not_theirs(tmp_path):
+    # The episodes were sampled in gridhouse/1; this file says gridhouse/987654.
+    moved = [dataclasses.replace(e, scene_id="gridhouse/987654") for e in load_episodes(EPISODES)]
+    save_episodes(tmp_path / "other.json.gz", moved)
+    proc = _run(
+        "ignav.evaluate",
+        tmp_path,
+        f"paths.root_dir={tmp_path}",
+        "agent=expert",
+        f"episodes={tmp_path / 'other.json.gz'}",
+        "logger=csv",
+    )
+    _one_error_line(proc, "episode '1-00000' does not fit its scene gridhouse/987654: ")
+    runs = list((tmp_path / "outputs").rglob("*"))
+    written = [p for p in runs if p.is_file() and ".hydra" not in p.parts and p.suffix != ".log"]
+    assert written == []  # no tables, per-episode lines or videos
+
+
+@pytest.mark.slow
+def test_collect_of_an_empty_split_leaves_the_existing_store(tmp_path):
+    data = tmp_path / "data" / "smoke"
+    (data / "val.zarr").mkdir(parents=True)
+    (data / "val.zarr" / "zarr.json").write_text('{"a good store": true}')
+    (data / "val.json.gz").write_bytes(gzip.compress(b'{"episodes": []}', mtime=0))
+    before = _snapshot(data)
+    for bad in ("data.scenes.val.count=0", "data.episodes_per_category.val=0"):
+        proc = _run(
+            "ignav.collect", tmp_path, f"paths.root_dir={tmp_path}", "data=smoke", "split=val", bad
+        )
+        _one_error_line(proc, f"{bad} is not valid")
+        assert _snapshot(data) == before and sorted(p.name for p in data.iterdir()) == [
+            "val.json.gz",
+            "val.zarr",
+        ]
+
+
+# ---------------------------------------------------------------------------- still to fix
+@pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    reason="collect deletes an `out` that is a dataset folder, not a store of its split "
+    "(refuse any out that exists and is not this split's store; never delete what collect did not create)",
+)
+def test_collect_refuses_an_out_that_is_the_dataset_folder(tmp_path):
+    data = tmp_path / "data" / "smoke"
+    data.mkdir(parents=True)
+    (data / "val.json.gz").write_bytes(b"another split's episodes")
+    (data / "notes.txt").write_text("the user's")
+    before = _snapshot(data)
+    proc = _run(
+        "ignav.collect",
+        tmp_path,
+        f"paths.root_dir={tmp_path}",
+        "data=smoke",
+        "data.image_size=32",
+        "split=train",
+        f"out={data}",
+        "workers=1",
+        "progress=false",
+        *TINY,
+    )
+    assert _snapshot(data) == before, "collect replaced the dataset folder"
+    _one_error_line(proc, "")
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="collect_split writes a 'complete' store with 0 episodes when called with no scenes "
+    "(the CLI refuses it via config_schema; the function itself should too)",
+)
+def test_collect_split_refuses_an_empty_dataset(tmp_path):
+    from ignav.collect import collect_split
+
+    with pytest.raises(IgnavError, match="count"):
+        collect_split(_collect_cfg(tmp_path, "data.scenes.val.count=0"), "val")
+    assert not (tmp_path / "data" / "smoke" / "val.zarr").exists()
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    reason="a store and its episode file are not one unit: with val.json.gz lost, collect says "
+    "'up to date; nothing to do' and never rebuilds it",
+)
+def test_collect_rebuilds_a_lost_episode_file_from_its_store(tmp_path):
+    from ignav.collect import collect_split
+
+    cfg = _collect_cfg(tmp_path, "data.scenes.val.count=1")
+    store = collect_split(cfg, "val")
+    episodes = store.with_suffix(".json.gz")
+    first = episodes.read_bytes()
+    stamp = (store / "zarr.json").stat().st_mtime_ns
+    episodes.unlink()
+    collect_split(cfg, "val")
+    assert episodes.read_bytes() == first  # rebuilt from the store, byte for byte
+    assert (store / "zarr.json").stat().st_mtime_ns == stamp  # the store was not recollected
+
+
+def _train_cfg(*overrides: str):
+    with initialize_config_dir(CONF, version_base="1.3"):
+        return compose("train", overrides=["experiment=smoke", *overrides])
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="train refuses ckpt_path=<run dir>, which evaluate accepts; resolve it the same way "
+    "(ignav.eval.online.resolve_checkpoint)",
+)
+def test_train_resumes_from_a_run_directory_like_evaluate(tmp_path):
+    import torch
+    from omegaconf import OmegaConf
+
+    from ignav.eval.online import resolve_checkpoint
+    from ignav.train import resume_config
+
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    OmegaConf.save(_train_cfg(), run / "config.yaml")
+    torch.save({"callbacks": {}}, run / "checkpoints" / "last.ckpt")
+    cfg = _train_cfg(f"ckpt_path={run}")
+    resumed = resume_config(cfg, [f"ckpt_path={run}"])
+    assert Path(resumed.ckpt_path) == resolve_checkpoint(run).resolve()
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    reason="train ckpt_path=<a file that is not a checkpoint> ends in torch's UnpicklingError "
+    "traceback (evaluate gives a clean error for the same file)",
+)
+def test_train_with_a_file_that_is_not_a_checkpoint(tiny_data_dir, tmp_path):
+    bogus = tmp_path / "random.ckpt"
+    bogus.write_bytes(os.urandom(4096))
+    proc = _run(
+        "ignav.train",
+        tmp_path,
+        "+experiment=smoke",
+        f"paths.root_dir={tmp_path}",
+        f"paths.data_dir={tiny_data_dir.parent}",
+        f"ckpt_path={bogus}",
+    )
+    _one_error_line(proc, "")
+    assert "random.ckpt" in proc.stderr
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="+experiment=smoke model=gru: the smoke experiment's transformer keys (n_heads, d_ff) "
+    "leak into the GRU, and the error does not say which override conflicts",
+)
+def test_an_experiment_with_another_model_builds_or_names_the_conflict():
+    from ignav.train import _instantiate
+
+    cfg = _train_cfg("model=gru")
+    try:
+        module = _instantiate(cfg.model)
+    except IgnavError as err:  # acceptable: a message that names the conflicting override
+        assert "model=gru" in str(err) and "experiment" in str(err), str(err)
+    else:
+        assert type(module.policy).__name__ == "BCGRU"
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="features store=<a dataset folder> says 'has shards [0, 0, 0] of 1; missing []: run' "
+    "with an empty command; it should say it is a dataset folder and name its stores",
+)
+def test_a_dataset_folder_given_as_a_store_is_named_as_such(tiny_data_dir):
+    from ignav.data.store import TrajectoryStore
+
+    with pytest.raises(IgnavError) as info:
+        TrajectoryStore.open(tiny_data_dir)
+    text = str(info.value)
+    assert "missing []" not in text and "train.zarr" in text, text
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="sample_per_category(n=0) returns every episode (0 read as 'unset'), as the online_eval "
+    "callback's num_per_category=0 would; the evaluate CLI refuses 0 via config_schema",
+)
+def test_zero_episodes_per_category_is_refused_by_the_sampler():
+    from ignav.eval.online import sample_per_category
+
+    with pytest.raises(IgnavError, match="num_per_category"):
+        sample_per_category(load_episodes(EPISODES), 0)

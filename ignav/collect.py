@@ -12,6 +12,7 @@ import hydra
 from omegaconf import DictConfig
 
 import ignav.utils.run_dirs  # noqa: F401  (registers the run-directory resolvers of conf/hydra)
+from ignav.config_schema import validate_app
 from ignav.data.collection import collect_split
 from ignav.errors import exit_on_error
 
@@ -20,6 +21,7 @@ from ignav.errors import exit_on_error
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error():
+        validate_app(cfg, "collect")
         start = time.time()
         path = collect_split(cfg, cfg.split)
         print(f"collected {path} in {time.time() - start:.1f} s")

@@ -12,6 +12,7 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 import ignav.utils.run_dirs  # noqa: F401  (registers the run-directory resolvers of conf/hydra)
+from ignav.config_schema import validate_app
 from ignav.errors import exit_on_error
 from ignav.eval.online import evaluate
 from ignav.eval.report import print_and_log
@@ -21,6 +22,7 @@ from ignav.eval.report import print_and_log
 def main(cfg: DictConfig) -> float:
     """Evaluate the configured agents; return the first agent's overall success (for sweepers)."""
     with exit_on_error():
+        validate_app(cfg, "evaluate")
         torch.manual_seed(int(cfg.eval.online.seed))
         if cfg.get("num_threads"):
             # Small models on few shared cores lose more to thread sync than they gain.

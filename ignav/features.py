@@ -22,6 +22,7 @@ from omegaconf import DictConfig
 from tqdm import tqdm
 
 import ignav.utils.run_dirs  # noqa: F401  (registers the run-directory resolvers of conf/hydra)
+from ignav.config_schema import validate_app
 from ignav.data.features_cache import FEATURES_CHUNK, FeatureWriter
 from ignav.data.store import TrajectoryStore, store_paths
 from ignav.errors import IgnavError, exit_on_error
@@ -139,6 +140,7 @@ def run(cfg: DictConfig) -> list[str]:
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error():
+        validate_app(cfg, "features")
         run(cfg)
 
 

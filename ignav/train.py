@@ -22,6 +22,7 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf, open_dict
 
 import ignav.utils.run_dirs  # noqa: F401  (registers the run-directory resolvers of conf/hydra)
+from ignav.config_schema import validate_app
 from ignav.data.collection import collect_split
 from ignav.data.features_cache import feature_keys
 from ignav.data.store import TrajectoryStore
@@ -155,6 +156,7 @@ def _print_summary(result: dict) -> None:
 def main(cfg: DictConfig) -> float | None:
     """Hydra entry point."""
     with exit_on_error():
+        validate_app(cfg, "train")
         if cfg.get("ckpt_path"):
             cfg = resume_config(cfg, list(HydraConfig.get().overrides.task))
         result = run(cfg)

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ignav.errors import IgnavError
+from ignav.sim.check import check_episodes
 from ignav.sim.episodes import load_episodes
 
 
@@ -26,7 +27,7 @@ def resolve_episodes_path(episodes: str | None, data_dir: str) -> Path:
     return p
 
 
-def load_eval_episodes(path, num_per_category: int | None = None, seed: int = 0) -> list:
+def load_eval_episodes(path, num_per_category: int | None = None, seed: int = 0, sim=None) -> list:
     """Load GridHouse episodes (IgnavError for a missing file or another simulator's episodes)."""
     path = Path(path)
     if not path.exists():
@@ -50,7 +51,8 @@ def load_eval_episodes(path, num_per_category: int | None = None, seed: int = 0)
         )
     if not episodes:
         raise IgnavError(f"{path} holds no episodes")
-    return sample_per_category(episodes, num_per_category, seed)
+    # Each episode must fit the scene it names under these `sim` settings.
+    return check_episodes(sample_per_category(episodes, num_per_category, seed), sim)
 
 
 def sample_per_category(episodes: list, n: int | None, seed: int = 0) -> list:

@@ -7,7 +7,7 @@ import importlib
 import json
 import sys
 
-NAMES = ("sim", "features", "train", "rollout")
+NAMES = ("sim", "features", "train", "rollout", "pretrain")
 
 
 def _print_table(name: str, result: dict) -> None:

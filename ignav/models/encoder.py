@@ -37,6 +37,9 @@ HUB_IDS = {
 }
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
+# `encoder.weights=ignav:<path>`: a weights directory shipped in the package, under ignav/assets/.
+ASSET_PREFIX = "ignav:"
+ASSETS = Path(__file__).parents[1] / "assets"
 # Architecture fields a pretrained checkpoint must agree on with the configured hf_config.
 _ARCH_FIELDS = ("hidden_size", "num_hidden_layers", "patch_size", "num_register_tokens")
 
@@ -106,7 +109,31 @@ def _is_hub_id(weights: str) -> bool:
     return not weights.startswith((".", "~", "/")) and weights.count("/") == 1
 
 
-def _load_pretrained(weights: str | None, name: str):
+def resolve_weights(weights: str) -> str:
+    """`ignav:<path>` names a directory shipped inside the package (ignav/assets/<path>)."""
+    if weights.startswith(ASSET_PREFIX):
+        return str(ASSETS / weights[len(ASSET_PREFIX) :])
+    return weights
+
+
+def _check_manifest(source: Path, name: str, image_size: int | None) -> None:
+    """Refuse GridHouse-pretrained weights (manifest.json beside them) of another image size."""
+    manifest = source / "manifest.json"
+    if image_size is None or not manifest.is_file():
+        return
+    try:
+        trained = json.loads(manifest.read_text()).get("image_size")
+    except (OSError, ValueError) as err:
+        raise IgnavError(f"encoder {name}: unreadable {manifest} ({err})") from None
+    if trained is not None and int(trained) != int(image_size):
+        raise IgnavError(
+            f"encoder {name}: weights at {source} were pretrained at image_size={trained} but "
+            f"encoder.image_size={image_size}; set encoder.image_size={trained}, or pretrain at "
+            f"this size (python -m ignav.pretrain encoder.image_size={image_size} ...)"
+        )
+
+
+def _load_pretrained(weights: str | None, name: str, image_size: int | None = None):
     """Load weights from a local directory or the local HF cache only; IgnavError when absent."""
     from huggingface_hub import snapshot_download
     from huggingface_hub.constants import HF_HUB_CACHE
@@ -124,6 +151,7 @@ def _load_pretrained(weights: str | None, name: str):
             f"encoder {name}: pretrained=true but encoder.weights is empty. "
             + ways_out.format(repo=repo, dir="<dir>")
         )
+    weights = resolve_weights(str(weights))
     path = Path(weights).expanduser()
     if path.is_dir():
         source = path
@@ -142,6 +170,7 @@ def _load_pretrained(weights: str | None, name: str):
             f"encoder {name}: pretrained weights not found; looked in {path} (no such "
             "directory). " + ways_out.format(repo=repo, dir=path)
         )
+    _check_manifest(source, name, image_size)
     try:
         model = Dinov2WithRegistersModel.from_pretrained(str(source), local_files_only=True)
     except (OSError, ValueError) as err:
@@ -194,7 +223,7 @@ class FrozenEncoder(nn.Module):
                 f"{self.hf_config.get('patch_size', 14)}"
             )
         if self.pretrained:
-            model, self.weights_id = _load_pretrained(weights, name)
+            model, self.weights_id = _load_pretrained(weights, name, self.image_size)
             for field in _ARCH_FIELDS:
                 have, want = getattr(model.config, field), self.hf_config.get(field)
                 if want is not None and have != want:
@@ -275,6 +304,11 @@ class FrozenEncoder(nn.Module):
     @torch.no_grad()
     def forward(self, images: torch.Tensor) -> torch.Tensor:
         """Encode uint8 images [B,H,W,3] into float32 features [B, dim]."""
+        return self.features(images)
+
+    def features(self, images: torch.Tensor) -> torch.Tensor:
+        """`forward` without its no_grad: gradients reach the model where it requires them
+        (pretraining trains the encoder through exactly the recipe the policy sees)."""
         images = torch.as_tensor(images)
         if images.dtype != torch.uint8 or images.ndim != 4 or images.shape[-1] != 3:
             raise ValueError(f"expected uint8 [B,H,W,3], got {images.dtype} {tuple(images.shape)}")

@@ -1,0 +1,340 @@
+"""The pretraining loop: train a per-image encoder + siamese head on GridHouse view pairs.
+
+`pretrain(cfg, command)` trains for `pretrain.steps` steps on pairs from train-range scenes only
+(`ignav.data.pairs`), checkpoints to `<out_dir>/checkpoint.pt` every `ckpt_every` steps (written to
+a temporary file, then renamed) and resumes from it when it exists and matches the config, then
+evaluates on held-out val-range scenes and writes Hugging Face `save_pretrained` weights plus
+`manifest.json` (written last: its presence marks a finished pretraining). The sampler's batches
+are pure functions of (seed, step) and the model runs in fp32 without dropout, so a resumed run
+follows the same trajectory as an uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from omegaconf import DictConfig, OmegaConf, open_dict
+from tqdm import tqdm
+
+from ignav.data.pairs import ROLES, Bank, PairConfig, PairSampler, build_bank
+from ignav.errors import IgnavError
+from ignav.models.encoder import FrozenEncoder, build_encoder
+from ignav.models.pretrain import (
+    LOSS_WEIGHTS,
+    OUTPUTS,
+    PairHead,
+    pair_losses,
+    pair_metrics,
+    retrieval_loss,
+    retrieval_top1,
+    total_loss,
+)
+from ignav.sim.scenes import scene_config
+
+log = logging.getLogger(__name__)
+CKPT = "checkpoint.pt"
+MANIFEST = "manifest.json"
+REPRODUCE_STEPS = 10  # the manifest keeps the first losses, so a rebuild can be checked cheaply
+# Config keys that shape the training trajectory (a checkpoint only resumes under the same ones).
+_TRAJECTORY_KEYS = (
+    "seed",
+    "render_size",
+    "places",
+    "slots",
+    "refresh_every",
+    "batch_size",
+    "retrieval",
+    "lr",
+    "encoder_lr",
+    "weight_decay",
+    "warmup",
+    "head_hidden",
+    "freeze_encoder",
+    "train_scenes",
+)
+
+
+def scene_ranges(cfg: DictConfig) -> tuple[tuple[int, int], list[int]]:
+    """(train seed range [lo, hi), held-out eval seeds); the range must stay in the train split.
+
+    The train split owns the seeds from data.scenes.train.seed_start up to the first val/test
+    seed_start above it (the datasets' collect draws scenes from the same ranges).
+    """
+    p, scenes = cfg.pretrain, cfg.data.scenes
+    lo = int(p.train_scenes.seed_start)
+    hi = lo + int(p.train_scenes.count)
+    start = int(scenes.train.seed_start)
+    limit = min(
+        (int(scenes[s].seed_start) for s in ("val", "test") if int(scenes[s].seed_start) > start),
+        default=10**18,
+    )
+    if not (start <= lo < hi <= limit):
+        raise IgnavError(
+            f"pretrain.train_scenes [{lo}, {hi}) leaves the train split's scene seeds "
+            f"[{start}, {limit}) (data.scenes); pretraining never uses val/test scenes: set "
+            f"pretrain.train_scenes.seed_start >= {start} and seed_start + count <= {limit}"
+        )
+    v0 = int(scenes.val.seed_start)
+    return (lo, hi), [v0 + k for k in range(int(p.eval.scenes))]
+
+
+def _fingerprint(cfg: DictConfig) -> dict:
+    p = OmegaConf.to_container(cfg.pretrain, resolve=True)
+    return {
+        "pretrain": {k: p[k] for k in _TRAJECTORY_KEYS},
+        "encoder": OmegaConf.to_container(cfg.encoder, resolve=True),
+    }
+
+
+def _pair_config(cfg: DictConfig) -> PairConfig:
+    sim = OmegaConf.to_container(cfg.sim, resolve=True)
+    return PairConfig(
+        image_size=int(cfg.pretrain.render_size),
+        places=int(cfg.pretrain.places),
+        success_radius=float(sim.get("success_distance", 1.0)),
+        hfov_deg=float(sim.get("hfov_deg", 90.0)),
+        camera_height=float(sim.get("camera_height", 1.25)),
+        scene=scene_config(sim),
+    )
+
+
+def _build(cfg: DictConfig) -> tuple[FrozenEncoder, PairHead]:
+    enc_cfg = OmegaConf.create(OmegaConf.to_container(cfg.encoder, resolve=True))
+    with open_dict(enc_cfg):
+        enc_cfg.dtype = "fp32"  # trained in fp32 (saved weights are fp32 too)
+    if int(cfg.pretrain.render_size) < int(enc_cfg.image_size):
+        raise IgnavError(
+            f"pretrain.render_size={cfg.pretrain.render_size} is smaller than "
+            f"encoder.image_size={enc_cfg.image_size}; render at least at the encoder's size"
+        )
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(int(cfg.pretrain.seed))
+        encoder = build_encoder(enc_cfg)
+        head = PairHead(encoder.dim, int(cfg.pretrain.head_hidden))
+    encoder.model.requires_grad_(not bool(cfg.pretrain.freeze_encoder))
+    return encoder, head
+
+
+def _optimizer(cfg: DictConfig, encoder: FrozenEncoder, head: PairHead) -> torch.optim.Optimizer:
+    p = cfg.pretrain
+    groups = [{"params": list(head.parameters()), "lr": float(p.lr)}]
+    if not p.freeze_encoder:
+        groups.append({"params": list(encoder.model.parameters()), "lr": float(p.encoder_lr)})
+    return torch.optim.AdamW(groups, weight_decay=float(p.weight_decay))
+
+
+def _set_lr(opt: torch.optim.Optimizer, cfg: DictConfig, step: int) -> None:
+    # Linear warm-up, then constant: the first steps do not depend on the total step count, so a
+    # short rebuild reproduces the start of a long run.
+    scale = min(1.0, (step + 1) / max(int(cfg.pretrain.warmup), 1))
+    bases = [float(cfg.pretrain.lr), float(cfg.pretrain.encoder_lr)]
+    for group, base in zip(opt.param_groups, bases, strict=False):
+        group["lr"] = base * scale
+
+
+def _encode(encoder: FrozenEncoder, images: np.ndarray, grad: bool) -> torch.Tensor:
+    with torch.set_grad_enabled(grad):
+        return encoder.features(torch.from_numpy(images))
+
+
+def train_step(encoder, head, opt, batch, train_encoder: bool) -> dict[str, float]:
+    """One optimisation step on a Batch; returns the losses as floats."""
+    feats = _encode(encoder, batch.images, train_encoder)
+    t = {k: torch.from_numpy(v) for k, v in batch.targets.items()}
+    losses = pair_losses(head(feats[batch.obs], feats[batch.goal]), t)
+    losses["retrieval"] = retrieval_loss(feats[batch.twin], feats[batch.twin_goal])
+    loss = total_loss(losses)
+    if not torch.isfinite(loss):
+        raise IgnavError("pretraining loss became nan/inf; lower pretrain.lr / encoder_lr")
+    opt.zero_grad(set_to_none=True)
+    loss.backward()
+    torch.nn.utils.clip_grad_norm_([p for g in opt.param_groups for p in g["params"]], 1.0)
+    opt.step()
+    return {"loss": loss.item(), **{k: v.item() for k, v in losses.items()}}
+
+
+@torch.no_grad()
+def evaluate(encoder: FrozenEncoder, head: PairHead, banks: list[Bank]) -> dict[str, float]:
+    """Held-out metrics over every (view, goal) pair of `banks` and place retrieval across them."""
+    outs: dict[str, list[np.ndarray]] = {k: [] for k in OUTPUTS}
+    targets: dict[str, list[np.ndarray]] = {}
+    queries, gallery, truth = [], [], []
+    for bank in banks:
+        feats = _encode(encoder, bank.images, False)
+        v, g = np.nonzero(bank.category >= 0)
+        out = head(feats[v], feats[bank.goals[g]])
+        for k in OUTPUTS:
+            outs[k].append(out[k].numpy())
+        for k, arr in bank.targets.items():
+            targets.setdefault(k, []).append(arr[v, g])
+        twins = np.flatnonzero(bank.roles == ROLES.index("twin"))
+        truth.append(bank.place[twins].astype(np.int64) + sum(len(q) for q in gallery))
+        queries.append(feats[twins].numpy())
+        gallery.append(feats[bank.goals].numpy())
+    metrics = pair_metrics(
+        {k: np.concatenate(v) for k, v in outs.items()},
+        {k: np.concatenate(v) for k, v in targets.items()},
+    )
+    metrics["retrieval_top1"] = retrieval_top1(
+        np.concatenate(queries), np.concatenate(gallery), np.concatenate(truth)
+    )
+    metrics["retrieval_gallery"] = float(sum(len(g) for g in gallery))
+    return metrics
+
+
+def _atomic_save(obj, path: Path) -> None:
+    tmp = path.with_suffix(".tmp")
+    torch.save(obj, tmp)
+    os.replace(tmp, path)
+
+
+def _load_checkpoint(out_dir: Path, fingerprint: dict) -> dict | None:
+    path = out_dir / CKPT
+    if not path.is_file():
+        return None
+    state = torch.load(path, weights_only=False)
+    if state.get("fingerprint") != fingerprint:
+        raise IgnavError(
+            f"{path} is from a pretraining with another config; resume it with that config, or "
+            "choose a fresh pretrain.out_dir=<dir>"
+        )
+    return state
+
+
+def _loggers(cfg: DictConfig) -> list:
+    import hydra
+
+    return [
+        hydra.utils.instantiate(lcfg)
+        for lcfg in (cfg.get("logger") or {}).values()
+        if "_target_" in lcfg
+    ]
+
+
+def _holds_other_files(out_dir: Path) -> bool:
+    mine = {CKPT, MANIFEST, "config.json", "model.safetensors", ".hydra", "csv", "pretrain.log"}
+    return out_dir.is_dir() and any(p.name not in mine for p in out_dir.iterdir())
+
+
+def pretrain(cfg: DictConfig, command: str) -> dict:
+    """Run (or resume) the configured pretraining; returns the manifest it wrote."""
+    p = cfg.pretrain
+    out_dir = Path(p.out_dir).expanduser()
+    steps = int(p.steps)
+    if steps < 1:
+        raise IgnavError(f"pretrain.steps={steps}; must be >= 1")
+    train_range, eval_seeds = scene_ranges(cfg)
+    fingerprint = _fingerprint(cfg)
+    manifest_path = out_dir / MANIFEST
+    if manifest_path.is_file():
+        done = json.loads(manifest_path.read_text()).get("steps", 0)
+        if done >= steps:
+            raise IgnavError(
+                f"{out_dir} already holds a finished pretraining ({done} steps); choose a fresh "
+                "pretrain.out_dir=<dir>, or raise pretrain.steps to continue it"
+            )
+    if _holds_other_files(out_dir) and not (out_dir / CKPT).is_file():
+        raise IgnavError(
+            f"pretrain.out_dir={out_dir} exists and holds other files; choose a fresh directory"
+        )
+    if cfg.get("torch_threads"):
+        torch.set_num_threads(int(cfg.torch_threads))
+    encoder, head = _build(cfg)
+    opt = _optimizer(cfg, encoder, head)
+    state = _load_checkpoint(out_dir, fingerprint)
+    start, history = 0, []
+    if state is not None:
+        encoder.model.load_state_dict(state["encoder"])
+        head.load_state_dict(state["head"])
+        opt.load_state_dict(state["optimizer"])
+        start, history = int(state["step"]), list(state["history"])
+        print(f"ignav.pretrain: resuming {out_dir} at step {start}")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    sampler = PairSampler(
+        _pair_config(cfg),
+        train_range,
+        slots=int(p.slots),
+        refresh_every=int(p.refresh_every),
+        batch_size=int(p.batch_size),
+        retrieval=int(p.retrieval),
+        seed=int(p.seed),
+    )
+    loggers = _loggers(cfg)
+    train_encoder = not bool(p.freeze_encoder)
+    t0, sim_s = time.perf_counter(), 0.0
+    log_every, ckpt_every = int(p.log_every), int(p.ckpt_every)
+    with tqdm(total=steps, initial=start, desc="pretrain", disable=not p.progress) as bar:
+        for step in range(start, steps):
+            t = time.perf_counter()
+            batch = sampler.batch(step)
+            sim_s += time.perf_counter() - t
+            _set_lr(opt, cfg, step)
+            losses = train_step(encoder, head, opt, batch, train_encoder)
+            history.append(losses["loss"])
+            bar.update(1)
+            if (step + 1) % log_every == 0 or step + 1 == steps:
+                bar.set_postfix(loss=f"{losses['loss']:.3f}")
+                for lg in loggers:
+                    lg.log_metrics({f"pretrain/{k}": v for k, v in losses.items()}, step=step)
+            if (step + 1) % ckpt_every == 0 or step + 1 == steps:
+                _atomic_save(
+                    {
+                        "step": step + 1,
+                        "encoder": encoder.model.state_dict(),
+                        "head": head.state_dict(),
+                        "optimizer": opt.state_dict(),
+                        "history": history,
+                        "fingerprint": fingerprint,
+                    },
+                    out_dir / CKPT,
+                )
+    train_s = time.perf_counter() - t0
+    eval_cfg = _pair_config(cfg)
+    banks = [build_bank(s, eval_cfg, rng_seed=int(p.eval.seed)) for s in eval_seeds]
+    metrics = evaluate(encoder, head, banks)
+    for lg in loggers:
+        lg.log_metrics({f"heldout/{k}": v for k, v in metrics.items()}, step=steps)
+        lg.save()
+    encoder.model.save_pretrained(str(out_dir))
+    manifest = {
+        "objective": {
+            "description": (
+                "siamese head on two per-image embeddings (the encoder's recipe features) "
+                "predicting the goal's pose in the observation's frame (dx, dy, bearing, "
+                "dheading), log geodesic distance, STOP (geodesic <= success radius) and goal "
+                "in view; InfoNCE between a place's twin and goal views"
+            ),
+            "loss_weights": LOSS_WEIGHTS,
+            "encoder_trained": train_encoder,
+        },
+        "encoder": {
+            "name": str(cfg.encoder.name),
+            "hf_config": OmegaConf.to_container(cfg.encoder.hf_config, resolve=True),
+            "recipe": encoder.recipe,
+        },
+        "image_size": encoder.image_size,
+        "render_size": int(p.render_size),
+        "steps": steps,
+        "batch_size": int(p.batch_size),
+        "scenes": {
+            "train_range": list(train_range),
+            "train_seen": sorted(set(sampler.scene_seeds)),
+            "heldout_val": eval_seeds,
+        },
+        "heldout_metrics": metrics,
+        "first_losses": history[:REPRODUCE_STEPS],
+        "final_loss": history[-1] if history else math.nan,
+        "command": command,
+        "seconds_this_run": {"train": train_s, "sim": sim_s},
+        "versions": {"torch": torch.__version__, "python": platform.python_version()},
+    }
+    manifest_path.write_text(json.dumps(manifest, indent=2) + "\n")
+    return manifest

@@ -1,0 +1,39 @@
+"""`python -m ignav.pretrain`: pretrain a per-image encoder in GridHouse (ignav.models.pretrainer)."""
+
+from __future__ import annotations
+
+import shlex
+import sys
+
+import hydra
+from omegaconf import DictConfig
+
+from ignav.errors import exit_on_error
+
+_ARGV = list(sys.argv[1:])  # before the `+experiment=` rewrite below
+
+
+def command_line() -> str:
+    """The exact command this process was started with (as a `python -m ignav.pretrain` line)."""
+    return shlex.join(["python", "-m", "ignav.pretrain", *_ARGV])
+
+
+@hydra.main(version_base="1.3", config_path="../conf", config_name="pretrain")
+def main(cfg: DictConfig) -> None:
+    """Hydra entry point."""
+    with exit_on_error():
+        from ignav.models.pretrainer import pretrain
+
+        manifest = pretrain(cfg, command_line())
+        m = manifest["heldout_metrics"]
+        print(f"\nignav.pretrain finished: {cfg.pretrain.out_dir}")
+        print(
+            f"  held-out: bearing error to a visible goal {m['bearing_err_visible_deg']:.1f} deg, "
+            f"STOP F1 {m['stop_f1']:.3f}, place retrieval top-1 {m['retrieval_top1']:.3f}"
+        )
+        print(f"  use it: encoder.weights={cfg.pretrain.out_dir} encoder.pretrained=true")
+
+
+if __name__ == "__main__":
+    sys.argv = [a[1:] if a.startswith("+experiment=") else a for a in sys.argv]
+    main()

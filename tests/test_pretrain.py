@@ -1,0 +1,261 @@
+"""ignav.pretrain: weights + manifest that the encoder loads, resume equivalence, bad input, configs,
+the shipped GridHouse-pretrained encoder and the command that rebuilds it."""
+
+from __future__ import annotations
+
+import json
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+import ignav.models.pretrainer as pretrainer
+from ignav.errors import IgnavError
+from ignav.models.encoder import ASSETS, FrozenEncoder, build_encoder
+
+ROOT = Path(__file__).parents[1]
+CONF = str(ROOT / "conf")
+SHIPPED = ASSETS / "encoders" / "tiny_gridhouse"
+SMALL = [
+    "pretrain.places=3",
+    "pretrain.slots=1",
+    "pretrain.refresh_every=3",
+    "pretrain.batch_size=12",
+    "pretrain.retrieval=3",
+    "pretrain.render_size=32",
+    "pretrain.image_size=28",
+    "pretrain.eval.scenes=1",
+    "pretrain.progress=false",
+    "pretrain.warmup=2",
+    "logger=none",
+]
+
+
+def _cfg(out_dir, *overrides, small=True):
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        cfg = compose(
+            "pretrain",
+            overrides=[f"pretrain.out_dir={out_dir}", *(SMALL if small else []), *overrides],
+        )
+    cfg.paths.output_dir = str(out_dir)  # what hydra.runtime.output_dir would be
+    return cfg
+
+
+def _encoder(weights, image_size=28, **fields):
+    hf = {"hidden_size": 32, "num_hidden_layers": 2, "num_attention_heads": 2, **fields}
+    return FrozenEncoder(
+        "tiny", hf, True, str(weights), {"blocks": 2, "pool": "grid2"}, image_size, "fp32"
+    )
+
+
+@pytest.fixture(scope="module")
+def pretrained(tmp_path_factory):
+    out = tmp_path_factory.mktemp("pt") / "enc"
+    with torch.random.fork_rng(devices=[]):
+        torch.set_num_threads(1)
+        manifest = pretrainer.pretrain(_cfg(out, "pretrain.steps=4", "logger=csv"), "cmd x")
+    return out, manifest
+
+
+def test_writes_weights_and_a_manifest_the_encoder_loads(pretrained):
+    out, manifest = pretrained
+    assert (out / "model.safetensors").is_file() and (out / "config.json").is_file()
+    on_disk = json.loads((out / "manifest.json").read_text())
+    assert on_disk == json.loads(json.dumps(manifest))
+    assert (
+        manifest["steps"] == 4 and manifest["image_size"] == 28 and manifest["command"] == "cmd x"
+    )
+    lo, hi = manifest["scenes"]["train_range"]
+    assert (lo, hi) == (0, 100000) and all(lo <= s < hi for s in manifest["scenes"]["train_seen"])
+    assert manifest["scenes"]["heldout_val"] == [100000]
+    m = manifest["heldout_metrics"]
+    assert 0 <= m["stop_f1"] <= 1 and 0 <= m["retrieval_top1"] <= 1 and m["pairs"] > 0
+    assert len(manifest["first_losses"]) == 4
+    enc = _encoder(out)
+    assert enc.weights_id.startswith("pt-") and enc.dim == 192
+    state = torch.load(out / "checkpoint.pt", weights_only=False)["encoder"]
+    assert all(torch.equal(state[k], v) for k, v in enc.model.state_dict().items())
+    rand = _encoder(out).model.state_dict()  # loading is deterministic ...
+    seeded = FrozenEncoder("tiny", enc.hf_config, False, None, enc.recipe, 28, "fp32").model
+    assert any(not torch.equal(rand[k], v) for k, v in seeded.state_dict().items())  # ... trained
+    assert list((out / "csv").rglob("metrics.csv")), "curves go to the configured logger"
+
+
+def test_weights_of_another_image_size_architecture_or_nowhere_are_refused(pretrained, tmp_path):
+    out, _ = pretrained
+    with pytest.raises(IgnavError, match=r"image_size=28 .* encoder\.image_size=56; set encoder"):
+        _encoder(out, image_size=56)
+    with pytest.raises(IgnavError, match=r"hidden_size=32 but encoder\.hf_config\.hidden_size=64"):
+        _encoder(out, hidden_size=64)
+    with pytest.raises(IgnavError, match="not found"):
+        _encoder(tmp_path / "nope")
+
+
+@pytest.mark.slow
+def test_interrupted_pretraining_resumes_to_the_same_weights(tmp_path, monkeypatch):
+    torch.set_num_threads(1)
+    full = pretrainer.pretrain(_cfg(tmp_path / "a", "pretrain.steps=6"), "a")
+    calls = {"n": 0}
+    real = pretrainer.train_step
+
+    def dies_after_four(*args, **kwargs):
+        if calls["n"] == 4:
+            raise KeyboardInterrupt  # as if the process were stopped after step 4
+        calls["n"] += 1
+        return real(*args, **kwargs)
+
+    cfg = _cfg(tmp_path / "b", "pretrain.steps=6", "pretrain.ckpt_every=2")
+    monkeypatch.setattr(pretrainer, "train_step", dies_after_four)
+    with pytest.raises(KeyboardInterrupt):
+        pretrainer.pretrain(cfg, "b")
+    assert torch.load(tmp_path / "b/checkpoint.pt", weights_only=False)["step"] == 4
+    assert not (tmp_path / "b/manifest.json").exists()
+    monkeypatch.setattr(pretrainer, "train_step", real)
+    resumed = pretrainer.pretrain(cfg, "b")
+    assert resumed["first_losses"] == full["first_losses"]
+    a = torch.load(tmp_path / "a/checkpoint.pt", weights_only=False)
+    b = torch.load(tmp_path / "b/checkpoint.pt", weights_only=False)
+    assert all(torch.equal(a["encoder"][k], b["encoder"][k]) for k in a["encoder"])
+    assert resumed["heldout_metrics"] == full["heldout_metrics"]
+    # Finished: the same command is refused; another config cannot take over its checkpoint.
+    with pytest.raises(IgnavError, match="already holds a finished pretraining"):
+        pretrainer.pretrain(cfg, "b")
+    with pytest.raises(IgnavError, match="another config"):
+        pretrainer.pretrain(_cfg(tmp_path / "b", "pretrain.steps=8", "pretrain.lr=0.01"), "b")
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("pretrain.train_scenes.count=100001", r"leaves the train split.*count <= 100000"),
+        ("pretrain.train_scenes.seed_start=150000", "never uses val/test scenes"),
+        ("pretrain.render_size=16", "render at least at the encoder's size"),
+        ("pretrain.steps=0", "must be >= 1"),
+    ],
+)
+def test_bad_settings_are_refused(tmp_path, override, message):
+    with pytest.raises(IgnavError, match=message):
+        pretrainer.pretrain(_cfg(tmp_path / "x", override), "x")
+
+
+@pytest.mark.slow
+def test_cli_bad_input_is_one_error_line(tmp_path):
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "ignav.pretrain",
+            f"pretrain.out_dir={tmp_path}/o",
+            "pretrain.train_scenes.seed_start=200000",
+            "logger=none",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=ROOT,
+    )
+    assert out.returncode == 2, out.stderr
+    errors = [line for line in out.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and "train split" in errors[0]
+    assert not (tmp_path / "o/checkpoint.pt").exists()
+
+
+@pytest.mark.parametrize("experiment", ["pretrain_tiny128", "pretrain_tiny_headonly"])
+def test_pretrain_experiments_compose(tmp_path, experiment):
+    cfg = _cfg(tmp_path, f"experiment={experiment}", small=False)
+    OmegaConf.to_container(cfg, resolve=True)
+    if experiment == "pretrain_tiny128":
+        assert (cfg.pretrain.render_size, cfg.encoder.image_size) == (128, 126)
+    else:
+        assert cfg.pretrain.freeze_encoder and cfg.pretrain.name == "tiny_random_headonly"
+
+
+def test_quickstart_with_the_shipped_encoder_composes():
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        cfg = compose("train", overrides=["experiment=quickstart_tiny_gridhouse"])
+    assert cfg.encoder.name == "tiny_gridhouse" and cfg.encoder.pretrained
+    assert cfg.data.name == "quickstart" and cfg.encoder.image_size == 56
+
+
+def test_shipped_encoder_is_small_has_a_manifest_and_loads():
+    manifest = json.loads((SHIPPED / "manifest.json").read_text())
+    size = sum(p.stat().st_size for p in SHIPPED.iterdir())
+    assert size <= 5 * 2**20, size
+    assert manifest["command"].startswith("python -m ignav.pretrain")
+    assert manifest["scenes"]["train_range"][1] <= 100000  # train-split scenes only
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        cfg = compose("features", overrides=["encoder=tiny_gridhouse", "encoder.dtype=fp32"])
+    enc = build_encoder(cfg.encoder)
+    assert enc.image_size == manifest["image_size"] and enc.weights_id.startswith("pt-")
+    x = torch.from_numpy(np.random.default_rng(0).integers(0, 255, (2, 128, 128, 3), np.uint8))
+    assert enc(x).shape == (2, enc.dim) and torch.isfinite(enc(x)).all()
+
+
+@pytest.mark.slow
+def test_the_manifest_command_reproduces_the_start_of_the_shipped_pretraining(tmp_path):
+    manifest = json.loads((SHIPPED / "manifest.json").read_text())
+    argv = shlex.split(manifest["command"])
+    assert argv[:3] == ["python", "-m", "ignav.pretrain"]
+    n = 3
+    overrides = [a for a in argv[3:] if not a.startswith("pretrain.progress")]
+    cfg = _cfg(
+        tmp_path / "re",
+        *overrides,
+        f"pretrain.steps={n}",
+        "pretrain.eval.scenes=1",
+        "pretrain.progress=false",
+        "logger=none",
+        small=False,
+    )
+    torch.set_num_threads(1)
+    rebuilt = pretrainer.pretrain(cfg, "rebuild")
+    assert rebuilt["first_losses"] == pytest.approx(manifest["first_losses"][:n], rel=1e-4)
+    assert rebuilt["image_size"] == manifest["image_size"]
+
+
+@pytest.mark.slow
+def test_features_and_training_run_on_pretrained_weights(pretrained, tiny_data_dir, tmp_path):
+    import shutil
+
+    import ignav.features as features
+    from ignav.data.store import TrajectoryStore
+    from ignav.train import run
+
+    out, _ = pretrained
+    data = tmp_path / "smoke"
+    shutil.copytree(tiny_data_dir, data)
+    enc = [
+        "encoder=tiny",
+        "encoder.pretrained=true",
+        f"encoder.weights={out}",
+        "encoder.image_size=28",
+        "encoder.dtype=fp32",
+    ]
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        fcfg = compose("features", overrides=[*enc, "data=smoke", f"data.dir={data}"])
+        tcfg = compose(
+            "train",
+            overrides=[
+                "experiment=smoke",
+                "logger=none",
+                f"data.dir={data}",
+                "data.build=false",
+                "trainer.max_steps=2",
+                "test=false",
+                *enc,
+            ],
+        )
+    (key,) = set(features.run(fcfg))
+    assert (
+        key.startswith("tiny.pt-")
+        and key in TrajectoryStore.open(data / "train.zarr").feature_keys()
+    )
+    tcfg.paths.output_dir = str(tmp_path / "run")
+    result = run(tcfg)
+    assert Path(result["last_ckpt"]).is_file()

@@ -259,3 +259,15 @@ def test_features_and_training_run_on_pretrained_weights(pretrained, tiny_data_d
     tcfg.paths.output_dir = str(tmp_path / "run")
     result = run(tcfg)
     assert Path(result["last_ckpt"]).is_file()
+
+
+def test_bench_reports_throughput_and_the_sim_share(tmp_path):
+    from ignav.bench.pretrain import _measure
+
+    torch.set_num_threads(1)
+    small = [a for a in SMALL if not a.startswith(("pretrain.refresh_every", "pretrain.slots"))]
+    r = _measure(
+        [f"pretrain.out_dir={tmp_path}", *small, "pretrain.slots=2", "pretrain.refresh_every=4"], 1
+    )
+    assert r["steps"] == 2 and r["samples_per_s"] > 0 and 0 < r["sim_share"] < 1
+    assert r["bank_build_s"] > 0 and (r["render_size"], r["image_size"]) == (32, 28)

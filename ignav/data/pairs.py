@@ -236,7 +236,7 @@ class PairSampler:
         self.slots, self.refresh_every = int(slots), int(refresh_every)
         self.batch_size, self.retrieval, self.seed = int(batch_size), int(retrieval), int(seed)
         self._banks: dict[int, tuple[int, Bank]] = {}  # slot -> (generation, bank)
-        self.scene_seeds: list[int] = []  # every scene a bank was built from, in order
+        self.scene_seeds: list[int] = []  # every scene a bank was built from in this process
         self.render_s = 0.0  # seconds spent building banks (rendering + labelling)
 
     def _generation(self, slot: int, step: int) -> int:
@@ -247,6 +247,14 @@ class PairSampler:
         """The scene seed a slot holds in a generation (a pure function of the sampler seed)."""
         rng = np.random.default_rng([self.seed, 7919, slot, generation])
         return int(rng.integers(self.lo, self.hi))
+
+    def scenes_until(self, steps: int) -> list[int]:
+        """Every scene seed the banks hold over steps [0, steps) (sorted, unique)."""
+        seeds = set()
+        for slot in range(self.slots):
+            first, last = self._generation(slot, 0), self._generation(slot, max(steps - 1, 0))
+            seeds.update(self.scene_of(slot, g) for g in range(first, last + 1))
+        return sorted(seeds)
 
     def banks(self, step: int) -> list[Bank]:
         """The banks in use at `step`, building the ones that changed."""

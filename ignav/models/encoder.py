@@ -7,6 +7,11 @@ Recipe (config `recipe`): `blocks` = how many of the last blocks contribute thei
 `get_intermediate_layers(norm=True)` does. Paper default: CLS of the last 4 blocks + mean patch
 token = 5 x 768 = 3840 dims for ViT-B/14.
 
+Pretrained weights come from a local directory (`ignav:<path>` names one shipped under
+ignav/assets/) or the local Hugging Face cache, never the network. A `manifest.json` beside them
+(written by `python -m ignav.pretrain`) records the image size they were trained at, and loading
+them at another `image_size` is refused.
+
 The encoder's weights are deliberately left out of `state_dict()` (and tolerated as missing when
 loading): checkpoints rebuild the encoder from its config, which is exact because pretrained weights
 are read from a fixed local source and random weights are seeded.

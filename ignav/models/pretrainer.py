@@ -326,7 +326,7 @@ def pretrain(cfg: DictConfig, command: str) -> dict:
         "batch_size": int(p.batch_size),
         "scenes": {
             "train_range": list(train_range),
-            "train_seen": sorted(set(sampler.scene_seeds)),
+            "train_seen": sampler.scenes_until(steps),
             "heldout_val": eval_seeds,
         },
         "heldout_metrics": metrics,

@@ -71,6 +71,8 @@ def test_batches_cover_the_categories_and_are_pure_functions_of_the_step():
     assert all(np.array_equal(again.targets[k], batches[5].targets[k]) for k in again.targets)
     assert all(0 <= s < 1000 for s in sampler.scene_seeds)
     assert len(set(sampler.scene_seeds)) >= 3  # banks were replaced along the way
+    assert sampler.scenes_until(6) == sorted(set(sampler.scene_seeds))
+    assert fresh.scenes_until(6) == sampler.scenes_until(6)  # whatever this process built
     counts = np.bincount(np.concatenate([b.category for b in batches]), minlength=3)
     assert (counts > 0.2 * counts.sum()).all(), counts
     b = batches[0]

@@ -134,7 +134,8 @@ def _check_manifest(source: Path, name: str, image_size: int | None) -> None:
         raise IgnavError(
             f"encoder {name}: weights at {source} were pretrained at image_size={trained} but "
             f"encoder.image_size={image_size}; set encoder.image_size={trained}, or pretrain at "
-            f"this size (python -m ignav.pretrain encoder.image_size={image_size} ...)"
+            f"this size (python -m ignav.pretrain pretrain.image_size={image_size} "
+            f"pretrain.render_size=<at least {image_size}> ...)"
         )
 
 

@@ -8,8 +8,8 @@ defaults:
   - data: quickstart     # only its scene seed ranges (data.scenes) are read
   - encoder: tiny        # the architecture to pretrain (seeded random init unless pretrained=true)
   - logger: csv
+  - hydra: default
   - _self_
-  - experiment: null
 
 task_name: pretrain
 experiment_name: pretrain
@@ -45,10 +45,3 @@ pretrain:
 # The pretrained weights only load with this image size (manifest.json records it).
 encoder:
   image_size: ${pretrain.image_size}
-
-hydra:
-  run:
-    dir: ${pretrain.out_dir}
-  output_subdir: .hydra
-  job:
-    chdir: false

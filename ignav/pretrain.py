@@ -8,9 +8,10 @@ import sys
 import hydra
 from omegaconf import DictConfig
 
+import ignav.utils.run_dirs  # noqa: F401  (registers the run-directory resolvers of conf/hydra)
 from ignav.errors import exit_on_error
 
-_ARGV = list(sys.argv[1:])  # before the `+experiment=` rewrite below
+_ARGV = list(sys.argv[1:])
 
 
 def command_line() -> str:
@@ -35,5 +36,4 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    sys.argv = [a[1:] if a.startswith("+experiment=") else a for a in sys.argv]
     main()

@@ -168,7 +168,7 @@ def test_cli_bad_input_is_one_error_line(tmp_path):
 
 @pytest.mark.parametrize("experiment", ["pretrain_tiny128", "pretrain_tiny_headonly"])
 def test_pretrain_experiments_compose(tmp_path, experiment):
-    cfg = _cfg(tmp_path, f"experiment={experiment}", small=False)
+    cfg = _cfg(tmp_path, f"+experiment={experiment}", small=False)
     OmegaConf.to_container(cfg, resolve=True)
     if experiment == "pretrain_tiny128":
         assert (cfg.pretrain.render_size, cfg.encoder.image_size) == (128, 126)
@@ -178,7 +178,7 @@ def test_pretrain_experiments_compose(tmp_path, experiment):
 
 def test_quickstart_with_the_shipped_encoder_composes():
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
-        cfg = compose("train", overrides=["experiment=quickstart_tiny_gridhouse"])
+        cfg = compose("train", overrides=["+experiment=quickstart_tiny_gridhouse"])
     assert cfg.encoder.name == "tiny_gridhouse" and cfg.encoder.pretrained
     assert cfg.data.name == "quickstart" and cfg.encoder.image_size == 56
 
@@ -224,6 +224,7 @@ def test_features_and_training_run_on_pretrained_weights(pretrained, tiny_data_d
     import shutil
 
     import ignav.features as features
+    from ignav.data.features_cache import feature_keys
     from ignav.data.store import TrajectoryStore
     from ignav.train import run
 
@@ -242,19 +243,18 @@ def test_features_and_training_run_on_pretrained_weights(pretrained, tiny_data_d
         tcfg = compose(
             "train",
             overrides=[
-                "experiment=smoke",
+                "+experiment=smoke",
                 "logger=none",
                 f"data.dir={data}",
-                "data.build=false",
+                "build_data=false",
                 "trainer.max_steps=2",
                 "test=false",
                 *enc,
             ],
         )
     (key,) = set(features.run(fcfg))
-    assert (
-        key.startswith("tiny.pt-")
-        and key in TrajectoryStore.open(data / "train.zarr").feature_keys()
+    assert key.startswith("tiny.pt-") and key in feature_keys(
+        TrajectoryStore.open(data / "train.zarr")
     )
     tcfg.paths.output_dir = str(tmp_path / "run")
     result = run(tcfg)

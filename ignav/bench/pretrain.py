@@ -84,6 +84,6 @@ def run(quick: bool = False) -> dict:
         base = [f"pretrain.out_dir={tmp}/out"]
         result = _measure(base, periods=1 if quick else 2)
         if not quick:
-            big = _measure([*base, "experiment=pretrain_tiny128"], periods=1)
+            big = _measure([*base, "+experiment=pretrain_tiny128"], periods=1)
             result.update({f"{k}_128": v for k, v in big.items() if k not in ("steps",)})
     return result

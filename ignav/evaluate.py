@@ -7,6 +7,7 @@ import torch
 from omegaconf import DictConfig
 
 from ignav.errors import exit_on_error
+from ignav.report.hint import report_command
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="evaluate")
@@ -24,6 +25,7 @@ def main(cfg: DictConfig) -> float:
         overrides = list(HydraConfig.get().overrides.task)
         result = evaluate(cfg, cfg.paths.output_dir, overrides)
         print_and_log(result, cfg.get("logger"))
+        print(report_command(cfg.paths.output_dir))
         first = next(iter(result["summaries"].values()))
         return float(first[-1]["success"])
 

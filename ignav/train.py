@@ -22,6 +22,7 @@ import hydra
 from omegaconf import DictConfig, OmegaConf, open_dict
 
 from ignav.errors import IgnavError, exit_on_error
+from ignav.report.hint import report_command
 
 SPLITS = ("train", "val", "test")
 GROUPS = ("paths", "sim", "data", "encoder", "model", "callbacks", "logger", "trainer", "eval")
@@ -170,6 +171,8 @@ def _wandb_online() -> bool:
 
 def make_loggers(cfg: DictConfig, run_dir: Path) -> list:
     """Instantiate the configured loggers; W&B gets its mode and a run id kept in the run dir."""
+    from ignav.report.wandb_panels import wandb_identity
+
     loggers = []
     for name, lcfg in (cfg.get("logger") or {}).items():
         if "_target_" not in lcfg:
@@ -195,6 +198,7 @@ def make_loggers(cfg: DictConfig, run_dir: Path) -> list:
             lcfg = OmegaConf.merge(lcfg, {"offline": False})
             mode = "offline" if str(offline).lower() in ("true", "1") else "online"
             kwargs = {"id": run_id, "resume": "allow", "mode": mode}
+            kwargs.update(wandb_identity(cfg.get("experiment_name")))  # group: experiment, sweep
         loggers.append(_instantiate(lcfg, **kwargs))
         del name
     return loggers
@@ -262,6 +266,7 @@ def _print_summary(result: dict) -> None:
             f"  test accuracy : {100 * result['test_acc']:.1f}% (constant-action predictor: "
             f"{100 * result['constant_acc']:.1f}%)"
         )
+    print(report_command(result["run_dir"]))
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="train")

@@ -20,6 +20,7 @@ from torchmetrics.classification import MulticlassConfusionMatrix
 
 from ignav.eval.metrics import GroupAccuracy, WindowIndexAccuracy, stop_precision_recall
 from ignav.models.module import DIFFICULTIES, GROUPS, PATH_TYPES
+from ignav.report.wandb_panels import log_run_panels
 
 ACTION_NAMES = ("STOP", "MOVE_FORWARD", "TURN_LEFT", "TURN_RIGHT")
 
@@ -188,3 +189,4 @@ class WindowAccuracyReport(L.Callback):
             )
             if "window_png" in self.files:
                 logger.log_image("test/window_accuracy", images=[str(self.files["window_png"])])
+            log_run_panels(logger.experiment, self.output_dir)  # the report's tables and plots

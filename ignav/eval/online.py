@@ -31,6 +31,7 @@ from ignav.eval.rollout import (
     rollout,
 )
 from ignav.eval.tables import full_markdown, summarize, table2_markdown, write_results
+from ignav.report.wandb_panels import log_run_panels, wandb_identity
 
 BASELINES = ("expert", "random")
 log = logging.getLogger(__name__)
@@ -382,6 +383,7 @@ def print_and_log(result: dict, logger_cfg, title: str = "Online evaluation") ->
         logger.finalize("success")
         if type(logger).__name__ == "WandbLogger":
             _log_wandb(logger, result, table2_markdown(summaries))
+            log_run_panels(logger.experiment, result["files"]["summary"].parent)
             import wandb
 
             wandb.finish()  # one W&B run per (multirun) job
@@ -400,6 +402,7 @@ def _instantiate_loggers(logger_cfg) -> list:
         kw = {}
         if str(c["_target_"]).endswith("WandbLogger"):
             kw["job_type"] = "evaluate"
+            kw.update(wandb_identity(c.get("group")))  # group: experiment (and sweep)
             if str(c.get("offline", "auto")) == "auto":
                 # Offline unless the user asked for online W&B (API key or WANDB_MODE=online).
                 online = os.environ.get("WANDB_MODE") == "online" or "WANDB_API_KEY" in os.environ

@@ -182,8 +182,19 @@ def sweep_groups(runs: list[Run]) -> list[tuple[str, list[Run], list[str]]]:
     for title, members in [*groups.items(), *((f"all {k} runs", m) for k, m in loose.items())]:
         keys = swept_keys(members)
         if keys:
-            out.append((title, members, keys))
+            out.append((_group_title(title), members, keys))
     return out
+
+
+def _group_title(group: str) -> str:
+    """A sweep directory relative to the working directory (else its last two parts)."""
+    p = Path(group)
+    if not p.is_absolute():
+        return group
+    try:
+        return str(p.relative_to(Path.cwd()))
+    except ValueError:
+        return str(Path(*p.parts[-2:]))
 
 
 def _section(title: str, body: str, anchor: str) -> str:

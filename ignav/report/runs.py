@@ -23,7 +23,6 @@ nothing at all is left (`IgnavError`).
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import json
 import math
@@ -505,12 +504,6 @@ def _name_runs(runs: list[Run]) -> None:
             continue
         rel = r.path.resolve().relative_to(common) if common else r.path
         r.name = str(rel) or r.path.name
-    for r in runs:
-        if r.group and r.kind != "study":
-            g = Path(r.group)
-            with contextlib.suppress(ValueError):
-                g = g.resolve().relative_to(common) if common and g.is_absolute() else g
-            r.group = str(g)
 
 
 # ------------------------------------------------------------------------------------------------

@@ -351,12 +351,12 @@ def build_html(
         + "</ul></div>"
         if skipped
         else ""
-    ) + (
-        "<div class='meta'><b>notes</b><ul>" + "".join(f"<li>{_e(s)}</li>" for s in notes)
-        + "</ul></div>"
+    )
+    notes_html = (
+        "<h2>Notes</h2><ul class='meta'>" + "".join(f"<li>{_e(s)}</li>" for s in notes) + "</ul>"
         if notes
         else ""
-    )  # fmt: skip
+    )
     nav = " · ".join(
         f'<a href="#{a}">{t}</a>'
         for a, t in (("runs", "runs"), ("table2", "online per category"), ("sweeps", "sweeps"), ("windows", "windows"),
@@ -368,7 +368,7 @@ def build_html(
         f"<script>{ERROR_PROBE}</script><title>{_e(title)}</title><style>{CSS}</style></head>"
         f"<body><h1>{_e(title)}</h1><div class='meta'>{meta}</div><div class='meta'>{nav}</div>"
         f"<div id='report-status'></div>{skipped_html}{''.join(parts)}"
-        f"<script>{JS}</script></body></html>\n"
+        f"{notes_html}<script>{JS}</script></body></html>\n"
     )
 
 

@@ -173,8 +173,16 @@ def sweep_figure(runs: Sequence[Run], keys: Sequence[str], title: str):
                 ax.errorbar(xs, ys, yerr=err, marker="o", ms=4, capsize=3, label=label)
             else:
                 ax.plot(xs, ys, marker="o", ms=4, label=label)
+        top = max(
+            (p[3] if p[3] is not None else p[1]) for pts in series[panel].values() for p in pts
+        )
+        ax.set_ylim(0, max(5.0, 1.1 * top))  # rates: from 0, and room above the largest CI
         if cats:
             ax.set_xticks(range(len(cats)), cats, rotation=30, fontsize=8)
+        elif all(isinstance(x, int) for x in all_x if x is not None):
+            from matplotlib.ticker import MaxNLocator
+
+            ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_xlabel(axis_label(x_key) or x_key)
         ax.set_ylabel(panel)
         ax.grid(alpha=0.3)

@@ -299,6 +299,8 @@ def read_run(run_dir) -> Run:
     if kind == "train":
         acc = d / "test_accuracy.csv"
         if not acc.is_file():
+            if config.get("test") is False:
+                raise IgnavError("trained without the offline test (test=false): no test results")
             raise IgnavError(
                 "interrupted or still running: no test results yet (test_accuracy.csv)"
             )
@@ -472,8 +474,11 @@ def _scan(root: Path) -> tuple[list[Run], list[str]]:
         d = Path(dirpath)
         depth = len(d.relative_to(root).parts)
         dirnames[:] = sorted(
-            n for n in dirnames if n not in PRUNE and not n.startswith(".") and depth < MAX_DEPTH
-        )
+            n
+            for n in dirnames
+            if n not in PRUNE and not n.startswith(".") and not n.endswith(".zarr")
+            and depth < MAX_DEPTH
+        )  # fmt: skip
         if is_run_dir(d):
             dirnames[:] = []  # a run holds no other runs
             try:

@@ -138,6 +138,29 @@ def test_the_study_folder_is_read_from_its_csv_layouts():
     assert groups["temperature_sweep"] == ["eval.sampling.temperature"]
 
 
+def test_a_run_with_only_hydra_files_and_unresolvable_interpolations_is_read(tmp_path):
+    run = write_eval_run(tmp_path / "e", k=3, key="eval.sampling.k")
+    (run / ".hydra" / "config.yaml").write_text(
+        "task_name: evaluate\npaths:\n  output_dir: ${hydra:runtime.output_dir}\n"
+        "  data_dir: ${oc.env:IGNAV_TEST_UNSET_ROOT,/r}/data\n"
+        "data:\n  name: smoke\n  dir: ${paths.data_dir}/${data.name}\n"
+        "eval:\n  sampling:\n    k: 3\nrun_dir: ${ignav_run_dir:${ckpt_path},x}\nckpt_path: null\n"
+    )
+    (found,) = discover([run]).runs
+    assert found.config["data.dir"] == "/r/data/smoke" and found.dataset == "smoke"
+    assert found.config["paths.output_dir"] == "${hydra:runtime.output_dir}"  # kept, not fatal
+    assert found.config["eval.sampling.k"] == 3
+
+
+def test_a_train_run_without_the_offline_test_says_so(tmp_path):
+    run = write_train_run(tmp_path / "t", complete=False)
+    (run / "config.yaml").write_text((run / "config.yaml").read_text() + "test: false\n")
+    write_train_run(tmp_path / "ok")
+    assert discover([tmp_path]).skipped == [
+        f"{run}: trained without the offline test (test=false): no test results"
+    ]
+
+
 def test_report_command_outside_a_multirun():
     assert report_command("/x/y z") == "report: python -m ignav.report '/x/y z'"
 

@@ -43,13 +43,33 @@ def wandb_identity(experiment: str | None, hydra_cfg=None) -> dict[str, Any]:
     out: dict[str, Any] = {"group": experiment, "tags": [experiment]}
     if hydra_cfg is None or not str(hydra_cfg.mode).endswith("MULTIRUN"):
         return out
-    sweep = Path(str(hydra_cfg.sweep.dir)).name
-    num = hydra_cfg.job.get("num")
-    overrides = hydra_cfg.job.get("override_dirname") or ""
+    sweep_dir = Path(str(hydra_cfg.sweep.dir))
+    sweep, num = sweep_dir.name, hydra_cfg.job.get("num")
+    swept = swept_override_keys(sweep_dir)
+    job = [str(o) for o in (hydra_cfg.get("overrides") or {}).get("task") or []]
+    mine = [o for o in job if o.split("=", 1)[0].lstrip("+~") in swept]
     out["group"] = f"{experiment}/{sweep}"
     out["tags"] = [experiment, f"sweep:{sweep}"]
-    out["name"] = f"{sweep}/{num}" + (f" {overrides}" if overrides else "")
+    out["name"] = f"{sweep}/{num}" + (f" {','.join(mine)}" if mine else "")
     return out
+
+
+def swept_override_keys(sweep_dir: Path) -> set[str]:
+    """Keys a multirun sweeps, from its `multirun.yaml`: `k=a,b` / range/choice overrides, params."""
+    from omegaconf import OmegaConf
+
+    try:
+        h = OmegaConf.to_container(OmegaConf.load(sweep_dir / "multirun.yaml"), resolve=False)
+        h = h.get("hydra") or {}
+    except Exception:  # not written (yet), or unreadable: no names
+        return set()
+    keys = set()
+    for item in (h.get("overrides") or {}).get("task") or []:
+        key, _, value = str(item).partition("=")
+        if "," in value.strip("[]{}") or value.startswith(("range(", "choice(", "interval(")):
+            keys.add(key.lstrip("+~"))
+    keys |= {str(k) for k in ((h.get("sweeper") or {}).get("params") or {})}
+    return keys
 
 
 # ------------------------------------------------------------------------------------------------

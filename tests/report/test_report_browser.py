@@ -1,5 +1,6 @@
-"""End to end: a smoke train run, its evaluation and a small k sweep, with the real apps; the W&B
-runs hold the report's panels; the report renders in headless Chromium without script errors."""
+"""End to end: a smoke train run and its evaluation as a two-job k sweep, with the real apps; the
+W&B runs hold the report's panels and are grouped by experiment and sweep; the report renders in
+headless Chromium without script errors."""
 
 from __future__ import annotations
 
@@ -30,42 +31,43 @@ def _run(args, root: Path):
 
 @pytest.fixture(scope="module")
 def smoke_results(tiny_data_dir, tmp_path_factory):
-    """(train run, evaluate run, evaluate k-sweep dir, the apps' stdouts)."""
+    """(train run, evaluate k-sweep dir, the apps' stdouts)."""
     tmp = tmp_path_factory.mktemp("report_e2e")
     data = [f"data.dir={tiny_data_dir}", "data.build=false"]
     train = _run(["ignav.train", "experiment=smoke", "logger=wandb", *data,
                   f"hydra.run.dir={tmp}/train"], tmp)  # fmt: skip
-    common = ["ignav.evaluate", "data=smoke", *data, *FAST_SIM, "num_per_category=1",
-              "progress=false", "num_threads=1", f"ckpt_path={tmp}/train"]  # fmt: skip
-    evaluate = _run([*common, "logger=wandb", "baselines=[expert,random]", "video.num_episodes=1",
-                     f"hydra.run.dir={tmp}/eval"], tmp)  # fmt: skip
-    sweep = _run(["ignav.evaluate", "-m", *common[1:], "logger=none", "video.num_episodes=0",
-                  "sampling.k=1,3", f"hydra.sweep.dir={tmp}/sweep"], tmp)  # fmt: skip
-    return tmp / "train", tmp / "eval", tmp / "sweep", (train.stdout, evaluate.stdout, sweep.stdout)
+    sweep = _run(["ignav.evaluate", "-m", "data=smoke", *data, *FAST_SIM, "num_per_category=1",
+                  "progress=false", "num_threads=1", f"ckpt_path={tmp}/train", "logger=wandb",
+                  "baselines=[expert,random]", "video.num_episodes=1", "sampling.k=1,3",
+                  f"hydra.sweep.dir={tmp}/sweep"], tmp)  # fmt: skip
+    return tmp / "train", tmp / "sweep", (train.stdout, sweep.stdout)
 
 
 @pytest.mark.slow
 def test_apps_print_the_report_command(smoke_results):
-    train, evaluate, sweep, (out_train, out_eval, out_sweep) = smoke_results
+    train, sweep, (out_train, out_sweep) = smoke_results
     assert out_train.splitlines()[-1] == f"report: python -m ignav.report {train}"
-    assert f"report: python -m ignav.report {evaluate}" in out_eval.splitlines()
     # Each job of a multirun points at the whole sweep.
     assert out_sweep.count(f"report: python -m ignav.report {sweep}\n") == 2
 
 
 @pytest.mark.slow
 def test_wandb_runs_hold_the_report_tables_and_plots(smoke_results):
-    train, evaluate, _, _ = smoke_results
+    train, sweep, _ = smoke_results
     t = read_offline_run(train)
     assert {"report/table3", "report/offline_accuracy", "report/window_accuracy",
             "report/window_plot", "test/accuracy_table", "test/acc"} <= t["keys"]  # fmt: skip
-    assert t["group"] == "smoke" and t["job_type"] == "train"
-    e = read_offline_run(evaluate)
-    assert {"report/table2", "report/online", "report/taxonomy", "report/taxonomy_plot",
-            "online/ours/success"} <= e["keys"]  # fmt: skip
-    assert any(k.startswith("online/video/ours_") for k in e["keys"])
-    assert any(k.startswith("online/path/ours_") for k in e["keys"])
-    assert e["job_type"] == "evaluate"
+    assert t["group"] == "smoke" and t["job_type"] == "train" and t["tags"] == {"smoke"}
+    for job in ("0", "1"):
+        e = read_offline_run(sweep / job)
+        assert {"report/table2", "report/online", "report/taxonomy", "report/taxonomy_plot",
+                "online/ours/success"} <= e["keys"]  # fmt: skip
+        assert any(k.startswith("online/video/ours_") for k in e["keys"])
+        assert any(k.startswith("online/path/ours_") for k in e["keys"])
+        # Multirun jobs: grouped by experiment and sweep, named by job number and overrides.
+        assert e["job_type"] == "evaluate" and e["group"] == f"evaluate/{sweep.name}"
+        assert e["tags"] == {"evaluate", f"sweep:{sweep.name}"}
+        assert e["name"] == f"{sweep.name}/{job} sampling.k={(1, 3)[int(job)]}"
 
 
 @pytest.mark.slow
@@ -75,10 +77,10 @@ def test_report_renders_in_headless_chromium(smoke_results, tmp_path):
         pytest.skip("chromium is not installed (.ci/run installs Debian's chromium package)")
     from PIL import Image
 
-    train, evaluate, sweep, _ = smoke_results
+    train, sweep, _ = smoke_results
     page = tmp_path / "report.html"
-    proc = _run(["ignav.report", str(train), str(evaluate), str(sweep), "-o", str(page)], tmp_path)
-    assert proc.stdout.splitlines()[-1] == f"report: {page} (4 results, 0 skipped)"
+    proc = _run(["ignav.report", str(train), str(sweep), "-o", str(page)], tmp_path)
+    assert proc.stdout.splitlines()[-1] == f"report: {page} (3 results, 0 skipped)"
     flags = [browser, "--headless", "--disable-gpu", "--no-sandbox", "--hide-scrollbars",
              "--enable-logging=stderr", "--v=0", "--window-size=1280,1600"]  # fmt: skip
     dom = subprocess.run([*flags, "--dump-dom", page.as_uri()], capture_output=True, text=True,
@@ -90,9 +92,11 @@ def test_report_renders_in_headless_chromium(smoke_results, tmp_path):
     assert "CONSOLE" not in dom.stderr, dom.stderr[-2000:]
     table = dom.stdout[dom.stdout.index('<table id="runs-table">') :]
     table = table[: table.index("</table>")]
-    assert table.count("<tr>") >= 2 + 1 + 3 + 2  # 2 header rows, train, 3 agents, 2 sweep jobs
+    assert table.count("<tr>") == 2 + 1 + 2 * 3  # 2 header rows, the train run, 3 agents x 2 jobs
     assert "eval.sampling.k" in table  # what the sweep varies
-    assert 'id="sweeps"' in dom.stdout and 'id="windows"' in dom.stdout
+    for section in ("sweeps", "windows", "taxonomy", "media"):
+        assert f'id="{section}"' in dom.stdout, section
+    assert dom.stdout.count("data:image/gif;base64,") >= 2  # rollout videos of both jobs
     shot = tmp_path / "shot.png"
     proc = subprocess.run([*flags, f"--screenshot={shot}", page.as_uri()], capture_output=True,
                           text=True, timeout=180)  # fmt: skip

@@ -41,22 +41,31 @@ def test_reading_a_directory_without_offline_runs_is_a_clear_error(tmp_path):
         read_offline_run(tmp_path)
 
 
-def _hydra(mode: str):
+def _hydra(mode: str, sweep_dir: Path):
     return OmegaConf.create(
-        {"mode": mode, "sweep": {"dir": "outputs/evaluate/multiruns/2026-01-02_03-04-05"},
-         "job": {"num": 3, "override_dirname": "eval.sampling.k=4"}}
+        {"mode": mode, "sweep": {"dir": str(sweep_dir)}, "job": {"num": 3},
+         "overrides": {"task": ["data.dir=/d", "+experiment=ablate_topk", "seed=2",
+                                "eval.sampling.k=4"]}}
     )  # fmt: skip
 
 
-def test_multirun_jobs_are_grouped_by_experiment_and_sweep():
-    got = wandb_identity("ablate_topk", _hydra("RunMode.MULTIRUN"))
+def test_multirun_jobs_are_grouped_by_experiment_and_sweep(tmp_path):
+    sweep = tmp_path / "2026-01-02_03-04-05"
+    sweep.mkdir()
+    # What Hydra writes at the start of a multirun: the sweep's overrides and sweeper params.
+    (sweep / "multirun.yaml").write_text(
+        "hydra:\n  overrides:\n    task:\n    - data.dir=/d\n    - +experiment=ablate_topk\n"
+        "    - seed=1,2\n  sweeper:\n    params:\n      eval.sampling.k: 1,2,3,4\n"
+    )
+    got = wandb_identity("ablate_topk", _hydra("RunMode.MULTIRUN", sweep))
     assert got == {
         "group": "ablate_topk/2026-01-02_03-04-05",
         "tags": ["ablate_topk", "sweep:2026-01-02_03-04-05"],
-        "name": "2026-01-02_03-04-05/3 eval.sampling.k=4",
+        "name": "2026-01-02_03-04-05/3 seed=2,eval.sampling.k=4",
     }
-    assert wandb_identity("smoke", _hydra("RunMode.RUN")) == {"group": "smoke", "tags": ["smoke"]}
-    assert wandb_identity(None, _hydra("RUN"))["group"] == "default"
+    single = wandb_identity("smoke", _hydra("RunMode.RUN", sweep))
+    assert single == {"group": "smoke", "tags": ["smoke"]}
+    assert wandb_identity(None, _hydra("RUN", sweep))["group"] == "default"
 
 
 def test_offline_reader_handles_records_across_blocks(tmp_path):

@@ -117,6 +117,17 @@ def _cfg_text(value) -> str:
     return json.dumps(value, default=str) if isinstance(value, (list, dict)) else str(value)
 
 
+def _seed_text(run: Run, agent: str | None) -> str:
+    """Training seed of a train run; rollout seed (and the agent's training seed) of an evaluation."""
+    if run.kind == "train":
+        return str(run.config.get("seed", "–"))
+    if run.kind != "evaluate":
+        return "–"
+    rollout = run.extra.get("seed", run.config.get("seed", "–"))
+    trained = run.agent_config.get(agent or "", {}).get("train.seed")
+    return f"rollouts {rollout}" + (f", trained {trained}" if trained is not None else "")
+
+
 def table_rows(runs: list[Run]) -> list[tuple[Run, str | None]]:
     """(run, agent) rows: one per train run / offline file, one per agent of an evaluate result."""
     out: list[tuple[Run, str | None]] = []
@@ -134,12 +145,12 @@ def runs_table(runs: list[Run]) -> str:
     configs = [row_config(r, a) for r, a in rows]
     diff = differing_keys(configs)
     cats = [(p, d) for p in PATH_TYPES for d in DIFFICULTIES]
-    head1 = ['<th colspan="5"></th>']
+    head1 = ['<th colspan="6"></th>']
     if diff:
         head1.append(f'<th colspan="{len(diff)}">config (what differs)</th>')
     head1 += [f'<th colspan="{len(cats) + 1}">offline action accuracy (%)</th>',
               '<th colspan="4">online, overall (%, 95% bootstrap CI)</th>']  # fmt: skip
-    head2 = ["run", "kind", "agent", "encoder", "dataset", *diff]
+    head2 = ["run", "kind", "agent", "encoder", "dataset", "seed", *diff]
     head2 += [f"{p[0].upper()}-{d}" for p, d in cats] + ["all", "Succ", "SPL", "SoftSPL", "n"]
     body = []
     for run, agent in rows:
@@ -150,6 +161,7 @@ def runs_table(runs: list[Run]) -> str:
             f"<td>{_e(agent or '')}</td>",
             f"<td>{_e(run.encoder(agent))}</td>",
             f"<td>{_e(run.dataset or '–')}</td>",
+            f"<td>{_e(_seed_text(run, agent))}</td>",
         ]
         cells += [f"<td>{_e(_cfg_text(cfg.get(k, '–')))}</td>" for k in diff]
         acc = {(r["path_type"], r["difficulty"]): r["accuracy"] for r in run.offline or []}

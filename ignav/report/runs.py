@@ -343,7 +343,7 @@ def read_run(run_dir) -> Run:
 
 
 def _train_config_of(ckpt: Path, eval_dir: Path) -> dict[str, Any]:
-    """The training-config keys (TRAIN_KEYS_FOR_EVAL) of the run that wrote `ckpt` (relative paths: cwd or eval dir)."""
+    """TRAIN_KEYS_FOR_EVAL of the run that wrote `ckpt` (a relative path: from cwd or eval dir)."""
     for base in (Path.cwd(), eval_dir, eval_dir.parent):
         p = ckpt if ckpt.is_absolute() else base / ckpt
         run_dir = p.parent.parent

@@ -50,6 +50,22 @@ def test_train_runs_differing_in_context_length_make_a_sweep(results_tree):
     assert axis_label("data.context_length") == "T (context length)"
 
 
+def test_a_decoder_sweep_has_depth_on_x_and_a_line_per_width(tmp_path):
+    from ignav.report.plots import sweep_figure
+
+    for num, (layers, width) in enumerate([(3, 192), (6, 192), (3, 384), (6, 384)]):
+        over = [f"model.policy.n_layers={layers}", f"model.policy.d_model={width}"]
+        write_train_run(tmp_path / str(num), overrides=over, sweep_dir=tmp_path, num=num)
+    (tmp_path / "multirun.yaml").write_text("hydra: {}\n")
+    ((_, members, keys),) = sweep_groups(discover([tmp_path]).runs)
+    assert keys == ["model.policy.n_layers", "model.policy.d_model"]
+    assert [axis_label(k) for k in keys] == ["decoder layers", "decoder width"]
+    (ax,) = sweep_figure(members, keys, "decoder").axes
+    lines = {line.get_label(): list(line.get_xdata()) for line in ax.get_lines()}
+    assert lines == {"model.policy.d_model=192": [3, 6], "model.policy.d_model=384": [3, 6]}
+    assert ax.get_xlabel() == "decoder layers"
+
+
 def test_evaluate_rows_carry_the_training_run_config(results_tree):
     found = discover([results_tree])
     single = next(r for r in found.runs if r.name == "evaluate/single")

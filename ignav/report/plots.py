@@ -79,7 +79,8 @@ def taxonomy_counts(rows: list[dict]) -> dict[str, int]:
     """Episode outcomes of an agent's overall row: successes, each failure mode, other failures."""
     o = overall(rows) or {}
     n = int(o.get("n") or 0)
-    counts = {"success": round(float(o.get("success") or 0.0) * n)}
+    rate = float(o.get("success") or 0.0)
+    counts = {"success": round(rate * n) if math.isfinite(rate) else 0}
     for key, value in o.items():
         if key.startswith("fail_"):
             counts[key.removeprefix("fail_")] = int(value)
@@ -173,9 +174,8 @@ def sweep_figure(runs: Sequence[Run], keys: Sequence[str], title: str):
                 ax.errorbar(xs, ys, yerr=err, marker="o", ms=4, capsize=3, label=label)
             else:
                 ax.plot(xs, ys, marker="o", ms=4, label=label)
-        top = max(
-            (p[3] if p[3] is not None else p[1]) for pts in series[panel].values() for p in pts
-        )
+        tops = [(p[3] if p[3] is not None else p[1]) for pts in series[panel].values() for p in pts]
+        top = max([t for t in tops if math.isfinite(t)], default=0.0)
         ax.set_ylim(0, max(5.0, 1.1 * top))  # rates: from 0, and room above the largest CI
         if cats:
             ax.set_xticks(range(len(cats)), cats, rotation=30, fontsize=8)

@@ -66,10 +66,27 @@ def swept_override_keys(sweep_dir: Path) -> set[str]:
     keys = set()
     for item in (h.get("overrides") or {}).get("task") or []:
         key, _, value = str(item).partition("=")
-        if "," in value.strip("[]{}") or value.startswith(("range(", "choice(", "interval(")):
+        if _top_level_comma(value) or value.startswith(("range(", "choice(", "interval(")):
             keys.add(key.lstrip("+~"))
     keys |= {str(k) for k in ((h.get("sweeper") or {}).get("params") or {})}
     return keys
+
+
+def _top_level_comma(value: str) -> bool:
+    """Whether a Hydra override value is a sweep `a,b` (a comma outside brackets and quotes)."""
+    depth, quote = 0, ""
+    for ch in value:
+        if quote:
+            quote = "" if ch == quote else quote
+        elif ch in "'\"":
+            quote = ch
+        elif ch in "[{(":
+            depth += 1
+        elif ch in "]})":
+            depth -= 1
+        elif ch == "," and depth == 0:
+            return True
+    return False
 
 
 # ------------------------------------------------------------------------------------------------

@@ -45,7 +45,7 @@ def _hydra(mode: str, sweep_dir: Path):
     return OmegaConf.create(
         {"mode": mode, "sweep": {"dir": str(sweep_dir)}, "job": {"num": 3},
          "overrides": {"task": ["data.dir=/d", "+experiment=ablate_topk", "seed=2",
-                                "eval.sampling.k=4"]}}
+                                "baselines=[expert,random]", 'label="a,b"', "eval.sampling.k=4"]}}
     )  # fmt: skip
 
 
@@ -55,7 +55,7 @@ def test_multirun_jobs_are_grouped_by_experiment_and_sweep(tmp_path):
     # What Hydra writes at the start of a multirun: the sweep's overrides and sweeper params.
     (sweep / "multirun.yaml").write_text(
         "hydra:\n  overrides:\n    task:\n    - data.dir=/d\n    - +experiment=ablate_topk\n"
-        "    - seed=1,2\n  sweeper:\n    params:\n      eval.sampling.k: 1,2,3,4\n"
+        "    - seed=1,2\n    - baselines=[expert,random]\n    - 'label=\"a,b\"'\n  sweeper:\n    params:\n      eval.sampling.k: 1,2,3,4\n"
     )
     got = wandb_identity("ablate_topk", _hydra("RunMode.MULTIRUN", sweep))
     assert got == {

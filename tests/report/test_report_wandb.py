@@ -29,6 +29,7 @@ def test_panels_of_a_train_and_an_evaluate_run_are_in_the_offline_run_files(tmp_
         assert log_run_panels(run, write_train_run(tmp_path / "x", complete=False)) == []
     finally:
         wandb.finish()
+        wandb.teardown()  # stop the W&B service: its run files are complete on disk
     held = read_offline_run(tmp_path)
     assert held["keys"] >= TRAIN_KEYS | EVAL_KEYS
     assert held["group"] == "g" and held["job_type"] == "t"
@@ -78,6 +79,7 @@ def test_offline_reader_handles_records_across_blocks(tmp_path):
             run.log({f"metric/{i % 7}": float(i), "text": "x" * 400})
     finally:
         wandb.finish()
+        wandb.teardown()  # stop the W&B service: its run files are complete on disk
     files = list(Path(tmp_path).glob("**/offline-run-*/*.wandb"))
     assert files and files[0].stat().st_size > 3 * 32768
     assert {f"metric/{j}" for j in range(7)} <= read_offline_run(tmp_path)["keys"]

@@ -16,6 +16,7 @@ from ignav.config_schema import validate_app
 from ignav.errors import exit_on_error
 from ignav.eval.online import evaluate
 from ignav.eval.report import print_and_log
+from ignav.report.hint import report_command
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="evaluate")
@@ -30,6 +31,7 @@ def main(cfg: DictConfig) -> float:
         overrides = list(HydraConfig.get().overrides.task)
         result = evaluate(cfg, cfg.paths.output_dir, overrides)
         print_and_log(result, cfg.get("logger"), cfg.paths.output_dir, job_type=cfg.task_name)
+        print(report_command(cfg.paths.output_dir))
         first = next(iter(result["summaries"].values()))
         return float(first[-1]["success"])
 

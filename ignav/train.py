@@ -28,6 +28,7 @@ from ignav.data.features_cache import feature_keys
 from ignav.data.store import TrajectoryStore
 from ignav.errors import IgnavError, exit_on_error
 from ignav.features import build_features
+from ignav.report.hint import report_command
 from ignav.task import SPLITS
 from ignav.utils.console import quiet_lightning
 from ignav.utils.instantiate import (
@@ -150,6 +151,7 @@ def _print_summary(result: dict) -> None:
             f"  test accuracy : {100 * result['test_acc']:.1f}% (constant-action predictor: "
             f"{100 * result['constant_acc']:.1f}%)"
         )
+    print(report_command(result["run_dir"]))
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="train")

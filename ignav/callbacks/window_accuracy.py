@@ -20,6 +20,7 @@ from lightning.pytorch.loggers import WandbLogger
 from torchmetrics.classification import MulticlassConfusionMatrix
 
 from ignav.models.metrics import GroupAccuracy, WindowIndexAccuracy, stop_precision_recall
+from ignav.report.wandb_panels import log_run_panels
 from ignav.task import ACTION_NAMES, DIFFICULTIES, GROUPS, PATH_TYPES
 
 
@@ -186,3 +187,4 @@ class WindowAccuracyReport(L.Callback):
             )
             if "window_png" in self.files:
                 logger.log_image("test/window_accuracy", images=[str(self.files["window_png"])])
+            log_run_panels(logger.experiment, self.output_dir)  # the report's tables and plots

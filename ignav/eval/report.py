@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from ignav.eval.tables import csv_columns, full_markdown, table2_markdown
+from ignav.report.wandb_panels import log_run_panels
 from ignav.utils.instantiate import make_loggers
 
 
@@ -28,6 +29,7 @@ def print_and_log(
         logger.finalize("success")
         if type(logger).__name__ == "WandbLogger":
             _log_wandb(logger, result, table2_markdown(summaries))
+            log_run_panels(logger.experiment, result["files"]["summary"].parent)
             import wandb  # deferred: a slow import, needed only when W&B logs
 
             wandb.finish()  # one W&B run per (multirun) job

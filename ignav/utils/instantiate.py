@@ -20,6 +20,7 @@ from hydra.errors import InstantiationException
 from omegaconf import DictConfig, OmegaConf
 
 from ignav.errors import IgnavError
+from ignav.report.wandb_panels import wandb_identity
 
 
 def is_rank_zero() -> bool:
@@ -91,6 +92,7 @@ def make_loggers(logger_cfg, run_dir: str | os.PathLike, job_type: str | None = 
             kwargs = {"id": _wandb_run_id(Path(run_dir)), "resume": "allow", "mode": mode}
             if job_type:
                 kwargs["job_type"] = job_type
+            kwargs.update(wandb_identity(lcfg.get("group")))  # group: experiment (and sweep)
         logger = instantiate(lcfg, **kwargs)
         if type(logger).__name__ == "WandbLogger":
             # WandbLogger always passes anonymous= (None when unset) to wandb.init, which W&B now

@@ -15,7 +15,7 @@ import ignav.utils.run_dirs  # noqa: F401  (registers the run-directory resolver
 from ignav.config_schema import validate_app
 from ignav.errors import exit_on_error
 from ignav.eval.online import evaluate
-from ignav.eval.report import print_and_log
+from ignav.eval.publish import print_and_log
 from ignav.report.hint import report_command
 
 

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from conftest import write_eval_run, write_sweep, write_train_run
+from report_fixtures import write_eval_run, write_sweep, write_train_run
 
 from ignav.errors import IgnavError
 from ignav.report.__main__ import main

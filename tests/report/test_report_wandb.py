@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from conftest import write_eval_run, write_train_run
 from omegaconf import OmegaConf
+from report_fixtures import write_eval_run, write_train_run
 
 from ignav.errors import IgnavError
 from ignav.report.wandb_panels import log_run_panels, read_offline_run, wandb_identity

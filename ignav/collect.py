@@ -47,7 +47,7 @@ from ignav.sim.episodes import (
     sample_episodes,
     save_episodes,
 )
-from ignav.sim.nav import ShortestPathFollower
+from ignav.sim.experts import expert_from_spec, expert_spec
 from ignav.sim.scenes import scene_config, scene_id_of
 
 log = logging.getLogger(__name__)
@@ -70,10 +70,11 @@ def _job_spec(cfg: DictConfig, split: str) -> dict:
             f"dataset config (conf/data/{data.get('name', '<name>')}.yaml)"
         ) from None
     sim = OmegaConf.to_container(cfg.sim, resolve=True)
-    expert = {"noise": 0.0, "stop_radius": 0.25, "keep_failed": False}
+    expert = {"kind": "oracle", "noise": 0.0, "stop_radius": 0.25, "keep_failed": False}
     expert.update(OmegaConf.to_container(data.get("expert", {}), resolve=True))
     if not 0.0 <= float(expert["noise"]) <= 1.0:
         raise IgnavError(f"data.expert.noise={expert['noise']} must be a probability in [0, 1]")
+    expert = expert_spec(expert)
     return {
         "version": STORE_VERSION,
         "split": split,
@@ -105,18 +106,25 @@ def _make_env(spec: dict):
 
 
 # ---------------------------------------------------------------------------- one scene
-def run_expert(env, episode, noise: float, rng: np.random.Generator, stop_radius: float = 0.25):
-    """Roll the expert out on one episode; returns (per-frame dict of lists, final info, goal rgb)."""
+def run_expert(
+    env,
+    episode,
+    noise: float,
+    rng: np.random.Generator,
+    stop_radius: float = 0.25,
+    spec: dict | None = None,
+):
+    """Roll the expert (`spec`: data.expert, default the oracle) out on one episode; returns
+    (per-frame dict of lists, final info, goal rgb)."""
     obs, info = env.reset(options={"episode": episode})
-    follower = ShortestPathFollower(
-        env.nav, episode.goal_position, episode.goal_heading, stop_radius, field=env.field
-    )
+    follower = expert_from_spec(spec, env, episode, stop_radius)
+    collided = False
     frames = {k: [] for k in ("rgb", "action", "expert_action", "position", "heading")}
     frames.update(collided=[], reward=[])
     random_actions = (MOVE_FORWARD, TURN_LEFT, TURN_RIGHT)  # never STOP: that would end the episode
     while True:
         state = env.state
-        expert = follower.next_action(state)
+        expert = follower.next_action(state, collided)
         action = expert
         if noise > 0 and rng.random() < noise:
             action = random_actions[int(rng.integers(len(random_actions)))]
@@ -127,7 +135,8 @@ def run_expert(env, episode, noise: float, rng: np.random.Generator, stop_radius
         frames["expert_action"].append(expert)
         frames["action"].append(action)
         obs, reward, terminated, truncated, info = env.step(action)
-        frames["collided"].append(info["collided"])
+        collided = info["collided"]
+        frames["collided"].append(collided)
         frames["reward"].append(reward)
         if terminated or truncated:
             return frames, info, obs["goal_rgb"]
@@ -169,8 +178,9 @@ def collect_scene(spec: dict, scene_seed: int) -> dict[str, np.ndarray]:
             seen.add(pair)
             rng = np.random.default_rng(noise_rngs.spawn(1)[0])
             frames, info, goal_rgb = run_expert(
-                env, ep, float(spec["expert"]["noise"]), rng, spec["expert"]["stop_radius"]
-            )
+                env, ep, float(spec["expert"]["noise"]), rng, spec["expert"]["stop_radius"],
+                spec["expert"],
+            )  # fmt: skip
             cat = ep.category
             attempts[cat] += 1
             successes[cat] += bool(info["success"])

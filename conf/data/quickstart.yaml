@@ -13,6 +13,9 @@ episodes_per_category:   # per scene, per (path type, difficulty)
   val: 1
   test: 2
 expert:
+  kind: oracle           # oracle (reads the map and goal) | explorer (maps from its own depth views)
+  explorer:              # explorer settings (ignav.sim.explorer.ExplorerConfig; ignored by the oracle)
+    view_range: 4.0      # the goal counts as seen once in view within this distance (m)
   noise: 0.0             # probability of a random action per step (the expert then recovers)
   stop_radius: 0.25      # the expert walks to within this of the goal, turns to its heading, STOPs
   keep_failed: false     # failed expert episodes are dropped (and replaced), counted in the summary

@@ -8,13 +8,13 @@ stops as the oracle does (within `stop_radius`, turn to the goal heading, STOP).
 
 Mapping. Every depth pixel is back-projected to a 3D point. A point on the floor (height ~ 0) marks
 its cell as seen floor; any other point below the ceiling (wall faces, furniture sides and tops)
-marks its cell as an obstacle, pushed 1 cm along the ray so a point on a face lands in the cell
+marks its cell as an obstacle, pushed 0.1 mm along the ray (less than any cell corner a ray clips) so a point on a face lands in the cell
 behind it. The camera (1.25 m) sees over furniture but not the floor within 1.25 m of itself, so a
 second pass walks each image column's ray at camera height up to the wall it hits and marks those
 cells as explored (no wall there; furniture is found by the pixels below the horizon once it is far
 enough away to be in view). Cells within `near_radius` of any visited position count as explored
-too, so the frontier never sits under the agent's feet. A forward move that collided marks the cell
-just ahead as an obstacle (unless it was seen as floor or stood on) and that move as blocked.
+too, so the frontier never sits under the agent's feet. A forward move that collided marks that move as
+blocked, and a cell in the swept region ahead (not seen as floor, not stood on) as an obstacle.
 
 Planning. Unknown cells count as free (optimistic). Cells whose centre is within the agent radius of
 a mapped obstacle are blocked; a multi-source Dijkstra (8-connected, no corner cutting) from the
@@ -61,9 +61,8 @@ from ignav.sim.render import Renderer
 from ignav.sim.scenes import WALL_HEIGHT, Scene
 from ignav.sim.visibility import in_view
 
-EXPERT_KINDS = ("oracle", "explorer")
 UNKNOWN, EXPLORED = 0, 1  # `seen` values
-_EPS = 0.01  # metres a back-projected point is moved along its ray (into a face / out of the floor)
+_EPS = 1e-4  # metres a back-projected point moves along its ray (into a face, back from the floor)
 _FLOOR_Z = 0.02  # points below this height are floor
 _CEIL_Z = WALL_HEIGHT - 0.02  # points above this are ceiling
 
@@ -429,10 +428,11 @@ class ExplorerExpert:
     def _record_collision(self, prev: AgentState) -> None:
         h = prev.heading_index % NUM_HEADINGS
         self._blocked.add((prev.x, prev.y, h))
-        # Mark the first cell ahead that is not known to be free.
+        # Mark a cell where the disc's front would have been: from the end of the move back, the
+        # first one not known to be free (the obstacle is somewhere in the swept region).
         r = self.cfg.agent_radius
-        for k in range(1, 6):
-            d = r + 0.02 + 0.05 * k
+        for k in range(6):
+            d = FORWARD_STEP + r - 0.02 - 0.05 * k
             px, py = prev.x + COS[h] * d, prev.y + SIN[h] * d
             i, j = math.floor(py / self.cell), math.floor(px / self.cell)
             if 0 <= i < self.occ.shape[0] and 0 <= j < self.occ.shape[1] and not self.floor[i, j]:
@@ -501,64 +501,6 @@ class ExplorerExpert:
         return np.array(src, np.int64), np.array(cost, np.float64)
 
 
-# ---------------------------------------------------------------------------- factory
-class OracleExpert:
-    """The shortest-path follower behind the common expert interface (collisions are ignored)."""
-
-    def __init__(self, nav, goal_xy, goal_heading_rad, stop_radius: float = 0.25, field=None):
-        from ignav.sim.nav import ShortestPathFollower
-
-        self._follower = ShortestPathFollower(
-            nav, goal_xy, goal_heading_rad, stop_radius, field=field
-        )
-
-    def next_action(self, state: AgentState, collided: bool = False) -> int:
-        """The oracle's action at `state`."""
-        return self._follower.next_action(state)
-
-    def reset(self) -> None:
-        """Re-plan from the current state (forget an arrival)."""
-        self._follower.reset()
-
-
-def explorer_config(settings: dict | None) -> ExplorerConfig:
-    """ExplorerConfig from a plain dict of overrides (IgnavError naming an unknown key)."""
-    settings = dict(settings or {})
-    known = set(ExplorerConfig.__dataclass_fields__)
-    unknown = sorted(set(settings) - known)
-    if unknown:
-        raise IgnavError(f"unknown explorer setting(s) {unknown}; known: {sorted(known)}")
-    return ExplorerConfig(**settings)
-
-
-def check_expert_kind(kind) -> str:
-    """The expert name, or IgnavError listing the known ones."""
-    if kind not in EXPERT_KINDS:
-        raise IgnavError(f"unknown expert {kind!r}: choose one of {list(EXPERT_KINDS)}")
-    return str(kind)
-
-
-def make_expert(
-    kind: str,
-    scene: Scene,
-    nav,
-    goal_xy: tuple[float, float],
-    goal_heading_rad: float,
-    stop_radius: float = 0.25,
-    explorer: dict | ExplorerConfig | None = None,
-    field=None,
-    renderer: Renderer | None = None,
-):
-    """An expert with `next_action(state, collided)` and `reset()`: "oracle" or "explorer"."""
-    kind = check_expert_kind(kind)
-    if kind == "oracle":
-        return OracleExpert(nav, goal_xy, goal_heading_rad, stop_radius, field)
-    cfg = explorer if isinstance(explorer, ExplorerConfig) else explorer_config(explorer)
-    if cfg.stop_radius != stop_radius:
-        cfg = ExplorerConfig(**{**cfg.__dict__, "stop_radius": float(stop_radius)})
-    return ExplorerExpert(scene, goal_xy, goal_heading_rad, cfg, renderer)
-
-
 # ---------------------------------------------------------------------------- measuring
 def rollout(
     scene: Scene, nav, episode, expert, step_limit: int, success_distance: float = 1.0
@@ -595,3 +537,125 @@ def rollout(
         "actions": actions,
         "goal_seen": bool(getattr(expert, "goal_seen", True)),
     }
+
+
+def measure(
+    scene_seeds,
+    per_category: int,
+    kinds=("explorer", "oracle"),
+    explorer: dict | None = None,
+    step_limits: dict[str, int] | None = None,
+    success_distance: float = 1.0,
+    scene_cfg=None,
+    progress=None,
+) -> dict[str, list[dict]]:
+    """Roll each expert kind out on `per_category` sampled episodes per category of each scene.
+
+    Episodes come from `sample_episodes(scene, nav, quotas, seed=scene_seed)`. Returns
+    {kind: [per-episode result with path_type, difficulty, episode_id]}.
+    """
+    from ignav.sim.env import DEFAULT_STEP_LIMITS, load_scene
+    from ignav.sim.episodes import DIFFICULTIES, PATH_TYPES, sample_episodes
+    from ignav.sim.experts import check_expert_kind, explorer_config, make_expert
+
+    limits = dict(DEFAULT_STEP_LIMITS if step_limits is None else step_limits)
+    cfg = explorer_config(explorer)
+    for k in kinds:
+        check_expert_kind(k)
+    out: dict[str, list[dict]] = {k: [] for k in kinds}
+    quotas = {(p, d): int(per_category) for p in PATH_TYPES for d in DIFFICULTIES}
+    for seed in scene_seeds:
+        scene, nav = load_scene(f"gridhouse/{int(seed)}", scene_cfg)
+        renderer = Renderer(scene, cfg.depth_size, cfg.depth_size, cfg.hfov_deg, cfg.camera_height)
+        for ep in sample_episodes(scene, nav, quotas, seed=int(seed)):
+            for kind in kinds:
+                expert = make_expert(
+                    kind, scene, nav, ep.goal_position, ep.goal_heading, cfg.stop_radius, cfg,
+                    renderer=renderer,
+                )  # fmt: skip
+                t0 = time.perf_counter()
+                r = rollout(scene, nav, ep, expert, limits[ep.difficulty], success_distance)
+                r.update(
+                    episode_id=ep.episode_id,
+                    path_type=ep.path_type,
+                    difficulty=ep.difficulty,
+                    seconds=time.perf_counter() - t0,
+                )
+                out[kind].append(r)
+                if progress is not None:
+                    progress(kind, r)
+    return out
+
+
+def summary_table(results: dict[str, list[dict]]) -> str:
+    """Markdown table: success, SPL, path length, steps per expert x path type x difficulty."""
+    from ignav.sim.episodes import DIFFICULTIES, PATH_TYPES
+
+    lines = [
+        "| expert | path type | difficulty | episodes | success | SPL | path length (m) | steps | "
+        "ms/step |",
+        "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for kind, rows in results.items():
+        groups = [(p, d) for p in PATH_TYPES for d in DIFFICULTIES] + [("all", "all")]
+        for p, d in groups:
+            sel = [
+                r for r in rows if p in ("all", r["path_type"]) and d in ("all", r["difficulty"])
+            ]
+            if not sel:
+                continue
+            steps = sum(r["steps"] for r in sel)
+            lines.append(
+                f"| {kind} | {p} | {d} | {len(sel)} | "
+                f"{100 * np.mean([r['success'] for r in sel]):.1f}% | "
+                f"{np.mean([r['spl'] for r in sel]):.3f} | "
+                f"{np.mean([r['path_length'] for r in sel]):.2f} | {steps / len(sel):.1f} | "
+                f"{1000 * sum(r['seconds'] for r in sel) / max(steps, 1):.1f} |"
+            )
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """`python -m ignav.sim.explorer`: measure the explorer (and the oracle) on test-range scenes."""
+    p = argparse.ArgumentParser(prog="python -m ignav.sim.explorer", description=main.__doc__)
+    p.add_argument("--scenes", type=int, default=10, help="number of scenes (default 10)")
+    p.add_argument("--seed-start", type=int, default=200000, help="first scene seed (test range)")
+    p.add_argument("--episodes", type=int, default=4, help="episodes per category per scene")
+    p.add_argument("--view-range", type=float, default=ExplorerConfig.view_range)
+    p.add_argument("--experts", default="explorer,oracle", help="comma-separated expert kinds")
+    p.add_argument("--verbose", action="store_true", help="one line per episode")
+    args = p.parse_args(argv)
+    from ignav.errors import exit_on_error
+    from ignav.sim.experts import check_expert_kind
+
+    with exit_on_error():
+        kinds = [k.strip() for k in args.experts.split(",") if k.strip()]
+        for k in kinds:
+            check_expert_kind(k)
+        if args.scenes < 1 or args.episodes < 1:
+            raise IgnavError("--scenes and --episodes must be positive")
+
+        def show(kind, r):
+            print(
+                f"{kind:8s} {r['episode_id']} {r['path_type']}/{r['difficulty']} "
+                f"success={r['success']} spl={r['spl']:.2f} steps={r['steps']} "
+                f"seen={r['goal_seen']} {r['seconds']:.2f}s",
+                file=sys.stderr,
+                flush=True,
+            )
+
+        seeds = range(args.seed_start, args.seed_start + args.scenes)
+        results = measure(
+            seeds, args.episodes, kinds, {"view_range": args.view_range},
+            progress=show if args.verbose else None,
+        )  # fmt: skip
+        print(
+            f"scenes {args.seed_start}..{args.seed_start + args.scenes - 1}, {args.episodes} "
+            f"episode(s) per category per scene, view_range {args.view_range} m"
+        )
+        print(summary_table(results), end="")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,71 @@
+"""`data.expert.kind`: collecting with the exploring expert, and bad expert settings."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hydra import compose, initialize_config_dir
+
+import ignav.collect as collect
+from ignav.data.store import TrajectoryStore
+from ignav.errors import IgnavError
+
+CONF = str(Path(__file__).resolve().parents[2] / "conf")
+
+
+def _cfg(root: Path, *overrides: str):
+    with initialize_config_dir(CONF, version_base="1.3"):
+        return compose(
+            "collect",
+            overrides=[
+                f"paths.root_dir={root}",
+                "data=smoke",
+                "data.image_size=32",
+                "data.scenes.val.count=1",
+                "split=val",
+                "workers=1",
+                "progress=false",
+                "+sim.scene.min_size=6",
+                "+sim.scene.max_size=7",
+                "+sim.scene.max_rooms=3",
+                *overrides,
+            ],
+        )
+
+
+def test_explorer_trajectories_are_recorded_and_fingerprinted(tmp_path):
+    path = collect.collect_split(_cfg(tmp_path, "data.expert.kind=explorer"), "val")
+    store = TrajectoryStore.open(path)
+    expert = store.attrs["expert"]
+    assert expert["kind"] == "explorer" and expert["explorer"]["view_range"] == 4.0
+    assert store.num_episodes == 6 and store.episodes["expert_success"].all()
+    actions = store.read_frames("action", 0, store.num_frames)
+    labels = store.read_frames("expert_action", 0, store.num_frames)
+    np.testing.assert_array_equal(actions, labels)
+    # The oracle's store of the same split differs in its fingerprint and its trajectories.
+    oracle = TrajectoryStore.open(collect.collect_split(_cfg(tmp_path / "o"), "val"))
+    assert oracle.attrs["expert"]["kind"] == "oracle" and "explorer" not in oracle.attrs["expert"]
+    assert oracle.attrs["fingerprint"] != store.attrs["fingerprint"]
+    assert oracle.num_frames != store.num_frames or not np.array_equal(
+        oracle.read_frames("action", 0, oracle.num_frames), actions
+    )
+    # Another view range is another dataset.
+    spec = collect._job_spec(_cfg(tmp_path, "data.expert.kind=explorer"), "val")
+    spec3 = collect._job_spec(
+        _cfg(tmp_path, "data.expert.kind=explorer", "data.expert.explorer.view_range=3"), "val"
+    )
+    assert collect._fingerprint(spec) != collect._fingerprint(spec3)
+
+
+def test_bad_expert_settings_are_user_errors(tmp_path):
+    with pytest.raises(IgnavError, match="unknown expert 'teacher'"):
+        collect.collect_split(_cfg(tmp_path, "data.expert.kind=teacher"), "val")
+    for bad in ("0", "-2"):
+        with pytest.raises(IgnavError, match="view_range"):
+            collect.collect_split(
+                _cfg(tmp_path, "data.expert.kind=explorer", f"data.expert.explorer.view_range={bad}"),
+                "val",
+            )
+    assert not list(tmp_path.rglob("*.zarr"))  # nothing written

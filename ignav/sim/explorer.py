@@ -25,7 +25,8 @@ step plus a small cost per turn, among steps the map says are collision-free.
 Relabelling. `observe(state, collided)` updates the map from a pose (rendering its depth, or with a
 given depth image) and `action()` says what the explorer would do there, without acting. The
 decision is a function of the map and the seen-goal flag only, so replaying any path (the policy's,
-for DAgger) through `observe` gives the labels the explorer would give along it. Nothing is random.
+for DAgger) through `observe` gives the labels the explorer would give along it (`relabel` does
+that for a whole path). Nothing is random.
 
 `python -m ignav.sim.explorer --episodes N` measures it (and the oracle) on test-range scenes.
 """
@@ -499,6 +500,32 @@ class ExplorerExpert:
                         src.append(i * nx + j)
                         cost.append(d)
         return np.array(src, np.int64), np.array(cost, np.float64)
+
+
+def relabel(
+    scene: Scene,
+    goal_xy: tuple[float, float],
+    goal_heading_rad: float,
+    states,
+    collided=None,
+    cfg: ExplorerConfig | None = None,
+) -> list[int]:
+    """The explorer's label at each state of a visited path, each from the map built up to it.
+
+    `states`: AgentStates (or (x, y, heading_rad) triples) in visiting order; `collided[t]`: the
+    action taken before state t was a blocked forward move (the env's info["collided"] of step t-1).
+    """
+    ex = ExplorerExpert(scene, goal_xy, goal_heading_rad, cfg)
+    flags = [False] * len(states) if collided is None else [bool(c) for c in collided]
+    if len(flags) != len(states):
+        raise IgnavError(f"relabel: {len(states)} states but {len(flags)} collided flags")
+    labels = []
+    for s, c in zip(states, flags, strict=True):
+        if not isinstance(s, AgentState):
+            s = AgentState(float(s[0]), float(s[1]), heading_index(float(s[2])))
+        ex.observe(s, c)
+        labels.append(ex.action())
+    return labels
 
 
 # ---------------------------------------------------------------------------- measuring

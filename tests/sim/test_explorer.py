@@ -12,7 +12,7 @@ from ignav.errors import IgnavError
 from ignav.sim.agent import MOVE_FORWARD, STOP, AgentState, heading_index, step_agent
 from ignav.sim.episodes import sample_episodes
 from ignav.sim.experts import EXPERT_KINDS, expert_spec, make_expert
-from ignav.sim.explorer import EXPLORED, ExplorerConfig, ExplorerExpert, rollout
+from ignav.sim.explorer import EXPLORED, ExplorerConfig, ExplorerExpert, relabel, rollout
 from ignav.sim.nav import NavGrid
 from ignav.sim.scenes import FREE, custom_scene
 from ignav.sim.visibility import in_view
@@ -106,6 +106,11 @@ def test_relabelling_its_own_path_gives_its_own_actions(scene, nav):
         labels.append(replay.action())
         assert replay.action() == labels[-1]  # asking twice changes nothing
     assert labels == actions
+    # The same from poses as a store keeps them (x, y, heading in radians).
+    poses = [(s.x, s.y, s.heading) for s in states]
+    assert relabel(scene, ep.goal_position, ep.goal_heading, poses, flags) == actions
+    with pytest.raises(IgnavError, match="collided flags"):
+        relabel(scene, ep.goal_position, ep.goal_heading, poses, flags[:-1])
 
 
 def test_relabelling_another_path(scene, nav):

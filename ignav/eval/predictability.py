@@ -1,5 +1,5 @@
-"""Label predictability: how well a fitted policy reproduces its own training labels, split by whether
-the goal was in view at that step (the simulator's `in_view`) and by path type.
+"""Label predictability: how well a fitted policy reproduces its own training labels, split by
+whether the goal was in view at that step (the simulator's `in_view`) and by path type.
 
 A policy that imitates a privileged expert can only reproduce the labels its inputs determine: where
 the goal is out of view, the oracle's turn depends on the map it reads. So the split says where the

@@ -1,4 +1,4 @@
-"""The experts a trajectory can be recorded from, behind one interface, and the factory that picks one.
+"""The experts a trajectory can be recorded from, behind one interface, and a factory for them.
 
 "oracle": the shortest-path follower (reads the scene map and the goal position). "explorer": the
 exploring expert (knows only what its depth camera has shown it, and the goal once in view). Both
@@ -94,7 +94,7 @@ def expert_spec(settings: dict) -> dict:
 
 
 def expert_from_spec(spec: dict | None, env, episode, stop_radius: float = 0.25):
-    """The expert of `spec` (an `expert_spec` dict; None: the oracle) for an env's current episode."""
+    """The expert of `spec` (data.expert; None: the oracle) for an env's current episode."""
     spec = expert_spec(spec or {})
     return make_expert(
         spec["kind"],

@@ -8,13 +8,15 @@ stops as the oracle does (within `stop_radius`, turn to the goal heading, STOP).
 
 Mapping. Every depth pixel is back-projected to a 3D point. A point on the floor (height ~ 0) marks
 its cell as seen floor; any other point below the ceiling (wall faces, furniture sides and tops)
-marks its cell as an obstacle, pushed 0.1 mm along the ray (less than any cell corner a ray clips) so a point on a face lands in the cell
-behind it. The camera (1.25 m) sees over furniture but not the floor within 1.25 m of itself, so a
-second pass walks each image column's ray at camera height up to the wall it hits and marks those
-cells as explored (no wall there; furniture is found by the pixels below the horizon once it is far
-enough away to be in view). Cells within `near_radius` of any visited position count as explored
-too, so the frontier never sits under the agent's feet. A forward move that collided marks that move as
-blocked, and a cell in the swept region ahead (not seen as floor, not stood on) as an obstacle.
+marks its cell as an obstacle, pushed 0.1 mm along the ray (less than any cell corner a ray clips)
+so that a point on a face lands in the cell behind it. The camera (1.25 m) sees over furniture but
+not the floor within 1.25 m of itself, so a second pass walks each image column's ray at camera
+height up to the wall it hits and marks those cells as explored (no wall there; furniture is found
+by the pixels below the horizon once it is far enough away to be in view). Cells count as explored
+only within `view_range`, so exploring brings every explored cell that close to the camera once.
+Cells within `near_radius` of any visited position count as explored too, so the frontier never
+sits under the agent's feet. A forward move that collided marks that move as blocked, and a cell in
+the swept region ahead (not seen as floor, not stood on) as an obstacle.
 
 Planning. Unknown cells count as free (optimistic). Cells whose centre is within the agent radius of
 a mapped obstacle are blocked; a multi-source Dijkstra (8-connected, no corner cutting) from the
@@ -228,7 +230,7 @@ def _frontier_sources(passable, seen, occ):
 
 @numba.njit(cache=True)
 def _dijkstra(passable, cell, src, src_cost):
-    """Multi-source 8-connected Dijkstra (no corner cutting) over passable cells; float64 [ny, nx]."""
+    """8-connected Dijkstra (no corner cutting) over passable cells: float64 [ny, nx]."""
     ny, nx = passable.shape
     n = ny * nx
     g = np.full(n, np.inf)
@@ -643,7 +645,7 @@ def summary_table(results: dict[str, list[dict]]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """`python -m ignav.sim.explorer`: measure the explorer (and the oracle) on test-range scenes."""
+    """`python -m ignav.sim.explorer`: measure the explorer and the oracle on test-range scenes."""
     p = argparse.ArgumentParser(prog="python -m ignav.sim.explorer", description=main.__doc__)
     p.add_argument("--scenes", type=int, default=10, help="number of scenes (default 10)")
     p.add_argument("--seed-start", type=int, default=200000, help="first scene seed (test range)")

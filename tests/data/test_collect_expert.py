@@ -63,9 +63,7 @@ def test_bad_expert_settings_are_user_errors(tmp_path):
     with pytest.raises(IgnavError, match="unknown expert 'teacher'"):
         collect.collect_split(_cfg(tmp_path, "data.expert.kind=teacher"), "val")
     for bad in ("0", "-2"):
+        cfg = _cfg(tmp_path, "data.expert.kind=explorer", f"data.expert.explorer.view_range={bad}")
         with pytest.raises(IgnavError, match="view_range"):
-            collect.collect_split(
-                _cfg(tmp_path, "data.expert.kind=explorer", f"data.expert.explorer.view_range={bad}"),
-                "val",
-            )
+            collect.collect_split(cfg, "val")
     assert not list(tmp_path.rglob("*.zarr"))  # nothing written

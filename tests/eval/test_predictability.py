@@ -1,4 +1,4 @@
-"""Label predictability: accuracy split by goal-in-view and path type, window coverage, in-view flags."""
+"""Label predictability: accuracy by goal-in-view and path type, window coverage, in-view flags."""
 
 from __future__ import annotations
 

@@ -230,7 +230,7 @@ def _frontier_sources(passable, seen, occ):
 
 @numba.njit(cache=True)
 def _dijkstra(passable, cell, src, src_cost):
-    """8-connected Dijkstra (no corner cutting) over passable cells: float64 [ny, nx]."""
+    """Multi-source Dijkstra over passable cells, 8-connected without corner cutting: [ny, nx]."""
     ny, nx = passable.shape
     n = ny * nx
     g = np.full(n, np.inf)

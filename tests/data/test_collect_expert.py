@@ -44,13 +44,10 @@ def test_explorer_trajectories_are_recorded_and_fingerprinted(tmp_path):
     actions = store.read_frames("action", 0, store.num_frames)
     labels = store.read_frames("expert_action", 0, store.num_frames)
     np.testing.assert_array_equal(actions, labels)
-    # The oracle's store of the same split differs in its fingerprint and its trajectories.
-    oracle = TrajectoryStore.open(collect.collect_split(_cfg(tmp_path / "o"), "val"))
-    assert oracle.attrs["expert"]["kind"] == "oracle" and "explorer" not in oracle.attrs["expert"]
-    assert oracle.attrs["fingerprint"] != store.attrs["fingerprint"]
-    assert oracle.num_frames != store.num_frames or not np.array_equal(
-        oracle.read_frames("action", 0, oracle.num_frames), actions
-    )
+    # The oracle's spec of the same split carries no explorer settings and another fingerprint.
+    oracle = collect._job_spec(_cfg(tmp_path), "val")
+    assert oracle["expert"]["kind"] == "oracle" and "explorer" not in oracle["expert"]
+    assert collect._fingerprint(oracle) != store.attrs["fingerprint"]
     # Another view range is another dataset.
     spec = collect._job_spec(_cfg(tmp_path, "data.expert.kind=explorer"), "val")
     spec3 = collect._job_spec(

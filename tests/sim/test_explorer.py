@@ -175,3 +175,14 @@ def test_bad_settings_are_user_errors(scene, nav):
     assert "explorer" not in expert_spec({"kind": "oracle", "explorer": {"view_range": 3.0}})
     full = expert_spec({"kind": "explorer", "explorer": {"view_range": 3.0}})["explorer"]
     assert full["view_range"] == 3.0 and "depth_size" in full and "stop_radius" not in full
+
+
+def test_measuring_command(capsys):
+    from ignav.sim.explorer import main
+
+    with pytest.raises(SystemExit) as err:
+        main(["--experts", "explorer,teacher"])
+    assert err.value.code == 2 and "error: unknown expert 'teacher'" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as err:
+        main(["--view-range", "0"])
+    assert err.value.code == 2 and "view_range" in capsys.readouterr().err

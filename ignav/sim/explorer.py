@@ -3,7 +3,9 @@
 It keeps an occupancy map on the scene's 10 cm grid, built from the depth images it renders along
 its path, and knows neither the scene map nor the goal position until the goal comes into view
 (`visibility.in_view`: inside the field of view, not behind a wall, within `view_range`). Until then
-it walks to the nearest frontier of its own map; afterwards it walks to the goal on its own map and
+it walks to the frontier of its own map that is cheapest to reach, counting a frontier's distance
+from the start too (`start_weight`: the search spreads outwards from where it began instead of
+leaving unexplored pockets behind); afterwards it walks to the goal on its own map and
 stops as the oracle does (within `stop_radius`, turn to the goal heading, STOP).
 
 Mapping. Every depth pixel is back-projected to a 3D point. A point on the floor (height ~ 0) marks
@@ -76,6 +78,8 @@ class ExplorerConfig:
 
     Args:
         view_range: the goal counts as seen once in view within this distance (m).
+        start_weight: a frontier's cost is its path distance plus this times its straight-line
+            distance from the start (0: nearest frontier; > 0 searches outwards from the start).
         stop_radius: walk to within this of the goal, turn to its heading, STOP (as the oracle).
         depth_size: width and height of the depth image it maps from (pixels).
         near_radius: cells within this of a visited position count as explored (m).
@@ -86,10 +90,11 @@ class ExplorerConfig:
     """
 
     view_range: float = 4.0
+    start_weight: float = 6.0
     stop_radius: float = 0.25
     depth_size: int = 64
     near_radius: float = 0.5
-    turn_cost: float = 0.01
+    turn_cost: float = 0.05
     hfov_deg: float = 90.0
     camera_height: float = 1.25
     agent_radius: float = AGENT_RADIUS
@@ -109,6 +114,8 @@ class ExplorerConfig:
             raise IgnavError(
                 f"explorer depth_size must be an integer >= 8, got {self.depth_size!r}"
             )
+        if not self.start_weight >= 0:
+            raise IgnavError(f"explorer start_weight must be >= 0, got {self.start_weight!r}")
         if not self.near_radius >= 0:
             raise IgnavError(f"explorer near_radius must be >= 0, got {self.near_radius!r}")
 
@@ -388,6 +395,7 @@ class ExplorerExpert:
         self.floor = np.zeros(shape, np.uint8)  # 1: seen as floor or stood on (known free)
         self.goal_seen = False
         self.state: AgentState | None = None
+        self.origin: tuple[float, float] | None = None  # the first observed position
         self._blocked: set[tuple[float, float, int]] = set()
         self.num_observations = 0
 
@@ -426,6 +434,8 @@ class ExplorerExpert:
                 self.scene, x, y, heading, *self._goal, self.renderer.hfov_deg, self.cfg.view_range
             )
         self.state = AgentState(x, y, h)
+        if self.origin is None:
+            self.origin = (x, y)
         self.num_observations += 1
 
     def _record_collision(self, prev: AgentState) -> None:
@@ -467,7 +477,7 @@ class ExplorerExpert:
         src = _frontier_sources(passable, self.seen, self.occ)
         if src.size == 0:
             return STOP  # nothing left to explore and no goal in sight
-        g = self._field(passable, (src, np.zeros(src.size)))
+        g = self._field(passable, (src, self._frontier_costs(src)))
         h, d0 = _choose_heading(
             g, self.occ, self.cell, c.agent_radius, s.x, s.y, cur, c.turn_cost, blocked
         )
@@ -487,6 +497,16 @@ class ExplorerExpert:
     def _field(self, passable, sources) -> np.ndarray:
         src, cost = sources
         return _dijkstra(passable, self.cell, src.astype(np.int64), cost.astype(np.float64))
+
+    def _frontier_costs(self, src: np.ndarray) -> np.ndarray:
+        """Source costs of frontier cells: start_weight x straight-line distance from the start."""
+        w = self.cfg.start_weight
+        if w == 0:
+            return np.zeros(src.size)
+        nx = self.occ.shape[1]
+        fx = (src % nx + 0.5) * self.cell
+        fy = (src // nx + 0.5) * self.cell
+        return w * np.hypot(fx - self.origin[0], fy - self.origin[1])
 
     def _goal_sources(self, passable) -> tuple[np.ndarray, np.ndarray]:
         """Passable cells within 0.25 m of the goal, at their distance to it."""

@@ -162,6 +162,8 @@ def test_bad_settings_are_user_errors(scene, nav):
             ExplorerConfig(view_range=bad)
         with pytest.raises(IgnavError, match="view_range"):
             expert_spec({"kind": "explorer", "explorer": {"view_range": bad}})
+    with pytest.raises(IgnavError, match="start_weight"):
+        ExplorerConfig(start_weight=-1.0)
     with pytest.raises(IgnavError, match="unknown expert 'teacher'"):
         make_expert("teacher", scene, nav, (1.0, 1.0), 0.0)
     with pytest.raises(IgnavError, match="unknown expert"):

@@ -31,6 +31,7 @@ from ignav.data.summary import write_summary
 from ignav.errors import IgnavError
 from ignav.io import atomic_dir, atomic_file
 from ignav.sim.episodes import Episode, load_episodes, save_episodes
+from ignav.sim.experts import expert_spec
 from ignav.task import DIFFICULTIES, PATH_TYPES, SPLITS
 
 log = logging.getLogger(__name__)
@@ -50,10 +51,11 @@ def job_spec(cfg: DictConfig, split: str) -> dict:
             f"dataset config (conf/data/{data.get('name', '<name>')}.yaml)"
         ) from None
     sim = OmegaConf.to_container(cfg.sim, resolve=True)
-    expert = {"noise": 0.0, "stop_radius": 0.25, "keep_failed": False}
+    expert = {"kind": "oracle", "noise": 0.0, "stop_radius": 0.25, "keep_failed": False}
     expert.update(OmegaConf.to_container(data.get("expert", {}), resolve=True))
     if not 0.0 <= float(expert["noise"]) <= 1.0:
         raise IgnavError(f"data.expert.noise={expert['noise']} must be a probability in [0, 1]")
+    expert = expert_spec(expert)
     return {
         "version": STORE_VERSION,
         "split": split,

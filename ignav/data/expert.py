@@ -1,7 +1,8 @@
 """Expert episodes of one scene: sample episodes to the quotas, run the expert, replace failures.
 
 Per scene: sample `episodes_per_category` episodes for each (path type, difficulty) with the
-simulator's sampler, run the shortest-path follower on each (with optional exploration noise: a
+simulator's sampler, run the expert on each (`data.expert.kind`: the shortest-path oracle or the
+exploring expert, ignav.sim.experts) (with optional exploration noise: a
 random non-STOP action with probability `data.expert.noise`, after which the expert re-plans from
 wherever it ended up), and keep the successful ones. Failed episodes are counted and replaced by
 fresh samples (a few rounds at most), so every category meets its quota whenever the expert can
@@ -24,7 +25,7 @@ from ignav.errors import IgnavError
 from ignav.task import DIFFICULTIES, MOVE_FORWARD, PATH_TYPES, TURN_LEFT, TURN_RIGHT
 from ignav.sim.env import GridHouseEnv, load_scene
 from ignav.sim.episodes import sample_episodes
-from ignav.sim.nav import ShortestPathFollower
+from ignav.sim.experts import expert_from_spec
 from ignav.sim.scenes import scene_config, scene_id_of
 
 log = logging.getLogger(__name__)
@@ -45,18 +46,27 @@ def make_env(spec: dict) -> GridHouseEnv:
     )
 
 
-def run_expert(env, episode, noise: float, rng: np.random.Generator, stop_radius: float = 0.25):
-    """Roll the expert out on one episode; returns (per-frame dict of lists, final info, goal rgb)."""
+def run_expert(
+    env,
+    episode,
+    noise: float,
+    rng: np.random.Generator,
+    stop_radius: float = 0.25,
+    spec: dict | None = None,
+):
+    """Roll the expert (`spec`: data.expert; None: the oracle) out on one episode.
+
+    Returns (per-frame dict of lists, final info, goal rgb).
+    """
     obs, info = env.reset(options={"episode": episode})
-    follower = ShortestPathFollower(
-        env.nav, episode.goal_position, episode.goal_heading, stop_radius, field=env.field
-    )
+    follower = expert_from_spec(spec, env, episode, stop_radius)
+    collided = False
     frames = {k: [] for k in ("rgb", "action", "expert_action", "position", "heading")}
     frames.update(collided=[], reward=[])
     random_actions = (MOVE_FORWARD, TURN_LEFT, TURN_RIGHT)  # never STOP: that would end the episode
     while True:
         state = env.state
-        expert = follower.next_action(state)
+        expert = follower.next_action(state, collided)
         action = expert
         if noise > 0 and rng.random() < noise:
             action = random_actions[int(rng.integers(len(random_actions)))]
@@ -67,7 +77,8 @@ def run_expert(env, episode, noise: float, rng: np.random.Generator, stop_radius
         frames["expert_action"].append(expert)
         frames["action"].append(action)
         obs, reward, terminated, truncated, info = env.step(action)
-        frames["collided"].append(info["collided"])
+        collided = info["collided"]
+        frames["collided"].append(collided)
         frames["reward"].append(reward)
         if terminated or truncated:
             return frames, info, obs["goal_rgb"]
@@ -109,8 +120,9 @@ def collect_scene(spec: dict, scene_seed: int) -> dict[str, np.ndarray]:
             seen.add(pair)
             rng = np.random.default_rng(noise_rngs.spawn(1)[0])
             frames, info, goal_rgb = run_expert(
-                env, ep, float(spec["expert"]["noise"]), rng, spec["expert"]["stop_radius"]
-            )
+                env, ep, float(spec["expert"]["noise"]), rng, spec["expert"]["stop_radius"],
+                spec["expert"],
+            )  # fmt: skip
             cat = ep.category
             attempts[cat] += 1
             successes[cat] += bool(info["success"])

@@ -27,6 +27,7 @@ from ignav.data.collection import collect_split
 from ignav.data.features_cache import feature_keys
 from ignav.data.store import TrajectoryStore
 from ignav.errors import IgnavError, exit_on_error
+from ignav.eval.checkpoints import read_checkpoint, resolve_checkpoint
 from ignav.features import build_features
 from ignav.report.hint import report_command
 from ignav.task import SPLITS
@@ -47,8 +48,17 @@ GROUPS = (
 def resume_config(cfg: DictConfig, overrides: list[str]) -> DictConfig:
     """The run's own config for ckpt_path, with the command line's key=value overrides applied."""
     ckpt = Path(cfg.ckpt_path).expanduser().resolve()
+    if ckpt.is_dir():
+        # A run directory: training resumes from its last epoch; testing only (train=false) uses
+        # the checkpoint evaluate would (the best one its offline test used).
+        ckpt = (
+            ckpt / "checkpoints" / "last.ckpt"
+            if cfg.get("train", True)
+            else resolve_checkpoint(ckpt)
+        )
     if not ckpt.is_file():
         raise IgnavError(f"ckpt_path={cfg.ckpt_path}: no such checkpoint file")
+    read_checkpoint(ckpt)  # one clear line for a file that is not a checkpoint
     saved = ckpt.parent.parent / "config.yaml"
     if not saved.is_file():
         return cfg  # a checkpoint outside a run directory: use the composed config as is

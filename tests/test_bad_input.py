@@ -1,8 +1,6 @@
 """Bad input never damages data: refused commands exit 2 with one `error:` line and touch nothing.
 
-The typed config checks have their own file (test_config_schema.py). The `xfail(strict=True)` tests
-here are cases that still go wrong; each names what it waits for, and fails the suite once it passes
-(then drop its marker).
+The typed config checks have their own file (test_config_schema.py).
 """
 
 from __future__ import annotations
@@ -106,11 +104,6 @@ def test_collect_of_an_empty_split_leaves_the_existing_store(tmp_path):
 
 # ---------------------------------------------------------------------------- still to fix
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="collect deletes an `out` that is a dataset folder, not a store of its split "
-    "(refuse any out that exists and is not this split's store; never delete what collect did not create)",
-)
 def test_collect_refuses_an_out_that_is_the_dataset_folder(tmp_path):
     data = tmp_path / "data" / "smoke"
     data.mkdir(parents=True)
@@ -133,11 +126,6 @@ def test_collect_refuses_an_out_that_is_the_dataset_folder(tmp_path):
     _one_error_line(proc, "")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="collect_split writes a 'complete' store with 0 episodes when called with no scenes "
-    "(the CLI refuses it via config_schema; the function itself should too)",
-)
 def test_collect_split_refuses_an_empty_dataset(tmp_path):
     from ignav.collect import collect_split
 
@@ -147,11 +135,6 @@ def test_collect_split_refuses_an_empty_dataset(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="a store and its episode file are not one unit: with val.json.gz lost, collect says "
-    "'up to date; nothing to do' and never rebuilds it",
-)
 def test_collect_rebuilds_a_lost_episode_file_from_its_store(tmp_path):
     from ignav.collect import collect_split
 
@@ -171,16 +154,11 @@ def _train_cfg(*overrides: str):
         return compose("train", overrides=["+experiment=smoke", *overrides])
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="train refuses ckpt_path=<run dir>, which evaluate accepts; resolve it the same way "
-    "(ignav.eval.online.resolve_checkpoint)",
-)
 def test_train_resumes_from_a_run_directory_like_evaluate(tmp_path):
     import torch
     from omegaconf import OmegaConf
 
-    from ignav.eval.online import resolve_checkpoint
+    from ignav.eval.checkpoints import resolve_checkpoint
     from ignav.train import resume_config
 
     run = tmp_path / "run"
@@ -193,11 +171,6 @@ def test_train_resumes_from_a_run_directory_like_evaluate(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="train ckpt_path=<a file that is not a checkpoint> ends in torch's UnpicklingError "
-    "traceback (evaluate gives a clean error for the same file)",
-)
 def test_train_with_a_file_that_is_not_a_checkpoint(tiny_data_dir, tmp_path):
     bogus = tmp_path / "random.ckpt"
     bogus.write_bytes(os.urandom(4096))
@@ -213,28 +186,18 @@ def test_train_with_a_file_that_is_not_a_checkpoint(tiny_data_dir, tmp_path):
     assert "random.ckpt" in proc.stderr
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="+experiment=smoke model=gru: the smoke experiment's transformer keys (n_heads, d_ff) "
-    "leak into the GRU, and the error does not say which override conflicts",
-)
 def test_an_experiment_with_another_model_builds_or_names_the_conflict():
-    from ignav.train import _instantiate
+    from ignav.utils.instantiate import instantiate
 
     cfg = _train_cfg("model=gru")
     try:
-        module = _instantiate(cfg.model)
+        module = instantiate(cfg.model)
     except IgnavError as err:  # acceptable: a message that names the conflicting override
         assert "model=gru" in str(err) and "experiment" in str(err), str(err)
     else:
         assert type(module.policy).__name__ == "BCGRU"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="features store=<a dataset folder> says 'has shards [0, 0, 0] of 1; missing []: run' "
-    "with an empty command; it should say it is a dataset folder and name its stores",
-)
 def test_a_dataset_folder_given_as_a_store_is_named_as_such(tiny_data_dir):
     from ignav.data.store import TrajectoryStore
 
@@ -244,13 +207,8 @@ def test_a_dataset_folder_given_as_a_store_is_named_as_such(tiny_data_dir):
     assert "missing []" not in text and "train.zarr" in text, text
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="sample_per_category(n=0) returns every episode (0 read as 'unset'), as the online_eval "
-    "callback's num_per_category=0 would; the evaluate CLI refuses 0 via config_schema",
-)
 def test_zero_episodes_per_category_is_refused_by_the_sampler():
-    from ignav.eval.online import sample_per_category
+    from ignav.eval.episodes import sample_per_category
 
     with pytest.raises(IgnavError, match="num_per_category"):
         sample_per_category(load_episodes(EPISODES), 0)

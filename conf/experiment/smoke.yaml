@@ -3,18 +3,12 @@
 defaults:
   - override /data: smoke
   - override /encoder: tiny
-  - override /model: transformer
+  - override /model: transformer_tiny
   - override /logger: csv
 experiment_name: smoke
 datamodule:
   batch_size: 4   # small batches so even 12 train trajectories give a few steps per epoch
 model:
-  policy:
-    d_model: 32
-    n_layers: 2
-    n_heads: 2
-    d_ff: 64
-    feature_hidden: 64
   optimizer:
     lr: 1.0e-3
 trainer:

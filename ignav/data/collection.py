@@ -26,7 +26,13 @@ from tqdm import tqdm
 
 from ignav.data.expert import collect_scene
 from ignav.data.packing import unpack_scene, write_scene_file
-from ignav.data.store import STORE_VERSION, TrajectoryStore, TrajectoryStoreWriter, shard_name
+from ignav.data.store import (
+    STORE_FORMAT,
+    STORE_VERSION,
+    TrajectoryStore,
+    TrajectoryStoreWriter,
+    shard_name,
+)
 from ignav.data.summary import write_summary
 from ignav.errors import IgnavError
 from ignav.io import atomic_dir, atomic_file
@@ -35,6 +41,7 @@ from ignav.sim.experts import expert_spec
 from ignav.task import DIFFICULTIES, PATH_TYPES, SPLITS
 
 log = logging.getLogger(__name__)
+EPISODE_FILE = "episodes.json.gz"  # inside each store: the Habitat episodes it was collected from
 
 
 def job_spec(cfg: DictConfig, split: str) -> dict:
@@ -50,6 +57,12 @@ def job_spec(cfg: DictConfig, split: str) -> dict:
             f"data.scenes.{split} and data.episodes_per_category.{split} must be set in the "
             f"dataset config (conf/data/{data.get('name', '<name>')}.yaml)"
         ) from None
+    if int(scenes.count) < 1 or quota < 1:
+        # An empty store would still be "complete" and replace a good one of the same path.
+        raise IgnavError(
+            f"data.scenes.{split}.count={scenes.count} and data.episodes_per_category.{split}="
+            f"{quota}: a split needs at least one scene and one episode per category"
+        )
     sim = OmegaConf.to_container(cfg.sim, resolve=True)
     expert = {"kind": "oracle", "noise": 0.0, "stop_radius": 0.25, "keep_failed": False}
     expert.update(OmegaConf.to_container(data.get("expert", {}), resolve=True))
@@ -99,10 +112,31 @@ def _out_paths(cfg: DictConfig, split: str) -> tuple[Path, Path, int, int]:
                 f"{out} holds shards of an earlier sharded collection; remove it first or "
                 "collect with its num_shards"
             )
+        _refuse_foreign_out(out, split)
         return out, out, 0, 1
     if (out / "zarr.json").exists():
         raise IgnavError(f"{out} is a single (unsharded) store; remove it before collecting shards")
     return out, out / shard_name(shard, count), shard, count
+
+
+def _refuse_foreign_out(out: Path, split: str) -> None:
+    """Collect replaces only a store of this split: never a folder or file it did not write."""
+    if not out.exists():
+        return
+    attrs = None
+    try:
+        attrs = json.loads((out / "zarr.json").read_text()).get("attributes", {})
+    except (OSError, ValueError):
+        pass
+    if attrs is None or attrs.get("format") != STORE_FORMAT:
+        raise IgnavError(
+            f"out={out} exists and is not a trajectory store; collect would replace it: choose a "
+            f"new path (e.g. out={out / f'{split}.zarr'}) or remove it yourself"
+        )
+    if attrs.get("split") != split:
+        raise IgnavError(
+            f"out={out} is a store of split {attrs.get('split')!r}, not {split!r}; choose another out"
+        )
 
 
 def _command(cfg: DictConfig, split: str, shard: int, count: int) -> str:
@@ -124,7 +158,8 @@ def collect_split(cfg: DictConfig, split: str) -> Path:
     fingerprint = fingerprint_of(spec)
     progress = bool(cfg.get("progress", True))
     if _up_to_date(store_path, fingerprint):
-        print(f"{store_path} is up to date (same config); nothing to do")
+        if not _publish_episode_file(store_path, only_if_missing=True):
+            print(f"{store_path} is up to date (same config); nothing to do")
         _write_dataset_outputs(dataset, store_path, count, progress)
         return dataset
 
@@ -161,7 +196,8 @@ def collect_split(cfg: DictConfig, split: str) -> Path:
 
 
 def _up_to_date(store_path: Path, fingerprint: str) -> bool:
-    if not (store_path / "zarr.json").exists():
+    """The store exists with this fingerprint and holds its episode file (older stores do not)."""
+    if not (store_path / "zarr.json").exists() or not (store_path / EPISODE_FILE).is_file():
         return False
     try:
         store = TrajectoryStore.open(store_path)
@@ -221,12 +257,25 @@ def _assemble(
             c: {"attempted": int(a), "succeeded": int(s)}
             for c, a, s in zip(categories, attempts, successes)
         }
+        # The episode file is built inside the store, so the two are one unit: the copy beside the
+        # store is published from it, and rebuilt from it if it is ever lost.
+        save_episodes(
+            tmp / EPISODE_FILE, episodes, goal_radius=float(spec["sim"].get("success_distance", 1.0))
+        )
         writer.finalize()
-    save_episodes(
-        store_path.with_suffix(".json.gz"),
-        episodes,
-        goal_radius=float(spec["sim"].get("success_distance", 1.0)),
-    )
+    _publish_episode_file(store_path)
+
+
+def _publish_episode_file(store_path: Path, only_if_missing: bool = False) -> bool:
+    """Copy the store's own episode file to `<store>.json.gz`; True if it was (re)written."""
+    final = store_path.with_suffix(".json.gz")
+    if only_if_missing and final.is_file():
+        return False
+    with atomic_file(final) as tmp:
+        shutil.copyfile(store_path / EPISODE_FILE, tmp)
+    if only_if_missing:
+        print(f"{store_path} is up to date; rebuilt its episode file {final} from the store")
+    return True
 
 
 def _write_dataset_outputs(dataset: Path, store_path: Path, count: int, echo: bool) -> None:

@@ -298,6 +298,13 @@ class TrajectoryStore:
                 _guess_command(path),
                 "build it with",
             )
+        splits = [p for p in candidates if p.stem in SPLITS]
+        if splits and len(splits) == len(candidates):
+            names = ", ".join(p.name for p in splits)
+            raise IgnavError(
+                f"{path} is a dataset folder holding the stores {names}, not a store: give one of "
+                f"them (e.g. store={splits[0]}) or the split (split={splits[0].stem})"
+            )
         shards = [_Shard(p, image_size) for p in candidates]
         _check_shard_set(path, shards)
         return cls(path, shards)

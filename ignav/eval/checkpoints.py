@@ -21,7 +21,8 @@ from ignav.models.module import GCBCModule
 log = logging.getLogger(__name__)
 
 
-def _read(path: Path) -> dict:
+def read_checkpoint(path: Path) -> dict:
+    """The checkpoint's contents (IgnavError naming the file if it is not a PyTorch checkpoint)."""
     try:
         return torch.load(path, map_location="cpu", weights_only=False)
     except Exception as err:
@@ -71,7 +72,7 @@ def load_checkpoint(ckpt_path, device: str = "cpu") -> tuple[Path, GCBCModule]:
     """(resolved .ckpt path, the GCBCModule rebuilt from it in eval mode on `device`)."""
     path, ckpt = _resolve(ckpt_path)
     if ckpt is None:
-        ckpt = _read(path)
+        ckpt = read_checkpoint(path)
     state = ckpt.get("state_dict") if isinstance(ckpt, dict) else None
     hparams = ckpt.get("hyper_parameters") if isinstance(ckpt, dict) else None
     # GCBCModule saves its encoder/policy configs and T as hyper-parameters; nothing else does.

@@ -57,9 +57,9 @@ def load_eval_episodes(path, num_per_category: int | None = None, seed: int = 0,
 
 def sample_per_category(episodes: list, n: int | None, seed: int = 0) -> list:
     """A seeded random sample of up to n episodes per (path type, difficulty), in input order."""
-    if not n:
+    if n is None:
         return list(episodes)
-    if n < 0:
+    if n < 1:
         raise IgnavError(f"num_per_category must be >= 1 (or null for all), got {n}")
     rng = np.random.default_rng(seed)
     groups: dict[tuple[str, str], list[int]] = {}

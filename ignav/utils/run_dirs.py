@@ -12,10 +12,13 @@ from omegaconf import OmegaConf
 
 
 def run_dir_of(ckpt_path, default: str) -> str:
-    """hydra.run.dir: the run directory of a checkpoint `<run>/checkpoints/x.ckpt`, else `default`."""
+    """hydra.run.dir: the run directory of `<run>` or `<run>/checkpoints/x.ckpt`, else `default`."""
     if ckpt_path in (None, "", "null"):
         return default
-    run = Path(str(ckpt_path)).expanduser().resolve().parent.parent
+    path = Path(str(ckpt_path)).expanduser().resolve()
+    run = (
+        path if path.is_dir() else path.parent.parent
+    )  # a run directory, or <run>/checkpoints/x.ckpt
     return str(run) if (run / "config.yaml").is_file() else default
 
 

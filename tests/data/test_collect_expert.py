@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from hydra import compose, initialize_config_dir
 
-import ignav.collect as collect
+import ignav.data.collection as collect
 from ignav.data.store import TrajectoryStore
 from ignav.errors import IgnavError
 
@@ -45,15 +45,15 @@ def test_explorer_trajectories_are_recorded_and_fingerprinted(tmp_path):
     labels = store.read_frames("expert_action", 0, store.num_frames)
     np.testing.assert_array_equal(actions, labels)
     # The oracle's spec of the same split carries no explorer settings and another fingerprint.
-    oracle = collect._job_spec(_cfg(tmp_path), "val")
+    oracle = collect.job_spec(_cfg(tmp_path), "val")
     assert oracle["expert"]["kind"] == "oracle" and "explorer" not in oracle["expert"]
-    assert collect._fingerprint(oracle) != store.attrs["fingerprint"]
+    assert collect.fingerprint_of(oracle) != store.attrs["fingerprint"]
     # Another view range is another dataset.
-    spec = collect._job_spec(_cfg(tmp_path, "data.expert.kind=explorer"), "val")
-    spec3 = collect._job_spec(
+    spec = collect.job_spec(_cfg(tmp_path, "data.expert.kind=explorer"), "val")
+    spec3 = collect.job_spec(
         _cfg(tmp_path, "data.expert.kind=explorer", "data.expert.explorer.view_range=3"), "val"
     )
-    assert collect._fingerprint(spec) != collect._fingerprint(spec3)
+    assert collect.fingerprint_of(spec) != collect.fingerprint_of(spec3)
 
 
 def test_bad_expert_settings_are_user_errors(tmp_path):

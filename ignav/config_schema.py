@@ -184,6 +184,16 @@ def video_format_problem(value) -> str | None:
     return None
 
 
+def stop_rule_problem(value) -> str | None:
+    """An `eval.stop` rule that ignav.models.inference knows (its STOP_RULES name them once)."""
+    # Deferred: collect and features validate their configs without importing torch.
+    from ignav.models.inference import STOP_RULES
+
+    if value not in STOP_RULES:
+        return "expected one of " + " | ".join(STOP_RULES)
+    return None
+
+
 def _training(cfg) -> bool:
     return bool(cfg.get("train", True))
 
@@ -260,6 +270,13 @@ EVALUATE = (
         example="null",
     ),
     Rule("eval.online.batch_size", "int", ge=1, what="environments stepping together", example=16),
+    Rule(
+        "eval.stop",
+        "str",
+        check=stop_rule_problem,
+        what="stop rule at rollout time",
+        example="sample",
+    ),
     Rule("device", **DEVICE),
     Rule("video.num_episodes", "int", ge=0, what="episodes with a video; 0: none", example=4),
     Rule("video.fps", "int", ge=1, example=8),

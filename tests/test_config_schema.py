@@ -171,6 +171,12 @@ BAD = [
         "video.format=mkv is not valid: expected one of gif | mp4 | auto, e.g. video.format=gif",
     ),
     ("evaluate", "eval.online.batch_size=0", "eval.online.batch_size=0 is not valid"),
+    (
+        "evaluate",
+        "eval.stop=never",
+        "eval.stop=never is not valid (stop rule at rollout time): expected one of "
+        "sample | argmax, e.g. eval.stop=sample",
+    ),
 ]
 
 

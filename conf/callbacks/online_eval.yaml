@@ -14,6 +14,7 @@ online_eval:
   batch_size: ${eval.online.batch_size}
   k: ${eval.sampling.k}
   temperature: ${eval.sampling.temperature}
+  stop: ${eval.stop}
   seed: ${eval.online.seed}
   sim: ${sim}
 
@@ -29,5 +30,6 @@ rollout_video:
   every_n_epochs: 0       # 0: no videos during training
   k: ${eval.sampling.k}
   temperature: ${eval.sampling.temperature}
+  stop: ${eval.stop}
   seed: ${eval.online.seed}
   sim: ${sim}

@@ -2,6 +2,8 @@
 sampling:
   k: 2              # top-k sampling of the policy's action logits (k=1: greedy)
   temperature: 1.0
+stop: sample        # when the policy may STOP: sample (the paper: STOP is one more top-k token) |
+                    # argmax (STOP only when it is the arg-max; otherwise top-k among the moves)
 online:             # online rollouts (ignav.evaluate and the online_eval training callback)
   batch_size: 16    # environments stepping together (results do not depend on it)
   context_length: null   # FIFO length T (null: the checkpoint's T; larger than the model's is an error)

@@ -18,6 +18,7 @@ import torch
 
 from ignav.eval.episodes import load_eval_episodes
 from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
+from ignav.models.inference import action_rule
 
 
 class OnlineEvalCallback(L.Callback):
@@ -30,6 +31,7 @@ class OnlineEvalCallback(L.Callback):
         batch_size: environments stepping together.
         k: top-k sampling (1 = greedy).
         temperature: sampling temperature.
+        stop: the stop rule (`eval.stop`: sample | argmax).
         seed: episode sample and per-episode RNG seed (fixed: every evaluation sees the same list).
         sim: the `sim` config (image size, FOV, step limits, success distance).
         prefix: metric name prefix.
@@ -43,6 +45,7 @@ class OnlineEvalCallback(L.Callback):
         batch_size: int = 16,
         k: int = 2,
         temperature: float = 1.0,
+        stop: str = "sample",
         seed: int = 0,
         sim: dict | None = None,
         prefix: str = "val/online_",
@@ -51,6 +54,8 @@ class OnlineEvalCallback(L.Callback):
         self.episodes_path, self.num_per_category = episodes, num_per_category
         self.every_n_epochs = max(1, int(every_n_epochs))
         self.batch_size, self.k, self.temperature, self.seed = batch_size, k, temperature, seed
+        action_rule(k, temperature, stop)  # bad sampling or stop settings fail before training
+        self.stop = stop
         self.sim = dict(sim or {})
         self.prefix = prefix
         self._episodes: list | None = None
@@ -71,7 +76,9 @@ class OnlineEvalCallback(L.Callback):
     def evaluate(self, trainer: L.Trainer, pl_module) -> dict[str, float]:
         """Roll out this process's share of the episodes; reduce sums over processes."""
         eps = self.episodes()[trainer.global_rank :: trainer.world_size]
-        agent = LearnedAgent(pl_module, k=self.k, temperature=self.temperature, name="online")
+        agent = LearnedAgent(
+            pl_module, k=self.k, temperature=self.temperature, name="online", stop=self.stop
+        )
         results = rollout(
             agent,
             eps,

@@ -13,6 +13,7 @@ import lightning as L
 from ignav.eval.episodes import load_eval_episodes, picture_sample
 from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
 from ignav.eval.video import topdown_frame_fn, write_video
+from ignav.models.inference import action_rule
 
 
 class RolloutVideoCallback(L.Callback):
@@ -25,6 +26,7 @@ class RolloutVideoCallback(L.Callback):
         every_n_epochs: record after the validation of every n-th epoch (0: never).
         k: top-k sampling (1 = greedy).
         temperature: sampling temperature.
+        stop: the stop rule (`eval.stop`: sample | argmax).
         seed: episode choice and per-episode RNG seed.
         sim: the `sim` config.
         fmt: gif | mp4 | auto.
@@ -39,6 +41,7 @@ class RolloutVideoCallback(L.Callback):
         every_n_epochs: int = 5,
         k: int = 2,
         temperature: float = 1.0,
+        stop: str = "sample",
         seed: int = 0,
         sim: dict | None = None,
         fmt: str = "gif",
@@ -48,6 +51,8 @@ class RolloutVideoCallback(L.Callback):
         self.episodes_path, self.output_dir = episodes, Path(output_dir)
         self.num_episodes, self.every_n_epochs = num_episodes, int(every_n_epochs)
         self.k, self.temperature, self.seed = k, temperature, seed
+        action_rule(k, temperature, stop)  # bad sampling or stop settings fail before training
+        self.stop = stop
         self.sim, self.fmt, self.fps = dict(sim or {}), fmt, fps
         self.written: list[Path] = []
 
@@ -61,7 +66,9 @@ class RolloutVideoCallback(L.Callback):
         episodes = load_eval_episodes(self.episodes_path, sim=self.sim)
         ids = set(picture_sample(episodes, self.num_episodes, self.seed))
         chosen = [e for e in episodes if e.episode_id in ids]
-        agent = LearnedAgent(pl_module, k=self.k, temperature=self.temperature, name="video")
+        agent = LearnedAgent(
+            pl_module, k=self.k, temperature=self.temperature, name="video", stop=self.stop
+        )
         results = rollout(
             agent,
             chosen,

@@ -53,5 +53,6 @@ def build_agent(kind: str, ckpt: str | None, cfg, label: str) -> tuple[object, P
         temperature=cfg.eval.sampling.temperature,
         context_length=cfg.eval.online.get("context_length"),
         name=label,
+        stop=cfg.eval.get("stop", "sample"),
     )
     return agent, path

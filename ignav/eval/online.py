@@ -72,6 +72,7 @@ def evaluate(cfg, output_dir, overrides: list[str] | None = None) -> dict[str, A
         "episodes_file": str(path),
         "num_episodes": len(episodes),
         "sampling": {"k": int(sampling.k), "temperature": float(sampling.temperature)},
+        "stop": str(cfg.eval.get("stop", "sample")),
         "seed": seed,
         "batch_size": int(online.batch_size),
         "agent_steps_per_s": speed,

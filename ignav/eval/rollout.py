@@ -30,7 +30,7 @@ from tqdm import tqdm
 
 from ignav.errors import IgnavError
 from ignav.eval.metrics import classify_failure
-from ignav.models.inference import PolicyInference, TopKSampling
+from ignav.models.inference import PolicyInference, action_rule
 from ignav.sim.env import GridHouseEnv
 from ignav.sim.metrics import nrns_success
 from ignav.sim.nav import ShortestPathFollower
@@ -107,6 +107,7 @@ class LearnedAgent:
         temperature: sampling temperature.
         context_length: context steps T (default: the module's; at most the policy's positions).
         name: the agent's label.
+        stop: the stop rule (`eval.stop`: sample | argmax, see ignav.models.inference.action_rule).
     """
 
     def __init__(
@@ -116,6 +117,7 @@ class LearnedAgent:
         temperature: float = 1.0,
         context_length: int | None = None,
         name: str = "learned",
+        stop: str = "sample",
     ):
         self.module, self.name = module, name
         self.policy = module.policy
@@ -123,7 +125,7 @@ class LearnedAgent:
         self.encoder = getattr(module, "encode", None) or module.encoder
         self.inference = PolicyInference(
             self.policy,
-            rule=TopKSampling(k, temperature),
+            rule=action_rule(k, temperature, stop),
             context_length=int(context_length) if context_length else int(module.context_length),
         )
         self.T = self.inference.T  # context steps kept per episode

@@ -17,7 +17,11 @@ padding never reaches a real position.
 
 The action rule is a separate small callable (`ActionRule`): logits of the slots' next actions and
 their per-episode generators in, one action per slot out. `TopKSampling` is the paper's rule (k=1
-is greedy); a rule that treats STOP differently can wrap or replace it. Every episode samples from
+is greedy); a rule that treats STOP differently wraps it. `action_rule(k, temperature, stop)` builds
+the rule of the `eval.stop` setting (`STOP_RULES`: `sample`, the paper's, where STOP is one more
+token for top-k; `argmax`, `ArgmaxStop`) and is the one place that maps that setting to a rule, for
+ignav.evaluate and the training callbacks alike. A rule that needs more than the logits (e.g. a
+goal-distance head) is one more entry of `STOP_RULES`. Every episode samples from
 its own `torch.Generator`, seeded by the caller (ignav.eval.rollout derives the seed from
 (seed, episode_id)), so an episode's actions never depend on which other episodes share the batch.
 """
@@ -33,7 +37,7 @@ import torch
 import torch.nn.functional as F
 
 from ignav.errors import IgnavError
-from ignav.task import BOS, NUM_ACTIONS
+from ignav.task import BOS, NUM_ACTIONS, STOP
 
 
 @runtime_checkable
@@ -109,6 +113,50 @@ class TopKSampling:
         """One action per row, row i drawing from generators[i]."""
         logits = logits.float().cpu()
         return [int(self.sample(logits[i : i + 1], g)[0]) for i, g in enumerate(generators)]
+
+
+class ArgmaxStop:
+    """STOP only when it is the arg-max of the logits; otherwise top-k sampling among the moves only.
+
+    A row whose largest logit is STOP's (ties included: `argmax` returns the first, STOP's id 0)
+    stops without drawing from its generator; any other row masks STOP out and samples with
+    `sampling` among the other actions (k capped at their number).
+
+    Args:
+        sampling: the top-k rule used among the moves.
+    """
+
+    def __init__(self, sampling: TopKSampling):
+        self.sampling = sampling
+        self.moves = TopKSampling(min(sampling.k, NUM_ACTIONS - 1), sampling.temperature)
+        self._move_ids = torch.tensor([a for a in range(NUM_ACTIONS) if a != STOP])
+
+    def __call__(self, logits: torch.Tensor, generators: Sequence[torch.Generator]) -> list[int]:
+        """One action per row, row i drawing from generators[i] (STOP rows draw nothing)."""
+        logits = logits.float().cpu()
+        out = []
+        for i, g in enumerate(generators):
+            row = logits[i : i + 1]
+            if int(row.argmax(dim=-1)[0]) == STOP:
+                out.append(STOP)
+            else:
+                pick = int(self.moves.sample(row[:, self._move_ids], g)[0])
+                out.append(int(self._move_ids[pick]))
+        return out
+
+
+# The `eval.stop` rules: name -> builder from the top-k sampling rule.
+STOP_RULES = {
+    "sample": lambda sampling: sampling,
+    "argmax": ArgmaxStop,
+}
+
+
+def action_rule(k: int = 2, temperature: float = 1.0, stop: str = "sample") -> ActionRule:
+    """The action rule of the `eval.sampling` and `eval.stop` settings; IgnavError for bad ones."""
+    if stop not in STOP_RULES:
+        raise IgnavError(f"eval.stop must be one of {', '.join(STOP_RULES)}, got {stop!r}")
+    return STOP_RULES[stop](TopKSampling(k, temperature))
 
 
 class ContextBuffer:

@@ -106,6 +106,29 @@ def test_fixed_episode_list_gives_repeatable_figures(val_episodes):
     assert set(first) == {"success", "spl", "soft_spl"} and 0.0 <= first["soft_spl"] <= 1.0
 
 
+def test_stop_rule_reaches_the_rollout_and_bad_rules_fail_up_front(val_episodes, monkeypatch):
+    import ignav.callbacks.online_eval as online_eval
+    from ignav.errors import IgnavError
+    from ignav.models.inference import ArgmaxStop
+
+    with pytest.raises(IgnavError, match=r"eval\.stop must be one of sample, argmax"):
+        OnlineEvalCallback(str(val_episodes), sim=SIM, stop="never")
+    rules = []
+
+    class Spy(online_eval.LearnedAgent):
+        def __init__(self, *a, **kw):
+            super().__init__(*a, **kw)
+            rules.append(self.inference.rule)
+
+    monkeypatch.setattr(online_eval, "LearnedAgent", Spy)
+    cb = OnlineEvalCallback(str(val_episodes), num_per_category=1, sim=SIM, stop="argmax")
+    trainer = L.Trainer(logger=False, accelerator="cpu", enable_progress_bar=False)
+    module = TinyPolicyModule()
+    trainer.strategy.connect(module)
+    cb.evaluate(trainer, module)
+    assert len(rules) == 1 and isinstance(rules[0], ArgmaxStop)
+
+
 def test_rollout_video_callback(tmp_path, val_episodes):
     cb = RolloutVideoCallback(
         str(val_episodes), str(tmp_path), num_episodes=2, every_n_epochs=1, sim=SIM

@@ -7,7 +7,14 @@ import torch
 
 from ignav.errors import IgnavError
 from ignav.models.gru import BCGRU
-from ignav.models.inference import ContextBuffer, Policy, PolicyInference, TopKSampling
+from ignav.models.inference import (
+    ArgmaxStop,
+    ContextBuffer,
+    Policy,
+    PolicyInference,
+    TopKSampling,
+    action_rule,
+)
 from ignav.models.policy import GCBCTransformer
 from ignav.task import BOS, NUM_ACTIONS
 
@@ -123,6 +130,44 @@ def test_topk_temperature_concentrates_on_argmax():
 def test_sampling_settings_are_validated_when_built(k, temperature, match):
     with pytest.raises(IgnavError, match=match):
         TopKSampling(k, temperature)
+
+
+# STOP (id 0) is the 2nd-best action of row 0 and the best of row 1; row 2 makes every action likely.
+STOP_SECOND = torch.tensor([[1.0, 2.0, 0.0, -1.0], [3.0, 1.0, 2.5, 0.0], [0.1, 0.0, 0.0, 0.0]])
+
+
+def test_stop_rule_sample_draws_a_second_best_stop_and_argmax_never_does():
+    sample, argmax = action_rule(2, 1.0, "sample"), action_rule(2, 1.0, "argmax")
+    gens = [torch.Generator().manual_seed(i) for i in range(3)]
+    drawn = [sample(STOP_SECOND[:1], gens[:1])[0] for _ in range(200)]
+    assert set(drawn) == {0, 1}  # the paper's rule: STOP is one more top-k token
+    for _ in range(200):
+        row0, row1, row2 = argmax(STOP_SECOND, gens)
+        assert row0 in (1, 2)  # STOP masked out: the top 2 among the moves (forward, left)
+        assert row1 == 0  # STOP as the arg-max is chosen
+        assert row2 == 0
+    moves = {argmax(STOP_SECOND[:1], gens[:1])[0] for _ in range(200)}
+    assert moves == {1, 2}
+    # k=4 among the moves caps at the three moves; STOP stays out.
+    wide = action_rule(4, 1.0, "argmax")
+    assert {wide(STOP_SECOND[:1], gens[:1])[0] for _ in range(300)} == {1, 2, 3}
+
+
+def test_stop_rule_sample_is_plain_topk_with_the_same_draws():
+    rule = action_rule(2, 1.0, "sample")
+    assert isinstance(rule, TopKSampling) and (rule.k, rule.temperature) == (2, 1.0)
+    logits = torch.randn(32, 4, generator=torch.Generator().manual_seed(1))
+    a = rule(logits, [torch.Generator().manual_seed(i) for i in range(32)])
+    b = TopKSampling(2, 1.0)(logits, [torch.Generator().manual_seed(i) for i in range(32)])
+    assert a == b
+    assert isinstance(action_rule(1, 1.0, "argmax"), ArgmaxStop)
+
+
+def test_unknown_stop_rule_names_the_choices():
+    with pytest.raises(IgnavError, match=r"eval\.stop must be one of sample, argmax, got 'never'"):
+        action_rule(2, 1.0, "never")
+    with pytest.raises(IgnavError, match=r"sampling\.k"):
+        action_rule(0, 1.0, "argmax")
 
 
 def test_inference_is_independent_of_the_other_slots():

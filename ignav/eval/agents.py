@@ -1,8 +1,10 @@
 """The rows of an evaluation: which agents (`agent`/`ckpt_path`, or `ckpts` plus `baselines`), built.
 
-`agent=learned ckpt_path=<run dir or .ckpt>`, `agent=expert`, `agent=random`; or several rows at
-once with `ckpts={ours: <run a>, BC-GRU: <run b>}` plus `baselines=[expert, random]`, which gives
-the comparison rows of the paper's Table 2 from one command.
+`agent=learned ckpt_path=<run dir or .ckpt>`, `agent=expert`, `agent=random`,
+`agent=random_no_stop` (uniform over the three moves, never STOP: it fails by timeout, and its
+SPL, SoftSPL and distance show how far chance gets); or several rows at once with
+`ckpts={ours: <run a>, BC-GRU: <run b>}` plus `baselines=[expert, random, random_no_stop]`, which
+gives the comparison rows of the paper's Table 2 from one command.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from ignav.errors import IgnavError
 from ignav.eval.checkpoints import load_checkpoint, pick_device, warn_sim_mismatch
 from ignav.eval.rollout import ExpertAgent, LearnedAgent, RandomAgent
 
-BASELINES = ("expert", "random")
+BASELINES = ("expert", "random", "random_no_stop")
 
 
 def agent_specs(cfg) -> list[tuple[str, str, str | None]]:
@@ -28,12 +30,12 @@ def agent_specs(cfg) -> list[tuple[str, str, str | None]]:
     else:
         kind = cfg.agent
         if kind not in ("learned", *BASELINES):
-            raise IgnavError(f"agent must be learned, expert or random, got {kind!r}")
+            raise IgnavError(f"agent must be one of learned, {', '.join(BASELINES)}, got {kind!r}")
         label = cfg.get("label") or ("ours" if kind == "learned" else kind)
         specs.append((label, kind, cfg.get("ckpt_path") if kind == "learned" else None))
     for b in cfg.get("baselines") or []:
         if b not in BASELINES:
-            raise IgnavError(f"baselines may name expert and random, got {b!r}")
+            raise IgnavError(f"baselines may name {', '.join(BASELINES)}, got {b!r}")
         if b not in [s[0] for s in specs]:
             specs.append((str(b), str(b), None))
     return specs
@@ -45,6 +47,8 @@ def build_agent(kind: str, ckpt: str | None, cfg, label: str) -> tuple[object, P
         return ExpertAgent(), None
     if kind == "random":
         return RandomAgent(), None
+    if kind == "random_no_stop":
+        return RandomAgent(stop=False), None
     path, module = load_checkpoint(ckpt, pick_device(cfg.get("device", "auto")))
     warn_sim_mismatch(path, cfg.sim, label)
     agent = LearnedAgent(

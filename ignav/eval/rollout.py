@@ -35,7 +35,9 @@ from ignav.sim.env import GridHouseEnv
 from ignav.sim.metrics import nrns_success
 from ignav.sim.nav import ShortestPathFollower
 from ignav.sim.scenes import scene_config
-from ignav.task import NUM_ACTIONS, STOP
+from ignav.task import MOVE_FORWARD, NUM_ACTIONS, STOP, TURN_LEFT, TURN_RIGHT
+
+MOVES = (MOVE_FORWARD, TURN_LEFT, TURN_RIGHT)  # every action but STOP
 
 
 def episode_seed(seed: int, episode_id: str) -> int:
@@ -183,11 +185,21 @@ class ExpertAgent:
 
 
 class RandomAgent:
-    """Uniformly random actions (STOP included, as in habitat-lab's RandomAgent)."""
+    """Uniformly random actions: STOP included (as in habitat-lab's RandomAgent) or never.
 
-    name = "random"
+    With STOP among the four actions an episode stops after about four steps, so its figures say
+    little; `stop=False` draws uniformly among the three moves and never stops, so every episode
+    runs to its step limit and its SPL, SoftSPL and final distance show how far chance walks.
 
-    def __init__(self):
+    Args:
+        stop: whether STOP is one of the actions drawn.
+        name: the agent's label.
+    """
+
+    def __init__(self, stop: bool = True, name: str | None = None):
+        self.stop = bool(stop)
+        self.name = name or ("random" if self.stop else "random_no_stop")
+        self.actions = tuple(range(NUM_ACTIONS)) if self.stop else MOVES
         self.rngs: dict[int, np.random.Generator] = {}
 
     def reset(self, slots, episodes, obs, envs, seeds) -> None:
@@ -197,7 +209,7 @@ class RandomAgent:
 
     def act(self, slots, obs, envs) -> list[int]:
         """One uniform action per slot."""
-        return [int(self.rngs[s].integers(NUM_ACTIONS)) for s in slots]
+        return [int(self.actions[self.rngs[s].integers(len(self.actions))]) for s in slots]
 
 
 # ------------------------------------------------------------------------------------------------

@@ -35,6 +35,8 @@ def test_agent_rows():
         ("expert", "expert", None),
         ("random", "random", None),
     ]
+    rows = agent_specs(_cfg(agent="random_no_stop", baselines=["random", "random_no_stop"]))
+    assert rows == [("random_no_stop", "random_no_stop", None), ("random", "random", None)]
     with pytest.raises(IgnavError, match="agent must be"):
         agent_specs(_cfg(agent="oracle"))
     with pytest.raises(IgnavError, match="baselines"):

@@ -44,6 +44,20 @@ def test_results_independent_of_batch_size(fake_episodes, agent_kind):
         assert _summary(other) != _summary(base)
 
 
+def test_random_no_stop_never_stops_and_fails_by_timeout(fake_episodes):
+    eps = [e for e in fake_episodes if e.difficulty == "easy"][:4]
+    res = rollout(RandomAgent(stop=False), eps, FakeEnv, batch_size=2, seed=3)
+    for r in res:
+        assert 0 not in r.actions and set(r.actions) == {1, 2, 3}  # all three moves, uniformly
+        assert r.truncated and not r.called_stop and r.success == 0.0 and r.spl == 0.0
+        assert r.episode_length == 100 and r.path_length > 0  # it walks; SoftSPL can be > 0
+    counts = [sum(a == m for r in res for a in r.actions) for m in (1, 2, 3)]
+    assert min(counts) > 0.25 * sum(counts)  # about a third each
+    assert RandomAgent(stop=False).name == "random_no_stop" and RandomAgent().name == "random"
+    # The paper's random agent (STOP included) stops within a few steps on these episodes.
+    assert all(r.called_stop for r in rollout(RandomAgent(), eps, FakeEnv, 2, seed=3))
+
+
 def test_step_limit_and_metrics_of_a_rollout(fake_episodes):
     class Spinner:
         name = "spin"

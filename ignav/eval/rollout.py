@@ -10,7 +10,9 @@ matmuls).
 
 Results report the env's own measures (its final `info`: success, SPL, SoftSPL, distance and path
 length, defined in ignav.sim.metrics); this module only adds what the env does not track per
-episode (NRNS success from the final euclidean distance, collisions, the failure taxonomy).
+episode (NRNS success from the final euclidean distance, the closest the agent came to the goal,
+collisions counted per kind - walls and furniture - and the failure taxonomy of
+ignav.eval.metrics).
 """
 
 from __future__ import annotations
@@ -62,6 +64,9 @@ class EpisodeResult:
     distance_to_goal: float
     final_euclidean: float
     collisions: int
+    wall_collisions: int
+    furniture_collisions: int
+    min_distance_to_goal: float  # the least distance_to_goal at any step, the start included
     episode_length: int
     path_length: float
     called_stop: bool
@@ -238,6 +243,8 @@ class _Slot:
     episode: Any
     actions: list
     collided: list
+    collision_kinds: list
+    min_distance: float
     frames: list | None
     last_info: dict
 
@@ -257,8 +264,8 @@ def rollout(
     """Run every episode to STOP or its step limit with `batch_size` envs; results in input order.
 
     Each env's step `info` must carry the env's measures (GridHouseEnv's: distance_to_goal,
-    success, spl, soft_spl, path_length, collided); success therefore uses the env's own
-    success_distance. `nrns_radius` is the NRNS success radius (euclidean, no STOP needed).
+    success, spl, soft_spl, path_length, collided, collision_kind); success therefore uses the
+    env's own success_distance, and so does the failure taxonomy (the env's `success_distance`). `nrns_radius` is the NRNS success radius (euclidean, no STOP needed).
     `record` names episode ids whose frames are kept: `frame_fn(env, obs)` turns each step into a
     picture (default: the egocentric RGB).
     """
@@ -291,7 +298,9 @@ def rollout(
             sim_time += time.perf_counter() - t0
             obs[s] = o
             keep = ep.episode_id in record
-            slots[s] = _Slot(i, ep, [], [], [frame_fn(envs[s], o)] if keep else None, info)
+            frames = [frame_fn(envs[s], o)] if keep else None
+            d0 = float(info.get("distance_to_goal", math.inf))
+            slots[s] = _Slot(i, ep, [], [], [], d0, frames, info)
             started.append(s)
             eps.append(ep)
             seeds.append(episode_seed(seed, ep.episode_id))
@@ -310,6 +319,8 @@ def rollout(
             obs[s] = o
             slot.actions.append(int(a))
             slot.collided.append(bool(info.get("collided", False)))
+            slot.collision_kinds.append(info.get("collision_kind"))
+            slot.min_distance = min(slot.min_distance, float(info["distance_to_goal"]))
             slot.last_info = info
             if slot.frames is not None:
                 slot.frames.append(frame_fn(envs[s], o))
@@ -353,11 +364,22 @@ def _finish(env, slot: _Slot, truncated: bool, nrns_radius: float) -> EpisodeRes
         distance_to_goal=float(info["distance_to_goal"]),
         final_euclidean=final_euclid,
         collisions=int(sum(slot.collided)),
+        wall_collisions=sum(k == "wall" for k in slot.collision_kinds),
+        furniture_collisions=sum(k == "furniture" for k in slot.collision_kinds),
+        min_distance_to_goal=slot.min_distance,
         episode_length=len(slot.actions),
         path_length=float(info["path_length"]),
         called_stop=called_stop,
         truncated=truncated,
-        failure=classify_failure(bool(succeeded), called_stop, slot.actions, slot.collided),
+        failure=classify_failure(
+            bool(succeeded),
+            called_stop,
+            slot.actions,
+            slot.collided,
+            distance_to_goal=float(info["distance_to_goal"]),
+            min_distance_to_goal=slot.min_distance,
+            success_distance=float(env.success_distance),
+        ),
         actions=slot.actions,
         path=[tuple(map(float, p)) for p in getattr(env, "path", [])],
         frames=slot.frames,

@@ -2,9 +2,11 @@
 
 The main table is laid out like the paper's Table 2: one row per agent, column groups Straight and
 Curved x Easy/Medium/Hard with Succ and SPL (in %), plus the overall figures. A detailed table gives
-every metric with its bootstrap 95% CI, the episode count and the failure taxonomy per category.
-`SweepTable` is a Hydra callback that gathers the `summary.json` of every job of a multirun (e.g.
-`sampling.k=1,2,3,4`) into one sweep table in the sweep directory.
+every metric with its bootstrap 95% CI, the episode count and the failure taxonomy per category
+(ignav.eval.metrics.FAILURE_MODES: premature stops per distance band, missed stops, stuck,
+oscillation, timeout). `SweepTable` is a Hydra callback that gathers the `summary.json` of every job
+of a multirun (e.g. `eval.sampling.k=1,2,3,4` or `eval.stop=sample,argmax`) into one sweep table in
+the sweep directory, with the premature- and missed-stop rates of each job.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from typing import Any
 
 from hydra.experimental.callback import Callback as HydraCallback
 
-from ignav.eval.metrics import FAILURE_MODES, ONLINE_METRICS, bootstrap_ci
+from ignav.eval.metrics import FAILURE_MODES, ONLINE_METRICS, PREMATURE_STOP_MODES, bootstrap_ci
 from ignav.io import atomic_file
 from ignav.task import DIFFICULTIES, PATH_TYPES
 
@@ -32,6 +34,8 @@ HEADERS = {
     "nrns_success": "Succ(NRNS)",
     "distance_to_goal": "dist (m)",
     "collisions": "coll/ep",
+    "wall_collisions": "wall coll/ep",
+    "furniture_collisions": "furniture coll/ep",
     "episode_length": "steps",
 }
 
@@ -204,6 +208,9 @@ def sweep_rows(sweep_dir) -> list[dict[str, Any]]:
             row.update({m: o[m] for m in ONLINE_METRICS})
             row.update({f"{m}_ci_low": o[f"{m}_ci_low"] for m in ("success", "spl")})
             row.update({f"{m}_ci_high": o[f"{m}_ci_high"] for m in ("success", "spl")})
+            n_all = max(o["n"], 1)
+            row["premature_stop"] = sum(o.get(f"fail_{m}", 0) for m in PREMATURE_STOP_MODES) / n_all
+            row["missed_stop"] = o.get("fail_missed_stop", 0) / n_all
             for d in DIFFICULTIES:
                 sub = [c for c in cats if c["difficulty"] == d]
                 n = sum(c["n"] for c in sub)
@@ -217,9 +224,9 @@ def _job_order(name: str):
 
 
 def sweep_markdown(rows: list[dict]) -> str:
-    """The sweep table: one row per job and agent, overall metrics with CIs and Succ per difficulty."""
+    """One row per job and agent: overall metrics with CIs, Succ per difficulty, stop failure rates (%)."""
     head = ["job", "agent", "n", "Succ", "SPL", "SoftSPL", "Succ(NRNS)"]
-    head += [f"Succ {d}" for d in DIFFICULTIES]
+    head += [f"Succ {d}" for d in DIFFICULTIES] + ["premature stop", "missed stop"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         ci = {
@@ -229,6 +236,7 @@ def sweep_markdown(rows: list[dict]) -> str:
         cells = [r["job"], r["agent"], str(r["n"]), ci["success"], ci["spl"]]
         cells += [_pct(r["soft_spl"]), _pct(r["nrns_success"])]
         cells += [_pct(r[f"success_{d}"]) for d in DIFFICULTIES]
+        cells += [_pct(r["premature_stop"]), _pct(r["missed_stop"])]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 

@@ -4,7 +4,8 @@ Headings are kept as an integer index (multiples of 30 degrees, 0 = +x, counter-
 twelve left turns land exactly on the start heading. The forward-step table holds exact values
 (0, +-0.5, +-1, +-sqrt(3)/2) for the same reason. A forward move is checked along its whole sweep
 (every 5 cm) against the scene grid, so it can never tunnel through a thin wall; a blocked move
-leaves the agent where it was and reports `collided` (no sliding, as in Habitat's default).
+leaves the agent where it was and reports `collided` (no sliding, as in Habitat's default);
+`collision_kind` says what it bumped into (a wall or furniture, the paper's low obstacles).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import numba
 import numpy as np
 
 from ignav.errors import IgnavError
+from ignav.sim.scenes import FURNITURE, WALL
 from ignav.task import ACTION_NAMES, MOVE_FORWARD, NUM_ACTIONS, TURN_LEFT, TURN_RIGHT
 
 NUM_HEADINGS = 12
@@ -119,6 +121,47 @@ def can_stand(scene_or_nav, x: float, y: float) -> bool:
     """True if the agent disc fits at (x, y)."""
     occ, cell, radius = _geometry(scene_or_nav)
     return not disc_hits(occ, cell, float(x), float(y), radius)
+
+
+# What a blocked forward move bumped into (`collision_kind`): a scene cell kind's name.
+COLLISION_KINDS = {WALL: "wall", FURNITURE: "furniture"}
+
+
+def collision_kind(scene_or_nav, state: AgentState) -> str | None:
+    """ "wall" or "furniture": what a forward move from `state` hits first (None if it is free).
+
+    At the first blocked point of the move's sweep, the nearest occupied cell the disc overlaps
+    names the kind (ties go to the wall); leaving the grid counts as a wall.
+    """
+    scene = getattr(scene_or_nav, "scene", scene_or_nav)
+    occ, cell, r = _geometry(scene_or_nav)
+    k = state.heading_index % NUM_HEADINGS
+    x1, y1 = state.x + FORWARD_STEP * COS[k], state.y + FORWARD_STEP * SIN[k]
+    n = math.ceil(math.hypot(x1 - state.x, y1 - state.y) / _SWEEP)
+    ny, nx = occ.shape
+    for step in range(1, n + 1):
+        t = step / n
+        x, y = state.x + t * (x1 - state.x), state.y + t * (y1 - state.y)
+        if not disc_hits(occ, cell, x, y, r):
+            continue
+        best: tuple[float, int] | None = None
+        for i in range(
+            max(math.floor((y - r) / cell), 0), min(math.floor((y + r) / cell), ny - 1) + 1
+        ):
+            for j in range(
+                max(math.floor((x - r) / cell), 0), min(math.floor((x + r) / cell), nx - 1) + 1
+            ):
+                if occ[i, j]:
+                    dx = max(j * cell - x, 0.0, x - (j + 1) * cell)
+                    dy = max(i * cell - y, 0.0, y - (i + 1) * cell)
+                    d2 = dx * dx + dy * dy
+                    kind = int(scene.kind[i, j])
+                    if d2 < r * r and (
+                        best is None or (d2, kind != WALL) < (best[0], best[1] != WALL)
+                    ):
+                        best = (d2, kind)
+        return COLLISION_KINDS[best[1]] if best is not None else COLLISION_KINDS[WALL]
+    return None
 
 
 def step_agent(scene_or_nav, state: AgentState, action: int) -> tuple[AgentState, bool]:

@@ -5,7 +5,8 @@ pose. Actions: Discrete(4) (STOP, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT). An episo
 and is truncated at the step limit of its difficulty. Reward, as Habitat's nav task: the decrease of
 geodesic distance to the goal, minus 0.01 per step, plus 2.5 for a successful STOP. `info` carries
 the measures of ignav.sim.metrics, computed each step (success and SPL are only non-zero once STOP
-was called); rollouts report these, so each measure has one definition.
+was called); rollouts report these, so each measure has one definition. `info["collided"]` says
+whether the last action bumped into something, `info["collision_kind"]` what ("wall" or "furniture").
 
 Scenes, NavGrids and renderers are cached per (scene_id, scene config) in a module-level LRU shared
 by every env of a process (32 envs side by side reuse one scene), and each NavGrid caches its
@@ -26,7 +27,7 @@ import gymnasium as gym
 import numpy as np
 
 from ignav.errors import IgnavError
-from ignav.sim.agent import AgentState, check_action, heading_index, step_agent
+from ignav.sim.agent import AgentState, check_action, collision_kind, heading_index, step_agent
 from ignav.sim.episodes import Episode, sample_episodes
 from ignav.sim.metrics import soft_spl, spl, success
 from ignav.sim.nav import NavGrid
@@ -186,6 +187,7 @@ class GridHouseEnv(gym.Env):
         )
         self._done = False
         self._collided = False
+        self._collision_kind = None
         self._success = False
         return self._obs(), self._info()
 
@@ -201,9 +203,11 @@ class GridHouseEnv(gym.Env):
         if action == STOP:
             terminated = True
             self._collided = False
+            self._collision_kind = None
             self._success = bool(success(True, self._distance, self.success_distance))
         else:
             new, self._collided = step_agent(self.nav, self.state, action)
+            self._collision_kind = collision_kind(self.nav, self.state) if self._collided else None
             if action == MOVE_FORWARD and not self._collided:
                 self.path_length += math.hypot(new.x - self.state.x, new.y - self.state.y)
                 self.path.append(new.position)
@@ -223,6 +227,7 @@ class GridHouseEnv(gym.Env):
         return {
             "distance_to_goal": self._distance,
             "collided": self._collided,
+            "collision_kind": self._collision_kind,  # "wall" | "furniture" | None
             "success": self._success,
             "spl": spl(float(self._success), self._geodesic, self.path_length),
             "soft_spl": soft_spl(self._distance, self._geodesic, self.path_length),

@@ -91,6 +91,7 @@ class FakeEnv:
         info = {
             "distance_to_goal": d,
             "collided": collided,
+            "collision_kind": "wall" if collided else None,
             "success": bool(succeeded),
             "spl": metrics.spl(succeeded, geo, self.path_length),
             "soft_spl": metrics.soft_spl(d, geo, self.path_length),

@@ -110,4 +110,27 @@ def test_results_report_the_envs_measures(fake_episodes):
     assert (res[0].success, res[0].spl, res[0].soft_spl) == (1.0, 1.0, 1.0)
     # STOP at the start 3.5 m from the goal: no success; SoftSPL 0 (no progress).
     assert (res[1].success, res[1].spl, res[1].soft_spl) == (0.0, 0.0, 0.0)
-    assert res[1].failure == "early_stop" and res[1].called_stop
+    assert res[1].failure == "premature_stop_2_5m" and res[1].called_stop
+
+
+def test_walking_through_the_goal_is_a_missed_stop_and_wall_collisions_are_counted(fake_episodes):
+    """Straight ahead from x=0.5 through the goal at x=2.5 into the room's end wall at x=4."""
+
+    class Walker:
+        name = "walk"
+
+        def reset(self, *a):
+            pass
+
+        def act(self, slots, obs, envs):
+            return [1] * len(slots)
+
+    ep = fake_episodes[1]
+    assert (ep.goal_position, ep.start_heading, ep.difficulty) == ((2.5, 0.0), 0.0, "easy")
+    (r,) = rollout(Walker(), [ep], FakeEnv)
+    assert r.min_distance_to_goal == 0.0  # at the goal after 8 steps
+    assert r.distance_to_goal == 1.5 and r.truncated and r.episode_length == 100
+    # 14 steps reach x=4; the other 86 bump into the end wall (FakeEnv's walls are all walls).
+    assert (r.collisions, r.wall_collisions, r.furniture_collisions) == (86, 86, 0)
+    assert r.failure == "missed_stop"
+    assert r.to_json()["min_distance_to_goal"] == 0.0

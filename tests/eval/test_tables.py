@@ -28,6 +28,8 @@ def _ep(i, path_type, difficulty, succ, failure=None):
         "nrns_success": 1.0,
         "distance_to_goal": 0.0 if succ else 2.0,
         "collisions": 2,
+        "wall_collisions": 2,
+        "furniture_collisions": 0,
         "episode_length": 10,
         "failure": failure,
     }
@@ -37,7 +39,7 @@ def _ep(i, path_type, difficulty, succ, failure=None):
 def results():
     return [
         _ep(0, "straight", "easy", 1),
-        _ep(1, "straight", "easy", 0, "early_stop"),
+        _ep(1, "straight", "easy", 0, "premature_stop_2_5m"),
         _ep(2, "curved", "hard", 0, "stuck"),
         _ep(3, "curved", "hard", 1),
         _ep(4, "curved", "hard", 1),
@@ -52,11 +54,15 @@ def test_summary_rows(results):
         ("overall", "overall", 5),
     ]
     easy, hard, overall = rows
-    assert easy["success"] == 0.5 and easy["fail_early_stop"] == 1 and easy["fail_stuck"] == 0
+    assert (
+        easy["success"] == 0.5 and easy["fail_premature_stop_2_5m"] == 1 and easy["fail_stuck"] == 0
+    )
     assert hard["success"] == pytest.approx(2 / 3) and hard["fail_stuck"] == 1
     assert overall["success"] == pytest.approx(0.6) and overall["spl"] == pytest.approx(0.3)
     assert overall["success_ci_low"] <= 0.6 <= overall["success_ci_high"]
     assert overall["collisions"] == 2.0
+    assert (overall["wall_collisions"], overall["furniture_collisions"]) == (2.0, 0.0)
+    assert all(overall[f"fail_{m}"] == 0 for m in ("missed_stop", "premature_stop_under_2m"))
 
 
 def test_table2_layout(results):
@@ -88,7 +94,8 @@ def test_written_files(tmp_path, results):
     ]
     assert len(read_jsonl(paths["episodes"])) == 2 * len(results)
     md = paths["markdown"].read_text()
-    assert "| ours |" in md and "fail: stuck" in md
+    assert "| ours |" in md and "fail: stuck" in md and "fail: premature_stop_over_5m" in md
+    assert "furniture coll/ep" in md
     assert json.loads(paths["summary"].read_text())["overrides"] == ["sampling.k=2"]
 
 
@@ -103,5 +110,8 @@ def test_sweep_table(tmp_path, results):
     md = write_sweep(tmp_path).read_text()
     rows = [line for line in md.splitlines() if line.startswith("| sampling.k=")]
     assert [r.split(" | ")[0] for r in rows] == ["| sampling.k=1", "| sampling.k=2"]
+    # The stop failure rates of each job, in %: one premature stop in 3 and in 4 episodes.
+    assert "| premature stop | missed stop |" in md
+    assert [r.split(" | ")[-2:] for r in rows] == [["33.3", "0.0 |"], ["25.0", "0.0 |"]]
     assert (tmp_path / "sweep.csv").exists()
     assert write_sweep(tmp_path / "empty") is None

@@ -11,6 +11,7 @@ from ignav.errors import IgnavError
 from ignav.sim.agent import (
     AgentState,
     can_stand,
+    collision_kind,
     heading_index,
     move_blocked,
     step_agent,
@@ -80,6 +81,21 @@ def test_blocked_by_furniture_without_sliding():
     # Diagonal into the box corner: blocked as well, no sliding along the side.
     s, collided = step_agent(ROOM, AgentState(1.8, 0.8, 1), MOVE_FORWARD)
     assert collided and (s.x, s.y) == (1.8, 0.8)
+
+
+@pytest.mark.parametrize(
+    ("state", "kind"),
+    [
+        (AgentState(0.25, 1.5, 6), "wall"),  # the outer wall at x = 0.1, facing -x
+        (AgentState(1.75, 1.5, 0), "furniture"),  # the box at x = 2.0, facing +x
+        (AgentState(1.8, 0.8, 1), "furniture"),  # diagonal into the box corner
+        (AgentState(0.7, 2.9, 0), "wall"),  # the thin wall block at x = 1.0..1.1
+        (AgentState(1.0, 1.5, 3), None),  # a free move
+    ],
+)
+def test_collision_kind_names_what_a_blocked_move_hits(state, kind):
+    assert collision_kind(ROOM, state) == kind
+    assert step_agent(ROOM, state, MOVE_FORWARD)[1] == (kind is not None)
 
 
 def test_sweep_catches_thin_wall_between_free_endpoints():

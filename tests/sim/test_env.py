@@ -10,6 +10,7 @@ import pytest
 
 import ignav.sim  # noqa: F401  (registers the env id)
 from ignav.errors import IgnavError
+from ignav.sim.agent import collision_kind
 from ignav.sim.env import GridHouseEnv
 from ignav.sim.episodes import Episode, sample_episodes
 from ignav.sim.nav import ShortestPathFollower
@@ -32,6 +33,7 @@ def test_make_and_spaces(episodes):
     assert set(info) >= {
         "distance_to_goal",
         "collided",
+        "collision_kind",
         "success",
         "spl",
         "soft_spl",
@@ -40,6 +42,7 @@ def test_make_and_spaces(episodes):
         "episode_id",
     }
     assert info["episode_id"] == episodes[0].episode_id and info["num_steps"] == 0
+    assert info["collision_kind"] is None and not info["collided"]
 
 
 def test_expert_episode_succeeds_with_habitat_reward(episodes):
@@ -96,8 +99,14 @@ def test_collision_reported(scene, nav):
         if info["collided"]:
             collided = True
             assert env.state == before
+            assert (
+                info["collision_kind"] == collision_kind(env.nav, before) in ("wall", "furniture")
+            )
             break
+        assert info["collision_kind"] is None
     assert collided
+    # Turning never collides, so the kind is cleared on the next step.
+    assert env.step(TURN_LEFT)[-1]["collision_kind"] is None
 
 
 def test_same_episode_same_observations(episodes):

@@ -11,8 +11,8 @@ matmuls).
 Results report the env's own measures (its final `info`: success, SPL, SoftSPL, distance and path
 length, defined in ignav.sim.metrics); this module only adds what the env does not track per
 episode (NRNS success from the final euclidean distance, the closest the agent came to the goal,
-collisions counted per kind - walls and furniture - and the failure taxonomy of
-ignav.eval.metrics).
+collisions counted per kind - walls and furniture -, whether the goal view is blank, and the
+failure taxonomy of ignav.eval.metrics).
 """
 
 from __future__ import annotations
@@ -37,6 +37,7 @@ from ignav.sim.env import GridHouseEnv
 from ignav.sim.metrics import nrns_success
 from ignav.sim.nav import ShortestPathFollower
 from ignav.sim.scenes import scene_config
+from ignav.sim.views import blank_view
 from ignav.task import MOVE_FORWARD, NUM_ACTIONS, STOP, TURN_LEFT, TURN_RIGHT
 
 MOVES = (MOVE_FORWARD, TURN_LEFT, TURN_RIGHT)  # every action but STOP
@@ -67,6 +68,7 @@ class EpisodeResult:
     wall_collisions: int
     furniture_collisions: int
     min_distance_to_goal: float  # the least distance_to_goal at any step, the start included
+    blank_goal: bool  # the goal image is mostly one flat surface (ignav.sim.views.blank_view)
     episode_length: int
     path_length: float
     called_stop: bool
@@ -245,6 +247,7 @@ class _Slot:
     collided: list
     collision_kinds: list
     min_distance: float
+    blank_goal: bool
     frames: list | None
     last_info: dict
 
@@ -300,7 +303,8 @@ def rollout(
             keep = ep.episode_id in record
             frames = [frame_fn(envs[s], o)] if keep else None
             d0 = float(info.get("distance_to_goal", math.inf))
-            slots[s] = _Slot(i, ep, [], [], [], d0, frames, info)
+            blank = blank_view(o["goal_rgb"])
+            slots[s] = _Slot(i, ep, [], [], [], d0, blank, frames, info)
             started.append(s)
             eps.append(ep)
             seeds.append(episode_seed(seed, ep.episode_id))
@@ -367,6 +371,7 @@ def _finish(env, slot: _Slot, truncated: bool, nrns_radius: float) -> EpisodeRes
         wall_collisions=sum(k == "wall" for k in slot.collision_kinds),
         furniture_collisions=sum(k == "furniture" for k in slot.collision_kinds),
         min_distance_to_goal=slot.min_distance,
+        blank_goal=slot.blank_goal,
         episode_length=len(slot.actions),
         path_length=float(info["path_length"]),
         called_stop=called_stop,

@@ -6,7 +6,8 @@ every metric with its bootstrap 95% CI, the episode count and the failure taxono
 (ignav.eval.metrics.FAILURE_MODES: premature stops per distance band, missed stops, stuck,
 oscillation, timeout). `SweepTable` is a Hydra callback that gathers the `summary.json` of every job
 of a multirun (e.g. `eval.sampling.k=1,2,3,4` or `eval.stop=sample,argmax`) into one sweep table in
-the sweep directory, with the premature- and missed-stop rates of each job.
+the sweep directory, with the premature- and missed-stop rates of each job. Results are also split
+by goal view: blank (mostly one flat surface, ignav.sim.views) or textured.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from ignav.io import atomic_file
 from ignav.task import DIFFICULTIES, PATH_TYPES
 
 OVERALL = "overall"
+GOAL_VIEW = "goal_view"  # the path-type column of the rows split by blank / textured goal views
 # Metrics shown as percentages (rates); the others are shown in their own units.
 PERCENT = {"success", "spl", "soft_spl", "nrns_success"}
 HEADERS = {
@@ -40,18 +42,29 @@ HEADERS = {
 }
 
 
+def _has(r, key) -> bool:
+    return key in r if isinstance(r, Mapping) else hasattr(r, key)
+
+
 def _get(r, key):
     return r[key] if isinstance(r, Mapping) else getattr(r, key)
 
 
 def summarize(results: Sequence, num_resamples: int = 1000, seed: int = 0) -> list[dict[str, Any]]:
-    """Rows per (path type, difficulty) present, then `overall`: means, 95% CIs, n, failure counts."""
+    """Rows per (path type, difficulty) present, per goal view (blank / textured, where results say),
+    then `overall`: means, 95% CIs, n, failure counts."""
     groups: dict[tuple[str, str], list] = {}
     for r in results:
         groups.setdefault((_get(r, "path_type"), _get(r, "difficulty")), []).append(r)
     order = [(p, d) for p in PATH_TYPES for d in DIFFICULTIES if (p, d) in groups]
     order += sorted(k for k in groups if k not in order)  # unknown categories still get a row
     rows = [_row(p, d, groups[(p, d)], num_resamples, seed) for p, d in order]
+    # Results that carry the blank-goal flag are also split by it (rows "goal_view" x blank/textured).
+    flagged = [r for r in results if _has(r, "blank_goal")]
+    for name, value in (("blank", True), ("textured", False)):
+        sub = [r for r in flagged if bool(_get(r, "blank_goal")) == value]
+        if sub:
+            rows.append(_row(GOAL_VIEW, name, sub, num_resamples, seed))
     rows.append(_row(OVERALL, OVERALL, list(results), num_resamples, seed))
     return rows
 

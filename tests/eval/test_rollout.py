@@ -134,3 +134,4 @@ def test_walking_through_the_goal_is_a_missed_stop_and_wall_collisions_are_count
     assert (r.collisions, r.wall_collisions, r.furniture_collisions) == (86, 86, 0)
     assert r.failure == "missed_stop"
     assert r.to_json()["min_distance_to_goal"] == 0.0
+    assert r.blank_goal  # FakeEnv's goal images are one flat colour

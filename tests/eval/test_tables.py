@@ -65,6 +65,21 @@ def test_summary_rows(results):
     assert all(overall[f"fail_{m}"] == 0 for m in ("missed_stop", "premature_stop_under_2m"))
 
 
+def test_rows_split_by_blank_goal_views(results):
+    flagged = [{**r, "blank_goal": i == 1} for i, r in enumerate(results)]
+    rows = summarize(flagged, num_resamples=50)
+    assert [(r["path_type"], r["difficulty"], r["n"]) for r in rows][2:] == [
+        ("goal_view", "blank", 1),
+        ("goal_view", "textured", 4),
+        ("overall", "overall", 5),
+    ]
+    blank, textured = rows[2], rows[3]
+    assert blank["success"] == 0.0 and blank["fail_premature_stop_2_5m"] == 1
+    assert textured["success"] == 0.75
+    md = table2_markdown({"ours": rows})  # the Table 2 layout ignores the split rows
+    assert md == table2_markdown({"ours": summarize(results, num_resamples=50)})
+
+
 def test_table2_layout(results):
     md = table2_markdown({"ours": summarize(results), "random": summarize(results[:1])})
     lines = md.splitlines()

@@ -128,40 +128,41 @@ COLLISION_KINDS = {WALL: "wall", FURNITURE: "furniture"}
 
 
 def collision_kind(scene_or_nav, state: AgentState) -> str | None:
-    """ "wall" or "furniture": what a forward move from `state` hits first (None if it is free).
+    """What a forward move from `state` bumps into: "wall", "furniture", or None when it is free.
 
-    At the first blocked point of the move's sweep, the nearest occupied cell the disc overlaps
-    names the kind (ties go to the wall); leaving the grid counts as a wall.
+    At the first blocked point of the move's sweep, the nearest occupied cell that the disc
+    overlaps names the kind (a tie goes to the wall); leaving the grid counts as a wall.
     """
-    scene = getattr(scene_or_nav, "scene", scene_or_nav)
     occ, cell, r = _geometry(scene_or_nav)
+    kinds = getattr(scene_or_nav, "scene", scene_or_nav).kind
     k = state.heading_index % NUM_HEADINGS
-    x1, y1 = state.x + FORWARD_STEP * COS[k], state.y + FORWARD_STEP * SIN[k]
-    n = math.ceil(math.hypot(x1 - state.x, y1 - state.y) / _SWEEP)
-    ny, nx = occ.shape
+    x0, y0 = state.x, state.y
+    x1, y1 = x0 + FORWARD_STEP * COS[k], y0 + FORWARD_STEP * SIN[k]
+    n = math.ceil(math.hypot(x1 - x0, y1 - y0) / _SWEEP)  # the sweep points of move_blocked
     for step in range(1, n + 1):
         t = step / n
-        x, y = state.x + t * (x1 - state.x), state.y + t * (y1 - state.y)
-        if not disc_hits(occ, cell, x, y, r):
-            continue
-        best: tuple[float, int] | None = None
-        for i in range(
-            max(math.floor((y - r) / cell), 0), min(math.floor((y + r) / cell), ny - 1) + 1
-        ):
-            for j in range(
-                max(math.floor((x - r) / cell), 0), min(math.floor((x + r) / cell), nx - 1) + 1
-            ):
-                if occ[i, j]:
-                    dx = max(j * cell - x, 0.0, x - (j + 1) * cell)
-                    dy = max(i * cell - y, 0.0, y - (i + 1) * cell)
-                    d2 = dx * dx + dy * dy
-                    kind = int(scene.kind[i, j])
-                    if d2 < r * r and (
-                        best is None or (d2, kind != WALL) < (best[0], best[1] != WALL)
-                    ):
-                        best = (d2, kind)
-        return COLLISION_KINDS[best[1]] if best is not None else COLLISION_KINDS[WALL]
+        x, y = x0 + t * (x1 - x0), y0 + t * (y1 - y0)
+        if disc_hits(occ, cell, x, y, r):
+            return COLLISION_KINDS[_nearest_kind(occ, kinds, cell, x, y, r)]
     return None
+
+
+def _nearest_kind(occ, kinds, cell: float, x: float, y: float, r: float) -> int:
+    """Kind of the nearest occupied cell overlapping the disc at (x, y); WALL on ties or off-grid."""
+    ny, nx = occ.shape
+    best = (math.inf, WALL)
+    for i in range(max(math.floor((y - r) / cell), 0), min(math.floor((y + r) / cell), ny - 1) + 1):
+        for j in range(
+            max(math.floor((x - r) / cell), 0), min(math.floor((x + r) / cell), nx - 1) + 1
+        ):
+            if not occ[i, j]:
+                continue
+            ex = max(j * cell - x, 0.0, x - (j + 1) * cell)
+            ey = max(i * cell - y, 0.0, y - (i + 1) * cell)
+            d2, kind = ex * ex + ey * ey, int(kinds[i, j])
+            if d2 < r * r and (d2, kind != WALL) < (best[0], best[1] != WALL):
+                best = (d2, kind)
+    return best[1]
 
 
 def step_agent(scene_or_nav, state: AgentState, action: int) -> tuple[AgentState, bool]:

@@ -153,3 +153,18 @@ def test_heading_index_round_trip_and_errors():
     assert heading_index(-math.pi / 6) == 11
     with pytest.raises(IgnavError, match="30 degrees"):
         heading_index(0.3)
+
+
+def test_collision_kind_agrees_with_step_agent_in_a_generated_scene(scene):
+    rng = np.random.default_rng(1)
+    ny, nx = scene.kind.shape
+    seen = set()
+    for _ in range(3000):
+        x, y = rng.uniform(0, nx * scene.cell), rng.uniform(0, ny * scene.cell)
+        if not can_stand(scene, x, y):
+            continue
+        s = AgentState(x, y, int(rng.integers(12)))
+        kind = collision_kind(scene, s)
+        assert step_agent(scene, s, MOVE_FORWARD)[1] == (kind is not None), s
+        seen.add(kind)
+    assert {None, "wall"} <= seen

@@ -4,7 +4,9 @@
 #   python -m ignav.evaluate ckpts='{ours: runs/a, BC-GRU: runs/b}' baselines=[expert,random]
 #   python -m ignav.evaluate -m ckpt_path=runs/a eval.sampling.k=1,2,3,4   # a row per job + sweep.md
 #   python -m ignav.evaluate -m +experiment=ablate_topk ckpt_path=runs/a   # the same, named
-# Sampling, seed, batch size, context length and bootstrap are the eval.* settings (conf/eval/).
+#   python -m ignav.evaluate -m ckpt_path=runs/a eval.stop=sample,argmax   # the stop rules
+# Sampling, stop rule, seed, batch size, context length and bootstrap are the eval.* settings
+# (conf/eval/).
 defaults:
   - _self_
   - paths: default

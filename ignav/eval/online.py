@@ -3,8 +3,8 @@
 `evaluate(cfg, output_dir)` is what `python -m ignav.evaluate` runs: the episodes
 (ignav.eval.episodes), the agent rows (ignav.eval.agents), one batched rollout per agent
 (ignav.eval.rollout), the tables and per-episode lines (ignav.eval.tables) and the pictures of a
-seeded sample of episodes (ignav.eval.pictures). Sampling, seed, batch size, context length and
-bootstrap come from the `eval.*` settings.
+seeded sample of episodes (ignav.eval.pictures). Sampling, stop rule, seed, batch size, context
+length and bootstrap come from the `eval.*` settings.
 """
 
 from __future__ import annotations

@@ -116,10 +116,14 @@ def test_evaluate_cli_expert_and_random(tmp_path, episodes_file):
     assert "| expert |" in md and "| random |" in md
     assert "| expert |" in proc.stdout  # printed at the end
     rows = (run / "results.csv").read_text().splitlines()
-    assert len(rows) == 1 + 2 * (6 + 1)  # header + 2 agents x (6 categories + overall)
     lines = [json.loads(x) for x in (run / "episodes.jsonl").read_text().splitlines()]
     assert len(lines) == 2 * 6
     assert {"agent", "success", "spl", "soft_spl", "nrns_success", "failure"} <= set(lines[0])
+    assert {"blank_goal", "min_distance_to_goal", "wall_collisions"} <= set(lines[0])
+    # header + 2 agents x (6 categories + one row per goal view present + overall)
+    views = len({x["blank_goal"] for x in lines})
+    assert len(rows) == 1 + 2 * (6 + views + 1)
+    assert sum(",goal_view," in r for r in rows) == 2 * views
     expert = [x for x in lines if x["agent"] == "expert"]
     assert np.mean([x["success"] for x in expert]) >= 0.99
     assert len(list((run / "videos").glob("*.gif"))) == 2 * 2

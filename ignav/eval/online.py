@@ -3,8 +3,8 @@
 `evaluate(cfg, output_dir)` is what `python -m ignav.evaluate` runs: the episodes
 (ignav.eval.episodes), the agent rows (ignav.eval.agents), one batched rollout per agent
 (ignav.eval.rollout), the tables and per-episode lines (ignav.eval.tables) and the pictures of a
-seeded sample of episodes (ignav.eval.pictures). Sampling, seed, batch size, context length and
-bootstrap come from the `eval.*` settings.
+seeded sample of episodes (ignav.eval.pictures). Sampling, stop rule, seed, batch size, context
+length and bootstrap come from the `eval.*` settings.
 """
 
 from __future__ import annotations
@@ -72,6 +72,7 @@ def evaluate(cfg, output_dir, overrides: list[str] | None = None) -> dict[str, A
         "episodes_file": str(path),
         "num_episodes": len(episodes),
         "sampling": {"k": int(sampling.k), "temperature": float(sampling.temperature)},
+        "stop": str(cfg.eval.get("stop", "sample")),
         "seed": seed,
         "batch_size": int(online.batch_size),
         "agent_steps_per_s": speed,

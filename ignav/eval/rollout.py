@@ -10,7 +10,9 @@ matmuls).
 
 Results report the env's own measures (its final `info`: success, SPL, SoftSPL, distance and path
 length, defined in ignav.sim.metrics); this module only adds what the env does not track per
-episode (NRNS success from the final euclidean distance, collisions, the failure taxonomy).
+episode (NRNS success from the final euclidean distance, the closest the agent came to the goal,
+collisions counted per kind - walls and furniture -, whether the goal view is blank, and the
+failure taxonomy of ignav.eval.metrics).
 """
 
 from __future__ import annotations
@@ -30,12 +32,15 @@ from tqdm import tqdm
 
 from ignav.errors import IgnavError
 from ignav.eval.metrics import classify_failure
-from ignav.models.inference import PolicyInference, TopKSampling
+from ignav.models.inference import PolicyInference, action_rule
 from ignav.sim.env import GridHouseEnv
 from ignav.sim.metrics import nrns_success
 from ignav.sim.nav import ShortestPathFollower
 from ignav.sim.scenes import scene_config
-from ignav.task import NUM_ACTIONS, STOP
+from ignav.sim.views import blank_view
+from ignav.task import MOVE_FORWARD, NUM_ACTIONS, STOP, TURN_LEFT, TURN_RIGHT
+
+MOVES = (MOVE_FORWARD, TURN_LEFT, TURN_RIGHT)  # every action but STOP
 
 
 def episode_seed(seed: int, episode_id: str) -> int:
@@ -60,6 +65,10 @@ class EpisodeResult:
     distance_to_goal: float
     final_euclidean: float
     collisions: int
+    wall_collisions: int
+    furniture_collisions: int
+    min_distance_to_goal: float  # the least distance_to_goal at any step, the start included
+    blank_goal: bool  # the goal image is mostly one flat surface (ignav.sim.views.blank_view)
     episode_length: int
     path_length: float
     called_stop: bool
@@ -107,6 +116,7 @@ class LearnedAgent:
         temperature: sampling temperature.
         context_length: context steps T (default: the module's; at most the policy's positions).
         name: the agent's label.
+        stop: the stop rule (`eval.stop`: sample | argmax, see ignav.models.inference.action_rule).
     """
 
     def __init__(
@@ -116,6 +126,7 @@ class LearnedAgent:
         temperature: float = 1.0,
         context_length: int | None = None,
         name: str = "learned",
+        stop: str = "sample",
     ):
         self.module, self.name = module, name
         self.policy = module.policy
@@ -123,7 +134,7 @@ class LearnedAgent:
         self.encoder = getattr(module, "encode", None) or module.encoder
         self.inference = PolicyInference(
             self.policy,
-            rule=TopKSampling(k, temperature),
+            rule=action_rule(k, temperature, stop),
             context_length=int(context_length) if context_length else int(module.context_length),
         )
         self.T = self.inference.T  # context steps kept per episode
@@ -181,11 +192,21 @@ class ExpertAgent:
 
 
 class RandomAgent:
-    """Uniformly random actions (STOP included, as in habitat-lab's RandomAgent)."""
+    """Uniformly random actions: STOP included (as in habitat-lab's RandomAgent) or never.
 
-    name = "random"
+    With STOP among the four actions an episode stops after about four steps, so its figures say
+    little; `stop=False` draws uniformly among the three moves and never stops, so every episode
+    runs to its step limit and its SPL, SoftSPL and final distance show how far chance walks.
 
-    def __init__(self):
+    Args:
+        stop: whether STOP is one of the actions drawn.
+        name: the agent's label.
+    """
+
+    def __init__(self, stop: bool = True, name: str | None = None):
+        self.stop = bool(stop)
+        self.name = name or ("random" if self.stop else "random_no_stop")
+        self.actions = tuple(range(NUM_ACTIONS)) if self.stop else MOVES
         self.rngs: dict[int, np.random.Generator] = {}
 
     def reset(self, slots, episodes, obs, envs, seeds) -> None:
@@ -195,7 +216,7 @@ class RandomAgent:
 
     def act(self, slots, obs, envs) -> list[int]:
         """One uniform action per slot."""
-        return [int(self.rngs[s].integers(NUM_ACTIONS)) for s in slots]
+        return [int(self.actions[self.rngs[s].integers(len(self.actions))]) for s in slots]
 
 
 # ------------------------------------------------------------------------------------------------
@@ -224,6 +245,9 @@ class _Slot:
     episode: Any
     actions: list
     collided: list
+    collision_kinds: list
+    min_distance: float
+    blank_goal: bool
     frames: list | None
     last_info: dict
 
@@ -243,8 +267,8 @@ def rollout(
     """Run every episode to STOP or its step limit with `batch_size` envs; results in input order.
 
     Each env's step `info` must carry the env's measures (GridHouseEnv's: distance_to_goal,
-    success, spl, soft_spl, path_length, collided); success therefore uses the env's own
-    success_distance. `nrns_radius` is the NRNS success radius (euclidean, no STOP needed).
+    success, spl, soft_spl, path_length, collided, collision_kind); success therefore uses the
+    env's own success_distance, and so does the failure taxonomy (the env's `success_distance`). `nrns_radius` is the NRNS success radius (euclidean, no STOP needed).
     `record` names episode ids whose frames are kept: `frame_fn(env, obs)` turns each step into a
     picture (default: the egocentric RGB).
     """
@@ -277,7 +301,10 @@ def rollout(
             sim_time += time.perf_counter() - t0
             obs[s] = o
             keep = ep.episode_id in record
-            slots[s] = _Slot(i, ep, [], [], [frame_fn(envs[s], o)] if keep else None, info)
+            frames = [frame_fn(envs[s], o)] if keep else None
+            d0 = float(info.get("distance_to_goal", math.inf))
+            blank = blank_view(o["goal_rgb"])
+            slots[s] = _Slot(i, ep, [], [], [], d0, blank, frames, info)
             started.append(s)
             eps.append(ep)
             seeds.append(episode_seed(seed, ep.episode_id))
@@ -296,6 +323,8 @@ def rollout(
             obs[s] = o
             slot.actions.append(int(a))
             slot.collided.append(bool(info.get("collided", False)))
+            slot.collision_kinds.append(info.get("collision_kind"))
+            slot.min_distance = min(slot.min_distance, float(info["distance_to_goal"]))
             slot.last_info = info
             if slot.frames is not None:
                 slot.frames.append(frame_fn(envs[s], o))
@@ -339,11 +368,23 @@ def _finish(env, slot: _Slot, truncated: bool, nrns_radius: float) -> EpisodeRes
         distance_to_goal=float(info["distance_to_goal"]),
         final_euclidean=final_euclid,
         collisions=int(sum(slot.collided)),
+        wall_collisions=sum(k == "wall" for k in slot.collision_kinds),
+        furniture_collisions=sum(k == "furniture" for k in slot.collision_kinds),
+        min_distance_to_goal=slot.min_distance,
+        blank_goal=slot.blank_goal,
         episode_length=len(slot.actions),
         path_length=float(info["path_length"]),
         called_stop=called_stop,
         truncated=truncated,
-        failure=classify_failure(bool(succeeded), called_stop, slot.actions, slot.collided),
+        failure=classify_failure(
+            bool(succeeded),
+            called_stop,
+            slot.actions,
+            slot.collided,
+            distance_to_goal=float(info["distance_to_goal"]),
+            min_distance_to_goal=slot.min_distance,
+            success_distance=float(env.success_distance),
+        ),
         actions=slot.actions,
         path=[tuple(map(float, p)) for p in getattr(env, "path", [])],
         frames=slot.frames,

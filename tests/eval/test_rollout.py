@@ -44,6 +44,20 @@ def test_results_independent_of_batch_size(fake_episodes, agent_kind):
         assert _summary(other) != _summary(base)
 
 
+def test_random_no_stop_never_stops_and_fails_by_timeout(fake_episodes):
+    eps = [e for e in fake_episodes if e.difficulty == "easy"][:4]
+    res = rollout(RandomAgent(stop=False), eps, FakeEnv, batch_size=2, seed=3)
+    for r in res:
+        assert 0 not in r.actions and set(r.actions) == {1, 2, 3}  # all three moves, uniformly
+        assert r.truncated and not r.called_stop and r.success == 0.0 and r.spl == 0.0
+        assert r.episode_length == 100 and r.path_length > 0  # it walks; SoftSPL can be > 0
+    counts = [sum(a == m for r in res for a in r.actions) for m in (1, 2, 3)]
+    assert min(counts) > 0.25 * sum(counts)  # about a third each
+    assert RandomAgent(stop=False).name == "random_no_stop" and RandomAgent().name == "random"
+    # The paper's random agent (STOP included) stops within a few steps on these episodes.
+    assert all(r.called_stop for r in rollout(RandomAgent(), eps, FakeEnv, 2, seed=3))
+
+
 def test_step_limit_and_metrics_of_a_rollout(fake_episodes):
     class Spinner:
         name = "spin"
@@ -96,4 +110,28 @@ def test_results_report_the_envs_measures(fake_episodes):
     assert (res[0].success, res[0].spl, res[0].soft_spl) == (1.0, 1.0, 1.0)
     # STOP at the start 3.5 m from the goal: no success; SoftSPL 0 (no progress).
     assert (res[1].success, res[1].spl, res[1].soft_spl) == (0.0, 0.0, 0.0)
-    assert res[1].failure == "early_stop" and res[1].called_stop
+    assert res[1].failure == "premature_stop_2_5m" and res[1].called_stop
+
+
+def test_walking_through_the_goal_is_a_missed_stop_and_wall_collisions_are_counted(fake_episodes):
+    """Straight ahead from x=0.5 through the goal at x=2.5 into the room's end wall at x=4."""
+
+    class Walker:
+        name = "walk"
+
+        def reset(self, *a):
+            pass
+
+        def act(self, slots, obs, envs):
+            return [1] * len(slots)
+
+    ep = fake_episodes[1]
+    assert (ep.goal_position, ep.start_heading, ep.difficulty) == ((2.5, 0.0), 0.0, "easy")
+    (r,) = rollout(Walker(), [ep], FakeEnv)
+    assert r.min_distance_to_goal == 0.0  # at the goal after 8 steps
+    assert r.distance_to_goal == 1.5 and r.truncated and r.episode_length == 100
+    # 14 steps reach x=4; the other 86 bump into the end wall (FakeEnv's walls are all walls).
+    assert (r.collisions, r.wall_collisions, r.furniture_collisions) == (86, 86, 0)
+    assert r.failure == "missed_stop"
+    assert r.to_json()["min_distance_to_goal"] == 0.0
+    assert r.blank_goal  # FakeEnv's goal images are one flat colour

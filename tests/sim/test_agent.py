@@ -11,6 +11,7 @@ from ignav.errors import IgnavError
 from ignav.sim.agent import (
     AgentState,
     can_stand,
+    collision_kind,
     heading_index,
     move_blocked,
     step_agent,
@@ -82,6 +83,21 @@ def test_blocked_by_furniture_without_sliding():
     assert collided and (s.x, s.y) == (1.8, 0.8)
 
 
+@pytest.mark.parametrize(
+    ("state", "kind"),
+    [
+        (AgentState(0.25, 1.5, 6), "wall"),  # the outer wall at x = 0.1, facing -x
+        (AgentState(1.75, 1.5, 0), "furniture"),  # the box at x = 2.0, facing +x
+        (AgentState(1.8, 0.8, 1), "furniture"),  # diagonal into the box corner
+        (AgentState(0.7, 2.9, 0), "wall"),  # the thin wall block at x = 1.0..1.1
+        (AgentState(1.0, 1.5, 3), None),  # a free move
+    ],
+)
+def test_collision_kind_names_what_a_blocked_move_hits(state, kind):
+    assert collision_kind(ROOM, state) == kind
+    assert step_agent(ROOM, state, MOVE_FORWARD)[1] == (kind is not None)
+
+
 def test_sweep_catches_thin_wall_between_free_endpoints():
     # Both ends are free, but the segment crosses the 10 cm wall block at x = 1.0..1.1.
     assert can_stand(ROOM, 0.7, 2.9) and can_stand(ROOM, 1.4, 2.9)
@@ -137,3 +153,18 @@ def test_heading_index_round_trip_and_errors():
     assert heading_index(-math.pi / 6) == 11
     with pytest.raises(IgnavError, match="30 degrees"):
         heading_index(0.3)
+
+
+def test_collision_kind_agrees_with_step_agent_in_a_generated_scene(scene):
+    rng = np.random.default_rng(1)
+    ny, nx = scene.kind.shape
+    seen = set()
+    for _ in range(3000):
+        x, y = rng.uniform(0, nx * scene.cell), rng.uniform(0, ny * scene.cell)
+        if not can_stand(scene, x, y):
+            continue
+        s = AgentState(x, y, int(rng.integers(12)))
+        kind = collision_kind(scene, s)
+        assert step_agent(scene, s, MOVE_FORWARD)[1] == (kind is not None), s
+        seen.add(kind)
+    assert {None, "wall"} <= seen

@@ -15,7 +15,11 @@ from ignav.report.runs import Run, axis_label, overall, value_of
 DIFF_COLORS = {"easy": "tab:green", "medium": "tab:orange", "hard": "tab:red"}
 FAILURE_COLORS = {
     "success": "#2ca02c",
-    "early_stop": "#d62728",
+    "early_stop": "#d62728",  # runs written before the premature-stop bands
+    "premature_stop_under_2m": "#ff9896",
+    "premature_stop_2_5m": "#d62728",
+    "premature_stop_over_5m": "#8b0000",
+    "missed_stop": "#e377c2",
     "timeout": "#ff7f0e",
     "stuck": "#8c564b",
     "oscillation": "#9467bd",

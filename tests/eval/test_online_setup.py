@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from conftest import make_fake_episodes, write_gibson_episodes
+from eval_fixtures import make_fake_episodes, write_gibson_episodes
 from omegaconf import OmegaConf
 
 from ignav.errors import IgnavError

@@ -8,7 +8,7 @@ from __future__ import annotations
 import dataclasses
 
 import pytest
-from conftest import FakeEnv, TinyModule
+from eval_fixtures import FakeEnv, TinyModule
 
 from ignav.errors import IgnavError
 from ignav.eval.rollout import LearnedAgent, RandomAgent, episode_seed, rollout

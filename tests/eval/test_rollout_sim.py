@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import write_gibson_episodes
+from eval_fixtures import write_gibson_episodes
 from omegaconf import OmegaConf
 
 from ignav.eval.rollout import ExpertAgent, RandomAgent, make_env_factory, rollout

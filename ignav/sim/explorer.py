@@ -55,6 +55,7 @@ from ignav.sim.agent import (
     heading_index,
     move_blocked,
 )
+from ignav.sim.heap import heap_pop, heap_push
 from ignav.sim.render import Renderer
 from ignav.sim.scenes import WALL_HEIGHT, Scene
 from ignav.sim.visibility import in_view
@@ -244,36 +245,12 @@ def _dijkstra(passable, cell, src, src_cost):
         s, v = src[k], src_cost[k]
         if v < g[s]:
             g[s] = v
-            # sift up
-            q = size
-            size += 1
-            while q > 0:
-                p = (q - 1) // 2
-                if hk[p] <= v:
-                    break
-                hk[q], hv[q] = hk[p], hv[p]
-                q = p
-            hk[q], hv[q] = v, s
+            size = heap_push(hk, hv, size, v, s)
     di8 = (1, -1, 0, 0, 1, 1, -1, -1)
     dj8 = (0, 0, 1, -1, 1, -1, 1, -1)
     diag = math.sqrt(2.0) * cell
     while size > 0:
-        key, s = hk[0], hv[0]
-        size -= 1
-        if size > 0:
-            lk, lv = hk[size], hv[size]
-            q = 0
-            while True:
-                c = 2 * q + 1
-                if c >= size:
-                    break
-                if c + 1 < size and hk[c + 1] < hk[c]:
-                    c += 1
-                if hk[c] >= lk:
-                    break
-                hk[q], hv[q] = hk[c], hv[c]
-                q = c
-            hk[q], hv[q] = lk, lv
+        key, s, size = heap_pop(hk, hv, size)
         if done[s] or key > g[s]:
             continue
         done[s] = True
@@ -288,15 +265,7 @@ def _dijkstra(passable, cell, src, src_cost):
             v = key + (diag if d >= 4 else cell)
             if v < g[nb] and size < cap:
                 g[nb] = v
-                q = size
-                size += 1
-                while q > 0:
-                    p = (q - 1) // 2
-                    if hk[p] <= v:
-                        break
-                    hk[q], hv[q] = hk[p], hv[p]
-                    q = p
-                hk[q], hv[q] = v, nb
+                size = heap_push(hk, hv, size, v, nb)
     return g.reshape(ny, nx)
 
 

@@ -37,6 +37,7 @@ from ignav.sim.agent import (
     heading_index,
     move_blocked,
 )
+from ignav.sim.heap import heap_pop, heap_push
 from ignav.sim.scenes import Scene
 from ignav.task import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT
 
@@ -143,22 +144,7 @@ def _theta_field(free, cell, gx, gy):
     di8 = (1, -1, 0, 0, 1, 1, -1, -1)
     dj8 = (0, 0, 1, -1, 1, -1, 1, -1)
     while size > 0:
-        key, s = hk[0], hv[0]
-        size -= 1
-        if size > 0:  # sift the last element down from the root
-            lk, lv = hk[size], hv[size]
-            k = 0
-            while True:
-                c = 2 * k + 1
-                if c >= size:
-                    break
-                if c + 1 < size and hk[c + 1] < hk[c]:
-                    c += 1
-                if hk[c] >= lk:
-                    break
-                hk[k], hv[k] = hk[c], hv[c]
-                k = c
-            hk[k], hv[k] = lk, lv
+        key, s, size = heap_pop(hk, hv, size)
         if closed[s] or key > g[s]:
             continue
         si, sj = s // mx, s % mx
@@ -199,17 +185,7 @@ def _theta_field(free, cell, gx, gy):
             v = g[p] + math.hypot((b + 0.5) * cell - px, (a + 0.5) * cell - py)
             if v < g[nb]:
                 g[nb], parent[nb] = v, p
-                if size >= cap:
-                    continue
-                k = size
-                size += 1
-                while k > 0:  # sift up
-                    q = (k - 1) // 2
-                    if hk[q] <= v:
-                        break
-                    hk[k], hv[k] = hk[q], hv[q]
-                    k = q
-                hk[k], hv[k] = v, nb
+                size = heap_push(hk, hv, size, v, nb)
     return g.reshape(my, mx), parent
 
 

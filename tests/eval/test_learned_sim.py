@@ -41,8 +41,8 @@ def tiny_ckpt(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def gru_ckpt(tmp_path_factory):
-    # The smoke experiment's sizes, minus the keys only the Transformer takes.
-    gru = ["model=gru", "~model.policy.n_heads", "~model.policy.d_ff"]
+    # A BC-GRU as small as the smoke experiment's Transformer.
+    gru = ["model=gru", "model.policy.d_model=32", "model.policy.feature_hidden=64"]
     return save_tiny_checkpoint(tmp_path_factory.mktemp("gru") / "checkpoints" / "last.ckpt", gru)
 
 

@@ -11,7 +11,7 @@ import yaml
 
 from ignav.eval.tables import DIFFICULTIES, PATH_TYPES, summarize, write_results
 
-FAILS = ("early_stop", "timeout", "stuck")
+FAILS = ("premature_stop_2_5m", "timeout", "stuck")
 
 
 def _yaml(path: Path, data) -> None:
@@ -98,7 +98,8 @@ def write_eval_run(run_dir: Path, k=2, key="sampling.k", dataset="smoke", sweep_
                     results.append(
                         {"path_type": p, "difficulty": d, "success": float(ok),
                          "spl": 0.9 * ok, "soft_spl": 0.5, "nrns_success": float(ok),
-                         "distance_to_goal": 0.5, "collisions": 1, "episode_length": 10 + i,
+                         "distance_to_goal": 0.5, "collisions": 1, "wall_collisions": 1,
+                         "furniture_collisions": 0, "episode_length": 10 + i,
                          "failure": None if ok else FAILS[(i + len(d)) % 3]}
                     )  # fmt: skip
         summaries[agent] = summarize(results, 50, 0)

@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from collect_fixtures import TINY_SCENES, collect_cfg
 from hydra import compose, initialize_config_dir
 
 import ignav.train  # noqa: F401  (registers the run-dir resolver)
@@ -23,7 +24,6 @@ ROOT = Path(__file__).resolve().parents[1]
 CONF = str(ROOT / "conf")
 EPISODES = ROOT / "tests" / "sim" / "data" / "episodes_format0.json.gz"  # 3 episodes, gridhouse/1
 ENV = {**os.environ, "PYTHONPATH": str(ROOT), "WANDB_MODE": "offline", "CUDA_VISIBLE_DEVICES": ""}
-TINY = ("+sim.scene.min_size=6", "+sim.scene.max_size=7", "+sim.scene.max_rooms=3")
 
 
 def _run(module: str, cwd: Path, *args: str) -> subprocess.CompletedProcess:
@@ -45,23 +45,6 @@ def _one_error_line(proc: subprocess.CompletedProcess, message: str) -> None:
 
 def _snapshot(folder: Path) -> dict[str, bytes]:
     return {str(p.relative_to(folder)): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
-
-
-def _collect_cfg(root: Path, *overrides: str):
-    with initialize_config_dir(CONF, version_base="1.3"):
-        return compose(
-            "collect",
-            overrides=[
-                f"paths.root_dir={root}",
-                "data=smoke",
-                "data.image_size=32",
-                "split=val",
-                "workers=1",
-                "progress=false",
-                *TINY,
-                *overrides,
-            ],
-        )
 
 
 # ---------------------------------------------------------------------------- done
@@ -120,7 +103,7 @@ def test_collect_refuses_an_out_that_is_the_dataset_folder(tmp_path):
         f"out={data}",
         "workers=1",
         "progress=false",
-        *TINY,
+        *TINY_SCENES,
     )
     assert _snapshot(data) == before, "collect replaced the dataset folder"
     _one_error_line(proc, "")
@@ -130,7 +113,7 @@ def test_collect_split_refuses_an_empty_dataset(tmp_path):
     from ignav.collect import collect_split
 
     with pytest.raises(IgnavError, match="count"):
-        collect_split(_collect_cfg(tmp_path, "data.scenes.val.count=0"), "val")
+        collect_split(collect_cfg(tmp_path, "data.scenes.val.count=0"), "val")
     assert not (tmp_path / "data" / "smoke" / "val.zarr").exists()
 
 
@@ -138,7 +121,7 @@ def test_collect_split_refuses_an_empty_dataset(tmp_path):
 def test_collect_rebuilds_a_lost_episode_file_from_its_store(tmp_path):
     from ignav.collect import collect_split
 
-    cfg = _collect_cfg(tmp_path, "data.scenes.val.count=1")
+    cfg = collect_cfg(tmp_path, "data.scenes.val.count=1")
     store = collect_split(cfg, "val")
     episodes = store.with_suffix(".json.gz")
     first = episodes.read_bytes()

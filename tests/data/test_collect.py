@@ -7,8 +7,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf, open_dict
+
+from collect_fixtures import collect_cfg as tiny_collect_cfg
 
 from ignav.data import collection, expert
 from ignav.data.store import EPISODE_COLUMNS, FRAME_FIELDS, GOAL_FIELDS, TrajectoryStore
@@ -16,29 +17,12 @@ from ignav.errors import IgnavError
 from ignav.sim.episodes import load_episodes
 from ignav.task import DIFFICULTIES, PATH_TYPES
 
-CONF = str(Path(__file__).resolve().parents[2] / "conf")
 SIZE = 48  # small frames keep the tests fast; the layout does not depend on the size
 
 
 def collect_cfg(root: Path, *overrides: str):
     """The composed collect config: 2 tiny val scenes, one episode per category each."""
-    with initialize_config_dir(CONF, version_base="1.3"):
-        return compose(
-            "collect",
-            overrides=[
-                f"paths.root_dir={root}",
-                "data=smoke",
-                f"data.image_size={SIZE}",
-                "data.scenes.val.count=2",
-                "split=val",
-                "workers=1",
-                "progress=false",
-                "+sim.scene.min_size=6",
-                "+sim.scene.max_size=7",
-                "+sim.scene.max_rooms=3",
-                *overrides,
-            ],
-        )
+    return tiny_collect_cfg(root, "data.scenes.val.count=2", *overrides, image_size=SIZE)
 
 
 def assert_same_store(a: Path, b: Path) -> None:

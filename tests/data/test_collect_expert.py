@@ -6,33 +6,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hydra import compose, initialize_config_dir
+
+from collect_fixtures import collect_cfg
 
 import ignav.data.collection as collect
 from ignav.data.store import TrajectoryStore
 from ignav.errors import IgnavError
 
-CONF = str(Path(__file__).resolve().parents[2] / "conf")
 
 
 def _cfg(root: Path, *overrides: str):
-    with initialize_config_dir(CONF, version_base="1.3"):
-        return compose(
-            "collect",
-            overrides=[
-                f"paths.root_dir={root}",
-                "data=smoke",
-                "data.image_size=32",
-                "data.scenes.val.count=1",
-                "split=val",
-                "workers=1",
-                "progress=false",
-                "+sim.scene.min_size=6",
-                "+sim.scene.max_size=7",
-                "+sim.scene.max_rooms=3",
-                *overrides,
-            ],
-        )
+    return collect_cfg(root, "data.scenes.val.count=1", *overrides)
 
 
 def test_explorer_trajectories_are_recorded_and_fingerprinted(tmp_path):

@@ -10,6 +10,11 @@ import pytest
 os.environ.setdefault("WANDB_MODE", "offline")
 os.environ.setdefault("WANDB_SILENT", "true")
 os.environ.setdefault("MPLBACKEND", "Agg")
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    # pytest-xdist runs one worker per core (pyproject's addopts): each worker, and the apps its tests
+    # start, computes on one thread, so the workers do not oversubscribe the cores.
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    os.environ.setdefault("MKL_NUM_THREADS", "1")
 
 if os.environ.get("IGNAV_TEST_ASSUME_AMX") == "1":
     # Run the suite in this process as on a CPU with AMX (encoder.dtype=auto then picks bf16), to

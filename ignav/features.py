@@ -4,6 +4,10 @@ Features land in `<store>/features/<encoder.key>/` as float16, written one chunk
 time with a progress attribute after each, so an interrupted run resumes where it stopped; the
 complete marker is set last. A group written by a different encoder under the same key is refused.
 A background thread reads and decodes the next block of images while the encoder runs on this one.
+
+A goal-fused encoder (`encoder.goal_fused`) encodes each frame together with its own episode's goal
+image (frames/episode_index) and each goal with itself, the pairs the policy sees in training and in
+rollouts; its key says so.
 """
 
 from __future__ import annotations
@@ -63,13 +67,33 @@ def _prefetch(
                 q.get(timeout=0.1)
 
 
-def _encode(encoder: FrozenEncoder, images: np.ndarray, batch_size: int) -> np.ndarray:
-    """Encode uint8 images [n,H,W,3] in batches -> float16 [n, dim]."""
+def _encode(
+    encoder: FrozenEncoder, images: np.ndarray, batch_size: int, goals: np.ndarray | None = None
+) -> np.ndarray:
+    """Encode uint8 images [n,H,W,3] in batches -> float16 [n, dim]; a goal-fused encoder gets
+    each image's goal image from `goals` [n,H,W,3] (None: the images are the goals)."""
+    fused = getattr(encoder, "goal_fused", False)
     out = np.empty((len(images), encoder.dim), dtype=np.float16)
     for i in range(0, len(images), batch_size):
         batch = torch.from_numpy(np.ascontiguousarray(images[i : i + batch_size]))
-        out[i : i + len(batch)] = encoder(batch).cpu().numpy()
+        if fused:
+            pair = batch if goals is None else torch.from_numpy(goals[i : i + batch_size])
+            out[i : i + len(batch)] = encoder(batch, pair).cpu().numpy()
+        else:
+            out[i : i + len(batch)] = encoder(batch).cpu().numpy()
     return out
+
+
+def _frames_reader(store: TrajectoryStore, fused: bool):
+    """read(lo, hi) -> frames [lo, hi), with their episodes' goal images for a goal-fused encoder."""
+    if not fused:
+        return lambda lo, hi: (store.read_frames("rgb", lo, hi), None)
+
+    def read(lo: int, hi: int):
+        episode = store.read_frames("episode_index", lo, hi)
+        return store.read_frames("rgb", lo, hi), store.read_goals("rgb", episode)
+
+    return read
 
 
 def _build_one(path: Path, encoder: FrozenEncoder, batch_size: int, progress: bool) -> None:
@@ -78,9 +102,10 @@ def _build_one(path: Path, encoder: FrozenEncoder, batch_size: int, progress: bo
     if writer.complete:
         log.info("features %s already complete in %s", encoder.key, path)
         return
+    fused = bool(getattr(encoder, "goal_fused", False))
     jobs = [
-        ("frames", writer.num_frames, lambda lo, hi: store.read_frames("rgb", lo, hi)),
-        ("goals", writer.num_goals, lambda lo, hi: store.read_goals("rgb", slice(lo, hi))),
+        ("frames", writer.num_frames, _frames_reader(store, fused)),
+        ("goals", writer.num_goals, lambda lo, hi: (store.read_goals("rgb", slice(lo, hi)), None)),
     ]
     total = writer.num_frames + writer.num_goals
     done = writer.done("frames") + writer.done("goals")
@@ -94,8 +119,8 @@ def _build_one(path: Path, encoder: FrozenEncoder, batch_size: int, progress: bo
             blocks = [
                 (lo, min(lo + FEATURES_CHUNK, rows)) for lo in range(start, rows, FEATURES_CHUNK)
             ]
-            for lo, images in _prefetch(read, blocks):
-                writer.write(name, lo, _encode(encoder, images, batch_size))
+            for lo, (images, goals) in _prefetch(read, blocks):
+                writer.write(name, lo, _encode(encoder, images, batch_size, goals))
                 bar.update(len(images))
     writer.finalize()
 

@@ -1,4 +1,4 @@
-"""`python -m ignav.train`: fit a GCBC policy on cached features, then test it offline.
+"""`python -m ignav.train`: fit a GCBC policy (cached features, or end to end), then test it offline.
 
 Thin Hydra app over `run(cfg)`. With no arguments it is the quickstart: missing stores/features of
 the configured dataset are built first (collect + features), then it trains, tests, and prints where
@@ -29,6 +29,7 @@ from ignav.data.store import TrajectoryStore
 from ignav.errors import IgnavError, exit_on_error
 from ignav.eval.checkpoints import read_checkpoint, resolve_checkpoint
 from ignav.features import build_features
+from ignav.models.module import trainable_source_error
 from ignav.report.hint import report_command
 from ignav.task import SPLITS
 from ignav.utils.console import quiet_lightning
@@ -95,6 +96,8 @@ def ensure_data(cfg: DictConfig, encoder) -> None:
                 )
         for split in missing:
             collect_split(collect_cfg, split)
+    if cfg.datamodule.get("source") == "images":
+        return  # batches of images: no feature cache to build
     for split in SPLITS:
         path = data_dir / f"{split}.zarr"
         if encoder.key not in feature_keys(TrajectoryStore.open(path)):
@@ -104,6 +107,8 @@ def ensure_data(cfg: DictConfig, encoder) -> None:
 
 def run(cfg: DictConfig) -> dict:
     """Fit and test as configured; return the figures and paths the run produced."""
+    if cfg.encoder.get("trainable", False) and cfg.datamodule.get("source") != "images":
+        raise IgnavError(trainable_source_error())  # before anything is built or written
     quiet_lightning()
     run_dir = Path(cfg.paths.output_dir)
     if is_rank_zero():

@@ -6,5 +6,8 @@ batch_size: 16
 num_workers: 0             # features are in memory: worker processes only add overhead
 path_types: [straight, curved]
 difficulties: [easy, medium, hard]
-source: features           # features (cached) | images (encode on the fly; benchmarks only)
+source: features           # features (cached) | images (encoded on the fly: end to end, benchmarks)
+# With source=images: hold each split's frames and goals in memory resized to this size (null: read
+# full-size frames from the store per batch). End-to-end runs set it to ${encoder.image_size}.
+image_size: null
 seed: ${seed}

@@ -23,3 +23,12 @@ recipe:
 image_size: 126  # 128x128 observations are resized (bilinear, antialiased) to 9x9 patches of 14
 dtype: auto      # bf16 | fp32 | auto (bf16 on CUDA or AMX CPUs, where it is faster; else fp32)
 seed: 0          # only used when pretrained=false (seeded random weights)
+# End to end: trainable=true trains the encoder with the policy from images (needs
+# datamodule.source=images; fp32); checkpoints then hold its weights.
+trainable: false
+augment:         # training batches only (ignav.models.augment); 0 = off
+  shift: 0         # random shift of up to +-shift pixels (replicate-pad + random crop)
+  brightness: 0.0  # colour-jitter factors drawn from [1 - x, 1 + x]
+  contrast: 0.0
+  saturation: 0.0
+  seed: 0          # of the per-step draws (with the global step)

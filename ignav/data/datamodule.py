@@ -3,8 +3,10 @@
 Cached features are small (N x D float16, a few MB for the quickstart) so each split's whole array is
 loaded into memory once in `setup`; a batch is then one vectorised gather (see `windows.py`). The
 store refuses a missing or mismatched feature cache and names the command that builds it. With
-`source="images"` batches carry raw frames read from the store instead, for the module to encode on
-the fly (only the `ignav.bench train` comparison uses that).
+`source="images"` batches carry raw frames instead, for the module to encode on the fly (end-to-end
+training with `encoder.trainable=true`, and the `ignav.bench train` comparison): read from the store
+per batch, or, with `image_size` set, every frame and goal of a split read once, resized (bilinear,
+antialiased, as the encoders resize) to image_size x image_size and held in memory as uint8.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from pathlib import Path
 import lightning as L
 import numpy as np
 import torch
+import torch.nn.functional as F
 from torch.utils.data import DataLoader
 
 from ignav.data.features_cache import load_features
@@ -53,6 +56,8 @@ class TrajectoryDataModule(L.LightningDataModule):
         num_workers: DataLoader workers (0 is fastest for in-memory features).
         seed: seed of the per-epoch random window starts.
         source: "features" (cached) or "images" (raw frames, encoded by the module).
+        image_size: with source="images", hold the split's images in memory at this size (None:
+            read full-size frames from the store per batch).
     """
 
     def __init__(
@@ -66,6 +71,7 @@ class TrajectoryDataModule(L.LightningDataModule):
         num_workers: int = 0,
         seed: int = 0,
         source: str = "features",
+        image_size: int | None = None,
     ):
         super().__init__()
         if source not in ("features", "images"):
@@ -77,6 +83,9 @@ class TrajectoryDataModule(L.LightningDataModule):
         self.path_types = _check_filter(path_types, PATH_TYPES, "path_types")
         self.difficulties = _check_filter(difficulties, DIFFICULTIES, "difficulties")
         self.seed, self.source = seed, source
+        if image_size is not None and int(image_size) < 1:
+            raise IgnavError(f"datamodule.image_size={image_size}: give a size >= 1 or null")
+        self.image_size = None if image_size is None else int(image_size)
         self.datasets: dict[str, WindowDataset] = {}
 
     def store_path(self, split: str) -> Path:
@@ -123,7 +132,7 @@ class TrajectoryDataModule(L.LightningDataModule):
         )
         if self.source == "images":
             return WindowDataset(
-                None, None, actions, labels, episodes, sel, self.T, images=_ImageReader(store)
+                None, None, actions, labels, episodes, sel, self.T, images=self._images(store)
             )
         frames, goals = load_features(store, self.encoder_key)  # IgnavError naming the fix
         return WindowDataset(
@@ -175,6 +184,43 @@ class TrajectoryDataModule(L.LightningDataModule):
 
     def test_dataloader(self) -> DataLoader:
         return self._loader("test", "sequential")
+
+
+    def _images(self, store: TrajectoryStore):
+        if self.image_size is None:
+            return _ImageReader(store)
+        return _MemoryImages(store, self.image_size)
+
+
+class _MemoryImages:
+    """Every frame and goal image of a store, resized once and held in memory (uint8)."""
+
+    BLOCK = 1024  # frames read and resized at a time
+
+    def __init__(self, store: TrajectoryStore, size: int):
+        def load(read, n: int) -> torch.Tensor:
+            out = torch.empty((n, size, size, 3), dtype=torch.uint8)
+            for lo in range(0, n, self.BLOCK):
+                hi = min(lo + self.BLOCK, n)
+                out[lo:hi] = resize_uint8(torch.from_numpy(read(lo, hi)), size)
+            return out
+
+        self.frames = load(lambda lo, hi: store.read_frames("rgb", lo, hi), store.num_frames)
+        self.goals = load(lambda lo, hi: store.read_goals("rgb", slice(lo, hi)), store.num_episodes)
+
+    def __call__(
+        self, frame: torch.Tensor, goal: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        return self.frames[frame], self.goals[goal]
+
+
+def resize_uint8(images: torch.Tensor, size: int) -> torch.Tensor:
+    """uint8 [N,H,W,3] -> uint8 [N,size,size,3], bilinear with antialiasing, rounded."""
+    if tuple(images.shape[1:3]) == (size, size):
+        return images
+    x = images.permute(0, 3, 1, 2).float()
+    x = F.interpolate(x, size=(size, size), mode="bilinear", antialias=True, align_corners=False)
+    return x.round().clamp(0, 255).to(torch.uint8).permute(0, 2, 3, 1).contiguous()
 
 
 class _ImageReader:

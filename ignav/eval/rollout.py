@@ -132,6 +132,9 @@ class LearnedAgent:
         self.policy = module.policy
         # GCBCModule.encode moves images to the module's device; a bare encoder is called directly.
         self.encoder = getattr(module, "encode", None) or module.encoder
+        # A goal-fused encoder encodes each observation with its episode's goal image (kept per slot).
+        self.goal_fused = bool(getattr(getattr(module, "encoder", None), "goal_fused", False))
+        self.goal_images: dict[int, np.ndarray] = {}
         self.inference = PolicyInference(
             self.policy,
             rule=action_rule(k, temperature, stop),
@@ -144,11 +147,14 @@ class LearnedAgent:
     def device(self) -> torch.device:
         return self.inference.device
 
-    def _encode(self, images: list[np.ndarray]) -> torch.Tensor:
+    def _encode(self, images: list[np.ndarray], goals: list[np.ndarray] | None) -> torch.Tensor:
         t0 = time.perf_counter()
         x = torch.from_numpy(np.stack(images)).to(self.device)
         with torch.no_grad():
-            feats = self.encoder(x).float()
+            if self.goal_fused:
+                feats = self.encoder(x, torch.from_numpy(np.stack(goals)).to(self.device)).float()
+            else:
+                feats = self.encoder(x).float()
         if feats.is_cuda:
             # Kernels run asynchronously; without a sync the encoder's time would show up as decode.
             torch.cuda.synchronize(feats.device)
@@ -157,11 +163,15 @@ class LearnedAgent:
 
     def reset(self, slots, episodes, obs, envs, seeds) -> None:
         """Encode the goals of the new episodes and start their contexts."""
-        self.inference.reset(slots, self._encode([o["goal_rgb"] for o in obs]), seeds)
+        goals = [o["goal_rgb"] for o in obs]
+        if self.goal_fused:
+            self.goal_images.update(zip(slots, goals))
+        self.inference.reset(slots, self._encode(goals, goals), seeds)
 
     def act(self, slots, obs, envs) -> list[int]:
         """Encode the new observations in one batch; decode all contexts in one batch and sample."""
-        feats = self._encode([o["rgb"] for o in obs])
+        goals = [self.goal_images[s] for s in slots] if self.goal_fused else None
+        feats = self._encode([o["rgb"] for o in obs], goals)
         t0 = time.perf_counter()
         actions = self.inference.select_action(slots, feats)
         self.timings["decode"] += time.perf_counter() - t0

@@ -12,9 +12,18 @@ ignav/assets/) or the local Hugging Face cache, never the network. A `manifest.j
 (written by `python -m ignav.pretrain`) records the image size they were trained at, and loading
 them at another `image_size` is refused.
 
-The encoder's weights are deliberately left out of `state_dict()` (and tolerated as missing when
-loading): checkpoints rebuild the encoder from its config, which is exact because pretrained weights
-are read from a fixed local source and random weights are seeded.
+A frozen encoder's weights are deliberately left out of `state_dict()` (and tolerated as missing
+when loading): checkpoints rebuild the encoder from its config, which is exact because pretrained
+weights are read from a fixed local source and random weights are seeded.
+
+The encoder interface (what `GCBCModule`, `ignav.features` and rollouts use): `dim`, `key`,
+`fingerprint`, `image_size`, `trainable`, `goal_fused`, `augment` (an `ImageAugment`),
+`forward(images[, goals])` (no gradients) and `features(images[, goals])` (gradients where the
+weights require them). Per-image encoders (here) take images only; goal-fused ones
+(`ignav.models.fused_cnn`) take each image with its episode's goal image.
+
+`trainable=true` (end-to-end training with the policy, from images): the weights require gradients,
+follow the parent's train/eval mode, train in fp32 and are saved in checkpoints like the policy's.
 """
 
 from __future__ import annotations
@@ -32,6 +41,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from ignav.errors import IgnavError
+from ignav.models.augment import ImageAugment
 
 log = logging.getLogger(__name__)
 
@@ -190,6 +200,19 @@ def _load_pretrained(weights: str | None, name: str, image_size: int | None = No
     return model, f"pt-{_file_hash(source)}"
 
 
+def check_dtype(dtype: str, trainable: bool) -> str:
+    """The resolved dtype name; a trainable encoder trains in fp32 (`auto` resolves to it)."""
+    if dtype not in (*DTYPES, "auto"):
+        raise IgnavError(f"encoder.dtype={dtype!r}; choose one of {[*DTYPES, 'auto']}")
+    if trainable:
+        if dtype == "bf16":
+            raise IgnavError(
+                "encoder.trainable=true trains in fp32; set encoder.dtype=fp32 (or auto)"
+            )
+        return "fp32"
+    return resolve_dtype(dtype)
+
+
 def build_encoder(cfg) -> FrozenEncoder:
     """`hydra.utils.instantiate(cfg)`, re-raising an IgnavError that Hydra wrapped."""
     try:
@@ -201,7 +224,10 @@ def build_encoder(cfg) -> FrozenEncoder:
 
 
 class FrozenEncoder(nn.Module):
-    """DINOv2-with-registers, frozen, mapping uint8 images [B,H,W,3] to float32 features [B,dim]."""
+    """DINOv2-with-registers mapping uint8 images [B,H,W,3] to float32 features [B,dim]; frozen
+    unless `trainable`."""
+
+    goal_fused = False  # one image in, one feature out (late fusion: the policy sees the goal)
 
     def __init__(
         self,
@@ -213,13 +239,15 @@ class FrozenEncoder(nn.Module):
         image_size: int = 126,
         dtype: str = "bf16",
         seed: int = 0,
+        trainable: bool = False,
+        augment: dict | None = None,
     ):
         super().__init__()
         from transformers import Dinov2WithRegistersConfig, Dinov2WithRegistersModel
 
-        if dtype not in (*DTYPES, "auto"):
-            raise IgnavError(f"encoder.dtype={dtype!r}; choose one of {[*DTYPES, 'auto']}")
-        dtype = resolve_dtype(dtype)
+        self.trainable = bool(trainable)
+        dtype = check_dtype(dtype, self.trainable)
+        self.augment = ImageAugment.from_config(augment)
         self.name, self.image_size, self.dtype_name = name, int(image_size), dtype
         self.recipe = _normalise_recipe(recipe)
         self.hf_config = dict(hf_config)
@@ -253,15 +281,17 @@ class FrozenEncoder(nn.Module):
                 name,
                 seed,
             )
-        self.model = model.to(DTYPES[dtype]).eval()
-        self.model.requires_grad_(False)
+        self.model = model.to(DTYPES[dtype]).train(self.trainable)
+        self.model.requires_grad_(self.trainable)
         self.hidden = int(self.model.config.hidden_size)
         self.num_registers = int(self.model.config.num_register_tokens)
         self.grid = self.image_size // int(self.model.config.patch_size)
         self.register_buffer("mean", torch.tensor(IMAGENET_MEAN).view(1, 3, 1, 1), persistent=False)
         self.register_buffer("std", torch.tensor(IMAGENET_STD).view(1, 3, 1, 1), persistent=False)
-        self.register_state_dict_post_hook(_drop_model_weights)
-        self.register_load_state_dict_pre_hook(_fill_model_weights)
+        if not self.trainable:
+            # A frozen encoder is rebuilt exactly from its config; a trained one is in checkpoints.
+            self.register_state_dict_post_hook(_drop_model_weights)
+            self.register_load_state_dict_pre_hook(_fill_model_weights)
 
     @property
     def dim(self) -> int:
@@ -293,18 +323,13 @@ class FrozenEncoder(nn.Module):
         }
 
     def train(self, mode: bool = True) -> FrozenEncoder:
-        """Stay in eval mode whatever the parent module asks (the encoder is frozen)."""
-        return super().train(False)
+        """A frozen encoder stays in eval mode whatever the parent module asks."""
+        return super().train(mode and self.trainable)
 
     def preprocess(self, images: torch.Tensor) -> torch.Tensor:
         """uint8 [B,H,W,3] -> normalised [B,3,S,S] in the model dtype (bilinear, antialiased)."""
         x = images.to(self.mean.device).permute(0, 3, 1, 2).float()
-        h, w = x.shape[-2:]
-        if (h, w) != (self.image_size, self.image_size):
-            # The antialiased bilinear resize is separable and linear, so it is two small matmuls
-            # with F.interpolate's own weights: identical output, several times faster on CPU.
-            x = _resize_matrix(h, self.image_size, x.device) @ x
-            x = x @ _resize_matrix(w, self.image_size, x.device).T
+        x = resize(x, self.image_size)
         x = (x / 255.0 - self.mean) / self.std
         return x.to(DTYPES[self.dtype_name])
 
@@ -337,6 +362,17 @@ class FrozenEncoder(nn.Module):
                 pooled = F.adaptive_avg_pool2d(grid.float(), int(side))  # [B,C,g,g]
                 feats.append(pooled.flatten(2).transpose(1, 2).flatten(1))  # [B, g*g*C], cell-major
         return torch.cat([f.float() for f in feats], dim=1)
+
+
+def resize(x: torch.Tensor, size: int) -> torch.Tensor:
+    """Float images [B,C,H,W] -> [B,C,size,size], bilinear with antialiasing (identity at size)."""
+    h, w = x.shape[-2:]
+    if (h, w) == (size, size):
+        return x
+    # The antialiased bilinear resize is separable and linear, so it is two small matmuls with
+    # F.interpolate's own weights: identical output, several times faster on CPU.
+    x = _resize_matrix(h, size, x.device) @ x
+    return x @ _resize_matrix(w, size, x.device).T
 
 
 @functools.lru_cache(maxsize=16)

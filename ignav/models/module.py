@@ -1,14 +1,20 @@
 """GCBCModule: the LightningModule that trains a policy by goal-conditioned behaviour cloning.
 
-It owns the frozen encoder (built from its config; used when a batch carries images instead of
-cached features, and by online rollouts via `encode`), the policy (built from its config with the
+It owns the encoder (built from its config; used when a batch carries images instead of cached
+features, and by online rollouts via `encode`), the policy (built from its config with the
 encoder's feature width), masked cross-entropy, and accuracy overall and per path type x difficulty.
 All constructor arguments are plain config dicts saved as hyperparameters, so
 `GCBCModule.load_from_checkpoint(path)` rebuilds the whole model by itself.
 
-Checkpoints carry no encoder weights: FrozenEncoder drops them from its state_dict and refills them
-from the rebuilt encoder on load (random-weight encoders are seeded, pretrained ones load from their
-path), so checkpoints stay small and loading stays strict for everything else.
+Checkpoints carry no frozen-encoder weights: a frozen encoder drops them from its state_dict and
+refills them from the rebuilt encoder on load (random-weight encoders are seeded, pretrained ones load
+from their path), so checkpoints stay small and loading stays strict for everything else.
+
+End to end (`encoder.trainable=true`, batches of images): the encoder trains with the policy (one
+optimiser, the same weight-decay rule), training batches pass through the encoder's augmentation
+(drawn from a generator seeded by the augmentation seed and the global step), and checkpoints hold
+the encoder's weights, so evaluating one uses the trained encoder. A goal-fused encoder encodes each
+observation with its episode's goal image and the goal token as (goal, goal).
 
 A resumed run must end with the same weights as an uninterrupted one: the sampler seeds each epoch
 itself, and the global RNG state (dropout) is saved in every checkpoint and restored when training
@@ -36,6 +42,14 @@ from ignav.task import DIFFICULTIES, GROUPS
 
 def _plain(cfg):
     return OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else cfg
+
+
+def trainable_source_error() -> str:
+    """The one message for a trainable encoder fed cached features."""
+    return (
+        "encoder.trainable=true trains the encoder from images, but datamodule.source=features "
+        "serves cached features; add datamodule.source=images (or set encoder.trainable=false)"
+    )
 
 
 def _numpy_state() -> tuple:
@@ -74,7 +88,10 @@ class GCBCModule(L.LightningModule):
             }
         )
         self.encoder = build_encoder(encoder)  # unwraps the IgnavError Hydra would wrap
-        self.encoder.requires_grad_(False)
+        self.encoder_trainable = bool(getattr(self.encoder, "trainable", False))
+        self.goal_fused = bool(getattr(self.encoder, "goal_fused", False))
+        if not self.encoder_trainable:
+            self.encoder.requires_grad_(False)
         self.policy = instantiate(
             policy, feature_dim=self.encoder.dim, context_length=context_length
         )
@@ -87,17 +104,36 @@ class GCBCModule(L.LightningModule):
     # --- model -------------------------------------------------------------------------------------
 
     @torch.no_grad()
-    def encode(self, images: torch.Tensor) -> torch.Tensor:
-        """Frozen-encoder features [B, D] float32 of uint8 images [B,H,W,3]."""
-        return self.encoder(images.to(self.device))
+    def encode(self, images: torch.Tensor, goals: torch.Tensor | None = None) -> torch.Tensor:
+        """Encoder features [B, D] float32 of uint8 images [B,H,W,3] (no gradients).
+
+        A goal-fused encoder needs each image's goal image `goals` [B,H,W,3]; a per-image encoder
+        ignores it."""
+        return self._encode(images, goals)
+
+    def _encode(self, images: torch.Tensor, goals: torch.Tensor | None = None) -> torch.Tensor:
+        if self.goal_fused:
+            if goals is None:
+                raise ValueError(f"encoder {self.encoder.name} is goal-fused: pass the goals")
+            return self.encoder.features(images.to(self.device), goals.to(self.device))
+        return self.encoder.features(images.to(self.device))
 
     def _inputs(self, batch: dict) -> tuple[torch.Tensor, torch.Tensor]:
         if "goal" in batch:
+            if self.encoder_trainable:
+                raise IgnavError(trainable_source_error())
             return batch["goal"].float(), batch["obs"].float()
-        obs_rgb = batch["obs_rgb"]  # [B, T, H, W, 3] uint8
+        obs_rgb, goal_rgb = batch["obs_rgb"], batch["goal_rgb"]  # [B,T,H,W,3], [B,H,W,3] uint8
         B, T = obs_rgb.shape[:2]
-        obs = self.encode(obs_rgb.flatten(0, 1)).view(B, T, -1)
-        return self.encode(batch["goal_rgb"]), obs
+        obs_rgb = obs_rgb.flatten(0, 1)
+        augment = getattr(self.encoder, "augment", None)
+        if self.training and augment is not None and augment.enabled:
+            gen = augment.generator(self.global_step)
+            obs_rgb, goal_rgb = augment(obs_rgb, gen), augment(goal_rgb, gen)
+        with torch.set_grad_enabled(self.encoder_trainable and torch.is_grad_enabled()):
+            goals = goal_rgb.repeat_interleave(T, dim=0) if self.goal_fused else None
+            obs = self._encode(obs_rgb, goals).view(B, T, -1)
+            return self._encode(goal_rgb, goal_rgb), obs
 
     def forward(self, batch: dict) -> torch.Tensor:
         """Logits [B, T, 4] for a batch of windows."""
@@ -171,6 +207,8 @@ class GCBCModule(L.LightningModule):
     def configure_optimizers(self):
         """AdamW (partial from config) on the policy; weight decay on matrices only (nanoGPT)."""
         params = [p for p in self.policy.parameters() if p.requires_grad]
+        if self.encoder_trainable:
+            params += [p for p in self.encoder.parameters() if p.requires_grad]
         decay = [p for p in params if p.dim() >= 2]
         no_decay = [p for p in params if p.dim() < 2]
         opt_factory = instantiate(self.hparams.optimizer)
@@ -190,9 +228,17 @@ class GCBCModule(L.LightningModule):
         # The frozen encoder stays in eval mode on purpose; Lightning would warn about it.
         warnings.filterwarnings("ignore", message=r"Found \d+ module\(s\) in eval mode")
         n = self.policy.num_parameters()
-        rank_zero_info(
-            f"policy {type(self.policy).__name__}: {n:,} trainable parameters (encoder excluded)"
-        )
+        if self.encoder_trainable:
+            n_enc = sum(p.numel() for p in self.encoder.parameters() if p.requires_grad)
+            rank_zero_info(
+                f"policy {type(self.policy).__name__}: {n:,} trainable parameters, encoder "
+                f"{self.encoder.name} (trained end to end): {n_enc:,}"
+            )
+            n += n_enc
+        else:
+            rank_zero_info(
+                f"policy {type(self.policy).__name__}: {n:,} trainable parameters (encoder excluded)"
+            )
         for logger in self.loggers:
             logger.log_hyperparams({"model/params_trainable": n})
 
@@ -203,9 +249,10 @@ class GCBCModule(L.LightningModule):
     # --- checkpoints -------------------------------------------------------------------------------
 
     def on_save_checkpoint(self, checkpoint: dict) -> None:
-        # Belt and braces: FrozenEncoder already drops its weights; nothing under encoder. may leak.
+        # Belt and braces: a frozen encoder already drops its weights; nothing under encoder. may
+        # leak. A trainable encoder's weights are part of the model and stay.
         sd = checkpoint["state_dict"]
-        for key in [k for k in sd if k.startswith("encoder.")]:
+        for key in [k for k in sd if k.startswith("encoder.") and not self.encoder_trainable]:
             del sd[key]
         checkpoint["ignav_rng"] = {
             "torch": torch.get_rng_state(),

@@ -1,0 +1,30 @@
+# Goal-fused (early fusion, FGPrompt-style): observation ⊕ goal as 6 channels into one small strided
+# CNN (ignav.models.fused_cnn). Each frame's features depend on its episode's goal: ignav.features
+# caches them per frame with that goal (key `...fused-episode-goal...`), and the policy's goal token
+# is the fused encoding of (goal, goal). Seeded random weights: train it end to end
+# (`+experiment=e2e_fused_cnn`: encoder.trainable=true datamodule.source=images).
+#
+# Why this CNN (a 4x4 stride-4 "patchify" layer, then two 3x3 stride-2 layers, 64x64 input): the
+# stride-4 first layer is the cheapest way into the 6-channel input; four stride-2 3x3 layers of the
+# same widths trained 2x slower end to end on one CPU thread (bench train, e2e_frames_per_s, and
+# experiments/encoders/README.md), and on 64x64 views the 4x4x64 last map still keeps where in the
+# view things are.
+_target_: ignav.models.fused_cnn.FusedCNNEncoder
+name: fused_cnn
+layers:            # [out_channels, kernel, stride]: 64 -> 16 -> 8 -> 4
+  - [32, 4, 4]
+  - [64, 3, 2]
+  - [64, 3, 2]
+dim: 256           # Linear(4*4*64 -> dim) + LayerNorm
+image_size: 64     # 64 or 128 (the store's 128x128 frames are resized, bilinear, antialiased)
+pretrained: false  # seeded random weights (no pretraining recipe for this family yet)
+weights: null
+seed: 0
+dtype: fp32
+trainable: false
+augment:           # training batches only (ignav.models.augment); 0 = off
+  shift: 0
+  brightness: 0.0
+  contrast: 0.0
+  saturation: 0.0
+  seed: 0          # of the per-step draws (with the global step)

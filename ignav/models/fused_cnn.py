@@ -1,0 +1,188 @@
+"""Goal-fused encoder: observation and goal stacked as 6 channels into one small strided CNN.
+
+FGPrompt-style early fusion: the network sees the observation and the goal image together from its
+first layer on, so it can compare them pixel by pixel (where in the view the goal is, whether it is
+in view at all) instead of leaving that to the policy on two separate embeddings.
+
+`FusedCNNEncoder(images, goals)` maps uint8 observations [B,H,W,3] and the goal images of their
+episodes [B,H,W,3] to float32 features [B,dim]. Both are resized (bilinear, antialiased) to
+`image_size` and normalised to [-1, 1]; then `layers` (each [out_channels, kernel, stride], padded
+so that each shrinks the side by exactly its stride) with ReLU, flatten, Linear to `dim`, LayerNorm.
+
+The policy keeps the paper's token layout: its goal token is the fused encoding of (goal, goal),
+the observation tokens are the fused encodings of (observation, episode goal). Because a frame's
+features depend on its episode's goal, `ignav.features` caches each frame with that frame's episode
+goal, under a key that says so (`...fused-episode-goal...`).
+
+Weights are seeded random (`pretrained: false`; there is no pretraining recipe for this family yet):
+frozen they are rebuilt exactly from the config and left out of checkpoints like FrozenEncoder's;
+with `trainable=true` they train with the policy and checkpoints hold them.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import torch
+from torch import nn
+
+from ignav.errors import IgnavError
+from ignav.models.augment import ImageAugment
+from ignav.models.encoder import (
+    _drop_model_weights,
+    _fill_model_weights,
+    _short_hash,
+    check_dtype,
+    resize,
+)
+
+log = logging.getLogger(__name__)
+
+
+def _conv(c_in: int, c_out: int, kernel: int, stride: int) -> nn.Conv2d:
+    # Output side = input side / stride exactly (for sides divisible by the stride).
+    pad = (kernel - stride + 1) // 2 if kernel >= stride else 0
+    return nn.Conv2d(c_in, c_out, kernel, stride=stride, padding=pad)
+
+
+class FusedCNNEncoder(nn.Module):
+    """6-channel (observation ⊕ goal) strided CNN -> float32 features [B, dim].
+
+    Args:
+        name: encoder name (first part of the feature key).
+        layers: conv layers as [out_channels, kernel, stride].
+        dim: feature width (the Linear after the flattened last feature map).
+        image_size: input side after resizing (64 or 128 typical; divisible by the total stride).
+        pretrained: must be false (seeded random weights).
+        weights: must be null.
+        seed: seed of the random weights.
+        dtype: fp32 (or auto, which is fp32).
+        trainable: train with the policy (end to end).
+        augment: `ImageAugment` options (used by end-to-end training).
+    """
+
+    goal_fused = True
+
+    def __init__(
+        self,
+        name: str = "fused_cnn",
+        layers: list | None = None,
+        dim: int = 256,
+        image_size: int = 64,
+        pretrained: bool = False,
+        weights: str | None = None,
+        seed: int = 0,
+        dtype: str = "fp32",
+        trainable: bool = False,
+        augment: dict | None = None,
+    ):
+        super().__init__()
+        if pretrained or weights:
+            raise IgnavError(
+                f"encoder {name}: there are no pretrained weights for the goal-fused CNN; set "
+                "encoder.pretrained=false encoder.weights=null (seeded random weights, trained end "
+                "to end with encoder.trainable=true datamodule.source=images)"
+            )
+        self.trainable = bool(trainable)
+        if check_dtype(dtype, True) != "fp32":  # fp32 only, frozen or not
+            raise IgnavError(f"encoder {name}: encoder.dtype={dtype}; use fp32")
+        self.name, self.image_size, self.dtype_name = name, int(image_size), "fp32"
+        self.layers = [
+            [int(v) for v in layer] for layer in (layers or [[32, 4, 4], [64, 3, 2], [64, 3, 2]])
+        ]
+        self.out_dim = int(dim)
+        self.augment = ImageAugment.from_config(augment)
+        stride = 1
+        for layer in self.layers:
+            if len(layer) != 3 or min(layer) < 1:
+                raise IgnavError(
+                    f"encoder.layers entry {layer}: give [out_channels, kernel, stride], all >= 1"
+                )
+            stride *= layer[2]
+        if self.image_size % stride:
+            raise IgnavError(
+                f"encoder.image_size={image_size} is not divisible by the CNN's total stride "
+                f"{stride}; pick an image size that is"
+            )
+        side = self.image_size // stride
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(int(seed))
+            convs, c_in = [], 6
+            for c_out, kernel, s in self.layers:
+                convs += [_conv(c_in, c_out, kernel, s), nn.ReLU(inplace=True)]
+                c_in = c_out
+            self.model = nn.Sequential(
+                *convs,
+                nn.Flatten(),
+                nn.Linear(c_in * side * side, self.out_dim),
+                nn.LayerNorm(self.out_dim),
+            )
+        self.seed = int(seed)
+        self.weights_id = f"rand-s{self.seed}"
+        self.model.requires_grad_(self.trainable)
+        self.model.train(self.trainable)
+        if not self.trainable:
+            log.warning(
+                "encoder %s: frozen seeded random weights (seed %d); train it end to end with "
+                "encoder.trainable=true datamodule.source=images",
+                name,
+                self.seed,
+            )
+            self.register_state_dict_post_hook(_drop_model_weights)
+            self.register_load_state_dict_pre_hook(_fill_model_weights)
+
+    @property
+    def dim(self) -> int:
+        """Feature width."""
+        return self.out_dim
+
+    @property
+    def arch(self) -> dict:
+        """What determines the network's shape."""
+        return {"layers": self.layers, "dim": self.out_dim, "image_size": self.image_size}
+
+    @property
+    def key(self) -> str:
+        """Cache key; `fused-episode-goal`: each frame is encoded with its episode's goal image."""
+        return f"{self.name}.{self.weights_id}.fused-episode-goal.fp32.{_short_hash(self.arch)}"
+
+    @property
+    def fingerprint(self) -> dict:
+        """Everything that determines the features (stored beside cached features)."""
+        return {
+            "encoder": self.name,
+            "key": self.key,
+            "weights": self.weights_id,
+            "goal_fused": True,
+            "pairs": "each frame with its episode's goal; goals with themselves",
+            **self.arch,
+        }
+
+    def train(self, mode: bool = True) -> FusedCNNEncoder:
+        """A frozen encoder stays in eval mode whatever the parent module asks."""
+        return super().train(mode and self.trainable)
+
+    def preprocess(self, images: torch.Tensor) -> torch.Tensor:
+        """uint8 [B,H,W,3] -> float [B,3,S,S] in [-1, 1]."""
+        x = torch.as_tensor(images)
+        if x.dtype != torch.uint8 or x.ndim != 4 or x.shape[-1] != 3:
+            raise ValueError(f"expected uint8 [B,H,W,3], got {x.dtype} {tuple(x.shape)}")
+        device = next(self.model.parameters()).device
+        x = resize(x.to(device).permute(0, 3, 1, 2).float(), self.image_size)
+        return x / 127.5 - 1.0
+
+    @torch.no_grad()
+    def forward(self, images: torch.Tensor, goals: torch.Tensor) -> torch.Tensor:
+        """Encode (observation, goal) pairs of uint8 images [B,H,W,3] into features [B, dim]."""
+        return self.features(images, goals)
+
+    def features(self, images: torch.Tensor, goals: torch.Tensor | None = None) -> torch.Tensor:
+        """`forward` with gradients where the weights require them."""
+        if goals is None:
+            raise ValueError(f"encoder {self.name} is goal-fused: pass each image's goal image")
+        if tuple(goals.shape) != tuple(images.shape):
+            raise ValueError(
+                f"goals {tuple(goals.shape)} must match images {tuple(images.shape)} one to one"
+            )
+        x = torch.cat([self.preprocess(images), self.preprocess(goals)], dim=1)  # [B,6,S,S]
+        return self.model(x).float()

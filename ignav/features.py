@@ -3,7 +3,8 @@
 Features land in `<store>/features/<encoder.key>/` as float16, written one chunk-aligned block at a
 time with a progress attribute after each, so an interrupted run resumes where it stopped; the
 complete marker is set last. A group written by a different encoder under the same key is refused.
-A background thread reads and decodes the next block of images while the encoder runs on this one.
+A background thread reads and decodes the next batches of images while the encoder runs on this one
+(one pipeline over frames and goals, in batch-sized pieces, so a small store pays no fixed wait).
 
 A goal-fused encoder (`encoder.goal_fused`) encodes each frame together with its own episode's goal
 image (frames/episode_index) and each goal with itself, the pairs the policy sees in training and in
@@ -18,6 +19,7 @@ import queue
 import threading
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import hydra
 import numpy as np
@@ -36,19 +38,17 @@ from ignav.task import SPLITS
 log = logging.getLogger(__name__)
 
 
-def _prefetch(
-    read, blocks: list[tuple[int, int]], depth: int = 2
-) -> Iterator[tuple[int, np.ndarray]]:
-    """Yield (start, read(start, stop)) for each block, reading ahead in a background thread."""
+def _prefetch(read, blocks: list[tuple], depth: int = 2) -> Iterator[tuple[tuple, Any]]:
+    """Yield (block, read(*block)) for each block, reading ahead in a background thread."""
     q: queue.Queue = queue.Queue(maxsize=depth)
     stop_flag = threading.Event()
 
     def worker() -> None:
         try:
-            for lo, hi in blocks:
+            for block in blocks:
                 if stop_flag.is_set():
                     return
-                q.put((lo, read(lo, hi)))
+                q.put((block, read(*block)))
             q.put(None)
         except BaseException as err:  # surface reader errors in the consumer thread
             q.put(err)
@@ -96,6 +96,16 @@ def _frames_reader(store: TrajectoryStore, fused: bool):
     return read
 
 
+def _pieces(name: str, start: int, rows: int, batch_size: int) -> list[tuple[str, int, int]]:
+    """(name, lo, hi) read pieces of one batch each, from the resume point, that never straddle a
+    feature chunk: every zarr chunk is then written exactly once, when its last piece is encoded."""
+    pieces = []
+    for block in range(start, rows, FEATURES_CHUNK):
+        end = min(block + FEATURES_CHUNK, rows)
+        pieces += [(name, lo, min(lo + batch_size, end)) for lo in range(block, end, batch_size)]
+    return pieces
+
+
 def _build_one(path: Path, encoder: FrozenEncoder, batch_size: int, progress: bool) -> None:
     store = TrajectoryStore.open(path)
     writer = FeatureWriter(path, encoder.key, encoder.dim, encoder.fingerprint)
@@ -103,25 +113,34 @@ def _build_one(path: Path, encoder: FrozenEncoder, batch_size: int, progress: bo
         log.info("features %s already complete in %s", encoder.key, path)
         return
     fused = bool(getattr(encoder, "goal_fused", False))
-    jobs = [
-        ("frames", writer.num_frames, _frames_reader(store, fused)),
-        ("goals", writer.num_goals, lambda lo, hi: (store.read_goals("rgb", slice(lo, hi)), None)),
+    readers = {
+        "frames": _frames_reader(store, fused),
+        "goals": lambda lo, hi: (store.read_goals("rgb", slice(lo, hi)), None),
+    }
+    rows = {"frames": writer.num_frames, "goals": writer.num_goals}
+    # One read-ahead pipeline of batch-sized pieces over frames then goals: the encoder waits only
+    # for the first batch, not for a whole chunk of each array (the fixed cost of a small store).
+    pieces = [
+        piece
+        for name in ("frames", "goals")
+        for piece in _pieces(name, writer.done(name), rows[name], batch_size)
     ]
-    total = writer.num_frames + writer.num_goals
+    total = rows["frames"] + rows["goals"]
     done = writer.done("frames") + writer.done("goals")
+    pending: dict[str, list[np.ndarray]] = {"frames": [], "goals": []}
     with tqdm(
         total=total, initial=done, unit="img", desc=f"features {path.name}", disable=not progress
     ) as bar:
-        for name, rows, read in jobs:
-            # Blocks start at the resume point and stay aligned to feature chunks, so every zarr
-            # chunk is written exactly once.
-            start = writer.done(name)
-            blocks = [
-                (lo, min(lo + FEATURES_CHUNK, rows)) for lo in range(start, rows, FEATURES_CHUNK)
-            ]
-            for lo, (images, goals) in _prefetch(read, blocks):
-                writer.write(name, lo, _encode(encoder, images, batch_size, goals))
-                bar.update(len(images))
+
+        def read(name: str, lo: int, hi: int):
+            return readers[name](lo, hi)
+
+        for (name, _, hi), (images, goals) in _prefetch(read, pieces, depth=4):
+            pending[name].append(_encode(encoder, images, batch_size, goals))
+            if hi % FEATURES_CHUNK == 0 or hi == rows[name]:  # the chunk is complete
+                writer.write(name, writer.done(name), np.concatenate(pending[name]))
+                pending[name] = []
+            bar.update(len(images))
     writer.finalize()
 
 

@@ -11,3 +11,6 @@ encoder:
 datamodule:
   source: images
   image_size: ${encoder.image_size}
+model:
+  optimizer:
+    fused: true   # AdamW's fused kernel: several times faster per step than the default on CPU

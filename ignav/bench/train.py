@@ -9,6 +9,15 @@ random weights: pretrained weights cost the same and may not be on this machine.
 
 Figures: cached_samples_per_s, onthefly_samples_per_s, speedup (cached / on the fly), data_share
 (share of a cached step spent waiting for the batch; target < 10%).
+
+End to end (`e2e_*`): the quickstart-size goal-fused CNN (`encoder=fused_cnn`, trainable, 64x64)
+and the quickstart decoder (`model=transformer_small`) trained together from images through the
+same DataModule (`source=images`, images held in memory at 64x64), batches of 16 windows of T=8:
+`e2e_frames_per_s` (observation frames per second of wall time; the goal of each window is encoded
+too and not counted), `e2e_cpu_frames_per_s` (the same per CPU second of this process, which other
+load on a shared machine disturbs less) and `e2e_shares`, where a step's time goes: data (batch
+gather), augment, encoder forward, policy forward + loss, backward (encoder and policy), optimiser.
+Target: e2e_frames_per_s >= 1000 on a 2-core CPU.
 """
 
 from __future__ import annotations
@@ -68,6 +77,81 @@ def _measure(module, loader, steps: int, warmup: int = 1) -> tuple[float, float]
     return total_s / steps, data_s / steps
 
 
+def _measure_e2e(module, loader, steps: int, warmup: int = 2) -> tuple[float, float, dict]:
+    """(wall s per step, CPU s per step, share of each phase) of end-to-end training steps."""
+    opt = module.configure_optimizers()
+    opt = opt["optimizer"] if isinstance(opt, dict) else opt
+    module.train()
+    phases = dict.fromkeys(("data", "augment", "encoder", "policy", "backward", "optimizer"), 0.0)
+    it = iter(loader)
+    wall = cpu = 0.0
+    for i in range(warmup + steps):
+        t = [time.perf_counter()]
+        c0 = time.process_time()
+        try:
+            batch = next(it)
+        except StopIteration:
+            it = iter(loader)
+            batch = next(it)
+        t.append(time.perf_counter())
+        obs_rgb, goal_rgb = batch["obs_rgb"], batch["goal_rgb"]
+        B, T = obs_rgb.shape[:2]
+        obs_rgb = obs_rgb.flatten(0, 1)
+        aug = module.encoder.augment
+        if aug.enabled:
+            gen = aug.generator(i)
+            obs_rgb, goal_rgb = aug(obs_rgb, gen), aug(goal_rgb, gen)
+        t.append(time.perf_counter())
+        # What GCBCModule._inputs does, phase by phase.
+        goals = goal_rgb.repeat_interleave(T, dim=0) if module.goal_fused else None
+        obs = module._encode(obs_rgb, goals).view(B, T, -1)
+        goal = module._encode(goal_rgb, goal_rgb)
+        t.append(time.perf_counter())
+        logits = module.policy(goal, obs, batch["prev_actions"])
+        loss = F.cross_entropy(logits[batch["mask"]], batch["target"][batch["mask"]])
+        t.append(time.perf_counter())
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        t.append(time.perf_counter())
+        opt.step()
+        t.append(time.perf_counter())
+        if i >= warmup:
+            for name, a, b in zip(phases, t, t[1:]):
+                phases[name] += b - a
+            wall += t[-1] - t[0]
+            cpu += time.process_time() - c0
+    return wall / steps, cpu / steps, {k: v / wall for k, v in phases.items()}
+
+
+def run_e2e(quick: bool = False) -> dict:
+    """End-to-end figures of the quickstart-size goal-fused CNN + decoder at 64x64."""
+    torch.set_num_threads(1)
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose(
+            "train", overrides=["+experiment=e2e_fused_cnn", "model=transformer_small"]
+        )
+    torch.manual_seed(0)
+    module = instantiate(cfg.model)
+    size = int(cfg.encoder.image_size)
+    with tempfile.TemporaryDirectory(prefix="ignav-bench-e2e-") as tmp:
+        path = Path(tmp) / "train.zarr"
+        write_synthetic_store(path, [3 * T] * (BATCH * 4), IMAGE, attrs={"data_name": "bench"})
+        dm = TrajectoryDataModule(
+            tmp, "none", context_length=T, batch_size=BATCH, source="images", image_size=size
+        )
+        dm.datasets["train"] = dm._load("train")
+        step, cpu_step, shares = _measure_e2e(module, dm.train_dataloader(), 8 if quick else 30)
+    return {
+        "e2e_frames_per_s": BATCH * T / step,
+        "e2e_cpu_frames_per_s": BATCH * T / cpu_step,
+        "e2e_shares": shares,
+        "e2e_encoder": module.encoder.key,
+        "e2e_image_size": size,
+        "e2e_encoder_params": sum(p.numel() for p in module.encoder.parameters()),
+        "e2e_policy_params": module.policy.num_parameters(),
+    }
+
+
 def run(quick: bool = False) -> dict:
     """Measure both variants side by side; return the figures."""
     logging.getLogger("ignav.models.encoder").setLevel(logging.ERROR)  # the random-weights warning
@@ -103,6 +187,7 @@ def run(quick: bool = False) -> dict:
     cached = BATCH / cached_step
     fly = BATCH / fly_step
     return {
+        **run_e2e(quick),
         "cached_samples_per_s": cached,
         "onthefly_samples_per_s": fly,
         "speedup": cached / fly,

@@ -117,6 +117,9 @@ class FusedCNNEncoder(nn.Module):
                 nn.Linear(c_in * side * side, self.out_dim),
                 nn.LayerNorm(self.out_dim),
             )
+        # Channels-last convolutions are about twice as fast on CPU (forward and backward); the
+        # uint8 [B,H,W,3] inputs already are channels-last once permuted.
+        self.model.to(memory_format=torch.channels_last)
         self.seed = int(seed)
         self.weights_id = f"rand-s{self.seed}"
         self.model.requires_grad_(self.trainable)
@@ -163,12 +166,14 @@ class FusedCNNEncoder(nn.Module):
         return super().train(mode and self.trainable)
 
     def preprocess(self, images: torch.Tensor) -> torch.Tensor:
-        """uint8 [B,H,W,3] -> float [B,3,S,S] in [-1, 1]."""
+        """uint8 [B,H,W,3] -> float [B,S,S,3] in [-1, 1]."""
         x = torch.as_tensor(images)
         if x.dtype != torch.uint8 or x.ndim != 4 or x.shape[-1] != 3:
             raise ValueError(f"expected uint8 [B,H,W,3], got {x.dtype} {tuple(x.shape)}")
         device = next(self.model.parameters()).device
-        x = resize(x.to(device).permute(0, 3, 1, 2).float(), self.image_size)
+        x = x.to(device).float()
+        if tuple(x.shape[1:3]) != (self.image_size, self.image_size):
+            x = resize(x.permute(0, 3, 1, 2), self.image_size).permute(0, 2, 3, 1)
         return x / 127.5 - 1.0
 
     @torch.no_grad()
@@ -184,5 +189,5 @@ class FusedCNNEncoder(nn.Module):
             raise ValueError(
                 f"goals {tuple(goals.shape)} must match images {tuple(images.shape)} one to one"
             )
-        x = torch.cat([self.preprocess(images), self.preprocess(goals)], dim=1)  # [B,6,S,S]
-        return self.model(x).float()
+        x = torch.cat([self.preprocess(images), self.preprocess(goals)], dim=-1)  # [B,S,S,6]
+        return self.model(x.permute(0, 3, 1, 2)).float()  # a channels-last [B,6,S,S] view

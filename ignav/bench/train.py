@@ -127,9 +127,7 @@ def run_e2e(quick: bool = False) -> dict:
     """End-to-end figures of the quickstart-size goal-fused CNN + decoder at 64x64."""
     torch.set_num_threads(1)
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        cfg = compose(
-            "train", overrides=["+experiment=e2e_fused_cnn", "model=transformer_small"]
-        )
+        cfg = compose("train", overrides=["+experiment=e2e_fused_cnn", "model=transformer_small"])
     torch.manual_seed(0)
     module = instantiate(cfg.model)
     size = int(cfg.encoder.image_size)

@@ -136,3 +136,35 @@ def test_defaults_are_the_quickstart_and_paper_is_the_paper():
 def test_ablations_declare_their_sweeps(app, experiment, key, values):
     cfg = _compose([f"+experiment={experiment}"], hydra=True, app=app)
     assert str(cfg.hydra.sweeper.params[key]) == values
+
+
+@pytest.mark.parametrize(
+    ("name", "encoder", "size"),
+    [
+        ("e2e_fused_cnn", "fused_cnn", 64),
+        ("e2e_fused_cnn_aug", "fused_cnn", 64),
+        ("e2e_tiny", "tiny", 56),
+    ],
+)
+def test_end_to_end_experiments_train_the_encoder_from_images(name, encoder, size):
+    cfg = _resolved(_compose([f"+experiment={name}"], hydra=True))
+    assert cfg["experiment_name"] == name and cfg["encoder"]["name"] == encoder
+    assert cfg["encoder"]["trainable"] is True and cfg["encoder"]["dtype"] in ("fp32", "auto")
+    assert cfg["datamodule"]["source"] == "images"
+    assert cfg["encoder"]["image_size"] == cfg["datamodule"]["image_size"] == size
+    assert cfg["model"]["encoder"] == cfg["encoder"]  # the module builds what the config says
+    augment = cfg["encoder"]["augment"]
+    on = name.endswith("_aug")
+    assert bool(augment["shift"] or augment["brightness"]) is on
+    # The same experiment composes with the study data, as the measurement runs it.
+    study = _compose([f"+experiment={name}", "data=study"])
+    assert study.data.name == "study" and study.datamodule.source == "images"
+
+
+def test_frozen_encoders_read_cached_features_and_augment_nothing():
+    for name in _options("encoder"):
+        enc = _compose([f"encoder={name}"]).encoder
+        assert enc.trainable is False, name
+        assert not any(enc.augment[k] for k in ("shift", "brightness", "contrast", "saturation"))
+    cfg = _compose(["+experiment=features_fused_cnn"])
+    assert cfg.encoder.name == "fused_cnn" and cfg.datamodule.source == "features"

@@ -4,10 +4,11 @@
 # is the fused encoding of (goal, goal). Seeded random weights: train it end to end
 # (`+experiment=e2e_fused_cnn`: encoder.trainable=true datamodule.source=images).
 #
-# Why this CNN (a 4x4 stride-4 "patchify" layer, then two 3x3 stride-2 layers, 64x64 input): the
-# stride-4 first layer is the cheapest way into the 6-channel input; four stride-2 3x3 layers of the
-# same widths trained 2x slower end to end on one CPU thread (bench train, e2e_frames_per_s, and
-# experiments/encoders/README.md), and on 64x64 views the 4x4x64 last map still keeps where in the
+# Why this CNN (a 4x4 stride-4 "patchify" layer, then two 3x3 stride-2 layers, 64x64 input): end
+# to end the encoder runs forward and backward on every frame, so its cost decides training speed.
+# Measured side by side (encoder forward + backward, 288 frames of 64x64, one CPU thread, shared
+# 2-core machine; experiments/encoders/README.md): 1186 frames/s for this one, 643 for four 3x3
+# stride-2 layers 16-32-64-64, 246 for 32-64-128-128. Its last 4x4x64 map still keeps where in the
 # view things are.
 _target_: ignav.models.fused_cnn.FusedCNNEncoder
 name: fused_cnn

@@ -117,9 +117,11 @@ def test_nan_loss_stops_with_a_clear_message_and_keeps_the_last_checkpoint(
 @pytest.mark.slow
 @pytest.mark.parametrize("experiment", EXPERIMENTS)
 def test_every_experiment_runs_a_training_step(experiment, smoke_dir, tmp_path):
+    # The smoke data caches tiny features; end-to-end experiments train their own encoder on images.
+    encoder = [] if experiment.startswith("e2e_") else ["encoder=tiny"]
     cfg = _cfg(
         tmp_path / experiment,
-        "encoder=tiny",
+        *encoder,
         "trainer.max_steps=1",
         "trainer.limit_val_batches=1",
         "trainer.num_sanity_val_steps=0",

@@ -3,7 +3,12 @@
 Features land in `<store>/features/<encoder.key>/` as float16, written one chunk-aligned block at a
 time with a progress attribute after each, so an interrupted run resumes where it stopped; the
 complete marker is set last. A group written by a different encoder under the same key is refused.
-A background thread reads and decodes the next block of images while the encoder runs on this one.
+A background thread reads and decodes the next batches of images while the encoder runs on this one
+(one pipeline over frames and goals, in batch-sized pieces, so a small store pays no fixed wait).
+
+A goal-fused encoder (`encoder.goal_fused`) encodes each frame together with its own episode's goal
+image (frames/episode_index) and each goal with itself, the pairs the policy sees in training and in
+rollouts; its key says so.
 """
 
 from __future__ import annotations
@@ -14,6 +19,7 @@ import queue
 import threading
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import hydra
 import numpy as np
@@ -32,19 +38,17 @@ from ignav.task import SPLITS
 log = logging.getLogger(__name__)
 
 
-def _prefetch(
-    read, blocks: list[tuple[int, int]], depth: int = 2
-) -> Iterator[tuple[int, np.ndarray]]:
-    """Yield (start, read(start, stop)) for each block, reading ahead in a background thread."""
+def _prefetch(read, blocks: list[tuple], depth: int = 2) -> Iterator[tuple[tuple, Any]]:
+    """Yield (block, read(*block)) for each block, reading ahead in a background thread."""
     q: queue.Queue = queue.Queue(maxsize=depth)
     stop_flag = threading.Event()
 
     def worker() -> None:
         try:
-            for lo, hi in blocks:
+            for block in blocks:
                 if stop_flag.is_set():
                     return
-                q.put((lo, read(lo, hi)))
+                q.put((block, read(*block)))
             q.put(None)
         except BaseException as err:  # surface reader errors in the consumer thread
             q.put(err)
@@ -63,13 +67,43 @@ def _prefetch(
                 q.get(timeout=0.1)
 
 
-def _encode(encoder: FrozenEncoder, images: np.ndarray, batch_size: int) -> np.ndarray:
-    """Encode uint8 images [n,H,W,3] in batches -> float16 [n, dim]."""
+def _encode(
+    encoder: FrozenEncoder, images: np.ndarray, batch_size: int, goals: np.ndarray | None = None
+) -> np.ndarray:
+    """Encode uint8 images [n,H,W,3] in batches -> float16 [n, dim]; a goal-fused encoder gets
+    each image's goal image from `goals` [n,H,W,3] (None: the images are the goals)."""
+    fused = getattr(encoder, "goal_fused", False)
     out = np.empty((len(images), encoder.dim), dtype=np.float16)
     for i in range(0, len(images), batch_size):
         batch = torch.from_numpy(np.ascontiguousarray(images[i : i + batch_size]))
-        out[i : i + len(batch)] = encoder(batch).cpu().numpy()
+        if fused:
+            pair = batch if goals is None else torch.from_numpy(goals[i : i + batch_size])
+            out[i : i + len(batch)] = encoder(batch, pair).cpu().numpy()
+        else:
+            out[i : i + len(batch)] = encoder(batch).cpu().numpy()
     return out
+
+
+def _frames_reader(store: TrajectoryStore, fused: bool):
+    """read(lo, hi) -> frames [lo, hi), with their episodes' goal images for a goal-fused encoder."""
+    if not fused:
+        return lambda lo, hi: (store.read_frames("rgb", lo, hi), None)
+
+    def read(lo: int, hi: int):
+        episode = store.read_frames("episode_index", lo, hi)
+        return store.read_frames("rgb", lo, hi), store.read_goals("rgb", episode)
+
+    return read
+
+
+def _pieces(name: str, start: int, rows: int, batch_size: int) -> list[tuple[str, int, int]]:
+    """(name, lo, hi) read pieces of one batch each, from the resume point, that never straddle a
+    feature chunk: every zarr chunk is then written exactly once, when its last piece is encoded."""
+    pieces = []
+    for block in range(start, rows, FEATURES_CHUNK):
+        end = min(block + FEATURES_CHUNK, rows)
+        pieces += [(name, lo, min(lo + batch_size, end)) for lo in range(block, end, batch_size)]
+    return pieces
 
 
 def _build_one(path: Path, encoder: FrozenEncoder, batch_size: int, progress: bool) -> None:
@@ -78,25 +112,35 @@ def _build_one(path: Path, encoder: FrozenEncoder, batch_size: int, progress: bo
     if writer.complete:
         log.info("features %s already complete in %s", encoder.key, path)
         return
-    jobs = [
-        ("frames", writer.num_frames, lambda lo, hi: store.read_frames("rgb", lo, hi)),
-        ("goals", writer.num_goals, lambda lo, hi: store.read_goals("rgb", slice(lo, hi))),
+    fused = bool(getattr(encoder, "goal_fused", False))
+    readers = {
+        "frames": _frames_reader(store, fused),
+        "goals": lambda lo, hi: (store.read_goals("rgb", slice(lo, hi)), None),
+    }
+    rows = {"frames": writer.num_frames, "goals": writer.num_goals}
+    # One read-ahead pipeline of batch-sized pieces over frames then goals: the encoder waits only
+    # for the first batch, not for a whole chunk of each array (the fixed cost of a small store).
+    pieces = [
+        piece
+        for name in ("frames", "goals")
+        for piece in _pieces(name, writer.done(name), rows[name], batch_size)
     ]
-    total = writer.num_frames + writer.num_goals
+    total = rows["frames"] + rows["goals"]
     done = writer.done("frames") + writer.done("goals")
+    pending: dict[str, list[np.ndarray]] = {"frames": [], "goals": []}
     with tqdm(
         total=total, initial=done, unit="img", desc=f"features {path.name}", disable=not progress
     ) as bar:
-        for name, rows, read in jobs:
-            # Blocks start at the resume point and stay aligned to feature chunks, so every zarr
-            # chunk is written exactly once.
-            start = writer.done(name)
-            blocks = [
-                (lo, min(lo + FEATURES_CHUNK, rows)) for lo in range(start, rows, FEATURES_CHUNK)
-            ]
-            for lo, images in _prefetch(read, blocks):
-                writer.write(name, lo, _encode(encoder, images, batch_size))
-                bar.update(len(images))
+
+        def read(name: str, lo: int, hi: int):
+            return readers[name](lo, hi)
+
+        for (name, _, hi), (images, goals) in _prefetch(read, pieces, depth=4):
+            pending[name].append(_encode(encoder, images, batch_size, goals))
+            if hi % FEATURES_CHUNK == 0 or hi == rows[name]:  # the chunk is complete
+                writer.write(name, writer.done(name), np.concatenate(pending[name]))
+                pending[name] = []
+            bar.update(len(images))
     writer.finalize()
 
 

@@ -255,12 +255,13 @@ def _run(module: str, tmp_path: Path, *args: str) -> subprocess.CompletedProcess
     )
 
 
+# One refused command per app end to end (each starts a Python process); every rule's message is
+# checked in process above.
 E2E = [
     ("ignav.collect", ("data=smoke", "data.image_size=-64"), "data.image_size=-64 is not valid"),
     ("ignav.features", ("data=smoke", "batch_size=0"), "batch_size=0 is not valid"),
     ("ignav.train", ("+experiment=smoke", "trainer.max_epochs=0"), "trainer.max_epochs=0 is not"),
     ("ignav.evaluate", ("agent=expert", "video.format=mkv"), "video.format=mkv is not valid"),
-    ("ignav.evaluate", ("agent=expert", "device=cuda"), "device=cuda is not valid"),
 ]
 
 

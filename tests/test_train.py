@@ -179,8 +179,9 @@ def test_ddp_on_cpu_with_two_processes(smoke_dir, tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("launcher", ["basic", "joblib_local"])
-def test_multirun_one_wandb_run_per_job(launcher, smoke_dir, tmp_path):
+def test_multirun_one_wandb_run_per_job(smoke_dir, tmp_path):
+    # Hydra's default launcher runs the jobs in one process: the case where a W&B run could leak into
+    # the next job. (The joblib launcher's config is composed in test_configs.py.)
     out = _cli(
         "-m",
         "+experiment=smoke",
@@ -189,7 +190,6 @@ def test_multirun_one_wandb_run_per_job(launcher, smoke_dir, tmp_path):
         "trainer.max_epochs=1",
         f"data.dir={smoke_dir}",
         "build_data=false",
-        f"hydra/launcher={launcher}",
         f"hydra.sweep.dir={tmp_path}",
     )
     assert out.returncode == 0, out.stderr[-3000:]

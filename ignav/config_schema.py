@@ -27,7 +27,7 @@ class Rule:
 
     Args:
         key: dotted key; a `*` segment matches every child (e.g. `data.scenes.*.count`).
-        type: "int", "float" (ints accepted), "str" or "bool".
+        type: "int", "float" (ints accepted), "str", "bool" or "list".
         ge / gt / le: inclusive lower, exclusive lower, inclusive upper bound (numbers).
         choices: the allowed values (any type), checked after `type`.
         special: values accepted besides the typed ones (e.g. "auto" for a worker count).
@@ -61,6 +61,7 @@ class Rule:
                 "float": "a number",
                 "str": "a string",
                 "bool": "true or false",
+                "list": "a list",
             }[self.type]
             bounds = [
                 f"{op} {_show(v)}"
@@ -81,6 +82,8 @@ def _show(value) -> str:
         return str(value).lower()
     if isinstance(value, str):
         return value if value else "''"
+    if isinstance(value, list | tuple) or type(value).__name__ == "ListConfig":
+        return "[" + ", ".join(_show(v) for v in value) + "]"
     return repr(value) if not hasattr(value, "_metadata") else str(value)
 
 
@@ -95,6 +98,8 @@ def _type_ok(rule: Rule, value) -> bool:
         return isinstance(value, str)
     if rule.type == "bool":
         return False
+    if rule.type == "list":
+        return isinstance(value, list | tuple) or type(value).__name__ == "ListConfig"
     raise ValueError(f"unknown rule type {rule.type!r} for {rule.key}")
 
 
@@ -194,6 +199,19 @@ def stop_rule_problem(value) -> str | None:
     return None
 
 
+def step_inputs_problem(value) -> str | None:
+    """Names of per-step policy inputs that ignav.task.STEP_INPUTS knows, each once."""
+    from ignav.task import STEP_INPUTS
+
+    names = [str(v) for v in value]
+    unknown = [n for n in names if n not in STEP_INPUTS]
+    if unknown:
+        return f"unknown input {unknown[0]!r}; choose from " + " | ".join(STEP_INPUTS)
+    if len(set(names)) != len(names):
+        return "an input is named twice"
+    return None
+
+
 def _training(cfg) -> bool:
     return bool(cfg.get("train", True))
 
@@ -249,6 +267,14 @@ TRAIN = (
     Rule("features_batch_size", "int", ge=1, what="frames per encoder batch", example=64),
     Rule("datamodule.num_workers", "int", ge=0, what="DataLoader worker processes", example=0),
     Rule("model.optimizer.lr", "float", gt=0, what="learning rate", example=5e-4),
+    Rule(
+        "model.inputs",
+        "list",
+        check=step_inputs_problem,
+        what="per-step extra policy inputs; []: none (the paper's model)",
+        example="[goal_pose]",
+    ),
+    Rule("model.episode_state", "bool", what="carry a GRU's state over episodes", example=False),
 )
 
 EVALUATE = (
@@ -276,6 +302,14 @@ EVALUATE = (
         check=stop_rule_problem,
         what="stop rule at rollout time",
         example="sample",
+    ),
+    Rule(
+        "eval.inputs",
+        "list",
+        nullable=True,
+        check=step_inputs_problem,
+        what="per-step extra policy inputs; null: the checkpoint's own",
+        example="null",
     ),
     Rule("device", **DEVICE),
     Rule("video.num_episodes", "int", ge=0, what="episodes with a video; 0: none", example=4),

@@ -24,6 +24,12 @@ GROUPS = tuple(f"{p}_{d}" for p in PATH_TYPES for d in DIFFICULTIES)
 # Dataset splits; each split draws its scenes from its own seed range, so test scenes are unseen.
 SPLITS = ("train", "val", "test")
 
+# Optional per-step policy inputs (`model.inputs`), name -> width; ignav.sim.step_inputs computes
+# them: `goal_pose` the goal in the agent's frame (privileged GPS + compass), `collided` whether the
+# previous action was a blocked move (a bump sensor).
+STEP_INPUT_DIMS = {"goal_pose": 7, "collided": 1}
+STEP_INPUTS = tuple(STEP_INPUT_DIMS)
+
 __all__ = [
     "ACTION_NAMES",
     "BOS",
@@ -33,6 +39,8 @@ __all__ = [
     "NUM_ACTIONS",
     "PATH_TYPES",
     "SPLITS",
+    "STEP_INPUTS",
+    "STEP_INPUT_DIMS",
     "STOP",
     "TURN_LEFT",
     "TURN_RIGHT",

@@ -177,6 +177,16 @@ BAD = [
         "eval.stop=never is not valid (stop rule at rollout time): expected one of "
         "sample | argmax, e.g. eval.stop=sample",
     ),
+    (
+        "train",
+        "model.inputs=[goal_pose,gps]",
+        "model.inputs=[goal_pose, gps] is not valid (per-step extra policy inputs; []: none (the "
+        "paper's model)): unknown input 'gps'; choose from goal_pose | collided, "
+        "e.g. model.inputs=[goal_pose]",
+    ),
+    ("train", "model.inputs=goal_pose", "model.inputs=goal_pose is not valid"),
+    ("train", "model.inputs=[collided,collided]", "model.inputs=[collided, collided] is not valid"),
+    ("evaluate", "eval.inputs=[gps]", "eval.inputs=[gps] is not valid"),
 ]
 
 

@@ -4,6 +4,8 @@ sampling:
   temperature: 1.0
 stop: sample        # when the policy may STOP: sample (the paper: STOP is one more top-k token) |
                     # argmax (STOP only when it is the arg-max; otherwise top-k among the moves)
+inputs: null        # per-step extra policy inputs (null: the checkpoint's model.inputs; a list that
+                    # differs from the checkpoint's is refused: they are part of the trained model)
 online:             # online rollouts (ignav.evaluate and the online_eval training callback)
   batch_size: 16    # environments stepping together (results do not depend on it)
   context_length: null   # FIFO length T (null: the checkpoint's T; larger than the model's is an error)

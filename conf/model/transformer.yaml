@@ -13,6 +13,11 @@ _target_: ignav.models.module.GCBCModule
 _recursive_: false
 encoder: ${encoder}
 context_length: ${datamodule.context_length}
+# Per-step extra policy inputs (ignav.task.STEP_INPUTS, computed by ignav.sim.step_inputs), added to
+# each observation token: [] (the paper's model) | [goal_pose] (privileged GPS + compass, an upper
+# bound) | [collided] (bump sensor: the previous move was blocked) | [goal_pose, collided].
+inputs: []
+episode_state: false  # recurrent policies only (model=gru); a Transformer decodes T-step windows
 policy:
   _target_: ignav.models.policy.GCBCTransformer
   d_model: 384

@@ -8,6 +8,7 @@ import json
 import sys
 
 NAMES = ("sim", "features", "train", "rollout", "pretrain")
+CONTEXT_BENCHES = ("train", "rollout")  # the benchmarks with a --context option
 
 
 def _print_table(name: str, result: dict) -> None:
@@ -30,9 +31,25 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("name", choices=NAMES)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--quick", action="store_true", help="shorter run (less stable figures)")
+    parser.add_argument(
+        "--context",
+        default=None,
+        help="train / rollout: also report speed per context length T, e.g. --context 8,16,32,64",
+    )
     args = parser.parse_args(argv)
     module = importlib.import_module(f"ignav.bench.{args.name}")
-    result = module.run(quick=args.quick)
+    if args.context is None:
+        result = module.run(quick=args.quick)
+    else:
+        if args.name not in CONTEXT_BENCHES:
+            parser.error(f"--context applies to {' and '.join(CONTEXT_BENCHES)} only")
+        try:
+            lengths = [int(t) for t in args.context.split(",")]
+        except ValueError:
+            lengths = []
+        if not lengths or min(lengths) < 1:
+            parser.error(f"--context must be comma-separated integers >= 1, got {args.context!r}")
+        result = module.run(quick=args.quick, context=lengths)
     if args.json:
         print(json.dumps(result))
     else:

@@ -8,6 +8,10 @@ time in simulation / encoding / decoding per encoder at each batch size are repo
 A step is one agent step (one env step). Figures are steady state: an episode ends at STOP or a short
 step limit and its slot is refilled at once, so every measured batched step has all slots busy. Each
 figure is the best of a few repeats, since other jobs on shared cores only ever slow a run down.
+
+With `--context 8,16,32,64` the tiny-encoder agent is also timed per context length T (the policy
+built with T positions) at 8 parallel envs, after T warm-up steps so that contexts are full and
+with a step limit of 2T: `steps_per_s_per_T` and `decode_share_per_T`.
 """
 
 from __future__ import annotations
@@ -23,6 +27,9 @@ ENCODERS = {
     "tiny": ["encoder=tiny"],
     "vits": ["encoder=dinov2_vits14_reg", "encoder.pretrained=false", "encoder.dtype=bf16"],
 }
+
+
+CONTEXT_BATCH = 8  # parallel envs of the per-T figures
 
 
 def _module(overrides: list[str], device: str):
@@ -53,8 +60,11 @@ def _episodes(n: int) -> list:
     return eps[:n]
 
 
-def _measure(module, episodes: list, batch: int, steps: int, step_limit: int) -> dict:
-    """Steady-state throughput: `steps` batched steps with every slot busy (finished slots refill)."""
+def _measure(
+    module, episodes: list, batch: int, steps: int, step_limit: int, warm: int = 0
+) -> dict:
+    """Steady-state throughput: `steps` batched steps with every slot busy (finished slots refill),
+    timed after `warm` untimed steps."""
     from ignav.eval.rollout import LearnedAgent, episode_seed, make_env_factory
 
     limits = dict.fromkeys(DIFFICULTIES, step_limit)
@@ -78,7 +88,11 @@ def _measure(module, episodes: list, batch: int, steps: int, step_limit: int) ->
     sync = torch.cuda.synchronize if torch.cuda.is_available() else (lambda: None)
     sync()
     t0 = time.perf_counter()
-    for _ in range(steps):
+    for i in range(warm + steps):
+        if i == warm:
+            sync()
+            t0, sim = time.perf_counter(), 0.0
+            agent.timings = dict.fromkeys(agent.timings, 0.0)
         actions = agent.act(slots, obs, envs)
         t = time.perf_counter()
         done = []
@@ -97,15 +111,19 @@ def _measure(module, episodes: list, batch: int, steps: int, step_limit: int) ->
     return {"steps_per_s": steps * batch / wall, "wall": wall, "parts": parts}
 
 
-def run(quick: bool = False) -> dict:
-    """Measure steps/s per batch size for both encoders; ViT-S figures are the headline keys."""
+def run(quick: bool = False, context: list[int] | None = None) -> dict:
+    """Measure steps/s per batch size for both encoders; ViT-S figures are the headline keys
+    (and, with `context`, the tiny agent's steps/s per context length T)."""
     device = "cuda" if torch.cuda.is_available() else "cpu"
     # One CPU thread: on shared cores multi-threaded small ops stall on thread sync (figures then
     # swing 10x between runs); one thread gives stable, per-core figures, like `bench sim`.
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
-        return _run(quick, device)
+        result = _run(quick, device)
+        if context:
+            result.update(_per_context(quick, device, list(context)))
+        return result
     finally:
         torch.set_num_threads(threads)
 
@@ -148,4 +166,27 @@ def _run(quick: bool, device: str) -> dict:
         "torch_threads": torch.get_num_threads(),
         "env_steps_per_measurement": env_steps,
         "repeats": repeats,
+    }
+
+
+def _per_context(quick: bool, device: str, lengths: list[int]) -> dict:
+    """Tiny-encoder steps/s and decode share at CONTEXT_BATCH envs, per context length T."""
+    pool = _episodes(2 * CONTEXT_BATCH)
+    steps = 4 if quick else 12
+    sps, decode = {}, {}
+    for T in lengths:
+        module = _module([*ENCODERS["tiny"], f"datamodule.context_length={T}"], device)
+        limit = 2 * T + steps + 1  # episodes outlast the warm-up, so contexts hold T steps
+        runs = [
+            _measure(module, pool, CONTEXT_BATCH, steps, limit, warm=T)
+            for _ in range(2 if quick else 3)
+        ]
+        m = max(runs, key=lambda r: r["steps_per_s"])
+        sps[str(T)] = m["steps_per_s"]
+        decode[str(T)] = m["parts"]["decode"] / sum(m["parts"].values())
+        del module
+    return {
+        "steps_per_s_per_T": sps,
+        "decode_share_per_T": decode,
+        "context_batch": CONTEXT_BATCH,
     }

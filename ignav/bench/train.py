@@ -8,7 +8,9 @@ not change their cost). Timings use one CPU thread (training's default). The enc
 random weights: pretrained weights cost the same and may not be on this machine.
 
 Figures: cached_samples_per_s, onthefly_samples_per_s, speedup (cached / on the fly), data_share
-(share of a cached step spent waiting for the batch; target < 10%).
+(share of a cached step spent waiting for the batch; target < 10%). With `--context 8,16,32,64`
+the cached variant is also timed per context length T (the policy built with T positions, windows
+of T steps): `cached_samples_per_s_per_T` (windows/s) and `cached_steps_per_s_per_T` (windows/s x T).
 """
 
 from __future__ import annotations
@@ -68,23 +70,47 @@ def _measure(module, loader, steps: int, warmup: int = 1) -> tuple[float, float]
     return total_s / steps, data_s / steps
 
 
-def run(quick: bool = False) -> dict:
-    """Measure both variants side by side; return the figures."""
-    logging.getLogger("ignav.models.encoder").setLevel(logging.ERROR)  # the random-weights warning
-    # One intra-op thread, as training runs by default (torch_threads=1): on shared cores
-    # multi-threaded kernels make both timings erratic.
-    torch.set_num_threads(1)
-    encoder = "dinov2_vits14_reg" if quick else "dinov2_vitb14_reg"
+def _compose(encoder: str, T: int):
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        cfg = compose(
+        return compose(
             "train",
             overrides=[
                 "model=transformer",  # the paper-size policy
                 f"encoder={encoder}",
                 "encoder.pretrained=false",
                 "encoder.weights=null",
+                f"datamodule.context_length={T}",
             ],
         )
+
+
+def _per_context(encoder: str, lengths: list[int], steps: int) -> dict[str, float]:
+    """Cached-feature training windows/s for each context length T."""
+    out = {}
+    for T_ in lengths:
+        torch.manual_seed(0)
+        module = instantiate(_compose(encoder, T_).model)
+        key, dim = module.encoder.key, module.encoder.dim
+        with tempfile.TemporaryDirectory(prefix="ignav-bench-train-") as tmp:
+            _write_store(
+                Path(tmp) / "train.zarr", num_episodes=BATCH * 4, steps=2 * T_, key=key, dim=dim
+            )
+            dm = TrajectoryDataModule(tmp, key, context_length=T_, batch_size=BATCH)
+            dm.datasets["train"] = dm._load("train")
+            step, _ = _measure(module, dm.train_dataloader(), steps)
+        out[str(T_)] = BATCH / step
+        del module
+    return out
+
+
+def run(quick: bool = False, context: list[int] | None = None) -> dict:
+    """Measure both variants side by side (and cached training per T); return the figures."""
+    logging.getLogger("ignav.models.encoder").setLevel(logging.ERROR)  # the random-weights warning
+    # One intra-op thread, as training runs by default (torch_threads=1): on shared cores
+    # multi-threaded kernels make both timings erratic.
+    torch.set_num_threads(1)
+    encoder = "dinov2_vits14_reg" if quick else "dinov2_vitb14_reg"
+    cfg = _compose(encoder, T)
     torch.manual_seed(0)
     module = instantiate(cfg.model)
     key, dim = module.encoder.key, module.encoder.dim
@@ -102,6 +128,13 @@ def run(quick: bool = False) -> dict:
         fly_step, _ = _measure(module, loaders["images"], fly_steps)
     cached = BATCH / cached_step
     fly = BATCH / fly_step
+    per_t = {}
+    if context:
+        sps = _per_context(encoder, list(context), max(3, cached_steps // 2))
+        per_t = {
+            "cached_samples_per_s_per_T": sps,
+            "cached_steps_per_s_per_T": {t: v * int(t) for t, v in sps.items()},
+        }
     return {
         "cached_samples_per_s": cached,
         "onthefly_samples_per_s": fly,
@@ -111,4 +144,5 @@ def run(quick: bool = False) -> dict:
         "batch": BATCH,
         "context_length": T,
         "policy_params": module.policy.num_parameters(),
+        **per_t,
     }

@@ -4,7 +4,9 @@ Cached features are small (N x D float16, a few MB for the quickstart) so each s
 loaded into memory once in `setup`; a batch is then one vectorised gather (see `windows.py`). The
 store refuses a missing or mismatched feature cache and names the command that builds it. With
 `source="images"` batches carry raw frames read from the store instead, for the module to encode on
-the fly (only the `ignav.bench train` comparison uses that).
+the fly (only the `ignav.bench train` comparison uses that). With `inputs` (the model's
+`model.inputs`, names of ignav.task.STEP_INPUTS) batches also carry `step_inputs` [B, T, E], computed
+by ignav.sim.step_inputs from the store's frame poses, collisions and goal poses.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from ignav.data.features_cache import load_features
 from ignav.data.store import TrajectoryStore
 from ignav.data.windows import WindowDataset, WindowSampler, passthrough
 from ignav.errors import IgnavError
+from ignav.sim.step_inputs import check_step_inputs, frame_step_inputs
 from ignav.task import DIFFICULTIES, PATH_TYPES, SPLITS
 
 
@@ -53,6 +56,8 @@ class TrajectoryDataModule(L.LightningDataModule):
         num_workers: DataLoader workers (0 is fastest for in-memory features).
         seed: seed of the per-epoch random window starts.
         source: "features" (cached) or "images" (raw frames, encoded by the module).
+        inputs: per-step extra policy inputs (ignav.task.STEP_INPUTS names; ignav.train passes
+            the model's `inputs`), served as `step_inputs` [B, T, E].
     """
 
     def __init__(
@@ -66,8 +71,10 @@ class TrajectoryDataModule(L.LightningDataModule):
         num_workers: int = 0,
         seed: int = 0,
         source: str = "features",
+        inputs: Sequence[str] = (),
     ):
         super().__init__()
+        self.inputs = check_step_inputs(list(inputs or []))
         if source not in ("features", "images"):
             raise IgnavError(f"datamodule.source={source!r}: choose 'features' or 'images'")
         if context_length < 1 or batch_size < 1:
@@ -121,9 +128,18 @@ class TrajectoryDataModule(L.LightningDataModule):
         labels = torch.from_numpy(
             store.read_frames("expert_action", 0, store.num_frames).astype(np.int64)
         )
+        extra = self._step_inputs(store) if self.inputs else None
         if self.source == "images":
             return WindowDataset(
-                None, None, actions, labels, episodes, sel, self.T, images=_ImageReader(store)
+                None,
+                None,
+                actions,
+                labels,
+                episodes,
+                sel,
+                self.T,
+                images=_ImageReader(store),
+                step_inputs=extra,
             )
         frames, goals = load_features(store, self.encoder_key)  # IgnavError naming the fix
         return WindowDataset(
@@ -134,7 +150,22 @@ class TrajectoryDataModule(L.LightningDataModule):
             episodes,
             sel,
             self.T,
+            step_inputs=extra,
         )
+
+    def _step_inputs(self, store: TrajectoryStore) -> torch.Tensor:
+        """Per-frame extra inputs [N, E] of `self.inputs` from the store's poses and collisions."""
+        n = store.num_frames
+        values = frame_step_inputs(
+            self.inputs,
+            store.read_frames("position", 0, n),
+            store.read_frames("heading", 0, n),
+            store.read_frames("collided", 0, n),
+            store.read_frames("episode_index", 0, n),
+            store.read_goals("position", slice(None)),
+            store.read_goals("heading", slice(None)),
+        )
+        return torch.from_numpy(values)
 
     def label_counts(self, split: str) -> np.ndarray:
         """How often each expert action is the target over the split's (filtered) steps [4]."""

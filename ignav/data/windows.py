@@ -95,7 +95,8 @@ class WindowDataset(Dataset):
     frame_start, num_steps, path_type, difficulty (codes) of the selected trajectories; `goal_index`
     maps each selected trajectory to its row in `goals`. With `images` (a callable (frame_index [B,T],
     goal_index [B]) -> (obs_rgb [B,T,H,W,3], goal_rgb [B,H,W,3]) uint8) batches carry images to be
-    encoded on the fly instead of features.
+    encoded on the fly instead of features. With `step_inputs` [N, E] (per-frame extra policy
+    inputs, ignav.sim.step_inputs) batches also carry `step_inputs` [B, T, E], zeros where padded.
     """
 
     def __init__(
@@ -108,6 +109,7 @@ class WindowDataset(Dataset):
         goal_index: np.ndarray,
         T: int,
         images: Callable | None = None,
+        step_inputs: torch.Tensor | None = None,
     ):
         self.frames, self.goals, self.actions = frames, goals, actions.long()
         self.labels = self.actions if labels is None else labels.long()
@@ -117,6 +119,7 @@ class WindowDataset(Dataset):
         self.difficulty = torch.as_tensor(episodes["difficulty"], dtype=torch.long)
         self.goal_index = torch.as_tensor(goal_index, dtype=torch.long)
         self.T, self.images = T, images
+        self.step_inputs = step_inputs
 
     def __len__(self) -> int:
         return len(self.num_steps)
@@ -145,6 +148,9 @@ class WindowDataset(Dataset):
             "path_type": self.path_type[traj],
             "difficulty": self.difficulty[traj],
         }
+        if self.step_inputs is not None:
+            m = mask[..., None].to(self.step_inputs.dtype)
+            batch["step_inputs"] = (self.step_inputs[frame] * m).float()  # [B, T, E]
         goal = self.goal_index[traj]
         if self.images is not None:
             batch["obs_rgb"], batch["goal_rgb"] = self.images(frame, goal)

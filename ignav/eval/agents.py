@@ -58,5 +58,6 @@ def build_agent(kind: str, ckpt: str | None, cfg, label: str) -> tuple[object, P
         context_length=cfg.eval.online.get("context_length"),
         name=label,
         stop=cfg.eval.get("stop", "sample"),
+        inputs=cfg.eval.get("inputs"),
     )
     return agent, path

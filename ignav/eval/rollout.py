@@ -37,6 +37,7 @@ from ignav.sim.env import GridHouseEnv
 from ignav.sim.metrics import nrns_success
 from ignav.sim.nav import ShortestPathFollower
 from ignav.sim.scenes import scene_config
+from ignav.sim.step_inputs import check_step_inputs, env_step_inputs
 from ignav.sim.views import blank_view
 from ignav.task import MOVE_FORWARD, NUM_ACTIONS, STOP, TURN_LEFT, TURN_RIGHT
 
@@ -117,6 +118,11 @@ class LearnedAgent:
         context_length: context steps T (default: the module's; at most the policy's positions).
         name: the agent's label.
         stop: the stop rule (`eval.stop`: sample | argmax, see ignav.models.inference.action_rule).
+        inputs: the per-step extra inputs requested (`eval.inputs`); None: the module's own
+            (`module.inputs`, what it was trained with). Any other list is an error naming the fix.
+
+    The extra inputs (ignav.sim.step_inputs) are computed from each env's state at every step, and a
+    module with `episode_state` carries its recurrent policy's hidden state over whole episodes.
     """
 
     def __init__(
@@ -127,15 +133,28 @@ class LearnedAgent:
         context_length: int | None = None,
         name: str = "learned",
         stop: str = "sample",
+        inputs=None,
     ):
         self.module, self.name = module, name
         self.policy = module.policy
+        self.inputs = check_step_inputs(getattr(module, "inputs", None) or [])
+        if inputs is not None:
+            wanted = check_step_inputs(inputs, "eval.inputs")
+            if wanted != self.inputs:
+                raise IgnavError(
+                    f"{name}: eval.inputs={wanted} but this checkpoint was trained with "
+                    f"model.inputs={self.inputs}; evaluate a policy trained with those inputs "
+                    f"(python -m ignav.train model.inputs=[{','.join(wanted)}]; "
+                    "+experiment=privileged trains with [goal_pose]), or leave eval.inputs=null "
+                    "to use the checkpoint's own inputs"
+                )
         # GCBCModule.encode moves images to the module's device; a bare encoder is called directly.
         self.encoder = getattr(module, "encode", None) or module.encoder
         self.inference = PolicyInference(
             self.policy,
             rule=action_rule(k, temperature, stop),
             context_length=int(context_length) if context_length else int(module.context_length),
+            episode_state=bool(getattr(module, "episode_state", False)),
         )
         self.T = self.inference.T  # context steps kept per episode
         self.timings = {"encode": 0.0, "decode": 0.0}
@@ -163,7 +182,12 @@ class LearnedAgent:
         """Encode the new observations in one batch; decode all contexts in one batch and sample."""
         feats = self._encode([o["rgb"] for o in obs])
         t0 = time.perf_counter()
-        actions = self.inference.select_action(slots, feats)
+        extra = None
+        if self.inputs:
+            extra = torch.from_numpy(
+                np.stack([env_step_inputs(self.inputs, envs[s]) for s in slots])
+            )
+        actions = self.inference.select_action(slots, feats, extra)
         self.timings["decode"] += time.perf_counter() - t0
         return actions
 

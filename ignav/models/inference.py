@@ -24,6 +24,13 @@ ignav.evaluate and the training callbacks alike. A rule that needs more than the
 goal-distance head) is one more entry of `STOP_RULES`. Every episode samples from
 its own `torch.Generator`, seeded by the caller (ignav.eval.rollout derives the seed from
 (seed, episode_id)), so an episode's actions never depend on which other episodes share the batch.
+
+Per-step extra inputs (a policy built with `step_inputs_dim` = E > 0, e.g. `model.inputs=[goal_pose]`):
+`select_action(slots, obs_features, step_inputs)` takes one [n, E] row per slot beside its
+observation; the buffer keeps them in the same FIFO, so the policy sees exactly the window
+`WindowDataset` serves in training. `episode_state=True` (a recurrent policy with a `step` method,
+BCGRU) instead advances the policy one step per action from a hidden state carried over the whole
+episode (reset with the episode), so its memory is not cut at T steps.
 """
 
 from __future__ import annotations
@@ -47,9 +54,14 @@ class Policy(Protocol):
     context_length: int  # T: the most steps one call may see (the learnable positions)
 
     def forward(
-        self, goal: torch.Tensor, obs: torch.Tensor, prev_actions: torch.Tensor
+        self,
+        goal: torch.Tensor,
+        obs: torch.Tensor,
+        prev_actions: torch.Tensor,
+        step_inputs: torch.Tensor | None = None,
     ) -> torch.Tensor:
-        """Logits [B,t,NUM_ACTIONS] of the action at every step: goal [B,D], obs [B,t,D], prev [B,t]."""
+        """Logits [B,t,NUM_ACTIONS] of the action at every step: goal [B,D], obs [B,t,D], prev [B,t],
+        optional extra inputs [B,t,E] (required exactly when the policy has step_inputs_dim > 0)."""
         ...
 
     def act(
@@ -58,6 +70,7 @@ class Policy(Protocol):
         obs: torch.Tensor,
         prev_actions: torch.Tensor,
         lengths: torch.Tensor | None = None,
+        step_inputs: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """Logits [B,NUM_ACTIONS] of the next action: at step lengths-1 of each row (default: last)."""
         ...
@@ -164,14 +177,26 @@ class ContextBuffer:
 
     Row i of a slot's context is (o_i, a_{i-1}): the observation and the action taken before it,
     BOS before an episode's first observation. When full, the oldest step drops out. Slots beyond
-    the current capacity are added on demand (`ensure`).
+    the current capacity are added on demand (`ensure`). With `extra_dim` = E > 0 each step also
+    holds E extra input features (`push(..., step_inputs)`, `extra_context`).
     """
 
-    def __init__(self, num_slots: int, context_length: int, dim: int, device="cpu", dtype=None):
+    def __init__(
+        self,
+        num_slots: int,
+        context_length: int,
+        dim: int,
+        device="cpu",
+        dtype=None,
+        extra_dim: int = 0,
+    ):
         if context_length < 1:
             raise IgnavError(f"context length must be >= 1, got {context_length}")
         self.T = context_length
         self.obs = torch.zeros(num_slots, context_length, dim, device=device, dtype=dtype)
+        self.extra = (
+            torch.zeros(num_slots, context_length, extra_dim, device=device) if extra_dim else None
+        )
         self.prev = torch.full((num_slots, context_length), BOS, dtype=torch.long, device=device)
         self.length = torch.zeros(num_slots, dtype=torch.long)
         self.last_action = torch.full((num_slots,), BOS, dtype=torch.long)
@@ -187,6 +212,8 @@ class ContextBuffer:
             return
         o, p = self.obs, self.prev
         self.obs = torch.cat((o, o.new_zeros(extra, *o.shape[1:])))
+        if self.extra is not None:
+            self.extra = torch.cat((self.extra, self.extra.new_zeros(extra, *self.extra.shape[1:])))
         self.prev = torch.cat((p, p.new_full((extra, self.T), BOS)))
         self.length = torch.cat((self.length, self.length.new_zeros(extra)))
         self.last_action = torch.cat((self.last_action, self.last_action.new_full((extra,), BOS)))
@@ -198,8 +225,17 @@ class ContextBuffer:
         self.last_action[s] = BOS
         self.prev[s.to(self.prev.device)] = BOS
 
-    def push(self, slots: Sequence[int], features: torch.Tensor) -> None:
-        """Append one new observation [n, D] per (distinct) slot, paired with its last action."""
+    def push(
+        self,
+        slots: Sequence[int],
+        features: torch.Tensor,
+        step_inputs: torch.Tensor | None = None,
+    ) -> None:
+        """Append one new observation [n, D] per (distinct) slot, paired with its last action
+        (and its extra inputs [n, E] when the buffer holds them)."""
+        if (step_inputs is None) != (self.extra is None):
+            want = "no step_inputs" if self.extra is None else "step_inputs [n, E]"
+            raise IgnavError(f"this context buffer takes {want} with each observation")
         s = torch.as_tensor(list(slots), dtype=torch.long)
         dev = self.obs.device
         full = self.length[s] == self.T
@@ -208,9 +244,13 @@ class ContextBuffer:
             f = s[full].to(dev)
             self.obs[f] = torch.roll(self.obs[f], -1, dims=1)
             self.prev[f] = torch.roll(self.prev[f], -1, dims=1)
+            if self.extra is not None:
+                self.extra[f] = torch.roll(self.extra[f], -1, dims=1)
             self.length[s[full]] -= 1
         pos = self.length[s]
         self.obs[s.to(dev), pos.to(dev)] = features.to(self.obs.dtype)
+        if self.extra is not None:
+            self.extra[s.to(dev), pos.to(dev)] = step_inputs.to(self.extra)
         self.prev[s.to(dev), pos.to(dev)] = self.last_action[s].to(dev)
         self.length[s] += 1
 
@@ -228,6 +268,14 @@ class ContextBuffer:
         dev = s.to(self.obs.device)
         return self.obs[dev, :t], self.prev[dev, :t], lengths
 
+    def extra_context(self, slots: Sequence[int]) -> torch.Tensor | None:
+        """Right-padded extra inputs [n,t,E] aligned with `context(slots)` (None without extras)."""
+        if self.extra is None:
+            return None
+        s = torch.as_tensor(list(slots), dtype=torch.long)
+        t = int(self.length[s].max())
+        return self.extra[s.to(self.extra.device), :t]
+
 
 class PolicyInference:
     """Run a policy for a batch of episodes: per-slot goal, FIFO context, RNG and action rule.
@@ -237,12 +285,26 @@ class PolicyInference:
         rule: the action rule (default: the paper's top-k sampling, k=2, temperature 1).
         context_length: context steps T kept per episode (default: the policy's context_length;
             more than the policy's positions is an error).
+        episode_state: carry a recurrent policy's hidden state over whole episodes (one
+            `policy.step` per action) instead of decoding a T-step window; needs a `step` method.
     """
 
     def __init__(
-        self, policy: Policy, rule: ActionRule | None = None, context_length: int | None = None
+        self,
+        policy: Policy,
+        rule: ActionRule | None = None,
+        context_length: int | None = None,
+        episode_state: bool = False,
     ):
         self.policy = policy
+        self.step_inputs_dim = int(getattr(policy, "step_inputs_dim", 0) or 0)
+        self.episode_state = bool(episode_state)
+        if self.episode_state and not callable(getattr(policy, "step", None)):
+            raise IgnavError(
+                f"episode_state=true needs a recurrent policy with a step method (model=gru); "
+                f"{type(policy).__name__} decodes T-step windows"
+            )
+        self.hidden: torch.Tensor | None = None  # [layers, slots, d] with episode_state
         self.rule: ActionRule = rule if rule is not None else TopKSampling()
         model_T = int(policy.context_length)
         self.T = int(context_length) if context_length else model_T
@@ -269,34 +331,73 @@ class PolicyInference:
         slots = [int(s) for s in slots]
         n, dim = max(slots) + 1, int(goal_features.shape[1])
         if self.buffer is None:
-            self.buffer = ContextBuffer(n, self.T, dim, device=self.device)
+            self.buffer = ContextBuffer(
+                n, self.T, dim, device=self.device, extra_dim=self.step_inputs_dim
+            )
             self.goal = torch.zeros(n, dim, device=self.device)
         elif n > self.buffer.num_slots:
             self.buffer.ensure(n)
             self.goal = torch.cat((self.goal, self.goal.new_zeros(n - len(self.goal), dim)))
         self.goal[torch.as_tensor(slots, device=self.device)] = goal_features.to(self.goal)
         self.buffer.reset(slots)
+        if self.episode_state:
+            total = self.buffer.num_slots
+            if self.hidden is None or self.hidden.shape[1] < total:
+                grown = self.policy.initial_state(total, self.device)
+                if self.hidden is not None:
+                    grown[:, : self.hidden.shape[1]] = self.hidden
+                self.hidden = grown
+            self.hidden[:, torch.as_tensor(slots, device=self.device)] = 0.0
         for slot, s in zip(slots, seeds, strict=True):
             self.generators[slot] = torch.Generator().manual_seed(int(s))
 
-    def next_logits(self, slots: Sequence[int], obs_features: torch.Tensor) -> torch.Tensor:
-        """Push each slot's new observation [n, D] and decode all contexts: logits [n, NUM_ACTIONS]."""
+    def next_logits(
+        self,
+        slots: Sequence[int],
+        obs_features: torch.Tensor,
+        step_inputs: torch.Tensor | None = None,
+    ) -> torch.Tensor:
+        """Push each slot's new observation [n, D] (and extra inputs [n, E] when the policy takes
+        them) and decode all contexts: logits [n, NUM_ACTIONS]."""
         if self.buffer is None:
             raise IgnavError("PolicyInference.reset() must start an episode before select_action()")
+        if (step_inputs is None) != (self.step_inputs_dim == 0):
+            raise IgnavError(
+                f"the policy takes {self.step_inputs_dim} extra input features per step "
+                "(model.inputs); select_action needs step_inputs exactly when that is > 0"
+            )
         slots = [int(s) for s in slots]
-        self.buffer.push(slots, obs_features)
-        ctx, prev, lengths = self.buffer.context(slots)
+        if step_inputs is not None:
+            step_inputs = torch.as_tensor(step_inputs, dtype=torch.float32, device=self.device)
+        # The buffer also tracks each slot's last action, which the episode-state step reads.
+        last = self.buffer.last_action[torch.as_tensor(slots, dtype=torch.long)].to(self.device)
+        self.buffer.push(slots, obs_features, step_inputs)
         goal = self.goal[torch.as_tensor(slots, device=self.device)]
         was_training = self.policy.training
         self.policy.eval()
-        logits = self.policy.act(goal, ctx, prev, lengths)  # [n, NUM_ACTIONS]
+        if self.episode_state:
+            rows = torch.as_tensor(slots, device=self.device)
+            obs = obs_features.to(self.device, torch.float32)
+            logits, h = self.policy.step(goal, obs, last, self.hidden[:, rows], step_inputs)
+            self.hidden[:, rows] = h
+        else:
+            ctx, prev, lengths = self.buffer.context(slots)
+            extra = self.buffer.extra_context(slots)
+            kw = {} if extra is None else {"step_inputs": extra}
+            logits = self.policy.act(goal, ctx, prev, lengths, **kw)  # [n, NUM_ACTIONS]
         self.policy.train(was_training)
         self.last_logits = logits
         return logits
 
-    def select_action(self, slots: Sequence[int], obs_features: torch.Tensor) -> list[int]:
-        """One action per slot for its new observation [n, D]; the actions are recorded."""
-        logits = self.next_logits(slots, obs_features)
+    def select_action(
+        self,
+        slots: Sequence[int],
+        obs_features: torch.Tensor,
+        step_inputs: torch.Tensor | None = None,
+    ) -> list[int]:
+        """One action per slot for its new observation [n, D] (and its extra inputs [n, E] when
+        the policy takes them); the actions are recorded."""
+        logits = self.next_logits(slots, obs_features, step_inputs)
         actions = self.rule(logits, [self.generators[int(s)] for s in slots])
         self.record_actions(slots, actions)
         return actions

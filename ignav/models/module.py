@@ -6,6 +6,12 @@ encoder's feature width), masked cross-entropy, and accuracy overall and per pat
 All constructor arguments are plain config dicts saved as hyperparameters, so
 `GCBCModule.load_from_checkpoint(path)` rebuilds the whole model by itself.
 
+`inputs` (`model.inputs`) names per-step extra policy inputs (ignav.task.STEP_INPUTS: the
+privileged `goal_pose`, the `collided` bump sensor); the policy is then built with their width and
+reads `batch["step_inputs"]`. `episode_state` (`model.episode_state`, recurrent policies only) makes
+rollouts carry the policy's hidden state over whole episodes. Both are hyper-parameters, so the
+checkpoint records them and `ignav.evaluate` rebuilds the same inputs and memory.
+
 Checkpoints carry no encoder weights: FrozenEncoder drops them from its state_dict and refills them
 from the rebuilt encoder on load (random-weight encoders are seeded, pretrained ones load from their
 path), so checkpoints stay small and loading stays strict for everything else.
@@ -31,6 +37,7 @@ from omegaconf import DictConfig, OmegaConf
 from ignav.errors import IgnavError
 from ignav.models.encoder import build_encoder
 from ignav.models.metrics import GroupAccuracy
+from ignav.sim.step_inputs import check_step_inputs, step_input_dim
 from ignav.task import DIFFICULTIES, GROUPS
 
 
@@ -52,6 +59,8 @@ class GCBCModule(L.LightningModule):
         optimizer: optimizer config with `_partial_: true` (AdamW lr 1e-4, wd 0.01 by default).
         scheduler: epoch-wise LR scheduler config with `_partial_: true`, or None.
         context_length: window length T.
+        inputs: per-step extra policy inputs (names of ignav.task.STEP_INPUTS; [] = the paper's model).
+        episode_state: at rollout, carry a recurrent policy's hidden state over whole episodes.
     """
 
     def __init__(
@@ -61,8 +70,11 @@ class GCBCModule(L.LightningModule):
         optimizer: dict,
         scheduler: dict | None = None,
         context_length: int = 8,
+        inputs: list | tuple | None = (),
+        episode_state: bool = False,
     ):
         super().__init__()
+        inputs = check_step_inputs(_plain(inputs))
         encoder, policy, optimizer, scheduler = map(_plain, (encoder, policy, optimizer, scheduler))
         self.save_hyperparameters(
             {
@@ -71,14 +83,24 @@ class GCBCModule(L.LightningModule):
                 "optimizer": optimizer,
                 "scheduler": scheduler,
                 "context_length": context_length,
+                "inputs": inputs,
+                "episode_state": bool(episode_state),
             }
         )
         self.encoder = build_encoder(encoder)  # unwraps the IgnavError Hydra would wrap
         self.encoder.requires_grad_(False)
+        extra = {"step_inputs_dim": step_input_dim(inputs)} if inputs else {}
         self.policy = instantiate(
-            policy, feature_dim=self.encoder.dim, context_length=context_length
+            policy, feature_dim=self.encoder.dim, context_length=context_length, **extra
         )
         self.context_length = context_length
+        self.inputs = inputs
+        self.episode_state = bool(episode_state)
+        if self.episode_state and not callable(getattr(self.policy, "step", None)):
+            raise IgnavError(
+                f"model.episode_state=true needs a recurrent policy (model=gru); "
+                f"{type(self.policy).__name__} decodes T-step windows"
+            )
         self.train_acc = GroupAccuracy(len(GROUPS))
         self.val_acc = GroupAccuracy(len(GROUPS))
         self.test_acc = GroupAccuracy(len(GROUPS))
@@ -102,7 +124,14 @@ class GCBCModule(L.LightningModule):
     def forward(self, batch: dict) -> torch.Tensor:
         """Logits [B, T, 4] for a batch of windows."""
         goal, obs = self._inputs(batch)
-        return self.policy(goal, obs, batch["prev_actions"])
+        if not self.inputs:
+            return self.policy(goal, obs, batch["prev_actions"])
+        if "step_inputs" not in batch:
+            raise IgnavError(
+                f"the model takes model.inputs={self.inputs} but the batch has no step_inputs "
+                "(build the datamodule with inputs=model.inputs)"
+            )
+        return self.policy(goal, obs, batch["prev_actions"], batch["step_inputs"].float())
 
     def _step(self, batch: dict, stage: str):
         logits = self(batch)  # [B, T, 4]

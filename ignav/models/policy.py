@@ -10,6 +10,11 @@ position: it is the same for every step). A causal decoder runs over the sequenc
 logits of a_t at the token a_{t-1}, i.e. after it has seen g, o_1..o_t and a_0..a_{t-1}. Padding is only
 ever appended at the end of a window, so the causal mask alone keeps it out of every real position.
 
+Optional per-step extra inputs (`step_inputs_dim` = E > 0, e.g. the privileged goal pose or the
+bump sensor of ignav.sim.step_inputs): `step_inputs` [B, t, E] is mapped to d by its own 2-layer MLP
+and added to each observation token o_t. With E = 0 (the default, the paper's model) the policy has
+no such parameters and `forward(goal, obs, prev_actions)` is unchanged.
+
 Both policies (this one and ignav.models.gru.BCGRU) satisfy ignav.models.inference.Policy; the
 paper's inference (FIFO context, sampling) runs them through ignav.models.inference.PolicyInference.
 """
@@ -37,6 +42,24 @@ class FeatureMLP(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.net(x)
+
+
+def check_step_inputs_arg(step_inputs, dim: int, obs: torch.Tensor) -> None:
+    """IgnavError unless `step_inputs` is [B, t, dim] for obs [B, t, D] (None exactly when dim=0)."""
+    if dim == 0:
+        if step_inputs is not None:
+            raise IgnavError(
+                "step_inputs were given to a policy built without extra inputs (model.inputs=[])"
+            )
+        return
+    if step_inputs is None:
+        raise IgnavError(
+            f"this policy was built with {dim} extra input features per step (model.inputs); "
+            "pass step_inputs [B, t, E]"
+        )
+    want = (*obs.shape[:-1], dim)
+    if tuple(step_inputs.shape) != want:
+        raise IgnavError(f"step_inputs must be {list(want)}, got {list(step_inputs.shape)}")
 
 
 class CausalSelfAttention(nn.Module):
@@ -104,6 +127,7 @@ class GCBCTransformer(nn.Module):
         dropout: dropout on embeddings, attention and residual branches.
         context_length: window length T (number of learnable positions).
         feature_hidden: hidden width of the feature MLP (None: d_model).
+        step_inputs_dim: width E of the optional per-step extra inputs (0: none, the paper's model).
     """
 
     def __init__(
@@ -116,10 +140,14 @@ class GCBCTransformer(nn.Module):
         dropout: float = 0.1,
         context_length: int = 8,
         feature_hidden: int | None = None,
+        step_inputs_dim: int = 0,
     ):
         super().__init__()
         self.context_length = context_length
         self.feature_mlp = FeatureMLP(feature_dim, feature_hidden or d_model, d_model)
+        self.step_inputs_dim = int(step_inputs_dim)
+        if self.step_inputs_dim:
+            self.step_mlp = FeatureMLP(self.step_inputs_dim, d_model, d_model)
         self.action_emb = nn.Embedding(NUM_ACTIONS + 1, d_model)  # 4 actions + BOS (= NUM_ACTIONS)
         self.pos_emb = nn.Parameter(torch.zeros(context_length, d_model))  # p_1..p_T
         self.drop = nn.Dropout(dropout)
@@ -151,7 +179,11 @@ class GCBCTransformer(nn.Module):
         return sum(p.numel() for p in self.parameters() if p.requires_grad)
 
     def tokens(
-        self, goal: torch.Tensor, obs: torch.Tensor, prev_actions: torch.Tensor
+        self,
+        goal: torch.Tensor,
+        obs: torch.Tensor,
+        prev_actions: torch.Tensor,
+        step_inputs: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """Embed a window as [g, o_1, a_0, ..., o_t, a_{t-1}] -> [B, 1 + 2t, d]."""
         B, t, _ = obs.shape
@@ -163,18 +195,26 @@ class GCBCTransformer(nn.Module):
             raise IgnavError(
                 f"prev_actions must be [B, t] = {[B, t]}, got {list(prev_actions.shape)}"
             )
+        check_step_inputs_arg(step_inputs, self.step_inputs_dim, obs)
         pos = self.pos_emb[:t]  # [t, d], shared by o_i and a_{i-1}
         g = self.feature_mlp(goal).unsqueeze(1)  # [B, 1, d]
         o = self.feature_mlp(obs) + pos  # [B, t, d]
+        if step_inputs is not None:
+            o = o + self.step_mlp(step_inputs.to(o.dtype))  # the extra inputs join o_t
         a = self.action_emb(prev_actions) + pos  # [B, t, d]
         oa = torch.stack((o, a), dim=2).view(B, 2 * t, -1)  # [B, 2t, d] = o_1, a_0, o_2, a_1, ...
         return torch.cat((g, oa), dim=1)  # [B, 1 + 2t, d]
 
     def forward(
-        self, goal: torch.Tensor, obs: torch.Tensor, prev_actions: torch.Tensor
+        self,
+        goal: torch.Tensor,
+        obs: torch.Tensor,
+        prev_actions: torch.Tensor,
+        step_inputs: torch.Tensor | None = None,
     ) -> torch.Tensor:
-        """Logits of a_0..a_{t-1} for goal [B,D], obs [B,t,D], prev_actions [B,t] -> [B,t,4]."""
-        x = self.drop(self.tokens(goal, obs, prev_actions))  # [B, 1 + 2t, d]
+        """Logits of a_0..a_{t-1} for goal [B,D], obs [B,t,D], prev_actions [B,t] -> [B,t,4]
+        (`step_inputs` [B,t,E] when the policy was built with step_inputs_dim=E)."""
+        x = self.drop(self.tokens(goal, obs, prev_actions, step_inputs))  # [B, 1 + 2t, d]
         for block in self.blocks:
             x = block(x)
         x = self.ln_f(x)
@@ -188,12 +228,13 @@ class GCBCTransformer(nn.Module):
         obs: torch.Tensor,
         prev_actions: torch.Tensor,
         lengths: torch.Tensor | None = None,
+        step_inputs: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """Logits [B,4] of the next action after the last observation of a context of t <= T steps.
 
         With `lengths` [B], contexts are right-padded and row i ends at step lengths[i] - 1.
         """
-        return next_action_logits(self.forward(goal, obs, prev_actions), lengths)
+        return next_action_logits(self.forward(goal, obs, prev_actions, step_inputs), lengths)
 
 
 def next_action_logits(logits: torch.Tensor, lengths: torch.Tensor | None = None) -> torch.Tensor:

@@ -218,6 +218,11 @@ class GridHouseEnv(gym.Env):
         reward = (prev - self._distance) - 0.01 + (2.5 if self._success else 0.0)
         return self._obs(), float(reward), terminated, truncated, self._info()
 
+    @property
+    def collided(self) -> bool:
+        """Whether the last step's move was blocked (False after reset and after STOP)."""
+        return bool(getattr(self, "_collided", False))
+
     def _obs(self) -> dict:
         s = self.state
         # A copy per call: gymnasium expects fresh arrays (callers keep observations).

@@ -134,3 +134,39 @@ def test_gru_model_trains_through_the_module():
     assert type(module.policy).__name__ == "BCGRU"
     loss = module.training_step(next(iter(_loader(module))), 0)
     assert torch.isfinite(loss)
+
+
+def test_extra_inputs_are_built_trained_and_recorded_in_the_checkpoint(tmp_path):
+    module = _module("+experiment=smoke", "model.inputs=[goal_pose,collided]").eval()
+    assert module.inputs == ["goal_pose", "collided"] and module.policy.step_inputs_dim == 8
+    batch = next(iter(_loader(module)))
+    with pytest.raises(IgnavError, match="no step_inputs"):
+        module(batch)
+    batch["step_inputs"] = torch.randn(*batch["mask"].shape, 8)
+    logits = module(batch)
+    batch["step_inputs"] = batch["step_inputs"] + 1.0
+    assert not torch.allclose(module(batch), logits, rtol=1e-3, atol=1e-7)
+    trainer = L.Trainer(logger=False, enable_checkpointing=False, accelerator="cpu", devices=1)
+    trainer.strategy.connect(module)
+    trainer.save_checkpoint(tmp_path / "m.ckpt")
+    loaded = GCBCModule.load_from_checkpoint(tmp_path / "m.ckpt")
+    assert loaded.inputs == ["goal_pose", "collided"] and loaded.policy.step_inputs_dim == 8
+    # The paper's model stays the default: no extra inputs, no extra parameters.
+    plain = _module()
+    assert plain.inputs == [] and not hasattr(plain.policy, "step_mlp")
+
+
+def test_bad_inputs_and_episode_state_settings_are_clear_errors():
+    from ignav.utils.instantiate import instantiate as ignav_instantiate  # unwraps IgnavError
+
+    with pytest.raises(IgnavError, match="unknown input 'gps'"):
+        ignav_instantiate(_cfg("+experiment=smoke", "model.inputs=[gps]").model)
+    with pytest.raises(IgnavError, match="episode_state=true needs a recurrent policy"):
+        ignav_instantiate(_cfg("+experiment=smoke", "model.episode_state=true").model)
+    gru = _module(
+        "+experiment=gru_episode",
+        "encoder=tiny",
+        "model.policy.d_model=32",
+        "model.policy.feature_hidden=32",
+    )
+    assert gru.episode_state and gru.context_length == 64

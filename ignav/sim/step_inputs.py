@@ -1,0 +1,123 @@
+"""Per-step extra policy inputs computed from the agent's pose, its goal and the last step (numpy).
+
+Each name of `ignav.task.STEP_INPUTS` is a few float32 numbers per step that a policy configured
+with `model.inputs=[...]` receives beside its observation (concatenated in the configured order):
+
+- `goal_pose` (7, privileged, PointNav-style GPS + compass): the goal position in the agent's own
+  frame, forward and left, divided by `GOAL_POSE_SCALE` metres; the Euclidean distance to it, divided
+  by the same scale; cos and sin of its bearing (0 straight ahead, positive to the left, as
+  `ignav.sim.visibility.bearing`); cos and sin of the goal heading relative to the agent's heading.
+- `collided` (1, a bump sensor): 1.0 when the agent's previous action was a blocked move, else 0.0
+  (0.0 before an episode's first action).
+
+The same functions serve training (vectorised over a store's frames: `frame_step_inputs`) and
+rollouts (one env state: `env_step_inputs`), so both see identical numbers for identical poses.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ignav.errors import IgnavError
+from ignav.task import STEP_INPUT_DIMS, STEP_INPUTS
+
+GOAL_POSE_SCALE = 5.0  # metres: the hard episodes' goals lie within 10 m, so values stay O(1)
+
+
+def check_step_inputs(names, key: str = "model.inputs") -> list[str]:
+    """The names as a list; IgnavError for an unknown or repeated name (one line naming the choices)."""
+    if names is None:
+        return []
+    if isinstance(names, str):
+        names = [names]
+    names = [str(n) for n in names]
+    unknown = [n for n in names if n not in STEP_INPUTS]
+    if unknown:
+        raise IgnavError(
+            f"{key}: unknown input {unknown[0]!r}; choose from {', '.join(STEP_INPUTS)} "
+            f"(e.g. {key}=[goal_pose])"
+        )
+    if len(set(names)) != len(names):
+        raise IgnavError(f"{key}={names} names an input twice")
+    return names
+
+
+def step_input_dim(names: Sequence[str]) -> int:
+    """Width E of the concatenated inputs of `names` (0 for none)."""
+    return sum(STEP_INPUT_DIMS[n] for n in check_step_inputs(names))
+
+
+def goal_pose(x, y, heading, goal_x, goal_y, goal_heading) -> np.ndarray:
+    """float32 [..., 7]: the goal in the agent frame (see the module docstring); broadcasts."""
+    x, y, heading = (np.asarray(v, np.float64) for v in (x, y, heading))
+    goal_x, goal_y, goal_heading = (
+        np.asarray(v, np.float64) for v in (goal_x, goal_y, goal_heading)
+    )
+    dx, dy = goal_x - x, goal_y - y
+    c, s = np.cos(heading), np.sin(heading)
+    forward, left = dx * c + dy * s, -dx * s + dy * c
+    dist = np.hypot(dx, dy)
+    bearing = np.arctan2(left, forward)  # 0 when the goal is at the agent's own position
+    rel = goal_heading - heading
+    out = np.stack(
+        [
+            forward / GOAL_POSE_SCALE,
+            left / GOAL_POSE_SCALE,
+            dist / GOAL_POSE_SCALE,
+            np.cos(bearing),
+            np.sin(bearing),
+            np.cos(rel),
+            np.sin(rel),
+        ],
+        axis=-1,
+    )
+    return out.astype(np.float32)
+
+
+def previous_collided(collided: np.ndarray, episode_index: np.ndarray) -> np.ndarray:
+    """bool [N]: frame f's previous step was blocked (collided[f-1] of the same episode)."""
+    collided = np.asarray(collided, bool)
+    episode_index = np.asarray(episode_index)
+    out = np.zeros_like(collided)
+    out[1:] = collided[:-1] & (episode_index[1:] == episode_index[:-1])
+    return out
+
+
+def frame_step_inputs(
+    names: Sequence[str],
+    position: np.ndarray,
+    heading: np.ndarray,
+    collided: np.ndarray,
+    episode_index: np.ndarray,
+    goal_position: np.ndarray,
+    goal_heading: np.ndarray,
+) -> np.ndarray:
+    """float32 [N, E] for a store's frames: pose [N,2] / [N] before acting, `collided` [N] of each
+    frame's own step, `episode_index` [N] into the goals [E,2] / [E]."""
+    names = check_step_inputs(names)
+    n = len(heading)
+    parts = []
+    for name in names:
+        if name == "goal_pose":
+            g = np.asarray(episode_index, np.int64)
+            gp, gh = np.asarray(goal_position)[g], np.asarray(goal_heading)[g]
+            parts.append(goal_pose(position[:, 0], position[:, 1], heading, gp[:, 0], gp[:, 1], gh))
+        elif name == "collided":
+            parts.append(previous_collided(collided, episode_index)[:, None].astype(np.float32))
+    return np.concatenate(parts, axis=1) if parts else np.zeros((n, 0), np.float32)
+
+
+def env_step_inputs(names: Sequence[str], env) -> np.ndarray:
+    """float32 [E] for a GridHouseEnv's current state: its agent pose, episode goal, last collision."""
+    names = check_step_inputs(names)
+    parts = []
+    for name in names:
+        if name == "goal_pose":
+            s, ep = env.state, env.episode
+            gx, gy = ep.goal_position
+            parts.append(goal_pose(s.x, s.y, s.heading, gx, gy, ep.goal_heading))
+        elif name == "collided":
+            parts.append(np.array([float(bool(env.collided))], np.float32))
+    return np.concatenate(parts) if parts else np.zeros(0, np.float32)

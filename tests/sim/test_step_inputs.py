@@ -1,0 +1,107 @@
+"""Per-step extra inputs: the goal pose in the agent frame, the previous-collision bit, bad names."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ignav.errors import IgnavError
+from ignav.sim.step_inputs import (
+    GOAL_POSE_SCALE,
+    check_step_inputs,
+    env_step_inputs,
+    frame_step_inputs,
+    goal_pose,
+    previous_collided,
+    step_input_dim,
+)
+from ignav.sim.visibility import bearing
+from ignav.task import STEP_INPUT_DIMS
+
+
+def test_goal_pose_is_the_goal_in_the_agents_own_frame():
+    # Agent at (1, 1) facing +y (heading pi/2); goal 2 m ahead of it, facing -x (heading pi).
+    v = goal_pose(1.0, 1.0, math.pi / 2, 1.0, 3.0, math.pi)
+    np.testing.assert_allclose(
+        v, [2 / GOAL_POSE_SCALE, 0, 2 / GOAL_POSE_SCALE, 1, 0, 0, 1], atol=1e-6
+    )
+    # The same goal seen facing +x: it lies 2 m to the left, bearing +90 degrees.
+    v = goal_pose(1.0, 1.0, 0.0, 1.0, 3.0, math.pi)
+    np.testing.assert_allclose(
+        v[:5], [0, 2 / GOAL_POSE_SCALE, 2 / GOAL_POSE_SCALE, 0, 1], atol=1e-6
+    )
+    np.testing.assert_allclose(v[5:], [-1, 0], atol=1e-6)  # goal heading is opposite the agent's
+
+
+def test_goal_pose_bearing_agrees_with_visibility_and_broadcasts():
+    rng = np.random.default_rng(0)
+    x, y, h, gx, gy, gh = rng.uniform(-5, 5, (6, 50))
+    v = goal_pose(x, y, h, gx, gy, gh)
+    assert v.shape == (50, 7) and v.dtype == np.float32
+    b = np.array([bearing(*args) for args in zip(x, y, h, gx, gy)])
+    np.testing.assert_allclose(np.arctan2(v[:, 4], v[:, 3]), b, atol=1e-5)
+    np.testing.assert_allclose(v[:, 2] * GOAL_POSE_SCALE, np.hypot(gx - x, gy - y), rtol=1e-5)
+
+
+def test_previous_collided_shifts_within_episodes_only():
+    collided = np.array([1, 0, 1, 1, 0, 1], bool)
+    episode = np.array([0, 0, 0, 1, 1, 1])
+    # Frame f reads frame f-1 of its own episode; every episode's first frame is False.
+    assert previous_collided(collided, episode).tolist() == [0, 1, 0, 0, 1, 0]
+
+
+def test_frame_inputs_concatenate_in_the_configured_order():
+    pos = np.array([[0.0, 0.0], [0.25, 0.0], [1.0, 1.0]], np.float32)
+    heading = np.zeros(3, np.float32)
+    collided = np.array([True, False, False])
+    episode = np.array([0, 0, 1])
+    goals, goal_heading = np.array([[2.0, 0.0], [1.0, 2.0]]), np.array([0.0, 1.0])
+    out = frame_step_inputs(
+        ["collided", "goal_pose"], pos, heading, collided, episode, goals, goal_heading
+    )
+    assert out.shape == (3, 8) == (3, step_input_dim(["collided", "goal_pose"]))
+    assert out[:, 0].tolist() == [0.0, 1.0, 0.0]
+    np.testing.assert_allclose(out[2, 1:], goal_pose(1.0, 1.0, 0.0, 1.0, 2.0, 1.0))
+    assert frame_step_inputs([], pos, heading, collided, episode, goals, goal_heading).shape == (
+        3,
+        0,
+    )
+
+
+def test_unknown_or_repeated_input_names_are_one_clear_error():
+    assert check_step_inputs(None) == [] and check_step_inputs("collided") == ["collided"]
+    with pytest.raises(IgnavError, match=r"unknown input 'gps'.*goal_pose, collided"):
+        check_step_inputs(["goal_pose", "gps"])
+    with pytest.raises(IgnavError, match=r"eval\.inputs"):
+        check_step_inputs(["gps"], "eval.inputs")
+    with pytest.raises(IgnavError, match="twice"):
+        check_step_inputs(["collided", "collided"])
+    assert step_input_dim(["goal_pose", "collided"]) == sum(STEP_INPUT_DIMS.values())
+
+
+def test_env_inputs_follow_the_env_state_and_its_last_collision():
+    from ignav.sim.env import GridHouseEnv
+    from ignav.sim.episodes import sample_episodes
+    from ignav.sim.nav import NavGrid
+    from ignav.sim.scenes import make_scene
+    from ignav.task import MOVE_FORWARD
+
+    scene = make_scene(200000)
+    ep = sample_episodes(scene, NavGrid(scene), {("straight", "easy"): 1}, seed=1)[0]
+    env = GridHouseEnv(width=16, height=16)
+    env.reset(options={"episode": ep})
+    names = ["goal_pose", "collided"]
+    first = env_step_inputs(names, env)
+    s = env.state
+    expect = goal_pose(s.x, s.y, s.heading, *ep.goal_position, ep.goal_heading)
+    np.testing.assert_allclose(first[:7], expect)
+    assert first[7] == 0.0
+    # Walk forward until blocked: the bit is set exactly after a blocked move.
+    for _ in range(200):
+        _, _, term, trunc, info = env.step(MOVE_FORWARD)
+        assert env_step_inputs(names, env)[7] == float(info["collided"])
+        if info["collided"] or term or trunc:
+            break
+    assert info["collided"]

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import pytest
+import torch
 from omegaconf import OmegaConf
 
 from ignav.errors import IgnavError
@@ -130,3 +131,52 @@ def test_camera_mismatch_with_the_run_is_reported(tmp_path, tiny_ckpt):
     assert warn_sim_mismatch(ckpt, {"width": 128, "height": 128, "hfov_deg": 90.0}, "ours") == []
     diffs = warn_sim_mismatch(ckpt, {"width": 64, "height": 128, "hfov_deg": 90.0}, "ours")
     assert diffs == ["sim.width=64 (trained with 128)"]
+
+
+@pytest.fixture(scope="module")
+def inputs_ckpts(tmp_path_factory):
+    """A Transformer with the privileged goal pose and a GRU with both inputs and episode state."""
+    root = tmp_path_factory.mktemp("inputs")
+    tf = save_tiny_checkpoint(
+        root / "tf" / "checkpoints" / "last.ckpt", ["model.inputs=[goal_pose]"]
+    )
+    gru = ["model=gru", "model.policy.d_model=32", "model.policy.feature_hidden=64"]
+    gru += ["model.inputs=[goal_pose,collided]", "model.episode_state=true"]
+    return tf, save_tiny_checkpoint(root / "gru" / "checkpoints" / "last.ckpt", gru)
+
+
+def test_rollouts_fill_the_checkpoints_inputs_from_the_env(inputs_ckpts, few_episodes):
+    from ignav.sim.step_inputs import env_step_inputs
+
+    make = make_env_factory(
+        {**OmegaConf.to_container(SIM_CFG), "step_limits": {"easy": 12, "medium": 12, "hard": 12}}
+    )
+    for ckpt, names in zip(inputs_ckpts, (["goal_pose"], ["goal_pose", "collided"])):
+        module = load_learned_module(ckpt)
+        assert module.inputs == names  # what the checkpoint recorded
+        agent = LearnedAgent(module, k=1)
+        assert agent.inference.episode_state == (names != ["goal_pose"])
+        seen = []
+        select = agent.inference.select_action
+
+        def spy(slots, feats, extra, select=select, seen=seen):
+            seen.append(extra.clone())
+            return select(slots, feats, extra)
+
+        agent.inference.select_action = spy
+        results = rollout(agent, few_episodes[:2], make, batch_size=2, seed=3)
+        env = make()
+        env.reset(options={"episode": few_episodes[0]})
+        torch.testing.assert_close(seen[0][0], torch.from_numpy(env_step_inputs(names, env)))
+        # Batch size does not change an episode's outcome with extra inputs and carried state.
+        again = rollout(LearnedAgent(module, k=1), few_episodes[:2], make, batch_size=1, seed=3)
+        assert [r.actions for r in again] == [r.actions for r in results]
+
+
+def test_privileged_inputs_for_a_checkpoint_trained_without_them_are_refused(tiny_ckpt):
+    module = load_learned_module(tiny_ckpt)
+    assert LearnedAgent(module, inputs=[]).inputs == []
+    with pytest.raises(
+        IgnavError, match=r"trained with model\.inputs=\[\].*model\.inputs=\[goal_pose\]"
+    ):
+        LearnedAgent(module, inputs=["goal_pose"])

@@ -35,15 +35,15 @@ def _small_policy(build):
 
 def test_bench_rollout_and_train_report_speed_per_context_length(monkeypatch):
     monkeypatch.setattr(bench, "_module", _small_policy(bench._module))
-    out = bench._per_context(True, "cpu", [2, 5])
-    assert set(out["steps_per_s_per_T"]) == {"2", "5"}
+    out = bench._per_context(True, "cpu", [2, 3])
+    assert set(out["steps_per_s_per_T"]) == {"2", "3"}
     assert all(v > 0 for v in out["steps_per_s_per_T"].values())
     assert all(0.0 < v < 1.0 for v in out["decode_share_per_T"].values())
 
     import ignav.bench.train as train_bench
 
-    sps = train_bench._per_context("tiny", [2, 4], steps=1)
-    assert set(sps) == {"2", "4"} and all(v > 0 for v in sps.values())
+    sps = train_bench._per_context("tiny", [2, 3], steps=1)
+    assert set(sps) == {"2", "3"} and all(v > 0 for v in sps.values())
 
 
 def test_bench_context_option_is_checked():

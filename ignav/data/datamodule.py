@@ -7,6 +7,9 @@ store refuses a missing or mismatched feature cache and names the command that b
 training with `encoder.trainable=true`, and the `ignav.bench train` comparison): read from the store
 per batch, or, with `image_size` set, every frame and goal of a split read once, resized (bilinear,
 antialiased, as the encoders resize) to image_size x image_size and held in memory as uint8.
+With `inputs` (the model's `model.inputs`, names of ignav.task.STEP_INPUTS) batches also carry
+`step_inputs` [B, T, E], computed by ignav.sim.step_inputs from the store's frame poses, collisions
+and goal poses.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from ignav.data.features_cache import load_features
 from ignav.data.store import TrajectoryStore
 from ignav.data.windows import WindowDataset, WindowSampler, passthrough
 from ignav.errors import IgnavError
+from ignav.sim.step_inputs import check_step_inputs, frame_step_inputs
 from ignav.task import DIFFICULTIES, PATH_TYPES, SPLITS
 
 
@@ -58,6 +62,8 @@ class TrajectoryDataModule(L.LightningDataModule):
         source: "features" (cached) or "images" (raw frames, encoded by the module).
         image_size: with source="images", hold the split's images in memory at this size (None:
             read full-size frames from the store per batch).
+        inputs: per-step extra policy inputs (ignav.task.STEP_INPUTS names; ignav.train passes
+            the model's `inputs`), served as `step_inputs` [B, T, E].
     """
 
     def __init__(
@@ -72,8 +78,10 @@ class TrajectoryDataModule(L.LightningDataModule):
         seed: int = 0,
         source: str = "features",
         image_size: int | None = None,
+        inputs: Sequence[str] = (),
     ):
         super().__init__()
+        self.inputs = check_step_inputs(list(inputs or []))
         if source not in ("features", "images"):
             raise IgnavError(f"datamodule.source={source!r}: choose 'features' or 'images'")
         if context_length < 1 or batch_size < 1:
@@ -130,9 +138,18 @@ class TrajectoryDataModule(L.LightningDataModule):
         labels = torch.from_numpy(
             store.read_frames("expert_action", 0, store.num_frames).astype(np.int64)
         )
+        extra = self._step_inputs(store) if self.inputs else None
         if self.source == "images":
             return WindowDataset(
-                None, None, actions, labels, episodes, sel, self.T, images=self._images(store)
+                None,
+                None,
+                actions,
+                labels,
+                episodes,
+                sel,
+                self.T,
+                images=self._images(store),
+                step_inputs=extra,
             )
         frames, goals = load_features(store, self.encoder_key)  # IgnavError naming the fix
         return WindowDataset(
@@ -143,7 +160,22 @@ class TrajectoryDataModule(L.LightningDataModule):
             episodes,
             sel,
             self.T,
+            step_inputs=extra,
         )
+
+    def _step_inputs(self, store: TrajectoryStore) -> torch.Tensor:
+        """Per-frame extra inputs [N, E] of `self.inputs` from the store's poses and collisions."""
+        n = store.num_frames
+        values = frame_step_inputs(
+            self.inputs,
+            store.read_frames("position", 0, n),
+            store.read_frames("heading", 0, n),
+            store.read_frames("collided", 0, n),
+            store.read_frames("episode_index", 0, n),
+            store.read_goals("position", slice(None)),
+            store.read_goals("heading", slice(None)),
+        )
+        return torch.from_numpy(values)
 
     def label_counts(self, split: str) -> np.ndarray:
         """How often each expert action is the target over the split's (filtered) steps [4]."""

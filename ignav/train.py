@@ -115,7 +115,8 @@ def run(cfg: DictConfig) -> dict:
     model = instantiate(cfg.model)
     if cfg.get("build_data", False) and is_rank_zero():
         ensure_data(cfg, model.encoder)
-    datamodule = instantiate(cfg.datamodule, encoder_key=model.encoder.key)
+    kw = {"goal_distance": True} if model.distance_weight > 0 else {}  # the head's targets
+    datamodule = instantiate(cfg.datamodule, encoder_key=model.encoder.key, **kw)
     callbacks = make_callbacks(cfg.get("callbacks"))
     loggers = make_loggers(cfg.get("logger"), run_dir, job_type=cfg.get("task_name"))
     check_trainer_config(cfg.trainer)

@@ -44,11 +44,27 @@ def _weights(ckpt: Path) -> dict:
 
 
 def test_fit_and_test_write_the_run_directory(smoke_dir, tmp_path):
-    result = run(_cfg(tmp_path / "run", "logger=csv", data_dir=smoke_dir))
+    # With the goal-distance head: its targets come from the scenes, its report sits beside the
+    # window-accuracy one (the model without it is what every other training test runs).
+    cache = tmp_path / "cache"
+    result = run(
+        _cfg(
+            tmp_path / "run", "logger=csv", "model.distance_weight=0.5",
+            f"datamodule.distance_cache_dir={cache}", data_dir=smoke_dir,
+        )
+    )  # fmt: skip
     run_dir = tmp_path / "run"
     assert (run_dir / "config.yaml").is_file() and (run_dir / "checkpoints/last.ckpt").is_file()
     for name in ("test_accuracy.md", "test_accuracy.csv", "test_window_accuracy.png"):
         assert (run_dir / name).is_file(), name
+    for name in ("test_distance.md", "test_distance.csv", "test_distance_calibration.png"):
+        assert (run_dir / name).is_file(), name
+    assert "| hard |" in (run_dir / "test_distance.md").read_text()
+    assert 0 <= result["test_metrics"]["test/distance_mae/all"] < 20
+    assert any(
+        k.startswith("policy.distance.") for k in _weights(run_dir / "checkpoints/last.ckpt")
+    )
+    assert len(list(cache.glob("goal_distance-*.npy"))) == 3  # train, val, test
     assert 0.0 <= result["test_acc"] <= 1.0 and 0.0 < result["constant_acc"] < 1.0
     assert "| straight |" in (run_dir / "test_accuracy.md").read_text()
     assert not [k for k in _weights(run_dir / "checkpoints/last.ckpt") if k.startswith("encoder.")]

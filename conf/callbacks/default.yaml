@@ -19,3 +19,8 @@ window_accuracy:
   _target_: ignav.callbacks.window_accuracy.WindowAccuracyReport
   output_dir: ${paths.output_dir}
   plot: true
+# The goal-distance head's test report (MAE per difficulty, calibration PNG); a no-op without the head.
+distance_report:
+  _target_: ignav.callbacks.distance_report.DistanceReport
+  output_dir: ${paths.output_dir}
+  plot: true

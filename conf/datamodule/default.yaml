@@ -8,3 +8,7 @@ path_types: [straight, curved]
 difficulties: [easy, medium, hard]
 source: features           # features (cached) | images (encode on the fly; benchmarks only)
 seed: ${seed}
+# Per-step geodesic distance to the goal in the batches (the targets of a goal-distance head;
+# ignav.train turns it on when model.distance_weight > 0), computed from the scenes, cached here.
+goal_distance: false
+distance_cache_dir: ${paths.root_dir}/cache/goal_distance

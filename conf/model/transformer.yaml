@@ -13,6 +13,8 @@ _target_: ignav.models.module.GCBCModule
 _recursive_: false
 encoder: ${encoder}
 context_length: ${datamodule.context_length}
+# > 0: a goal-distance head (log1p geodesic metres) trained jointly with this loss weight; 0: none (the paper)
+distance_weight: 0.0
 policy:
   _target_: ignav.models.policy.GCBCTransformer
   d_model: 384

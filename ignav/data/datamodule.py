@@ -4,7 +4,9 @@ Cached features are small (N x D float16, a few MB for the quickstart) so each s
 loaded into memory once in `setup`; a batch is then one vectorised gather (see `windows.py`). The
 store refuses a missing or mismatched feature cache and names the command that builds it. With
 `source="images"` batches carry raw frames read from the store instead, for the module to encode on
-the fly (only the `ignav.bench train` comparison uses that).
+the fly (only the `ignav.bench train` comparison uses that). With `goal_distance=True` (set by
+ignav.train when the model has a goal-distance head) batches also carry each step's geodesic
+distance to the goal (`goal_distance`), computed from the scenes and cached in `distance_cache_dir`.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader
 
+from ignav.data.distances import goal_distances
 from ignav.data.features_cache import load_features
 from ignav.data.store import TrajectoryStore
 from ignav.data.windows import WindowDataset, WindowSampler, passthrough
@@ -53,6 +56,8 @@ class TrajectoryDataModule(L.LightningDataModule):
         num_workers: DataLoader workers (0 is fastest for in-memory features).
         seed: seed of the per-epoch random window starts.
         source: "features" (cached) or "images" (raw frames, encoded by the module).
+        goal_distance: batches carry `goal_distance` [B,T] (ignav.data.distances).
+        distance_cache_dir: where those distances are cached (None: recomputed every run).
     """
 
     def __init__(
@@ -66,8 +71,11 @@ class TrajectoryDataModule(L.LightningDataModule):
         num_workers: int = 0,
         seed: int = 0,
         source: str = "features",
+        goal_distance: bool = False,
+        distance_cache_dir: str | None = None,
     ):
         super().__init__()
+        self.goal_distance, self.distance_cache_dir = bool(goal_distance), distance_cache_dir
         if source not in ("features", "images"):
             raise IgnavError(f"datamodule.source={source!r}: choose 'features' or 'images'")
         if context_length < 1 or batch_size < 1:
@@ -121,10 +129,14 @@ class TrajectoryDataModule(L.LightningDataModule):
         labels = torch.from_numpy(
             store.read_frames("expert_action", 0, store.num_frames).astype(np.int64)
         )
+        dist = None
+        if self.goal_distance:
+            dist = torch.from_numpy(goal_distances(store, self.distance_cache_dir))
         if self.source == "images":
             return WindowDataset(
-                None, None, actions, labels, episodes, sel, self.T, images=_ImageReader(store)
-            )
+                None, None, actions, labels, episodes, sel, self.T, images=_ImageReader(store),
+                distances=dist,
+            )  # fmt: skip
         frames, goals = load_features(store, self.encoder_key)  # IgnavError naming the fix
         return WindowDataset(
             torch.from_numpy(frames),
@@ -134,6 +146,7 @@ class TrajectoryDataModule(L.LightningDataModule):
             episodes,
             sel,
             self.T,
+            distances=dist,
         )
 
     def label_counts(self, split: str) -> np.ndarray:

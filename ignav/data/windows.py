@@ -95,7 +95,8 @@ class WindowDataset(Dataset):
     frame_start, num_steps, path_type, difficulty (codes) of the selected trajectories; `goal_index`
     maps each selected trajectory to its row in `goals`. With `images` (a callable (frame_index [B,T],
     goal_index [B]) -> (obs_rgb [B,T,H,W,3], goal_rgb [B,H,W,3]) uint8) batches carry images to be
-    encoded on the fly instead of features.
+    encoded on the fly instead of features. With `distances` [N] (each frame's geodesic distance to
+    its goal, ignav.data.distances) batches also carry `goal_distance` [B,T] float32 (0 where padded).
     """
 
     def __init__(
@@ -108,8 +109,10 @@ class WindowDataset(Dataset):
         goal_index: np.ndarray,
         T: int,
         images: Callable | None = None,
+        distances: torch.Tensor | None = None,
     ):
         self.frames, self.goals, self.actions = frames, goals, actions.long()
+        self.distances = None if distances is None else torch.as_tensor(distances).float()
         self.labels = self.actions if labels is None else labels.long()
         self.frame_start = torch.as_tensor(episodes["frame_start"], dtype=torch.long)
         self.num_steps = torch.as_tensor(episodes["num_steps"], dtype=torch.long)
@@ -145,6 +148,8 @@ class WindowDataset(Dataset):
             "path_type": self.path_type[traj],
             "difficulty": self.difficulty[traj],
         }
+        if self.distances is not None:
+            batch["goal_distance"] = torch.where(mask, self.distances[frame], 0.0)
         goal = self.goal_index[traj]
         if self.images is not None:
             batch["obs_rgb"], batch["goal_rgb"] = self.images(frame, goal)

@@ -11,7 +11,7 @@ import torch
 from torch import nn
 
 from ignav.errors import IgnavError
-from ignav.models.policy import FeatureMLP, next_action_logits
+from ignav.models.policy import DistanceHead, FeatureMLP, next_action_logits
 from ignav.task import NUM_ACTIONS
 
 
@@ -25,6 +25,7 @@ class BCGRU(nn.Module):
         dropout: dropout between GRU layers and on the inputs.
         context_length: window length T (longest context `act` accepts).
         feature_hidden: hidden width of the feature MLP (None: d_model).
+        distance_head: add the goal-distance head (`heads`; see ignav.models.policy).
     """
 
     def __init__(
@@ -35,6 +36,7 @@ class BCGRU(nn.Module):
         dropout: float = 0.1,
         context_length: int = 8,
         feature_hidden: int | None = None,
+        distance_head: bool = False,
     ):
         super().__init__()
         self.context_length = context_length
@@ -51,15 +53,31 @@ class BCGRU(nn.Module):
         self.actor = nn.Sequential(
             nn.Linear(d_model, d_model), nn.GELU(), nn.Linear(d_model, NUM_ACTIONS)
         )
+        self.distance = DistanceHead(d_model) if distance_head else None
 
     def num_parameters(self) -> int:
         """Trainable parameters (the encoder is not part of the policy)."""
         return sum(p.numel() for p in self.parameters() if p.requires_grad)
 
+    @property
+    def has_distance_head(self) -> bool:
+        return self.distance is not None
+
     def forward(
         self, goal: torch.Tensor, obs: torch.Tensor, prev_actions: torch.Tensor
     ) -> torch.Tensor:
         """Logits of a_0..a_{t-1} for goal [B,D], obs [B,t,D], prev_actions [B,t] -> [B,t,4]."""
+        return self.actor(self.features(goal, obs, prev_actions))  # [B, t, 4]
+
+    def heads(self, *inputs, **kwargs) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """(logits [B,t,4], predicted log1p geodesic distance [B,t] or None without the head)."""
+        h = self.features(*inputs, **kwargs)
+        return self.actor(h), (self.distance(h) if self.distance is not None else None)
+
+    def features(
+        self, goal: torch.Tensor, obs: torch.Tensor, prev_actions: torch.Tensor
+    ) -> torch.Tensor:
+        """GRU states [B,t,d] after each step, which the heads read."""
         t = obs.shape[1]
         if t > self.context_length:
             raise IgnavError(
@@ -69,7 +87,7 @@ class BCGRU(nn.Module):
         g = self.feature_mlp(goal).unsqueeze(1).expand_as(o)  # [B, t, d]
         a = self.action_emb(prev_actions)  # [B, t, d]
         h, _ = self.gru(self.drop(torch.cat((o, g, a), dim=-1)))  # [B, t, d]
-        return self.actor(h)  # [B, t, 4]
+        return h
 
     @torch.no_grad()
     def act(

@@ -13,6 +13,12 @@ path), so checkpoints stay small and loading stays strict for everything else.
 A resumed run must end with the same weights as an uninterrupted one: the sampler seeds each epoch
 itself, and the global RNG state (dropout) is saved in every checkpoint and restored when training
 resumes (not when a checkpoint is merely loaded for evaluation).
+
+With `distance_weight > 0` the policy gets a goal-distance head (ignav.models.policy), trained
+jointly: loss = cross-entropy + distance_weight * smooth-L1 between the predicted and the true
+log1p geodesic distance (the batches' `goal_distance`, metres) over the real steps; `{stage}/
+distance_mae` logs the error in metres. 0 (the default) is the paper's model, without the head, and
+checkpoints saved before the setting existed load as that.
 """
 
 from __future__ import annotations
@@ -31,6 +37,7 @@ from omegaconf import DictConfig, OmegaConf
 from ignav.errors import IgnavError
 from ignav.models.encoder import build_encoder
 from ignav.models.metrics import GroupAccuracy
+from ignav.models.policy import distance_from_log, distance_target
 from ignav.task import DIFFICULTIES, GROUPS
 
 
@@ -52,6 +59,7 @@ class GCBCModule(L.LightningModule):
         optimizer: optimizer config with `_partial_: true` (AdamW lr 1e-4, wd 0.01 by default).
         scheduler: epoch-wise LR scheduler config with `_partial_: true`, or None.
         context_length: window length T.
+        distance_weight: weight of the goal-distance loss; > 0 adds the head, 0 is the paper's model.
     """
 
     def __init__(
@@ -61,6 +69,7 @@ class GCBCModule(L.LightningModule):
         optimizer: dict,
         scheduler: dict | None = None,
         context_length: int = 8,
+        distance_weight: float = 0.0,
     ):
         super().__init__()
         encoder, policy, optimizer, scheduler = map(_plain, (encoder, policy, optimizer, scheduler))
@@ -71,18 +80,24 @@ class GCBCModule(L.LightningModule):
                 "optimizer": optimizer,
                 "scheduler": scheduler,
                 "context_length": context_length,
+                "distance_weight": float(distance_weight),
             }
         )
+        if not float(distance_weight) >= 0:
+            raise IgnavError(f"model.distance_weight={distance_weight} must be >= 0 (0: no head)")
+        self.distance_weight = float(distance_weight)
+        head = {"distance_head": True} if self.distance_weight > 0 else {}
         self.encoder = build_encoder(encoder)  # unwraps the IgnavError Hydra would wrap
         self.encoder.requires_grad_(False)
         self.policy = instantiate(
-            policy, feature_dim=self.encoder.dim, context_length=context_length
+            policy, feature_dim=self.encoder.dim, context_length=context_length, **head
         )
         self.context_length = context_length
         self.train_acc = GroupAccuracy(len(GROUPS))
         self.val_acc = GroupAccuracy(len(GROUPS))
         self.test_acc = GroupAccuracy(len(GROUPS))
         self._resume_rng: dict | None = None
+        self._distance: torch.Tensor | None = None  # the last step's predicted distances [B, T]
 
     # --- model -------------------------------------------------------------------------------------
 
@@ -105,9 +120,31 @@ class GCBCModule(L.LightningModule):
         return self.policy(goal, obs, batch["prev_actions"])
 
     def _step(self, batch: dict, stage: str):
-        logits = self(batch)  # [B, T, 4]
         mask = batch["mask"]
-        loss = F.cross_entropy(logits[mask], batch["target"][mask])
+        distance = None
+        if self.distance_weight > 0:
+            if "goal_distance" not in batch:
+                raise IgnavError(
+                    "model.distance_weight > 0 needs goal distances in the batches: "
+                    "datamodule.goal_distance=true (ignav.train sets it)"
+                )
+            goal, obs = self._inputs(batch)
+            logits, log_d = self.policy.heads(goal, obs, batch["prev_actions"])
+            true_d = batch["goal_distance"]
+            real = mask & torch.isfinite(true_d)
+            d_loss = F.smooth_l1_loss(log_d[real], distance_target(true_d[real]))
+            distance = distance_from_log(log_d)  # [B, T] metres
+            loss = F.cross_entropy(logits[mask], batch["target"][mask])
+            bs = int(mask.shape[0])
+            sync = stage != "train"
+            mae = (distance[real] - true_d[real]).abs().mean()
+            self.log(f"{stage}/distance_loss", d_loss, batch_size=bs, sync_dist=sync)
+            self.log(f"{stage}/distance_mae", mae, batch_size=bs, sync_dist=sync)
+            loss = loss + self.distance_weight * d_loss
+        else:
+            logits = self(batch)  # [B, T, 4]
+            loss = F.cross_entropy(logits[mask], batch["target"][mask])
+        self._distance = distance
         preds = logits.argmax(dim=-1)
         group = batch["path_type"] * len(DIFFICULTIES) + batch["difficulty"]
         metric = getattr(self, f"{stage}_acc")
@@ -138,8 +175,11 @@ class GCBCModule(L.LightningModule):
 
     def test_step(self, batch: dict, batch_idx: int) -> dict:
         _, preds, group = self._step(batch, "test")
-        # Returned for callbacks (per-window-index accuracy, confusion matrix).
-        return {"preds": preds, "group": group}
+        # Returned for callbacks (per-window-index accuracy, confusion matrix, distance report).
+        out = {"preds": preds, "group": group}
+        if self._distance is not None:
+            out["distance"] = self._distance
+        return out
 
     def _log_accuracy(self, stage: str, reset: bool = True) -> None:
         metric = getattr(self, f"{stage}_acc")

@@ -12,6 +12,12 @@ ever appended at the end of a window, so the causal mask alone keeps it out of e
 
 Both policies (this one and ignav.models.gru.BCGRU) satisfy ignav.models.inference.Policy; the
 paper's inference (FIFO context, sampling) runs them through ignav.models.inference.PolicyInference.
+
+Optional goal-distance head (`distance_head=True`; off by default, which is the paper's model): a
+second MLP on the same token as the actor predicts log1p of the geodesic distance (m) from o_t to the
+goal. `forward` still returns only the action logits; `heads` returns (logits, log-distance), and
+`distance_from_log` turns the latter into metres. Log scale, because what matters for stopping is
+relative precision near the goal (0.5 vs 1.5 m), not at 8 m.
 """
 
 from __future__ import annotations
@@ -104,6 +110,7 @@ class GCBCTransformer(nn.Module):
         dropout: dropout on embeddings, attention and residual branches.
         context_length: window length T (number of learnable positions).
         feature_hidden: hidden width of the feature MLP (None: d_model).
+        distance_head: add the goal-distance head (`heads`).
     """
 
     def __init__(
@@ -116,6 +123,7 @@ class GCBCTransformer(nn.Module):
         dropout: float = 0.1,
         context_length: int = 8,
         feature_hidden: int | None = None,
+        distance_head: bool = False,
     ):
         super().__init__()
         self.context_length = context_length
@@ -130,6 +138,7 @@ class GCBCTransformer(nn.Module):
         self.actor = nn.Sequential(
             nn.Linear(d_model, d_model), nn.GELU(), nn.Linear(d_model, NUM_ACTIONS)
         )
+        self.distance = DistanceHead(d_model) if distance_head else None
         self.apply(self._init_weights)
         nn.init.normal_(self.pos_emb, std=0.02)
         # GPT-2: scale the residual output projections so the residual stream does not grow with depth.
@@ -170,16 +179,34 @@ class GCBCTransformer(nn.Module):
         oa = torch.stack((o, a), dim=2).view(B, 2 * t, -1)  # [B, 2t, d] = o_1, a_0, o_2, a_1, ...
         return torch.cat((g, oa), dim=1)  # [B, 1 + 2t, d]
 
-    def forward(
+    @property
+    def has_distance_head(self) -> bool:
+        return self.distance is not None
+
+    def features(
         self, goal: torch.Tensor, obs: torch.Tensor, prev_actions: torch.Tensor
     ) -> torch.Tensor:
-        """Logits of a_0..a_{t-1} for goal [B,D], obs [B,t,D], prev_actions [B,t] -> [B,t,4]."""
+        """Decoder output [B,t,d] at the tokens a_0..a_{t-1}, which the heads read."""
         x = self.drop(self.tokens(goal, obs, prev_actions))  # [B, 1 + 2t, d]
         for block in self.blocks:
             x = block(x)
         x = self.ln_f(x)
         # The token a_{i-1} sits at index 2 + 2(i-1); it has seen o_i, so it predicts the action at o_i.
-        return self.actor(x[:, 2::2])  # [B, t, 4]
+        return x[:, 2::2]  # [B, t, d]
+
+    def forward(
+        self, goal: torch.Tensor, obs: torch.Tensor, prev_actions: torch.Tensor
+    ) -> torch.Tensor:
+        """Logits of a_0..a_{t-1} for goal [B,D], obs [B,t,D], prev_actions [B,t] -> [B,t,4]."""
+        return self.actor(self.features(goal, obs, prev_actions))  # [B, t, 4]
+
+    def heads(self, *inputs, **kwargs) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """(logits [B,t,4], predicted log1p geodesic distance [B,t] or None without the head).
+
+        Takes the arguments of `forward`.
+        """
+        h = self.features(*inputs, **kwargs)
+        return self.actor(h), (self.distance(h) if self.distance is not None else None)
 
     @torch.no_grad()
     def act(
@@ -194,6 +221,27 @@ class GCBCTransformer(nn.Module):
         With `lengths` [B], contexts are right-padded and row i ends at step lengths[i] - 1.
         """
         return next_action_logits(self.forward(goal, obs, prev_actions), lengths)
+
+
+class DistanceHead(nn.Module):
+    """MLP from a decoder state [..., d] to the predicted log1p geodesic distance to the goal [...]."""
+
+    def __init__(self, d_model: int):
+        super().__init__()
+        self.net = nn.Sequential(nn.Linear(d_model, d_model), nn.GELU(), nn.Linear(d_model, 1))
+
+    def forward(self, h: torch.Tensor) -> torch.Tensor:
+        return self.net(h).squeeze(-1)
+
+
+def distance_target(distance_m: torch.Tensor) -> torch.Tensor:
+    """The head's regression target for geodesic distances in metres: log1p(d)."""
+    return torch.log1p(distance_m.clamp_min(0))
+
+
+def distance_from_log(log_distance: torch.Tensor) -> torch.Tensor:
+    """Metres from the head's output (the inverse of `distance_target`, clamped at 0)."""
+    return torch.expm1(log_distance.clamp_min(0))
 
 
 def next_action_logits(logits: torch.Tensor, lengths: torch.Tensor | None = None) -> torch.Tensor:

@@ -10,6 +10,7 @@ from hydra import compose, initialize_config_dir
 from hydra.utils import instantiate
 from torch.utils.data import DataLoader
 
+from ignav.config_schema import validate_app
 from ignav.data.windows import WindowDataset, WindowSampler, passthrough
 from ignav.errors import IgnavError
 from ignav.models.module import GCBCModule
@@ -134,3 +135,25 @@ def test_gru_model_trains_through_the_module():
     assert type(module.policy).__name__ == "BCGRU"
     loss = module.training_step(next(iter(_loader(module))), 0)
     assert torch.isfinite(loss)
+
+
+def test_distance_head_is_off_by_default_and_its_settings_are_checked():
+    module = _module()
+    assert module.distance_weight == 0 and not module.policy.has_distance_head
+    assert not any(".distance." in k for k in module.state_dict())
+    cfg = _cfg("+experiment=smoke", "model.distance_weight=-1.0")
+    with pytest.raises(
+        IgnavError, match=r"model.distance_weight=-1.0 is not valid .* a number >= 0"
+    ):
+        validate_app(cfg, "train")
+    with pytest.raises(IgnavError, match=r"model\.distance_weight=-1\.0 must be >= 0"):
+        GCBCModule(**{k: v for k, v in cfg.model.items() if not k.startswith("_")})
+    head = _module("+experiment=smoke", "model.distance_weight=1.0").eval()  # no dropout
+    assert head.policy.has_distance_head and head.hparams.distance_weight == 1.0
+    batch = next(iter(_loader(head)))
+    with pytest.raises(IgnavError, match=r"datamodule\.goal_distance=true"):
+        head.training_step(batch, 0)
+    batch["goal_distance"] = torch.rand(batch["mask"].shape) * 5
+    with_distance = head.training_step(batch, 0)
+    head.distance_weight = 0.0  # the same weights, the action loss alone
+    assert float(with_distance) > float(head.training_step(batch, 0))

@@ -249,6 +249,13 @@ TRAIN = (
     Rule("features_batch_size", "int", ge=1, what="frames per encoder batch", example=64),
     Rule("datamodule.num_workers", "int", ge=0, what="DataLoader worker processes", example=0),
     Rule("model.optimizer.lr", "float", gt=0, what="learning rate", example=5e-4),
+    Rule(
+        "model.distance_weight",
+        "float",
+        ge=0,
+        what="weight of the goal-distance head's loss; 0: no head (the paper's model)",
+        example=1.0,
+    ),
 )
 
 EVALUATE = (
@@ -276,6 +283,20 @@ EVALUATE = (
         check=stop_rule_problem,
         what="stop rule at rollout time",
         example="sample",
+    ),
+    Rule(
+        "eval.stop_head.tau",
+        "float",
+        gt=0,
+        what="distance (m) below which the head rule counts a step; eval.stop=head",
+        example=1.0,
+    ),
+    Rule(
+        "eval.stop_head.n",
+        "int",
+        ge=1,
+        what="consecutive steps below tau before STOP; eval.stop=head",
+        example=2,
     ),
     Rule("device", **DEVICE),
     Rule("video.num_episodes", "int", ge=0, what="episodes with a video; 0: none", example=4),

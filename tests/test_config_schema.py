@@ -175,7 +175,24 @@ BAD = [
         "evaluate",
         "eval.stop=never",
         "eval.stop=never is not valid (stop rule at rollout time): expected one of "
-        "sample | argmax, e.g. eval.stop=sample",
+        "sample | argmax | head, e.g. eval.stop=sample",
+    ),
+    (
+        "evaluate",
+        "eval.stop_head.tau=0",
+        "eval.stop_head.tau=0 is not valid (distance (m) below which the head rule counts a step; "
+        "eval.stop=head): expected a number > 0, e.g. eval.stop_head.tau=1.0",
+    ),
+    (
+        "evaluate",
+        "eval.stop_head.n=0",
+        "eval.stop_head.n=0 is not valid (consecutive steps below tau before STOP; eval.stop=head): "
+        "expected an integer >= 1, e.g. eval.stop_head.n=2",
+    ),
+    (
+        "train",
+        "model.distance_weight=-0.5",
+        "model.distance_weight=-0.5 is not valid",
     ),
 ]
 

@@ -15,6 +15,7 @@ online_eval:
   k: ${eval.sampling.k}
   temperature: ${eval.sampling.temperature}
   stop: ${eval.stop}
+  stop_head: ${eval.stop_head}
   seed: ${eval.online.seed}
   sim: ${sim}
 
@@ -31,5 +32,6 @@ rollout_video:
   k: ${eval.sampling.k}
   temperature: ${eval.sampling.temperature}
   stop: ${eval.stop}
+  stop_head: ${eval.stop_head}
   seed: ${eval.online.seed}
   sim: ${sim}

@@ -3,7 +3,12 @@ sampling:
   k: 2              # top-k sampling of the policy's action logits (k=1: greedy)
   temperature: 1.0
 stop: sample        # when the policy may STOP: sample (the paper: STOP is one more top-k token) |
-                    # argmax (STOP only when it is the arg-max; otherwise top-k among the moves)
+                    # argmax (STOP only when it is the arg-max; otherwise top-k among the moves) |
+                    # head (STOP once the goal-distance head reads < stop_head.tau for stop_head.n
+                    # consecutive steps; otherwise top-k among the moves; needs model.distance_weight > 0)
+stop_head:          # eval.stop=head only (chosen on val; sweep with -m eval.stop_head.tau=0.5,1.0,1.5)
+  tau: 1.0          # metres, > 0
+  n: 2              # consecutive steps below tau, >= 1
 online:             # online rollouts (ignav.evaluate and the online_eval training callback)
   batch_size: 16    # environments stepping together (results do not depend on it)
   context_length: null   # FIFO length T (null: the checkpoint's T; larger than the model's is an error)

@@ -31,7 +31,8 @@ class OnlineEvalCallback(L.Callback):
         batch_size: environments stepping together.
         k: top-k sampling (1 = greedy).
         temperature: sampling temperature.
-        stop: the stop rule (`eval.stop`: sample | argmax).
+        stop: the stop rule (`eval.stop`: sample | argmax | head).
+        stop_head: the head rule's settings (`eval.stop_head`: tau, n).
         seed: episode sample and per-episode RNG seed (fixed: every evaluation sees the same list).
         sim: the `sim` config (image size, FOV, step limits, success distance).
         prefix: metric name prefix.
@@ -46,6 +47,7 @@ class OnlineEvalCallback(L.Callback):
         k: int = 2,
         temperature: float = 1.0,
         stop: str = "sample",
+        stop_head: dict | None = None,
         seed: int = 0,
         sim: dict | None = None,
         prefix: str = "val/online_",
@@ -54,7 +56,9 @@ class OnlineEvalCallback(L.Callback):
         self.episodes_path, self.num_per_category = episodes, num_per_category
         self.every_n_epochs = max(1, int(every_n_epochs))
         self.batch_size, self.k, self.temperature, self.seed = batch_size, k, temperature, seed
-        action_rule(k, temperature, stop)  # bad sampling or stop settings fail before training
+        self.stop_head = dict(stop_head or {})
+        # Bad sampling or stop settings fail before training.
+        action_rule(k, temperature, stop, self.stop_head)
         self.stop = stop
         self.sim = dict(sim or {})
         self.prefix = prefix
@@ -77,7 +81,12 @@ class OnlineEvalCallback(L.Callback):
         """Roll out this process's share of the episodes; reduce sums over processes."""
         eps = self.episodes()[trainer.global_rank :: trainer.world_size]
         agent = LearnedAgent(
-            pl_module, k=self.k, temperature=self.temperature, name="online", stop=self.stop
+            pl_module,
+            k=self.k,
+            temperature=self.temperature,
+            name="online",
+            stop=self.stop,
+            stop_head=self.stop_head,
         )
         results = rollout(
             agent,

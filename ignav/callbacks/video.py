@@ -26,7 +26,8 @@ class RolloutVideoCallback(L.Callback):
         every_n_epochs: record after the validation of every n-th epoch (0: never).
         k: top-k sampling (1 = greedy).
         temperature: sampling temperature.
-        stop: the stop rule (`eval.stop`: sample | argmax).
+        stop: the stop rule (`eval.stop`: sample | argmax | head).
+        stop_head: the head rule's settings (`eval.stop_head`: tau, n).
         seed: episode choice and per-episode RNG seed.
         sim: the `sim` config.
         fmt: gif | mp4 | auto.
@@ -42,6 +43,7 @@ class RolloutVideoCallback(L.Callback):
         k: int = 2,
         temperature: float = 1.0,
         stop: str = "sample",
+        stop_head: dict | None = None,
         seed: int = 0,
         sim: dict | None = None,
         fmt: str = "gif",
@@ -51,7 +53,9 @@ class RolloutVideoCallback(L.Callback):
         self.episodes_path, self.output_dir = episodes, Path(output_dir)
         self.num_episodes, self.every_n_epochs = num_episodes, int(every_n_epochs)
         self.k, self.temperature, self.seed = k, temperature, seed
-        action_rule(k, temperature, stop)  # bad sampling or stop settings fail before training
+        self.stop_head = dict(stop_head or {})
+        # Bad sampling or stop settings fail before training.
+        action_rule(k, temperature, stop, self.stop_head)
         self.stop = stop
         self.sim, self.fmt, self.fps = dict(sim or {}), fmt, fps
         self.written: list[Path] = []
@@ -67,7 +71,12 @@ class RolloutVideoCallback(L.Callback):
         ids = set(picture_sample(episodes, self.num_episodes, self.seed))
         chosen = [e for e in episodes if e.episode_id in ids]
         agent = LearnedAgent(
-            pl_module, k=self.k, temperature=self.temperature, name="video", stop=self.stop
+            pl_module,
+            k=self.k,
+            temperature=self.temperature,
+            name="video",
+            stop=self.stop,
+            stop_head=self.stop_head,
         )
         results = rollout(
             agent,

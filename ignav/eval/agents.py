@@ -12,11 +12,17 @@ from __future__ import annotations
 from collections.abc import Mapping
 from pathlib import Path
 
+from omegaconf import DictConfig, OmegaConf
+
 from ignav.errors import IgnavError
 from ignav.eval.checkpoints import load_checkpoint, pick_device, warn_sim_mismatch
 from ignav.eval.rollout import ExpertAgent, LearnedAgent, RandomAgent
 
 BASELINES = ("expert", "random", "random_no_stop")
+
+
+def _plain(node):
+    return OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else node
 
 
 def agent_specs(cfg) -> list[tuple[str, str, str | None]]:
@@ -58,5 +64,6 @@ def build_agent(kind: str, ckpt: str | None, cfg, label: str) -> tuple[object, P
         context_length=cfg.eval.online.get("context_length"),
         name=label,
         stop=cfg.eval.get("stop", "sample"),
+        stop_head=_plain(cfg.eval.get("stop_head")),
     )
     return agent, path

@@ -73,6 +73,7 @@ def evaluate(cfg, output_dir, overrides: list[str] | None = None) -> dict[str, A
         "num_episodes": len(episodes),
         "sampling": {"k": int(sampling.k), "temperature": float(sampling.temperature)},
         "stop": str(cfg.eval.get("stop", "sample")),
+        "stop_head": dict(cfg.eval.get("stop_head") or {}),
         "seed": seed,
         "batch_size": int(online.batch_size),
         "agent_steps_per_s": speed,

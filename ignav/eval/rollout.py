@@ -116,7 +116,9 @@ class LearnedAgent:
         temperature: sampling temperature.
         context_length: context steps T (default: the module's; at most the policy's positions).
         name: the agent's label.
-        stop: the stop rule (`eval.stop`: sample | argmax, see ignav.models.inference.action_rule).
+        stop: the stop rule (`eval.stop`: sample | argmax | head, see
+            ignav.models.inference.action_rule).
+        stop_head: the head rule's settings (`eval.stop_head`: tau, n).
     """
 
     def __init__(
@@ -127,6 +129,7 @@ class LearnedAgent:
         context_length: int | None = None,
         name: str = "learned",
         stop: str = "sample",
+        stop_head: dict | None = None,
     ):
         self.module, self.name = module, name
         self.policy = module.policy
@@ -134,7 +137,7 @@ class LearnedAgent:
         self.encoder = getattr(module, "encode", None) or module.encoder
         self.inference = PolicyInference(
             self.policy,
-            rule=action_rule(k, temperature, stop),
+            rule=action_rule(k, temperature, stop, stop_head),
             context_length=int(context_length) if context_length else int(module.context_length),
         )
         self.T = self.inference.T  # context steps kept per episode

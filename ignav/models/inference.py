@@ -17,11 +17,15 @@ padding never reaches a real position.
 
 The action rule is a separate small callable (`ActionRule`): logits of the slots' next actions and
 their per-episode generators in, one action per slot out. `TopKSampling` is the paper's rule (k=1
-is greedy); a rule that treats STOP differently wraps it. `action_rule(k, temperature, stop)` builds
-the rule of the `eval.stop` setting (`STOP_RULES`: `sample`, the paper's, where STOP is one more
-token for top-k; `argmax`, `ArgmaxStop`) and is the one place that maps that setting to a rule, for
-ignav.evaluate and the training callbacks alike. A rule that needs more than the logits (e.g. a
-goal-distance head) is one more entry of `STOP_RULES`. Every episode samples from
+is greedy); a rule that treats STOP differently wraps it. `action_rule(k, temperature, stop,
+stop_head)` builds the rule of the `eval.stop` setting (`STOP_RULES`: `sample`, the paper's, where
+STOP is one more token for top-k; `argmax`, `ArgmaxStop`; `head`, `HeadStop`: STOP once the
+policy's goal-distance head reads below tau for n consecutive steps, `eval.stop_head.{tau,n}`) and
+is the one place that maps that setting to a rule, for ignav.evaluate and the training callbacks
+alike. A rule that needs more than the logits says so: `needs_distance = True` makes
+PolicyInference decode with the policy's `heads` and pass the slots' predicted distances (m) and
+slot ids as keywords (`rule(logits, generators, distance=..., slots=...)`), and a rule with
+per-episode state has `reset(slots)`, which PolicyInference calls when episodes start. Every episode samples from
 its own `torch.Generator`, seeded by the caller (ignav.eval.rollout derives the seed from
 (seed, episode_id)), so an episode's actions never depend on which other episodes share the batch.
 """
@@ -37,6 +41,7 @@ import torch
 import torch.nn.functional as F
 
 from ignav.errors import IgnavError
+from ignav.models.policy import distance_from_log, next_action_logits
 from ignav.task import BOS, NUM_ACTIONS, STOP
 
 
@@ -115,6 +120,18 @@ class TopKSampling:
         return [int(self.sample(logits[i : i + 1], g)[0]) for i, g in enumerate(generators)]
 
 
+class MoveSampling:
+    """Top-k sampling among the moves only (STOP masked out; k capped at the number of moves)."""
+
+    def __init__(self, sampling: TopKSampling):
+        self.rule = TopKSampling(min(sampling.k, NUM_ACTIONS - 1), sampling.temperature)
+        self.ids = torch.tensor([a for a in range(NUM_ACTIONS) if a != STOP])
+
+    def __call__(self, row: torch.Tensor, generator: torch.Generator) -> int:
+        """One move for one row of logits [1, NUM_ACTIONS]."""
+        return int(self.ids[int(self.rule.sample(row[:, self.ids], generator)[0])])
+
+
 class ArgmaxStop:
     """STOP only when it is the arg-max of the logits; otherwise top-k sampling among the moves only.
 
@@ -128,8 +145,7 @@ class ArgmaxStop:
 
     def __init__(self, sampling: TopKSampling):
         self.sampling = sampling
-        self.moves = TopKSampling(min(sampling.k, NUM_ACTIONS - 1), sampling.temperature)
-        self._move_ids = torch.tensor([a for a in range(NUM_ACTIONS) if a != STOP])
+        self.moves = MoveSampling(sampling)
 
     def __call__(self, logits: torch.Tensor, generators: Sequence[torch.Generator]) -> list[int]:
         """One action per row, row i drawing from generators[i] (STOP rows draw nothing)."""
@@ -137,26 +153,96 @@ class ArgmaxStop:
         out = []
         for i, g in enumerate(generators):
             row = logits[i : i + 1]
-            if int(row.argmax(dim=-1)[0]) == STOP:
-                out.append(STOP)
-            else:
-                pick = int(self.moves.sample(row[:, self._move_ids], g)[0])
-                out.append(int(self._move_ids[pick]))
+            out.append(STOP if int(row.argmax(dim=-1)[0]) == STOP else self.moves(row, g))
         return out
 
 
-# The `eval.stop` rules: name -> builder from the top-k sampling rule.
+NO_HEAD_FIX = (
+    "eval.stop=head needs a policy with a goal-distance head, and this one has none: train one "
+    "with model.distance_weight > 0 (e.g. model.distance_weight=1.0), or use eval.stop=sample or "
+    "eval.stop=argmax"
+)
+
+
+class HeadStop:
+    """STOP once the goal-distance head reads below `tau` metres for `n` consecutive steps.
+
+    The STOP logit is ignored: until then, top-k sampling among the moves only (as `ArgmaxStop`).
+    Each slot counts its consecutive steps below tau; the count restarts at 0 on a step at or above
+    tau and when a new episode starts in the slot (`reset`). The STOP step itself draws nothing from
+    its generator.
+
+    Args:
+        sampling: the top-k rule used among the moves.
+        tau: distance threshold in metres, > 0.
+        n: consecutive steps below tau before STOP, >= 1.
+    """
+
+    needs_distance = True
+
+    def __init__(self, sampling: TopKSampling, tau: float = 1.0, n: int = 1):
+        if not (_is_number(tau) and tau > 0):
+            raise IgnavError(
+                f"eval.stop_head.tau must be a distance in metres > 0, got {tau!r} "
+                "(e.g. eval.stop_head.tau=1.0)"
+            )
+        if not (_is_int(n) and n >= 1):
+            raise IgnavError(
+                f"eval.stop_head.n must be an integer >= 1 (consecutive steps), got {n!r} "
+                "(e.g. eval.stop_head.n=1)"
+            )
+        self.sampling, self.tau, self.n = sampling, float(tau), int(n)
+        self.moves = MoveSampling(sampling)
+        self.below: dict[int, int] = {}  # slot -> consecutive steps with distance < tau
+
+    def reset(self, slots: Sequence[int]) -> None:
+        """New episodes in `slots`: their counts restart at 0."""
+        for s in slots:
+            self.below[int(s)] = 0
+
+    def __call__(
+        self,
+        logits: torch.Tensor,
+        generators: Sequence[torch.Generator],
+        distance: torch.Tensor | None = None,
+        slots: Sequence[int] | None = None,
+    ) -> list[int]:
+        """One action per row; `distance` [n] metres (the head's), `slots` the rows' episode slots."""
+        if distance is None:
+            raise IgnavError(NO_HEAD_FIX)
+        logits, distance = logits.float().cpu(), distance.float().cpu()
+        slots = range(len(generators)) if slots is None else slots
+        out = []
+        for i, (g, s) in enumerate(zip(generators, slots, strict=True)):
+            s = int(s)
+            count = self.below.get(s, 0) + 1 if float(distance[i]) < self.tau else 0
+            self.below[s] = count
+            out.append(STOP if count >= self.n else self.moves(logits[i : i + 1], g))
+        return out
+
+
+# The `eval.stop` rules: name -> builder from the top-k sampling rule and `eval.stop_head`.
 STOP_RULES = {
-    "sample": lambda sampling: sampling,
-    "argmax": ArgmaxStop,
+    "sample": lambda sampling, head: sampling,
+    "argmax": lambda sampling, head: ArgmaxStop(sampling),
+    "head": lambda sampling, head: HeadStop(sampling, **head),
 }
+STOP_HEAD_KEYS = ("tau", "n")
 
 
-def action_rule(k: int = 2, temperature: float = 1.0, stop: str = "sample") -> ActionRule:
-    """The action rule of the `eval.sampling` and `eval.stop` settings; IgnavError for bad ones."""
+def action_rule(
+    k: int = 2, temperature: float = 1.0, stop: str = "sample", stop_head=None
+) -> ActionRule:
+    """The action rule of `eval.sampling`, `eval.stop` and `eval.stop_head`; IgnavError for bad ones."""
     if stop not in STOP_RULES:
         raise IgnavError(f"eval.stop must be one of {', '.join(STOP_RULES)}, got {stop!r}")
-    return STOP_RULES[stop](TopKSampling(k, temperature))
+    head = dict(stop_head or {})
+    unknown = sorted(set(head) - set(STOP_HEAD_KEYS))
+    if unknown:
+        raise IgnavError(
+            f"unknown eval.stop_head setting(s) {unknown}; known: {list(STOP_HEAD_KEYS)}"
+        )
+    return STOP_RULES[stop](TopKSampling(k, temperature), head)
 
 
 class ContextBuffer:
@@ -253,10 +339,14 @@ class PolicyInference:
             )
         if self.T < 1:
             raise IgnavError(f"context_length must be >= 1, got {self.T}")
+        self.needs_distance = bool(getattr(self.rule, "needs_distance", False))
+        if self.needs_distance and not getattr(policy, "has_distance_head", False):
+            raise IgnavError(NO_HEAD_FIX)
         self.buffer: ContextBuffer | None = None
         self.goal: torch.Tensor | None = None
         self.generators: dict[int, torch.Generator] = {}
         self.last_logits: torch.Tensor | None = None  # [n, NUM_ACTIONS] of the last select_action
+        self.last_distance: torch.Tensor | None = None  # [n] metres (rules that need the head)
 
     @property
     def device(self) -> torch.device:
@@ -278,6 +368,8 @@ class PolicyInference:
         self.buffer.reset(slots)
         for slot, s in zip(slots, seeds, strict=True):
             self.generators[slot] = torch.Generator().manual_seed(int(s))
+        if hasattr(self.rule, "reset"):
+            self.rule.reset(slots)
 
     def next_logits(self, slots: Sequence[int], obs_features: torch.Tensor) -> torch.Tensor:
         """Push each slot's new observation [n, D] and decode all contexts: logits [n, NUM_ACTIONS]."""
@@ -289,7 +381,15 @@ class PolicyInference:
         goal = self.goal[torch.as_tensor(slots, device=self.device)]
         was_training = self.policy.training
         self.policy.eval()
-        logits = self.policy.act(goal, ctx, prev, lengths)  # [n, NUM_ACTIONS]
+        if self.needs_distance:
+            with torch.no_grad():
+                all_logits, log_d = self.policy.heads(goal, ctx, prev)  # [n, t, A], [n, t]
+            logits = next_action_logits(all_logits, lengths)  # [n, NUM_ACTIONS]
+            self.last_distance = distance_from_log(
+                next_action_logits(log_d[..., None], lengths)[:, 0]
+            )
+        else:
+            logits = self.policy.act(goal, ctx, prev, lengths)  # [n, NUM_ACTIONS]
         self.policy.train(was_training)
         self.last_logits = logits
         return logits
@@ -297,7 +397,11 @@ class PolicyInference:
     def select_action(self, slots: Sequence[int], obs_features: torch.Tensor) -> list[int]:
         """One action per slot for its new observation [n, D]; the actions are recorded."""
         logits = self.next_logits(slots, obs_features)
-        actions = self.rule(logits, [self.generators[int(s)] for s in slots])
+        generators = [self.generators[int(s)] for s in slots]
+        if self.needs_distance:
+            actions = self.rule(logits, generators, distance=self.last_distance, slots=slots)
+        else:
+            actions = self.rule(logits, generators)
         self.record_actions(slots, actions)
         return actions
 

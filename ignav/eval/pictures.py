@@ -1,4 +1,5 @@
-"""Pictures of evaluated episodes: a video of each picked episode and its final-path PNG."""
+"""Pictures of evaluated episodes (a video of each picked episode and its final-path PNG) and of a
+sweep's stop failures against the swept setting."""
 
 from __future__ import annotations
 
@@ -50,3 +51,37 @@ def write_pictures(out: Path, per_agent: Mapping[str, list], picked, make_env, v
                 p = save_path_figure(out / "paths" / f"{name}.png", mine, best, title, label)
                 written["paths"].append(str(p))
     return written
+
+
+def plot_stop_sweep(path: Path, rows: list[dict], key: str, values: list[float]) -> Path:
+    """Premature-stop, missed-stop and Success rates (%) of sweep rows against a swept number."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    curves = (
+        ("premature_stop", "premature stop", "tab:red"),
+        ("missed_stop", "missed stop", "tab:purple"),
+        ("success", "Success", "tab:green"),
+    )
+    for agent in dict.fromkeys(r["agent"] for r in rows):
+        pts = sorted((v, r) for v, r in zip(values, rows) if r["agent"] == agent)
+        xs = [v for v, _ in pts]
+        for metric, name, color in curves:
+            label = name if len(set(r["agent"] for r in rows)) == 1 else f"{agent}: {name}"
+            ax.plot(xs, [100 * r[metric] for _, r in pts], marker="o", color=color, label=label)
+        lo = [100 * r["success_ci_low"] for _, r in pts]
+        hi = [100 * r["success_ci_high"] for _, r in pts]
+        ax.fill_between(xs, lo, hi, color="tab:green", alpha=0.12)
+    ax.set_xlabel(key)
+    ax.set_ylabel("% of episodes")
+    ax.set_ylim(0, 100)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title("Stop failures against " + key.split(".")[-1])
+    fig.tight_layout()
+    fig.savefig(path, dpi=120, format="png")
+    plt.close(fig)
+    return Path(path)

@@ -6,7 +6,9 @@ every metric with its bootstrap 95% CI, the episode count and the failure taxono
 (ignav.eval.metrics.FAILURE_MODES: premature stops per distance band, missed stops, stuck,
 oscillation, timeout). `SweepTable` is a Hydra callback that gathers the `summary.json` of every job
 of a multirun (e.g. `eval.sampling.k=1,2,3,4` or `eval.stop=sample,argmax`) into one sweep table in
-the sweep directory, with the premature- and missed-stop rates of each job. Results are also split
+the sweep directory, with the premature- and missed-stop rates of each job; when the jobs sweep one
+number (e.g. `-m eval.stop=head eval.stop_head.tau=0.5,1,1.5`) it also draws those rates and
+Success against it (`sweep_stops.png`). Results are also split
 by goal view: blank (mostly one flat surface, ignav.sim.views) or textured.
 """
 
@@ -266,7 +268,28 @@ def write_sweep(sweep_dir) -> Path | None:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
+    swept = swept_number(rows)
+    if swept is not None:
+        from ignav.eval.pictures import plot_stop_sweep  # deferred: matplotlib
+
+        with atomic_file(out / "sweep_stops.png") as tmp:
+            plot_stop_sweep(tmp, rows, *swept)
     return out / "sweep.md"
+
+
+def swept_number(rows: list[dict]) -> tuple[str, list[float]] | None:
+    """(key, value per row) when every job sweeps one numeric setting (e.g. eval.stop_head.tau)."""
+    keys, values = set(), []
+    for r in rows:
+        key, eq, value = r["job"].partition("=")
+        try:
+            values.append(float(value))
+        except ValueError:
+            return None
+        if not eq or " " in r["job"]:
+            return None
+        keys.add(key)
+    return (keys.pop(), values) if len(keys) == 1 and len(set(values)) > 1 else None
 
 
 class SweepTable(HydraCallback):

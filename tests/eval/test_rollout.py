@@ -8,6 +8,7 @@ from __future__ import annotations
 import dataclasses
 
 import pytest
+import torch
 from eval_fixtures import FakeEnv, TinyModule
 
 from ignav.errors import IgnavError
@@ -25,17 +26,44 @@ def _summary(results):
     return [(r.episode_id, r.actions, r.success, r.spl, r.failure) for r in results]
 
 
-@pytest.mark.parametrize("agent_kind", ["random", "learned"])
+def _head_agent():
+    """The `head` stop rule: its per-slot counts must follow episodes, not slots or batches."""
+    from ignav.models.policy import GCBCTransformer
+
+    torch.manual_seed(0)
+    policy = GCBCTransformer(
+        6, d_model=16, n_layers=1, n_heads=2, d_ff=32, dropout=0.0, context_length=4,
+        distance_head=True,
+    )  # fmt: skip
+    with torch.no_grad():  # an untrained head reads ~0 m; shift it to ~1.2 m so tau matters
+        policy.distance.net[-1].bias.fill_(0.8)
+        policy.distance.net[-1].weight.mul_(100.0)  # and make it vary from step to step
+    module = TinyModule(policy=policy)
+    return LearnedAgent(module, k=2, stop="head", stop_head={"tau": 1.0, "n": 3})
+
+
+@pytest.mark.parametrize("agent_kind", ["random", "learned", "learned_head"])
 def test_results_independent_of_batch_size(fake_episodes, agent_kind):
     def make_env():
         return FakeEnv(step_limits={"easy": 40, "medium": 60})  # untrained policies rarely STOP
 
     def run(bs):
-        agent = RandomAgent() if agent_kind == "random" else LearnedAgent(TinyModule(), k=2)
+        if agent_kind == "random":
+            agent = RandomAgent()
+        elif agent_kind == "learned":
+            agent = LearnedAgent(TinyModule(), k=2)
+        else:
+            agent = _head_agent()
         return rollout(agent, fake_episodes, make_env, batch_size=bs, seed=7)
 
     base = run(1)
     assert [r.episode_id for r in base] == [e.episode_id for e in fake_episodes]
+    if (
+        agent_kind == "learned_head"
+    ):  # some stop by the head (3 reads < tau in a row), some time out
+        stops = [r.called_stop for r in base]
+        assert any(stops) and not all(stops)
+        assert all(len(r.actions) >= 3 for r in base)
     for bs in (3, 8):
         assert _summary(run(bs)) == _summary(base)
     # A different seed changes the random agent's actions.

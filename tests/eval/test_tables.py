@@ -11,6 +11,7 @@ from ignav.eval.tables import (
     csv_columns,
     read_jsonl,
     summarize,
+    swept_number,
     table2_markdown,
     write_results,
     write_sweep,
@@ -129,4 +130,18 @@ def test_sweep_table(tmp_path, results):
     assert "| premature stop | missed stop |" in md
     assert [r.split(" | ")[-2:] for r in rows] == [["33.3", "0.0 |"], ["25.0", "0.0 |"]]
     assert (tmp_path / "sweep.csv").exists()
+    # One number swept: the stop failure rates against it (e.g. eval.stop_head.tau).
+    assert (tmp_path / "sweep_stops.png").stat().st_size > 1000
     assert write_sweep(tmp_path / "empty") is None
+
+
+def test_swept_number_only_for_one_numeric_setting():
+    def rows(*jobs):
+        return [{"job": j} for j in jobs]
+
+    tau = rows("eval.stop_head.tau=0.5", "eval.stop_head.tau=1.5")
+    assert swept_number(tau) == ("eval.stop_head.tau", [0.5, 1.5])
+    assert swept_number(rows("eval.stop=sample", "eval.stop=argmax")) is None
+    assert swept_number(rows("a=1 b=2", "a=2 b=1")) is None  # two settings at once
+    assert swept_number(rows("a=1", "b=2")) is None
+    assert swept_number(rows("a=1", "a=1")) is None

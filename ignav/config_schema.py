@@ -215,6 +215,28 @@ DATA_SPEC = (
         example=1,
     ),
     Rule("data.expert.noise", "float", ge=0, le=1, what="random-action probability", example=0.0),
+    Rule(
+        "data.expert.stop_region.kind",
+        "str",
+        choices=("pose", "region"),
+        what="where the expert labels STOP",
+        example="pose",
+    ),
+    Rule(
+        "data.expert.stop_region.radius",
+        "float",
+        gt=0,
+        what="geodesic radius (m) of the STOP region; stop_region.kind=region",
+        example=0.75,
+    ),
+    Rule(
+        "data.expert.stop_region.angle_deg",
+        "float",
+        ge=0,
+        le=180,
+        what="largest heading difference to the goal heading inside the STOP region",
+        example=30.0,
+    ),
 )
 
 COLLECT = (

@@ -20,4 +20,8 @@ expert:
     view_range: 4.0      # the goal counts as seen once in view within this distance (m)
   noise: 0.0             # probability of a random action per step (the expert then recovers)
   stop_radius: 0.25      # the expert walks to within this of the goal, turns to its heading, STOPs
+  stop_region:           # where STOP is labelled (ignav.sim.experts): pose (walk to stop_radius, turn to
+    kind: pose           # the goal heading, STOP) | region (STOP anywhere within radius of the goal,
+    radius: 0.75         # geodesic m, heading within angle_deg of the goal heading); region settings
+    angle_deg: 30.0      # are recorded in the store's expert attrs and fingerprint
   keep_failed: false     # failed expert episodes are dropped (and replaced), counted in the summary

@@ -64,3 +64,29 @@ def test_bad_expert_settings_are_user_errors(tmp_path):
         with pytest.raises(IgnavError, match="view_range"):
             collect.collect_split(cfg, "val")
     assert not list(tmp_path.rglob("*.zarr"))  # nothing written
+
+
+def test_region_stop_labels_are_recorded_and_fingerprinted(tmp_path):
+    from ignav.data.distances import goal_distances
+    from ignav.sim.experts import StopRegion, in_stop_region
+
+    region_cfg = _cfg(tmp_path / "r", "data.expert.stop_region.kind=region")
+    store = TrajectoryStore.open(collect.collect_split(region_cfg, "val"))
+    assert store.attrs["expert"]["stop_region"] == {"kind": "region", "radius": 0.75, "angle_deg": 30.0}
+    pose_spec = collect.job_spec(_cfg(tmp_path / "p"), "val")
+    assert "stop_region" not in pose_spec["expert"]
+    region_spec = collect.job_spec(region_cfg, "val")
+    assert collect.fingerprint_of(region_spec) != collect.fingerprint_of(pose_spec)
+    ep = store.episodes
+    labels = store.read_frames("expert_action", 0, store.num_frames)
+    heading = store.read_frames("heading", 0, store.num_frames)
+    goal_heading = store.read_goals("heading", slice(None))
+    d = goal_distances(store)
+    last = ep["frame_start"] + ep["num_steps"] - 1
+    # STOP exactly once per episode, at its end, in the region; never inside it before.
+    assert (labels[last] == 0).all() and (labels == 0).sum() == store.num_episodes
+    region = StopRegion(0.75, 30.0)
+    for e, (s, n) in enumerate(zip(ep["frame_start"], ep["num_steps"])):
+        inside = [in_stop_region(d[f], heading[f], goal_heading[e], region) for f in range(s, s + n)]
+        assert inside[-1] and not any(inside[:-1])
+    assert store.episodes["expert_success"].all()

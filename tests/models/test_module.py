@@ -112,6 +112,11 @@ def test_checkpoint_has_no_encoder_weights_and_rebuilds_itself(tmp_path):
         GCBCModule.load_from_checkpoint(
             path, policy={**ckpt["hyper_parameters"]["policy"], "d_model": 64}
         )
+    # A checkpoint saved before model.distance_weight existed loads as the model without the head.
+    del ckpt["hyper_parameters"]["distance_weight"]
+    torch.save(ckpt, tmp_path / "old.ckpt")
+    old = GCBCModule.load_from_checkpoint(tmp_path / "old.ckpt")
+    assert old.distance_weight == 0 and not old.policy.has_distance_head
 
 
 def test_optimizer_and_epoch_schedule():

@@ -53,34 +53,44 @@ def write_pictures(out: Path, per_agent: Mapping[str, list], picked, make_env, v
     return written
 
 
-def plot_stop_sweep(path: Path, rows: list[dict], key: str, values: list[float]) -> Path:
-    """Premature-stop, missed-stop and Success rates (%) of sweep rows against a swept number."""
+def plot_stop_sweep(
+    path: Path, rows: list[dict], key: str, values: list[float], groups: list[str] | None = None
+) -> Path:
+    """Premature-stop, missed-stop and Success rates (%) of sweep rows against a swept number.
+
+    One line per metric (colour) and per group of the other swept settings and agent (line style).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6, 4))
+    groups = groups or [""] * len(rows)
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
     curves = (
         ("premature_stop", "premature stop", "tab:red"),
         ("missed_stop", "missed stop", "tab:purple"),
         ("success", "Success", "tab:green"),
     )
-    for agent in dict.fromkeys(r["agent"] for r in rows):
-        pts = sorted((v, r) for v, r in zip(values, rows) if r["agent"] == agent)
+    styles = ("-", "--", ":", "-.")
+    lines = list(dict.fromkeys((g, r["agent"]) for g, r in zip(groups, rows)))
+    for i, (group, agent) in enumerate(lines):
+        pts = sorted(
+            (v, r) for v, g, r in zip(values, groups, rows) if g == group and r["agent"] == agent
+        )
         xs = [v for v, _ in pts]
+        tag = " ".join(t for t in (group, agent if len({a for _, a in lines}) > 1 else "") if t)
         for metric, name, color in curves:
-            label = name if len(set(r["agent"] for r in rows)) == 1 else f"{agent}: {name}"
-            ax.plot(xs, [100 * r[metric] for _, r in pts], marker="o", color=color, label=label)
-        lo = [100 * r["success_ci_low"] for _, r in pts]
-        hi = [100 * r["success_ci_high"] for _, r in pts]
-        ax.fill_between(xs, lo, hi, color="tab:green", alpha=0.12)
+            ax.plot(
+                xs, [100 * r[metric] for _, r in pts], marker="o", color=color,
+                ls=styles[i % len(styles)], label=f"{name} {tag}".strip(),
+            )  # fmt: skip
     ax.set_xlabel(key)
     ax.set_ylabel("% of episodes")
     ax.set_ylim(0, 100)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title("Stop failures against " + key.split(".")[-1])
+    ax.legend(fontsize=7)
+    ax.set_title("Stop failures and Success against " + key.split(".")[-1])
     fig.tight_layout()
     fig.savefig(path, dpi=120, format="png")
     plt.close(fig)

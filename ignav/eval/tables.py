@@ -277,19 +277,33 @@ def write_sweep(sweep_dir) -> Path | None:
     return out / "sweep.md"
 
 
-def swept_number(rows: list[dict]) -> tuple[str, list[float]] | None:
-    """(key, value per row) when every job sweeps one numeric setting (e.g. eval.stop_head.tau)."""
-    keys, values = set(), []
-    for r in rows:
-        key, eq, value = r["job"].partition("=")
+def swept_number(rows: list[dict]) -> tuple[str, list[float], list[str]] | None:
+    """(key, value per row, group per row) when the jobs sweep a numeric setting.
+
+    Every job must name the same settings; the x axis is the numeric one with the most distinct
+    values (e.g. eval.stop_head.tau), and the other swept settings label each row's group (e.g.
+    "eval.stop_head.n=2"; "" when there are none). None when no setting is a number that varies.
+    """
+    jobs = [dict(o.partition("=")[::2] for o in r["job"].split()) for r in rows]
+    if not jobs or any(set(j) != set(jobs[0]) for j in jobs) or any("" in j.values() for j in jobs):
+        return None
+
+    def number(v):
         try:
-            values.append(float(value))
+            return float(v)
         except ValueError:
             return None
-        if not eq or " " in r["job"]:
-            return None
-        keys.add(key)
-    return (keys.pop(), values) if len(keys) == 1 and len(set(values)) > 1 else None
+
+    numeric = [
+        k
+        for k in jobs[0]
+        if all(number(j[k]) is not None for j in jobs) and len({j[k] for j in jobs}) > 1
+    ]
+    if not numeric:
+        return None
+    key = max(numeric, key=lambda k: len({j[k] for j in jobs}))
+    groups = [" ".join(f"{k}={v}" for k, v in j.items() if k != key) for j in jobs]
+    return key, [float(j[key]) for j in jobs], groups
 
 
 class SweepTable(HydraCallback):

@@ -135,13 +135,17 @@ def test_sweep_table(tmp_path, results):
     assert write_sweep(tmp_path / "empty") is None
 
 
-def test_swept_number_only_for_one_numeric_setting():
+def test_swept_number_picks_the_numeric_setting_and_groups_by_the_others():
     def rows(*jobs):
         return [{"job": j} for j in jobs]
 
     tau = rows("eval.stop_head.tau=0.5", "eval.stop_head.tau=1.5")
-    assert swept_number(tau) == ("eval.stop_head.tau", [0.5, 1.5])
+    assert swept_number(tau) == ("eval.stop_head.tau", [0.5, 1.5], ["", ""])
+    grid = rows(
+        "n=1 tau=0.5", "n=1 tau=1.0", "n=1 tau=1.5", "n=2 tau=0.5", "n=2 tau=1.0", "n=2 tau=1.5"
+    )
+    key, values, groups = swept_number(grid)
+    assert key == "tau" and values == [0.5, 1.0, 1.5] * 2 and groups == ["n=1"] * 3 + ["n=2"] * 3
     assert swept_number(rows("eval.stop=sample", "eval.stop=argmax")) is None
-    assert swept_number(rows("a=1 b=2", "a=2 b=1")) is None  # two settings at once
-    assert swept_number(rows("a=1", "b=2")) is None
-    assert swept_number(rows("a=1", "a=1")) is None
+    assert swept_number(rows("a=1", "b=2")) is None  # not the same settings
+    assert swept_number(rows("a=1", "a=1")) is None  # nothing varies

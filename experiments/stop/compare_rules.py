@@ -35,6 +35,8 @@ for label, recs in records.items():
         lo, hi = bootstrap_ci(v)
         row[k], row[f"{k}_ci_low"], row[f"{k}_ci_high"] = sum(v) / len(v), lo, hi
     row["steps"] = sum(r["episode_length"] for r in eps) / len(eps)
+    for m in PREMATURE_STOP_MODES:  # the premature stops per distance band (% of episodes)
+        row[m] = sum(r["failure"] == m for r in eps) / len(eps)
     rows.append(row)
 
 
@@ -44,12 +46,17 @@ def pct(r, k):
 
 cols = ("success", "spl", "premature_stop", "missed_stop", "timeout")
 lines = [
-    "| rule | episodes | Succ % | SPL % | premature stop % | missed stop % | timeout/stuck % | steps/ep |",
-    "|---|---:|---|---|---|---|---|---:|",
+    "| rule | episodes | Succ % | SPL % | premature stop % | missed stop % | timeout/stuck % | steps/ep | "
+    + " | ".join(m.replace("premature_stop_", "prem. ") + " %" for m in PREMATURE_STOP_MODES)
+    + " |",
+    "|---|---:|---|---|---|---|---|---:|" + "---:|" * len(PREMATURE_STOP_MODES),
 ]
 for r in rows:
     cells = [pct(r, k) for k in cols]
-    lines.append(f"| {r['rule']} | {r['episodes']} | " + " | ".join(cells) + f" | {r['steps']:.1f} |")
+    bands = " | ".join(f"{100 * r[m]:.1f}" for m in PREMATURE_STOP_MODES)
+    lines.append(
+        f"| {r['rule']} | {r['episodes']} | " + " | ".join(cells) + f" | {r['steps']:.1f} | {bands} |"
+    )
 out.write_text("\n".join(lines) + "\n")
 with open(out.with_suffix(".csv"), "w", newline="") as f:
     w = csv.DictWriter(f, fieldnames=list(rows[0]))

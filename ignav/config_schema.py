@@ -233,6 +233,28 @@ DATA_SPEC = (
         example=1,
     ),
     Rule("data.expert.noise", "float", ge=0, le=1, what="random-action probability", example=0.0),
+    Rule(
+        "data.expert.stop_region.kind",
+        "str",
+        choices=("pose", "region"),
+        what="where the expert labels STOP",
+        example="pose",
+    ),
+    Rule(
+        "data.expert.stop_region.radius",
+        "float",
+        gt=0,
+        what="geodesic radius (m) of the STOP region; stop_region.kind=region",
+        example=0.75,
+    ),
+    Rule(
+        "data.expert.stop_region.angle_deg",
+        "float",
+        ge=0,
+        le=180,
+        what="largest heading difference to the goal heading inside the STOP region",
+        example=30.0,
+    ),
 )
 
 COLLECT = (
@@ -275,6 +297,13 @@ TRAIN = (
         example="[goal_pose]",
     ),
     Rule("model.episode_state", "bool", what="carry a GRU's state over episodes", example=False),
+    Rule(
+        "model.distance_weight",
+        "float",
+        ge=0,
+        what="weight of the goal-distance head's loss; 0: no head (the paper's model)",
+        example=1.0,
+    ),
 )
 
 EVALUATE = (
@@ -310,6 +339,20 @@ EVALUATE = (
         check=step_inputs_problem,
         what="per-step extra policy inputs; null: the checkpoint's own",
         example="null",
+    ),
+    Rule(
+        "eval.stop_head.tau",
+        "float",
+        gt=0,
+        what="distance (m) below which the head rule counts a step; eval.stop=head",
+        example=1.0,
+    ),
+    Rule(
+        "eval.stop_head.n",
+        "int",
+        ge=1,
+        what="consecutive steps below tau before STOP; eval.stop=head",
+        example=2,
     ),
     Rule("device", **DEVICE),
     Rule("video.num_episodes", "int", ge=0, what="episodes with a video; 0: none", example=4),

@@ -120,9 +120,11 @@ def run(cfg: DictConfig) -> dict:
     model = instantiate(cfg.model)
     if cfg.get("build_data", False) and is_rank_zero():
         ensure_data(cfg, model.encoder)
-    # The windows carry the extra per-step inputs the model was built for (model.inputs).
+    # The windows carry the extra per-step inputs the model was built for (model.inputs), and the
+    # goal-distance head's targets when it has one.
+    kw = {"goal_distance": True} if model.distance_weight > 0 else {}
     datamodule = instantiate(
-        cfg.datamodule, encoder_key=model.encoder.key, inputs=list(model.inputs)
+        cfg.datamodule, encoder_key=model.encoder.key, inputs=list(model.inputs), **kw
     )
     callbacks = make_callbacks(cfg.get("callbacks"))
     loggers = make_loggers(cfg.get("logger"), run_dir, job_type=cfg.get("task_name"))

@@ -11,3 +11,7 @@ source: features           # features (cached) | images (encoded on the fly: end
 # full-size frames from the store per batch). End-to-end runs set it to ${encoder.image_size}.
 image_size: null
 seed: ${seed}
+# Per-step geodesic distance to the goal in the batches (the targets of a goal-distance head;
+# ignav.train turns it on when model.distance_weight > 0), computed from the scenes, cached here.
+goal_distance: false
+distance_cache_dir: ${paths.root_dir}/cache/goal_distance

@@ -11,6 +11,8 @@ inputs: []
 # (training still runs on T-step windows from a zero state; train with a long T, e.g.
 # datamodule.context_length=64, so windows cover whole episodes: +experiment=gru_episode).
 episode_state: false
+# > 0: a goal-distance head (log1p geodesic metres) trained jointly with this loss weight; 0: none (the paper)
+distance_weight: 0.0
 policy:
   _target_: ignav.models.gru.BCGRU
   d_model: 384

@@ -18,6 +18,8 @@ context_length: ${datamodule.context_length}
 # bound) | [collided] (bump sensor: the previous move was blocked) | [goal_pose, collided].
 inputs: []
 episode_state: false  # recurrent policies only (model=gru); a Transformer decodes T-step windows
+# > 0: a goal-distance head (log1p geodesic metres) trained jointly with this loss weight; 0: none (the paper)
+distance_weight: 0.0
 policy:
   _target_: ignav.models.policy.GCBCTransformer
   d_model: 384

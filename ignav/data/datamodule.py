@@ -9,7 +9,9 @@ per batch, or, with `image_size` set, every frame and goal of a split read once,
 antialiased, as the encoders resize) to image_size x image_size and held in memory as uint8.
 With `inputs` (the model's `model.inputs`, names of ignav.task.STEP_INPUTS) batches also carry
 `step_inputs` [B, T, E], computed by ignav.sim.step_inputs from the store's frame poses, collisions
-and goal poses.
+and goal poses. With `goal_distance=True` (set by ignav.train when the model has a goal-distance
+head) batches also carry each step's geodesic distance to the goal (`goal_distance`), computed from
+the scenes and cached in `distance_cache_dir`.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import torch
 import torch.nn.functional as F
 from torch.utils.data import DataLoader
 
+from ignav.data.distances import goal_distances
 from ignav.data.features_cache import load_features
 from ignav.data.store import TrajectoryStore
 from ignav.data.windows import WindowDataset, WindowSampler, passthrough
@@ -64,6 +67,8 @@ class TrajectoryDataModule(L.LightningDataModule):
             read full-size frames from the store per batch).
         inputs: per-step extra policy inputs (ignav.task.STEP_INPUTS names; ignav.train passes
             the model's `inputs`), served as `step_inputs` [B, T, E].
+        goal_distance: batches carry `goal_distance` [B,T] (ignav.data.distances).
+        distance_cache_dir: where those distances are cached (None: recomputed every run).
     """
 
     def __init__(
@@ -79,9 +84,12 @@ class TrajectoryDataModule(L.LightningDataModule):
         source: str = "features",
         image_size: int | None = None,
         inputs: Sequence[str] = (),
+        goal_distance: bool = False,
+        distance_cache_dir: str | None = None,
     ):
         super().__init__()
         self.inputs = check_step_inputs(list(inputs or []))
+        self.goal_distance, self.distance_cache_dir = bool(goal_distance), distance_cache_dir
         if source not in ("features", "images"):
             raise IgnavError(f"datamodule.source={source!r}: choose 'features' or 'images'")
         if context_length < 1 or batch_size < 1:
@@ -139,6 +147,9 @@ class TrajectoryDataModule(L.LightningDataModule):
             store.read_frames("expert_action", 0, store.num_frames).astype(np.int64)
         )
         extra = self._step_inputs(store) if self.inputs else None
+        dist = None
+        if self.goal_distance:
+            dist = torch.from_numpy(goal_distances(store, self.distance_cache_dir))
         if self.source == "images":
             return WindowDataset(
                 None,
@@ -150,6 +161,7 @@ class TrajectoryDataModule(L.LightningDataModule):
                 self.T,
                 images=self._images(store),
                 step_inputs=extra,
+                distances=dist,
             )
         frames, goals = load_features(store, self.encoder_key)  # IgnavError naming the fix
         return WindowDataset(
@@ -161,6 +173,7 @@ class TrajectoryDataModule(L.LightningDataModule):
             sel,
             self.T,
             step_inputs=extra,
+            distances=dist,
         )
 
     def _step_inputs(self, store: TrajectoryStore) -> torch.Tensor:

@@ -97,6 +97,8 @@ class WindowDataset(Dataset):
     goal_index [B]) -> (obs_rgb [B,T,H,W,3], goal_rgb [B,H,W,3]) uint8) batches carry images to be
     encoded on the fly instead of features. With `step_inputs` [N, E] (per-frame extra policy
     inputs, ignav.sim.step_inputs) batches also carry `step_inputs` [B, T, E], zeros where padded.
+    With `distances` [N] (each frame's geodesic distance to its goal, ignav.data.distances) batches
+    also carry `goal_distance` [B,T] float32 (0 where padded).
     """
 
     def __init__(
@@ -110,8 +112,10 @@ class WindowDataset(Dataset):
         T: int,
         images: Callable | None = None,
         step_inputs: torch.Tensor | None = None,
+        distances: torch.Tensor | None = None,
     ):
         self.frames, self.goals, self.actions = frames, goals, actions.long()
+        self.distances = None if distances is None else torch.as_tensor(distances).float()
         self.labels = self.actions if labels is None else labels.long()
         self.frame_start = torch.as_tensor(episodes["frame_start"], dtype=torch.long)
         self.num_steps = torch.as_tensor(episodes["num_steps"], dtype=torch.long)
@@ -151,6 +155,8 @@ class WindowDataset(Dataset):
         if self.step_inputs is not None:
             m = mask[..., None].to(self.step_inputs.dtype)
             batch["step_inputs"] = (self.step_inputs[frame] * m).float()  # [B, T, E]
+        if self.distances is not None:
+            batch["goal_distance"] = torch.where(mask, self.distances[frame], 0.0)
         goal = self.goal_index[traj]
         if self.images is not None:
             batch["obs_rgb"], batch["goal_rgb"] = self.images(frame, goal)

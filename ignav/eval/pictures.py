@@ -1,4 +1,5 @@
-"""Pictures of evaluated episodes: a video of each picked episode and its final-path PNG."""
+"""Pictures of evaluated episodes (a video of each picked episode and its final-path PNG) and of a
+sweep's stop failures against the swept setting."""
 
 from __future__ import annotations
 
@@ -50,3 +51,47 @@ def write_pictures(out: Path, per_agent: Mapping[str, list], picked, make_env, v
                 p = save_path_figure(out / "paths" / f"{name}.png", mine, best, title, label)
                 written["paths"].append(str(p))
     return written
+
+
+def plot_stop_sweep(
+    path: Path, rows: list[dict], key: str, values: list[float], groups: list[str] | None = None
+) -> Path:
+    """Premature-stop, missed-stop and Success rates (%) of sweep rows against a swept number.
+
+    One line per metric (colour) and per group of the other swept settings and agent (line style).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    groups = groups or [""] * len(rows)
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    curves = (
+        ("premature_stop", "premature stop", "tab:red"),
+        ("missed_stop", "missed stop", "tab:purple"),
+        ("success", "Success", "tab:green"),
+    )
+    styles = ("-", "--", ":", "-.")
+    lines = list(dict.fromkeys((g, r["agent"]) for g, r in zip(groups, rows)))
+    for i, (group, agent) in enumerate(lines):
+        pts = sorted(
+            (v, r) for v, g, r in zip(values, groups, rows) if g == group and r["agent"] == agent
+        )
+        xs = [v for v, _ in pts]
+        tag = " ".join(t for t in (group, agent if len({a for _, a in lines}) > 1 else "") if t)
+        for metric, name, color in curves:
+            ax.plot(
+                xs, [100 * r[metric] for _, r in pts], marker="o", color=color,
+                ls=styles[i % len(styles)], label=f"{name} {tag}".strip(),
+            )  # fmt: skip
+    ax.set_xlabel(key)
+    ax.set_ylabel("% of episodes")
+    ax.set_ylim(0, 100)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title("Stop failures and Success against " + key.split(".")[-1])
+    fig.tight_layout()
+    fig.savefig(path, dpi=120, format="png")
+    plt.close(fig)
+    return Path(path)

@@ -117,7 +117,9 @@ class LearnedAgent:
         temperature: sampling temperature.
         context_length: context steps T (default: the module's; at most the policy's positions).
         name: the agent's label.
-        stop: the stop rule (`eval.stop`: sample | argmax, see ignav.models.inference.action_rule).
+        stop: the stop rule (`eval.stop`: sample | argmax | head, see
+            ignav.models.inference.action_rule).
+        stop_head: the head rule's settings (`eval.stop_head`: tau, n).
         inputs: the per-step extra inputs requested (`eval.inputs`); None: the module's own
             (`module.inputs`, what it was trained with). Any other list is an error naming the fix.
 
@@ -133,6 +135,7 @@ class LearnedAgent:
         context_length: int | None = None,
         name: str = "learned",
         stop: str = "sample",
+        stop_head: dict | None = None,
         inputs=None,
     ):
         self.module, self.name = module, name
@@ -155,7 +158,7 @@ class LearnedAgent:
         self.goal_images: dict[int, np.ndarray] = {}
         self.inference = PolicyInference(
             self.policy,
-            rule=action_rule(k, temperature, stop),
+            rule=action_rule(k, temperature, stop, stop_head),
             context_length=int(context_length) if context_length else int(module.context_length),
             episode_state=bool(getattr(module, "episode_state", False)),
         )

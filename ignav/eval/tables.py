@@ -6,7 +6,9 @@ every metric with its bootstrap 95% CI, the episode count and the failure taxono
 (ignav.eval.metrics.FAILURE_MODES: premature stops per distance band, missed stops, stuck,
 oscillation, timeout). `SweepTable` is a Hydra callback that gathers the `summary.json` of every job
 of a multirun (e.g. `eval.sampling.k=1,2,3,4` or `eval.stop=sample,argmax`) into one sweep table in
-the sweep directory, with the premature- and missed-stop rates of each job. Results are also split
+the sweep directory, with the premature- and missed-stop rates of each job; when the jobs sweep one
+number (e.g. `-m eval.stop=head eval.stop_head.tau=0.5,1,1.5`) it also draws those rates and
+Success against it (`sweep_stops.png`). Results are also split
 by goal view: blank (mostly one flat surface, ignav.sim.views) or textured.
 """
 
@@ -266,7 +268,42 @@ def write_sweep(sweep_dir) -> Path | None:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
+    swept = swept_number(rows)
+    if swept is not None:
+        from ignav.eval.pictures import plot_stop_sweep  # deferred: matplotlib
+
+        with atomic_file(out / "sweep_stops.png") as tmp:
+            plot_stop_sweep(tmp, rows, *swept)
     return out / "sweep.md"
+
+
+def swept_number(rows: list[dict]) -> tuple[str, list[float], list[str]] | None:
+    """(key, value per row, group per row) when the jobs sweep a numeric setting.
+
+    Every job must name the same settings; the x axis is the numeric one with the most distinct
+    values (e.g. eval.stop_head.tau), and the other swept settings label each row's group (e.g.
+    "eval.stop_head.n=2"; "" when there are none). None when no setting is a number that varies.
+    """
+    jobs = [dict(o.partition("=")[::2] for o in r["job"].split()) for r in rows]
+    if not jobs or any(set(j) != set(jobs[0]) for j in jobs) or any("" in j.values() for j in jobs):
+        return None
+
+    def number(v):
+        try:
+            return float(v)
+        except ValueError:
+            return None
+
+    numeric = [
+        k
+        for k in jobs[0]
+        if all(number(j[k]) is not None for j in jobs) and len({j[k] for j in jobs}) > 1
+    ]
+    if not numeric:
+        return None
+    key = max(numeric, key=lambda k: len({j[k] for j in jobs}))
+    groups = [" ".join(f"{k}={v}" for k, v in j.items() if k != key) for j in jobs]
+    return key, [float(j[key]) for j in jobs], groups
 
 
 class SweepTable(HydraCallback):

@@ -18,7 +18,7 @@ import torch
 from torch import nn
 
 from ignav.errors import IgnavError
-from ignav.models.policy import FeatureMLP, check_step_inputs_arg, next_action_logits
+from ignav.models.policy import DistanceHead, FeatureMLP, check_step_inputs_arg, next_action_logits
 from ignav.task import NUM_ACTIONS
 
 
@@ -33,6 +33,7 @@ class BCGRU(nn.Module):
         context_length: window length T (longest context `act` accepts).
         feature_hidden: hidden width of the feature MLP (None: d_model).
         step_inputs_dim: width E of the optional per-step extra inputs (0: none).
+        distance_head: add the goal-distance head (`heads`; see ignav.models.policy).
     """
 
     def __init__(
@@ -44,6 +45,7 @@ class BCGRU(nn.Module):
         context_length: int = 8,
         feature_hidden: int | None = None,
         step_inputs_dim: int = 0,
+        distance_head: bool = False,
     ):
         super().__init__()
         self.context_length = context_length
@@ -63,6 +65,7 @@ class BCGRU(nn.Module):
         self.actor = nn.Sequential(
             nn.Linear(d_model, d_model), nn.GELU(), nn.Linear(d_model, NUM_ACTIONS)
         )
+        self.distance = DistanceHead(d_model) if distance_head else None
 
     def num_parameters(self) -> int:
         """Trainable parameters (the encoder is not part of the policy)."""
@@ -78,6 +81,10 @@ class BCGRU(nn.Module):
         a = self.action_emb(prev_actions)  # [B, t, d]
         return self.drop(torch.cat((o, g, a), dim=-1))
 
+    @property
+    def has_distance_head(self) -> bool:
+        return self.distance is not None
+
     def forward(
         self,
         goal: torch.Tensor,
@@ -87,13 +94,28 @@ class BCGRU(nn.Module):
     ) -> torch.Tensor:
         """Logits of a_0..a_{t-1} for goal [B,D], obs [B,t,D], prev_actions [B,t] -> [B,t,4]
         (`step_inputs` [B,t,E] when the policy was built with step_inputs_dim=E)."""
+        return self.actor(self.features(goal, obs, prev_actions, step_inputs))  # [B, t, 4]
+
+    def heads(self, *inputs, **kwargs) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """(logits [B,t,4], predicted log1p geodesic distance [B,t] or None without the head)."""
+        h = self.features(*inputs, **kwargs)
+        return self.actor(h), (self.distance(h) if self.distance is not None else None)
+
+    def features(
+        self,
+        goal: torch.Tensor,
+        obs: torch.Tensor,
+        prev_actions: torch.Tensor,
+        step_inputs: torch.Tensor | None = None,
+    ) -> torch.Tensor:
+        """GRU states [B,t,d] after each step, which the heads read."""
         t = obs.shape[1]
         if t > self.context_length:
             raise IgnavError(
                 f"context of {t} steps is longer than the model's context_length={self.context_length}"
             )
         h, _ = self.gru(self._inputs(goal, obs, prev_actions, step_inputs))  # [B, t, d]
-        return self.actor(h)  # [B, t, 4]
+        return h
 
     @torch.no_grad()
     def act(

@@ -25,6 +25,12 @@ observation with its episode's goal image and the goal token as (goal, goal).
 A resumed run must end with the same weights as an uninterrupted one: the sampler seeds each epoch
 itself, and the global RNG state (dropout) is saved in every checkpoint and restored when training
 resumes (not when a checkpoint is merely loaded for evaluation).
+
+With `distance_weight > 0` the policy gets a goal-distance head (ignav.models.policy), trained
+jointly: loss = cross-entropy + distance_weight * smooth-L1 between the predicted and the true
+log1p geodesic distance (the batches' `goal_distance`, metres) over the real steps; `{stage}/
+distance_mae` logs the error in metres. 0 (the default) is the paper's model, without the head, and
+checkpoints saved before the setting existed load as that.
 """
 
 from __future__ import annotations
@@ -43,6 +49,7 @@ from omegaconf import DictConfig, OmegaConf
 from ignav.errors import IgnavError
 from ignav.models.encoder import build_encoder
 from ignav.models.metrics import GroupAccuracy
+from ignav.models.policy import distance_from_log, distance_target
 from ignav.sim.step_inputs import check_step_inputs, step_input_dim
 from ignav.task import DIFFICULTIES, GROUPS
 
@@ -75,6 +82,7 @@ class GCBCModule(L.LightningModule):
         context_length: window length T.
         inputs: per-step extra policy inputs (names of ignav.task.STEP_INPUTS; [] = the paper's model).
         episode_state: at rollout, carry a recurrent policy's hidden state over whole episodes.
+        distance_weight: weight of the goal-distance loss; > 0 adds the head, 0 is the paper's model.
     """
 
     def __init__(
@@ -86,6 +94,7 @@ class GCBCModule(L.LightningModule):
         context_length: int = 8,
         inputs: list | tuple | None = (),
         episode_state: bool = False,
+        distance_weight: float = 0.0,
     ):
         super().__init__()
         inputs = check_step_inputs(_plain(inputs))
@@ -99,8 +108,13 @@ class GCBCModule(L.LightningModule):
                 "context_length": context_length,
                 "inputs": inputs,
                 "episode_state": bool(episode_state),
+                "distance_weight": float(distance_weight),
             }
         )
+        if not float(distance_weight) >= 0:
+            raise IgnavError(f"model.distance_weight={distance_weight} must be >= 0 (0: no head)")
+        self.distance_weight = float(distance_weight)
+        head = {"distance_head": True} if self.distance_weight > 0 else {}
         self.encoder = build_encoder(encoder)  # unwraps the IgnavError Hydra would wrap
         self.encoder_trainable = bool(getattr(self.encoder, "trainable", False))
         self.goal_fused = bool(getattr(self.encoder, "goal_fused", False))
@@ -108,7 +122,11 @@ class GCBCModule(L.LightningModule):
             self.encoder.requires_grad_(False)
         extra = {"step_inputs_dim": step_input_dim(inputs)} if inputs else {}
         self.policy = instantiate(
-            policy, feature_dim=self.encoder.dim, context_length=context_length, **extra
+            policy,
+            feature_dim=self.encoder.dim,
+            context_length=context_length,
+            **extra,
+            **head,
         )
         self.context_length = context_length
         self.inputs = inputs
@@ -122,6 +140,7 @@ class GCBCModule(L.LightningModule):
         self.val_acc = GroupAccuracy(len(GROUPS))
         self.test_acc = GroupAccuracy(len(GROUPS))
         self._resume_rng: dict | None = None
+        self._distance: torch.Tensor | None = None  # the last step's predicted distances [B, T]
 
     # --- model -------------------------------------------------------------------------------------
 
@@ -159,20 +178,45 @@ class GCBCModule(L.LightningModule):
 
     def forward(self, batch: dict) -> torch.Tensor:
         """Logits [B, T, 4] for a batch of windows."""
+        return self.policy(*self._policy_inputs(batch))
+
+    def _policy_inputs(self, batch: dict) -> tuple:
+        """(goal, obs, prev_actions[, step_inputs]): the policy's arguments for a batch."""
         goal, obs = self._inputs(batch)
         if not self.inputs:
-            return self.policy(goal, obs, batch["prev_actions"])
+            return goal, obs, batch["prev_actions"]
         if "step_inputs" not in batch:
             raise IgnavError(
                 f"the model takes model.inputs={self.inputs} but the batch has no step_inputs "
                 "(build the datamodule with inputs=model.inputs)"
             )
-        return self.policy(goal, obs, batch["prev_actions"], batch["step_inputs"].float())
+        return goal, obs, batch["prev_actions"], batch["step_inputs"].float()
 
     def _step(self, batch: dict, stage: str):
-        logits = self(batch)  # [B, T, 4]
         mask = batch["mask"]
-        loss = F.cross_entropy(logits[mask], batch["target"][mask])
+        distance = None
+        if self.distance_weight > 0:
+            if "goal_distance" not in batch:
+                raise IgnavError(
+                    "model.distance_weight > 0 needs goal distances in the batches: "
+                    "datamodule.goal_distance=true (ignav.train sets it)"
+                )
+            logits, log_d = self.policy.heads(*self._policy_inputs(batch))
+            true_d = batch["goal_distance"]
+            real = mask & torch.isfinite(true_d)
+            d_loss = F.smooth_l1_loss(log_d[real], distance_target(true_d[real]))
+            distance = distance_from_log(log_d)  # [B, T] metres
+            loss = F.cross_entropy(logits[mask], batch["target"][mask])
+            bs = int(mask.shape[0])
+            sync = stage != "train"
+            mae = (distance[real] - true_d[real]).abs().mean()
+            self.log(f"{stage}/distance_loss", d_loss, batch_size=bs, sync_dist=sync)
+            self.log(f"{stage}/distance_mae", mae, batch_size=bs, sync_dist=sync)
+            loss = loss + self.distance_weight * d_loss
+        else:
+            logits = self(batch)  # [B, T, 4]
+            loss = F.cross_entropy(logits[mask], batch["target"][mask])
+        self._distance = distance
         preds = logits.argmax(dim=-1)
         group = batch["path_type"] * len(DIFFICULTIES) + batch["difficulty"]
         metric = getattr(self, f"{stage}_acc")
@@ -203,8 +247,11 @@ class GCBCModule(L.LightningModule):
 
     def test_step(self, batch: dict, batch_idx: int) -> dict:
         _, preds, group = self._step(batch, "test")
-        # Returned for callbacks (per-window-index accuracy, confusion matrix).
-        return {"preds": preds, "group": group}
+        # Returned for callbacks (per-window-index accuracy, confusion matrix, distance report).
+        out = {"preds": preds, "group": group}
+        if self._distance is not None:
+            out["distance"] = self._distance
+        return out
 
     def _log_accuracy(self, stage: str, reset: bool = True) -> None:
         metric = getattr(self, f"{stage}_acc")

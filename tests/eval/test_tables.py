@@ -11,6 +11,7 @@ from ignav.eval.tables import (
     csv_columns,
     read_jsonl,
     summarize,
+    swept_number,
     table2_markdown,
     write_results,
     write_sweep,
@@ -129,4 +130,22 @@ def test_sweep_table(tmp_path, results):
     assert "| premature stop | missed stop |" in md
     assert [r.split(" | ")[-2:] for r in rows] == [["33.3", "0.0 |"], ["25.0", "0.0 |"]]
     assert (tmp_path / "sweep.csv").exists()
+    # One number swept: the stop failure rates against it (e.g. eval.stop_head.tau).
+    assert (tmp_path / "sweep_stops.png").stat().st_size > 1000
     assert write_sweep(tmp_path / "empty") is None
+
+
+def test_swept_number_picks_the_numeric_setting_and_groups_by_the_others():
+    def rows(*jobs):
+        return [{"job": j} for j in jobs]
+
+    tau = rows("eval.stop_head.tau=0.5", "eval.stop_head.tau=1.5")
+    assert swept_number(tau) == ("eval.stop_head.tau", [0.5, 1.5], ["", ""])
+    grid = rows(
+        "n=1 tau=0.5", "n=1 tau=1.0", "n=1 tau=1.5", "n=2 tau=0.5", "n=2 tau=1.0", "n=2 tau=1.5"
+    )
+    key, values, groups = swept_number(grid)
+    assert key == "tau" and values == [0.5, 1.0, 1.5] * 2 and groups == ["n=1"] * 3 + ["n=2"] * 3
+    assert swept_number(rows("eval.stop=sample", "eval.stop=argmax")) is None
+    assert swept_number(rows("a=1", "b=2")) is None  # not the same settings
+    assert swept_number(rows("a=1", "a=1")) is None  # nothing varies

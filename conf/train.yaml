@@ -28,4 +28,6 @@ build_data: true           # first build the missing stores/features of ${data.n
 features_batch_size: 64    # images per encoder batch when build_data caches features
 # Resume: ckpt_path=<run>/checkpoints/last.ckpt continues that run (its config, run dir, W&B id).
 ckpt_path: null
+# Fine-tune: init_weights=<run dir or .ckpt> starts from its weights (new optimiser, epoch 0).
+init_weights: null
 resume_ckpt: ${ckpt_path}  # conf/hydra/default.yaml: a resumed run keeps its run directory

@@ -60,6 +60,7 @@ class Rule:
                 "int": "an integer",
                 "float": "a number",
                 "str": "a string",
+                "list": "a list",
                 "bool": "true or false",
             }[self.type]
             bounds = [
@@ -95,6 +96,12 @@ def _type_ok(rule: Rule, value) -> bool:
         return isinstance(value, str)
     if rule.type == "bool":
         return False
+    if rule.type == "list":
+        return (
+            hasattr(value, "__len__")
+            and not isinstance(value, str | bytes | dict)
+            and not hasattr(value, "keys")
+        )
     raise ValueError(f"unknown rule type {rule.type!r} for {rule.key}")
 
 
@@ -289,11 +296,79 @@ EVALUATE = (
     ),
 )
 
+
+def _probability(value) -> str | None:
+    """A β in [0, 1] (the probability that the expert acts)."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not 0 <= value <= 1:
+        return "every β must be a probability in [0, 1]"
+    return None
+
+
+def _beta_schedule_problem(value) -> str | None:
+    return next((p for p in map(_probability, value) if p), None) if value else None
+
+
+DAGGER = (
+    *TRAIN,
+    Rule("dagger.rounds", "int", ge=0, what="DAgger rounds after round 0", example=3),
+    Rule(
+        "dagger.beta.start",
+        "float",
+        ge=0,
+        le=1,
+        what="β of round 0 (β_r = start x decay^r)",
+        example=1.0,
+    ),
+    Rule("dagger.beta.decay", "float", ge=0, le=1, what="β's decay per round", example=0.5),
+    Rule(
+        "dagger.beta.schedule",
+        "list",
+        nullable=True,
+        check=_beta_schedule_problem,
+        what="one β per round; null: start x decay^r",
+        example="[0.5,0.25,0]",
+    ),
+    Rule(
+        "dagger.episodes_per_category",
+        "int",
+        ge=1,
+        nullable=True,
+        what="episodes per train scene per category and round; null: the dataset's",
+        example=2,
+    ),
+    Rule(
+        "dagger.num_scenes",
+        "int",
+        ge=1,
+        nullable=True,
+        what="train scenes used; null: all",
+        example=16,
+    ),
+    Rule("dagger.num_shards", "int", ge=1, what="shards per round", example=2),
+    Rule("dagger.workers", "int", ge=1, what="parallel shard rollouts", example=2),
+    Rule("dagger.batch_size", "int", ge=1, what="environments stepping together", example=16),
+    Rule("dagger.train_mode", "str", choices=("finetune", "scratch"), example="finetune"),
+    Rule("dagger.epochs_per_round", "int", ge=1, what="fine-tuning epochs per round", example=4),
+    Rule(
+        "dagger.eval_num_per_category",
+        "int",
+        ge=1,
+        nullable=True,
+        what="val episodes per category; null: all",
+        example=4,
+    ),
+    *EVALUATE[:1],
+    EVALUATE[2],
+    EVALUATE[3],
+    EVALUATE[4],
+)
+
 SCHEMAS: dict[str, tuple[Rule, ...]] = {
     "collect": COLLECT,
     "features": FEATURES,
     "train": TRAIN,
     "evaluate": EVALUATE,
+    "dagger": DAGGER,
 }
 
 

@@ -102,6 +102,22 @@ def ensure_data(cfg: DictConfig, encoder) -> None:
             build_features(path, encoder, int(cfg.get("features_batch_size", 64)))
 
 
+def init_weights(model, ckpt_path) -> None:
+    """Start from the policy weights of a checkpoint (a fine-tune: fresh optimiser, epoch 0)."""
+    path = resolve_checkpoint(ckpt_path)
+    state = read_checkpoint(path).get("state_dict")
+    if not isinstance(state, dict):
+        raise IgnavError(f"init_weights={ckpt_path}: {path} holds no model weights (state_dict)")
+    try:
+        model.load_state_dict(state)
+    except RuntimeError as err:
+        first = str(err).strip().splitlines()[0]
+        raise IgnavError(
+            f"init_weights={ckpt_path}: {path} does not fit the configured model ({first}); "
+            "use a checkpoint of the same model.* settings"
+        ) from None
+
+
 def run(cfg: DictConfig) -> dict:
     """Fit and test as configured; return the figures and paths the run produced."""
     quiet_lightning()
@@ -113,6 +129,8 @@ def run(cfg: DictConfig) -> dict:
         torch.set_num_threads(int(cfg.torch_threads))
     L.seed_everything(cfg.seed, workers=True, verbose=False)
     model = instantiate(cfg.model)
+    if cfg.get("init_weights"):
+        init_weights(model, cfg.init_weights)
     if cfg.get("build_data", False) and is_rank_zero():
         ensure_data(cfg, model.encoder)
     datamodule = instantiate(cfg.datamodule, encoder_key=model.encoder.key)

@@ -3,7 +3,7 @@
 Layout, one zarr v3 group per store:
 
     attrs     format, version, image_size, complete (written last), num_episodes, num_frames,
-              data_name, split, shard {index, count}, command (how to rebuild it), sim, expert, seed
+              data_name, split, shard {index, count, group?}, command (how to rebuild it), sim, expert, seed
     episodes/ episode_id, scene_id, path_type, difficulty (variable-length UTF-8 strings, read back as
               numpy str arrays), geodesic_distance, euclidean_distance, num_steps, frame_start,
               expert_success, expert_spl, expert_path_length, start_position [E,2], start_heading
@@ -408,7 +408,24 @@ class TrajectoryStore:
 
 
 def _check_shard_set(path: Path, shards: list[_Shard]) -> None:
-    """All shards of one collection are present, compatible and counted once."""
+    """Each collection's shards are present and counted once, and all are compatible.
+
+    A folder may hold several collections when their shards name a `shard.group` (DAgger appends
+    each round as its own group beside the expert store, which has none); each group is checked
+    on its own.
+    """
+    groups: dict = {}
+    for s in shards:
+        groups.setdefault(s.attrs.get("shard", {}).get("group"), []).append(s)
+    for members in groups.values():
+        _check_collection(path, members)
+    sizes = {s.image_size for s in shards}
+    if len(sizes) > 1:
+        raise IgnavError(f"{path} mixes image sizes {sizes}; rebuild the shards with one size")
+
+
+def _check_collection(path: Path, shards: list[_Shard]) -> None:
+    """All shards of one collection are present and counted once."""
     counts = {s.attrs.get("shard", {}).get("count") for s in shards}
     if len(counts) != 1 or None in counts:
         raise IgnavError(
@@ -424,9 +441,6 @@ def _check_shard_set(path: Path, shards: list[_Shard]) -> None:
             f"{path} has shards {indices} of {count}; missing {missing}: run "
             + ", ".join(f"`{cmd} shard={i} num_shards={count}`" for i in missing)
         )
-    sizes = {s.image_size for s in shards}
-    if len(sizes) > 1:
-        raise IgnavError(f"{path} mixes image sizes {sizes}; rebuild the shards with one size")
 
 
 def shard_name(index: int, count: int) -> str:

@@ -1,0 +1,414 @@
+"""The DAgger loop: check everything, then per round roll out, label, cache features, train, measure.
+
+Round 0 is the expert store: with `dagger.round0_ckpt` its policy is that checkpoint, otherwise
+round 0 trains one on the store with ignav.train's machinery (`ignav.train.run`, as every round
+does). Round r >= 1 rolls out round r-1's policy on fresh train-scene episodes (ignav.dagger.rollout;
+its shards in parallel with joblib), caches the configured encoder's features for the new frames
+only (ignav.features), trains on the aggregate (`dagger.train_mode`: `finetune` from round r-1's
+checkpoint for `dagger.epochs_per_round` epochs, or `scratch` for trainer.max_epochs), and measures
+the round's policy: online on the val split with the expert labelling the states it visits, offline
+on the val expert states and on the round's own labels. Each finished round writes its row
+(`round.json`, last) and the table is rewritten (ignav.dagger.table).
+
+Resume: rerunning the same command continues where a killed run stopped: finished rounds are
+skipped, finished shards of the current round are kept (each is written atomically and carries the
+run's fingerprint), features resume per shard, and an interrupted training of a round restarts.
+Everything that can be wrong with the input is checked before anything is written.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import logging
+import math
+import shutil
+import time
+from pathlib import Path
+
+from omegaconf import DictConfig, OmegaConf, open_dict
+
+from ignav.dagger import rounds as R
+from ignav.dagger.rollout import Tally, labelled_rollout, rollout_shard, shard_done, shard_seed
+from ignav.dagger.table import read_rows, write_table
+from ignav.data.features_cache import feature_keys, features_command
+from ignav.data.store import TrajectoryStore
+from ignav.errors import IgnavError
+from ignav.io import atomic_file
+
+log = logging.getLogger(__name__)
+
+
+# ---------------------------------------------------------------------------- checks
+def _plan(cfg: DictConfig) -> dict:
+    """Every input checked, nothing written: the plan the loop runs (IgnavError on bad input)."""
+    from ignav.eval.checkpoints import load_checkpoint, resolve_checkpoint
+    from ignav.utils.instantiate import instantiate
+
+    d = cfg.dagger
+    rounds = int(d.rounds)
+    betas = R.beta_schedule(d.beta, rounds)
+    if d.train_mode not in ("finetune", "scratch"):
+        raise IgnavError(f"dagger.train_mode={d.train_mode!r}: choose finetune or scratch")
+    base_dir = Path(cfg.data.dir)
+    store_path = Path(d.store) if d.get("store") else base_dir / "train.zarr"
+    store = TrajectoryStore.open(store_path, image_size=cfg.data.image_size)
+    if store.attrs.get("split", "train") != "train":
+        raise IgnavError(
+            f"dagger.store={store_path} is a {store.attrs['split']} store; give the train split"
+        )
+    for split in ("val",):
+        if not (base_dir / f"{split}.zarr").exists():
+            raise IgnavError(
+                f"no {split} store at {base_dir / f'{split}.zarr'}; DAgger trains with it and "
+                f"evaluates on {split}.json.gz: build it with `python -m ignav.collect "
+                f"data={cfg.data.name} split={split}`"
+            )
+    episodes_file = Path(d.eval_episodes) if d.get("eval_episodes") else base_dir / "val.json.gz"
+    if not episodes_file.is_file():
+        raise IgnavError(
+            f"no val episodes at {episodes_file}; build the val split with ignav.collect"
+        )
+    encoder = instantiate(cfg.encoder)
+    have = feature_keys(store)
+    ckpt = d.get("round0_ckpt")
+    ckpt_file = None
+    if ckpt:
+        ckpt_file = resolve_checkpoint(ckpt)
+        _, module = load_checkpoint(ckpt_file, "cpu")
+        key = module.encoder.key
+        if key not in have:
+            raise IgnavError(
+                f"dagger.round0_ckpt={ckpt} was trained on features {key!r} but the store "
+                f"{store_path} holds {have or 'none'}; use a checkpoint trained on this store's "
+                "features, or cache them with "
+                f"`{features_command(store, key)}` (plus that checkpoint's encoder.* settings)"
+            )
+        if key != encoder.key:
+            raise IgnavError(
+                f"dagger.round0_ckpt={ckpt} was trained on features {key!r} but the configured "
+                f"encoder gives {encoder.key!r}; set the checkpoint's encoder (its run's "
+                "config.yaml) or another dagger.round0_ckpt"
+            )
+    elif encoder.key not in have:
+        raise IgnavError(
+            f"features {encoder.key!r} are not cached in {store_path} (cached: {have or 'none'}); "
+            f"build them with `{features_command(store, encoder.key)}`"
+        )
+    for split in ("val", "test"):
+        p = base_dir / f"{split}.zarr"
+        if p.exists() and encoder.key not in feature_keys(TrajectoryStore.open(p)):
+            raise IgnavError(
+                f"features {encoder.key!r} are not cached in {p}; build them with "
+                f"`python -m ignav.features data={cfg.data.name} split={split}`"
+            )
+    expert = dict(store.attrs.get("expert") or {"kind": "oracle", "stop_radius": 0.25})
+    if d.get("expert"):
+        from ignav.sim.experts import expert_spec
+
+        expert = expert_spec({**expert, **OmegaConf.to_container(d.expert, resolve=True)})
+    scenes = cfg.data.scenes.train
+    seeds = [int(scenes.seed_start) + i for i in range(int(scenes.count))]
+    if d.get("num_scenes"):
+        seeds = seeds[: int(d.num_scenes)]
+    quota = int(d.episodes_per_category or cfg.data.episodes_per_category.train)
+    shards = int(d.num_shards)
+    if not 1 <= shards <= len(seeds):
+        raise IgnavError(
+            f"dagger.num_shards={shards}: need 1..{len(seeds)} (one shard holds whole scenes)"
+        )
+    spec = R.run_spec(cfg, R.base_fingerprints(store), str(ckpt_file) if ckpt_file else None)
+    spec["rollout"] = {"scene_seeds": seeds, "quota": quota, "expert": expert, "betas": betas}
+    root = Path(d.dir)
+    resume = R.check_marker(root, spec)
+    return {
+        "root": root, "rounds": rounds, "betas": betas, "base_dir": base_dir,
+        "store_path": store_path, "store": store, "encoder": encoder, "ckpt": ckpt_file,
+        "expert": expert, "seeds": seeds, "quota": quota, "shards": shards, "spec": spec,
+        "fingerprint": R.fingerprint_of(spec), "resume": resume, "episodes_file": episodes_file,
+    }  # fmt: skip
+
+
+# ---------------------------------------------------------------------------- the loop
+def run(cfg: DictConfig) -> dict:
+    """Run (or resume) the configured DAgger rounds; returns the rows and the table files."""
+    plan = _plan(cfg)
+    root = plan["root"]
+    if plan["resume"]:
+        print(f"ignav.dagger: resuming {root}")
+    else:
+        R.write_marker(root, plan["spec"])
+    R.link_base(root, plan["base_dir"], plan["store_path"])
+    prev_ckpt = None
+    files = {}
+    for r in range(plan["rounds"] + 1):
+        done = R.round_dir(root, r) / "round.json"
+        if done.is_file():
+            prev_ckpt = json.loads(done.read_text())["ckpt"]
+            continue
+        row = _round(cfg, plan, r, prev_ckpt)
+        with atomic_file(done) as tmp:
+            tmp.write_text(json.dumps(row, indent=1))
+        prev_ckpt = row["ckpt"]
+        files = write_table(root, read_rows(R.layout(root)["rounds"]))
+        print(_row_line(row))
+    rows = read_rows(R.layout(root)["rounds"])
+    files = write_table(root, rows)
+    result = {"rows": rows, "files": files, "dir": root}
+    if cfg.dagger.get("test_last") and prev_ckpt:
+        out = root / f"test_r{plan['rounds']:03d}"
+        test_file = plan["base_dir"] / "test.json.gz"
+        summary = _test_last(cfg, plan, prev_ckpt, test_file, out)
+        result["test"] = summary
+        print(
+            f"round {plan['rounds']} on {test_file} ({summary['n']} episodes): Success "
+            f"{100 * summary['success']:.1f}% [{100 * summary['success_ci_low']:.1f}, "
+            f"{100 * summary['success_ci_high']:.1f}], SPL {100 * summary['spl']:.1f}%"
+        )
+    print(f"ignav.dagger: table {files.get('md')}")
+    return result
+
+
+def _row_line(row: dict) -> str:
+    def pct(x):
+        return "–" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{100 * x:.1f}%"
+
+    return (
+        f"round {row['round']} (β={row['beta']:.3g}, {row['total_frames']} frames): val Success "
+        f"{pct(row['val_success'])}, SPL {pct(row['val_spl'])}, agreement on visited "
+        f"{pct(row['agree_visited_val'])} vs expert states {pct(row['acc_expert_val'])}, label "
+        f"fit {pct(row['label_fit'])}; {row['round_s']:.0f} s"
+    )
+
+
+def _round(cfg, plan, r: int, prev_ckpt: str | None) -> dict:
+    root = plan["root"]
+    t0 = time.perf_counter()
+    row: dict = {"round": r, "beta": 1.0 if r == 0 else plan["betas"][r - 1]}
+    stats = []
+    if r > 0:
+        t = time.perf_counter()
+        stats = _roll_round(cfg, plan, r, prev_ckpt)
+        row["rollout_s"] = time.perf_counter() - t
+        t = time.perf_counter()
+        _cache_features(plan, r)
+        row["features_s"] = time.perf_counter() - t
+    view = R.link_round_view(root, r)
+    t = time.perf_counter()
+    if r == 0 and plan["ckpt"]:
+        ckpt = str(plan["ckpt"])
+    else:
+        init = prev_ckpt if (r > 0 and cfg.dagger.train_mode == "finetune") else None
+        epochs = int(cfg.dagger.epochs_per_round) if init else int(cfg.trainer.max_epochs)
+        ckpt = _train(cfg, root, r, init, epochs)
+    row["train_s"] = time.perf_counter() - t
+    row["ckpt"] = ckpt
+    train = TrajectoryStore.open(R.layout(root)["train"])
+    own = TrajectoryStore.open(view / "train.zarr")
+    row["episodes"] = own.num_episodes
+    row["frames"] = own.num_frames
+    row["total_frames"] = train.num_frames
+    if stats:
+        steps = sum(s["steps"] for s in stats)
+        row["expert_share"] = sum(s["expert_steps"] for s in stats) / max(steps, 1)
+        row["agree_rollout"] = sum(s["agree"] for s in stats) / max(steps, 1)
+        row["rollout_success"] = sum(s["successes"] for s in stats) / max(row["episodes"], 1)
+    t = time.perf_counter()
+    row["label_fit"] = offline_accuracy(cfg, ckpt, view, "train")
+    row["acc_expert_val"] = offline_accuracy(cfg, ckpt, view, "val")
+    row.update(_evaluate(cfg, plan, ckpt, plan["episodes_file"], R.round_dir(root, r) / "eval"))
+    row["eval_s"] = time.perf_counter() - t
+    row["round_s"] = time.perf_counter() - t0
+    return row
+
+
+def _roll_round(cfg, plan, r: int, ckpt: str) -> list[dict]:
+    """Round r's shards: those not yet written are rolled out (in parallel with joblib)."""
+    root, count = plan["root"], plan["shards"]
+    attrs = {
+        "data_name": str(cfg.data.name),
+        "split": "train",
+        "command": f"python -m ignav.dagger dagger.dir={root} (round {r})",
+        "fingerprint": f"{plan['fingerprint']}-r{r}",
+        "seed": int(cfg.data.seed),
+        "sim": OmegaConf.to_container(cfg.sim, resolve=True),
+        "expert": plan["expert"],
+    }
+    sampling = {
+        "k": int(cfg.eval.sampling.k),
+        "temperature": float(cfg.eval.sampling.temperature),
+        "stop": str(cfg.eval.stop),
+        "context_length": cfg.eval.online.get("context_length"),
+    }
+    tasks, stats = [], []
+    for i, seeds in enumerate(R.shard_scenes(plan["seeds"], count)):
+        out = R.shard_path(root, r, i, count)
+        if shard_done(out, attrs["fingerprint"]):
+            stats.append(dict(TrajectoryStore.open(out).attrs["dagger"]))
+            continue
+        tasks.append(
+            {
+                "round": r, "beta": plan["betas"][r - 1], "index": i, "count": count,
+                "scene_seeds": seeds, "quota": plan["quota"], "data_seed": int(cfg.data.seed),
+                "image_size": int(cfg.data.image_size), "sim": attrs["sim"],
+                "expert": plan["expert"], "sampling": sampling,
+                "batch_size": int(cfg.dagger.batch_size), "seed": shard_seed(int(cfg.seed), r),
+                "ckpt": ckpt, "out": str(out), "attrs": attrs,
+                "torch_threads": int(cfg.get("torch_threads") or 1),
+            }
+        )  # fmt: skip
+    if stats:
+        print(f"round {r}: {len(stats)} of {count} shards already rolled out")
+    workers = min(int(cfg.dagger.workers), len(tasks)) if tasks else 1
+    if workers <= 1:
+        new = [rollout_shard(t) for t in tasks]
+    else:
+        from joblib import Parallel, delayed
+
+        new = Parallel(n_jobs=workers, backend="loky")(delayed(rollout_shard)(t) for t in tasks)
+    return stats + list(new)
+
+
+def _cache_features(plan, r: int) -> None:
+    """The configured encoder's features for round r's new shards (resumable per shard)."""
+    from ignav.features import build_features
+
+    root = plan["root"]
+    for i in range(plan["shards"]):
+        build_features(R.shard_path(root, r, i, plan["shards"]), plan["encoder"], progress=False)
+
+
+def train_config(cfg, out_dir: Path, data_dir: Path, init: str | None, epochs: int) -> DictConfig:
+    """The ignav.train config of one round: the DAgger config's groups on the aggregate."""
+    tcfg = copy.deepcopy(cfg)
+    with open_dict(tcfg):
+        tcfg.paths.output_dir = str(out_dir)
+        tcfg.datamodule.dir = str(data_dir)
+        tcfg.build_data = False
+        tcfg.test = bool(cfg.dagger.get("offline_test", False))
+        tcfg.train = True
+        tcfg.ckpt_path = None
+        tcfg.resume_ckpt = None
+        tcfg.init_weights = init
+        tcfg.trainer.max_epochs = int(epochs)
+        tcfg.task_name = "dagger"
+    return tcfg
+
+
+def _train(cfg, root: Path, r: int, init: str | None, epochs: int) -> str:
+    """Train round r's policy with ignav.train; returns its checkpoint (best val/acc, else last)."""
+    from ignav.eval.checkpoints import resolve_checkpoint
+    from ignav.train import run as train_run
+
+    out = R.round_dir(root, r) / "train"
+    marker = out / "done.json"
+    if marker.is_file():
+        return json.loads(marker.read_text())["ckpt"]
+    if out.exists():
+        shutil.rmtree(out)  # an interrupted training of this round restarts
+    result = train_run(train_config(cfg, out, R.layout(root)["data"], init, epochs))
+    ckpt = str(resolve_checkpoint(out))
+    metrics = {k: v for k, v in (result.get("train_metrics") or {}).items()}
+    with atomic_file(marker) as tmp:
+        tmp.write_text(json.dumps({"ckpt": ckpt, "init": init, "epochs": epochs, **metrics}))
+    return ckpt
+
+
+# ---------------------------------------------------------------------------- measures
+def offline_accuracy(cfg, ckpt: str, data_dir: Path, split: str) -> float:
+    """Arg-max accuracy of a checkpoint on a split's labels (non-overlapping windows)."""
+    from ignav.data.datamodule import TrajectoryDataModule
+    from ignav.eval.checkpoints import load_checkpoint
+    from ignav.eval.predictability import window_predictions
+
+    _, module = load_checkpoint(ckpt, "cpu")
+    dm = TrajectoryDataModule(
+        str(data_dir), module.encoder.key, context_length=int(module.context_length)
+    )
+    ds = dm._load(split)
+    preds = window_predictions(module, ds, batch_size=64)
+    covered = preds >= 0
+    if not covered.any():
+        return float("nan")
+    return float((preds[covered] == ds.labels.numpy()[covered]).mean())
+
+
+def _sampling(cfg) -> dict:
+    return {
+        "k": int(cfg.eval.sampling.k),
+        "temperature": float(cfg.eval.sampling.temperature),
+        "stop": str(cfg.eval.stop),
+        "context_length": cfg.eval.online.get("context_length"),
+    }
+
+
+def _online(cfg, plan, ckpt: str, episodes_file: Path, out: Path, num_per_category):
+    """The val (or test) rollouts of a checkpoint, the expert labelling every visited state."""
+    from ignav.eval.checkpoints import load_checkpoint
+    from ignav.eval.episodes import load_eval_episodes
+    from ignav.eval.tables import summarize, write_results
+
+    seed = int(cfg.eval.online.seed)
+    episodes = load_eval_episodes(episodes_file, num_per_category, seed, cfg.sim)
+    _, module = load_checkpoint(ckpt, "cpu")
+    tally = Tally()
+    t0 = time.perf_counter()
+    results = labelled_rollout(
+        module, episodes, cfg.sim, plan["expert"], 0.0, _sampling(cfg),
+        int(cfg.eval.online.batch_size), seed, lambda log, labels: tally.add(labels),
+        keep_rgb=False,
+    )  # fmt: skip
+    label = f"dagger-{out.parent.name}" if out.name == "eval" else "dagger"
+    rows = summarize(results, int(cfg.eval.online.bootstrap_resamples), seed)
+    extra = {
+        "agents_spec": [{"label": label, "kind": "learned", "checkpoint": ckpt}],
+        "episodes_file": str(episodes_file),
+        "num_episodes": len(episodes),
+        "sampling": {
+            "k": int(cfg.eval.sampling.k),
+            "temperature": float(cfg.eval.sampling.temperature),
+        },
+        "stop": str(cfg.eval.stop),
+        "seed": seed,
+        "batch_size": int(cfg.eval.online.batch_size),
+        "agent_wall_s": {label: time.perf_counter() - t0},
+        "expert_agreement_on_visited": tally.agreement,
+    }
+    records = [{"agent": label, **r.to_json()} for r in results]
+    write_results(out, {label: rows}, records, extra)
+    return rows[-1], tally
+
+
+def _evaluate(cfg, plan, ckpt: str, episodes_file: Path, out: Path) -> dict:
+    from ignav.eval.metrics import PREMATURE_STOP_MODES
+
+    overall, tally = _online(
+        cfg, plan, ckpt, episodes_file, out, cfg.dagger.get("eval_num_per_category")
+    )
+    return {
+        "val_success": overall["success"],
+        "val_success_ci_low": overall["success_ci_low"],
+        "val_success_ci_high": overall["success_ci_high"],
+        "val_spl": overall["spl"],
+        "val_episodes": overall["n"],
+        "early_stop": int(sum(overall[f"fail_{m}"] for m in PREMATURE_STOP_MODES)),
+        "missed_stop": overall["fail_missed_stop"],
+        "stuck": overall["fail_stuck"],
+        "oscillation": overall["fail_oscillation"],
+        "timeout": overall["fail_timeout"],
+        "agree_visited_val": tally.agreement,
+    }
+
+
+def _test_last(cfg, plan, ckpt: str, episodes_file: Path, out: Path) -> dict:
+    summary_file = out / "dagger_test.json"
+    if summary_file.is_file():
+        return json.loads(summary_file.read_text())
+    overall, tally = _online(cfg, plan, ckpt, episodes_file, out, None)
+    summary = {**overall, "agree_visited": tally.agreement, "ckpt": ckpt}
+    with atomic_file(summary_file) as tmp:
+        tmp.write_text(json.dumps(summary, indent=1, default=float))
+    return summary
+
+
+__all__ = ["offline_accuracy", "run", "train_config"]

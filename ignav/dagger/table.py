@@ -1,0 +1,136 @@
+"""The per-round DAgger table (CSV + Markdown) and its plot, from the rounds' `round.json` rows."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+from ignav.io import atomic_file
+
+# (column, header, kind): kind "pct" is a rate shown in %, "int" a count, "f" a number.
+COLUMNS = (
+    ("round", "round", "int"),
+    ("beta", "β", "f"),
+    ("episodes", "episodes", "int"),
+    ("frames", "new frames", "int"),
+    ("total_frames", "total frames", "int"),
+    ("expert_share", "expert-acted steps", "pct"),
+    ("agree_rollout", "policy = label on its rollout (before training)", "pct"),
+    ("label_fit", "label fit (round's labels after training)", "pct"),
+    ("acc_expert_val", "offline acc., val expert states", "pct"),
+    ("agree_visited_val", "agreement, val learner-visited states", "pct"),
+    ("val_success", "val Succ", "pct"),
+    ("val_success_ci_low", "Succ CI low", "pct"),
+    ("val_success_ci_high", "Succ CI high", "pct"),
+    ("val_spl", "val SPL", "pct"),
+    ("val_episodes", "val episodes", "int"),
+    ("early_stop", "early stop", "int"),
+    ("missed_stop", "missed stop", "int"),
+    ("stuck", "stuck", "int"),
+    ("oscillation", "oscillation", "int"),
+    ("timeout", "timeout", "int"),
+    ("rollout_s", "rollout s", "f"),
+    ("features_s", "features s", "f"),
+    ("train_s", "train s", "f"),
+    ("eval_s", "eval s", "f"),
+    ("round_s", "round s", "f"),
+)
+
+
+def read_rows(rounds_dir: Path) -> list[dict]:
+    """Every finished round's row, in round order."""
+    rows = []
+    for p in sorted(Path(rounds_dir).glob("r*/round.json")):
+        rows.append(json.loads(p.read_text()))
+    return sorted(rows, key=lambda r: r["round"])
+
+
+def _cell(value, kind: str) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "–"
+    if kind == "pct":
+        return f"{100 * value:.1f}"
+    if kind == "int":
+        return str(int(value))
+    return f"{value:.3g}" if abs(value) < 10 else f"{value:.0f}"
+
+
+def markdown(rows: list[dict], title: str = "DAgger rounds") -> str:
+    head = [h for _, h, _ in COLUMNS]
+    lines = [f"### {title}", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        lines.append("| " + " | ".join(_cell(r.get(c), k) for c, _, k in COLUMNS) + " |")
+    lines += [
+        "",
+        "Rates in %. Round 0 is the expert store; round r's data are rollouts of round r-1's "
+        "policy with the expert acting with probability β. *policy = label on its rollout*: the "
+        "rolling policy's arg-max against the expert's labels on the states it visited, before "
+        "training on them; *label fit*: the round's policy on the labels of its own round; "
+        "*agreement, val learner-visited states* beside *offline acc., val expert states*: their "
+        "gap is the covariate shift. Failure counts are over the val episodes.",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def write_table(root: Path, rows: list[dict]) -> dict[str, Path]:
+    """dagger_rounds.csv, .md and .png in the run folder."""
+    root = Path(root)
+    files = {"csv": root / "dagger_rounds.csv", "md": root / "dagger_rounds.md"}
+    with atomic_file(files["csv"]) as tmp, open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=[c for c, _, _ in COLUMNS], extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow({c: r.get(c) for c, _, _ in COLUMNS})
+    with atomic_file(files["md"]) as tmp:
+        tmp.write_text(markdown(rows))
+    if rows:
+        files["png"] = plot(rows, root / "dagger_rounds.png")
+    return files
+
+
+def plot(rows: list[dict], path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    x = [r["round"] for r in rows]
+
+    def series(key):
+        return [float("nan") if r.get(key) is None else 100 * r[key] for r in rows]
+
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+    ax = axes[0]
+    ax.plot(x, series("val_success"), "o-", label="val Succ")
+    lo, hi = series("val_success_ci_low"), series("val_success_ci_high")
+    ax.fill_between(x, lo, hi, alpha=0.2)
+    ax.plot(x, series("val_spl"), "s-", label="val SPL")
+    ax.set(title="online, val split", xlabel="round", ylabel="%")
+    ax.legend()
+    ax = axes[1]
+    for key, label in (
+        ("acc_expert_val", "offline acc. (val expert states)"),
+        ("agree_visited_val", "agreement (val learner-visited)"),
+        ("label_fit", "label fit (own round)"),
+        ("agree_rollout", "agreement before training (train rollouts)"),
+    ):
+        ax.plot(x, series(key), "o-", label=label)
+    ax.set(title="labels", xlabel="round", ylabel="%", ylim=(0, 100))
+    ax.legend(fontsize=7)
+    ax = axes[2]
+    bottom = [0.0] * len(rows)
+    for key in ("early_stop", "missed_stop", "stuck", "oscillation", "timeout"):
+        vals = [float(r.get(key) or 0) for r in rows]
+        ax.bar(x, vals, bottom=bottom, label=key.replace("_", " "))
+        bottom = [b + v for b, v in zip(bottom, vals, strict=True)]
+    ax.set(title="val failures", xlabel="round", ylabel="episodes")
+    ax.legend(fontsize=7)
+    for a in axes:
+        a.set_xticks(x)
+    fig.tight_layout()
+    with atomic_file(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=100)
+    plt.close(fig)
+    return path

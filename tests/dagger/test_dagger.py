@@ -1,0 +1,246 @@
+"""ignav.dagger: relabelling, β = 1 as the expert, resume after a kill, bad input, one tiny round."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+from hydra.core.hydra_config import HydraConfig
+
+from ignav.dagger import loop
+from ignav.dagger import rounds as R
+from ignav.dagger.rollout import labelled_rollout
+from ignav.data.expert import run_expert
+from ignav.data.store import TrajectoryStore
+from ignav.errors import IgnavError
+from ignav.eval.checkpoints import load_checkpoint
+from ignav.sim.agent import AgentState, heading_index
+from ignav.sim.env import load_scene
+from ignav.sim.episodes import load_episodes
+from ignav.sim.explorer import relabel
+from ignav.sim.nav import ShortestPathFollower
+from ignav.sim.scenes import scene_config
+
+ROOT = Path(__file__).parents[2]
+CONF = str(ROOT / "conf")
+SHORT = ["sim.step_limits.easy=25", "sim.step_limits.medium=30", "sim.step_limits.hard=30"]
+LIMITS = {"step_limits": {"easy": 25, "medium": 30, "hard": 30}}
+SAMPLING = {"k": 2, "temperature": 1.0, "stop": "sample", "context_length": None}
+
+
+def _cfg(data_dir: Path, out: Path, *overrides):
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        cfg = compose(
+            "dagger",
+            overrides=[
+                "+experiment=dagger_smoke",
+                "logger=none",
+                f"data.dir={data_dir}",
+                f"dagger.dir={out / 'dagger'}",
+                *SHORT,
+                *overrides,
+            ],
+            return_hydra_config=True,
+        )
+    HydraConfig().set_config(cfg)
+    cfg.paths.output_dir = str(out / "hydra")
+    del cfg.hydra
+    return cfg
+
+
+@pytest.fixture(scope="module")
+def ckpt(tiny_data_dir, tmp_path_factory):
+    """A one-epoch smoke policy trained on the smoke store (the round-0 checkpoint)."""
+    from ignav.train import run
+
+    out = tmp_path_factory.mktemp("round0")
+    cfg = _cfg(tiny_data_dir, out)
+    cfg = loop.train_config(cfg, out / "run", tiny_data_dir, None, 1)
+    run(cfg)
+    return out / "run"
+
+
+def _val_episodes(data_dir: Path, n: int = 3):
+    return load_episodes(data_dir / "val.json.gz")[:n]
+
+
+def _rollout(ckpt, episodes, expert, beta, sim=None):
+    _, module = load_checkpoint(ckpt)
+    recorded = []
+    results = labelled_rollout(
+        module, episodes, sim, expert, beta, SAMPLING, 2, 0,
+        lambda log, labels: recorded.append((log, labels)),
+    )  # fmt: skip
+    return results, {log["episode"].episode_id: (log, lab) for log, lab in recorded}
+
+
+def test_every_visited_state_gets_the_oracles_action_from_that_state(
+    ckpt, tiny_data_dir, one_torch_thread
+):
+    episodes = _val_episodes(tiny_data_dir)
+    results, rec = _rollout(ckpt, episodes, {"kind": "oracle", "stop_radius": 0.25}, 0.0, LIMITS)
+    checked = 0
+    for ep in episodes:
+        log, labels = rec[ep.episode_id]
+        # β = 0: the policy acted at every step, and every state still has its label.
+        assert not any(labels["by_expert"]) and len(labels["label"]) == len(log["action"])
+        _, nav = load_scene(ep.scene_id, scene_config({}))
+        for (x, y), h, label in zip(log["position"], log["heading"], labels["label"], strict=True):
+            fresh = ShortestPathFollower(nav, ep.goal_position, ep.goal_heading, 0.25)
+            assert label == fresh.next_action(AgentState(x, y, heading_index(h)))
+            checked += 1
+    assert checked == sum(r.episode_length for r in results) > len(episodes)
+
+
+def test_explorer_labels_come_from_the_map_built_along_the_path(
+    ckpt, tiny_data_dir, one_torch_thread
+):
+    episodes = _val_episodes(tiny_data_dir, 2)
+    _, rec = _rollout(ckpt, episodes, {"kind": "explorer", "stop_radius": 0.25}, 0.0, LIMITS)
+    for ep in episodes:
+        log, labels = rec[ep.episode_id]
+        scene, _ = load_scene(ep.scene_id, scene_config({}))
+        states = list(zip(*np.array(log["position"]).T, log["heading"], strict=True))
+        bumped = [False, *log["collided"][:-1]]  # the flag of the action before each state
+        expected = relabel(scene, ep.goal_position, ep.goal_heading, states, bumped)
+        assert labels["label"] == expected
+
+
+def test_beta_one_reproduces_the_expert(ckpt, tiny_data_dir, one_torch_thread):
+    from ignav.data.expert import make_env
+
+    episodes = _val_episodes(tiny_data_dir)
+    results, rec = _rollout(ckpt, episodes, {"kind": "oracle", "stop_radius": 0.25}, 1.0, {})
+    env = make_env({"sim": {}, "image_size": 128})
+    for ep, res in zip(episodes, results, strict=True):
+        frames, info, _ = run_expert(env, ep, 0.0, np.random.default_rng(0))
+        log, labels = rec[ep.episode_id]
+        assert log["action"] == frames["action"] == labels["label"]
+        assert all(labels["by_expert"]) and res.success == info["success"] == 1.0
+        assert np.array_equal(np.stack(log["rgb"]), np.stack(frames["rgb"]))
+        assert log["collided"] == frames["collided"]
+
+
+@pytest.mark.slow
+def test_a_killed_round_resumes_without_duplicating_or_losing_shards(
+    tiny_data_dir, tmp_path, monkeypatch, one_torch_thread
+):
+    cfg = _cfg(tiny_data_dir, tmp_path, "dagger.eval_num_per_category=1")
+    real, calls = loop.rollout_shard, []
+
+    def killed_at_second_shard(task):
+        calls.append(task["index"])
+        if task["index"] == 1:
+            raise KeyboardInterrupt  # the process dies while shard 1 is rolled out
+        return real(task)
+
+    monkeypatch.setattr(loop, "rollout_shard", killed_at_second_shard)
+    with pytest.raises(KeyboardInterrupt):
+        loop.run(cfg)
+    root = tmp_path / "dagger"
+    assert (root / "rounds/r000/round.json").is_file()  # round 0 trained and measured here
+    assert R.shard_path(root, 1, 0, 2).is_dir() and not R.shard_path(root, 1, 1, 2).exists()
+
+    calls.clear()
+    monkeypatch.setattr(
+        loop, "rollout_shard", lambda task: calls.append(task["index"]) or real(task)
+    )
+    result = loop.run(cfg)
+    assert calls == [1]  # only the missing shard is rolled out again
+    agg = TrajectoryStore.open(root / "data/train.zarr")
+    base = TrajectoryStore.open(tiny_data_dir / "train.zarr")
+    ids = agg.episodes["episode_id"].tolist()
+    assert len(ids) == len(set(ids)) == base.num_episodes + 2 * 6  # 2 scenes x 6 categories
+    assert sorted(p.name for p in (root / "data/train.zarr").iterdir()) == [
+        "r000-expert.zarr", "r001-shard-00000-of-00002.zarr", "r001-shard-00001-of-00002.zarr",
+    ]  # fmt: skip
+    # The round's labels are the expert's, its prev-action inputs what was executed.
+    one = TrajectoryStore.open(R.shard_path(root, 1, 0, 2))
+    assert one.attrs["dagger"]["beta"] == 0.5 and one.attrs["dagger"]["expert_steps"] > 0
+    assert one.num_frames == one.attrs["dagger"]["steps"]
+    rows = result["rows"]
+    assert [r["round"] for r in rows] == [0, 1] and rows[1]["total_frames"] == agg.num_frames
+    assert 0 <= rows[1]["label_fit"] <= 1 and 0 <= rows[1]["agree_visited_val"] <= 1
+    for name in ("dagger_rounds.csv", "dagger_rounds.md", "dagger_rounds.png"):
+        assert (root / name).is_file()
+    assert "| 1 | 0.5 |" in (root / "dagger_rounds.md").read_text()
+    # A third run finds everything done and rolls nothing out.
+    calls.clear()
+    loop.run(cfg)
+    assert calls == []
+
+
+def _nothing_written(path: Path) -> bool:
+    return not path.exists()
+
+
+def test_a_checkpoint_of_another_encoder_is_refused(ckpt, tiny_data_dir, tmp_path):
+    data = torch.load(ckpt / "checkpoints/last.ckpt", weights_only=False)
+    data["hyper_parameters"]["encoder"]["seed"] = 1  # other random weights: another feature key
+    other = tmp_path / "other.ckpt"
+    torch.save(data, other)
+    cfg = _cfg(tiny_data_dir, tmp_path, f"dagger.round0_ckpt={other}")
+    with pytest.raises(IgnavError, match=r"was trained on features 'tiny\.rand-s1"):
+        loop.run(cfg)
+    assert _nothing_written(tmp_path / "dagger")
+
+
+def test_a_run_folder_of_another_configuration_is_refused(ckpt, tiny_data_dir, tmp_path):
+    first = loop._plan(_cfg(tiny_data_dir, tmp_path, f"dagger.round0_ckpt={ckpt}"))
+    R.write_marker(first["root"], first["spec"])
+    before = sorted(p.name for p in first["root"].rglob("*"))
+    cfg = _cfg(tiny_data_dir, tmp_path, f"dagger.round0_ckpt={ckpt}", "dagger.beta.decay=0.25")
+    with pytest.raises(
+        IgnavError, match=r"different configuration.*dagger\.beta\.decay: 0\.5 there"
+    ):
+        loop.run(cfg)
+    assert sorted(p.name for p in first["root"].rglob("*")) == before
+
+
+def test_beta_schedule_outside_zero_one_is_refused():
+    from omegaconf import OmegaConf
+
+    assert R.beta_schedule(OmegaConf.create({"start": 1.0, "decay": 0.5}), 3) == [0.5, 0.25, 0.125]
+    with pytest.raises(IgnavError, match=r"β_2=1\.2 outside"):
+        R.beta_schedule(OmegaConf.create({"schedule": [0.5, 1.2]}), 2)
+
+
+def test_bad_beta_is_one_error_line_and_writes_nothing(tmp_path):
+    from ignav.config_schema import validate_app
+
+    with pytest.raises(IgnavError, match=r"dagger.beta.start=1.5 is not valid"):
+        validate_app(_cfg(tmp_path, tmp_path, "dagger.beta.start=1.5"), "dagger")
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    out = tmp_path / "d"
+    proc = subprocess.run(
+        [sys.executable, "-m", "ignav.dagger", "dagger.beta.schedule=[0.5,2]",
+         f"dagger.dir={out}", f"hydra.run.dir={tmp_path / 'h'}"],
+        capture_output=True, text=True, cwd=ROOT, env=env, timeout=300,
+    )  # fmt: skip
+    assert proc.returncode == 2, proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert lines[-1].startswith("error: dagger.beta.schedule=") and "Traceback" not in proc.stderr
+    assert "[0, 1]" in lines[-1] and not out.exists()
+
+
+def test_round_shards_open_beside_the_expert_store_as_one_dataset(tiny_data_dir, tmp_path):
+    """Each shard group is checked on its own: a missing shard of a round is named."""
+    agg = tmp_path / "train.zarr"
+    R.link(tiny_data_dir / "train.zarr", agg / "r000-expert.zarr")
+    TrajectoryStore.open(agg)  # the expert store alone
+    meta = json.loads((tiny_data_dir / "train.zarr/zarr.json").read_text())
+    fake = agg / "r001-shard-00001-of-00002.zarr"
+    import shutil
+
+    shutil.copytree(tiny_data_dir / "train.zarr", fake)
+    meta["attributes"]["shard"] = {"index": 1, "count": 2, "group": "dagger-r001"}
+    (fake / "zarr.json").write_text(json.dumps(meta))
+    with pytest.raises(IgnavError, match=r"has shards \[1\] of 2; missing \[0\]"):
+        TrajectoryStore.open(agg)

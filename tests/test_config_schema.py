@@ -43,6 +43,9 @@ def no_cuda(monkeypatch):
         *[("train", [f"+experiment={e}"]) for e in EXPERIMENTS],
         ("train", []),
         ("train", ["train=false", "trainer.max_epochs=0"]),  # testing a checkpoint trains nothing
+        ("dagger", []),
+        ("dagger", ["+experiment=dagger_smoke"]),
+        ("dagger", ["+experiment=dagger_study", "dagger.beta.schedule=[0.5,0.25,0]"]),
     ],
     ids=str,
 )

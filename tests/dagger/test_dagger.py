@@ -21,6 +21,7 @@ from ignav.data.expert import run_expert
 from ignav.data.store import TrajectoryStore
 from ignav.errors import IgnavError
 from ignav.eval.checkpoints import load_checkpoint
+from ignav.eval.checkpoints import resolve_checkpoint as resolve
 from ignav.sim.agent import AgentState, heading_index
 from ignav.sim.env import load_scene
 from ignav.sim.episodes import load_episodes
@@ -244,3 +245,18 @@ def test_round_shards_open_beside_the_expert_store_as_one_dataset(tiny_data_dir,
     (fake / "zarr.json").write_text(json.dumps(meta))
     with pytest.raises(IgnavError, match=r"has shards \[1\] of 2; missing \[0\]"):
         TrajectoryStore.open(agg)
+
+
+def test_init_weights_fine_tunes_from_a_checkpoint_and_refuses_another_model(ckpt, tmp_path):
+    from ignav.train import init_weights
+    from ignav.utils.instantiate import instantiate
+
+    cfg = _cfg(tmp_path, tmp_path)
+    model = instantiate(cfg.model)
+    init_weights(model, ckpt)
+    saved = torch.load(ckpt / "checkpoints/last.ckpt", weights_only=False)["state_dict"]
+    best = torch.load(resolve(ckpt), weights_only=False)["state_dict"]
+    assert all(torch.equal(model.state_dict()[k], best[k]) for k in saved)
+    other = instantiate(_cfg(tmp_path, tmp_path, "model=transformer_small").model)
+    with pytest.raises(IgnavError, match="does not fit the configured model"):
+        init_weights(other, ckpt)

@@ -102,6 +102,15 @@ def _plan(cfg: DictConfig) -> dict:
                 f"features {encoder.key!r} are not cached in {p}; build them with "
                 f"`python -m ignav.features data={cfg.data.name} split={split}`"
             )
+    sim, stored = OmegaConf.to_container(cfg.sim, resolve=True), store.attrs.get("sim") or {}
+    differ = sorted(k for k in set(sim) | set(stored) if k in stored and sim.get(k) != stored[k])
+    if differ:
+        # Allowed (e.g. other step limits for the learner), but the rounds then differ from round 0.
+        log.warning(
+            "sim settings differ from the expert store's (%s): the rounds' rollouts use the "
+            "configured ones",
+            ", ".join(f"sim.{k}={sim.get(k)!r} (store: {stored[k]!r})" for k in differ),
+        )
     expert = dict(store.attrs.get("expert") or {"kind": "oracle", "stop_radius": 0.25})
     if d.get("expert"):
         from ignav.sim.experts import expert_spec

@@ -95,7 +95,8 @@ def _plan(cfg: DictConfig) -> dict:
             f"features {encoder.key!r} are not cached in {store_path} (cached: {have or 'none'}); "
             f"build them with `{features_command(store, encoder.key)}`"
         )
-    for split in ("val", "test"):
+    # Training validates on val's features; the offline test (if asked for) reads test's.
+    for split in ("val", "test") if d.get("offline_test") else ("val",):
         p = base_dir / f"{split}.zarr"
         if p.exists() and encoder.key not in feature_keys(TrajectoryStore.open(p)):
             raise IgnavError(

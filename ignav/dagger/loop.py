@@ -128,7 +128,8 @@ def _plan(cfg: DictConfig) -> dict:
             f"dagger.num_shards={shards}: need 1..{len(seeds)} (one shard holds whole scenes)"
         )
     spec = R.run_spec(cfg, R.base_fingerprints(store), str(ckpt_file) if ckpt_file else None)
-    spec["rollout"] = {"scene_seeds": seeds, "quota": quota, "expert": expert, "betas": betas}
+    # Not the β list itself: it grows with dagger.rounds (its settings are in spec["dagger"]).
+    spec["rollout"] = {"scene_seeds": seeds, "quota": quota, "expert": expert}
     root = Path(d.dir)
     resume = R.check_marker(root, spec)
     return {

@@ -172,10 +172,14 @@ def test_a_killed_round_resumes_without_duplicating_or_losing_shards(
     for name in ("dagger_rounds.csv", "dagger_rounds.md", "dagger_rounds.png"):
         assert (root / name).is_file()
     assert "| 1 | 0.5 |" in (root / "dagger_rounds.md").read_text()
-    # A third run finds everything done and rolls nothing out.
+    # A third run finds everything done and rolls nothing out; more rounds extend the run.
     calls.clear()
     loop.run(cfg)
     assert calls == []
+    longer = _cfg(tiny_data_dir, tmp_path, "dagger.eval_num_per_category=1", "dagger.rounds=2")
+    rows = loop.run(longer)["rows"]
+    assert calls == [0, 1] and [r["round"] for r in rows] == [0, 1, 2]
+    assert rows[2]["beta"] == 0.25 and rows[2]["total_frames"] > rows[1]["total_frames"]
 
 
 def _nothing_written(path: Path) -> bool:

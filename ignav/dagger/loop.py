@@ -3,8 +3,8 @@
 Round 0 is the expert store: with `dagger.round0_ckpt` its policy is that checkpoint, otherwise
 round 0 trains one on the store with ignav.train's machinery (`ignav.train.run`, as every round
 does). Round r >= 1 rolls out round r-1's policy on fresh train-scene episodes (ignav.dagger.rollout;
-its shards in parallel with joblib), caches the configured encoder's features for the new frames
-only (ignav.features), trains on the aggregate (`dagger.train_mode`: `finetune` from round r-1's
+its shards in parallel with joblib; each shard caches the learner's own features of its new
+frames, the configured encoder's, and ignav.features completes any shard that lacks them), trains on the aggregate (`dagger.train_mode`: `finetune` from round r-1's
 checkpoint for `dagger.epochs_per_round` epochs, or `scratch` for trainer.max_epochs), and measures
 the round's policy: online on the val split with the expert labelling the states it visits, offline
 on the val expert states and on the round's own labels. Each finished round writes its row

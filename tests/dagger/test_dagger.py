@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 import torch
 from hydra import compose, initialize_config_dir
-from hydra.core.hydra_config import HydraConfig
 
 from ignav.dagger import loop
 from ignav.dagger import rounds as R
@@ -48,11 +47,9 @@ def _cfg(data_dir: Path, out: Path, *overrides):
                 *SHORT,
                 *overrides,
             ],
-            return_hydra_config=True,
         )
-    HydraConfig().set_config(cfg)
+    # Set here, so no global HydraConfig is needed (it would leak into later tests).
     cfg.paths.output_dir = str(out / "hydra")
-    del cfg.hydra
     return cfg
 
 

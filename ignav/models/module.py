@@ -140,7 +140,6 @@ class GCBCModule(L.LightningModule):
         self.val_acc = GroupAccuracy(len(GROUPS))
         self.test_acc = GroupAccuracy(len(GROUPS))
         self._resume_rng: dict | None = None
-        self._distance: torch.Tensor | None = None  # the last step's predicted distances [B, T]
 
     # --- model -------------------------------------------------------------------------------------
 
@@ -194,39 +193,36 @@ class GCBCModule(L.LightningModule):
 
     def _step(self, batch: dict, stage: str):
         mask = batch["mask"]
-        distance = None
+        bs, sync = int(mask.shape[0]), stage != "train"
+        if self.distance_weight > 0 and "goal_distance" not in batch:
+            raise IgnavError(
+                "model.distance_weight > 0 needs goal distances in the batches: "
+                "datamodule.goal_distance=true (ignav.train sets it)"
+            )
         if self.distance_weight > 0:
-            if "goal_distance" not in batch:
-                raise IgnavError(
-                    "model.distance_weight > 0 needs goal distances in the batches: "
-                    "datamodule.goal_distance=true (ignav.train sets it)"
-                )
-            logits, log_d = self.policy.heads(*self._policy_inputs(batch))
+            logits, log_d = self.policy.heads(*self._policy_inputs(batch))  # [B,T,4], [B,T]
+        else:  # a policy without the head need only have `forward` (the Policy protocol)
+            logits, log_d = self(batch), None
+        loss = F.cross_entropy(logits[mask], batch["target"][mask])
+        distance = None  # [B, T] predicted metres, for the test callbacks
+        if log_d is not None:
             true_d = batch["goal_distance"]
             real = mask & torch.isfinite(true_d)
             d_loss = F.smooth_l1_loss(log_d[real], distance_target(true_d[real]))
-            distance = distance_from_log(log_d)  # [B, T] metres
-            loss = F.cross_entropy(logits[mask], batch["target"][mask])
-            bs = int(mask.shape[0])
-            sync = stage != "train"
+            distance = distance_from_log(log_d)
             mae = (distance[real] - true_d[real]).abs().mean()
             self.log(f"{stage}/distance_loss", d_loss, batch_size=bs, sync_dist=sync)
             self.log(f"{stage}/distance_mae", mae, batch_size=bs, sync_dist=sync)
             loss = loss + self.distance_weight * d_loss
-        else:
-            logits = self(batch)  # [B, T, 4]
-            loss = F.cross_entropy(logits[mask], batch["target"][mask])
-        self._distance = distance
         preds = logits.argmax(dim=-1)
         group = batch["path_type"] * len(DIFFICULTIES) + batch["difficulty"]
         metric = getattr(self, f"{stage}_acc")
         metric.update(preds, batch["target"], mask, group)
-        bs = int(mask.shape[0])
-        self.log(f"{stage}/loss", loss, prog_bar=True, batch_size=bs, sync_dist=stage != "train")
-        return loss, preds, group
+        self.log(f"{stage}/loss", loss, prog_bar=True, batch_size=bs, sync_dist=sync)
+        return loss, preds, group, distance
 
     def training_step(self, batch: dict, batch_idx: int) -> torch.Tensor:
-        loss, _, _ = self._step(batch, "train")
+        loss, _, _, _ = self._step(batch, "train")
         if not torch.isfinite(loss):
             # Stop before the step is applied, so the last checkpoint on disk is the last good one.
             raise IgnavError(
@@ -246,11 +242,11 @@ class GCBCModule(L.LightningModule):
         self._step(batch, "val")
 
     def test_step(self, batch: dict, batch_idx: int) -> dict:
-        _, preds, group = self._step(batch, "test")
+        _, preds, group, distance = self._step(batch, "test")
         # Returned for callbacks (per-window-index accuracy, confusion matrix, distance report).
         out = {"preds": preds, "group": group}
-        if self._distance is not None:
-            out["distance"] = self._distance
+        if distance is not None:
+            out["distance"] = distance
         return out
 
     def _log_accuracy(self, stage: str, reset: bool = True) -> None:

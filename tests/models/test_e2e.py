@@ -64,7 +64,7 @@ def test_end_to_end_gradients_reach_the_encoder_and_its_optimiser(overrides):
     module.train()
     assert module.encoder.training  # a trainable encoder follows the parent's mode
     size = 64 if module.goal_fused else 56
-    loss, _, _ = module._step(_batch(size=size), "train")
+    loss, _, _, _ = module._step(_batch(size=size), "train")
     loss.backward()
     # (DINOv2's mask token is only used for masked inputs.)
     unused = {n for n, p in module.encoder.named_parameters() if p.grad is None}
@@ -77,7 +77,7 @@ def test_end_to_end_gradients_reach_the_encoder_and_its_optimiser(overrides):
 def test_frozen_encoders_get_no_gradients_and_stay_out_of_the_optimiser():
     module = _module("+experiment=features_fused_cnn", *TINY).train()
     assert not module.encoder.training
-    loss, _, _ = module._step(_batch(), "train")
+    loss, _, _, _ = module._step(_batch(), "train")
     loss.backward()
     assert all(p.grad is None for p in module.encoder.parameters())
     assert not {id(p) for p in module.encoder.parameters()} & _optimised(module)
@@ -212,7 +212,7 @@ def test_evaluate_uses_the_trained_encoder(tmp_path):
     fresh = [p.detach().clone() for p in module.encoder.parameters()]
     opt = torch.optim.SGD(module.parameters(), lr=0.5)
     module.train()
-    loss, _, _ = module._step(_batch(), "train")
+    loss, _, _, _ = module._step(_batch(), "train")
     loss.backward()
     opt.step()
     trained = {k: v.clone() for k, v in module.encoder.state_dict().items()}

@@ -1,5 +1,7 @@
 """Bad input never damages data: refused commands exit 2 with one `error:` line and touch nothing.
 
+The apps run in this process (tests/app_runner.py); test_config_schema.py starts each as a real one.
+
 The typed config checks have their own file (test_config_schema.py).
 """
 
@@ -8,11 +10,10 @@ from __future__ import annotations
 import dataclasses
 import gzip
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from app_runner import AppResult, run_app
 from collect_fixtures import TINY_SCENES, collect_cfg
 from hydra import compose, initialize_config_dir
 
@@ -23,21 +24,13 @@ from ignav.sim.episodes import load_episodes, save_episodes
 ROOT = Path(__file__).resolve().parents[1]
 CONF = str(ROOT / "conf")
 EPISODES = ROOT / "tests" / "sim" / "data" / "episodes_format0.json.gz"  # 3 episodes, gridhouse/1
-ENV = {**os.environ, "PYTHONPATH": str(ROOT), "WANDB_MODE": "offline", "CUDA_VISIBLE_DEVICES": ""}
 
 
-def _run(module: str, cwd: Path, *args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", module, *args],
-        env=ENV,
-        capture_output=True,
-        text=True,
-        cwd=cwd,
-        timeout=600,
-    )
+def _run(module: str, cwd: Path, *args: str) -> AppResult:
+    return run_app(module, *args, cwd=cwd, env={"WANDB_MODE": "offline"})
 
 
-def _one_error_line(proc: subprocess.CompletedProcess, message: str) -> None:
+def _one_error_line(proc: AppResult, message: str) -> None:
     assert proc.returncode == 2, proc.stderr[-3000:]
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and lines[0].startswith(f"error: {message}"), proc.stderr[-3000:]

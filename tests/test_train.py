@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 import torch
+from app_runner import run_app
 from hydra import compose, initialize_config_dir
 from hydra.core.hydra_config import HydraConfig
 
@@ -161,14 +162,18 @@ def _cli(*args, timeout=600, cwd=ROOT):
     )
 
 
+def _in_process(*args):
+    return run_app("ignav.train", *args, cwd=ROOT, env={"WANDB_MODE": "offline"})
+
+
 def test_bad_input_gives_clear_errors_without_tracebacks(tmp_path):
-    out = _cli("+experiment=nope", f"hydra.run.dir={tmp_path}/a")
+    out = _in_process("+experiment=nope", f"hydra.run.dir={tmp_path}/a")
     assert out.returncode != 0 and "experiment/nope" in out.stderr
     assert "Traceback" not in out.stderr
-    out = _cli("ckpt_path=/no/such/last.ckpt", f"hydra.run.dir={tmp_path}/b")
+    out = _in_process("ckpt_path=/no/such/last.ckpt", f"hydra.run.dir={tmp_path}/b")
     assert out.returncode == 2 and "error: ckpt_path=/no/such/last.ckpt" in out.stderr
     assert "Traceback" not in out.stderr
-    out = _cli(
+    out = _in_process(
         "+experiment=smoke",
         "datamodule.path_types=[diagonal]",
         "build_data=false",
@@ -200,7 +205,7 @@ def test_ddp_on_cpu_with_two_processes(smoke_dir, tmp_path):
 def test_multirun_one_wandb_run_per_job(smoke_dir, tmp_path):
     # Hydra's default launcher runs the jobs in one process: the case where a W&B run could leak into
     # the next job. (The joblib launcher's config is composed in test_configs.py.)
-    out = _cli(
+    out = _in_process(
         "-m",
         "+experiment=smoke",
         "datamodule.context_length=2,4",

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 import torch
+from app_runner import run_app
 from omegaconf import OmegaConf
 
 from ignav.errors import IgnavError
@@ -91,9 +90,8 @@ def test_directory_resolves_to_last_ckpt(tiny_ckpt):
 
 
 def _evaluate(tmp_path, *args):
-    cmd = [sys.executable, "-m", "ignav.evaluate", "logger=none", "progress=false", "num_threads=1"]
-    cmd += [f"hydra.run.dir={tmp_path}/run", "video.num_episodes=0", *args]
-    return subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    base = ["logger=none", "progress=false", "num_threads=1", "video.num_episodes=0"]
+    return run_app("ignav.evaluate", *base, f"hydra.run.dir={tmp_path}/run", *args, cwd=ROOT)
 
 
 def test_cli_checkpoint_rows_and_errors(tmp_path, tiny_ckpt, gru_ckpt, few_episodes):

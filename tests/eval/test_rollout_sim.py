@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from app_runner import run_app
 from eval_fixtures import write_gibson_episodes
 from omegaconf import OmegaConf
 
@@ -93,9 +91,8 @@ def test_random_agent_batch_size_independent(test_episodes):
 
 
 def _evaluate(tmp_path, *args, check=True):
-    cmd = [sys.executable, "-m", "ignav.evaluate", "logger=none", "progress=false", "num_threads=1"]
-    cmd += [f"paths.log_dir={tmp_path}", f"hydra.run.dir={tmp_path}/run", *args]
-    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    base = ["logger=none", "progress=false", "num_threads=1", f"paths.log_dir={tmp_path}"]
+    proc = run_app("ignav.evaluate", *base, f"hydra.run.dir={tmp_path}/run", *args, cwd=ROOT)
     if check:
         assert proc.returncode == 0, proc.stderr[-3000:]
     return proc
@@ -146,13 +143,10 @@ def test_evaluate_bad_input(tmp_path, episodes_file):
 
 
 def test_evaluate_multirun_sweep_table(tmp_path, episodes_file):
-    proc = subprocess.run(
-        [
-            sys.executable, "-m", "ignav.evaluate", "-m", "logger=none", "progress=false", "num_threads=1",
-            "agent=random", f"episodes={episodes_file}", "video.num_episodes=0", "eval.online.seed=0,1",
-            f"hydra.sweep.dir={tmp_path}/sweep",
-        ],
-        cwd=ROOT, capture_output=True, text=True, timeout=300,
+    proc = run_app(
+        "ignav.evaluate", "-m", "logger=none", "progress=false", "num_threads=1", "agent=random",
+        f"episodes={episodes_file}", "video.num_episodes=0", "eval.online.seed=0,1",
+        f"hydra.sweep.dir={tmp_path}/sweep", cwd=ROOT,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-3000:]
     sweep = (tmp_path / "sweep" / "sweep.md").read_text()
@@ -161,13 +155,10 @@ def test_evaluate_multirun_sweep_table(tmp_path, episodes_file):
 
 
 def test_ablate_topk_experiment_sweeps_k_in_evaluate(tmp_path, episodes_file):
-    proc = subprocess.run(
-        [
-            sys.executable, "-m", "ignav.evaluate", "-m", "+experiment=ablate_topk", "logger=none",
-            "progress=false", "num_threads=1", "agent=random", f"episodes={episodes_file}",
-            "num_per_category=1", "video.num_episodes=0", f"hydra.sweep.dir={tmp_path}/sweep",
-        ],
-        cwd=ROOT, capture_output=True, text=True, timeout=300,
+    proc = run_app(
+        "ignav.evaluate", "-m", "+experiment=ablate_topk", "logger=none", "progress=false",
+        "num_threads=1", "agent=random", f"episodes={episodes_file}", "num_per_category=1",
+        "video.num_episodes=0", f"hydra.sweep.dir={tmp_path}/sweep", cwd=ROOT,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-3000:]
     sweep = (tmp_path / "sweep" / "sweep.md").read_text()
@@ -176,13 +167,10 @@ def test_ablate_topk_experiment_sweeps_k_in_evaluate(tmp_path, episodes_file):
 
 
 def test_evaluate_logs_to_wandb_offline(tmp_path, episodes_file):
-    proc = subprocess.run(
-        [
-            sys.executable, "-m", "ignav.evaluate", "logger=wandb", "progress=false", "agent=random",
-            f"episodes={episodes_file}", "video.num_episodes=0", f"hydra.run.dir={tmp_path}/run",
-        ],
-        cwd=ROOT, capture_output=True, text=True, timeout=300,
-        env={**os.environ, "WANDB_MODE": "offline", "WANDB_SILENT": "true"},
+    proc = run_app(
+        "ignav.evaluate", "logger=wandb", "progress=false", "agent=random",
+        f"episodes={episodes_file}", "video.num_episodes=0", f"hydra.run.dir={tmp_path}/run",
+        cwd=ROOT, env={"WANDB_MODE": "offline", "WANDB_SILENT": "true"},
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-3000:]
     runs = list((tmp_path / "run" / "wandb").glob("offline-run-*"))

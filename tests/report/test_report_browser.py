@@ -4,14 +4,13 @@ headless Chromium without script errors."""
 
 from __future__ import annotations
 
-import os
 import re
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from app_runner import run_app
 
 from ignav.report.wandb_panels import read_offline_run
 
@@ -21,10 +20,7 @@ FAST_SIM = ["sim.step_limits.easy=12", "sim.step_limits.medium=12", "sim.step_li
 
 
 def _run(args, root: Path):
-    env = {**os.environ, "IGNAV_ROOT": str(root), "OMP_NUM_THREADS": "1", "WANDB_MODE": "offline",
-           "MPLBACKEND": "Agg"}  # fmt: skip
-    proc = subprocess.run([sys.executable, "-m", *args], cwd=ROOT, env=env, capture_output=True,
-                          text=True, timeout=900)  # fmt: skip
+    proc = run_app(*args, cwd=ROOT, env={"IGNAV_ROOT": root, "WANDB_MODE": "offline"})
     assert proc.returncode == 0, proc.stderr[-3000:]
     return proc
 
@@ -34,7 +30,7 @@ def smoke_results(tiny_data_dir, tmp_path_factory):
     """(train run, evaluate k-sweep dir, the apps' stdouts)."""
     tmp = tmp_path_factory.mktemp("report_e2e")
     data = [f"data.dir={tiny_data_dir}"]
-    train = _run(["ignav.train", "+experiment=smoke", "logger=wandb", *data, "build_data=false",
+    train = _run(["ignav.train", "+experiment=smoke", "logger=wandb", *data, *FAST_SIM, "build_data=false",
                   f"hydra.run.dir={tmp}/train"], tmp)  # fmt: skip
     sweep = _run(["ignav.evaluate", "-m", "data=smoke", *data, *FAST_SIM, "num_per_category=1",
                   "progress=false", "num_threads=1", f"ckpt_path={tmp}/train", "logger=wandb",

@@ -288,6 +288,27 @@ TRAIN = (
     Rule("datamodule.context_length", "int", ge=1, what="window length T", example=8),
     Rule("features_batch_size", "int", ge=1, what="frames per encoder batch", example=64),
     Rule("datamodule.num_workers", "int", ge=0, what="DataLoader worker processes", example=0),
+    Rule(
+        "datamodule.source",
+        "str",
+        choices=("features", "images"),
+        what="cached features, or images encoded on the fly",
+        example="features",
+    ),
+    Rule(
+        "datamodule.image_size",
+        "int",
+        ge=1,
+        nullable=True,
+        what="with source=images, frames held in memory at this size; null: full-size frames",
+        example=64,
+    ),
+    Rule(
+        "encoder.trainable",
+        "bool",
+        what="train the encoder with the policy, from images (datamodule.source=images)",
+        example=False,
+    ),
     Rule("model.optimizer.lr", "float", gt=0, what="learning rate", example=5e-4),
     Rule(
         "model.inputs",

@@ -137,6 +137,18 @@ BAD = [
     ),
     (
         "train",
+        "datamodule.source=pixels",
+        "datamodule.source=pixels is not valid (cached features, or images encoded on the fly): "
+        "expected one of features | images, e.g. datamodule.source=features",
+    ),
+    (
+        "train",
+        "datamodule.image_size=0",
+        "datamodule.image_size=0 is not valid (with source=images",
+    ),
+    ("train", "encoder.trainable=maybe", "encoder.trainable=maybe is not valid (train the encoder"),
+    (
+        "train",
         "model.optimizer.lr=-1",
         "model.optimizer.lr=-1 is not valid (learning rate): expected a number > 0, "
         "e.g. model.optimizer.lr=0.0005",

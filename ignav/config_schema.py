@@ -288,6 +288,14 @@ TRAIN = (
     Rule("datamodule.context_length", "int", ge=1, what="window length T", example=8),
     Rule("features_batch_size", "int", ge=1, what="frames per encoder batch", example=64),
     Rule("datamodule.num_workers", "int", ge=0, what="DataLoader worker processes", example=0),
+    Rule(
+        "datamodule.windows_per_trajectory",
+        "int",
+        ge=1,
+        special=("proportional",),
+        what="random training windows per trajectory per epoch; proportional: ceil(steps / T)",
+        example=1,
+    ),
     Rule("model.optimizer.lr", "float", gt=0, what="learning rate", example=5e-4),
     Rule(
         "model.inputs",

@@ -148,6 +148,18 @@ BAD = [
         "seed=abc is not valid (run seed): expected an integer, e.g. seed=0",
     ),
     ("train", "data.image_size=0", "data.image_size=0 is not valid"),
+    (
+        "train",
+        "datamodule.windows_per_trajectory=0",
+        "datamodule.windows_per_trajectory=0 is not valid (random training windows per trajectory "
+        "per epoch; proportional: ceil(steps / T)): expected an integer >= 1, or proportional, "
+        "e.g. datamodule.windows_per_trajectory=1",
+    ),
+    (
+        "train",
+        "datamodule.windows_per_trajectory=all",
+        "datamodule.windows_per_trajectory=all is not valid",
+    ),
     # evaluate
     (
         "evaluate",

@@ -11,6 +11,10 @@ source: features           # features (cached) | images (encoded on the fly: end
 # full-size frames from the store per batch). End-to-end runs set it to ${encoder.image_size}.
 image_size: null
 seed: ${seed}
+# Random training windows per trajectory per epoch: 1 (the paper's scheme: one random-start window
+# each), an integer n, or proportional (ceil(steps / T) each: long trajectories - DAgger rounds,
+# stuck episodes - are seen in proportion to their length). Val/test always use every window.
+windows_per_trajectory: 1
 # Per-step geodesic distance to the goal in the batches (the targets of a goal-distance head;
 # ignav.train turns it on when model.distance_weight > 0), computed from the scenes, cached here.
 goal_distance: false

@@ -28,7 +28,12 @@ from torch.utils.data import DataLoader
 from ignav.data.distances import goal_distances
 from ignav.data.features_cache import load_features
 from ignav.data.store import TrajectoryStore
-from ignav.data.windows import WindowDataset, WindowSampler, passthrough
+from ignav.data.windows import (
+    WindowDataset,
+    WindowSampler,
+    check_windows_per_trajectory,
+    passthrough,
+)
 from ignav.errors import IgnavError
 from ignav.sim.step_inputs import check_step_inputs, frame_step_inputs
 from ignav.task import DIFFICULTIES, PATH_TYPES, SPLITS
@@ -69,6 +74,9 @@ class TrajectoryDataModule(L.LightningDataModule):
             the model's `inputs`), served as `step_inputs` [B, T, E].
         goal_distance: batches carry `goal_distance` [B,T] (ignav.data.distances).
         distance_cache_dir: where those distances are cached (None: recomputed every run).
+        windows_per_trajectory: random training windows per trajectory per epoch: an integer >= 1
+            (1, the default: the paper's one window) or "proportional" (ceil(num_steps / T) each,
+            so long trajectories, e.g. DAgger rounds, are seen in proportion to their length).
     """
 
     def __init__(
@@ -86,8 +94,13 @@ class TrajectoryDataModule(L.LightningDataModule):
         inputs: Sequence[str] = (),
         goal_distance: bool = False,
         distance_cache_dir: str | None = None,
+        windows_per_trajectory: int | str = 1,
     ):
         super().__init__()
+        try:
+            self.windows_per_trajectory = check_windows_per_trajectory(windows_per_trajectory)
+        except ValueError as err:
+            raise IgnavError(f"datamodule.{err}") from None
         self.inputs = check_step_inputs(list(inputs or []))
         self.goal_distance, self.distance_cache_dir = bool(goal_distance), distance_cache_dir
         if source not in ("features", "images"):
@@ -208,7 +221,13 @@ class TrajectoryDataModule(L.LightningDataModule):
 
     def _loader(self, split: str, mode: str) -> DataLoader:
         ds = self.datasets[split]
-        sampler = WindowSampler(ds.num_steps.numpy(), self.T, mode=mode, seed=self.seed)
+        sampler = WindowSampler(
+            ds.num_steps.numpy(),
+            self.T,
+            mode=mode,
+            seed=self.seed,
+            windows_per_trajectory=self.windows_per_trajectory,
+        )
         return DataLoader(
             ds,
             batch_size=self.batch_size,

@@ -2,7 +2,9 @@
 
 A window is a key (episode, start). Training draws one window per trajectory per epoch with a uniform
 random start (the paper's scheme), seeded by (seed, epoch) so every epoch differs but a run - and a run
-resumed from a checkpoint - sees the same windows. Validation/test use every non-overlapping window
+resumed from a checkpoint - sees the same windows. `windows_per_trajectory` draws more: n per trajectory,
+or "proportional" (ceil(num_steps / T), as many as the trajectory's non-overlapping windows), each start
+uniform and independent, all windows of the epoch shuffled together; 1 is the paper's scheme, bitwise. Validation/test use every non-overlapping window
 (starts 0, T, 2T, ...), so each step of each trajectory is scored exactly once; the last window of a
 trajectory and trajectories shorter than T are padded at the end and masked. Padding only ever comes
 last, which is what lets the causal policy ignore it without an attention mask.
@@ -27,6 +29,30 @@ def random_starts(num_steps: np.ndarray, T: int, rng: np.random.Generator) -> np
     return rng.integers(0, np.maximum(num_steps - T, 0) + 1)
 
 
+PROPORTIONAL = "proportional"
+
+
+def window_counts(num_steps: np.ndarray, T: int, per_trajectory: int | str = 1) -> np.ndarray:
+    """Random windows per trajectory and epoch [E]: `per_trajectory` each, or, for "proportional",
+    ceil(n / T) (at least 1; a trajectory's number of non-overlapping windows)."""
+    num_steps = np.asarray(num_steps, dtype=np.int64)
+    if per_trajectory == PROPORTIONAL:
+        return np.maximum((num_steps + T - 1) // T, 1)
+    return np.full(len(num_steps), int(per_trajectory), dtype=np.int64)
+
+
+def check_windows_per_trajectory(value) -> int | str:
+    """`value` if it is an integer >= 1 or "proportional", else ValueError naming the choices."""
+    if value == PROPORTIONAL:
+        return PROPORTIONAL
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+        raise ValueError(
+            f"windows_per_trajectory={value!r}: give an integer >= 1 (random windows per "
+            f"trajectory per epoch) or {PROPORTIONAL!r} (ceil(num_steps / T) per trajectory)"
+        )
+    return int(value)
+
+
 def sequential_windows(num_steps: np.ndarray, T: int) -> np.ndarray:
     """All non-overlapping windows as rows (trajectory, start): starts 0, T, 2T, ... < n."""
     counts = np.maximum((num_steps + T - 1) // T, 1)
@@ -48,15 +74,25 @@ class WindowSampler(Sampler):
     Args:
         num_steps: steps per trajectory [E].
         T: window length.
-        mode: "random" (one random-start window per trajectory per epoch, shuffled) or "sequential".
+        mode: "random" (random-start windows, shuffled) or "sequential".
         seed: base seed; epoch e uses (seed, e).
+        windows_per_trajectory: mode "random" only: windows per trajectory per epoch, an integer
+            >= 1 (1: the paper's one window) or "proportional" (ceil(num_steps / T)).
     """
 
-    def __init__(self, num_steps: np.ndarray, T: int, mode: str = "random", seed: int = 0):
+    def __init__(
+        self,
+        num_steps: np.ndarray,
+        T: int,
+        mode: str = "random",
+        seed: int = 0,
+        windows_per_trajectory: int | str = 1,
+    ):
         if mode not in ("random", "sequential"):
             raise ValueError(f"mode must be 'random' or 'sequential', got {mode!r}")
         self.num_steps = np.asarray(num_steps, dtype=np.int64)
         self.T, self.mode, self.seed, self.epoch = T, mode, seed, 0
+        self.per_trajectory = check_windows_per_trajectory(windows_per_trajectory)
 
     def set_epoch(self, epoch: int) -> None:
         """Called by Lightning at the start of each training epoch."""
@@ -68,9 +104,12 @@ class WindowSampler(Sampler):
             keys = sequential_windows(self.num_steps, self.T)
         else:
             rng = np.random.default_rng((self.seed, self.epoch))
-            starts = random_starts(self.num_steps, self.T, rng)
-            order = rng.permutation(len(self.num_steps))
-            keys = np.stack([order, starts[order]], axis=1)
+            # With one window each this is exactly the paper's draw (same generator calls).
+            counts = window_counts(self.num_steps, self.T, self.per_trajectory)
+            traj = np.repeat(np.arange(len(self.num_steps)), counts)
+            starts = random_starts(self.num_steps[traj], self.T, rng)
+            order = rng.permutation(len(traj))
+            keys = np.stack([traj[order], starts[order]], axis=1)
         rank, world = _distributed()
         if world > 1 and self.mode == "random":
             # Every process must run the same number of training steps (else DDP's gradient

@@ -54,6 +54,21 @@ def test_batches_of_cached_features(data_dir):
     assert len(list(dm.train_dataloader())) == 2  # 6 trajectories, one window each, batch 3
 
 
+def test_windows_per_trajectory_sets_the_train_epoch(data_dir):
+    # Train lengths [9, 20, 3, 14, 8, 11], T = 4: proportional gives 3+5+1+4+2+3 = 18 windows.
+    dm = TrajectoryDataModule(
+        str(data_dir), "fake.k", context_length=4, batch_size=3, windows_per_trajectory="proportional"
+    )
+    dm.setup("fit")
+    assert len(list(dm.train_dataloader())) == 6
+    assert sum(int(b["mask"].sum()) for b in dm.val_dataloader()) == 14  # val unchanged
+    two = TrajectoryDataModule(str(data_dir), "fake.k", context_length=4, windows_per_trajectory=2)
+    two.setup("fit")
+    assert len(two.train_dataloader().sampler) == 12
+    with pytest.raises(IgnavError, match=r"^datamodule\.windows_per_trajectory=0: give an integer"):
+        TrajectoryDataModule(str(data_dir), "fake.k", windows_per_trajectory=0)
+
+
 def test_filters_and_bad_filter_values(data_dir):
     dm = TrajectoryDataModule(
         str(data_dir), "fake.k", path_types=["curved"], difficulties=["easy", "hard"]

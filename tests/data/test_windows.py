@@ -1,8 +1,10 @@
 """Window sampling: random starts cover trajectories, sequential windows cover every step once."""
 
 import numpy as np
+import pytest
 import torch
 
+import ignav.data.windows as W
 from ignav.data.windows import (
     WindowDataset,
     WindowSampler,
@@ -105,3 +107,79 @@ def test_dataloader_batches():
     batches = list(loader)
     assert [b["obs"].shape for b in batches] == [(2, T, 2), (2, T, 2), (2, T, 2)]
     assert sum(int(b["mask"].sum()) for b in batches) == 21
+
+
+def _paper_keys(num_steps, T, seed, epoch):
+    """The one-window-per-trajectory draw as it was before windows_per_trajectory existed."""
+    rng = np.random.default_rng((seed, epoch))
+    starts = rng.integers(0, np.maximum(num_steps - T, 0) + 1)
+    order = rng.permutation(len(num_steps))
+    return np.stack([order, starts[order]], axis=1)
+
+
+def test_one_window_per_trajectory_is_the_paper_draw_bitwise():
+    num_steps = np.array([40, 3, 500, 20, 61, 8, 9])
+    for seed in (0, 3):
+        default = WindowSampler(num_steps, T, mode="random", seed=seed)
+        one = WindowSampler(num_steps, T, mode="random", seed=seed, windows_per_trajectory=1)
+        for epoch in range(3):
+            default.set_epoch(epoch)
+            one.set_epoch(epoch)
+            expected = _paper_keys(num_steps, T, seed, epoch)
+            np.testing.assert_array_equal(default.keys(), expected)
+            np.testing.assert_array_equal(one.keys(), expected)
+
+
+@pytest.mark.parametrize(
+    ("per", "expected"),
+    [(3, [3, 3, 3, 3]), ("proportional", [10, 1, 125, 2])],  # ceil(n / T), at least 1
+)
+def test_windows_per_trajectory_counts_starts_and_determinism(per, expected):
+    num_steps = np.array([40, 3, 500, 5])
+    s = WindowSampler(num_steps, T, mode="random", seed=1, windows_per_trajectory=per)
+    keys = s.keys()
+    assert np.bincount(keys[:, 0], minlength=4).tolist() == expected
+    assert len(s) == sum(expected)
+    highs = np.maximum(num_steps - T, 0)
+    assert ((keys[:, 1] >= 0) & (keys[:, 1] <= highs[keys[:, 0]])).all()
+    assert len(set(keys[:, 0][:10].tolist())) > 1  # shuffled across trajectories, not grouped
+    again = WindowSampler(num_steps, T, mode="random", seed=1, windows_per_trajectory=per)
+    np.testing.assert_array_equal(again.keys(), keys)  # same (seed, epoch): same windows
+    s.set_epoch(1)
+    assert not np.array_equal(s.keys(), keys)
+    # Sequential (eval) windows ignore the setting: every step once.
+    seq = WindowSampler(num_steps, T, mode="sequential", windows_per_trajectory=per)
+    np.testing.assert_array_equal(seq.keys(), sequential_windows(num_steps, T))
+
+
+def test_proportional_windows_cover_long_trajectories_in_proportion():
+    num_steps = np.array([500, 10])
+    s = WindowSampler(num_steps, T, seed=0, windows_per_trajectory="proportional")
+    covered = np.zeros(500)
+    for epoch in range(20):
+        s.set_epoch(epoch)
+        for traj, start in s.keys():
+            if traj == 0:
+                covered[start : start + T] += 1
+    # ~20 visits per step; one window per epoch would give ~20 * T / 497 ~ 0.16.
+    assert covered[T:-T].mean() > 15
+
+
+def test_windows_per_trajectory_ddp_shards_have_equal_length(monkeypatch):
+    num_steps = np.array([40, 3, 50, 7, 9])  # proportional: 10 + 1 + 13 + 2 + 3 = 29 windows
+    full = WindowSampler(num_steps, T, seed=2, windows_per_trajectory="proportional").keys()
+    shards = []
+    for rank in range(4):
+        monkeypatch.setattr(W, "_distributed", lambda rank=rank: (rank, 4))
+        shards.append(
+            WindowSampler(num_steps, T, seed=2, windows_per_trajectory="proportional").keys()
+        )
+    assert {len(k) for k in shards} == {8}  # 29 padded to 32
+    joined = np.concatenate(shards)
+    assert set(map(tuple, joined.tolist())) == set(map(tuple, full.tolist()))
+
+
+@pytest.mark.parametrize("bad", [0, -2, True, 1.5, "all", None, "Proportional"])
+def test_bad_windows_per_trajectory_is_refused(bad):
+    with pytest.raises(ValueError, match="windows_per_trajectory"):
+        WindowSampler(np.array([5]), T, windows_per_trajectory=bad)

@@ -218,6 +218,8 @@ def _round(cfg, plan, r: int, prev_ckpt: str | None) -> dict:
     own = TrajectoryStore.open(view / "train.zarr")
     row["episodes"] = own.num_episodes
     row["frames"] = own.num_frames
+    # Blocked moves among the round's own frames (the expert store's: none for the oracle).
+    row["collided_frames"] = int(own.read_frames("collided", 0, own.num_frames).sum())
     row["total_frames"] = train.num_frames
     if stats:
         steps = sum(s["steps"] for s in stats)

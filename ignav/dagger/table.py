@@ -15,6 +15,7 @@ COLUMNS = (
     ("beta", "β", "f"),
     ("episodes", "episodes", "int"),
     ("frames", "new frames", "int"),
+    ("collided_frames", "collided frames (new)", "int"),
     ("total_frames", "total frames", "int"),
     ("expert_share", "expert-acted steps", "pct"),
     ("agree_rollout", "policy = label on its rollout (before training)", "pct"),

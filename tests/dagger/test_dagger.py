@@ -165,6 +165,10 @@ def test_a_killed_round_resumes_without_duplicating_or_losing_shards(
     assert one.num_frames == one.attrs["dagger"]["steps"]
     rows = result["rows"]
     assert [r["round"] for r in rows] == [0, 1] and rows[1]["total_frames"] == agg.num_frames
+    new = [TrajectoryStore.open(R.shard_path(root, 1, i, 2)) for i in range(2)]
+    blocked = sum(int(s.read_frames("collided", 0, s.num_frames).sum()) for s in new)
+    assert rows[1]["collided_frames"] == blocked
+    assert rows[0]["collided_frames"] == int(base.read_frames("collided", 0, base.num_frames).sum())
     assert 0 <= rows[1]["label_fit"] <= 1 and 0 <= rows[1]["agree_visited_val"] <= 1
     for name in ("dagger_rounds.csv", "dagger_rounds.md", "dagger_rounds.png"):
         assert (root / name).is_file()

@@ -336,7 +336,10 @@ def offline_accuracy(cfg, ckpt: str, data_dir: Path, split: str) -> float:
 
     _, module = load_checkpoint(ckpt, "cpu")
     dm = TrajectoryDataModule(
-        str(data_dir), module.encoder.key, context_length=int(module.context_length)
+        str(data_dir),
+        module.encoder.key,
+        context_length=int(module.context_length),
+        inputs=list(module.inputs),  # the per-step inputs the policy was trained with
     )
     ds = dm._load(split)
     preds = window_predictions(module, ds, batch_size=64)

@@ -65,6 +65,20 @@ def ckpt(tiny_data_dir, tmp_path_factory):
     return out / "run"
 
 
+def test_offline_accuracy_feeds_a_policy_its_step_inputs(tiny_data_dir, tmp_path):
+    # A policy with per-step inputs (privileged goal pose + bump sensor) is scored offline on
+    # windows that carry them, the same accuracy its own training validation measured.
+    from ignav.train import run
+
+    cfg = _cfg(tiny_data_dir, tmp_path, "model.inputs=[goal_pose,collided]")
+    out = loop.train_config(cfg, tmp_path / "run", tiny_data_dir, None, 1)
+    val_acc = run(out)["train_metrics"]["val/acc"]
+    _, module = load_checkpoint(resolve(tmp_path / "run"))
+    assert module.inputs == ["goal_pose", "collided"]
+    acc = loop.offline_accuracy(cfg, str(resolve(tmp_path / "run")), tiny_data_dir, "val")
+    assert acc == pytest.approx(val_acc, abs=1e-6)
+
+
 def _val_episodes(data_dir: Path, n: int = 3):
     return load_episodes(data_dir / "val.json.gz")[:n]
 

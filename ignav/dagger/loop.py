@@ -147,6 +147,8 @@ def run(cfg: DictConfig) -> dict:
     root = plan["root"]
     if plan["resume"]:
         print(f"ignav.dagger: resuming {root}")
+        if R.schedule_change(R.saved_spec(root), plan["spec"]) == "longer":
+            R.write_marker(root, plan["spec"])  # the extended β schedule
     else:
         R.write_marker(root, plan["spec"])
     R.link_base(root, plan["base_dir"], plan["store_path"])

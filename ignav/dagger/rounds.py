@@ -16,7 +16,10 @@ A DAgger run lives in one folder (`dagger.dir`):
 The fingerprint covers every setting that changes what a round holds (scenes, quotas, seeds,
 expert, β schedule, shard count, model, training, evaluation, the expert store's own fingerprint),
 but not the number of rounds, so a finished run can be extended; a folder with another
-fingerprint is refused with the settings that differ.
+fingerprint is refused with the settings that differ. The one difference accepted is an explicit
+β schedule (`dagger.beta.schedule`) that extends the saved one (the saved list is a prefix of the
+new one, or the other way round): the finished rounds' β are unchanged, so more rounds can follow
+with β the old list had no entry for (the marker then records the longer list).
 """
 
 from __future__ import annotations
@@ -191,6 +194,8 @@ def check_marker(root: Path, spec: dict) -> bool:
         raise IgnavError(f"{marker} is unreadable ({err}); choose a new dagger.dir") from None
     if saved.get("fingerprint") == fingerprint_of(spec):
         return True
+    if schedule_change(saved.get("spec", {}), spec) is not None:
+        return True
     old, new = _flat(saved.get("spec", {})), _flat(spec)
     diffs = [
         f"{k}: {old.get(k, '<unset>')!r} there, {new.get(k, '<unset>')!r} now"
@@ -203,6 +208,35 @@ def check_marker(root: Path, spec: dict) -> bool:
         + (f"; and {len(diffs) - 3} more" if len(diffs) > 3 else "")
         + "); rerun with its settings, or choose a new dagger.dir"
     )
+
+
+def _schedule(spec: dict):
+    return ((spec.get("dagger") or {}).get("beta") or {}).get("schedule")
+
+
+def schedule_change(saved: dict, spec: dict) -> str | None:
+    """ "longer"/"shorter" if `spec` differs from `saved` only by an explicit β schedule that
+    extends or is a prefix of the saved one (the rounds both name keep their β), else None."""
+    old, new = _schedule(saved), _schedule(spec)
+    if not (isinstance(old, list) and isinstance(new, list)) or old == new:
+        return None
+    n = min(len(old), len(new))
+    if [float(b) for b in old[:n]] != [float(b) for b in new[:n]]:
+        return None
+
+    def without(d: dict) -> dict:
+        d = json.loads(json.dumps(d))
+        d["dagger"]["beta"].pop("schedule")
+        return d
+
+    if fingerprint_of(without(saved)) != fingerprint_of(without(spec)):
+        return None
+    return "longer" if len(new) > len(old) else "shorter"
+
+
+def saved_spec(root: Path) -> dict:
+    """The settings recorded in the run folder's marker."""
+    return json.loads(layout(root)["marker"].read_text()).get("spec", {})
 
 
 def write_marker(root: Path, spec: dict) -> None:

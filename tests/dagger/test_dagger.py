@@ -224,6 +224,35 @@ def test_a_run_folder_of_another_configuration_is_refused(ckpt, tiny_data_dir, t
     assert sorted(p.name for p in first["root"].rglob("*")) == before
 
 
+def test_a_longer_beta_schedule_extends_a_run_and_a_changed_one_is_refused(
+    ckpt, tiny_data_dir, tmp_path
+):
+    def plan(schedule, rounds):
+        return loop._plan(
+            _cfg(
+                tiny_data_dir, tmp_path, f"dagger.round0_ckpt={ckpt}",
+                f"dagger.beta.schedule={schedule}", f"dagger.rounds={rounds}",
+            )
+        )  # fmt: skip
+
+    first = plan("[0.5,0.25]", 2)
+    assert not first["resume"]
+    R.write_marker(first["root"], first["spec"])
+    longer = plan("[0.5,0.25,0]", 3)  # the rounds run so far keep their β: resumed
+    assert longer["resume"] and longer["betas"] == [0.5, 0.25, 0.0]
+    assert R.schedule_change(R.saved_spec(first["root"]), longer["spec"]) == "longer"
+    assert plan("[0.5]", 1)["resume"]  # a prefix of the saved schedule
+    with pytest.raises(IgnavError, match=r"different configuration.*dagger\.beta\.schedule"):
+        plan("[0.5,0.3,0]", 3)  # round 2 would change its β
+    with pytest.raises(IgnavError, match=r"dagger\.beta\.schedule.*dagger\.num_shards: 2 there"):
+        loop._plan(
+            _cfg(
+                tiny_data_dir, tmp_path, f"dagger.round0_ckpt={ckpt}",
+                "dagger.beta.schedule=[0.5,0.25,0]", "dagger.rounds=3", "dagger.num_shards=1",
+            )
+        )  # fmt: skip
+
+
 def test_beta_schedule_outside_zero_one_is_refused():
     from omegaconf import OmegaConf
 

@@ -309,6 +309,14 @@ TRAIN = (
         what="train the encoder with the policy, from images (datamodule.source=images)",
         example=False,
     ),
+    Rule(
+        "datamodule.windows_per_trajectory",
+        "int",
+        ge=1,
+        special=("proportional",),
+        what="random training windows per trajectory per epoch; proportional: ceil(steps / T)",
+        example=1,
+    ),
     Rule("model.optimizer.lr", "float", gt=0, what="learning rate", example=5e-4),
     Rule(
         "model.inputs",

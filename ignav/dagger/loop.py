@@ -147,6 +147,8 @@ def run(cfg: DictConfig) -> dict:
     root = plan["root"]
     if plan["resume"]:
         print(f"ignav.dagger: resuming {root}")
+        if R.schedule_change(R.saved_spec(root), plan["spec"]) == "longer":
+            R.write_marker(root, plan["spec"])  # the extended β schedule
     else:
         R.write_marker(root, plan["spec"])
     R.link_base(root, plan["base_dir"], plan["store_path"])
@@ -218,6 +220,8 @@ def _round(cfg, plan, r: int, prev_ckpt: str | None) -> dict:
     own = TrajectoryStore.open(view / "train.zarr")
     row["episodes"] = own.num_episodes
     row["frames"] = own.num_frames
+    # Blocked moves among the round's own frames (the expert store's: none for the oracle).
+    row["collided_frames"] = int(own.read_frames("collided", 0, own.num_frames).sum())
     row["total_frames"] = train.num_frames
     if stats:
         steps = sum(s["steps"] for s in stats)
@@ -334,7 +338,10 @@ def offline_accuracy(cfg, ckpt: str, data_dir: Path, split: str) -> float:
 
     _, module = load_checkpoint(ckpt, "cpu")
     dm = TrajectoryDataModule(
-        str(data_dir), module.encoder.key, context_length=int(module.context_length)
+        str(data_dir),
+        module.encoder.key,
+        context_length=int(module.context_length),
+        inputs=list(module.inputs),  # the per-step inputs the policy was trained with
     )
     ds = dm._load(split)
     preds = window_predictions(module, ds, batch_size=64)

@@ -65,6 +65,20 @@ def ckpt(tiny_data_dir, tmp_path_factory):
     return out / "run"
 
 
+def test_offline_accuracy_feeds_a_policy_its_step_inputs(tiny_data_dir, tmp_path):
+    # A policy with per-step inputs (privileged goal pose + bump sensor) is scored offline on
+    # windows that carry them, the same accuracy its own training validation measured.
+    from ignav.train import run
+
+    cfg = _cfg(tiny_data_dir, tmp_path, "model.inputs=[goal_pose,collided]")
+    out = loop.train_config(cfg, tmp_path / "run", tiny_data_dir, None, 1)
+    val_acc = run(out)["train_metrics"]["val/acc"]
+    _, module = load_checkpoint(resolve(tmp_path / "run"))
+    assert module.inputs == ["goal_pose", "collided"]
+    acc = loop.offline_accuracy(cfg, str(resolve(tmp_path / "run")), tiny_data_dir, "val")
+    assert acc == pytest.approx(val_acc, abs=1e-6)
+
+
 def _val_episodes(data_dir: Path, n: int = 3):
     return load_episodes(data_dir / "val.json.gz")[:n]
 
@@ -165,6 +179,10 @@ def test_a_killed_round_resumes_without_duplicating_or_losing_shards(
     assert one.num_frames == one.attrs["dagger"]["steps"]
     rows = result["rows"]
     assert [r["round"] for r in rows] == [0, 1] and rows[1]["total_frames"] == agg.num_frames
+    new = [TrajectoryStore.open(R.shard_path(root, 1, i, 2)) for i in range(2)]
+    blocked = sum(int(s.read_frames("collided", 0, s.num_frames).sum()) for s in new)
+    assert rows[1]["collided_frames"] == blocked
+    assert rows[0]["collided_frames"] == int(base.read_frames("collided", 0, base.num_frames).sum())
     assert 0 <= rows[1]["label_fit"] <= 1 and 0 <= rows[1]["agree_visited_val"] <= 1
     for name in ("dagger_rounds.csv", "dagger_rounds.md", "dagger_rounds.png"):
         assert (root / name).is_file()
@@ -204,6 +222,35 @@ def test_a_run_folder_of_another_configuration_is_refused(ckpt, tiny_data_dir, t
     ):
         loop.run(cfg)
     assert sorted(p.name for p in first["root"].rglob("*")) == before
+
+
+def test_a_longer_beta_schedule_extends_a_run_and_a_changed_one_is_refused(
+    ckpt, tiny_data_dir, tmp_path
+):
+    def plan(schedule, rounds):
+        return loop._plan(
+            _cfg(
+                tiny_data_dir, tmp_path, f"dagger.round0_ckpt={ckpt}",
+                f"dagger.beta.schedule={schedule}", f"dagger.rounds={rounds}",
+            )
+        )  # fmt: skip
+
+    first = plan("[0.5,0.25]", 2)
+    assert not first["resume"]
+    R.write_marker(first["root"], first["spec"])
+    longer = plan("[0.5,0.25,0]", 3)  # the rounds run so far keep their β: resumed
+    assert longer["resume"] and longer["betas"] == [0.5, 0.25, 0.0]
+    assert R.schedule_change(R.saved_spec(first["root"]), longer["spec"]) == "longer"
+    assert plan("[0.5]", 1)["resume"]  # a prefix of the saved schedule
+    with pytest.raises(IgnavError, match=r"different configuration.*dagger\.beta\.schedule"):
+        plan("[0.5,0.3,0]", 3)  # round 2 would change its β
+    with pytest.raises(IgnavError, match=r"dagger\.beta\.schedule.*dagger\.num_shards: 2 there"):
+        loop._plan(
+            _cfg(
+                tiny_data_dir, tmp_path, f"dagger.round0_ckpt={ckpt}",
+                "dagger.beta.schedule=[0.5,0.25,0]", "dagger.rounds=3", "dagger.num_shards=1",
+            )
+        )  # fmt: skip
 
 
 def test_beta_schedule_outside_zero_one_is_refused():

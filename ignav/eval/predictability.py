@@ -8,6 +8,11 @@ imitation gap sits. One table per (expert, policy):
     rows = label_predictability(module, datamodule, split="train")
     print(predictability_markdown(rows, "oracle labels"))
 
+From the command line, for checkpoints of `python -m ignav.train` (each on its own run's data unless
+`--data-dir` says otherwise; `checkpoint_predictability` is the same from Python):
+
+    python -m ignav.eval.predictability RUN_DIR [RUN_DIR ...] [--split train] [--out table.md]
+
 Pieces: `goal_in_view_frames` (per stored frame, from its pose and its episode's goal),
 `window_predictions` (the policy's argmax action per frame, from non-overlapping windows as in
 offline evaluation), `predictability` (the table from plain arrays).
@@ -15,12 +20,15 @@ offline evaluation), `predictability` (the table from plain arrays).
 
 from __future__ import annotations
 
+import argparse
 import math
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
-from ignav.task import PATH_TYPES
+from ignav.errors import IgnavError, exit_on_error
+from ignav.task import PATH_TYPES, SPLITS
 
 
 def goal_in_view_frames(store, view_range: float = math.inf, hfov_deg: float | None = None):
@@ -144,3 +152,84 @@ def label_predictability(
         if was_training:
             module.train()
     return predictability(preds, ds.labels.numpy(), view, frame_pt)
+
+
+def run_data_dir(ckpt: Path) -> Path:
+    """The dataset folder a checkpoint was trained on (its run's config.yaml), or IgnavError."""
+    from omegaconf import OmegaConf
+
+    saved = Path(ckpt).parent.parent / "config.yaml"
+    if not saved.is_file():
+        raise IgnavError(
+            f"{ckpt}: no run config.yaml beside its checkpoints folder to say which data it was "
+            "trained on; pass --data-dir <dataset folder>"
+        )
+    data_dir = OmegaConf.select(OmegaConf.load(saved), "datamodule.dir")
+    if not data_dir:
+        raise IgnavError(f"{saved} names no datamodule.dir; pass --data-dir <dataset folder>")
+    return Path(str(data_dir))
+
+
+def checkpoint_predictability(
+    ckpt_path,
+    data_dir=None,
+    split: str = "train",
+    view_range: float = math.inf,
+    batch_size: int = 64,
+) -> tuple[Path, Path, list[dict]]:
+    """(resolved .ckpt, data folder, `label_predictability` rows) of a checkpoint or run dir.
+
+    The datamodule is built from the checkpoint itself (encoder key, T, per-step inputs); the data
+    folder is `data_dir`, else the one the run was trained on.
+    """
+    from ignav.data.datamodule import TrajectoryDataModule
+    from ignav.eval.checkpoints import load_checkpoint
+
+    if split not in SPLITS:
+        raise IgnavError(f"split={split!r}: choose one of {list(SPLITS)}")
+    path, module = load_checkpoint(ckpt_path, "cpu")
+    folder = Path(data_dir) if data_dir else run_data_dir(path)
+    if not (folder / f"{split}.zarr").exists():
+        raise IgnavError(f"{folder / f'{split}.zarr'} does not exist (--data-dir, --split)")
+    dm = TrajectoryDataModule(
+        str(folder),
+        module.encoder.key,
+        context_length=int(module.context_length),
+        inputs=list(module.inputs),
+    )
+    return path, folder, label_predictability(module, dm, split, view_range, batch_size)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """`python -m ignav.eval.predictability`: each checkpoint's accuracy on its own labels."""
+    p = argparse.ArgumentParser(
+        prog="python -m ignav.eval.predictability", description=main.__doc__
+    )
+    p.add_argument("ckpts", nargs="+", help="run directories or .ckpt files of `ignav.train`")
+    p.add_argument("--data-dir", default=None, help="dataset folder (default: each run's own)")
+    p.add_argument("--split", default="train", help="train | val | test (default train)")
+    p.add_argument(
+        "--view-range", type=float, default=math.inf, help="goal in view within this (m; inf)"
+    )
+    p.add_argument("--batch-size", type=int, default=64)
+    p.add_argument("--out", default=None, help="also write the tables to this Markdown file")
+    args = p.parse_args(argv)
+    with exit_on_error():
+        tables = []
+        for ckpt in args.ckpts:
+            path, folder, rows = checkpoint_predictability(
+                ckpt, args.data_dir, args.split, args.view_range, args.batch_size
+            )
+            title = f"{folder.name} {args.split} labels, {path.parent.parent.name}/{path.name}"
+            tables.append(predictability_markdown(rows, title))
+            print(tables[-1], flush=True)
+        if args.out:
+            from ignav.io import atomic_file
+
+            with atomic_file(args.out) as tmp:
+                tmp.write_text("\n".join(tables))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

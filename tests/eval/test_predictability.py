@@ -1,18 +1,27 @@
-"""Label predictability: accuracy by goal-in-view and path type, window coverage, in-view flags."""
+"""Label predictability: accuracy by goal-in-view and path type, window coverage, in-view flags,
+the command over a trained run, its bad input."""
 
 from __future__ import annotations
 
 import math
+import shutil
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 import torch
+from hydra import compose, initialize_config_dir
 
+from ignav.data.datamodule import TrajectoryDataModule
 from ignav.data.store import TrajectoryStore, TrajectoryStoreWriter
 from ignav.data.windows import WindowDataset
+from ignav.eval.checkpoints import load_checkpoint, resolve_checkpoint
 from ignav.eval.predictability import (
+    checkpoint_predictability,
     goal_in_view_frames,
     label_predictability,
+    main,
     predictability,
     predictability_markdown,
     window_predictions,
@@ -22,6 +31,7 @@ from ignav.sim.nav import NavGrid
 from ignav.sim.scenes import SceneConfig
 from ignav.sim.visibility import in_view
 
+CONF = str(Path(__file__).parents[2] / "conf")
 SMALL = {"min_size": 6.0, "max_size": 7.0, "max_rooms": 3}
 
 
@@ -155,3 +165,70 @@ def test_goal_in_view_frames_and_the_whole_table(tmp_path):
     assert _row(rows, "all", "in view")["accuracy"] == 1.0
     assert _row(rows, "all", "out of view")["accuracy"] == 0.0
     assert _row(rows, "straight", "all")["steps"] == steps
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tiny_data_dir, tmp_path_factory):
+    """A one-epoch smoke policy (T = 4) trained on the smoke store: its run directory."""
+    from ignav.train import run
+
+    out = tmp_path_factory.mktemp("predictability_run")
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        cfg = compose(
+            "train",
+            overrides=[
+                "+experiment=smoke", "logger=none", f"data.dir={tiny_data_dir}",
+                "build_data=false", "test=false", "trainer.max_epochs=1",
+                "datamodule.context_length=4",
+            ],
+        )  # fmt: skip
+    cfg.paths.output_dir = str(
+        out / "run"
+    )  # no global HydraConfig (it would leak into later tests)
+    run(cfg)
+    return out / "run"
+
+
+def test_the_command_tables_a_run_on_its_own_training_labels(
+    smoke_run, tiny_data_dir, tmp_path, capsys
+):
+    out = tmp_path / "tables.md"
+    assert main([str(smoke_run), "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    md = out.read_text()
+    assert md.strip() == printed.strip()
+    # The same numbers by hand: the checkpoint's own T and encoder key on the run's data folder.
+    _, module = load_checkpoint(smoke_run)
+    assert int(module.context_length) == 4
+    dm = TrajectoryDataModule(str(tiny_data_dir), module.encoder.key, context_length=4)
+    ds = dm._load("train")
+    preds = window_predictions(module, ds)
+    acc = float((preds == ds.labels.numpy()).mean())
+    total = f"| all | all | {ds.labels.shape[0]} | {100 * acc:.1f}% |"
+    assert total in md
+    assert f"### {tiny_data_dir.name} train labels, run/" in md
+    path, folder, rows = checkpoint_predictability(smoke_run, split="val")
+    assert folder == tiny_data_dir and path.suffix == ".ckpt"
+    assert _row(rows, "all", "all")["steps"] == dm._load("val").labels.shape[0]
+    views = [_row(rows, "all", v)["steps"] for v in ("in view", "out of view")]
+    assert sum(views) == _row(rows, "all", "all")["steps"]
+
+
+def _error(capsys, argv) -> str:
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ")
+    return err[0]
+
+
+def test_bad_input_is_one_error_line(smoke_run, tiny_data_dir, tmp_path, capsys):
+    loose = tmp_path / "loose.ckpt"
+    shutil.copy(resolve_checkpoint(smoke_run), loose)  # no run config.yaml beside it
+    assert "pass --data-dir" in _error(capsys, [str(loose)])
+    assert "val.zarr does not exist" in _error(
+        capsys, [str(loose), "--data-dir", str(tmp_path), "--split", "val"]
+    )
+    assert "split='bogus'" in _error(capsys, [str(smoke_run), "--split", "bogus"])
+    assert "does not exist" in _error(capsys, [str(tmp_path / "nothing")])

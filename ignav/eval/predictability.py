@@ -91,7 +91,9 @@ def window_predictions(predict: Callable, dataset, batch_size: int = 64) -> np.n
 def predictability(
     preds: np.ndarray, labels: np.ndarray, in_view: np.ndarray, path_type: np.ndarray
 ) -> list[dict]:
-    """Accuracy rows {path_type, goal_in_view, steps, accuracy} over frames with preds >= 0.
+    """Accuracy rows {path_type, goal_in_view, steps, accuracy, mode} over frames with preds >= 0.
+
+    `mode` is the share of the cell's most frequent label (what a constant predictor scores there).
 
     `path_type` per frame (names); rows for each path type and "all", each split into in view,
     out of view and "all".
@@ -106,7 +108,11 @@ def predictability(
             sel = sel_p & sel_v
             n = int(sel.sum())
             acc = float((preds[sel] == labels[sel]).mean()) if n else math.nan
-            rows.append({"path_type": p, "goal_in_view": name, "steps": n, "accuracy": acc})
+            # The constant predictor of this cell: the share of its most frequent label.
+            mode = float(np.bincount(labels[sel]).max() / n) if n else math.nan
+            rows.append(
+                {"path_type": p, "goal_in_view": name, "steps": n, "accuracy": acc, "mode": mode}
+            )
     return rows
 
 
@@ -115,12 +121,16 @@ def predictability_markdown(rows: list[dict], title: str = "Label predictability
     lines = [
         f"### {title}",
         "",
-        "| path type | goal | steps | accuracy |",
-        "| --- | --- | ---: | ---: |",
+        "| path type | goal | steps | accuracy | most frequent label |",
+        "| --- | --- | ---: | ---: | ---: |",
     ]
+
+    def pct(v) -> str:
+        return "-" if v is None or math.isnan(v) else f"{100 * v:.1f}%"
+
     for r in rows:
-        acc = "-" if math.isnan(r["accuracy"]) else f"{100 * r['accuracy']:.1f}%"
-        lines.append(f"| {r['path_type']} | {r['goal_in_view']} | {r['steps']} | {acc} |")
+        acc, mode = pct(r["accuracy"]), pct(r.get("mode"))
+        lines.append(f"| {r['path_type']} | {r['goal_in_view']} | {r['steps']} | {acc} | {mode} |")
     return "\n".join(lines) + "\n"
 
 

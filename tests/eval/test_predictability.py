@@ -47,15 +47,17 @@ def test_accuracy_is_split_by_view_and_path_type():
     rows = predictability(preds, labels, view, pt)
     assert _row(rows, "straight", "in view") == {
         "path_type": "straight", "goal_in_view": "in view", "steps": 2, "accuracy": 0.5,
+        "mode": 1.0,
     }  # fmt: skip
     assert _row(rows, "straight", "out of view")["accuracy"] == 1.0
     assert _row(rows, "curved", "in view")["accuracy"] == 1.0
     assert _row(rows, "curved", "out of view")["accuracy"] == 0.0
     assert _row(rows, "all", "all") == {
-        "path_type": "all", "goal_in_view": "all", "steps": 6, "accuracy": 4 / 6,
+        "path_type": "all", "goal_in_view": "all", "steps": 6, "accuracy": 4 / 6, "mode": 0.5,
     }  # fmt: skip
+    assert _row(rows, "curved", "all")["mode"] == 0.5  # labels 0, 1 (2, 2 are not covered)
     md = predictability_markdown(rows, "t")
-    assert "| curved | out of view | 1 | 0.0% |" in md
+    assert "| curved | out of view | 1 | 0.0% | 100.0% |" in md
 
 
 def _dataset(num_steps=(5, 3, 9), T=4, select=(0, 2)):

@@ -23,6 +23,7 @@ pretrain:
   steps: 3000
   batch_size: 64         # (observation, goal) pairs per step
   retrieval: 16          # (twin, goal) pairs per step for the InfoNCE term
+  visible_share: 0.0     # share of a batch drawn from goal-in-view pairs (0: categories in equal shares)
   render_size: 64        # views are rendered at this size (64 | 128) ...
   image_size: 56         # ... and resized to this encoder input (56: 4x4 patches of 14; 126 for 128)
   places: 16             # goal views per scene bank (5 views each: goal, twin, near, mid, random)

@@ -50,6 +50,7 @@ def _measure(overrides: list[str], periods: int) -> dict:
         batch_size=int(p.batch_size),
         retrieval=int(p.retrieval),
         seed=int(p.seed),
+        visible_share=float(p.get("visible_share", 0.0)),
     )
     period = max(int(p.refresh_every) // int(p.slots), 1)
     steps = periods * period

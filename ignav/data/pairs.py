@@ -8,7 +8,8 @@ its targets: the goal's position in the observation's frame (dx forward, dy left
 bearing, the heading difference, the geodesic distance (NavGrid distance fields, one per goal), the
 STOP target (geodesic distance <= the success radius) and whether the goal position is in view
 (`ignav.sim.visibility.in_view`). Pairs are tagged near / same-room / other-room, and a batch draws
-those categories in equal shares.
+those categories in equal shares (`visible_share` > 0 draws that share of a batch from the pairs
+whose goal is in view instead; off by default).
 
 `PairSampler` keeps `slots` banks of train-range scenes and replaces one at a time, staggered, so
 rendering is amortised over many steps. The bank content and every batch are pure functions of
@@ -168,23 +169,44 @@ class Batch:
     twin_goal: np.ndarray  # int64 [R] ... and of their own goal views (the positives)
 
 
-def sample_pairs(
-    banks: list[Bank], rng: np.random.Generator, batch_size: int, retrieval: int
-) -> Batch:
-    """`batch_size` pairs, categories in equal shares over `banks`, plus `retrieval` twin pairs."""
-    picks: list[tuple[int, int, int]] = []  # (bank, view, goal column)
-    per_cat = np.bincount(rng.integers(len(CATEGORIES), size=batch_size), minlength=3)
-    for c, n in enumerate(per_cat):
-        pool = [(b, *np.nonzero(bank.category == c)) for b, bank in enumerate(banks)]
+def _draw(banks: list[Bank], rng: np.random.Generator, masks: list[np.ndarray], n: int):
+    """`n` (bank, view, goal column) picks uniformly over the pairs where `masks[bank]` holds;
+    over any pair when no bank has one."""
+    pool = [(b, *np.nonzero(m)) for b, m in enumerate(masks)]
+    sizes = np.array([len(p[1]) for p in pool])
+    if not sizes.sum():
+        pool = [(b, *np.nonzero(bank.category >= 0)) for b, bank in enumerate(banks)]
         sizes = np.array([len(p[1]) for p in pool])
-        if not sizes.sum():  # a category absent from every bank: fall back to any pair
-            pool = [(b, *np.nonzero(bank.category >= 0)) for b, bank in enumerate(banks)]
-            sizes = np.array([len(p[1]) for p in pool])
-        flat = rng.integers(sizes.sum(), size=n)
-        bank_of = np.searchsorted(np.cumsum(sizes), flat, side="right")
-        for f, b in zip(flat, bank_of, strict=True):
-            k = f - (sizes[:b].sum() if b else 0)
-            picks.append((int(b), int(pool[b][1][k]), int(pool[b][2][k])))
+    flat = rng.integers(sizes.sum(), size=n)
+    bank_of = np.searchsorted(np.cumsum(sizes), flat, side="right")
+    picks = []
+    for f, b in zip(flat, bank_of, strict=True):
+        k = f - (sizes[:b].sum() if b else 0)
+        picks.append((int(b), int(pool[b][1][k]), int(pool[b][2][k])))
+    return picks
+
+
+def sample_pairs(
+    banks: list[Bank],
+    rng: np.random.Generator,
+    batch_size: int,
+    retrieval: int,
+    visible_share: float = 0.0,
+) -> Batch:
+    """`batch_size` pairs, categories in equal shares over `banks`, plus `retrieval` twin pairs.
+
+    `visible_share` > 0 draws that share of the pairs (rounded) from the pairs whose goal is in
+    view, whatever their category, and the rest as before; 0 (the default) draws exactly the
+    batches of the plain category sampling.
+    """
+    n_visible = int(round(float(visible_share) * batch_size))
+    picks: list[tuple[int, int, int]] = []  # (bank, view, goal column)
+    per_cat = np.bincount(rng.integers(len(CATEGORIES), size=batch_size - n_visible), minlength=3)
+    for c, n in enumerate(per_cat):
+        picks += _draw(banks, rng, [bank.category == c for bank in banks], int(n))
+    if n_visible:
+        masks = [(bank.category >= 0) & (bank.targets["visible"] > 0.5) for bank in banks]
+        picks += _draw(banks, rng, masks, n_visible)
     twins: list[tuple[int, int, int]] = []
     all_places = [(b, p) for b, bank in enumerate(banks) for p in range(len(bank.goals))]
     for i in rng.permutation(len(all_places))[:retrieval]:
@@ -226,12 +248,16 @@ class PairSampler:
         batch_size: int = 64,
         retrieval: int = 16,
         seed: int = 0,
+        visible_share: float = 0.0,
     ) -> None:
         lo, hi = int(seed_range[0]), int(seed_range[1])
         if hi <= lo or lo < 0:
             raise IgnavError(f"pretraining scene seed range [{lo}, {hi}) is empty")
         if slots < 1 or refresh_every < 1 or batch_size < 1:
             raise IgnavError("pretrain: slots, refresh_every and batch_size must be >= 1")
+        if not 0.0 <= float(visible_share) <= 1.0:
+            raise IgnavError(f"pretrain.visible_share={visible_share}; give a share in [0, 1]")
+        self.visible_share = float(visible_share)
         self.cfg, self.lo, self.hi = cfg, lo, hi
         self.slots, self.refresh_every = int(slots), int(refresh_every)
         self.batch_size, self.retrieval, self.seed = int(batch_size), int(retrieval), int(seed)
@@ -278,4 +304,4 @@ class PairSampler:
         """The batch of `step` (the same for a given seed and step, whatever ran before)."""
         banks = self.banks(step)
         rng = np.random.default_rng([self.seed, 104729, step])
-        return sample_pairs(banks, rng, self.batch_size, self.retrieval)
+        return sample_pairs(banks, rng, self.batch_size, self.retrieval, self.visible_share)

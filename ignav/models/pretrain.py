@@ -125,6 +125,10 @@ def pair_metrics(out: dict[str, np.ndarray], t: dict[str, np.ndarray]) -> dict[s
         "bearing_err_deg": float(np.mean(bear)),
         "bearing_err_visible_deg": float(np.mean(bear[vis])) if vis.any() else math.nan,
         "bearing_err_visible_median_deg": float(np.median(bear[vis])) if vis.any() else math.nan,
+        # The error of always answering "straight ahead" on the same pairs: the bar to clear.
+        "bearing_err_visible_ahead_deg": (
+            float(np.mean(np.abs(np.degrees(t["bearing"][vis])))) if vis.any() else math.nan
+        ),
         "dheading_err_deg": float(np.mean(angle_error_deg(out["dheading"], t["dheading"]))),
         "geodesic_median_err_m": float(np.median(geo)),
         "stop_precision": stop_p,

@@ -88,8 +88,11 @@ def scene_ranges(cfg: DictConfig) -> tuple[tuple[int, int], list[int]]:
 
 def _fingerprint(cfg: DictConfig) -> dict:
     p = OmegaConf.to_container(cfg.pretrain, resolve=True)
+    keys = {k: p[k] for k in _TRAJECTORY_KEYS}
+    if p.get("visible_share"):  # 0 (the default) adds no key: older checkpoints keep resuming
+        keys["visible_share"] = p["visible_share"]
     return {
-        "pretrain": {k: p[k] for k in _TRAJECTORY_KEYS},
+        "pretrain": keys,
         "encoder": OmegaConf.to_container(cfg.encoder, resolve=True),
     }
 
@@ -266,6 +269,7 @@ def pretrain(cfg: DictConfig, command: str) -> dict:
         batch_size=int(p.batch_size),
         retrieval=int(p.retrieval),
         seed=int(p.seed),
+        visible_share=float(p.get("visible_share", 0.0)),
     )
     loggers = _loggers(cfg)
     train_encoder = not bool(p.freeze_encoder)
@@ -324,6 +328,7 @@ def pretrain(cfg: DictConfig, command: str) -> dict:
         "render_size": int(p.render_size),
         "steps": steps,
         "batch_size": int(p.batch_size),
+        "visible_share": float(p.get("visible_share", 0.0)),
         "scenes": {
             "train_range": list(train_range),
             "train_seen": sampler.scenes_until(steps),

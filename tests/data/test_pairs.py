@@ -83,3 +83,18 @@ def test_batches_cover_the_categories_and_are_pure_functions_of_the_step():
 def test_empty_seed_range_is_refused():
     with pytest.raises(IgnavError, match="empty"):
         PairSampler(CFG, (5, 5))
+
+
+def test_visible_share_draws_that_share_from_goal_in_view_pairs(bank):
+    from ignav.data.pairs import sample_pairs
+
+    plain = sample_pairs([bank], np.random.default_rng(4), 200, 4)
+    same = sample_pairs([bank], np.random.default_rng(4), 200, 4, visible_share=0.0)
+    assert np.array_equal(plain.images, same.images)  # 0: exactly the category sampling
+    assert bank.targets["visible"][bank.category >= 0].mean() < 0.5
+    half = sample_pairs([bank], np.random.default_rng(4), 200, 4, visible_share=0.5)
+    vis = half.targets["visible"]
+    assert len(vis) == 200 and (vis[100:] == 1).all()  # the drawn half is all in view
+    assert vis.mean() > plain.targets["visible"].mean() + 0.3
+    with pytest.raises(IgnavError, match="visible_share"):
+        PairSampler(CFG, (0, 10), visible_share=1.5)

@@ -271,3 +271,31 @@ def test_bench_reports_throughput_and_the_sim_share(tmp_path):
     )
     assert r["steps"] == 2 and r["samples_per_s"] > 0 and 0 < r["sim_share"] < 1
     assert r["bank_build_s"] > 0 and (r["render_size"], r["image_size"]) == (32, 28)
+
+
+def test_pair_metrics_on_a_hand_made_case():
+    from ignav.models.pretrain import pair_metrics
+
+    deg = np.radians
+    true = np.array([deg(20), deg(-30), deg(10), deg(170)], np.float32)
+    pred = np.array([deg(30), deg(-20), deg(-10), deg(0)])  # errors 10, 10, 20 (wrong side), 170
+    out = {
+        "bearing": np.stack([np.cos(pred), np.sin(pred)], 1),
+        "dheading": np.stack([np.cos(pred), np.sin(pred)], 1),
+        "stop": np.array([1.0, -1.0, 1.0, -1.0]),
+        "visible": np.array([1.0, 1.0, 1.0, -1.0]),
+        "geodesic": np.log1p(np.array([1.0, 2.0, 3.0, 4.0])),
+    }
+    t = {
+        "bearing": true,
+        "dheading": true,
+        "stop": np.array([1.0, 0.0, 0.0, 0.0]),
+        "visible": np.array([1.0, 1.0, 1.0, 0.0]),
+        "geodesic": np.array([1.0, 2.0, 3.0, 5.0]),
+    }
+    m = pair_metrics(out, t)
+    assert m["visible_pairs"] == 3 and m["bearing_err_visible_deg"] == pytest.approx(40 / 3)
+    assert m["bearing_err_visible_ahead_deg"] == pytest.approx(20.0)  # mean |bearing|, in view
+    assert m["bearing_side_acc_visible"] == pytest.approx(2 / 3)
+    assert m["bearing_err_deg"] == pytest.approx(210 / 4, rel=1e-5)
+    assert (m["stop_precision"], m["stop_recall"]) == (0.5, 1.0) and m["visible_f1"] == 1.0

@@ -16,7 +16,11 @@ for name in "$@"; do
     lr4_126) extra=(+experiment=pretrain_tiny128 pretrain.lr=4e-3 pretrain.encoder_lr=2e-3) ;;
     vis50_lr2_126) extra=(+experiment=pretrain_tiny128 pretrain.lr=2e-3 pretrain.encoder_lr=1e-3
       pretrain.visible_share=0.5) ;;
-    headonly_126) extra=(+experiment=pretrain_tiny128 +experiment=pretrain_tiny_headonly) ;;
+    headonly_126) extra=(+experiment=pretrain_tiny128 pretrain.freeze_encoder=true) ;;  # random, frozen
+    fresh_lr2_126) extra=(+experiment=pretrain_tiny128 pretrain.lr=2e-3 pretrain.encoder_lr=1e-3
+      pretrain.refresh_every=40) ;;                       # 10x the scenes: one new bank per 10 steps
+    fresh8_lr2_126) extra=(+experiment=pretrain_tiny128 pretrain.lr=2e-3 pretrain.encoder_lr=1e-3
+      pretrain.slots=8 pretrain.refresh_every=40) ;;      # 8 banks at once, one new per 5 steps
     *) extra=(${EXTRA:?unknown recipe $name: give its overrides in EXTRA}) ;;
   esac
   [ -f "$OUT/$name/manifest.json" ] && continue

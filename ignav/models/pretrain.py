@@ -119,6 +119,8 @@ def pair_metrics(out: dict[str, np.ndarray], t: dict[str, np.ndarray]) -> dict[s
     stop_p, stop_r, stop_f1 = f1(out["stop"] > 0, t["stop"] > 0.5)
     _, _, vis_f1 = f1(out["visible"] > 0, vis)
     geo = np.abs(np.expm1(out["geodesic"]) - t["geodesic"])
+    # Which side the goal is on (the turn towards it): predicted bearing's sign against the truth's.
+    side = np.sign(np.arctan2(out["bearing"][:, 1], out["bearing"][:, 0])) == np.sign(t["bearing"])
     return {
         "pairs": float(len(bear)),
         "visible_pairs": float(vis.sum()),
@@ -129,6 +131,7 @@ def pair_metrics(out: dict[str, np.ndarray], t: dict[str, np.ndarray]) -> dict[s
         "bearing_err_visible_ahead_deg": (
             float(np.mean(np.abs(np.degrees(t["bearing"][vis])))) if vis.any() else math.nan
         ),
+        "bearing_side_acc_visible": float(np.mean(side[vis])) if vis.any() else math.nan,
         "dheading_err_deg": float(np.mean(angle_error_deg(out["dheading"], t["dheading"]))),
         "geodesic_median_err_m": float(np.median(geo)),
         "stop_precision": stop_p,

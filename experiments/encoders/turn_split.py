@@ -2,7 +2,7 @@
 
     python experiments/encoders/turn_split.py <data dir> <split> <out.md> NAME=<run dir or .ckpt> ...
 
-Each NAME=<checkpoint> gets one table (the run directory resolves to the checkpoint its offline test
+Each NAME=<checkpoint> gets two tables (all goal-in-view expert-turn frames; only the turn onsets) (the run directory resolves to the checkpoint its offline test
 used); the tables go to <out.md> and a CSV beside it (<out>.csv, one row per policy and bin).
 """
 
@@ -25,10 +25,16 @@ def main(data_dir: str, split: str, out: str, *runs: str) -> None:
         dm = TrajectoryDataModule(
             data_dir, module.encoder.key, context_length=int(module.context_length)
         )
-        rows = policy_turn_split(module, dm, split)
-        md.append(turn_split_markdown(rows, f"{name} ({split}, {module.encoder.key})"))
-        table += [{"policy": name, "encoder_key": module.encoder.key, **r} for r in rows]
-        print(md[-1], flush=True)
+        for onsets in (False, True):
+            rows = policy_turn_split(module, dm, split, onsets=onsets)
+            frames = "turn onsets (previous action not a turn)" if onsets else "all frames"
+            title = f"{name}: {frames} ({split}, {module.encoder.key})"
+            md.append(turn_split_markdown(rows, title))
+            table += [
+                {"policy": name, "encoder_key": module.encoder.key, "onsets": onsets, **r}
+                for r in rows
+            ]
+            print(md[-1], flush=True)
     Path(out).write_text("\n".join(md))
     with open(Path(out).with_suffix(".csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(table[0]))

@@ -17,8 +17,9 @@ view (`ignav.sim.visibility.in_view`), binned by |bearing| of the goal in the ag
     rows = policy_turn_split(module, datamodule, split="test")
     print(turn_split_markdown(rows, "tiny random"))
 
-Pieces: `goal_bearing_frames` (per stored frame, degrees), `turn_split` (the table from plain
-arrays, tested on a hand-made case).
+Pieces: `goal_bearing_frames` (per stored frame, degrees), `turn_onsets` (frames whose previous
+action was not a turn: where a turn starts, so the previous-action prior cannot carry it),
+`turn_split` (the table from plain arrays, tested on a hand-made case).
 """
 
 from __future__ import annotations
@@ -58,19 +59,32 @@ def _share(hit: np.ndarray) -> float:
     return float(hit.mean()) if len(hit) else math.nan
 
 
+def turn_onsets(actions: np.ndarray, frame_start: np.ndarray, num_steps: np.ndarray) -> np.ndarray:
+    """bool [frames]: the previous executed action of the episode was not a turn (or there was
+    none): the frames where a turn would start rather than continue."""
+    actions = np.asarray(actions)
+    prev = np.concatenate([[-1], actions[:-1]])
+    prev[np.asarray(frame_start, np.int64)[np.asarray(num_steps) > 0]] = -1  # episode starts
+    return (prev != TURN_LEFT) & (prev != TURN_RIGHT)
+
+
 def turn_split(
     preds: np.ndarray,
     labels: np.ndarray,
     in_view: np.ndarray,
     bearing_deg: np.ndarray,
     bins: tuple[float, ...] = BINS_DEG,
+    select: np.ndarray | None = None,
 ) -> list[dict]:
     """Rows per |bearing| bin [lo, hi) (the last bin includes hi) and "all" over frames where the
-    policy's prediction is known (preds >= 0), the goal is in view and the label is a turn."""
+    policy's prediction is known (preds >= 0), the goal is in view and the label is a turn (and,
+    if given, `select` holds: e.g. `turn_onsets`)."""
     preds, labels = np.asarray(preds), np.asarray(labels)
     in_view, bearing_deg = np.asarray(in_view, bool), np.asarray(bearing_deg, float)
     turn = (labels == TURN_LEFT) | (labels == TURN_RIGHT)
     base = (preds >= 0) & in_view & turn
+    if select is not None:
+        base &= np.asarray(select, bool)
     absb = np.abs(bearing_deg)
     edges = [(bins[i], bins[i + 1]) for i in range(len(bins) - 1)]
     rows = []
@@ -114,8 +128,11 @@ def turn_split_markdown(rows: list[dict], title: str = "Goal-in-view turn split"
     return "\n".join(lines) + "\n"
 
 
-def policy_turn_split(module, datamodule, split: str = "test", batch_size: int = 64) -> list[dict]:
-    """`turn_split` of a fitted GCBC module on a TrajectoryDataModule split's labels."""
+def policy_turn_split(
+    module, datamodule, split: str = "test", batch_size: int = 64, onsets: bool = False
+) -> list[dict]:
+    """`turn_split` of a fitted GCBC module on a TrajectoryDataModule split's labels (`onsets`:
+    only the frames where the previous executed action was not a turn, `turn_onsets`)."""
     from ignav.data.store import TrajectoryStore
     from ignav.eval.predictability import goal_in_view_frames, window_predictions
 
@@ -133,4 +150,9 @@ def policy_turn_split(module, datamodule, split: str = "test", batch_size: int =
     finally:
         if was_training:
             module.train()
-    return turn_split(preds, ds.labels.numpy(), view, bear)
+    select = None
+    if onsets:
+        ep = store.episodes
+        actions = store.read_frames("action", 0, store.num_frames)
+        select = turn_onsets(actions, ep["frame_start"], ep["num_steps"])
+    return turn_split(preds, ds.labels.numpy(), view, bear, select=select)

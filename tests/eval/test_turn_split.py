@@ -72,3 +72,15 @@ def test_goal_bearing_frames_is_the_goal_angle_in_the_agent_frame():
     got = goal_bearing_frames(store)
     # Ahead; on the right of an agent facing +y; on the right (-y) of one facing +x; behind.
     np.testing.assert_allclose(got, [0.0, -90.0, -90.0, 180.0], atol=1e-9)
+
+
+def test_turn_onsets_are_frames_whose_previous_action_was_not_a_turn():
+    from ignav.eval.turn_split import turn_onsets
+
+    # Two episodes: [L, L, F, R] and [R, R]; the second's first frame follows no action of its own.
+    actions = np.array([L, L, F, R, R, R])
+    got = turn_onsets(actions, np.array([0, 4]), np.array([4, 2]))
+    assert got.tolist() == [True, False, False, True, True, False]
+    frames = np.ones(6, bool)
+    rows = turn_split(actions, actions, frames, np.full(6, 20.0), select=got)
+    assert _row(rows, "all")["frames"] == 3  # frames 0, 3, 4 (the forward frame is no turn)

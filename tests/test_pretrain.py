@@ -299,3 +299,10 @@ def test_pair_metrics_on_a_hand_made_case():
     assert m["bearing_side_acc_visible"] == pytest.approx(2 / 3)
     assert m["bearing_err_deg"] == pytest.approx(210 / 4, rel=1e-5)
     assert (m["stop_precision"], m["stop_recall"]) == (0.5, 1.0) and m["visible_f1"] == 1.0
+
+
+def test_visible_share_enters_the_fingerprint_only_when_set(tmp_path):
+    plain = pretrainer._fingerprint(_cfg(tmp_path / "x"))
+    assert "visible_share" not in plain["pretrain"]  # older checkpoints keep resuming
+    half = pretrainer._fingerprint(_cfg(tmp_path / "x", "pretrain.visible_share=0.5"))
+    assert half["pretrain"]["visible_share"] == 0.5

@@ -119,12 +119,19 @@ def pair_metrics(out: dict[str, np.ndarray], t: dict[str, np.ndarray]) -> dict[s
     stop_p, stop_r, stop_f1 = f1(out["stop"] > 0, t["stop"] > 0.5)
     _, _, vis_f1 = f1(out["visible"] > 0, vis)
     geo = np.abs(np.expm1(out["geodesic"]) - t["geodesic"])
+    # Which side the goal is on (the turn towards it): predicted bearing's sign against the truth's.
+    side = np.sign(np.arctan2(out["bearing"][:, 1], out["bearing"][:, 0])) == np.sign(t["bearing"])
     return {
         "pairs": float(len(bear)),
         "visible_pairs": float(vis.sum()),
         "bearing_err_deg": float(np.mean(bear)),
         "bearing_err_visible_deg": float(np.mean(bear[vis])) if vis.any() else math.nan,
         "bearing_err_visible_median_deg": float(np.median(bear[vis])) if vis.any() else math.nan,
+        # The error of always answering "straight ahead" on the same pairs: the bar to clear.
+        "bearing_err_visible_ahead_deg": (
+            float(np.mean(np.abs(np.degrees(t["bearing"][vis])))) if vis.any() else math.nan
+        ),
+        "bearing_side_acc_visible": float(np.mean(side[vis])) if vis.any() else math.nan,
         "dheading_err_deg": float(np.mean(angle_error_deg(out["dheading"], t["dheading"]))),
         "geodesic_median_err_m": float(np.median(geo)),
         "stop_precision": stop_p,

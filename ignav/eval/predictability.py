@@ -142,17 +142,24 @@ def label_predictability(
     batch_size: int = 64,
 ) -> list[dict]:
     """`predictability` of a fitted GCBC module on a TrajectoryDataModule split's own labels."""
+    ds, store, preds = split_predictions(module, datamodule, split, batch_size)
+    view = goal_in_view_frames(store, view_range)
+    names = np.asarray(PATH_TYPES)
+    frame_pt = np.full(store.num_frames, "", dtype=object)
+    for s, n, p in zip(ds.frame_start.tolist(), ds.num_steps.tolist(), ds.path_type.tolist()):
+        frame_pt[s : s + n] = names[p]
+    return predictability(preds, ds.labels.numpy(), view, frame_pt)
+
+
+def split_predictions(module, datamodule, split: str, batch_size: int = 64):
+    """(WindowDataset, TrajectoryStore, argmax per frame [num frames]) of a fitted module on a
+    TrajectoryDataModule split, predicted in eval mode (the module's mode is restored)."""
     from ignav.data.store import TrajectoryStore
 
     if split not in datamodule.datasets:
         datamodule.datasets[split] = datamodule._load(split)
     ds = datamodule.datasets[split]
     store = TrajectoryStore.open(datamodule.store_path(split))
-    view = goal_in_view_frames(store, view_range)
-    names = np.asarray(PATH_TYPES)
-    frame_pt = np.full(store.num_frames, "", dtype=object)
-    for s, n, p in zip(ds.frame_start.tolist(), ds.num_steps.tolist(), ds.path_type.tolist()):
-        frame_pt[s : s + n] = names[p]
     was_training = getattr(module, "training", False)
     if hasattr(module, "eval"):
         module.eval()
@@ -161,7 +168,7 @@ def label_predictability(
     finally:
         if was_training:
             module.train()
-    return predictability(preds, ds.labels.numpy(), view, frame_pt)
+    return ds, store, preds
 
 
 def run_data_dir(ckpt: Path) -> Path:

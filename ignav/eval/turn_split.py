@@ -133,23 +133,11 @@ def policy_turn_split(
 ) -> list[dict]:
     """`turn_split` of a fitted GCBC module on a TrajectoryDataModule split's labels (`onsets`:
     only the frames where the previous executed action was not a turn, `turn_onsets`)."""
-    from ignav.data.store import TrajectoryStore
-    from ignav.eval.predictability import goal_in_view_frames, window_predictions
+    from ignav.eval.predictability import goal_in_view_frames, split_predictions
 
-    if split not in datamodule.datasets:
-        datamodule.datasets[split] = datamodule._load(split)
-    ds = datamodule.datasets[split]
-    store = TrajectoryStore.open(datamodule.store_path(split))
+    ds, store, preds = split_predictions(module, datamodule, split, batch_size)
     view = goal_in_view_frames(store)
     bear = goal_bearing_frames(store)
-    was_training = getattr(module, "training", False)
-    if hasattr(module, "eval"):
-        module.eval()
-    try:
-        preds = window_predictions(module, ds, batch_size)
-    finally:
-        if was_training:
-            module.train()
     select = None
     if onsets:
         ep = store.episodes

@@ -71,7 +71,9 @@ def _measure(
     make_env = make_env_factory({"step_limits": limits})
     envs = [make_env() for _ in range(batch)]
     agent = LearnedAgent(module, k=2)
-    queue = iter(episodes * (1 + (steps * batch) // max(len(episodes), 1)))
+    # Enough episodes for the worst case, every slot ending its episode at every step (warm-up
+    # steps included): the batch's first episodes plus one per slot and step.
+    queue = iter(episodes * (1 + ((warm + steps + 1) * batch) // max(len(episodes), 1)))
     sim = 0.0
 
     def start(slots):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 import ignav.bench.rollout as bench
+from ignav.task import STOP
 
 
 def test_bench_rollout_keys(monkeypatch):
@@ -44,6 +45,33 @@ def test_bench_rollout_and_train_report_speed_per_context_length(monkeypatch):
 
     sps = train_bench._per_context("tiny", [2, 3], steps=1)
     assert set(sps) == {"2", "3"} and all(v > 0 for v in sps.values())
+
+
+class _StopAgent:
+    """Ends every episode at its first step (STOP), so the benchmark refills every slot each step."""
+
+    def __init__(self, module, k):
+        self.timings = {"encode": 0.0, "decode": 0.0}
+        self.starts = 0
+
+    def reset(self, slots, episodes, obs, envs, seeds):
+        self.starts += len(slots)
+
+    def act(self, slots, obs, envs):
+        return [STOP] * len(slots)
+
+
+def test_bench_rollout_has_episodes_for_its_warm_up_steps(monkeypatch):
+    # --context 64 used to run out of episodes (StopIteration): the warm-up steps were not counted.
+    import ignav.eval.rollout as rollout
+
+    agents = []
+    monkeypatch.setattr(
+        rollout, "LearnedAgent", lambda m, k: agents.append(_StopAgent(m, k)) or agents[-1]
+    )
+    out = bench._measure(None, bench._episodes(2), batch=2, steps=3, step_limit=10, warm=5)
+    assert out["steps_per_s"] > 0
+    assert agents[0].starts == 2 + (5 + 3) * 2  # the first batch, then every slot at every step
 
 
 def test_bench_context_option_is_checked():

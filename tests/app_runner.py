@@ -6,7 +6,7 @@ calls the app's `main()` with that argv, environment and working directory, capt
 prints, maps `SystemExit` to a return code, and turns an uncaught exception into return code 1 with
 its traceback in stderr, as the interpreter would. It restores what an app run changes in the
 process: argv, environment, working directory, logging handlers, warning filters, Hydra's global
-state and torch's thread count. Every app is still started as a real process once
+state and its HydraConfig, and torch's thread count. Every app is still started as a real process once
 (`test_config_schema.py`'s end-to-end refusals, and one refusal each in `test_pretrain.py`,
 `tests/dagger/` and `tests/report/`), so the process boundary itself (exit status, nothing printed
 at import) stays checked.
@@ -28,6 +28,7 @@ from pathlib import Path
 
 import torch
 from hydra.core.global_hydra import GlobalHydra
+from hydra.core.hydra_config import HydraConfig
 
 # The module whose `main` an app's `python -m` runs (a package runs its __main__).
 _MAIN_MODULE = {"ignav.dagger": "ignav.dagger.__main__", "ignav.report": "ignav.report.__main__"}
@@ -56,6 +57,7 @@ def run_app(
     root = logging.getLogger()
     saved_handlers, saved_level = root.handlers[:], root.level
     threads = torch.get_num_threads()
+    hydra_cfg = HydraConfig().cfg
     code = 0
     GlobalHydra.instance().clear()
     try:
@@ -86,6 +88,7 @@ def run_app(
         root.handlers[:] = saved_handlers
         root.setLevel(saved_level)
         GlobalHydra.instance().clear()
+        HydraConfig().cfg = hydra_cfg
         os.chdir(saved_cwd)
         sys.argv = saved_argv
         os.environ.clear()

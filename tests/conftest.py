@@ -24,6 +24,17 @@ if os.environ.get("IGNAV_TEST_ASSUME_AMX") == "1":
     ignav.models.encoder.cpu_has_amx = lambda: True
 
 
+@pytest.fixture(autouse=True)
+def _no_hydra_config_across_tests():
+    """A test that composes with `return_hydra_config` or runs an app in process sets Hydra's
+    HydraConfig singleton; unset it after each test, so `${hydra:...}` in a later test's config is
+    unresolvable again, as it is in a fresh process."""
+    yield
+    from hydra.core.hydra_config import HydraConfig
+
+    HydraConfig().cfg = None
+
+
 @pytest.fixture(scope="session")
 def tiny_data_dir(tmp_path_factory) -> Path:
     """The smoke dataset (ignav.collect) with tiny-encoder features, built once per session."""

@@ -139,7 +139,7 @@ def run_e2e(quick: bool = False) -> dict:
         dm = TrajectoryDataModule(
             tmp, "none", context_length=T, batch_size=BATCH, source="images", image_size=size
         )
-        dm.datasets["train"] = dm._load("train")
+        dm.dataset("train")
         step, cpu_step, shares = _measure_e2e(module, dm.train_dataloader(), 8 if quick else 30)
     return {
         "e2e_frames_per_s": BATCH * T / step,
@@ -178,7 +178,7 @@ def _per_context(encoder: str, lengths: list[int], steps: int) -> dict[str, floa
                 Path(tmp) / "train.zarr", num_episodes=BATCH * 4, steps=2 * T_, key=key, dim=dim
             )
             dm = TrajectoryDataModule(tmp, key, context_length=T_, batch_size=BATCH)
-            dm.datasets["train"] = dm._load("train")
+            dm.dataset("train")
             step, _ = _measure(module, dm.train_dataloader(), steps)
         out[str(T_)] = BATCH / step
         del module
@@ -204,7 +204,7 @@ def run(quick: bool = False, context: list[int] | None = None) -> dict:
         loaders = {}
         for source in ("features", "images"):
             dm = TrajectoryDataModule(tmp, key, context_length=T, batch_size=BATCH, source=source)
-            dm.datasets["train"] = dm._load("train")
+            dm.dataset("train")
             loaders[source] = dm.train_dataloader()
         cached_step, cached_data = _measure(module, loaders["features"], cached_steps)
         fly_step, _ = _measure(module, loaders["images"], fly_steps)

@@ -332,19 +332,11 @@ def _train(cfg, root: Path, r: int, init: str | None, epochs: int) -> str:
 # ---------------------------------------------------------------------------- measures
 def offline_accuracy(cfg, ckpt: str, data_dir: Path, split: str) -> float:
     """Arg-max accuracy of a checkpoint on a split's labels (non-overlapping windows)."""
-    from ignav.data.datamodule import TrajectoryDataModule
-    from ignav.eval.checkpoints import load_checkpoint
-    from ignav.eval.predictability import window_predictions
+    from ignav.eval.checkpoints import load_checkpoint, module_datamodule
+    from ignav.eval.predictability import split_predictions
 
     _, module = load_checkpoint(ckpt, "cpu")
-    dm = TrajectoryDataModule(
-        str(data_dir),
-        module.encoder.key,
-        context_length=int(module.context_length),
-        inputs=list(module.inputs),  # the per-step inputs the policy was trained with
-    )
-    ds = dm._load(split)
-    preds = window_predictions(module, ds, batch_size=64)
+    ds, _, preds = split_predictions(module, module_datamodule(module, data_dir), split)
     covered = preds >= 0
     if not covered.any():
         return float("nan")

@@ -125,8 +125,13 @@ class TrajectoryDataModule(L.LightningDataModule):
         """Load the splits this stage needs (features fully into memory)."""
         need = {"fit": ("train", "val"), "validate": ("val",), "test": ("test",)}.get(stage, SPLITS)
         for split in need:
-            if split not in self.datasets:
-                self.datasets[split] = self._load(split)
+            self.dataset(split)
+
+    def dataset(self, split: str) -> WindowDataset:
+        """The split's windows, loaded on first use and kept."""
+        if split not in self.datasets:
+            self.datasets[split] = self._load(split)
+        return self.datasets[split]
 
     def _load(self, split: str) -> WindowDataset:
         path = self.store_path(split)
@@ -205,9 +210,7 @@ class TrajectoryDataModule(L.LightningDataModule):
 
     def label_counts(self, split: str) -> np.ndarray:
         """How often each expert action is the target over the split's (filtered) steps [4]."""
-        if split not in self.datasets:
-            self.datasets[split] = self._load(split)
-        ds = self.datasets[split]
+        ds = self.dataset(split)
         idx = np.concatenate(
             [np.arange(s, s + n) for s, n in zip(ds.frame_start.tolist(), ds.num_steps.tolist())]
         )

@@ -103,6 +103,19 @@ def load_learned_module(ckpt_path, device: str = "cpu") -> GCBCModule:
     return load_checkpoint(ckpt_path, device)[1]
 
 
+def module_datamodule(module: GCBCModule, data_dir):
+    """The TrajectoryDataModule over `data_dir` that a loaded module reads: its encoder's cached
+    features, its context length T and the per-step inputs it was trained with."""
+    from ignav.data.datamodule import TrajectoryDataModule
+
+    return TrajectoryDataModule(
+        str(data_dir),
+        module.encoder.key,
+        context_length=int(module.context_length),
+        inputs=list(module.inputs),
+    )
+
+
 def pick_device(device: str) -> str:
     """`auto` -> cuda when available, else cpu."""
     if device == "auto":

@@ -156,9 +156,7 @@ def split_predictions(module, datamodule, split: str, batch_size: int = 64):
     TrajectoryDataModule split, predicted in eval mode (the module's mode is restored)."""
     from ignav.data.store import TrajectoryStore
 
-    if split not in datamodule.datasets:
-        datamodule.datasets[split] = datamodule._load(split)
-    ds = datamodule.datasets[split]
+    ds = datamodule.dataset(split)
     store = TrajectoryStore.open(datamodule.store_path(split))
     was_training = getattr(module, "training", False)
     if hasattr(module, "eval"):
@@ -199,8 +197,7 @@ def checkpoint_predictability(
     The datamodule is built from the checkpoint itself (encoder key, T, per-step inputs); the data
     folder is `data_dir`, else the one the run was trained on.
     """
-    from ignav.data.datamodule import TrajectoryDataModule
-    from ignav.eval.checkpoints import load_checkpoint
+    from ignav.eval.checkpoints import load_checkpoint, module_datamodule
 
     if split not in SPLITS:
         raise IgnavError(f"split={split!r}: choose one of {list(SPLITS)}")
@@ -208,12 +205,7 @@ def checkpoint_predictability(
     folder = Path(data_dir) if data_dir else run_data_dir(path)
     if not (folder / f"{split}.zarr").exists():
         raise IgnavError(f"{folder / f'{split}.zarr'} does not exist (--data-dir, --split)")
-    dm = TrajectoryDataModule(
-        str(folder),
-        module.encoder.key,
-        context_length=int(module.context_length),
-        inputs=list(module.inputs),
-    )
+    dm = module_datamodule(module, folder)
     return path, folder, label_predictability(module, dm, split, view_range, batch_size)
 
 

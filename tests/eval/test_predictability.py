@@ -160,7 +160,7 @@ def test_goal_in_view_frames_and_the_whole_table(tmp_path):
         ).float()
 
     dm = SimpleNamespace(
-        datasets={"train": ds}, store_path=lambda split: tmp_path / f"{split}.zarr"
+        dataset={"train": ds}.__getitem__, store_path=lambda split: tmp_path / f"{split}.zarr"
     )
     rows = label_predictability(policy, dm, "train")
     assert _row(rows, "all", "all")["steps"] == len(pos)

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from app_runner import run_app
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
@@ -164,6 +165,15 @@ def test_cli_bad_input_is_one_error_line(tmp_path):
     errors = [line for line in out.stderr.splitlines() if line.startswith("error:")]
     assert len(errors) == 1 and "train split" in errors[0]
     assert not (tmp_path / "o/checkpoint.pt").exists()
+
+
+@pytest.mark.parametrize("bad", ["pretrain.visible_share=1.5", "pretrain.slots=0"])
+def test_refused_sampler_settings_leave_no_out_dir(tmp_path, bad):
+    out = run_app("ignav.pretrain", f"pretrain.out_dir={tmp_path}/o", bad, "logger=none", cwd=ROOT)
+    assert out.returncode == 2, out.stderr
+    lines = [line for line in out.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error: pretrain"), out.stderr
+    assert not (tmp_path / "o").exists()
 
 
 @pytest.mark.parametrize("experiment", ["pretrain_tiny128", "pretrain_tiny_headonly"])

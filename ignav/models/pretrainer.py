@@ -260,8 +260,7 @@ def pretrain(cfg: DictConfig, command: str) -> dict:
         opt.load_state_dict(state["optimizer"])
         start, history = int(state["step"]), list(state["history"])
         print(f"ignav.pretrain: resuming {out_dir} at step {start}")
-    out_dir.mkdir(parents=True, exist_ok=True)
-    sampler = PairSampler(
+    sampler = PairSampler(  # checks its settings: a refused one leaves no out_dir behind
         _pair_config(cfg),
         train_range,
         slots=int(p.slots),
@@ -271,6 +270,7 @@ def pretrain(cfg: DictConfig, command: str) -> dict:
         seed=int(p.seed),
         visible_share=float(p.get("visible_share", 0.0)),
     )
+    out_dir.mkdir(parents=True, exist_ok=True)
     loggers = _loggers(cfg)
     train_encoder = not bool(p.freeze_encoder)
     t0, sim_s = time.perf_counter(), 0.0

@@ -30,6 +30,9 @@ import torch
 from hydra.core.global_hydra import GlobalHydra
 from hydra.core.hydra_config import HydraConfig
 
+# Step limits of 12 keep an app's rollouts to seconds where their results are not the point.
+FAST_SIM = ("sim.step_limits.easy=12", "sim.step_limits.medium=12", "sim.step_limits.hard=12")
+
 # The module whose `main` an app's `python -m` runs (a package runs its __main__).
 _MAIN_MODULE = {"ignav.dagger": "ignav.dagger.__main__", "ignav.report": "ignav.report.__main__"}
 
@@ -72,7 +75,7 @@ def run_app(
             contextlib.redirect_stderr(err),
         ):
             try:
-                main(list(args)) if module == "ignav.report" else main()
+                main()  # Hydra apps and argparse ones alike read sys.argv
             except SystemExit as exc:
                 code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
                 if isinstance(exc.code, str):

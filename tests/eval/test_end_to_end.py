@@ -7,11 +7,9 @@ from pathlib import Path
 
 import pytest
 import torch
-from app_runner import run_app
+from app_runner import FAST_SIM, run_app
 
 ROOT = Path(__file__).resolve().parents[2]
-# Short step limits keep the rollouts to seconds (the expert's success is checked elsewhere).
-FAST_SIM = ["sim.step_limits.easy=12", "sim.step_limits.medium=12", "sim.step_limits.hard=12"]
 
 
 def _run(args, root: Path):

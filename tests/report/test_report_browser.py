@@ -10,13 +10,11 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from app_runner import run_app
+from app_runner import FAST_SIM, run_app
 
 from ignav.report.wandb_panels import read_offline_run
 
 ROOT = Path(__file__).resolve().parents[2]
-# Short step limits keep the learned agent's rollouts to seconds (results are not the point here).
-FAST_SIM = ["sim.step_limits.easy=12", "sim.step_limits.medium=12", "sim.step_limits.hard=12"]
 
 
 def _run(args, root: Path):

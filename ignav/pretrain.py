@@ -1,4 +1,4 @@
-"""`python -m ignav.pretrain`: pretrain a per-image encoder in GridHouse (ignav.models.pretrainer)."""
+"""`python -m ignav.pretrain`: pretrain an encoder in GridHouse (ignav.models.pretrainer)."""
 
 from __future__ import annotations
 
@@ -28,9 +28,13 @@ def main(cfg: DictConfig) -> None:
         manifest = pretrain(cfg, command_line())
         m = manifest["heldout_metrics"]
         print(f"\nignav.pretrain finished: {cfg.pretrain.out_dir}")
+        retrieval = (
+            f", place retrieval top-1 {m['retrieval_top1']:.3f}" if "retrieval_top1" in m else ""
+        )
         print(
-            f"  held-out: bearing error to a visible goal {m['bearing_err_visible_deg']:.1f} deg, "
-            f"STOP F1 {m['stop_f1']:.3f}, place retrieval top-1 {m['retrieval_top1']:.3f}"
+            f"  held-out: bearing error to a visible goal {m['bearing_err_visible_deg']:.1f} deg "
+            f"(always straight ahead: {m['bearing_err_visible_ahead_deg']:.1f}), "
+            f"STOP F1 {m['stop_f1']:.3f}{retrieval}"
         )
         print(f"  use it: encoder.weights={cfg.pretrain.out_dir} encoder.pretrained=true")
 

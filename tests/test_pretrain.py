@@ -176,14 +176,75 @@ def test_refused_sampler_settings_leave_no_out_dir(tmp_path, bad):
     assert not (tmp_path / "o").exists()
 
 
-@pytest.mark.parametrize("experiment", ["pretrain_tiny128", "pretrain_tiny_headonly"])
+@pytest.mark.parametrize(
+    "experiment", ["pretrain_tiny128", "pretrain_tiny_headonly", "pretrain_fused_cnn"]
+)
 def test_pretrain_experiments_compose(tmp_path, experiment):
     cfg = _cfg(tmp_path, f"+experiment={experiment}", small=False)
     OmegaConf.to_container(cfg, resolve=True)
     if experiment == "pretrain_tiny128":
         assert (cfg.pretrain.render_size, cfg.encoder.image_size) == (128, 126)
+    elif experiment == "pretrain_fused_cnn":
+        assert cfg.encoder.name == "fused_cnn" and cfg.encoder.image_size == 64
+        assert cfg.pretrain.retrieval == 0
     else:
         assert cfg.pretrain.freeze_encoder and cfg.pretrain.name == "tiny_random_headonly"
+
+
+FUSED_SMALL = [
+    "+experiment=pretrain_fused_cnn",
+    "pretrain.render_size=32",
+    "pretrain.image_size=32",
+    "pretrain.retrieval=0",
+]
+
+
+def _fused(weights, image_size=32, **kw):
+    from ignav.models.fused_cnn import FusedCNNEncoder
+
+    return FusedCNNEncoder(pretrained=True, weights=str(weights), image_size=image_size, **kw)
+
+
+def test_the_goal_fused_cnn_pretrains_and_its_weights_load(tmp_path):
+    out = tmp_path / "fused"
+    torch.set_num_threads(1)
+    manifest = pretrainer.pretrain(_cfg(out, *FUSED_SMALL, "pretrain.steps=3"), "cmd f")
+    assert manifest["encoder"]["goal_fused"] and manifest["image_size"] == 32
+    m = manifest["heldout_metrics"]
+    assert "retrieval_top1" not in m and m["pairs"] > 0 and 0 <= m["stop_f1"] <= 1
+    assert "retrieval" not in manifest["objective"]["loss_weights"]
+    trained = torch.load(out / "checkpoint.pt", weights_only=False)["encoder"]
+    enc = _fused(out)
+    assert enc.weights_id.startswith("pt-") and ".pt-" in enc.key
+    assert all(torch.equal(trained[k], v) for k, v in enc.model.state_dict().items())
+    from ignav.models.fused_cnn import FusedCNNEncoder
+
+    seeded = FusedCNNEncoder(image_size=32).model.state_dict()
+    assert any(not torch.equal(seeded[k], v) for k, v in trained.items())  # it trained
+    # Frozen pretrained weights stay out of checkpoints and are refilled from the directory.
+    assert not any(k.startswith("model.") for k in enc.state_dict())
+    x = torch.from_numpy(np.random.default_rng(0).integers(0, 255, (2, 32, 32, 3), np.uint8))
+    assert enc(x, x).shape == (2, enc.dim)
+    # Bad weights: another image size, another shape, another family, nothing there.
+    with pytest.raises(IgnavError, match=r"image_size=32 but encoder\.image_size=64"):
+        _fused(out, image_size=64)
+    with pytest.raises(IgnavError, match=r"layers=\[\[32, 4, 4\].* set encoder\.layers"):
+        _fused(out, layers=[[16, 4, 4], [64, 3, 2], [64, 3, 2]])
+    with pytest.raises(IgnavError, match="no goal-fused CNN weights"):
+        _fused(tmp_path / "nope")
+    with pytest.raises(IgnavError, match="another architecture"):
+        _fused(SHIPPED, image_size=32)  # the shipped DINOv2-architecture `tiny` weights
+
+
+def test_training_on_the_pretrained_fused_cnn_reads_the_pretraining_s_default_out_dir(tmp_path):
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        train = compose("train", overrides=["+experiment=fused_cnn_pretrained"])
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        pre = compose("pretrain", overrides=["+experiment=pretrain_fused_cnn"])
+    train.paths.output_dir = pre.paths.output_dir = str(tmp_path)
+    assert train.encoder.pretrained and train.encoder.name == "fused_cnn"
+    assert train.encoder.weights == pre.pretrain.out_dir
+    assert train.encoder.image_size == pre.encoder.image_size == 64
 
 
 def test_quickstart_with_the_shipped_encoder_composes():

@@ -18,7 +18,7 @@ layers:            # [out_channels, kernel, stride]: 64 -> 16 -> 8 -> 4
   - [64, 3, 2]
 dim: 256           # Linear(4*4*64 -> dim) + LayerNorm
 image_size: 64     # 64 or 128 (the store's 128x128 frames are resized, bilinear, antialiased)
-pretrained: false  # seeded random weights (no pretraining recipe for this family yet)
+pretrained: false  # true + weights=<dir>: GridHouse-pretrained (+experiment=pretrain_fused_cnn)
 weights: null
 seed: 0
 dtype: fp32

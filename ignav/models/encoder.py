@@ -18,9 +18,10 @@ weights are read from a fixed local source and random weights are seeded.
 
 The encoder interface (what `GCBCModule`, `ignav.features` and rollouts use): `dim`, `key`,
 `fingerprint`, `image_size`, `trainable`, `goal_fused`, `augment` (an `ImageAugment`),
-`forward(images[, goals])` (no gradients) and `features(images[, goals])` (gradients where the
-weights require them). Per-image encoders (here) take images only; goal-fused ones
-(`ignav.models.fused_cnn`) take each image with its episode's goal image.
+`forward(images[, goals])` (no gradients), `features(images[, goals])` (gradients where the
+weights require them) and `save_pretrained(dir)` (weights that `encoder.weights=<dir>` loads).
+Per-image encoders (here) take images only; goal-fused ones (`ignav.models.fused_cnn`) take each
+image with its episode's goal image.
 
 `trainable=true` (end-to-end training with the policy, from images): the weights require gradients,
 follow the parent's train/eval mode, train in fp32 and are saved in checkpoints like the policy's.
@@ -325,6 +326,10 @@ class FrozenEncoder(nn.Module):
     def train(self, mode: bool = True) -> FrozenEncoder:
         """A frozen encoder stays in eval mode whatever the parent module asks."""
         return super().train(mode and self.trainable)
+
+    def save_pretrained(self, directory: str | Path) -> None:
+        """Hugging Face weights (config.json + model.safetensors) that `encoder.weights` loads."""
+        self.model.save_pretrained(str(directory))
 
     def preprocess(self, images: torch.Tensor) -> torch.Tensor:
         """uint8 [B,H,W,3] -> normalised [B,3,S,S] in the model dtype (bilinear, antialiased)."""

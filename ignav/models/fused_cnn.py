@@ -14,14 +14,19 @@ the observation tokens are the fused encodings of (observation, episode goal). B
 features depend on its episode's goal, `ignav.features` caches each frame with that frame's episode
 goal, under a key that says so (`...fused-episode-goal...`).
 
-Weights are seeded random (`pretrained: false`; there is no pretraining recipe for this family yet):
-frozen they are rebuilt exactly from the config and left out of checkpoints like FrozenEncoder's;
-with `trainable=true` they train with the policy and checkpoints hold them.
+Weights are seeded random (`pretrained: false`) or GridHouse-pretrained (`pretrained: true`,
+`weights: <dir>` written by `python -m ignav.pretrain +experiment=pretrain_fused_cnn`: the CNN and
+a head trained on (observation, goal) pairs to predict the goal's relative pose, distance, STOP and
+visibility). Frozen, they are rebuilt exactly from the config (seed, or the local weights directory)
+and left out of checkpoints like FrozenEncoder's; with `trainable=true` they train with the policy
+(from either start) and checkpoints hold them.
 """
 
 from __future__ import annotations
 
+import json
 import logging
+from pathlib import Path
 
 import torch
 from torch import nn
@@ -29,14 +34,19 @@ from torch import nn
 from ignav.errors import IgnavError
 from ignav.models.augment import ImageAugment
 from ignav.models.encoder import (
+    _check_manifest,
     _drop_model_weights,
+    _file_hash,
     _fill_model_weights,
     _short_hash,
     check_dtype,
     resize,
+    resolve_weights,
 )
 
 log = logging.getLogger(__name__)
+FAMILY = "ignav_fused_cnn"  # config.json's `family` in a weights directory of this encoder
+WEIGHTS_FILE = "model.safetensors"
 
 
 def _conv(c_in: int, c_out: int, kernel: int, stride: int) -> nn.Conv2d:
@@ -53,8 +63,8 @@ class FusedCNNEncoder(nn.Module):
         layers: conv layers as [out_channels, kernel, stride].
         dim: feature width (the Linear after the flattened last feature map).
         image_size: input side after resizing (64 or 128 typical; divisible by the total stride).
-        pretrained: must be false (seeded random weights).
-        weights: must be null.
+        pretrained: load `weights` (a directory written by `save_pretrained`) instead of seeding.
+        weights: that directory (`ignav:<path>` for one shipped under ignav/assets/).
         seed: seed of the random weights.
         dtype: fp32 (or auto, which is fp32).
         trainable: train with the policy (end to end).
@@ -77,12 +87,6 @@ class FusedCNNEncoder(nn.Module):
         augment: dict | None = None,
     ):
         super().__init__()
-        if pretrained or weights:
-            raise IgnavError(
-                f"encoder {name}: there are no pretrained weights for the goal-fused CNN; set "
-                "encoder.pretrained=false encoder.weights=null (seeded random weights, trained end "
-                "to end with encoder.trainable=true datamodule.source=images)"
-            )
         self.trainable = bool(trainable)
         if check_dtype(dtype, True) != "fp32":  # fp32 only, frozen or not
             raise IgnavError(f"encoder {name}: encoder.dtype={dtype}; use fp32")
@@ -119,20 +123,76 @@ class FusedCNNEncoder(nn.Module):
             )
         # Channels-last convolutions are about twice as fast on CPU (forward and backward); the
         # uint8 [B,H,W,3] inputs already are channels-last once permuted.
-        self.model.to(memory_format=torch.channels_last)
         self.seed = int(seed)
         self.weights_id = f"rand-s{self.seed}"
+        if pretrained:
+            self.weights_id = self._load(weights)
+        self.model.to(memory_format=torch.channels_last)
         self.model.requires_grad_(self.trainable)
         self.model.train(self.trainable)
-        if not self.trainable:
+        if not self.trainable and not pretrained:
             log.warning(
                 "encoder %s: frozen seeded random weights (seed %d); train it end to end with "
                 "encoder.trainable=true datamodule.source=images",
                 name,
                 self.seed,
             )
+        if not self.trainable:
             self.register_state_dict_post_hook(_drop_model_weights)
             self.register_load_state_dict_pre_hook(_fill_model_weights)
+
+    def _load(self, weights: str | None) -> str:
+        """Load GridHouse-pretrained weights from a local directory; returns their identity."""
+        fix = (
+            "point encoder.weights at a directory written by `python -m ignav.pretrain "
+            "+experiment=pretrain_fused_cnn`, or set encoder.pretrained=false (seeded random)"
+        )
+        if not weights:
+            raise IgnavError(
+                f"encoder {self.name}: pretrained=true but encoder.weights is empty; {fix}"
+            )
+        source = Path(resolve_weights(str(weights))).expanduser()
+        config, file = source / "config.json", source / WEIGHTS_FILE
+        if not (config.is_file() and file.is_file()):
+            raise IgnavError(
+                f"encoder {self.name}: no goal-fused CNN weights at {source} (need config.json and "
+                f"{WEIGHTS_FILE}); {fix}"
+            )
+        try:
+            saved = json.loads(config.read_text())
+        except (OSError, ValueError) as err:
+            raise IgnavError(f"encoder {self.name}: unreadable {config} ({err})") from None
+        if saved.get("family") != FAMILY:
+            raise IgnavError(
+                f"encoder {self.name}: {source} holds weights of another architecture "
+                f"({saved.get('model_type') or saved.get('family') or 'unknown'}), not a goal-fused "
+                f"CNN's; {fix}"
+            )
+        _check_manifest(source, self.name, self.image_size)
+        arch = {k: saved.get(k) for k in ("layers", "dim", "image_size")}
+        if arch != self.arch:
+            raise IgnavError(
+                f"encoder {self.name}: weights at {source} are for layers={arch['layers']} "
+                f"dim={arch['dim']} image_size={arch['image_size']}, but the config asks for "
+                f"layers={self.layers} dim={self.out_dim} image_size={self.image_size}; set "
+                "encoder.layers / encoder.dim / encoder.image_size to the weights' values"
+            )
+        from safetensors.torch import load_file
+
+        self.model.load_state_dict(load_file(str(file)))
+        return f"pt-{_file_hash(source)}"
+
+    def save_pretrained(self, directory: str | Path) -> None:
+        """Write the CNN's weights and shape (config.json) where `encoder.weights=<dir>` loads them."""
+        from safetensors.torch import save_file
+
+        out = Path(directory)
+        out.mkdir(parents=True, exist_ok=True)
+        state = {k: v.detach().contiguous() for k, v in self.model.state_dict().items()}
+        save_file(state, str(out / WEIGHTS_FILE))
+        (out / "config.json").write_text(
+            json.dumps({"family": FAMILY, **self.arch}, indent=2) + "\n"
+        )
 
     @property
     def dim(self) -> int:

@@ -1,11 +1,13 @@
-"""Siamese pretraining head, its losses and held-out metrics for a per-image encoder.
+"""Pretraining heads, their losses and held-out metrics.
 
-The head sees two per-image embeddings (observation o, goal g: the encoder's recipe features, the
-very vectors the policy is later given) as [o, g, o*g, o-g] and predicts the goal's position in the
-observation's frame (dx, dy), its bearing and the heading difference (as unit vectors), the log
-geodesic distance, the STOP target (within the success radius) and whether the goal is in view.
-A contrastive term (InfoNCE over the batch) pulls the embeddings of a place's twin view and goal
-view together, which is what place retrieval measures.
+Per-image encoders get the siamese `PairHead`: it sees two embeddings (observation o, goal g: the
+encoder's recipe features, the very vectors the policy is later given) as [o, g, o*g, o-g].
+Goal-fused encoders (one feature per (observation, goal) pair) get `FusedPairHead`, an MLP on that
+one feature. Both predict the goal's position in the observation's frame (dx, dy), its bearing and
+the heading difference (as unit vectors), the log geodesic distance, the STOP target (within the
+success radius) and whether the goal is in view. For per-image encoders a contrastive term (InfoNCE
+over the batch) pulls the embeddings of a place's twin view and goal view together, which is what
+place retrieval measures; a goal-fused encoder has no per-image embedding, so it has neither.
 """
 
 from __future__ import annotations
@@ -34,28 +36,48 @@ BEARING_OUT_OF_VIEW = 0.25
 TEMPERATURE = 0.1
 
 
+def _mlp(width: int, hidden: int) -> nn.Sequential:
+    return nn.Sequential(
+        nn.Linear(width, hidden),
+        nn.GELU(),
+        nn.Linear(hidden, hidden),
+        nn.GELU(),
+        nn.Linear(hidden, sum(OUTPUTS.values())),
+    )
+
+
+def _named(y: torch.Tensor) -> dict[str, torch.Tensor]:
+    """[B, sum(OUTPUTS)] -> the named outputs (1-wide ones squeezed to [B])."""
+    out, i = {}, 0
+    for name, n in OUTPUTS.items():
+        out[name] = y[:, i : i + n].squeeze(-1) if n == 1 else y[:, i : i + n]
+        i += n
+    return out
+
+
 class PairHead(nn.Module):
-    """MLP over a pair of embeddings -> the named outputs of OUTPUTS."""
+    """MLP over a pair of per-image embeddings -> the named outputs of OUTPUTS."""
 
     def __init__(self, dim: int, hidden: int = 256):
         super().__init__()
         self.norm = nn.LayerNorm(dim)
-        self.mlp = nn.Sequential(
-            nn.Linear(4 * dim, hidden),
-            nn.GELU(),
-            nn.Linear(hidden, hidden),
-            nn.GELU(),
-            nn.Linear(hidden, sum(OUTPUTS.values())),
-        )
+        self.mlp = _mlp(4 * dim, hidden)
 
     def forward(self, obs: torch.Tensor, goal: torch.Tensor) -> dict[str, torch.Tensor]:
         o, g = self.norm(obs), self.norm(goal)
-        y = self.mlp(torch.cat([o, g, o * g, o - g], dim=-1))
-        out, i = {}, 0
-        for name, n in OUTPUTS.items():
-            out[name] = y[:, i : i + n].squeeze(-1) if n == 1 else y[:, i : i + n]
-            i += n
-        return out
+        return _named(self.mlp(torch.cat([o, g, o * g, o - g], dim=-1)))
+
+
+class FusedPairHead(nn.Module):
+    """MLP over one goal-fused feature (the encoder saw both images) -> the outputs of OUTPUTS."""
+
+    def __init__(self, dim: int, hidden: int = 256):
+        super().__init__()
+        self.norm = nn.LayerNorm(dim)
+        self.mlp = _mlp(dim, hidden)
+
+    def forward(self, fused: torch.Tensor) -> dict[str, torch.Tensor]:
+        return _named(self.mlp(self.norm(fused)))
 
 
 def _unit(angle: torch.Tensor) -> torch.Tensor:

@@ -1,4 +1,8 @@
-"""The pretraining loop: train a per-image encoder + siamese head on GridHouse view pairs.
+"""The pretraining loop: train an encoder + pair head on GridHouse view pairs.
+
+Per-image encoders (`tiny`, DINOv2) train with the siamese `PairHead` and the retrieval term;
+goal-fused ones (`fused_cnn`) see each (observation, goal) pair as one input and train with
+`FusedPairHead` (ignav.models.pretrain).
 
 `pretrain(cfg, command)` trains for `pretrain.steps` steps on pairs from train-range scenes only
 (`ignav.data.pairs`), checkpoints to `<out_dir>/checkpoint.pt` every `ckpt_every` steps (written to
@@ -30,6 +34,7 @@ from ignav.models.encoder import FrozenEncoder, build_encoder
 from ignav.models.pretrain import (
     LOSS_WEIGHTS,
     OUTPUTS,
+    FusedPairHead,
     PairHead,
     pair_losses,
     pair_metrics,
@@ -109,7 +114,7 @@ def _pair_config(cfg: DictConfig) -> PairConfig:
     )
 
 
-def _build(cfg: DictConfig) -> tuple[FrozenEncoder, PairHead]:
+def _build(cfg: DictConfig) -> tuple[FrozenEncoder, PairHead | FusedPairHead]:
     enc_cfg = OmegaConf.create(OmegaConf.to_container(cfg.encoder, resolve=True))
     with open_dict(enc_cfg):
         enc_cfg.dtype = "fp32"  # trained in fp32 (saved weights are fp32 too)
@@ -121,7 +126,8 @@ def _build(cfg: DictConfig) -> tuple[FrozenEncoder, PairHead]:
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(int(cfg.pretrain.seed))
         encoder = build_encoder(enc_cfg)
-        head = PairHead(encoder.dim, int(cfg.pretrain.head_hidden))
+        fused = getattr(encoder, "goal_fused", False)
+        head = (FusedPairHead if fused else PairHead)(encoder.dim, int(cfg.pretrain.head_hidden))
     encoder.model.requires_grad_(not bool(cfg.pretrain.freeze_encoder))
     return encoder, head
 
@@ -148,12 +154,24 @@ def _encode(encoder: FrozenEncoder, images: np.ndarray, grad: bool) -> torch.Ten
         return encoder.features(torch.from_numpy(images))
 
 
+def _pair_outputs(encoder, head, images: np.ndarray, obs, goal, grad: bool):
+    """Head outputs for (obs[i], goal[i]) pairs of `images` (and the per-image features, or None
+    for a goal-fused encoder, which encodes each pair as one input)."""
+    if getattr(encoder, "goal_fused", False):
+        x = torch.from_numpy(images)
+        with torch.set_grad_enabled(grad):
+            return head(encoder.features(x[obs], x[goal])), None
+    feats = _encode(encoder, images, grad)
+    return head(feats[obs], feats[goal]), feats
+
+
 def train_step(encoder, head, opt, batch, train_encoder: bool) -> dict[str, float]:
     """One optimisation step on a Batch; returns the losses as floats."""
-    feats = _encode(encoder, batch.images, train_encoder)
     t = {k: torch.from_numpy(v) for k, v in batch.targets.items()}
-    losses = pair_losses(head(feats[batch.obs], feats[batch.goal]), t)
-    losses["retrieval"] = retrieval_loss(feats[batch.twin], feats[batch.twin_goal])
+    out, feats = _pair_outputs(encoder, head, batch.images, batch.obs, batch.goal, train_encoder)
+    losses = pair_losses(out, t)
+    if feats is not None:
+        losses["retrieval"] = retrieval_loss(feats[batch.twin], feats[batch.twin_goal])
     loss = total_loss(losses)
     if not torch.isfinite(loss):
         raise IgnavError("pretraining loss became nan/inf; lower pretrain.lr / encoder_lr")
@@ -165,31 +183,33 @@ def train_step(encoder, head, opt, batch, train_encoder: bool) -> dict[str, floa
 
 
 @torch.no_grad()
-def evaluate(encoder: FrozenEncoder, head: PairHead, banks: list[Bank]) -> dict[str, float]:
-    """Held-out metrics over every (view, goal) pair of `banks` and place retrieval across them."""
+def evaluate(encoder: FrozenEncoder, head, banks: list[Bank]) -> dict[str, float]:
+    """Held-out metrics over every (view, goal) pair of `banks`, and place retrieval across them
+    for a per-image encoder (a goal-fused one embeds no single image, so it has no retrieval)."""
     outs: dict[str, list[np.ndarray]] = {k: [] for k in OUTPUTS}
     targets: dict[str, list[np.ndarray]] = {}
     queries, gallery, truth = [], [], []
     for bank in banks:
-        feats = _encode(encoder, bank.images, False)
         v, g = np.nonzero(bank.category >= 0)
-        out = head(feats[v], feats[bank.goals[g]])
+        out, feats = _pair_outputs(encoder, head, bank.images, v, bank.goals[g], False)
         for k in OUTPUTS:
             outs[k].append(out[k].numpy())
         for k, arr in bank.targets.items():
             targets.setdefault(k, []).append(arr[v, g])
-        twins = np.flatnonzero(bank.roles == ROLES.index("twin"))
-        truth.append(bank.place[twins].astype(np.int64) + sum(len(q) for q in gallery))
-        queries.append(feats[twins].numpy())
-        gallery.append(feats[bank.goals].numpy())
+        if feats is not None:
+            twins = np.flatnonzero(bank.roles == ROLES.index("twin"))
+            truth.append(bank.place[twins].astype(np.int64) + sum(len(q) for q in gallery))
+            queries.append(feats[twins].numpy())
+            gallery.append(feats[bank.goals].numpy())
     metrics = pair_metrics(
         {k: np.concatenate(v) for k, v in outs.items()},
         {k: np.concatenate(v) for k, v in targets.items()},
     )
-    metrics["retrieval_top1"] = retrieval_top1(
-        np.concatenate(queries), np.concatenate(gallery), np.concatenate(truth)
-    )
-    metrics["retrieval_gallery"] = float(sum(len(g) for g in gallery))
+    if queries:
+        metrics["retrieval_top1"] = retrieval_top1(
+            np.concatenate(queries), np.concatenate(gallery), np.concatenate(truth)
+        )
+        metrics["retrieval_gallery"] = float(sum(len(g) for g in gallery))
     return metrics
 
 
@@ -307,23 +327,34 @@ def pretrain(cfg: DictConfig, command: str) -> dict:
     for lg in loggers:
         lg.log_metrics({f"heldout/{k}": v for k, v in metrics.items()}, step=steps)
         lg.save()
-    encoder.model.save_pretrained(str(out_dir))
+    encoder.save_pretrained(out_dir)
+    fused = getattr(encoder, "goal_fused", False)
+    targets = (
+        "the goal's pose in the observation's frame (dx, dy, bearing, dheading), log geodesic "
+        "distance, STOP (geodesic <= success radius) and goal in view"
+    )
     manifest = {
         "objective": {
             "description": (
-                "siamese head on two per-image embeddings (the encoder's recipe features) "
-                "predicting the goal's pose in the observation's frame (dx, dy, bearing, "
-                "dheading), log geodesic distance, STOP (geodesic <= success radius) and goal "
-                "in view; InfoNCE between a place's twin and goal views"
+                f"head on the goal-fused encoding of each (observation, goal) pair predicting {targets}"
+                if fused
+                else "siamese head on two per-image embeddings (the encoder's recipe features) "
+                f"predicting {targets}; InfoNCE between a place's twin and goal views"
             ),
-            "loss_weights": LOSS_WEIGHTS,
+            "loss_weights": {
+                k: v for k, v in LOSS_WEIGHTS.items() if k != "retrieval" or not fused
+            },
             "encoder_trained": train_encoder,
         },
-        "encoder": {
-            "name": str(cfg.encoder.name),
-            "hf_config": OmegaConf.to_container(cfg.encoder.hf_config, resolve=True),
-            "recipe": encoder.recipe,
-        },
+        "encoder": (
+            {"name": str(cfg.encoder.name), "goal_fused": True, **encoder.arch}
+            if fused
+            else {
+                "name": str(cfg.encoder.name),
+                "hf_config": OmegaConf.to_container(cfg.encoder.hf_config, resolve=True),
+                "recipe": encoder.recipe,
+            }
+        ),
         "image_size": encoder.image_size,
         "render_size": int(p.render_size),
         "steps": steps,

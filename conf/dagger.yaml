@@ -40,7 +40,16 @@ dagger:
   episodes_per_category: null   # per train scene per path type x difficulty and round; null: data's train quota
   num_scenes: null       # the first N train scenes only (null: all of data.scenes.train)
   num_shards: 2          # shards per round (whole scenes each); rolled out in parallel
-  workers: 1             # parallel shard rollouts (joblib processes)
+  workers: 1             # parallel shard rollouts (joblib processes; launcher=joblib)
+  launcher: joblib       # joblib: shards run here | submitit: one cluster job per shard (pip install -e ".[slurm]")
+  submitit:              # launcher=submitit only; the round waits for its shards' jobs
+    cluster: null        # null: slurm where sbatch is found, else local processes | slurm | local
+    folder: ${dagger.dir}/.submitit   # job logs and pickles
+    timeout_min: 120
+    cpus_per_task: 2
+    mem_gb: 16
+    partition: null
+    slurm_additional: {} # more slurm_* parameters, e.g. {qos: high, account: lab}
   batch_size: 16         # environments stepping together in a shard's rollout
   train_mode: finetune   # finetune (from round r-1's checkpoint) | scratch (every round from scratch)
   epochs_per_round: 4    # finetune epochs per round (scratch and round 0 train trainer.max_epochs)

@@ -3,10 +3,11 @@
 Round 0 is the expert store: with `dagger.round0_ckpt` its policy is that checkpoint, otherwise
 round 0 trains one on the store with ignav.train's machinery (`ignav.train.run`, as every round
 does). Round r >= 1 rolls out round r-1's policy on fresh train-scene episodes (ignav.dagger.rollout;
-its shards in parallel with joblib; each shard caches the learner's own features of its new
-frames, the configured encoder's, and ignav.features completes any shard that lacks them), trains on the aggregate (`dagger.train_mode`: `finetune` from round r-1's
-checkpoint for `dagger.epochs_per_round` epochs, or `scratch` for trainer.max_epochs), and measures
-the round's policy: online on the val split with the expert labelling the states it visits, offline
+its shards in parallel with joblib, or as submitit jobs on a cluster with `dagger.launcher=submitit`;
+each shard caches the learner's own features of its new frames, the configured encoder's, and
+ignav.features completes any shard that lacks them), trains on the aggregate
+(`dagger.train_mode`: `finetune` from round r-1's checkpoint for `dagger.epochs_per_round` epochs,
+or `scratch` for trainer.max_epochs), and measures the round's policy: online on the val split with the expert labelling the states it visits, offline
 on the val expert states and on the round's own labels. Each finished round writes its row
 (`round.json`, last) and the table is rewritten (ignav.dagger.table).
 
@@ -274,6 +275,8 @@ def _roll_round(cfg, plan, r: int, ckpt: str) -> list[dict]:
         )  # fmt: skip
     if stats:
         print(f"round {r}: {len(stats)} of {count} shards already rolled out")
+    if tasks and cfg.dagger.get("launcher", "joblib") == "submitit":
+        return stats + _submit_shards(cfg.dagger.submitit, tasks)
     workers = min(int(cfg.dagger.workers), len(tasks)) if tasks else 1
     if workers <= 1:
         new = [rollout_shard(t) for t in tasks]
@@ -282,6 +285,42 @@ def _roll_round(cfg, plan, r: int, ckpt: str) -> list[dict]:
 
         new = Parallel(n_jobs=workers, backend="loky")(delayed(rollout_shard)(t) for t in tasks)
     return stats + list(new)
+
+
+def _submit_shards(scfg, tasks: list[dict]) -> list[dict]:
+    """One submitit job per shard (slurm on a cluster); waits for all and returns their stats.
+
+    A shard's store is written atomically by its job, so a failed or cancelled job leaves nothing
+    half-written: rerunning the command submits only the shards that are still missing.
+    """
+    try:
+        import submitit
+    except ImportError:
+        raise IgnavError(
+            'dagger.launcher=submitit needs submitit: pip install -e ".[slurm]" (or use '
+            "dagger.launcher=joblib)"
+        ) from None
+    params = {"timeout_min": int(scfg.timeout_min), "cpus_per_task": int(scfg.cpus_per_task)}
+    params["mem_gb"] = int(scfg.mem_gb)
+    if scfg.get("partition"):
+        params["slurm_partition"] = str(scfg.partition)
+    for key, value in (scfg.get("slurm_additional") or {}).items():
+        params[f"slurm_{key}"] = value
+    executor = submitit.AutoExecutor(folder=str(scfg.folder), cluster=scfg.get("cluster"))
+    executor.update_parameters(name="ignav-dagger-shard", **params)
+    jobs = [executor.submit(rollout_shard, task) for task in tasks]
+    print(f"submitted {len(jobs)} shard jobs ({executor.cluster}): {[j.job_id for j in jobs]}")
+    try:
+        return [job.result() for job in jobs]
+    except Exception as err:  # a job's own exception comes back wrapped by submitit
+        # Its message holds the job's traceback: name the job's own error (the last "...: ..."
+        # line of the traceback that is not a log-file line).
+        lines = [ln.strip() for ln in str(err).splitlines() if ln.strip()]
+        cause = [ln for ln in lines if ("Error" in ln or "Exception" in ln) and ": " in ln]
+        raise IgnavError(
+            f"a DAgger shard job failed ({cause[-1] if cause else type(err).__name__}); its log is "
+            f"under {scfg.folder}; rerun the same command to resubmit the missing shards"
+        ) from None
 
 
 def _cache_features(plan, r: int) -> None:

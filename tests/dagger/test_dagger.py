@@ -197,6 +197,56 @@ def test_a_killed_round_resumes_without_duplicating_or_losing_shards(
     assert rows[2]["beta"] == 0.25 and rows[2]["total_frames"] > rows[1]["total_frames"]
 
 
+def _submitit(tmp_path: Path):
+    from omegaconf import OmegaConf
+
+    return OmegaConf.create(
+        {
+            "cluster": "local", "folder": str(tmp_path / "jobs"), "timeout_min": 5,
+            "cpus_per_task": 1, "mem_gb": 1, "partition": None, "slurm_additional": {},
+        }
+    )  # fmt: skip
+
+
+def _fake_shard(task):
+    if task.get("fail"):
+        raise RuntimeError(f"shard {task['index']} could not load its scene")
+    return {"index": task["index"], "pid": os.getpid()}
+
+
+@pytest.mark.slow
+def test_shards_run_as_submitit_jobs_and_a_failed_job_is_one_clear_error(tmp_path, monkeypatch):
+    import cloudpickle
+
+    # The jobs are other processes (submitit's local cluster, as slurm's would be): they get the
+    # fake shard function by value, this test module being no importable module there.
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    monkeypatch.setattr(loop, "rollout_shard", _fake_shard)
+    try:
+        out = loop._submit_shards(_submitit(tmp_path), [{"index": 0}, {"index": 1}])
+        assert [o["index"] for o in out] == [0, 1]  # in task order, each its own job's result
+        assert os.getpid() not in {o["pid"] for o in out}
+        assert list((tmp_path / "jobs").iterdir())  # the jobs' logs are kept there
+        tasks = [{"index": 0}, {"index": 1, "fail": True}]
+        with pytest.raises(IgnavError, match=r"shard job failed .*could not load.*rerun the same"):
+            loop._submit_shards(_submitit(tmp_path), tasks)
+    finally:
+        cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
+
+
+def test_the_submitit_launcher_without_submitit_names_the_install(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "submitit", None)  # as if it were not installed
+    with pytest.raises(IgnavError, match=r'pip install -e "\.\[slurm\]"'):
+        loop._submit_shards(_submitit(tmp_path), [{"index": 0}])
+    assert not (tmp_path / "jobs").exists()
+
+
+def test_the_submitit_launcher_settings_do_not_change_the_run_fingerprint(tiny_data_dir, tmp_path):
+    plain = R.run_spec(_cfg(tiny_data_dir, tmp_path), [], None)
+    cluster = _cfg(tiny_data_dir, tmp_path, "dagger.launcher=submitit", "dagger.submitit.mem_gb=64")
+    assert R.run_spec(cluster, [], None) == plain  # a run moved to a cluster resumes there
+
+
 def _nothing_written(path: Path) -> bool:
     return not path.exists()
 

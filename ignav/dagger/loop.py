@@ -5,10 +5,12 @@ round 0 trains one on the store with ignav.train's machinery (`ignav.train.run`,
 does). Round r >= 1 rolls out round r-1's policy on fresh train-scene episodes (ignav.dagger.rollout;
 its shards in parallel with joblib, or as submitit jobs on a cluster with `dagger.launcher=submitit`;
 each shard caches the learner's own features of its new frames, the configured encoder's, and
-ignav.features completes any shard that lacks them), trains on the aggregate
+ignav.features completes any shard that lacks them; an end-to-end encoder,
+`datamodule.source=images`, trains from the frames and caches none), trains on the aggregate
 (`dagger.train_mode`: `finetune` from round r-1's checkpoint for `dagger.epochs_per_round` epochs,
-or `scratch` for trainer.max_epochs), and measures the round's policy: online on the val split with the expert labelling the states it visits, offline
-on the val expert states and on the round's own labels. Each finished round writes its row
+or `scratch` for trainer.max_epochs), and measures the round's policy: online on the val split
+with the expert labelling the states it visits, offline on the val expert states and on the
+round's own labels. Each finished round writes its row
 (`round.json`, last) and the table is rewritten (ignav.dagger.table).
 
 Resume: rerunning the same command continues where a killed run stopped: finished rounds are
@@ -71,6 +73,9 @@ def _plan(cfg: DictConfig) -> dict:
             f"no val episodes at {episodes_file}; build the val split with ignav.collect"
         )
     encoder = instantiate(cfg.encoder)
+    # An end-to-end encoder (datamodule.source=images) trains from the stores' frames: no cached
+    # features are needed, and none are cached for the rounds' shards.
+    images = cfg.datamodule.get("source", "features") == "images"
     have = feature_keys(store)
     ckpt = d.get("round0_ckpt")
     ckpt_file = None
@@ -78,7 +83,7 @@ def _plan(cfg: DictConfig) -> dict:
         ckpt_file = resolve_checkpoint(ckpt)
         _, module = load_checkpoint(ckpt_file, "cpu")
         key = module.encoder.key
-        if key not in have:
+        if key not in have and not images:
             raise IgnavError(
                 f"dagger.round0_ckpt={ckpt} was trained on features {key!r} but the store "
                 f"{store_path} holds {have or 'none'}; use a checkpoint trained on this store's "
@@ -91,13 +96,13 @@ def _plan(cfg: DictConfig) -> dict:
                 f"encoder gives {encoder.key!r}; set the checkpoint's encoder (its run's "
                 "config.yaml) or another dagger.round0_ckpt"
             )
-    elif encoder.key not in have:
+    elif encoder.key not in have and not images:
         raise IgnavError(
             f"features {encoder.key!r} are not cached in {store_path} (cached: {have or 'none'}); "
             f"build them with `{features_command(store, encoder.key)}`"
         )
     # Training validates on val's features; the offline test (if asked for) reads test's.
-    for split in ("val", "test") if d.get("offline_test") else ("val",):
+    for split in () if images else ("val", "test") if d.get("offline_test") else ("val",):
         p = base_dir / f"{split}.zarr"
         if p.exists() and encoder.key not in feature_keys(TrajectoryStore.open(p)):
             raise IgnavError(
@@ -136,6 +141,7 @@ def _plan(cfg: DictConfig) -> dict:
     return {
         "root": root, "rounds": rounds, "betas": betas, "base_dir": base_dir,
         "store_path": store_path, "store": store, "encoder": encoder, "ckpt": ckpt_file,
+        "images": images,
         "expert": expert, "seeds": seeds, "quota": quota, "shards": shards, "spec": spec,
         "fingerprint": R.fingerprint_of(spec), "resume": resume, "episodes_file": episodes_file,
     }  # fmt: skip
@@ -205,7 +211,8 @@ def _round(cfg, plan, r: int, prev_ckpt: str | None) -> dict:
         stats = _roll_round(cfg, plan, r, prev_ckpt)
         row["rollout_s"] = time.perf_counter() - t
         t = time.perf_counter()
-        _cache_features(plan, r)
+        if not plan["images"]:
+            _cache_features(plan, r)
         row["features_s"] = time.perf_counter() - t
     view = R.link_round_view(root, r)
     t = time.perf_counter()

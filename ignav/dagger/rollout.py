@@ -242,17 +242,21 @@ def rollout_shard(task: dict) -> dict:
         writer = TrajectoryStoreWriter(tmp, size, attrs)
 
         features = {"frames": [], "goals": []}
+        # A frozen encoder's features are cached with the shard; an end-to-end one changes every
+        # round, so its rounds train from the frames.
+        keep = not getattr(module.encoder, "trainable", False)
 
         def on_episode(log, labels):
             tally.add(labels)
             written.append(log["episode"])
             writer_append(writer, log, labels, size)
-            features["frames"].append(np.stack(labels["features"]))
-            features["goals"].append(labels["goal_feature"])
+            if keep:
+                features["frames"].append(np.stack(labels["features"]))
+                features["goals"].append(labels["goal_feature"])
 
         results = labelled_rollout(
             module, episodes, task["sim"], task["expert"], task["beta"], task["sampling"],
-            int(task["batch_size"]), int(task["seed"]), on_episode, keep_features=True,
+            int(task["batch_size"]), int(task["seed"]), on_episode, keep_features=keep,
         )  # fmt: skip
         stats = {
             "round": task["round"],
@@ -269,13 +273,14 @@ def rollout_shard(task: dict) -> dict:
         goal_radius = float(task["sim"].get("success_distance", 1.0))
         save_episodes(tmp / EPISODE_FILE, written, goal_radius=goal_radius)
         writer.finalize()
-        # The features the learner computed for these very views (its encoder is the configured
-        # one: ignav.dagger.loop checks the keys), cached as ignav.features would.
-        enc = module.encoder
-        cache = FeatureWriter(tmp, enc.key, enc.dim, enc.fingerprint)
-        cache.write("frames", 0, np.concatenate(features["frames"]))
-        cache.write("goals", 0, np.stack(features["goals"]))
-        cache.finalize()
+        if keep:
+            # The features the learner computed for these very views (its encoder is the
+            # configured one: ignav.dagger.loop checks the keys), cached as ignav.features would.
+            enc = module.encoder
+            cache = FeatureWriter(tmp, enc.key, enc.dim, enc.fingerprint)
+            cache.write("frames", 0, np.concatenate(features["frames"]))
+            cache.write("goals", 0, np.stack(features["goals"]))
+            cache.finalize()
     return {**stats, "rollout_s": time.perf_counter() - t0}
 
 

@@ -105,14 +105,18 @@ def load_learned_module(ckpt_path, device: str = "cpu") -> GCBCModule:
 
 def module_datamodule(module: GCBCModule, data_dir):
     """The TrajectoryDataModule over `data_dir` that a loaded module reads: its encoder's cached
-    features, its context length T and the per-step inputs it was trained with."""
+    features (images at the encoder's size for an end-to-end encoder), its context length T and
+    the per-step inputs it was trained with."""
     from ignav.data.datamodule import TrajectoryDataModule
 
+    e2e = bool(getattr(module.encoder, "trainable", False))
     return TrajectoryDataModule(
         str(data_dir),
         module.encoder.key,
         context_length=int(module.context_length),
         inputs=list(module.inputs),
+        source="images" if e2e else "features",
+        image_size=int(module.encoder.image_size) if e2e else None,
     )
 
 

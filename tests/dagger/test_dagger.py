@@ -247,6 +247,29 @@ def test_the_submitit_launcher_settings_do_not_change_the_run_fingerprint(tiny_d
     assert R.run_spec(cluster, [], None) == plain  # a run moved to a cluster resumes there
 
 
+@pytest.mark.slow
+def test_a_round_trains_an_end_to_end_encoder_from_the_frames(
+    tiny_data_dir, tmp_path, one_torch_thread
+):
+    e2e = [
+        "encoder=fused_cnn", "encoder.trainable=true", "encoder.image_size=32",
+        "datamodule.source=images", "datamodule.image_size=32", "dagger.num_shards=1",
+        "dagger.eval_num_per_category=1",
+    ]  # fmt: skip
+    rows = loop.run(_cfg(tiny_data_dir, tmp_path, *e2e))["rows"]
+    assert [r["round"] for r in rows] == [0, 1] and rows[1]["total_frames"] > rows[0][
+        "total_frames"
+    ]
+    shard = R.shard_path(tmp_path / "dagger", 1, 0, 1)
+    assert not (shard / "features").exists()  # its encoder changes every round: frames only
+    ckpt = json.loads((tmp_path / "dagger/rounds/r001/round.json").read_text())["ckpt"]
+    _, module = load_checkpoint(resolve(ckpt), "cpu")
+    _, first = load_checkpoint(resolve(rows[0]["ckpt"]), "cpu")
+    w1, w0 = module.encoder.model[0].weight, first.encoder.model[0].weight
+    assert module.encoder.trainable and not torch.equal(w1, w0)  # the encoder trained in round 1
+    assert 0 <= rows[1]["label_fit"] <= 1 and 0 <= rows[1]["acc_expert_val"] <= 1
+
+
 def _nothing_written(path: Path) -> bool:
     return not path.exists()
 

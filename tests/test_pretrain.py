@@ -247,34 +247,48 @@ def test_training_on_the_pretrained_fused_cnn_reads_the_pretraining_s_default_ou
     assert train.encoder.image_size == pre.encoder.image_size == 64
 
 
-def test_quickstart_with_the_shipped_encoder_composes():
+@pytest.mark.parametrize(
+    ("experiment", "encoder", "size"),
+    [("quickstart_tiny_gridhouse", "tiny_gridhouse", 56),
+     ("quickstart_fused_gridhouse", "fused_cnn_gridhouse", 64)],
+)  # fmt: skip
+def test_quickstart_with_a_shipped_encoder_composes(experiment, encoder, size):
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
-        cfg = compose("train", overrides=["+experiment=quickstart_tiny_gridhouse"])
-    assert cfg.encoder.name == "tiny_gridhouse" and cfg.encoder.pretrained
-    assert cfg.data.name == "quickstart" and cfg.encoder.image_size == 56
+        cfg = compose("train", overrides=[f"+experiment={experiment}"])
+    assert cfg.encoder.name == encoder and cfg.encoder.pretrained
+    assert cfg.data.name == "quickstart" and cfg.encoder.image_size == size
 
 
-def test_shipped_encoder_is_small_has_a_manifest_and_loads():
-    manifest = json.loads((SHIPPED / "manifest.json").read_text())
-    size = sum(p.stat().st_size for p in SHIPPED.iterdir())
+SHIPPED_ALL = ["tiny_gridhouse", "fused_cnn_gridhouse"]
+
+
+@pytest.mark.parametrize("name", SHIPPED_ALL)
+def test_shipped_encoder_is_small_has_a_manifest_and_loads(name):
+    shipped = ASSETS / "encoders" / name
+    manifest = json.loads((shipped / "manifest.json").read_text())
+    size = sum(p.stat().st_size for p in shipped.iterdir())
     assert size <= 5 * 2**20, size
     assert manifest["command"].startswith("python -m ignav.pretrain")
     assert manifest["scenes"]["train_range"][1] <= 100000  # train-split scenes only
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
-        cfg = compose("features", overrides=["encoder=tiny_gridhouse", "encoder.dtype=fp32"])
+        cfg = compose("features", overrides=[f"encoder={name}", "encoder.dtype=fp32"])
     enc = build_encoder(cfg.encoder)
     assert enc.image_size == manifest["image_size"] and enc.weights_id.startswith("pt-")
     x = torch.from_numpy(np.random.default_rng(0).integers(0, 255, (2, 128, 128, 3), np.uint8))
-    assert enc(x).shape == (2, enc.dim) and torch.isfinite(enc(x)).all()
+    out = enc(x, x) if enc.goal_fused else enc(x)
+    assert out.shape == (2, enc.dim) and torch.isfinite(out).all()
 
 
 @pytest.mark.slow
-def test_the_manifest_command_reproduces_the_start_of_the_shipped_pretraining(tmp_path):
-    manifest = json.loads((SHIPPED / "manifest.json").read_text())
+@pytest.mark.parametrize("name", SHIPPED_ALL)
+def test_the_manifest_command_reproduces_the_start_of_the_shipped_pretraining(tmp_path, name):
+    manifest = json.loads((ASSETS / "encoders" / name / "manifest.json").read_text())
     argv = shlex.split(manifest["command"])
     assert argv[:3] == ["python", "-m", "ignav.pretrain"]
     n = 3
-    overrides = [a for a in argv[3:] if not a.startswith("pretrain.progress")]
+    # Progress bars and Hydra's run directory do not change what is trained.
+    skip = ("pretrain.progress", "hydra.")
+    overrides = [a for a in argv[3:] if not a.startswith(skip)]
     cfg = _cfg(
         tmp_path / "re",
         *overrides,

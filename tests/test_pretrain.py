@@ -236,15 +236,18 @@ def test_the_goal_fused_cnn_pretrains_and_its_weights_load(tmp_path):
         _fused(SHIPPED, image_size=32)  # the shipped DINOv2-architecture `tiny` weights
 
 
-def test_training_on_the_pretrained_fused_cnn_reads_the_pretraining_s_default_out_dir(tmp_path):
+def test_the_fused_pretraining_builds_what_the_shipped_fused_encoder_config_loads(tmp_path):
+    pre = _cfg(tmp_path, "+experiment=pretrain_fused_cnn", small=False)
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
-        train = compose("train", overrides=["+experiment=fused_cnn_pretrained"])
-    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
-        pre = compose("pretrain", overrides=["+experiment=pretrain_fused_cnn"])
-    train.paths.output_dir = pre.paths.output_dir = str(tmp_path)
-    assert train.encoder.pretrained and train.encoder.name == "fused_cnn"
-    assert train.encoder.weights == pre.pretrain.out_dir
-    assert train.encoder.image_size == pre.encoder.image_size == 64
+        shipped = compose("train", overrides=["encoder=fused_cnn_gridhouse"]).encoder
+
+    def arch(enc):
+        return OmegaConf.to_container(enc.layers), enc.dim, enc.image_size
+
+    assert arch(pre.encoder) == arch(shipped)  # the architecture the weights must match
+    assert (
+        shipped.pretrained and not pre.encoder.pretrained
+    )  # pretraining starts from seeded weights
 
 
 @pytest.mark.parametrize(

@@ -4,7 +4,8 @@
 # pose, log geodesic distance, STOP and goal-in-view (no retrieval term: a fused encoder embeds no
 # single image). Fresh scene banks (8 slots, one rebuilt every 5 steps) keep it from memorising
 # scenes (experiments/encoders/README.md). Then train on its frozen features with
-# `+experiment=fused_cnn_pretrained` (same out_dir by default).
+# `encoder=fused_cnn encoder.pretrained=true encoder.weights=<pretrain.out_dir>`; the shipped
+# `encoder=fused_cnn_gridhouse` is this pretraining's output (its manifest holds the command).
 #   python -m ignav.pretrain +experiment=pretrain_fused_cnn [data=study]
 defaults:
   - override /encoder: fused_cnn

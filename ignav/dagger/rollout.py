@@ -117,8 +117,8 @@ class MixingAgent:
             # The learner encodes every view anyway: keep its features for the store's cache.
             encode = learner.encoder
 
-            def capture(images):
-                self._features = encode(images)
+            def capture(*images):  # (images) per image, (images, goals) for a goal-fused one
+                self._features = encode(*images)
                 return self._features
 
             learner.encoder = capture

@@ -197,6 +197,23 @@ def test_a_killed_round_resumes_without_duplicating_or_losing_shards(
     assert rows[2]["beta"] == 0.25 and rows[2]["total_frames"] > rows[1]["total_frames"]
 
 
+def test_the_rollout_keeps_the_features_of_a_goal_fused_encoder_too():
+    from types import SimpleNamespace
+
+    from ignav.dagger.rollout import MixingAgent
+
+    fused = lambda images, goals: images + goals  # noqa: E731  (two inputs, as a goal-fused encoder)
+    learner = SimpleNamespace(encoder=fused)
+    agent = MixingAgent(learner, 0.5, {"kind": "oracle"}, keep_features=True)
+    out = learner.encoder(torch.ones(2, 3), torch.full((2, 3), 2.0))
+    assert torch.equal(out, torch.full((2, 3), 3.0))  # the wrapped encoder still encodes ...
+    assert agent._captured().tolist() == [[3.0] * 3] * 2  # ... and its features are kept
+    per_image = SimpleNamespace(encoder=lambda images: images * 2)
+    agent = MixingAgent(per_image, 0.5, {"kind": "oracle"}, keep_features=True)
+    per_image.encoder(torch.ones(1, 2))
+    assert agent._captured().tolist() == [[2.0, 2.0]]
+
+
 def _submitit(tmp_path: Path):
     from omegaconf import OmegaConf
 

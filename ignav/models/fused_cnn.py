@@ -121,12 +121,12 @@ class FusedCNNEncoder(nn.Module):
                 nn.Linear(c_in * side * side, self.out_dim),
                 nn.LayerNorm(self.out_dim),
             )
-        # Channels-last convolutions are about twice as fast on CPU (forward and backward); the
-        # uint8 [B,H,W,3] inputs already are channels-last once permuted.
         self.seed = int(seed)
         self.weights_id = f"rand-s{self.seed}"
         if pretrained:
             self.weights_id = self._load(weights)
+        # Channels-last convolutions are about twice as fast on CPU (forward and backward); the
+        # uint8 [B,H,W,3] inputs already are channels-last once permuted.
         self.model.to(memory_format=torch.channels_last)
         self.model.requires_grad_(self.trainable)
         self.model.train(self.trainable)

@@ -244,7 +244,7 @@ def rollout_shard(task: dict) -> dict:
         features = {"frames": [], "goals": []}
         # A frozen encoder's features are cached with the shard; an end-to-end one changes every
         # round, so its rounds train from the frames.
-        keep = not getattr(module.encoder, "trainable", False)
+        keep = not module.encoder_trainable
 
         def on_episode(log, labels):
             tally.add(labels)

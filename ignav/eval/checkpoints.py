@@ -109,7 +109,7 @@ def module_datamodule(module: GCBCModule, data_dir):
     the per-step inputs it was trained with."""
     from ignav.data.datamodule import TrajectoryDataModule
 
-    e2e = bool(getattr(module.encoder, "trainable", False))
+    e2e = module.encoder_trainable
     return TrajectoryDataModule(
         str(data_dir),
         module.encoder.key,

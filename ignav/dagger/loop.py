@@ -53,6 +53,8 @@ def _plan(cfg: DictConfig) -> dict:
     betas = R.beta_schedule(d.beta, rounds)
     if d.train_mode not in ("finetune", "scratch"):
         raise IgnavError(f"dagger.train_mode={d.train_mode!r}: choose finetune or scratch")
+    if d.get("launcher", "joblib") == "submitit":
+        _submitit()  # refused here, before round 0 writes anything, when it is not installed
     base_dir = Path(cfg.data.dir)
     store_path = Path(d.store) if d.get("store") else base_dir / "train.zarr"
     store = TrajectoryStore.open(store_path, image_size=cfg.data.image_size)
@@ -294,12 +296,8 @@ def _roll_round(cfg, plan, r: int, ckpt: str) -> list[dict]:
     return stats + list(new)
 
 
-def _submit_shards(scfg, tasks: list[dict]) -> list[dict]:
-    """One submitit job per shard (slurm on a cluster); waits for all and returns their stats.
-
-    A shard's store is written atomically by its job, so a failed or cancelled job leaves nothing
-    half-written: rerunning the command submits only the shards that are still missing.
-    """
+def _submitit():
+    """The submitit module, or the IgnavError that says how to install it."""
     try:
         import submitit
     except ImportError:
@@ -307,6 +305,16 @@ def _submit_shards(scfg, tasks: list[dict]) -> list[dict]:
             'dagger.launcher=submitit needs submitit: pip install -e ".[slurm]" (or use '
             "dagger.launcher=joblib)"
         ) from None
+    return submitit
+
+
+def _submit_shards(scfg, tasks: list[dict]) -> list[dict]:
+    """One submitit job per shard (slurm on a cluster); waits for all and returns their stats.
+
+    A shard's store is written atomically by its job, so a failed or cancelled job leaves nothing
+    half-written: rerunning the command submits only the shards that are still missing.
+    """
+    submitit = _submitit()
     params = {"timeout_min": int(scfg.timeout_min), "cpus_per_task": int(scfg.cpus_per_task)}
     params["mem_gb"] = int(scfg.mem_gb)
     if scfg.get("partition"):

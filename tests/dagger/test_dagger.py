@@ -251,11 +251,18 @@ def test_shards_run_as_submitit_jobs_and_a_failed_job_is_one_clear_error(tmp_pat
         cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
 
 
-def test_the_submitit_launcher_without_submitit_names_the_install(tmp_path, monkeypatch):
+def test_the_submitit_launcher_without_submitit_names_the_install(
+    tiny_data_dir, tmp_path, monkeypatch
+):
     monkeypatch.setitem(sys.modules, "submitit", None)  # as if it were not installed
     with pytest.raises(IgnavError, match=r'pip install -e "\.\[slurm\]"'):
         loop._submit_shards(_submitit(tmp_path), [{"index": 0}])
     assert not (tmp_path / "jobs").exists()
+    # A run is refused before round 0 writes anything.
+    cfg = _cfg(tiny_data_dir, tmp_path, "dagger.launcher=submitit")
+    with pytest.raises(IgnavError, match=r'pip install -e "\.\[slurm\]"'):
+        loop.run(cfg)
+    assert _nothing_written(tmp_path / "dagger")
 
 
 def test_the_submitit_launcher_settings_do_not_change_the_run_fingerprint(tiny_data_dir, tmp_path):

@@ -4,7 +4,8 @@ Features land in `<store>/features/<encoder.key>/` as float16, written one chunk
 time with a progress attribute after each, so an interrupted run resumes where it stopped; the
 complete marker is set last. A group written by a different encoder under the same key is refused.
 A background thread reads and decodes the next batches of images while the encoder runs on this one
-(one pipeline over frames and goals, in batch-sized pieces, so a small store pays no fixed wait).
+(one pipeline over frames and goals, in batch-sized pieces, so a small store pays no fixed wait),
+and a second one writes each finished chunk while the next is encoded.
 
 A goal-fused encoder (`encoder.goal_fused`) encodes each frame together with its own episode's goal
 image (frames/episode_index) and each goal with itself, the pairs the policy sees in training and in
@@ -18,6 +19,7 @@ import logging
 import queue
 import threading
 from collections.abc import Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -126,11 +128,22 @@ def _build_one(path: Path, encoder: FrozenEncoder, batch_size: int, progress: bo
         for piece in _pieces(name, writer.done(name), rows[name], batch_size)
     ]
     total = rows["frames"] + rows["goals"]
-    done = writer.done("frames") + writer.done("goals")
+    start = {name: writer.done(name) for name in rows}
     pending: dict[str, list[np.ndarray]] = {"frames": [], "goals": []}
-    with tqdm(
-        total=total, initial=done, unit="img", desc=f"features {path.name}", disable=not progress
-    ) as bar:
+    # Write-behind: a finished chunk is written (data, then its progress marker) in a second thread
+    # while the next one is encoded; one write at a time, in order, so a crash still re-does at
+    # most the chunk in flight, and a write error surfaces at the next chunk.
+    in_flight: Future | None = None
+    with (
+        ThreadPoolExecutor(max_workers=1) as write_behind,
+        tqdm(
+            total=total,
+            initial=sum(start.values()),
+            unit="img",
+            desc=f"features {path.name}",
+            disable=not progress,
+        ) as bar,
+    ):
 
         def read(name: str, lo: int, hi: int):
             return readers[name](lo, hi)
@@ -138,9 +151,15 @@ def _build_one(path: Path, encoder: FrozenEncoder, batch_size: int, progress: bo
         for (name, _, hi), (images, goals) in _prefetch(read, pieces, depth=4):
             pending[name].append(_encode(encoder, images, batch_size, goals))
             if hi % FEATURES_CHUNK == 0 or hi == rows[name]:  # the chunk is complete
-                writer.write(name, writer.done(name), np.concatenate(pending[name]))
+                block = np.concatenate(pending[name])
                 pending[name] = []
+                if in_flight is not None:
+                    in_flight.result()
+                in_flight = write_behind.submit(writer.write, name, start[name], block)
+                start[name] += len(block)
             bar.update(len(images))
+        if in_flight is not None:
+            in_flight.result()
     writer.finalize()
 
 

@@ -132,6 +132,34 @@ def test_interrupted_job_resumes_to_the_same_features(tmp_path, small_chunks):
     np.testing.assert_array_equal(ga, gb)
 
 
+def test_a_failed_chunk_write_stops_the_job_and_keeps_the_chunks_before_it(
+    tmp_path, small_chunks, monkeypatch
+):
+    # Chunks are written behind the encoder, in a second thread: a write error must still stop the
+    # job (not be lost in the thread), leave the marker at the last chunk written, and resume.
+    cfg = compose_features(tmp_path)
+    path = make_store(tmp_path / "train.zarr")
+    encoder = build_encoder(cfg.encoder)
+    original = cache_mod.FeatureWriter.write
+    calls = {"n": 0}
+
+    def full_disk(self, name, start, values):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise OSError("No space left on device")
+        return original(self, name, start, values)
+
+    monkeypatch.setattr(cache_mod.FeatureWriter, "write", full_disk)
+    with pytest.raises(OSError, match="No space"):
+        features.build_features(path, encoder, batch_size=16, progress=False)
+    attrs = TrajectoryStore.open(path).shards[0].root[f"features/{encoder.key}"].attrs
+    assert attrs["frames_done"] == 16 and attrs["complete"] is False
+    features.build_features(path, encoder, batch_size=16, progress=False)
+    frames, _ = load_features(TrajectoryStore.open(path), encoder.key)
+    expected = encoder(torch.from_numpy(TrajectoryStore.open(path).read_frames("rgb", 0, 60)))
+    np.testing.assert_array_equal(frames, expected.numpy().astype(np.float16))
+
+
 def test_refuses_to_mix_encoders_under_one_key(tmp_path, small_chunks):
     cfg = compose_features(tmp_path)
     path = make_store(tmp_path / "train.zarr")

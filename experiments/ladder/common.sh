@@ -1,0 +1,36 @@
+# Sourced by the ladder's scripts (experiments/ladder/*.sh). Every step skips itself when its
+# result file exists, so a killed script is rerun as it is and goes on where it stopped.
+: "${IGNAV_ROOT:?set IGNAV_ROOT to the data/outputs root (with the study data in it)}"
+export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
+cd "$(dirname "${BASH_SOURCE[0]}")/../.."
+O=$IGNAV_ROOT/outputs/ladder
+PY="nice -n 5 python"
+D=$IGNAV_ROOT/data
+TRAIN="data=study model=transformer_small datamodule.batch_size=32 logger=csv build_data=false trainer.max_epochs=20 trainer.enable_progress_bar=false"
+EVAL="data=study logger=none num_threads=1 progress=false video.num_episodes=0"
+FUSED="encoder=fused_cnn_gridhouse"
+# The rows: each adds one change to the row above (README.md says why r5 branches off).
+R0="data.name=study encoder=tiny"                                     # tiny, random weights, oracle data
+R1="data.name=study_fusedpt $FUSED"                                   # + GridHouse-pretrained goal-fused CNN (frozen)
+R2="data.name=study_explorer_fusedpt $FUSED"                          # + the exploring expert's data
+R3="$R2 datamodule.context_length=32"                                 # + memory: T = 32
+R4="data.name=study_xnoise_fusedpt $FUSED datamodule.context_length=32" # + expert noise 0.1 in the train split
+log() { echo "$(date -u +%T) $*"; }
+# train ROW SEED OVERRIDES...: $O/ROW/sSEED/train
+train() {
+  local row=$1 seed=$2; shift 2; local dir=$O/$row/s$seed/train
+  mkdir -p "$O/$row/s$seed"
+  [ -f "$dir/test_accuracy.md" ] && return
+  log "train $row s$seed"
+  $PY -m ignav.train $TRAIN "$@" seed=$seed hydra.run.dir=$dir > $dir.log 2>&1 || log "FAILED train $row s$seed"
+}
+# evaluate ROW SEED SPLIT K [OVERRIDES...]: online on the study's SPLIT episodes (val16: the 192
+# episodes of data_val.sh), into $O/ROW/sSEED/SPLIT_kK
+evaluate() {
+  local row=$1 seed=$2 split=$3 k=$4; shift 4; local dir=$O/$row/s$seed/${split}_k$k
+  local eps=$D/study/$split.json.gz; [ "$split" = val16 ] && eps=$D/study_val16/val.json.gz
+  [ -f "$dir/results.md" ] && return
+  log "evaluate $row s$seed $split k$k $*"
+  $PY -m ignav.evaluate $EVAL "$@" ckpt_path=$O/$row/s$seed/train eval.sampling.k=$k \
+    episodes=$eps hydra.run.dir=$dir > $dir.log 2>&1 || log "FAILED evaluate $row s$seed $split k$k"
+}

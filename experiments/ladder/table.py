@@ -52,7 +52,11 @@ def offline(train: Path) -> dict | None:
     with acc.open() as f:
         total = next(r for r in csv.DictReader(f) if r["path_type"] == "all")
     m = re.search(r"STOP precision ([\d.]+)%, recall ([\d.]+)%", conf.read_text())
-    return {"acc": float(total["accuracy"]), "stop_p": float(m[1]) / 100, "stop_r": float(m[2]) / 100}
+    return {
+        "acc": float(total["accuracy"]),
+        "stop_p": float(m[1]) / 100,
+        "stop_r": float(m[2]) / 100,
+    }
 
 
 def episodes(run: Path) -> list[dict] | None:
@@ -125,13 +129,21 @@ def main(root: Path, out: Path) -> None:
             straight = f"{_ci(st)} ({100 * st[0] / ex[0]:.0f}%)"
             curved = f"{_ci(cu)} ({100 * cu[0] / ex[1]:.0f}%)"
             fails = ", ".join(f"{n} {c}" for n, c in k2["fails"].items() if c)
-            cells = [_ci(k2["success"]), seeds, _ci(k2["spl"]), _ci(k2["soft_spl"]), straight, curved]
+            cells = [
+                _ci(k2["success"]),
+                seeds,
+                _ci(k2["spl"]),
+                _ci(k2["soft_spl"]),
+                straight,
+                curved,
+            ]
         else:
             cells, fails = ["not run"] + ["–"] * 5, "–"
         k1s = f"{_ci(k1['success'])} ({len(k1['per_seed'])} seeds)" if k1 else "not run"
         n_seeds = max(len(off), len(k2["per_seed"]) if k2 else 0)
         lines.append(
-            f"| {row} | {change} | {n_seeds} | {acc} | {stop} | " + " | ".join(cells)
+            f"| {row} | {change} | {n_seeds} | {acc} | {stop} | "
+            + " | ".join(cells)
             + f" | {k1s} | {fails} |"
         )
         for k, o in f["online"].items():
@@ -178,7 +190,9 @@ def plot(figs: dict, path: Path) -> None:
         ax.bar(xs, ys, width=0.36, yerr=err, capsize=3, color=color, label=f"k = {k}")
     ax.set_xticks(range(len(rows)), rows)
     ax.set_ylabel("test success (%)")
-    ax.set_title("The ladder: success on 240 unseen-scene test episodes, pooled over seeds (95% CI)")
+    ax.set_title(
+        "The ladder: success on 240 unseen-scene test episodes, pooled over seeds (95% CI)"
+    )
     ax.legend()
     fig.tight_layout()
     fig.savefig(path, dpi=110)

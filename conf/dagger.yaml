@@ -12,7 +12,7 @@ defaults:
   - sim: default
   - data: quickstart
   - datamodule: default
-  - encoder: tiny
+  - encoder: fused_cnn_gridhouse   # the quickstart encoder, as in train.yaml
   - model: transformer_small
   - callbacks: default
   - logger: csv

@@ -4,7 +4,7 @@ defaults:
   - paths: default
   - sim: default
   - data: quickstart
-  - encoder: tiny        # the quickstart encoder, as in train.yaml; paper: encoder=dinov2_vitb14_reg
+  - encoder: fused_cnn_gridhouse   # the quickstart encoder, as in train.yaml; paper: encoder=dinov2_vitb14_reg
   - hydra: default
 
 task_name: features

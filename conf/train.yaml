@@ -7,7 +7,7 @@ defaults:
   - sim: default
   - data: quickstart
   - datamodule: default
-  - encoder: tiny
+  - encoder: fused_cnn_gridhouse   # the shipped GridHouse-pretrained goal-fused CNN (experiments/ladder)
   - model: transformer_small
   - callbacks: default
   - logger: wandb

@@ -111,7 +111,10 @@ def test_data_is_the_dataset_spec_and_datamodule_the_windows():
 
 def test_defaults_are_the_quickstart_and_paper_is_the_paper():
     base = _compose()
-    assert base.data.name == "quickstart" and base.encoder.name == "tiny"
+    assert base.data.name == "quickstart" and base.encoder.name == "fused_cnn_gridhouse"
+    assert base.encoder.pretrained and not base.encoder.get("trainable", False)
+    assert _compose(["+experiment=quickstart"]).encoder == base.encoder
+    assert _compose(["+experiment=quickstart_tiny"]).encoder.name == "tiny"
     assert base.experiment_name == "quickstart" and base.eval.sampling.k == 2
     paper = _compose(["+experiment=paper"])
     p = paper.model.policy

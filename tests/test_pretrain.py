@@ -253,7 +253,7 @@ def test_the_fused_pretraining_builds_what_the_shipped_fused_encoder_config_load
 @pytest.mark.parametrize(
     ("experiment", "encoder", "size"),
     [("quickstart_tiny_gridhouse", "tiny_gridhouse", 56),
-     ("quickstart_fused_gridhouse", "fused_cnn_gridhouse", 64)],
+     ("quickstart", "fused_cnn_gridhouse", 64)],
 )  # fmt: skip
 def test_quickstart_with_a_shipped_encoder_composes(experiment, encoder, size):
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):

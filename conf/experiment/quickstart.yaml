@@ -1,8 +1,10 @@
 # @package _global_
-# The no-argument setting of `python -m ignav.train`, spelled out: the quickstart dataset, the tiny
-# seeded encoder (no downloads), a small 4-layer decoder (conf/model/transformer_small.yaml).
+# The no-argument setting of `python -m ignav.train`, spelled out: the quickstart dataset, the shipped
+# GridHouse-pretrained goal-fused CNN (frozen, cached features; conf/encoder/fused_cnn_gridhouse.yaml),
+# a small 4-layer decoder (conf/model/transformer_small.yaml). The paper's late fusion with a random
+# per-image encoder is `+experiment=quickstart_tiny`; the paper's own setting is `+experiment=paper`.
 defaults:
   - override /data: quickstart
-  - override /encoder: tiny
+  - override /encoder: fused_cnn_gridhouse
   - override /model: transformer_small
 experiment_name: quickstart

@@ -5,7 +5,8 @@
 Writes claims_table2.md (Table 2's layout: Success / SPL per path type x difficulty, Transformer vs
 BC-GRU at k = 2, pooled over three training seeds), claims_k_sweep.md (k = 1-4), claims_context.md
 (T = 2, 4, 8, 16, 32, seed 0, k = 2), claims_table3.md (offline accuracy per category, Table 3's
-layout) and copies of the per-window accuracy plots of both models. Pooling and CIs as table.py.
+layout), copies of the per-window accuracy plots of both models and of the data's episode-length
+histograms (Figure 6). Pooling and CIs as table.py.
 """
 
 from __future__ import annotations
@@ -128,6 +129,14 @@ def main(root: Path, out: Path) -> None:
         if src.exists():
             shutil.copyfile(src, out / f"claims_window_accuracy_{label}.png")
             shutil.copyfile(src.with_suffix(".csv"), out / f"claims_window_accuracy_{label}.csv")
+    # Figure 6 (episode lengths) of the best recipe's data: the exploring expert's study stores,
+    # as ignav.collect drew them ($IGNAV_ROOT/data/study_explorer/<split>_summary.png).
+    data = root.parent.parent / "data" / "study_explorer"
+    for split in ("train", "test"):
+        if (data / f"{split}_summary.png").exists():
+            shutil.copyfile(
+                data / f"{split}_summary.png", out / f"claims_episode_lengths_{split}.png"
+            )
 
 
 if __name__ == "__main__":

@@ -30,7 +30,7 @@ ROWS = [
     ("r2", "+ the exploring expert's data instead of the oracle's", "explorer"),
     ("r3", "+ memory: context T = 32 instead of 8", "explorer"),
     ("r4", "+ expert noise 0.1 in the training data", "explorer"),
-    ("r5", "r2 + 3 DAgger rounds relabelled by the explorer (a branch: r2's seed 0)", "explorer"),
+    ("r5", "r2 + 3 DAgger rounds relabelled by the explorer (a branch from r2)", "explorer"),
     ("r6", "r4 + the goal-distance head, stop rule chosen on val", "explorer"),
     ("r7", "+ the `collided` input (bump sensor)", "explorer"),
     # beside the ladder

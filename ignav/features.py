@@ -128,7 +128,7 @@ def _build_one(path: Path, encoder: FrozenEncoder, batch_size: int, progress: bo
         for piece in _pieces(name, writer.done(name), rows[name], batch_size)
     ]
     total = rows["frames"] + rows["goals"]
-    start = {name: writer.done(name) for name in rows}
+    done = writer.done("frames") + writer.done("goals")
     pending: dict[str, list[np.ndarray]] = {"frames": [], "goals": []}
     # Write-behind: a finished chunk is written (data, then its progress marker) in a second thread
     # while the next one is encoded; one write at a time, in order, so a crash still re-does at
@@ -138,7 +138,7 @@ def _build_one(path: Path, encoder: FrozenEncoder, batch_size: int, progress: bo
         ThreadPoolExecutor(max_workers=1) as write_behind,
         tqdm(
             total=total,
-            initial=sum(start.values()),
+            initial=done,
             unit="img",
             desc=f"features {path.name}",
             disable=not progress,
@@ -154,9 +154,8 @@ def _build_one(path: Path, encoder: FrozenEncoder, batch_size: int, progress: bo
                 block = np.concatenate(pending[name])
                 pending[name] = []
                 if in_flight is not None:
-                    in_flight.result()
-                in_flight = write_behind.submit(writer.write, name, start[name], block)
-                start[name] += len(block)
+                    in_flight.result()  # so writer.done() below counts every earlier chunk
+                in_flight = write_behind.submit(writer.write, name, writer.done(name), block)
             bar.update(len(images))
         if in_flight is not None:
             in_flight.result()

@@ -19,6 +19,8 @@ from pathlib import Path
 import numpy as np
 from table import _ci, episodes, offline, pooled  # experiments/ladder/table.py
 
+from ignav.eval.metrics import PREMATURE_STOP_MODES
+
 CATS = [(p, d) for p in ("straight", "curved") for d in ("easy", "medium", "hard")]
 MODELS = [("Transformer (r3)", "r3"), ("BC-GRU", "gru")]
 
@@ -87,7 +89,7 @@ def k_sweep(root: Path) -> str:
                 continue
             f = {x: sum(e["failure"] == x for e in eps) for x in
                  ("missed_stop", "stuck", "oscillation", "timeout")}  # fmt: skip
-            early = sum(str(e["failure"]).startswith("premature") for e in eps)
+            early = sum(e["failure"] in PREMATURE_STOP_MODES for e in eps)
             lines.append(
                 f"| {label} | {k} | {len(per_seed)} | {_ci(pooled(eps, 'success'))} "
                 f"| {_ci(pooled(eps, 'spl'))} | {early} | {f['missed_stop']} | {f['stuck']} "

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ignav.eval.metrics import bootstrap_ci
+from ignav.eval.metrics import FAILURE_MODES, bootstrap_ci
 
 # (row, what it adds, the expert whose labels it learns from)
 ROWS = [
@@ -40,8 +40,6 @@ ROWS = [
 # Expert success on the same 240 test episodes (experiments/explorer/explorer_on_test.md,
 # oracle_on_test.md): (straight, curved, all).
 EXPERT = {"oracle": (1.0, 1.0, 1.0), "explorer": (119 / 120, 115 / 120, 234 / 240)}
-FAILS = ("premature_stop_under_2m", "premature_stop_2_5m", "premature_stop_over_5m",
-         "missed_stop", "stuck", "oscillation", "timeout")  # fmt: skip
 
 
 def offline(train: Path) -> dict | None:
@@ -87,7 +85,7 @@ def row_figures(root: Path, row: str) -> dict:
             per_seed.append((p.name, float(np.mean([e["success"] for e in eps]))))
             eps_all += eps
         if eps_all:
-            fails = {f: sum(e["failure"] == f for e in eps_all) for f in FAILS}
+            fails = {f: sum(e["failure"] == f for e in eps_all) for f in FAILURE_MODES}
             out["online"][k] = {
                 "per_seed": per_seed,
                 "n": len(eps_all),

@@ -56,7 +56,11 @@ dagger:
   offline_test: false    # also run ignav.train's offline test on the test split each round
   eval_episodes: null    # the val episodes (Habitat json.gz); null: ${data.dir}/val.json.gz
   eval_num_per_category: null   # val episodes per path type x difficulty (null: all)
-  test_last: false       # evaluate the last round's policy on ${data.dir}/test.json.gz too
+  test_rounds: none      # none | last | all: also roll those rounds' policies out on the test episodes
+                         # (for the final tables; choose settings on val): rounds/rNNN/test_kK/,
+                         # dagger_test_rounds.{csv,md,png}; rerun with it to test a finished run
+  test_ks: null          # top-k values of the test rollouts, e.g. [1,2]; null: eval.sampling.k
+  test_episodes: null    # the test episodes (Habitat json.gz); null: ${data.dir}/test.json.gz
 
 # What ignav.train reads (each round sets its own run directory, data folder and epochs).
 train: true

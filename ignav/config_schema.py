@@ -403,6 +403,13 @@ def _probability(value) -> str | None:
     return None
 
 
+def _top_ks_problem(value) -> str | None:
+    if not value:
+        return "give at least one k"
+    bad = [k for k in value if isinstance(k, bool) or not isinstance(k, int) or k < 1]
+    return f"top-k values are integers >= 1, not {bad[0]!r}" if bad else None
+
+
 def _beta_schedule_problem(value) -> str | None:
     return next((p for p in map(_probability, value) if p), None) if value else None
 
@@ -472,6 +479,21 @@ DAGGER = (
     Rule("dagger.batch_size", "int", ge=1, what="environments stepping together", example=16),
     Rule("dagger.train_mode", "str", choices=("finetune", "scratch"), example="finetune"),
     Rule("dagger.epochs_per_round", "int", ge=1, what="fine-tuning epochs per round", example=4),
+    Rule(
+        "dagger.test_rounds",
+        "str",
+        choices=("none", "last", "all"),
+        what="rounds whose policies are also rolled out on the test episodes",
+        example="all",
+    ),
+    Rule(
+        "dagger.test_ks",
+        "list",
+        nullable=True,
+        check=_top_ks_problem,
+        what="top-k values of the test rollouts; null: eval.sampling.k",
+        example="[1,2]",
+    ),
     Rule(
         "dagger.eval_num_per_category",
         "int",

@@ -19,4 +19,4 @@ dagger:
   num_shards: 4
   workers: 2
   epochs_per_round: 4
-  test_last: true
+  test_rounds: last

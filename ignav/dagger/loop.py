@@ -11,7 +11,9 @@ ignav.features completes any shard that lacks them; an end-to-end encoder,
 or `scratch` for trainer.max_epochs), and measures the round's policy: online on the val split
 with the expert labelling the states it visits, offline on the val expert states and on the
 round's own labels. Each finished round writes its row
-(`round.json`, last) and the table is rewritten (ignav.dagger.table).
+(`round.json`, last) and the table is rewritten (ignav.dagger.table). After the rounds,
+`dagger.test_rounds` (none | last | all) rolls those rounds' policies out on the test episodes at
+each of `dagger.test_ks`, into `rounds/rNNN/test_kK/` and `dagger_test_rounds.{csv,md,png}`.
 
 Resume: rerunning the same command continues where a killed run stopped: finished rounds are
 skipped, finished shards of the current round are kept (each is written atomically and carries the
@@ -33,7 +35,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 
 from ignav.dagger import rounds as R
 from ignav.dagger.rollout import Tally, labelled_rollout, rollout_shard, shard_done, shard_seed
-from ignav.dagger.table import read_rows, write_table
+from ignav.dagger.table import read_rows, write_table, write_test_table
 from ignav.data.features_cache import feature_keys, features_command
 from ignav.data.store import TrajectoryStore
 from ignav.errors import IgnavError
@@ -73,6 +75,14 @@ def _plan(cfg: DictConfig) -> dict:
     if not episodes_file.is_file():
         raise IgnavError(
             f"no val episodes at {episodes_file}; build the val split with ignav.collect"
+        )
+    test_rounds = _test_rounds(d.get("test_rounds", "none"), rounds)
+    test_file = Path(d.test_episodes) if d.get("test_episodes") else base_dir / "test.json.gz"
+    if test_rounds and not test_file.is_file():
+        raise IgnavError(
+            f"dagger.test_rounds={d.test_rounds}: no test episodes at {test_file}; build the test "
+            f"split with `python -m ignav.collect data={cfg.data.name} split=test` or set "
+            "dagger.test_episodes"
         )
     encoder = instantiate(cfg.encoder)
     # An end-to-end encoder (datamodule.source=images) trains from the stores' frames: no cached
@@ -146,7 +156,20 @@ def _plan(cfg: DictConfig) -> dict:
         "images": images,
         "expert": expert, "seeds": seeds, "quota": quota, "shards": shards, "spec": spec,
         "fingerprint": R.fingerprint_of(spec), "resume": resume, "episodes_file": episodes_file,
+        "test_rounds": test_rounds, "test_file": test_file, "test_ks": _test_ks(cfg),
     }  # fmt: skip
+
+
+def _test_rounds(which: str, rounds: int) -> list[int]:
+    """The rounds whose policies are also rolled out on the test episodes (the schema checks
+    `which`: none | last | all)."""
+    return {"none": [], "last": [rounds], "all": list(range(rounds + 1))}[which]
+
+
+def _test_ks(cfg: DictConfig) -> list[int]:
+    """The top-k values of the test rollouts (null: eval.sampling.k)."""
+    ks = cfg.dagger.get("test_ks")
+    return [int(cfg.eval.sampling.k)] if ks is None else [int(k) for k in ks]
 
 
 # ---------------------------------------------------------------------------- the loop
@@ -177,16 +200,10 @@ def run(cfg: DictConfig) -> dict:
     rows = read_rows(R.layout(root)["rounds"])
     files = write_table(root, rows)
     result = {"rows": rows, "files": files, "dir": root}
-    if cfg.dagger.get("test_last") and prev_ckpt:
-        out = root / f"test_r{plan['rounds']:03d}"
-        test_file = plan["base_dir"] / "test.json.gz"
-        summary = _test_last(cfg, plan, prev_ckpt, test_file, out)
-        result["test"] = summary
-        print(
-            f"round {plan['rounds']} on {test_file} ({summary['n']} episodes): Success "
-            f"{100 * summary['success']:.1f}% [{100 * summary['success_ci_low']:.1f}, "
-            f"{100 * summary['success_ci_high']:.1f}], SPL {100 * summary['spl']:.1f}%"
-        )
+    if plan["test_rounds"]:
+        tests = _test(cfg, plan, {r["round"]: r["ckpt"] for r in rows})
+        result["test"] = tests
+        result["files"].update(write_test_table(root, tests))
     print(f"ignav.dagger: table {files.get('md')}")
     return result
 
@@ -406,8 +423,9 @@ def _sampling(cfg) -> dict:
     }
 
 
-def _online(cfg, plan, ckpt: str, episodes_file: Path, out: Path, num_per_category):
-    """The val (or test) rollouts of a checkpoint, the expert labelling every visited state."""
+def _online(cfg, plan, ckpt: str, episodes_file: Path, out: Path, num_per_category, k=None):
+    """The val (or test) rollouts of a checkpoint, the expert labelling every visited state
+    (top-k sampling with `k`, or eval.sampling.k)."""
     from ignav.eval.checkpoints import load_checkpoint
     from ignav.eval.episodes import load_eval_episodes
     from ignav.eval.tables import summarize, write_results
@@ -416,9 +434,10 @@ def _online(cfg, plan, ckpt: str, episodes_file: Path, out: Path, num_per_catego
     episodes = load_eval_episodes(episodes_file, num_per_category, seed, cfg.sim)
     _, module = load_checkpoint(ckpt, "cpu")
     tally = Tally()
+    sampling = {**_sampling(cfg), **({} if k is None else {"k": int(k)})}
     t0 = time.perf_counter()
     results = labelled_rollout(
-        module, episodes, cfg.sim, plan["expert"], 0.0, _sampling(cfg),
+        module, episodes, cfg.sim, plan["expert"], 0.0, sampling,
         int(cfg.eval.online.batch_size), seed, lambda log, labels: tally.add(labels),
         keep_rgb=False,
     )  # fmt: skip
@@ -428,10 +447,7 @@ def _online(cfg, plan, ckpt: str, episodes_file: Path, out: Path, num_per_catego
         "agents_spec": [{"label": label, "kind": "learned", "checkpoint": ckpt}],
         "episodes_file": str(episodes_file),
         "num_episodes": len(episodes),
-        "sampling": {
-            "k": int(cfg.eval.sampling.k),
-            "temperature": float(cfg.eval.sampling.temperature),
-        },
+        "sampling": {"k": sampling["k"], "temperature": sampling["temperature"]},
         "stop": str(cfg.eval.stop),
         "seed": seed,
         "batch_size": int(cfg.eval.online.batch_size),
@@ -464,15 +480,30 @@ def _evaluate(cfg, plan, ckpt: str, episodes_file: Path, out: Path) -> dict:
     }
 
 
-def _test_last(cfg, plan, ckpt: str, episodes_file: Path, out: Path) -> dict:
-    summary_file = out / "dagger_test.json"
-    if summary_file.is_file():
-        return json.loads(summary_file.read_text())
-    overall, tally = _online(cfg, plan, ckpt, episodes_file, out, None)
-    summary = {**overall, "agree_visited": tally.agreement, "ckpt": ckpt}
-    with atomic_file(summary_file) as tmp:
-        tmp.write_text(json.dumps(summary, indent=1, default=float))
-    return summary
+def _test(cfg, plan, ckpts: dict[int, str]) -> list[dict]:
+    """Each asked-for round's policy on the test episodes at each k, into rounds/rNNN/test_kK/
+    (a finished one is read back, so an interrupted test phase resumes)."""
+    rows = []
+    for r in plan["test_rounds"]:
+        for k in plan["test_ks"]:
+            out = R.round_dir(plan["root"], r) / f"test_k{k}"
+            summary_file = out / "dagger_test.json"
+            if not summary_file.is_file():
+                overall, tally = _online(cfg, plan, ckpts[r], plan["test_file"], out, None, k=k)
+                summary = {
+                    **overall, "round": r, "k": k, "agree_visited": tally.agreement,
+                    "ckpt": ckpts[r], "episodes_file": str(plan["test_file"]),
+                }  # fmt: skip
+                with atomic_file(summary_file) as tmp:
+                    tmp.write_text(json.dumps(summary, indent=1, default=float))
+            summary = json.loads(summary_file.read_text())
+            rows.append(summary)
+            print(
+                f"round {r} on {summary['episodes_file']} at k = {k} ({summary['n']} episodes): "
+                f"Success {100 * summary['success']:.1f}% [{100 * summary['success_ci_low']:.1f}, "
+                f"{100 * summary['success_ci_high']:.1f}], SPL {100 * summary['spl']:.1f}%"
+            )
+    return rows
 
 
 __all__ = ["offline_accuracy", "run", "train_config"]

@@ -136,7 +136,8 @@ def link_round_view(root: Path, r: int) -> Path:
 _VOLATILE = (
     "paths", "hydra", "logger", "callbacks", "device", "task_name", "experiment_name", "progress",
     "dagger.rounds", "dagger.workers", "dagger.launcher", "dagger.submitit", "dagger.dir",
-    "dagger.batch_size", "dagger.test_last", "dagger.store", "data.dir", "datamodule.dir",
+    "dagger.batch_size", "dagger.test_rounds", "dagger.test_ks", "dagger.test_episodes",
+    "dagger.store", "data.dir", "datamodule.dir",
     "trainer.default_root_dir", "trainer.enable_progress_bar", "features_batch_size",
     "torch_threads",
 )  # fmt: skip

@@ -135,3 +135,95 @@ def plot(rows: list[dict], path: Path) -> Path:
         fig.savefig(tmp, format="png", dpi=100)
     plt.close(fig)
     return path
+
+
+# ---------------------------------------------------------------------------- test table
+# (column, header, kind) of dagger_test_rounds.{csv,md}: one row per (round, k), from the test
+# summaries of ignav.dagger.loop (`dagger.test_rounds`).
+TEST_COLUMNS = (
+    ("round", "round", "int"),
+    ("k", "k", "int"),
+    ("n", "episodes", "int"),
+    ("success", "Succ", "pct"),
+    ("success_ci_low", "Succ CI low", "pct"),
+    ("success_ci_high", "Succ CI high", "pct"),
+    ("spl", "SPL", "pct"),
+    ("spl_ci_low", "SPL CI low", "pct"),
+    ("spl_ci_high", "SPL CI high", "pct"),
+    ("early_stop", "early stop", "int"),
+    ("missed_stop", "missed stop", "int"),
+    ("stuck", "stuck", "int"),
+    ("oscillation", "oscillation", "int"),
+    ("timeout", "timeout", "int"),
+    ("agree_visited", "agreement, learner-visited states", "pct"),
+)
+
+
+def test_row(summary: dict) -> dict:
+    """A test summary (an overall results row plus round, k, agreement) as a table row."""
+    from ignav.eval.metrics import PREMATURE_STOP_MODES
+
+    row = {c: summary.get(c) for c, _, _ in TEST_COLUMNS}
+    row["early_stop"] = sum(summary.get(f"fail_{m}", 0) for m in PREMATURE_STOP_MODES)
+    for mode in ("missed_stop", "stuck", "oscillation", "timeout"):
+        row[mode] = summary.get(f"fail_{mode}", 0)
+    return row
+
+
+def write_test_table(root: Path, summaries: list[dict]) -> dict[str, Path]:
+    """dagger_test_rounds.csv, .md and .png in the run folder: every tested round at every k."""
+    root = Path(root)
+    rows = sorted((test_row(s) for s in summaries), key=lambda r: (r["k"], r["round"]))
+    files = {"test_csv": root / "dagger_test_rounds.csv", "test_md": root / "dagger_test_rounds.md"}
+    with atomic_file(files["test_csv"]) as tmp, open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=[c for c, _, _ in TEST_COLUMNS])
+        w.writeheader()
+        w.writerows(rows)
+    head = [h for _, h, _ in TEST_COLUMNS]
+    lines = ["### DAgger rounds on the test episodes", ""]
+    lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        lines.append("| " + " | ".join(_cell(r.get(c), k) for c, _, k in TEST_COLUMNS) + " |")
+    lines += [
+        "",
+        "Rates in %, 95% bootstrap CIs. Each round's policy (round 0: the expert store's) rolled "
+        "out on the test episodes with top-k sampling at each k; failure counts are episodes; "
+        "*agreement*: the policy's arg-max against the expert's labels on the states it visited. "
+        "Settings are chosen on val (dagger_rounds.md); this table is for the final report.",
+    ]
+    with atomic_file(files["test_md"]) as tmp:
+        tmp.write_text("\n".join(lines) + "\n")
+    if rows:
+        files["test_png"] = plot_test(rows, root / "dagger_test_rounds.png")
+    return files
+
+
+def plot_test(rows: list[dict], path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for k in sorted({r["k"] for r in rows}):
+        mine = [r for r in rows if r["k"] == k]
+        x = [r["round"] for r in mine]
+        axes[0].plot(x, [100 * r["success"] for r in mine], "o-", label=f"Succ, k = {k}")
+        axes[0].fill_between(
+            x,
+            [100 * r["success_ci_low"] for r in mine],
+            [100 * r["success_ci_high"] for r in mine],
+            alpha=0.2,
+        )
+        axes[0].plot(x, [100 * r["spl"] for r in mine], "s--", label=f"SPL, k = {k}")
+        axes[1].plot(x, [r["stuck"] + r["oscillation"] for r in mine], "o-", label=f"k = {k}")
+    axes[0].set(title="online, test split", xlabel="round", ylabel="%")
+    axes[1].set(title="stuck + oscillation (test)", xlabel="round", ylabel="episodes")
+    for a in axes:
+        a.set_xticks(sorted({r["round"] for r in rows}))
+        a.legend(fontsize=7)
+    fig.tight_layout()
+    with atomic_file(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=100)
+    plt.close(fig)
+    return path

@@ -405,3 +405,64 @@ def test_init_weights_fine_tunes_from_a_checkpoint_and_refuses_another_model(ckp
     other = instantiate(_cfg(tmp_path, tmp_path, "model=transformer_small").model)
     with pytest.raises(IgnavError, match="does not fit the configured model"):
         init_weights(other, ckpt)
+
+
+def test_every_round_is_tested_at_each_k_and_a_rerun_rolls_nothing_out(
+    ckpt, tiny_data_dir, tmp_path, monkeypatch, one_torch_thread
+):
+    def cfg(*more):
+        return _cfg(tiny_data_dir, tmp_path, f"dagger.round0_ckpt={ckpt}", *more)
+
+    assert loop._plan(cfg("dagger.rounds=2", "dagger.test_rounds=all"))["test_rounds"] == [0, 1, 2]
+    assert loop._plan(cfg("dagger.rounds=2", "dagger.test_rounds=last"))["test_rounds"] == [2]
+    assert loop._plan(cfg("dagger.rounds=2"))["test_rounds"] == []  # off by default
+    assert loop._plan(cfg("eval.sampling.k=3", "dagger.test_rounds=all"))["test_ks"] == [3]
+
+    real, calls = loop.labelled_rollout, []
+
+    def counted(module, episodes, sim, expert, beta, sampling, *rest, **kw):
+        calls.append((len(episodes), sampling["k"]))
+        return real(module, episodes, sim, expert, beta, sampling, *rest, **kw)
+
+    monkeypatch.setattr(loop, "labelled_rollout", counted)
+    run = cfg("dagger.rounds=0", "dagger.test_rounds=all", "dagger.test_ks=[1,2]")
+    result = loop.run(run)
+    tests = load_episodes(tiny_data_dir / "test.json.gz")
+    val = load_episodes(tiny_data_dir / "val.json.gz")
+    assert calls == [(len(val), 2), (len(tests), 1), (len(tests), 2)]  # val, then test at k=1, 2
+    root = tmp_path / "dagger"
+    for k in (1, 2):
+        summary = json.loads((root / f"rounds/r000/test_k{k}/dagger_test.json").read_text())
+        assert summary["k"] == k and summary["n"] == len(tests) and summary["round"] == 0
+        written = json.loads((root / f"rounds/r000/test_k{k}/summary.json").read_text())
+        assert written["sampling"]["k"] == k and written["episodes_file"].endswith("test.json.gz")
+    assert [(t["round"], t["k"]) for t in result["test"]] == [(0, 1), (0, 2)]
+    table = (root / "dagger_test_rounds.md").read_text()
+    assert "| 0 | 1 | " in table and "| 0 | 2 | " in table
+    assert (root / "dagger_test_rounds.png").is_file()
+    with open(root / "dagger_test_rounds.csv") as f:
+        assert len(f.read().splitlines()) == 3  # header + (round 0, k 1) + (round 0, k 2)
+    calls.clear()
+    loop.run(run)  # everything done: nothing rolled out again, the table rewritten the same
+    assert calls == [] and (root / "dagger_test_rounds.md").read_text() == table
+
+
+def test_testing_without_test_episodes_is_refused_before_anything_is_written(
+    ckpt, tiny_data_dir, tmp_path
+):
+    from ignav.config_schema import validate_app
+
+    missing = tmp_path / "nowhere/test.json.gz"
+    cfg = _cfg(
+        tiny_data_dir, tmp_path, f"dagger.round0_ckpt={ckpt}", "dagger.test_rounds=all",
+        f"dagger.test_episodes={missing}",
+    )  # fmt: skip
+    with pytest.raises(IgnavError, match=r"dagger.test_rounds=all: no test episodes at .*nowhere"):
+        loop.run(cfg)
+    assert _nothing_written(tmp_path / "dagger")
+    for bad, match in (
+        ("dagger.test_ks=[0,2]", r"dagger.test_ks=\[0, 2\] is not valid.*integers >= 1"),
+        ("dagger.test_rounds=first", r"dagger.test_rounds=first is not valid.*none \| last \| all"),
+    ):
+        with pytest.raises(IgnavError, match=match):
+            validate_app(_cfg(tmp_path, tmp_path, bad), "dagger")

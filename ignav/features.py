@@ -32,7 +32,7 @@ from tqdm import tqdm
 import ignav.utils.run_dirs  # noqa: F401  (registers the run-directory resolvers of conf/hydra)
 from ignav.config_schema import validate_app
 from ignav.data.features_cache import FEATURES_CHUNK, FeatureWriter
-from ignav.data.store import TrajectoryStore, store_paths
+from ignav.data.store import FRAMES_CHUNK, TrajectoryStore, store_paths
 from ignav.errors import IgnavError, exit_on_error
 from ignav.models.encoder import FrozenEncoder, build_encoder
 from ignav.task import SPLITS
@@ -87,13 +87,32 @@ def _encode(
 
 
 def _frames_reader(store: TrajectoryStore, fused: bool):
-    """read(lo, hi) -> frames [lo, hi), with their episodes' goal images for a goal-fused encoder."""
+    """read(lo, hi) -> frames [lo, hi), with their episodes' goal images for a goal-fused encoder.
+
+    Consecutive pieces mostly share their episodes, so the goal images are read as whole goal
+    chunks and kept until a piece needs goals outside them (a chunk is decoded once, not once per
+    piece: that was a third of the job's time on a quickstart store)."""
     if not fused:
         return lambda lo, hi: (store.read_frames("rgb", lo, hi), None)
+    kept = {"lo": 0, "hi": 0, "rows": None}  # goal images of episodes [lo, hi)
+
+    def goals_of(episode: np.ndarray) -> np.ndarray:
+        lo, hi = int(episode.min()), int(episode.max()) + 1
+        if not (kept["lo"] <= lo and hi <= kept["hi"]):
+            lo -= lo % FRAMES_CHUNK  # goal images are chunked as frame images are
+            hi = min(hi + (-hi) % FRAMES_CHUNK, store.num_episodes)
+            if kept["lo"] <= lo < kept["hi"]:  # the pieces move forward: read only new chunks
+                new = store.read_goals("rgb", slice(kept["hi"], hi))
+                rows = np.concatenate([kept["rows"][lo - kept["lo"] :], new])
+            else:
+                rows = store.read_goals("rgb", slice(lo, hi))
+            kept.update(lo=lo, hi=hi, rows=rows)
+        return kept["rows"][episode - kept["lo"]]
 
     def read(lo: int, hi: int):
-        episode = store.read_frames("episode_index", lo, hi)
-        return store.read_frames("rgb", lo, hi), store.read_goals("rgb", episode)
+        return store.read_frames("rgb", lo, hi), goals_of(
+            store.read_frames("episode_index", lo, hi)
+        )
 
     return read
 

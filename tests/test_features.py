@@ -202,13 +202,38 @@ def test_prefetch_surfaces_reader_errors():
 
 
 @pytest.mark.slow  # collects a store and times the encoder several times
-def test_bench_reports_job_and_bare_throughput():
+def test_bench_reports_job_and_bare_throughput(monkeypatch):
     from ignav.bench import features as bench
 
-    result = bench.run(quick=True)
-    assert result["images"] > 300 and result["encoder"].startswith("tiny.")
+    result = bench.run(quick=True)  # the quickstart's encoder: goal-fused, no retrieval figure
+    assert result["images"] > 300 and result["encoder"].startswith("fused_cnn_gridhouse.")
     assert result["job_images_per_s"] > 0 and result["bare_images_per_s"] > 0
     assert result["ratio"] == pytest.approx(
         result["job_images_per_s"] / result["bare_images_per_s"]
     )
-    assert 0.5 < result["place_retrieval_top1"] <= 1.0
+    assert result["place_retrieval_top1"] is None
+    monkeypatch.setenv("IGNAV_BENCH_ENCODER", "encoder=tiny")
+    result = bench.run(quick=True)
+    assert result["encoder"].startswith("tiny.") and 0.5 < result["place_retrieval_top1"] <= 1.0
+
+
+def test_a_goal_fused_read_gives_each_frame_its_goal_decoding_each_goal_chunk_once(
+    tmp_path, monkeypatch
+):
+    # 40 episodes of 3 frames: their goal images span two goal chunks (32 rows each).
+    store = TrajectoryStore.open(make_store(tmp_path / "train.zarr", steps=(3,) * 40, size=32))
+    real, ranges = store.read_goals, []
+
+    def counted(field, indices):
+        ranges.append(indices)
+        return real(field, indices)
+
+    monkeypatch.setattr(store, "read_goals", counted)
+    read = features._frames_reader(store, fused=True)
+    pieces = [(lo, min(lo + 7, store.num_frames)) for lo in range(0, store.num_frames, 7)]
+    for lo, hi in pieces:
+        images, goals = read(lo, hi)
+        episode = store.read_frames("episode_index", lo, hi)
+        np.testing.assert_array_equal(images, store.read_frames("rgb", lo, hi))
+        np.testing.assert_array_equal(goals, real("rgb", episode))
+    assert ranges == [slice(0, 32), slice(32, 40)]  # one read per goal chunk, in order

@@ -7,12 +7,17 @@ bare number is the encoder forward alone on frames already in memory. Target: ra
 `cpu_ratio` is the same comparison in CPU seconds of this process, which other load on a shared
 machine disturbs less than wall time.
 
-Also reported: place retrieval top-1 among 200 GridHouse views (query = the view one forward step
-later; cosine similarity after centring on the gallery mean) for the encoder and for raw 32x32
-pixels, the check behind choosing a grid-pooled recipe for random-weight encoders.
+A goal-fused encoder encodes each frame with its episode's goal image and each goal with itself,
+on both sides, as `ignav.features` does.
 
-The encoder defaults to the quickstart's (`encoder=tiny`); set IGNAV_BENCH_ENCODER to comma-separated
-features-config overrides to measure another, e.g.
+Also reported for a per-image encoder: place retrieval top-1 among 200 GridHouse views (query = the
+view one forward step later; cosine similarity after centring on the gallery mean) for the encoder
+and for raw 32x32 pixels, the check behind choosing a grid-pooled recipe for random-weight
+encoders (null for a goal-fused encoder, whose features are of (observation, goal) pairs).
+
+The encoder defaults to the quickstart's (the features config's default, `fused_cnn_gridhouse`);
+set IGNAV_BENCH_ENCODER to comma-separated features-config overrides to measure another, e.g.
+`IGNAV_BENCH_ENCODER=encoder=tiny` or
 `IGNAV_BENCH_ENCODER=encoder=dinov2_vits14_reg,encoder.pretrained=false,encoder.recipe.pool=grid2`.
 """
 
@@ -96,10 +101,15 @@ def _timed(fn) -> tuple[float, float]:
     return time.perf_counter() - wall, time.process_time() - cpu
 
 
-def _bare(encoder, frames: torch.Tensor) -> tuple[float, float]:
+def _bare(encoder, frames: torch.Tensor, goals: torch.Tensor | None) -> tuple[float, float]:
+    """The encoder alone over frames in memory (a goal-fused one: each with its goals' row)."""
+
     def go():
         for i in range(0, len(frames), BATCH):
-            encoder(frames[i : i + BATCH])
+            if goals is None:
+                encoder(frames[i : i + BATCH])
+            else:
+                encoder(frames[i : i + BATCH], goals[i : i + BATCH])
 
     return _timed(go)
 
@@ -119,32 +129,40 @@ def run(quick: bool = False) -> dict:
     tmp = Path(tempfile.mkdtemp(prefix="ignav-bench-features-"))
     try:
         store_path = _collect(tmp, scenes=2 if quick else 8, quota=1 if quick else 2)
-        overrides = os.environ.get("IGNAV_BENCH_ENCODER", "encoder=tiny").split(",")
+        overrides = os.environ.get("IGNAV_BENCH_ENCODER", "").split(",")
+        overrides = [o for o in overrides if o]
         encoder = build_encoder(_compose(tmp, *overrides).encoder)
         store = TrajectoryStore.open(store_path)
+        goal_images = store.read_goals("rgb", slice(None))
         every = torch.from_numpy(
-            np.concatenate(
-                [
-                    store.read_frames("rgb", 0, store.num_frames),
-                    store.read_goals("rgb", slice(None)),
-                ]
-            )
+            np.concatenate([store.read_frames("rgb", 0, store.num_frames), goal_images])
         )
-        encoder(every[:BATCH])  # warm-up (thread pools, allocator)
+        pairs = None
+        if encoder.goal_fused:  # each frame with its episode's goal, each goal with itself
+            episode = store.read_frames("episode_index", 0, store.num_frames)
+            pairs = torch.from_numpy(np.concatenate([goal_images[episode], goal_images]))
+        _bare(encoder, every[:BATCH], None if pairs is None else pairs[:BATCH])  # warm-up
         # Interleave as bare, job, job, bare, ... (so a drift in machine load favours neither) and
         # keep each side's fastest run: other load only ever slows a run down.
         runs: dict[str, list[tuple[float, float]]] = {"b": [], "j": []}
         for side in "bjjb" if quick else "bjjbbjjb":
-            runs[side].append(_bare(encoder, every) if side == "b" else _job(encoder, store_path))
+            runs[side].append(
+                _bare(encoder, every, pairs) if side == "b" else _job(encoder, store_path)
+            )
         bare, job = (min(w for w, _ in runs[k]) for k in "bj")
         bare_cpu, job_cpu = (min(c for _, c in runs[k]) for k in "bj")
         images = len(every)
-        gallery, queries = retrieval_views(100 if quick else 200)
-        g, q = torch.from_numpy(gallery), torch.from_numpy(queries)
-
-        def pixels(x: torch.Tensor) -> torch.Tensor:
-            return F.interpolate(x.permute(0, 3, 1, 2).float(), size=32, mode="area").flatten(1)
-
+        retrieval = {"place_retrieval_top1": None, "pixels_retrieval_top1": None}
+        if not encoder.goal_fused:
+            gallery, queries = retrieval_views(100 if quick else 200)
+            g, q = torch.from_numpy(gallery), torch.from_numpy(queries)
+            small = F.interpolate(torch.cat([g, q]).permute(0, 3, 1, 2).float(), 32, mode="area")
+            pix = small.flatten(1)
+            retrieval = {
+                "place_retrieval_top1": top1(encoder(g), encoder(q)),
+                "pixels_retrieval_top1": top1(pix[: len(g)], pix[len(g) :]),
+                "retrieval_views": len(g),
+            }
         return {
             "encoder": encoder.key,
             "images": images,
@@ -154,9 +172,7 @@ def run(quick: bool = False) -> dict:
             "ratio": bare / job,
             # CPU seconds are less disturbed by other processes on a shared machine than wall time.
             "cpu_ratio": bare_cpu / job_cpu,
-            "place_retrieval_top1": top1(encoder(g), encoder(q)),
-            "pixels_retrieval_top1": top1(pixels(g), pixels(q)),
-            "retrieval_views": len(g),
+            **retrieval,
         }
     finally:
         shutil.rmtree(tmp, ignore_errors=True)

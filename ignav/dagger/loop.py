@@ -423,9 +423,8 @@ def _sampling(cfg) -> dict:
     }
 
 
-def _online(cfg, plan, ckpt: str, episodes_file: Path, out: Path, num_per_category, k=None):
-    """The val (or test) rollouts of a checkpoint, the expert labelling every visited state
-    (top-k sampling with `k`, or eval.sampling.k)."""
+def _online(cfg, plan, ckpt: str, episodes_file: Path, out: Path, num_per_category):
+    """The val rollouts of a checkpoint, the expert labelling every visited state."""
     from ignav.eval.checkpoints import load_checkpoint
     from ignav.eval.episodes import load_eval_episodes
     from ignav.eval.tables import summarize, write_results
@@ -434,7 +433,7 @@ def _online(cfg, plan, ckpt: str, episodes_file: Path, out: Path, num_per_catego
     episodes = load_eval_episodes(episodes_file, num_per_category, seed, cfg.sim)
     _, module = load_checkpoint(ckpt, "cpu")
     tally = Tally()
-    sampling = {**_sampling(cfg), **({} if k is None else {"k": int(k)})}
+    sampling = _sampling(cfg)
     t0 = time.perf_counter()
     results = labelled_rollout(
         module, episodes, cfg.sim, plan["expert"], 0.0, sampling,
@@ -482,17 +481,30 @@ def _evaluate(cfg, plan, ckpt: str, episodes_file: Path, out: Path) -> dict:
 
 def _test(cfg, plan, ckpts: dict[int, str]) -> list[dict]:
     """Each asked-for round's policy on the test episodes at each k, into rounds/rNNN/test_kK/
-    (a finished one is read back, so an interrupted test phase resumes)."""
+    (a finished one is read back, so an interrupted test phase resumes). The rollouts are
+    `ignav.evaluate`'s (no expert labelling): the same numbers as evaluating the round's
+    checkpoint there with `eval.sampling.k=K episodes=<test episodes>`."""
+    from ignav.eval import online
+
     rows = []
     for r in plan["test_rounds"]:
         for k in plan["test_ks"]:
             out = R.round_dir(plan["root"], r) / f"test_k{k}"
             summary_file = out / "dagger_test.json"
             if not summary_file.is_file():
-                overall, tally = _online(cfg, plan, ckpts[r], plan["test_file"], out, None, k=k)
+                test_cfg = copy.deepcopy(cfg)
+                settings = {
+                    "ckpts": {f"round{r}": ckpts[r]}, "baselines": [],
+                    "episodes": str(plan["test_file"]), "num_per_category": None,
+                    "video": {"num_episodes": 0}, "eval": {"sampling": {"k": k}},
+                }  # fmt: skip
+                with open_dict(test_cfg):
+                    test_cfg.merge_with(settings)
+                evaluated = online.evaluate(test_cfg, out)
+                overall = evaluated["summaries"][f"round{r}"][-1]
                 summary = {
-                    **overall, "round": r, "k": k, "agree_visited": tally.agreement,
-                    "ckpt": ckpts[r], "episodes_file": str(plan["test_file"]),
+                    **overall, "round": r, "k": k, "ckpt": ckpts[r],
+                    "episodes_file": str(plan["test_file"]),
                 }  # fmt: skip
                 with atomic_file(summary_file) as tmp:
                     tmp.write_text(json.dumps(summary, indent=1, default=float))

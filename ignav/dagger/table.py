@@ -155,12 +155,11 @@ TEST_COLUMNS = (
     ("stuck", "stuck", "int"),
     ("oscillation", "oscillation", "int"),
     ("timeout", "timeout", "int"),
-    ("agree_visited", "agreement, learner-visited states", "pct"),
 )
 
 
 def test_row(summary: dict) -> dict:
-    """A test summary (an overall results row plus round, k, agreement) as a table row."""
+    """A test summary (an overall results row plus its round and k) as a table row."""
     from ignav.eval.metrics import PREMATURE_STOP_MODES
 
     row = {c: summary.get(c) for c, _, _ in TEST_COLUMNS}
@@ -187,9 +186,8 @@ def write_test_table(root: Path, summaries: list[dict]) -> dict[str, Path]:
     lines += [
         "",
         "Rates in %, 95% bootstrap CIs. Each round's policy (round 0: the expert store's) rolled "
-        "out on the test episodes with top-k sampling at each k; failure counts are episodes; "
-        "*agreement*: the policy's arg-max against the expert's labels on the states it visited. "
-        "Settings are chosen on val (dagger_rounds.md); this table is for the final report.",
+        "out on the test episodes with top-k sampling at each k (ignav.evaluate's rollouts); "
+        "failure counts are episodes. Settings are chosen on val (dagger_rounds.md); this table is for the final report.",
     ]
     with atomic_file(files["test_md"]) as tmp:
         tmp.write_text("\n".join(lines) + "\n")

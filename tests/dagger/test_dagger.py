@@ -418,18 +418,27 @@ def test_every_round_is_tested_at_each_k_and_a_rerun_rolls_nothing_out(
     assert loop._plan(cfg("dagger.rounds=2"))["test_rounds"] == []  # off by default
     assert loop._plan(cfg("eval.sampling.k=3", "dagger.test_rounds=all"))["test_ks"] == [3]
 
-    real, calls = loop.labelled_rollout, []
+    from ignav.eval import online
+
+    real, real_eval, calls = loop.labelled_rollout, online.evaluate, []
 
     def counted(module, episodes, sim, expert, beta, sampling, *rest, **kw):
-        calls.append((len(episodes), sampling["k"]))
+        calls.append(("val", len(episodes), sampling["k"]))
         return real(module, episodes, sim, expert, beta, sampling, *rest, **kw)
 
+    def evaluated(test_cfg, out):
+        calls.append(("test", test_cfg.episodes, test_cfg.eval.sampling.k))
+        return real_eval(test_cfg, out)
+
     monkeypatch.setattr(loop, "labelled_rollout", counted)
+    monkeypatch.setattr(online, "evaluate", evaluated)
     run = cfg("dagger.rounds=0", "dagger.test_rounds=all", "dagger.test_ks=[1,2]")
     result = loop.run(run)
     tests = load_episodes(tiny_data_dir / "test.json.gz")
     val = load_episodes(tiny_data_dir / "val.json.gz")
-    assert calls == [(len(val), 2), (len(tests), 1), (len(tests), 2)]  # val, then test at k=1, 2
+    test_file = str(tiny_data_dir / "test.json.gz")
+    # val (labelled by the expert), then ignav.evaluate's rollouts on test at k = 1, 2
+    assert calls == [("val", len(val), 2), ("test", test_file, 1), ("test", test_file, 2)]
     root = tmp_path / "dagger"
     for k in (1, 2):
         summary = json.loads((root / f"rounds/r000/test_k{k}/dagger_test.json").read_text())

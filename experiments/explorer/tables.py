@@ -13,8 +13,7 @@ import json
 import sys
 from pathlib import Path
 
-FAILS = ("premature_stop_under_2m", "premature_stop_2_5m", "premature_stop_over_5m",
-         "missed_stop", "stuck", "oscillation", "timeout")  # fmt: skip
+from ignav.eval.metrics import FAILURE_MODES as FAILS  # the taxonomy's names, defined once
 
 
 def main(sweep: str, experts: dict[str, float]) -> None:

@@ -4,6 +4,9 @@
 export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 O=$IGNAV_ROOT/outputs/ladder
+# One copy of each script at a time: two would see the same result missing and compute it twice.
+mkdir -p "$O"; exec 9> "$O/.lock-$(basename "$0" .sh)"
+flock -n 9 || { echo "another $(basename "$0") is running (lock $O/.lock-$(basename "$0" .sh))"; exit 1; }
 PY="nice -n 5 python"
 D=$IGNAV_ROOT/data
 TRAIN="data=study model=transformer_small datamodule.batch_size=32 logger=csv build_data=false trainer.max_epochs=20 trainer.enable_progress_bar=false"

@@ -112,13 +112,20 @@ def init_weights(model, ckpt_path) -> None:
     if not isinstance(state, dict):
         raise IgnavError(f"init_weights={ckpt_path}: {path} holds no model weights (state_dict)")
     try:
-        model.load_state_dict(state)
-    except RuntimeError as err:
-        first = str(err).strip().splitlines()[0]
+        missing, unexpected = model.load_state_dict(state, strict=False)
+        why = "; ".join(
+            f"{what} {', '.join(keys[:2])}{' ...' if len(keys) > 2 else ''}"
+            for what, keys in (("missing", missing), ("unexpected", unexpected))
+            if keys
+        )
+    except RuntimeError as err:  # a tensor of another shape: name it (the message's 2nd line)
+        lines = [line.strip() for line in str(err).strip().splitlines() if line.strip()]
+        why = lines[1] if len(lines) > 1 else lines[0]
+    if why:
         raise IgnavError(
-            f"init_weights={ckpt_path}: {path} does not fit the configured model ({first}); "
+            f"init_weights={ckpt_path}: {path} does not fit the configured model ({why}); "
             "use a checkpoint of the same model.* settings"
-        ) from None
+        )
 
 
 def run(cfg: DictConfig) -> dict:

@@ -309,6 +309,23 @@ def test_a_checkpoint_of_another_encoder_is_refused(ckpt, tiny_data_dir, tmp_pat
     assert _nothing_written(tmp_path / "dagger")
 
 
+def test_a_round0_checkpoint_of_another_model_is_refused_before_any_rollout(
+    ckpt, tiny_data_dir, tmp_path
+):
+    # The smoke policy has no per-step inputs; a run configured with the bump sensor would only
+    # find out when round 1 fine-tunes it, after rolling the round out.
+    cfg = _cfg(tiny_data_dir, tmp_path, f"dagger.round0_ckpt={ckpt}", "model.inputs=[collided]")
+    with pytest.raises(IgnavError, match=r"round0_ckpt=.* does not fit the configured model.*"
+                       r"model\.\* settings of its run"):  # fmt: skip
+        loop.run(cfg)
+    assert _nothing_written(tmp_path / "dagger")
+    scratch = _cfg(
+        tiny_data_dir, tmp_path, f"dagger.round0_ckpt={ckpt}", "model.inputs=[collided]",
+        "dagger.train_mode=scratch",
+    )  # fmt: skip
+    assert loop._plan(scratch)["ckpt"] is not None  # from scratch, round 1 trains its own model
+
+
 def test_a_run_folder_of_another_configuration_is_refused(ckpt, tiny_data_dir, tmp_path):
     first = loop._plan(_cfg(tiny_data_dir, tmp_path, f"dagger.round0_ckpt={ckpt}"))
     R.write_marker(first["root"], first["spec"])

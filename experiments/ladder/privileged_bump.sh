@@ -10,7 +10,7 @@ for k in 2 1; do evaluate p7 0 test $k $N; done
 mkdir -p $O/p7dagger/s0
 if [ ! -f $O/p7dagger/s0/dagger/dagger_test_rounds.md ]; then
   log "dagger p7"
-  $PY -m ignav.dagger data=study $R4 datamodule.batch_size=32 logger=csv trainer.enable_progress_bar=false \
+  $PY -m ignav.dagger data=study $R4 "model.inputs=[goal_pose,collided]" datamodule.batch_size=32 logger=csv trainer.enable_progress_bar=false \
     eval.sampling.k=2 dagger.round0_ckpt=$O/p7/s0/train dagger.dir=$O/p7dagger/s0/dagger \
     "dagger.beta.schedule=[0.5,0.25,0]" dagger.rounds=3 dagger.num_scenes=16 dagger.episodes_per_category=1 \
     dagger.num_shards=2 dagger.workers=1 dagger.eval_episodes=$D/study/val.json.gz \

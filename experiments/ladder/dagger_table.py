@@ -36,6 +36,15 @@ RUNS = [
         ["rowc/xdagger", "ladder/r5/s1/dagger", "ladder/r5/s2/dagger"],
     ),
     (
+        "privileged p7 + oracle",
+        "fused, GridHouse-pretrained; + goal pose, bump sensor",
+        "oracle",
+        2,
+        32,
+        96,
+        ["ladder/p7dagger/s0/dagger", "ladder/p7dagger/s1/dagger", "ladder/p7dagger/s2/dagger"],
+    ),
+    (
         "fused + explorer, 6x rounds",
         "fused, GridHouse-pretrained",
         "explorer",
@@ -136,6 +145,38 @@ def markdown(records: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def summary(records: list[dict]) -> str:
+    """One line per run: test success and stuck + oscillation per round, at each k."""
+    lines = [
+        "| run | encoder | labels | seeds | k = 2 Succ, rounds 0 → 3 | k = 1 Succ, rounds 0 → 3 "
+        "| stuck + osc. k = 2 / k = 1, round 0 → 3 | label fit, round 3 | wall s / round (1–3) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, encoder, expert, *_ in RUNS:
+        mine = [r for r in records if r["run"] == name]
+        if not mine:
+            continue
+
+        def at(k, key, fmt=_pct, mine=mine):
+            rows = sorted((r for r in mine if r["k"] == k), key=lambda r: r["round"])
+            return " → ".join(fmt(r[key]) if key in r else "–" for r in rows)
+
+        def ends(k, mine=mine):
+            rows = sorted((r for r in mine if r["k"] == k and "n" in r), key=lambda r: r["round"])
+            return f"{rows[0]['stuck_osc']} → {rows[-1]['stuck_osc']}" if rows else "–"
+
+        last = max(r["round"] for r in mine)
+        walls = [r["round_s"] for r in mine if r["round"] > 0 and r["k"] == KS[0]]
+        seeds = max(r["tested_seeds"] for r in mine)
+        fit = next(r["label_fit"] for r in mine if r["round"] == last)
+        lines.append(
+            f"| {name} | {encoder} | {expert} | {seeds} | {at(2, 'success')} | "
+            f"{at(1, 'success')} | {ends(2)} / {ends(1)} | {_pct(fit)} | "
+            f"{', '.join(f'{w:.0f}' for w in walls)} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def plot(records: list[dict], path: Path) -> None:
     import matplotlib
 
@@ -162,7 +203,12 @@ def plot(records: list[dict], path: Path) -> None:
 
 def main(root: Path, out: Path) -> None:
     records = figures(root)
-    (out / "dagger_test_rounds.md").write_text(markdown(records))
+    (out / "dagger_test_rounds.md").write_text(
+        "Test Success (%) per DAgger round, 240 test episodes (pooled over seeds where several):\n\n"
+        + summary(records)
+        + "\nEvery round in full (Succ, SPL in %; failures are episodes, summed over seeds):\n\n"
+        + markdown(records)
+    )
     keys = [k for k in records[0] if k != "per_seed"] + ["n", "success", "ci_low", "ci_high",
             "per_seed", "spl", "early_stop", "missed_stop", "stuck_osc", "timeout"]  # fmt: skip
     keys = list(dict.fromkeys(keys))

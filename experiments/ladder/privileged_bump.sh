@@ -1,21 +1,25 @@
 #!/bin/bash
 # Issue 11's privileged bound, continued: p4 (r4 + the goal's pose) fails by `stuck` (50 of 240
 # at k = 2). p7 = p4 + the bump sensor (`collided` of the previous step), then 3 DAgger rounds from
-# p7 relabelled by the store's expert (as r5: 96 fresh train-scene episodes a round, β 0.5, 0.25,
-# 0, 2 epochs a round, learner at k = 2), every round tested at k = 1, 2. Seed 0.
+# p7 relabelled by the oracle (as r5 otherwise: 96 fresh train-scene episodes a round, β 0.5, 0.25,
+# 0, 2 epochs a round, learner at k = 2), every round tested at k = 1, 2. Seeds 0, 1, 2. The oracle, not
+# the store's explorer: a student that is given the goal's pose can predict the oracle's labels
+# (the shortest path to a known goal), while the explorer's depend on its exploration (a first
+# try with explorer labels agreed with them on 31% of the privileged policy's val states).
 . "$(dirname "$0")/common.sh"
 N="data.name=study_xnoise_fusedpt"
-train p7 0 $R4 "model.inputs=[goal_pose,collided]"
-for k in 2 1; do evaluate p7 0 test $k $N; done
-mkdir -p $O/p7dagger/s0
-if [ ! -f $O/p7dagger/s0/dagger/dagger_test_rounds.md ]; then
-  log "dagger p7"
+for s in ${SEEDS:-0 1 2}; do  # seeds 1, 2: is seed 0's round-3 figure a seed's luck?
+  train p7 $s $R4 "model.inputs=[goal_pose,collided]"
+  for k in 2 1; do evaluate p7 $s test $k $N; done
+  mkdir -p $O/p7dagger/s$s
+  [ -f $O/p7dagger/s$s/dagger/dagger_test_rounds.md ] && continue
+  log "dagger p7 s$s"
   $PY -m ignav.dagger data=study $R4 "model.inputs=[goal_pose,collided]" datamodule.batch_size=32 logger=csv trainer.enable_progress_bar=false \
-    eval.sampling.k=2 dagger.round0_ckpt=$O/p7/s0/train dagger.dir=$O/p7dagger/s0/dagger \
+    "dagger.expert={kind: oracle, noise: 0.0}" eval.sampling.k=2 dagger.round0_ckpt=$O/p7/s$s/train dagger.dir=$O/p7dagger/s$s/dagger \
     "dagger.beta.schedule=[0.5,0.25,0]" dagger.rounds=3 dagger.num_scenes=16 dagger.episodes_per_category=1 \
     dagger.num_shards=2 dagger.workers=1 dagger.eval_episodes=$D/study/val.json.gz \
-    datamodule.windows_per_trajectory=proportional dagger.epochs_per_round=2 seed=0 \
+    datamodule.windows_per_trajectory=proportional dagger.epochs_per_round=2 seed=$s \
     dagger.test_rounds=all "dagger.test_ks=[1,2]" dagger.test_episodes=$D/study/test.json.gz \
-    > $O/p7dagger/s0/dagger.log 2>&1 || log "FAILED dagger p7"
-fi
+    > $O/p7dagger/s$s/dagger.log 2>&1 || log "FAILED dagger p7 s$s"
+done
 log "done"

@@ -35,7 +35,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 
 from ignav.dagger import rounds as R
 from ignav.dagger.rollout import Tally, labelled_rollout, rollout_shard, shard_done, shard_seed
-from ignav.dagger.table import read_rows, write_table, write_test_table
+from ignav.dagger.table import failure_counts, read_rows, write_table, write_test_table
 from ignav.data.features_cache import feature_keys, features_command
 from ignav.data.store import TrajectoryStore
 from ignav.errors import IgnavError
@@ -477,8 +477,6 @@ def _online(cfg, plan, ckpt: str, episodes_file: Path, out: Path, num_per_catego
 
 
 def _evaluate(cfg, plan, ckpt: str, episodes_file: Path, out: Path) -> dict:
-    from ignav.eval.metrics import PREMATURE_STOP_MODES
-
     overall, tally = _online(
         cfg, plan, ckpt, episodes_file, out, cfg.dagger.get("eval_num_per_category")
     )
@@ -488,11 +486,7 @@ def _evaluate(cfg, plan, ckpt: str, episodes_file: Path, out: Path) -> dict:
         "val_success_ci_high": overall["success_ci_high"],
         "val_spl": overall["spl"],
         "val_episodes": overall["n"],
-        "early_stop": int(sum(overall[f"fail_{m}"] for m in PREMATURE_STOP_MODES)),
-        "missed_stop": overall["fail_missed_stop"],
-        "stuck": overall["fail_stuck"],
-        "oscillation": overall["fail_oscillation"],
-        "timeout": overall["fail_timeout"],
+        **failure_counts(overall),
         "agree_visited_val": tally.agreement,
     }
 

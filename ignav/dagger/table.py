@@ -58,37 +58,65 @@ def _cell(value, kind: str) -> str:
     return f"{value:.3g}" if abs(value) < 10 else f"{value:.0f}"
 
 
-def markdown(rows: list[dict], title: str = "DAgger rounds") -> str:
-    head = [h for _, h, _ in COLUMNS]
+ROUNDS_NOTE = (
+    "Rates in %. Round 0 is the expert store; round r's data are rollouts of round r-1's "
+    "policy with the expert acting with probability β. *policy = label on its rollout*: the "
+    "rolling policy's arg-max against the expert's labels on the states it visited, before "
+    "training on them; *label fit*: the round's policy on the labels of its own round; "
+    "*agreement, val learner-visited states* beside *offline acc., val expert states*: their "
+    "gap is the covariate shift. Failure counts are over the val episodes."
+)
+
+
+def failure_counts(overall: dict) -> dict[str, int]:
+    """The tables' failure columns from an overall results row (its `fail_<mode>` counts)."""
+    from ignav.eval.metrics import PREMATURE_STOP_MODES
+
+    counts = {"early_stop": int(sum(overall.get(f"fail_{m}", 0) for m in PREMATURE_STOP_MODES))}
+    for mode in ("missed_stop", "stuck", "oscillation", "timeout"):
+        counts[mode] = overall.get(f"fail_{mode}", 0)
+    return counts
+
+
+def markdown(
+    rows: list[dict], columns=COLUMNS, title: str = "DAgger rounds", note=ROUNDS_NOTE
+) -> str:
+    head = [h for _, h, _ in columns]
     lines = [f"### {title}", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
-        lines.append("| " + " | ".join(_cell(r.get(c), k) for c, _, k in COLUMNS) + " |")
-    lines += [
-        "",
-        "Rates in %. Round 0 is the expert store; round r's data are rollouts of round r-1's "
-        "policy with the expert acting with probability β. *policy = label on its rollout*: the "
-        "rolling policy's arg-max against the expert's labels on the states it visited, before "
-        "training on them; *label fit*: the round's policy on the labels of its own round; "
-        "*agreement, val learner-visited states* beside *offline acc., val expert states*: their "
-        "gap is the covariate shift. Failure counts are over the val episodes.",
-    ]
-    return "\n".join(lines) + "\n"
+        lines.append("| " + " | ".join(_cell(r.get(c), k) for c, _, k in columns) + " |")
+    return "\n".join([*lines, "", note]) + "\n"
+
+
+def _write_csv_md(csv_path: Path, md_path: Path, rows: list[dict], columns, **md) -> None:
+    """One table as CSV (raw values) and Markdown (formatted cells), each written atomically."""
+    with atomic_file(csv_path) as tmp, open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=[c for c, _, _ in columns], extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow({c: r.get(c) for c, _, _ in columns})
+    with atomic_file(md_path) as tmp:
+        tmp.write_text(markdown(rows, columns, **md))
 
 
 def write_table(root: Path, rows: list[dict]) -> dict[str, Path]:
     """dagger_rounds.csv, .md and .png in the run folder."""
     root = Path(root)
     files = {"csv": root / "dagger_rounds.csv", "md": root / "dagger_rounds.md"}
-    with atomic_file(files["csv"]) as tmp, open(tmp, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=[c for c, _, _ in COLUMNS], extrasaction="ignore")
-        w.writeheader()
-        for r in rows:
-            w.writerow({c: r.get(c) for c, _, _ in COLUMNS})
-    with atomic_file(files["md"]) as tmp:
-        tmp.write_text(markdown(rows))
+    _write_csv_md(files["csv"], files["md"], rows, COLUMNS)
     if rows:
         files["png"] = plot(rows, root / "dagger_rounds.png")
     return files
+
+
+def _save(fig, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    with atomic_file(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=100)
+    plt.close(fig)
+    return path
 
 
 def plot(rows: list[dict], path: Path) -> Path:
@@ -130,11 +158,7 @@ def plot(rows: list[dict], path: Path) -> Path:
     ax.legend(fontsize=7)
     for a in axes:
         a.set_xticks(x)
-    fig.tight_layout()
-    with atomic_file(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=100)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 # ---------------------------------------------------------------------------- test table
@@ -158,39 +182,25 @@ TEST_COLUMNS = (
 )
 
 
-def test_row(summary: dict) -> dict:
-    """A test summary (an overall results row plus its round and k) as a table row."""
-    from ignav.eval.metrics import PREMATURE_STOP_MODES
-
-    row = {c: summary.get(c) for c, _, _ in TEST_COLUMNS}
-    row["early_stop"] = sum(summary.get(f"fail_{m}", 0) for m in PREMATURE_STOP_MODES)
-    for mode in ("missed_stop", "stuck", "oscillation", "timeout"):
-        row[mode] = summary.get(f"fail_{mode}", 0)
-    return row
+TEST_NOTE = (
+    "Rates in %, 95% bootstrap CIs. Each round's policy (round 0: the expert store's) rolled "
+    "out on the test episodes with top-k sampling at each k (ignav.evaluate's rollouts); "
+    "failure counts are episodes. Settings are chosen on val (dagger_rounds.md); this table is "
+    "for the final report."
+)
 
 
 def write_test_table(root: Path, summaries: list[dict]) -> dict[str, Path]:
     """dagger_test_rounds.csv, .md and .png in the run folder: every tested round at every k."""
     root = Path(root)
-    rows = sorted((test_row(s) for s in summaries), key=lambda r: (r["k"], r["round"]))
+    rows = sorted(
+        ({**s, **failure_counts(s)} for s in summaries), key=lambda r: (r["k"], r["round"])
+    )
     files = {"test_csv": root / "dagger_test_rounds.csv", "test_md": root / "dagger_test_rounds.md"}
-    with atomic_file(files["test_csv"]) as tmp, open(tmp, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=[c for c, _, _ in TEST_COLUMNS])
-        w.writeheader()
-        w.writerows(rows)
-    head = [h for _, h, _ in TEST_COLUMNS]
-    lines = ["### DAgger rounds on the test episodes", ""]
-    lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for r in rows:
-        lines.append("| " + " | ".join(_cell(r.get(c), k) for c, _, k in TEST_COLUMNS) + " |")
-    lines += [
-        "",
-        "Rates in %, 95% bootstrap CIs. Each round's policy (round 0: the expert store's) rolled "
-        "out on the test episodes with top-k sampling at each k (ignav.evaluate's rollouts); "
-        "failure counts are episodes. Settings are chosen on val (dagger_rounds.md); this table is for the final report.",
-    ]
-    with atomic_file(files["test_md"]) as tmp:
-        tmp.write_text("\n".join(lines) + "\n")
+    _write_csv_md(
+        files["test_csv"], files["test_md"], rows, TEST_COLUMNS,
+        title="DAgger rounds on the test episodes", note=TEST_NOTE,
+    )  # fmt: skip
     if rows:
         files["test_png"] = plot_test(rows, root / "dagger_test_rounds.png")
     return files
@@ -220,8 +230,4 @@ def plot_test(rows: list[dict], path: Path) -> Path:
     for a in axes:
         a.set_xticks(sorted({r["round"] for r in rows}))
         a.legend(fontsize=7)
-    fig.tight_layout()
-    with atomic_file(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=100)
-    plt.close(fig)
-    return path
+    return _save(fig, path)

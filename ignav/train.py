@@ -105,12 +105,17 @@ def ensure_data(cfg: DictConfig, encoder) -> None:
             build_features(path, encoder, int(cfg.get("features_batch_size", 64)))
 
 
-def init_weights(model, ckpt_path) -> None:
-    """Start from the policy weights of a checkpoint (a fine-tune: fresh optimiser, epoch 0)."""
+def init_weights(
+    model, ckpt_path, key: str = "init_weights",
+    fix: str = "use a checkpoint of the same model.* settings",
+) -> None:  # fmt: skip
+    """Start from the policy weights of a checkpoint (a fine-tune: fresh optimiser, epoch 0).
+    `key` and `fix` name the setting and the remedy in the error of a checkpoint that does not fit
+    (ignav.dagger checks its round-0 checkpoint with them)."""
     path = resolve_checkpoint(ckpt_path)
     state = read_checkpoint(path).get("state_dict")
     if not isinstance(state, dict):
-        raise IgnavError(f"init_weights={ckpt_path}: {path} holds no model weights (state_dict)")
+        raise IgnavError(f"{key}={ckpt_path}: {path} holds no model weights (state_dict)")
     try:
         missing, unexpected = model.load_state_dict(state, strict=False)
         why = "; ".join(
@@ -123,8 +128,7 @@ def init_weights(model, ckpt_path) -> None:
         why = lines[1] if len(lines) > 1 else lines[0]
     if why:
         raise IgnavError(
-            f"init_weights={ckpt_path}: {path} does not fit the configured model ({why}); "
-            "use a checkpoint of the same model.* settings"
+            f"{key}={ckpt_path}: {path} does not fit the configured model ({why}); {fix}"
         )
 
 

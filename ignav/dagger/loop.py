@@ -109,7 +109,7 @@ def _plan(cfg: DictConfig) -> dict:
                 "config.yaml) or another dagger.round0_ckpt"
             )
         if rounds and d.train_mode == "finetune":  # round 1 fine-tunes these weights
-            _check_fits(cfg.model, ckpt, ckpt_file)
+            _check_fits(cfg.model, ckpt)
     elif encoder.key not in have and not images:
         raise IgnavError(
             f"features {encoder.key!r} are not cached in {store_path} (cached: {have or 'none'}); "
@@ -162,20 +162,14 @@ def _plan(cfg: DictConfig) -> dict:
     }  # fmt: skip
 
 
-def _check_fits(model_cfg: DictConfig, ckpt: str, ckpt_file) -> None:
+def _check_fits(model_cfg: DictConfig, ckpt: str) -> None:
     """Refuse a round-0 checkpoint that the configured model cannot load (other model.* settings,
     e.g. model.inputs), before round 1 has rolled anything out."""
     from ignav.train import init_weights
     from ignav.utils.instantiate import instantiate
 
-    try:
-        init_weights(instantiate(model_cfg), ckpt_file)
-    except IgnavError as err:
-        why = str(err).split(" does not fit the configured model ")[-1].split(";")[0]
-        raise IgnavError(
-            f"dagger.round0_ckpt={ckpt} does not fit the configured model {why}; the rounds "
-            "fine-tune it: give the model.* settings of its run (its config.yaml)"
-        ) from None
+    fix = "the rounds fine-tune it: give the model.* settings of its run (its config.yaml)"
+    init_weights(instantiate(model_cfg), ckpt, key="dagger.round0_ckpt", fix=fix)
 
 
 def _test_rounds(which: str, rounds: int) -> list[int]:

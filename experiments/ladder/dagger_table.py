@@ -3,7 +3,8 @@
     python experiments/ladder/dagger_table.py $IGNAV_ROOT/outputs experiments/ladder
 
 Reads each run's `rounds/rNNN/round.json` (β, frames, label fit, val success, wall time) and
-`rounds/rNNN/test_kK/` (written by `dagger.test_rounds=all`, `dagger_tests.sh`), and writes
+`rounds/rNNN/test_kK/` (written by `dagger.test_rounds=all`, `dagger_tests.sh`; read as the ladder's
+tables read a test folder), and writes
 dagger_test_rounds.{md,csv,png}. A run with several training seeds (r5) is pooled over its seeds
 per round: the mean over all seed x episode results with a 95% percentile bootstrap CI over those
 results (per-seed values beside it; that CI leaves out the seed spread). A round or k that has not
@@ -13,13 +14,14 @@ been tested is shown as missing, never filled in.
 from __future__ import annotations
 
 import csv
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
+from table import episodes, pooled  # experiments/ladder/table.py
 
-from ignav.eval.metrics import PREMATURE_STOP_MODES, bootstrap_ci
+from ignav.dagger.table import read_rows
+from ignav.eval.metrics import PREMATURE_STOP_MODES
 
 # (name, encoder, labelling expert, learner k in the rollouts, T, round size, seed run folders)
 RUNS = [
@@ -58,32 +60,18 @@ KS = (2, 1)
 STUCKISH = ("stuck", "oscillation")
 
 
-def _episodes(test_dir: Path) -> list[dict] | None:
-    if not (test_dir / "dagger_test.json").is_file():
-        return None
-    lines = (test_dir / "episodes.jsonl").read_text().splitlines()
-    return [json.loads(line) for line in lines if line.strip()]
-
-
-def _rounds(run: Path) -> dict[int, dict]:
-    return {
-        int(p.parent.name[1:]): json.loads(p.read_text())
-        for p in sorted(run.glob("rounds/r*/round.json"))
-    }
-
-
 def figures(root: Path) -> list[dict]:
     """One record per (run, round, k) with pooled test figures (None where not tested)."""
     records = []
     for name, encoder, expert, learner_k, context, size, folders in RUNS:
         runs = [root / f for f in folders]
-        rounds = [_rounds(r) for r in runs]
+        rounds = [{row["round"]: row for row in read_rows(r / "rounds")} for r in runs]
         for r in sorted(set().union(*[set(x) for x in rounds])):
             meta = [x[r] for x in rounds if r in x]
             for k in KS:
                 per_seed, eps = [], []
                 for run in runs:
-                    e = _episodes(run / f"rounds/r{r:03d}/test_k{k}")
+                    e = episodes(run / f"rounds/r{r:03d}/test_k{k}")
                     if e is not None:
                         per_seed.append(float(np.mean([x["success"] for x in e])))
                         eps += e
@@ -97,12 +85,11 @@ def figures(root: Path) -> list[dict]:
                     "new_frames": int(np.mean([m["frames"] for m in meta])) if r else None,
                 }  # fmt: skip
                 if eps:
-                    success = [float(x["success"]) for x in eps]
-                    lo, hi = bootstrap_ci(success)
+                    success, lo, hi = pooled(eps, "success")
                     fails = [x["failure"] for x in eps]
                     rec.update(
                         n=len(eps),
-                        success=float(np.mean(success)),
+                        success=success,
                         ci_low=lo,
                         ci_high=hi,
                         per_seed=per_seed,

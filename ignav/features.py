@@ -109,10 +109,19 @@ def _frames_reader(store: TrajectoryStore, fused: bool):
             kept.update(lo=lo, hi=hi, rows=rows)
         return kept["rows"][episode - kept["lo"]]
 
+    block = {"lo": 0, "hi": 0, "rows": None}  # episode_index of one feature chunk's frames
+
+    def episodes_of(lo: int, hi: int) -> np.ndarray:
+        # Pieces never straddle a feature chunk (`_pieces`): one read serves all of a chunk's
+        # pieces, where a read per piece cost a fixed zarr call each.
+        if not (block["lo"] <= lo and hi <= block["hi"]):
+            b_lo = lo - lo % FEATURES_CHUNK
+            b_hi = min(max(b_lo + FEATURES_CHUNK, hi), store.num_frames)
+            block.update(lo=b_lo, hi=b_hi, rows=store.read_frames("episode_index", b_lo, b_hi))
+        return block["rows"][lo - block["lo"] : hi - block["lo"]]
+
     def read(lo: int, hi: int):
-        return store.read_frames("rgb", lo, hi), goals_of(
-            store.read_frames("episode_index", lo, hi)
-        )
+        return store.read_frames("rgb", lo, hi), goals_of(episodes_of(lo, hi))
 
     return read
 

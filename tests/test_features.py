@@ -211,13 +211,16 @@ def test_bench_reports_job_and_bare_throughput(monkeypatch):
     assert result["ratio"] == pytest.approx(
         result["job_images_per_s"] / result["bare_images_per_s"]
     )
+    assert result["serial_ratio"] == pytest.approx(
+        1 / (1 + result["bare_images_per_s"] / result["read_images_per_s"])
+    )
     assert result["place_retrieval_top1"] is None
     monkeypatch.setenv("IGNAV_BENCH_ENCODER", "encoder=tiny")
     result = bench.run(quick=True)
     assert result["encoder"].startswith("tiny.") and 0.5 < result["place_retrieval_top1"] <= 1.0
 
 
-def test_a_goal_fused_read_gives_each_frame_its_goal_decoding_each_goal_chunk_once(
+def test_a_goal_fused_read_gives_each_frame_its_goal_reading_goals_and_episode_ids_once(
     tmp_path, monkeypatch
 ):
     # 40 episodes of 3 frames: their goal images span two goal chunks (32 rows each).
@@ -228,12 +231,21 @@ def test_a_goal_fused_read_gives_each_frame_its_goal_decoding_each_goal_chunk_on
         ranges.append(indices)
         return real(field, indices)
 
+    real_frames, fields = store.read_frames, []
+
+    def counted_frames(field, lo, hi):
+        fields.append(field)
+        return real_frames(field, lo, hi)
+
     monkeypatch.setattr(store, "read_goals", counted)
+    monkeypatch.setattr(store, "read_frames", counted_frames)
     read = features._frames_reader(store, fused=True)
     pieces = [(lo, min(lo + 7, store.num_frames)) for lo in range(0, store.num_frames, 7)]
     for lo, hi in pieces:
         images, goals = read(lo, hi)
-        episode = store.read_frames("episode_index", lo, hi)
-        np.testing.assert_array_equal(images, store.read_frames("rgb", lo, hi))
+        episode = real_frames("episode_index", lo, hi)
+        np.testing.assert_array_equal(images, real_frames("rgb", lo, hi))
         np.testing.assert_array_equal(goals, real("rgb", episode))
     assert ranges == [slice(0, 32), slice(32, 40)]  # one read per goal chunk, in order
+    # the 120 frames sit in one feature chunk: their episode ids are read once, not per piece
+    assert fields.count("episode_index") == 1 and fields.count("rgb") == len(pieces)

@@ -5,7 +5,10 @@ the same batch size, interleaved (bare, job, job, bare, ...), keeping each side'
 The job number includes opening the store, chunked reads, float16 conversion and zarr writes; the
 bare number is the encoder forward alone on frames already in memory. Target: ratio >= 0.9.
 `cpu_ratio` is the same comparison in CPU seconds of this process, which other load on a shared
-machine disturbs less than wall time.
+machine disturbs less than wall time. `read_images_per_s` times the job's image reads alone (the
+same batch pieces, with each frame's goal for a goal-fused encoder), and `serial_ratio` is the ratio
+a job would reach that reads and then encodes each piece with no overlap and nothing else: where
+the measured ratio is below it, the job loses time to something other than its reads.
 
 A goal-fused encoder encodes each frame with its episode's goal image and each goal with itself,
 on both sides, as `ignav.features` does.
@@ -121,6 +124,23 @@ def _job(encoder, store_path: Path) -> tuple[float, float]:
     return _timed(lambda: build_features(store_path, encoder, BATCH, progress=False))
 
 
+def _reads(store_path: Path, fused: bool) -> tuple[float, float]:
+    """The feature job's image reads alone: its batch pieces of frames (with their goals for a
+    goal-fused encoder), then the goals."""
+    from ignav.data.store import TrajectoryStore
+    from ignav.features import _frames_reader
+
+    def go():
+        store = TrajectoryStore.open(store_path)
+        read = _frames_reader(store, fused)
+        for lo in range(0, store.num_frames, BATCH):
+            read(lo, min(lo + BATCH, store.num_frames))
+        for lo in range(0, store.num_episodes, BATCH):
+            store.read_goals("rgb", slice(lo, min(lo + BATCH, store.num_episodes)))
+
+    return _timed(go)
+
+
 def run(quick: bool = False) -> dict:
     """Measure job and bare images/s for the quickstart encoder; returns the figures."""
     from ignav.data.store import TrajectoryStore
@@ -144,12 +164,15 @@ def run(quick: bool = False) -> dict:
         _bare(encoder, every[:BATCH], None if pairs is None else pairs[:BATCH])  # warm-up
         # Interleave as bare, job, job, bare, ... (so a drift in machine load favours neither) and
         # keep each side's fastest run: other load only ever slows a run down.
-        runs: dict[str, list[tuple[float, float]]] = {"b": [], "j": []}
-        for side in "bjjb" if quick else "bjjbbjjb":
-            runs[side].append(
-                _bare(encoder, every, pairs) if side == "b" else _job(encoder, store_path)
-            )
-        bare, job = (min(w for w, _ in runs[k]) for k in "bj")
+        runs: dict[str, list[tuple[float, float]]] = {"b": [], "j": [], "r": []}
+        for side in "bjrjb" if quick else "bjrjbbjrjb":
+            if side == "b":
+                runs[side].append(_bare(encoder, every, pairs))
+            elif side == "j":
+                runs[side].append(_job(encoder, store_path))
+            else:
+                runs[side].append(_reads(store_path, encoder.goal_fused))
+        bare, job, reads = (min(w for w, _ in runs[k]) for k in "bjr")
         bare_cpu, job_cpu = (min(c for _, c in runs[k]) for k in "bj")
         images = len(every)
         retrieval = {"place_retrieval_top1": None, "pixels_retrieval_top1": None}
@@ -170,6 +193,8 @@ def run(quick: bool = False) -> dict:
             "job_images_per_s": images / job,
             "bare_images_per_s": images / bare,
             "ratio": bare / job,
+            "read_images_per_s": images / reads,
+            "serial_ratio": bare / (bare + reads),
             # CPU seconds are less disturbed by other processes on a shared machine than wall time.
             "cpu_ratio": bare_cpu / job_cpu,
             **retrieval,

@@ -3,8 +3,8 @@
     python experiments/ladder/table.py $IGNAV_ROOT/outputs/ladder experiments/ladder
 
 Writes ladder.md, ladder.csv and ladder.png. Per row: offline test accuracy and STOP recall /
-precision (mean over seeds, from each run's test_accuracy.csv / test_confusion.md); online Success,
-SPL and SoftSPL at k = 2 and k = 1 on the study's 240 test episodes, pooled over the row's seeds
+precision (mean over seeds, from each run's test_accuracy.csv and test_confusion.csv, or the
+test_confusion.md of older runs); online Success, SPL and SoftSPL at k = 2 and k = 1 on the study's 240 test episodes, pooled over the row's seeds
 (the mean over all seed x episode results, with a 95% percentile bootstrap CI over those results;
 the per-seed successes beside it show the seed spread, which that CI does not include); success on
 straight and on curved episodes against the row's expert; the failure taxonomy summed over seeds.
@@ -44,17 +44,20 @@ EXPERT = {"oracle": (1.0, 1.0, 1.0), "explorer": (119 / 120, 115 / 120, 234 / 24
 
 def offline(train: Path) -> dict | None:
     """Test accuracy and STOP recall/precision of one training run (None if it has not finished)."""
-    acc, conf = train / "test_accuracy.csv", train / "test_confusion.md"
+    acc = train / "test_accuracy.csv"
     if not acc.exists():
         return None
     with acc.open() as f:
         total = next(r for r in csv.DictReader(f) if r["path_type"] == "all")
-    m = re.search(r"STOP precision ([\d.]+)%, recall ([\d.]+)%", conf.read_text())
-    return {
-        "acc": float(total["accuracy"]),
-        "stop_p": float(m[1]) / 100,
-        "stop_r": float(m[2]) / 100,
-    }
+    if (conf := train / "test_confusion.csv").exists():
+        with conf.open() as f:
+            stop = {r[0]: float(r[1]) for r in csv.reader(f) if r[0].startswith("stop_")}
+        p, r = stop["stop_precision"], stop["stop_recall"]
+    else:  # runs from before test_confusion.csv: the Markdown's one-decimal percentages
+        text = (train / "test_confusion.md").read_text()
+        m = re.search(r"STOP precision ([\d.]+)%, recall ([\d.]+)%", text)
+        p, r = float(m[1]) / 100, float(m[2]) / 100
+    return {"acc": float(total["accuracy"]), "stop_p": p, "stop_r": r}
 
 
 def episodes(run: Path) -> list[dict] | None:

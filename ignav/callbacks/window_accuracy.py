@@ -134,7 +134,17 @@ class WindowAccuracyReport(L.Callback):
             lines.append(f"| {name} | " + " | ".join(str(int(v)) for v in confmat[i]) + " |")
         lines.append(f"\nSTOP precision {_pct(precision)}%, recall {_pct(recall)}%\n")
         path.write_text("\n".join(lines))
-        self.files["confusion_md"] = path
+        # The same figures for programs: one row per expert action, then STOP's precision and
+        # recall at full precision (nan where undefined), so nothing has to parse the Markdown.
+        csv_path = self.output_dir / "test_confusion.csv"
+        with csv_path.open("w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["expert", *ACTION_NAMES])
+            for i, name in enumerate(ACTION_NAMES):
+                w.writerow([name, *(int(v) for v in confmat[i])])
+            w.writerow(["stop_precision", f"{precision:.6f}"])
+            w.writerow(["stop_recall", f"{recall:.6f}"])
+        self.files.update(confusion_md=path, confusion_csv=csv_path)
 
     def _plot(self, windows) -> None:
         # Deferred: matplotlib is slow to import and only needed when a plot is drawn.

@@ -92,6 +92,10 @@ def test_report_against_hand_built_case(tmp_path):
 
     confusion = report.files["confusion_md"].read_text()
     assert "| STOP | 0 | 3 | 0 | 0 |" in confusion
+    table = list(csv.reader(report.files["confusion_csv"].read_text().splitlines()))
+    assert table[0][0] == "expert" and ["STOP", "0", "3", "0", "0"] in table
+    figures = {r[0]: float(r[1]) for r in table if r[0].startswith("stop_")}
+    assert figures["stop_recall"] == 0.0 and math.isnan(figures["stop_precision"])
     png = report.files["window_png"]
     assert (
         png.is_file() and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 5000

@@ -90,8 +90,8 @@ def _frames_reader(store: TrajectoryStore, fused: bool):
     """read(lo, hi) -> frames [lo, hi), with their episodes' goal images for a goal-fused encoder.
 
     Consecutive pieces mostly share their episodes, so the goal images are read as whole goal
-    chunks and kept until a piece needs goals outside them: a chunk is decoded once, not once per
-    piece."""
+    chunks and kept until a piece needs goals outside them, and the frames' episode ids a feature
+    chunk at a time: each is read once, not once per piece."""
     if not fused:
         return lambda lo, hi: (store.read_frames("rgb", lo, hi), None)
     kept = {"lo": 0, "hi": 0, "rows": None}  # goal images of episodes [lo, hi)

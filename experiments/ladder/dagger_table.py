@@ -135,8 +135,8 @@ def markdown(records: list[dict]) -> str:
 def summary(records: list[dict]) -> str:
     """One line per run: test success and stuck + oscillation per round, at each k."""
     lines = [
-        "| run | encoder | labels | seeds | k = 2 Succ, rounds 0 → 3 | k = 1 Succ, rounds 0 → 3 "
-        "| stuck + osc. k = 2 / k = 1, round 0 → 3 | label fit, round 3 | wall s / round (1–3) |",
+        "| run | encoder | labels | seeds | k = 2 Succ, round 0 → last | k = 1 Succ, round 0 → last "
+        "| stuck + osc. k = 2 / k = 1, round 0 → last | label fit, last round | wall s / round |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for name, encoder, expert, *_ in RUNS:
@@ -181,7 +181,7 @@ def plot(records: list[dict], path: Path) -> None:
             err = [y - [100 * r["ci_low"] for r in mine], [100 * r["ci_high"] for r in mine] - y]
             ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=name)
         ax.set(title=f"test Success per DAgger round, k = {k}", xlabel="round", ylabel="%")
-        ax.set_xticks(range(4))
+        ax.set_xticks(range(1 + max(r["round"] for r in records)))
         ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=100)

@@ -192,7 +192,14 @@ def _print_summary(result: dict) -> None:
     for key, label in (("best_ckpt", "best checkpoint"), ("last_ckpt", "last checkpoint")):
         if result.get(key):
             print(f"  {label:<14}: {result[key]}")
-    for key in ("accuracy_md", "accuracy_csv", "window_png", "window_csv", "confusion_md"):
+    for key in (
+        "accuracy_md",
+        "accuracy_csv",
+        "window_png",
+        "window_csv",
+        "confusion_md",
+        "confusion_csv",
+    ):
         if result.get(key):
             print(f"  {key:<14}: {result[key]}")
     if "test_acc" in result:

@@ -56,7 +56,12 @@ def test_fit_and_test_write_the_run_directory(smoke_dir, tmp_path):
     )  # fmt: skip
     run_dir = tmp_path / "run"
     assert (run_dir / "config.yaml").is_file() and (run_dir / "checkpoints/last.ckpt").is_file()
-    for name in ("test_accuracy.md", "test_accuracy.csv", "test_window_accuracy.png"):
+    for name in (
+        "test_accuracy.md",
+        "test_accuracy.csv",
+        "test_window_accuracy.png",
+        "test_confusion.csv",
+    ):
         assert (run_dir / name).is_file(), name
     for name in ("test_distance.md", "test_distance.csv", "test_distance_calibration.png"):
         assert (run_dir / name).is_file(), name

@@ -128,15 +128,15 @@ def _reads(store_path: Path, fused: bool) -> tuple[float, float]:
     """The feature job's image reads alone: its batch pieces of frames (with their goals for a
     goal-fused encoder), then the goals."""
     from ignav.data.store import TrajectoryStore
-    from ignav.features import _frames_reader
+    from ignav.features import _frames_reader, _pieces
 
     def go():
         store = TrajectoryStore.open(store_path)
         read = _frames_reader(store, fused)
-        for lo in range(0, store.num_frames, BATCH):
-            read(lo, min(lo + BATCH, store.num_frames))
-        for lo in range(0, store.num_episodes, BATCH):
-            store.read_goals("rgb", slice(lo, min(lo + BATCH, store.num_episodes)))
+        for _, lo, hi in _pieces("frames", 0, store.num_frames, BATCH):
+            read(lo, hi)
+        for _, lo, hi in _pieces("goals", 0, store.num_episodes, BATCH):
+            store.read_goals("rgb", slice(lo, hi))
 
     return _timed(go)
 

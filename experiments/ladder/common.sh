@@ -37,3 +37,16 @@ evaluate() {
   $PY -m ignav.evaluate $EVAL "$@" ckpt_path=$O/$row/s$seed/train eval.sampling.k=$k \
     episodes=$eps hydra.run.dir=$dir > $dir.log 2>&1 || log "FAILED evaluate $row s$seed $split k$k"
 }
+# p7dagger SEED ROUNDS SCHEDULE LOG: row p7's oracle-relabelled DAgger run from $O/p7/sSEED/train into
+# $O/p7dagger/sSEED/dagger (privileged_bump.sh; privileged_bump_more.sh extends the same runs),
+# every round tested at k = 1, 2 on the test episodes; output to LOG
+p7dagger() {
+  local s=$1 rounds=$2 schedule=$3 out=$4
+  $PY -m ignav.dagger data=study $R4 "model.inputs=[goal_pose,collided]" datamodule.batch_size=32 logger=csv trainer.enable_progress_bar=false \
+    "dagger.expert={kind: oracle, noise: 0.0}" eval.sampling.k=2 dagger.round0_ckpt=$O/p7/s$s/train dagger.dir=$O/p7dagger/s$s/dagger \
+    "dagger.beta.schedule=$schedule" dagger.rounds=$rounds dagger.num_scenes=16 dagger.episodes_per_category=1 \
+    dagger.num_shards=2 dagger.workers=1 dagger.eval_episodes=$D/study/val.json.gz \
+    datamodule.windows_per_trajectory=proportional dagger.epochs_per_round=2 seed=$s \
+    dagger.test_rounds=all "dagger.test_ks=[1,2]" dagger.test_episodes=$D/study/test.json.gz \
+    > $out 2>&1
+}

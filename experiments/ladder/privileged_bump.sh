@@ -14,12 +14,6 @@ for s in ${SEEDS:-0 1 2}; do  # seeds 1, 2: is seed 0's round-3 figure a seed's 
   mkdir -p $O/p7dagger/s$s
   [ -f $O/p7dagger/s$s/dagger/dagger_test_rounds.md ] && continue
   log "dagger p7 s$s"
-  $PY -m ignav.dagger data=study $R4 "model.inputs=[goal_pose,collided]" datamodule.batch_size=32 logger=csv trainer.enable_progress_bar=false \
-    "dagger.expert={kind: oracle, noise: 0.0}" eval.sampling.k=2 dagger.round0_ckpt=$O/p7/s$s/train dagger.dir=$O/p7dagger/s$s/dagger \
-    "dagger.beta.schedule=[0.5,0.25,0]" dagger.rounds=3 dagger.num_scenes=16 dagger.episodes_per_category=1 \
-    dagger.num_shards=2 dagger.workers=1 dagger.eval_episodes=$D/study/val.json.gz \
-    datamodule.windows_per_trajectory=proportional dagger.epochs_per_round=2 seed=$s \
-    dagger.test_rounds=all "dagger.test_ks=[1,2]" dagger.test_episodes=$D/study/test.json.gz \
-    > $O/p7dagger/s$s/dagger.log 2>&1 || log "FAILED dagger p7 s$s"
+  p7dagger $s 3 "[0.5,0.25,0]" $O/p7dagger/s$s/dagger.log || log "FAILED dagger p7 s$s"
 done
 log "done"

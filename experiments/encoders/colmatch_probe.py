@@ -37,6 +37,8 @@ from torch import nn
 
 import ignav.models.pretrainer as P
 from ignav.data.pairs import ROLES, build_bank
+from ignav.errors import IgnavError, exit_on_error
+from ignav.io import atomic_file
 from ignav.sim.render import Renderer
 from ignav.sim.scenes import make_scene
 
@@ -383,19 +385,41 @@ class Probe:
         }
 
 
+def _weights(path: str) -> dict:
+    if not Path(path).is_file():
+        raise IgnavError(f"no weights file {path} (a .pt this probe saved beside its OUT.jsonl)")
+    return torch.load(path)
+
+
+def _args() -> tuple[Path, int, int]:
+    """OUT.jsonl, steps, eval_every from the command line; a run never overwrites an earlier one."""
+    if len(sys.argv) < 2 or len(sys.argv) > 4:
+        raise IgnavError("usage: colmatch_probe.py OUT.jsonl [steps] [eval_every] | eval W.pt")
+    out = Path(sys.argv[1])
+    try:
+        steps, every = (int(a) for a in (sys.argv[2:] + ["3000", "500"][len(sys.argv) - 2 :]))
+    except ValueError:
+        raise IgnavError(f"steps and eval_every must be integers, got {sys.argv[2:]}") from None
+    if steps < 1 or every < 1:
+        raise IgnavError(f"steps and eval_every must be >= 1, got {steps}, {every}")
+    if out.exists() or out.with_suffix(".pt").exists():
+        raise IgnavError(f"{out} (or its .pt) exists: name another OUT, or remove it first")
+    return out, steps, every
+
+
 def main() -> None:
-    if sys.argv[1] == "eval":  # eval WEIGHTS.pt: the held-out figures of saved weights
+    if sys.argv[1:2] == ["eval"]:  # eval WEIGHTS.pt: the held-out figures of saved weights
+        if len(sys.argv) != 3:
+            raise IgnavError("usage: colmatch_probe.py eval W.pt")
         pr = Probe(100)
-        pr.net.load_state_dict(torch.load(sys.argv[2]))
+        pr.net.load_state_dict(_weights(sys.argv[2]))
         print(json.dumps(pr.evaluate([pr.bank(s, 12345) for s in pr.eval_seeds])))
         return
-    out = Path(sys.argv[1])
-    steps = int(sys.argv[2]) if len(sys.argv) > 2 else 3000
-    every = int(sys.argv[3]) if len(sys.argv) > 3 else 500
+    out, steps, every = _args()
     torch.set_num_threads(1)
     pr = Probe(steps)
     if os.environ.get("COLMATCH_INIT"):  # continue from saved weights (fresh optimiser, schedule)
-        pr.net.load_state_dict(torch.load(os.environ["COLMATCH_INIT"]))
+        pr.net.load_state_dict(_weights(os.environ["COLMATCH_INIT"]))
     t0 = time.time()
     held = [pr.bank(s, 12345) for s in pr.eval_seeds]
     rng = np.random.default_rng(int(os.environ.get("COLMATCH_SCENES", 1)))  # the scene draw
@@ -419,8 +443,10 @@ def main() -> None:
             print(json.dumps(row), flush=True)
             log.write(json.dumps(row) + "\n")
             log.flush()
-            torch.save(pr.net.state_dict(), out.with_suffix(".pt"))
+            with atomic_file(out.with_suffix(".pt")) as tmp:  # never a half-written .pt
+                torch.save(pr.net.state_dict(), tmp)
 
 
 if __name__ == "__main__":
-    main()
+    with exit_on_error():
+        main()

@@ -9,6 +9,9 @@ import json
 import sys
 from pathlib import Path
 
+from ignav.errors import IgnavError, exit_on_error
+from ignav.io import atomic_file
+
 COLUMNS = (
     ("step", "step", "{}"),
     ("wall_s", "wall s", "{:.0f}"),
@@ -27,6 +30,11 @@ def cell(row: dict, key: str, fmt: str) -> str:
 
 
 def main() -> None:
+    bad = [a for a in sys.argv[2:] if "=" not in a or not Path(a.split("=", 1)[1]).is_file()]
+    if len(sys.argv) < 3 or bad:
+        raise IgnavError(
+            f"usage: colmatch_table.py OUT.md RUN=FILE.jsonl ... (not a RUN=FILE: {bad})"
+        )
     out, runs = Path(sys.argv[1]), [a.split("=", 1) for a in sys.argv[2:]]
     lines = [
         "# Column-correspondence probe: held-out figures (8 val-split scenes, 10,112 pairs, 723 in view)",
@@ -61,8 +69,10 @@ def main() -> None:
         + ". Chance for a ±1-column match is about 3 / 32.",
         "",
     ]
-    out.write_text("\n".join(lines))
+    with atomic_file(out) as tmp:
+        tmp.write_text("\n".join(lines))
 
 
 if __name__ == "__main__":
-    main()
+    with exit_on_error():
+        main()

@@ -25,9 +25,10 @@ GROUPS = tuple(f"{p}_{d}" for p in PATH_TYPES for d in DIFFICULTIES)
 SPLITS = ("train", "val", "test")
 
 # Optional per-step policy inputs (`model.inputs`), name -> width; ignav.sim.step_inputs computes
-# them: `goal_pose` the goal in the agent's frame (privileged GPS + compass), `collided` whether the
-# previous action was a blocked move (a bump sensor).
-STEP_INPUT_DIMS = {"goal_pose": 7, "collided": 1}
+# them: `goal_pose` the goal in the agent's frame (privileged GPS + compass), `goal_pose_in_view` the
+# same only while the goal is in view (what a perfect goal-locating encoder could give), `collided`
+# whether the previous action was a blocked move (a bump sensor).
+STEP_INPUT_DIMS = {"goal_pose": 7, "goal_pose_in_view": 8, "collided": 1}
 STEP_INPUTS = tuple(STEP_INPUT_DIMS)
 
 __all__ = [

@@ -125,6 +125,7 @@ def test_defaults_are_the_quickstart_and_paper_is_the_paper():
     assert paper.model.optimizer.lr == 1e-4 and paper.model.optimizer.weight_decay == 0.01
     assert _compose(["+experiment=baseline_gru"]).model.policy._target_.endswith("BCGRU")
     assert _compose(["+experiment=smoke"]).datamodule.batch_size == 4
+    assert list(_compose(["+experiment=privileged_in_view"]).model.inputs) == ["goal_pose_in_view"]
 
 
 @pytest.mark.parametrize(

@@ -5,7 +5,8 @@ encoder: ${encoder}
 context_length: ${datamodule.context_length}
 # Per-step extra policy inputs (ignav.task.STEP_INPUTS, computed by ignav.sim.step_inputs), added to
 # each observation token: [] (the paper's model) | [goal_pose] (privileged GPS + compass, an upper
-# bound) | [collided] (bump sensor: the previous move was blocked) | [goal_pose, collided].
+# bound) | [goal_pose_in_view] (the same only while the goal is in view: what a perfect goal-locating
+# encoder could give) | [collided] (bump sensor: the previous move was blocked) | [goal_pose, collided].
 inputs: []
 # true: at rollout the GRU steps once per action and keeps its hidden state for the whole episode
 # (training still runs on T-step windows from a zero state; train with a long T, e.g.

@@ -11,6 +11,7 @@ if [ ! -f $N/train_summary.json ]; then
   $PY -m ignav.collect data=study data.name=study_xnoise data.expert.kind=explorer data.expert.noise=0.1 \
     split=train workers=1 progress=false > $O/collect_xnoise.log 2>&1 || { log "FAILED collect"; exit 1; }
 fi
+[ "$1" = collect ] && exit 0  # `data_noise.sh collect`: the collection only (data_fresh.sh runs it beside)
 F=$D/study_xnoise_fusedpt
 mkdir -p $F/train.zarr
 for part in episodes episodes.json.gz frames goals; do  # the frames are shared, the features are its own

@@ -35,6 +35,7 @@ from ignav.data.windows import (
     passthrough,
 )
 from ignav.errors import IgnavError
+from ignav.data.goal_view import goal_in_view_frames
 from ignav.sim.step_inputs import check_step_inputs, frame_step_inputs
 from ignav.task import DIFFICULTIES, PATH_TYPES, SPLITS
 
@@ -205,6 +206,7 @@ class TrajectoryDataModule(L.LightningDataModule):
             store.read_frames("episode_index", 0, n),
             store.read_goals("position", slice(None)),
             store.read_goals("heading", slice(None)),
+            goal_in_view_frames(store) if "goal_pose_in_view" in self.inputs else None,
         )
         return torch.from_numpy(values)
 

@@ -13,7 +13,8 @@ From the command line, for checkpoints of `python -m ignav.train` (each on its o
 
     python -m ignav.eval.predictability RUN_DIR [RUN_DIR ...] [--split train] [--out table.md]
 
-Pieces: `goal_in_view_frames` (per stored frame, from its pose and its episode's goal),
+Pieces: `goal_in_view_frames` (per stored frame, from its pose and its episode's goal; it lives in
+`ignav.data.goal_view`, which the DataModule also reads),
 `window_predictions` (the policy's argmax action per frame, from non-overlapping windows as in
 offline evaluation), `predictability` (the table from plain arrays).
 """
@@ -27,40 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ignav.data.goal_view import goal_in_view_frames
 from ignav.errors import IgnavError, exit_on_error
 from ignav.task import PATH_TYPES, SPLITS
-
-
-def goal_in_view_frames(store, view_range: float = math.inf, hfov_deg: float | None = None):
-    """bool [num_frames]: the episode's goal position was in view (FOV, no wall, within range)."""
-    from ignav.sim.env import load_scene
-    from ignav.sim.scenes import scene_config
-    from ignav.sim.visibility import in_view
-
-    sim = store.attrs.get("sim", {}) or {}
-    hfov = float(hfov_deg if hfov_deg is not None else sim.get("hfov_deg", 90.0))
-    scene_cfg = scene_config(sim)
-    ep = store.episodes
-    goals = store.read_goals("position", slice(None))
-    pos = store.read_frames("position", 0, store.num_frames)
-    heading = store.read_frames("heading", 0, store.num_frames)
-    out = np.zeros(store.num_frames, bool)
-    for e in range(store.num_episodes):
-        scene, _ = load_scene(str(ep["scene_id"][e]), scene_cfg)
-        gx, gy = float(goals[e][0]), float(goals[e][1])
-        s = int(ep["frame_start"][e])
-        for f in range(s, s + int(ep["num_steps"][e])):
-            out[f] = in_view(
-                scene,
-                float(pos[f, 0]),
-                float(pos[f, 1]),
-                float(heading[f]),
-                gx,
-                gy,
-                hfov,
-                view_range,
-            )
-    return out
 
 
 def window_predictions(predict: Callable, dataset, batch_size: int = 64) -> np.ndarray:

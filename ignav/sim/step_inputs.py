@@ -7,6 +7,10 @@ with `model.inputs=[...]` receives beside its observation (concatenated in the c
   frame, forward and left, divided by `GOAL_POSE_SCALE` metres; the Euclidean distance to it, divided
   by the same scale; cos and sin of its bearing (0 straight ahead, positive to the left, as
   `ignav.sim.visibility.bearing`); cos and sin of the goal heading relative to the agent's heading.
+- `goal_pose_in_view` (8, privileged, but only what the camera shows): `goal_pose` while the goal
+  is in view (`ignav.sim.visibility.in_view`: inside the field of view, no wall on the sight line,
+  at any range), zeros while it is not, then the in-view bit. It is what an encoder that locates a
+  visible goal perfectly could give the policy, so it bounds what issue 10's encoder targets buy.
 - `collided` (1, a bump sensor): 1.0 when the agent's previous action was a blocked move, else 0.0
   (0.0 before an episode's first action).
 
@@ -21,6 +25,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ignav.errors import IgnavError
+from ignav.sim.visibility import in_view as goal_in_view
 from ignav.task import STEP_INPUT_DIMS, STEP_INPUTS
 
 GOAL_POSE_SCALE = 5.0  # metres: the hard episodes' goals lie within 10 m, so values stay O(1)
@@ -76,6 +81,13 @@ def goal_pose(x, y, heading, goal_x, goal_y, goal_heading) -> np.ndarray:
     return out.astype(np.float32)
 
 
+def goal_pose_in_view(pose: np.ndarray, visible) -> np.ndarray:
+    """float32 [..., 8]: `goal_pose` rows [..., 7] where `visible` [...] is true, zeros elsewhere,
+    then the visible bit."""
+    visible = np.asarray(visible, bool)[..., None]
+    return np.concatenate([np.where(visible, pose, 0.0), visible], axis=-1).astype(np.float32)
+
+
 def previous_collided(collided: np.ndarray, episode_index: np.ndarray) -> np.ndarray:
     """bool [N]: frame f's previous step was blocked (collided[f-1] of the same episode)."""
     collided = np.asarray(collided, bool)
@@ -93,17 +105,24 @@ def frame_step_inputs(
     episode_index: np.ndarray,
     goal_position: np.ndarray,
     goal_heading: np.ndarray,
+    in_view: np.ndarray | None = None,
 ) -> np.ndarray:
     """float32 [N, E] for a store's frames: pose [N,2] / [N] before acting, `collided` [N] of each
-    frame's own step, `episode_index` [N] into the goals [E,2] / [E]."""
+    frame's own step, `episode_index` [N] into the goals [E,2] / [E]; `in_view` [N] (whether each
+    frame saw its goal, `ignav.data.goal_view`) is needed for `goal_pose_in_view` only."""
     names = check_step_inputs(names)
     n = len(heading)
     parts = []
     for name in names:
-        if name == "goal_pose":
+        if name in ("goal_pose", "goal_pose_in_view"):
             g = np.asarray(episode_index, np.int64)
             gp, gh = np.asarray(goal_position)[g], np.asarray(goal_heading)[g]
-            parts.append(goal_pose(position[:, 0], position[:, 1], heading, gp[:, 0], gp[:, 1], gh))
+            pose = goal_pose(position[:, 0], position[:, 1], heading, gp[:, 0], gp[:, 1], gh)
+            if name == "goal_pose_in_view":
+                if in_view is None:
+                    raise ValueError("goal_pose_in_view needs each frame's in_view bit")
+                pose = goal_pose_in_view(pose, in_view)
+            parts.append(pose)
         elif name == "collided":
             parts.append(previous_collided(collided, episode_index)[:, None].astype(np.float32))
     return np.concatenate(parts, axis=1) if parts else np.zeros((n, 0), np.float32)
@@ -114,10 +133,14 @@ def env_step_inputs(names: Sequence[str], env) -> np.ndarray:
     names = check_step_inputs(names)
     parts = []
     for name in names:
-        if name == "goal_pose":
+        if name in ("goal_pose", "goal_pose_in_view"):
             s, ep = env.state, env.episode
             gx, gy = ep.goal_position
-            parts.append(goal_pose(s.x, s.y, s.heading, gx, gy, ep.goal_heading))
+            pose = goal_pose(s.x, s.y, s.heading, gx, gy, ep.goal_heading)
+            if name == "goal_pose_in_view":
+                seen = goal_in_view(env.scene, s.x, s.y, s.heading, gx, gy, env.hfov_deg)
+                pose = goal_pose_in_view(pose, seen)
+            parts.append(pose)
         elif name == "collided":
             parts.append(np.array([float(bool(env.collided))], np.float32))
     return np.concatenate(parts) if parts else np.zeros(0, np.float32)

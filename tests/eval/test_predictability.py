@@ -14,12 +14,12 @@ import torch
 from hydra import compose, initialize_config_dir
 
 from ignav.data.datamodule import TrajectoryDataModule
+from ignav.data.goal_view import goal_in_view_frames
 from ignav.data.store import TrajectoryStore, TrajectoryStoreWriter
 from ignav.data.windows import WindowDataset
 from ignav.eval.checkpoints import load_checkpoint, resolve_checkpoint
 from ignav.eval.predictability import (
     checkpoint_predictability,
-    goal_in_view_frames,
     label_predictability,
     main,
     predictability,

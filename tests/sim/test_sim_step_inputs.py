@@ -14,6 +14,7 @@ from ignav.sim.step_inputs import (
     env_step_inputs,
     frame_step_inputs,
     goal_pose,
+    goal_pose_in_view,
     previous_collided,
     step_input_dim,
 )
@@ -45,6 +46,23 @@ def test_goal_pose_bearing_agrees_with_visibility_and_broadcasts():
     np.testing.assert_allclose(v[:, 2] * GOAL_POSE_SCALE, np.hypot(gx - x, gy - y), rtol=1e-5)
 
 
+def test_goal_pose_in_view_is_the_pose_where_visible_and_zeros_elsewhere():
+    pose = goal_pose(np.zeros(3), np.zeros(3), np.zeros(3), [2.0, 0.0, -1.0], [0.0, 2.0, 0.0], 0.0)
+    out = goal_pose_in_view(pose, [True, False, True])
+    assert out.shape == (3, 8) and out.dtype == np.float32
+    np.testing.assert_array_equal(out[[0, 2], :7], pose[[0, 2]])
+    assert (out[1] == 0).all() and out[:, 7].tolist() == [1.0, 0.0, 1.0]
+    # The frame version needs the in-view bits; the pose part equals goal_pose where they are set.
+    pos, heading = np.zeros((3, 2), np.float32), np.zeros(3, np.float32)
+    goals = np.array([[2.0, 0.0], [0.0, 2.0], [-1.0, 0.0]])
+    args = (pos, heading, np.zeros(3, bool), np.arange(3), goals, np.zeros(3))
+    np.testing.assert_array_equal(
+        frame_step_inputs(["goal_pose_in_view"], *args, in_view=np.array([1, 0, 1], bool)), out
+    )
+    with pytest.raises(ValueError, match="in_view"):
+        frame_step_inputs(["goal_pose_in_view"], *args)
+
+
 def test_previous_collided_shifts_within_episodes_only():
     collided = np.array([1, 0, 1, 1, 0, 1], bool)
     episode = np.array([0, 0, 0, 1, 1, 1])
@@ -72,13 +90,15 @@ def test_frame_inputs_concatenate_in_the_configured_order():
 
 def test_unknown_or_repeated_input_names_are_one_clear_error():
     assert check_step_inputs(None) == [] and check_step_inputs("collided") == ["collided"]
-    with pytest.raises(IgnavError, match=r"unknown input 'gps'.*goal_pose, collided"):
+    with pytest.raises(
+        IgnavError, match=r"unknown input 'gps'.*goal_pose, goal_pose_in_view, collided"
+    ):
         check_step_inputs(["goal_pose", "gps"])
     with pytest.raises(IgnavError, match=r"eval\.inputs"):
         check_step_inputs(["gps"], "eval.inputs")
     with pytest.raises(IgnavError, match="twice"):
         check_step_inputs(["collided", "collided"])
-    assert step_input_dim(["goal_pose", "collided"]) == sum(STEP_INPUT_DIMS.values())
+    assert step_input_dim(list(STEP_INPUT_DIMS)) == sum(STEP_INPUT_DIMS.values()) == 16
 
 
 def test_env_inputs_follow_the_env_state_and_its_last_collision():
@@ -105,3 +125,27 @@ def test_env_inputs_follow_the_env_state_and_its_last_collision():
         if info["collided"] or term or trunc:
             break
     assert info["collided"]
+
+
+def test_env_in_view_input_follows_the_sight_line_to_the_goal():
+    from ignav.sim.env import GridHouseEnv
+    from ignav.sim.episodes import sample_episodes
+    from ignav.sim.nav import NavGrid
+    from ignav.sim.scenes import make_scene
+    from ignav.sim.visibility import in_view
+    from ignav.task import TURN_LEFT
+
+    scene = make_scene(200000)
+    ep = sample_episodes(scene, NavGrid(scene), {("straight", "easy"): 1}, seed=1)[0]
+    env = GridHouseEnv(width=16, height=16)
+    env.reset(options={"episode": ep})
+    seen = []
+    for _ in range(12):  # a full turn on the spot: the goal enters and leaves the view
+        v = env_step_inputs(["goal_pose_in_view"], env)
+        s = env.state
+        bit = in_view(env.scene, s.x, s.y, s.heading, *ep.goal_position, env.hfov_deg)
+        full = goal_pose(s.x, s.y, s.heading, *ep.goal_position, ep.goal_heading)
+        np.testing.assert_allclose(v, np.r_[full, 1.0] if bit else np.zeros(8), atol=1e-6)
+        seen.append(bit)
+        env.step(TURN_LEFT)
+    assert any(seen) and not all(seen)

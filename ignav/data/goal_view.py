@@ -1,0 +1,45 @@
+"""Whether each stored frame saw its episode's goal: `ignav.sim.visibility.in_view` at the frame's pose.
+
+Stores do not hold it, but its inputs: each frame's pose (before acting), each episode's goal
+position and scene id, and the simulator settings the scenes were built with. Used to split results
+by "goal in view" (`ignav.eval.predictability`, `ignav.eval.turn_split`) and by the DataModule for the
+`goal_pose_in_view` step input.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ignav.sim.env import load_scene
+from ignav.sim.scenes import scene_config
+from ignav.sim.visibility import in_view
+
+
+def goal_in_view_frames(store, view_range: float = math.inf, hfov_deg: float | None = None):
+    """bool [num_frames]: the episode's goal position was in view (FOV, no wall, within range)."""
+    sim = store.attrs.get("sim", {}) or {}
+    hfov = float(hfov_deg if hfov_deg is not None else sim.get("hfov_deg", 90.0))
+    scene_cfg = scene_config(sim)
+    ep = store.episodes
+    goals = store.read_goals("position", slice(None))
+    pos = store.read_frames("position", 0, store.num_frames)
+    heading = store.read_frames("heading", 0, store.num_frames)
+    out = np.zeros(store.num_frames, bool)
+    for e in range(store.num_episodes):
+        scene, _ = load_scene(str(ep["scene_id"][e]), scene_cfg)
+        gx, gy = float(goals[e][0]), float(goals[e][1])
+        s = int(ep["frame_start"][e])
+        for f in range(s, s + int(ep["num_steps"][e])):
+            out[f] = in_view(
+                scene,
+                float(pos[f, 0]),
+                float(pos[f, 1]),
+                float(heading[f]),
+                gx,
+                gy,
+                hfov,
+                view_range,
+            )
+    return out

@@ -370,6 +370,13 @@ EVALUATE = (
         example="null",
     ),
     Rule(
+        "eval.bearing_noise_deg",
+        "float",
+        ge=0,
+        what="std (deg) of the goal-bearing error at rollout; goal-pose inputs only",
+        example=20.0,
+    ),
+    Rule(
         "eval.stop_head.tau",
         "float",
         gt=0,

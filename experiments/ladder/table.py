@@ -1,10 +1,14 @@
 """The ladder's tables and bar plot from its run folders ($IGNAV_ROOT/outputs/ladder/<row>/s<seed>/).
 
     python experiments/ladder/table.py $IGNAV_ROOT/outputs/ladder experiments/ladder
+    python experiments/ladder/table.py $IGNAV_ROOT/outputs/ladder experiments/ladder NAME ROW...
 
-Writes ladder.md, ladder.csv and ladder.png. Per row: offline test accuracy and STOP recall /
-precision (mean over seeds, from each run's test_accuracy.csv and test_confusion.csv, or the
-test_confusion.md of older runs); online Success, SPL and SoftSPL at k = 2 and k = 1 on the study's 240 test episodes, pooled over the row's seeds
+Writes ladder.md, ladder.csv and ladder.png; with NAME and ROWs, NAME.{md,csv,png} of those rows
+only (rows run later, on another machine, without the ladder's other run folders).
+
+Per row: offline test accuracy and STOP recall / precision (mean over seeds, from each run's
+test_accuracy.csv and test_confusion.csv, or the test_confusion.md of older runs); online Success,
+SPL and SoftSPL at k = 2 and k = 1 on the study's 240 test episodes, pooled over the row's seeds
 (the mean over all seed x episode results, with a 95% percentile bootstrap CI over those results;
 the per-seed successes beside it show the seed spread, which that CI does not include); success on
 straight and on curved episodes against the row's expert; the failure taxonomy summed over seeds.
@@ -36,6 +40,10 @@ ROWS = [
     # beside the ladder
     ("gru", "beside: the BC-GRU on r3's recipe (same data, T = 32)", "explorer"),
     ("p4", "beside: r4 + the goal's pose given (privileged upper bound)", "explorer"),
+]
+# beside the ladder, tabled on their own (`table.py ROOT OUT NAME ROW...`)
+EXTRA_ROWS = [
+    ("p4v", "beside: r4 + the goal's pose only while it is in view (the in-view bound)", "explorer"),
 ]
 # Expert success on the same 240 test episodes (experiments/explorer/explorer_on_test.md,
 # oracle_on_test.md): (straight, curved, all).
@@ -104,8 +112,13 @@ def _ci(t: tuple[float, float, float]) -> str:
     return f"{100 * t[0]:.1f} [{100 * t[1]:.1f}, {100 * t[2]:.1f}]"
 
 
-def main(root: Path, out: Path) -> None:
-    figs = {row: row_figures(root, row) for row, _, _ in ROWS}
+def main(root: Path, out: Path, name: str = "ladder", only: list[str] | None = None) -> None:
+    rows = ROWS + EXTRA_ROWS if only else ROWS
+    unknown = sorted(set(only or []) - {r for r, _, _ in rows})
+    if unknown:
+        sys.exit(f"error: unknown rows {unknown}; choose from {[r for r, _, _ in rows]}")
+    rows = [r for r in rows if only is None or r[0] in only]
+    figs = {row: row_figures(root, row) for row, _, _ in rows}
     lines = [
         "| row | change | seeds | test acc | STOP recall / precision | k = 2 Success [95% CI] "
         "| per seed | SPL | SoftSPL | straight (of expert) | curved (of expert) | k = 1 Success "
@@ -113,7 +126,7 @@ def main(root: Path, out: Path) -> None:
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     records = []
-    for row, change, expert in ROWS:
+    for row, change, expert in rows:
         f = figs[row]
         off = f["offline"]
         acc = f"{100 * np.mean([o['acc'] for o in off]):.1f}" if off else "–"
@@ -159,13 +172,13 @@ def main(root: Path, out: Path) -> None:
                  **{f"fail_{n}": c for n, c in o["fails"].items()}}
             )  # fmt: skip
     out.mkdir(parents=True, exist_ok=True)
-    (out / "ladder.md").write_text("\n".join(lines) + "\n")
+    (out / f"{name}.md").write_text("\n".join(lines) + "\n")
     if records:
-        with (out / "ladder.csv").open("w", newline="") as fh:
+        with (out / f"{name}.csv").open("w", newline="") as fh:
             w = csv.DictWriter(fh, fieldnames=list(records[0]))
             w.writeheader()
             w.writerows(records)
-    plot(figs, out / "ladder.png")
+    plot(figs, out / f"{name}.png")
     print("\n".join(lines))
 
 
@@ -175,7 +188,7 @@ def plot(figs: dict, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows = [r for r, _, _ in ROWS]
+    rows = list(figs)
     fig, ax = plt.subplots(figsize=(9, 3.6))
     for j, (k, color) in enumerate(((2, "tab:blue"), (1, "tab:gray"))):
         xs, ys, err = [], [], [[], []]
@@ -201,4 +214,8 @@ def plot(figs: dict, path: Path) -> None:
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]), Path(sys.argv[2]))
+    if len(sys.argv) < 3:
+        sys.exit("usage: table.py ROOT OUT [NAME ROW...]")
+    if len(sys.argv) == 4:
+        sys.exit("error: name the rows after NAME: table.py ROOT OUT NAME ROW...")
+    main(Path(sys.argv[1]), Path(sys.argv[2]), *(sys.argv[3:4] or ["ladder"]), sys.argv[4:] or None)

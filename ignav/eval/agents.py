@@ -66,5 +66,6 @@ def build_agent(kind: str, ckpt: str | None, cfg, label: str) -> tuple[object, P
         stop=cfg.eval.get("stop", "sample"),
         inputs=cfg.eval.get("inputs"),
         stop_head=_plain(cfg.eval.get("stop_head")),
+        bearing_noise_deg=cfg.eval.get("bearing_noise_deg", 0.0),
     )
     return agent, path

@@ -37,7 +37,7 @@ from ignav.sim.env import GridHouseEnv
 from ignav.sim.metrics import nrns_success
 from ignav.sim.nav import ShortestPathFollower
 from ignav.sim.scenes import scene_config
-from ignav.sim.step_inputs import check_step_inputs, env_step_inputs
+from ignav.sim.step_inputs import check_step_inputs, env_step_inputs, turn_goal_bearing
 from ignav.sim.views import blank_view
 from ignav.task import MOVE_FORWARD, NUM_ACTIONS, STOP, TURN_LEFT, TURN_RIGHT
 
@@ -122,6 +122,10 @@ class LearnedAgent:
         stop_head: the head rule's settings (`eval.stop_head`: tau, n).
         inputs: the per-step extra inputs requested (`eval.inputs`); None: the module's own
             (`module.inputs`, what it was trained with). Any other list is an error naming the fix.
+        bearing_noise_deg: `eval.bearing_noise_deg`: at every step, the goal's bearing in the
+            `goal_pose` / `goal_pose_in_view` input moves by a Gaussian error of this standard
+            deviation (degrees; one RNG per episode, from its seed), as from an imperfect goal
+            locator. 0: exact. A checkpoint without a goal-pose input refuses a value above 0.
 
     The extra inputs (ignav.sim.step_inputs) are computed from each env's state at every step, and a
     module with `episode_state` carries its recurrent policy's hidden state over whole episodes.
@@ -137,6 +141,7 @@ class LearnedAgent:
         stop: str = "sample",
         stop_head: dict | None = None,
         inputs=None,
+        bearing_noise_deg: float = 0.0,
     ):
         self.module, self.name = module, name
         self.policy = module.policy
@@ -151,6 +156,14 @@ class LearnedAgent:
                     "+experiment=privileged trains with [goal_pose]), or leave eval.inputs=null "
                     "to use the checkpoint's own inputs"
                 )
+        self.bearing_noise = math.radians(float(bearing_noise_deg))
+        if self.bearing_noise and not {"goal_pose", "goal_pose_in_view"} & set(self.inputs):
+            raise IgnavError(
+                f"{name}: eval.bearing_noise_deg={bearing_noise_deg} needs a checkpoint trained "
+                f"with a goal-pose input, but it has model.inputs={self.inputs}; leave "
+                "eval.bearing_noise_deg=0 or evaluate a +experiment=privileged(_in_view) run"
+            )
+        self.noise_rngs: dict[int, np.random.Generator] = {}
         # GCBCModule.encode moves images to the module's device; a bare encoder is called directly.
         self.encoder = getattr(module, "encode", None) or module.encoder
         # A goal-fused encoder encodes each observation with its episode's goal image (kept per slot).
@@ -188,6 +201,8 @@ class LearnedAgent:
         goals = [o["goal_rgb"] for o in obs]
         if self.goal_fused:
             self.goal_images.update(zip(slots, goals))
+        for slot, seed in zip(slots, seeds, strict=True):  # apart from the action sampling's RNG
+            self.noise_rngs[slot] = np.random.default_rng([int(seed), 0x6E6F6973])
         self.inference.reset(slots, self._encode(goals, goals), seeds)
 
     def act(self, slots, obs, envs) -> list[int]:
@@ -197,9 +212,15 @@ class LearnedAgent:
         t0 = time.perf_counter()
         extra = None
         if self.inputs:
-            extra = torch.from_numpy(
-                np.stack([env_step_inputs(self.inputs, envs[s]) for s in slots])
-            )
+            rows = [env_step_inputs(self.inputs, envs[s]) for s in slots]
+            if self.bearing_noise:
+                rows = [
+                    turn_goal_bearing(
+                        r, self.inputs, self.noise_rngs[s].normal(0.0, self.bearing_noise)
+                    )
+                    for r, s in zip(rows, slots)
+                ]
+            extra = torch.from_numpy(np.stack(rows))
         actions = self.inference.select_action(slots, feats, extra)
         self.timings["decode"] += time.perf_counter() - t0
         return actions

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 from app_runner import run_app
@@ -178,3 +179,38 @@ def test_privileged_inputs_for_a_checkpoint_trained_without_them_are_refused(tin
         IgnavError, match=r"trained with model\.inputs=\[\].*model\.inputs=\[goal_pose\]"
     ):
         LearnedAgent(module, inputs=["goal_pose"])
+
+
+def test_bearing_noise_turns_the_goal_pose_input_reproducibly(
+    inputs_ckpts, few_episodes, tiny_ckpt
+):
+    from ignav.sim.step_inputs import env_step_inputs, turn_goal_bearing
+
+    make = make_env_factory(
+        {**OmegaConf.to_container(SIM_CFG), "step_limits": {"easy": 6, "medium": 6, "hard": 6}}
+    )
+    module = load_learned_module(inputs_ckpts[0])  # model.inputs=[goal_pose]
+
+    def first_inputs(noise):
+        agent, seen = LearnedAgent(module, k=1, bearing_noise_deg=noise), []
+        select = agent.inference.select_action
+
+        def spy(slots, feats, extra):
+            seen.append(extra.clone())
+            return select(slots, feats, extra)
+
+        agent.inference.select_action = spy
+        rollout(agent, few_episodes[:1], make, batch_size=1, seed=3)
+        return seen[0][0].numpy()
+
+    exact, noisy = first_inputs(0.0), first_inputs(30.0)
+    assert np.array_equal(noisy, first_inputs(30.0))  # one RNG per episode, from its seed
+    # The noisy input is the exact one turned about the agent: same distance and goal heading.
+    angle = np.arctan2(noisy[4], noisy[3]) - np.arctan2(exact[4], exact[3])
+    np.testing.assert_allclose(noisy, turn_goal_bearing(exact, ["goal_pose"], angle), atol=1e-5)
+    assert abs(np.sin(angle)) > 1e-3 and noisy[2] == exact[2] and (noisy[5:] == exact[5:]).all()
+    env = make()
+    env.reset(options={"episode": few_episodes[0]})
+    np.testing.assert_allclose(exact, env_step_inputs(["goal_pose"], env))
+    with pytest.raises(IgnavError, match=r"eval\.bearing_noise_deg=20.*model\.inputs=\[\]"):
+        LearnedAgent(load_learned_module(tiny_ckpt), bearing_noise_deg=20)

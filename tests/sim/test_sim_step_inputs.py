@@ -17,6 +17,7 @@ from ignav.sim.step_inputs import (
     goal_pose_in_view,
     previous_collided,
     step_input_dim,
+    turn_goal_bearing,
 )
 from ignav.sim.visibility import bearing
 from ignav.task import STEP_INPUT_DIMS
@@ -61,6 +62,20 @@ def test_goal_pose_in_view_is_the_pose_where_visible_and_zeros_elsewhere():
     )
     with pytest.raises(ValueError, match="in_view"):
         frame_step_inputs(["goal_pose_in_view"], *args)
+
+
+def test_turning_the_bearing_moves_the_goal_about_the_agent_only():
+    names = ["collided", "goal_pose", "goal_pose_in_view"]
+    ahead = goal_pose(0.0, 0.0, 0.0, 2.0, 0.0, 0.5)  # 2 m straight ahead
+    values = np.r_[1.0, ahead, np.zeros(8)]  # the in-view block: out of view
+    out = turn_goal_bearing(values, names, math.pi / 2)
+    # A quarter turn to the left: the goal now lies 2 m to the left, bearing +90 degrees.
+    np.testing.assert_allclose(out[1:8], goal_pose(0.0, 0.0, 0.0, 0.0, 2.0, 0.5), atol=1e-6)
+    assert out[0] == 1.0 and (out[8:] == 0).all() and (values[1:8] == ahead).all()
+    # A goal in view: both pose blocks turn alike, the in-view bit stays.
+    t = turn_goal_bearing(np.r_[0.0, ahead, goal_pose_in_view(ahead, True)], names, 0.3)
+    np.testing.assert_allclose(t[8:15], t[1:8])
+    assert math.isclose(math.atan2(t[5], t[4]), 0.3, abs_tol=1e-6) and t[15] == 1.0
 
 
 def test_previous_collided_shifts_within_episodes_only():

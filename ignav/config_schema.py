@@ -317,6 +317,13 @@ TRAIN = (
         what="random training windows per trajectory per epoch; proportional: ceil(steps / T)",
         example=1,
     ),
+    Rule(
+        "datamodule.bearing_noise_deg",
+        "float",
+        ge=0,
+        what="std (deg) of the goal-bearing error per frame; goal-pose inputs only",
+        example=20.0,
+    ),
     Rule("model.optimizer.lr", "float", gt=0, what="learning rate", example=5e-4),
     Rule(
         "model.inputs",

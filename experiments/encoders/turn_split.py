@@ -23,7 +23,10 @@ def main(data_dir: str, split: str, out: str, *runs: str) -> None:
         name, ckpt = spec.split("=", 1)
         _, module = load_checkpoint(ckpt, "cpu")
         dm = TrajectoryDataModule(
-            data_dir, module.encoder.key, context_length=int(module.context_length)
+            data_dir,
+            module.encoder.key,
+            context_length=int(module.context_length),
+            inputs=list(module.inputs or []),  # a policy's per-step inputs (e.g. goal_pose_in_view)
         )
         for onsets in (False, True):
             rows = policy_turn_split(module, dm, split, onsets=onsets)

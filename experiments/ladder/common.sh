@@ -28,12 +28,12 @@ train() {
   $PY -m ignav.train $TRAIN "$@" seed=$seed hydra.run.dir=$dir > $dir.log 2>&1 || log "FAILED train $row s$seed"
 }
 # evaluate ROW SEED SPLIT K [OVERRIDES...]: online on the study's SPLIT episodes (val16: the 192
-# episodes of data_val.sh), into $O/ROW/sSEED/SPLIT_kK
+# episodes of data_val.sh), into $O/ROW/sSEED/SPLIT_kK (SPLIT_kK$TAG when TAG is set)
 evaluate() {
-  local row=$1 seed=$2 split=$3 k=$4; shift 4; local dir=$O/$row/s$seed/${split}_k$k
+  local row=$1 seed=$2 split=$3 k=$4; shift 4; local dir=$O/$row/s$seed/${split}_k$k${TAG:-}
   local eps=$D/study/$split.json.gz; [ "$split" = val16 ] && eps=$D/study_val16/val.json.gz
   [ -f "$dir/results.md" ] && return
-  log "evaluate $row s$seed $split k$k $*"
+  log "evaluate $row s$seed $split k$k${TAG:-} $*"
   $PY -m ignav.evaluate $EVAL "$@" ckpt_path=$O/$row/s$seed/train eval.sampling.k=$k \
     episodes=$eps hydra.run.dir=$dir > $dir.log 2>&1 || log "FAILED evaluate $row s$seed $split k$k"
 }

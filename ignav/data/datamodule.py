@@ -16,6 +16,7 @@ the scenes and cached in `distance_cache_dir`.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -36,7 +37,7 @@ from ignav.data.windows import (
 )
 from ignav.errors import IgnavError
 from ignav.data.goal_view import goal_in_view_frames
-from ignav.sim.step_inputs import check_step_inputs, frame_step_inputs
+from ignav.sim.step_inputs import check_step_inputs, frame_step_inputs, turn_goal_bearing
 from ignav.task import DIFFICULTIES, PATH_TYPES, SPLITS
 
 
@@ -78,6 +79,9 @@ class TrajectoryDataModule(L.LightningDataModule):
         windows_per_trajectory: random training windows per trajectory per epoch: an integer >= 1
             (1, the default: the paper's one window) or "proportional" (ceil(num_steps / T) each,
             so long trajectories, e.g. DAgger rounds, are seen in proportion to their length).
+        bearing_noise_deg: std (degrees) of a fixed Gaussian error per frame on the goal's bearing
+            in a goal_pose / goal_pose_in_view input (every split; 0: exact). Rollouts take theirs
+            from `eval.bearing_noise_deg`.
     """
 
     def __init__(
@@ -96,6 +100,7 @@ class TrajectoryDataModule(L.LightningDataModule):
         goal_distance: bool = False,
         distance_cache_dir: str | None = None,
         windows_per_trajectory: int | str = 1,
+        bearing_noise_deg: float = 0.0,
     ):
         super().__init__()
         try:
@@ -103,6 +108,13 @@ class TrajectoryDataModule(L.LightningDataModule):
         except ValueError as err:
             raise IgnavError(f"datamodule.{err}") from None
         self.inputs = check_step_inputs(list(inputs or []))
+        self.bearing_noise = math.radians(float(bearing_noise_deg))
+        if self.bearing_noise and not {"goal_pose", "goal_pose_in_view"} & set(self.inputs):
+            raise IgnavError(
+                f"datamodule.bearing_noise_deg={bearing_noise_deg} turns a goal-pose input, but "
+                f"model.inputs={self.inputs}; add model.inputs=[goal_pose_in_view] (or goal_pose) "
+                "or leave datamodule.bearing_noise_deg=0"
+            )
         self.goal_distance, self.distance_cache_dir = bool(goal_distance), distance_cache_dir
         if source not in ("features", "images"):
             raise IgnavError(f"datamodule.source={source!r}: choose 'features' or 'images'")
@@ -165,7 +177,7 @@ class TrajectoryDataModule(L.LightningDataModule):
         labels = torch.from_numpy(
             store.read_frames("expert_action", 0, store.num_frames).astype(np.int64)
         )
-        extra = self._step_inputs(store) if self.inputs else None
+        extra = self._step_inputs(store, split) if self.inputs else None
         dist = None
         if self.goal_distance:
             dist = torch.from_numpy(goal_distances(store, self.distance_cache_dir))
@@ -195,8 +207,10 @@ class TrajectoryDataModule(L.LightningDataModule):
             distances=dist,
         )
 
-    def _step_inputs(self, store: TrajectoryStore) -> torch.Tensor:
-        """Per-frame extra inputs [N, E] of `self.inputs` from the store's poses and collisions."""
+    def _step_inputs(self, store: TrajectoryStore, split: str) -> torch.Tensor:
+        """Per-frame extra inputs [N, E] of `self.inputs` from the store's poses and collisions;
+        with `bearing_noise_deg`, each frame's goal bearing moved by one fixed Gaussian draw
+        (seeded by the seed and the split), as from an imperfect goal locator."""
         n = store.num_frames
         values = frame_step_inputs(
             self.inputs,
@@ -208,6 +222,9 @@ class TrajectoryDataModule(L.LightningDataModule):
             store.read_goals("heading", slice(None)),
             goal_in_view_frames(store) if "goal_pose_in_view" in self.inputs else None,
         )
+        if self.bearing_noise:
+            rng = np.random.default_rng([self.seed, SPLITS.index(split), 0x6E6F6973])
+            values = turn_goal_bearing(values, self.inputs, rng.normal(0.0, self.bearing_noise, n))
         return torch.from_numpy(values)
 
     def label_counts(self, split: str) -> np.ndarray:

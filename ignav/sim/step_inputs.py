@@ -20,7 +20,6 @@ rollouts (one env state: `env_step_inputs`), so both see identical numbers for i
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -89,19 +88,20 @@ def goal_pose_in_view(pose: np.ndarray, visible) -> np.ndarray:
     return np.concatenate([np.where(visible, pose, 0.0), visible], axis=-1).astype(np.float32)
 
 
-def turn_goal_bearing(values: np.ndarray, names: Sequence[str], angle: float) -> np.ndarray:
-    """A copy of one step's concatenated inputs [E] (`names` in order) with the goal's bearing in
-    each `goal_pose` / `goal_pose_in_view` block moved by `angle` radians (positive: to the left):
-    the goal position (forward, left) and (cos, sin) of its bearing turn about the agent; distance
-    and relative heading stay. Zeros (a goal out of view) stay zeros. An imperfect goal locator."""
+def turn_goal_bearing(values: np.ndarray, names: Sequence[str], angle) -> np.ndarray:
+    """A copy of concatenated inputs [..., E] (`names` in order) with the goal's bearing in each
+    `goal_pose` / `goal_pose_in_view` block moved by `angle` radians ([...] or a scalar; positive:
+    to the left): the goal position (forward, left) and (cos, sin) of its bearing turn about the
+    agent; distance and relative heading stay. Zeros (a goal out of view) stay zeros. An imperfect
+    goal locator."""
     out = np.array(values, np.float32)
-    c, s = math.cos(angle), math.sin(angle)
+    c, s = np.cos(angle), np.sin(angle)
     at = 0
     for name in check_step_inputs(names):
         if name in ("goal_pose", "goal_pose_in_view"):
             for i in (at, at + 3):  # (forward, left), then (cos, sin) of the bearing
-                x, y = float(out[i]), float(out[i + 1])
-                out[i], out[i + 1] = c * x - s * y, s * x + c * y
+                x, y = out[..., i].copy(), out[..., i + 1].copy()
+                out[..., i], out[..., i + 1] = c * x - s * y, s * x + c * y
         at += STEP_INPUT_DIMS[name]
     return out
 

@@ -62,3 +62,25 @@ def test_no_inputs_no_step_inputs_key(tiny_data_dir):
     dm.setup("test")
     assert "step_inputs" not in next(iter(dm.test_dataloader()))
     assert torch.is_tensor(next(iter(dm.test_dataloader()))["obs"])
+
+
+def test_bearing_noise_turns_each_frames_goal_pose_by_a_fixed_draw(tiny_data_dir):
+    store = TrajectoryStore.open(tiny_data_dir / "test.zarr")
+    key, names = _feature_key(store), ["goal_pose_in_view"]
+
+    def inputs(noise):
+        dm = TrajectoryDataModule(str(tiny_data_dir), key, inputs=names, bearing_noise_deg=noise)
+        return dm.dataset("test").step_inputs.numpy()
+
+    exact, noisy = inputs(0.0), inputs(20.0)
+    assert np.array_equal(noisy, inputs(20.0))  # one fixed draw per frame, from seed and split
+    seen = exact[:, 7] == 1
+    assert seen.any() and (~seen).any()
+    assert (noisy[~seen] == 0).all() and (noisy[:, 7] == exact[:, 7]).all()
+    np.testing.assert_allclose(noisy[:, 2], exact[:, 2], atol=1e-6)  # distance stays
+    np.testing.assert_allclose(noisy[:, 5:7], exact[:, 5:7], atol=1e-6)  # goal heading stays
+    turn = np.arctan2(noisy[seen, 4], noisy[seen, 3]) - np.arctan2(exact[seen, 4], exact[seen, 3])
+    turn = np.degrees(np.angle(np.exp(1j * turn)))
+    assert 10 < turn.std() < 30 and len(np.unique(np.round(turn, 3))) > len(turn) // 2
+    with pytest.raises(IgnavError, match=r"datamodule\.bearing_noise_deg=20.*model\.inputs"):
+        TrajectoryDataModule(str(tiny_data_dir), key, inputs=["collided"], bearing_noise_deg=20)

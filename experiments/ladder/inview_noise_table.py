@@ -1,0 +1,71 @@
+"""Row p4v's test success against the error of its goal locator (privileged_in_view_noise.sh).
+
+    python experiments/ladder/inview_noise_table.py $IGNAV_ROOT/outputs/ladder experiments/ladder
+
+Reads $ROOT/p4v/s*/test_k2 (exact bearing) and test_k2_noise<DEG> (a Gaussian error of std DEG
+degrees on the in-view goal's bearing at every step, `eval.bearing_noise_deg`), pools each noise
+level over the seeds (95% percentile bootstrap CI over the episode results, per-seed successes
+beside it), and writes privileged_in_view_noise.{md,csv}. The mean absolute error of a Gaussian is
+0.80 std: that column compares with the encoders' held-out bearing errors to a visible goal.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import re
+import sys
+from pathlib import Path
+
+import numpy as np
+from table import _ci, episodes, pooled  # experiments/ladder/table.py
+
+from ignav.eval.metrics import FAILURE_MODES
+
+
+def main(root: Path, out: Path) -> None:
+    seeds = sorted(p for p in (root / "p4v").glob("s*") if p.is_dir())
+    levels = sorted(
+        {0.0}
+        | {float(m[1]) for p in seeds for d in p.glob("test_k2_noise*") if (m := re.search(r"noise([\d.]+)$", d.name))}
+    )
+    lines = [
+        "| bearing error std (deg) | mean abs. error (deg) | seeds | k = 2 Success [95% CI] | per seed | SPL | failures (summed over seeds) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    records = []
+    for deg in levels:
+        tag = "" if deg == 0 else f"_noise{deg:g}"
+        per_seed, eps_all = [], []
+        for p in seeds:
+            if (eps := episodes(p / f"test_k2{tag}")) is not None:
+                per_seed.append(float(np.mean([e["success"] for e in eps])))
+                eps_all += eps
+        if not eps_all:
+            continue
+        succ, spl = pooled(eps_all, "success"), pooled(eps_all, "spl")
+        fails = {f: sum(e["failure"] == f for e in eps_all) for f in FAILURE_MODES}
+        mae = deg * math.sqrt(2 / math.pi)
+        lines.append(
+            f"| {deg:g} | {mae:.1f} | {len(per_seed)} | {_ci(succ)} | "
+            + ", ".join(f"{100 * s:.1f}" for s in per_seed)
+            + f" | {_ci(spl)} | " + ", ".join(f"{n} {c}" for n, c in fails.items() if c) + " |"
+        )
+        records.append({"bearing_noise_deg": deg, "mean_abs_err_deg": mae, "seeds": len(per_seed),
+                        "n": len(eps_all), "success": succ[0], "success_ci_low": succ[1],
+                        "success_ci_high": succ[2], "spl": spl[0],
+                        **{f"fail_{n}": c for n, c in fails.items()}})  # fmt: skip
+    if not records:
+        sys.exit(f"error: no finished p4v test runs under {root}")
+    (out / "privileged_in_view_noise.md").write_text("\n".join(lines) + "\n")
+    with (out / "privileged_in_view_noise.csv").open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(records[0]))
+        w.writeheader()
+        w.writerows(records)
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 3:
+        sys.exit("usage: inview_noise_table.py ROOT OUT")
+    main(Path(sys.argv[1]), Path(sys.argv[2]))

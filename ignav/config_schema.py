@@ -384,6 +384,13 @@ EVALUATE = (
         example=20.0,
     ),
     Rule(
+        "eval.bearing_noise_kind",
+        "str",
+        choices=("step", "episode"),
+        what="a fresh bearing error every step, or one per episode",
+        example="step",
+    ),
+    Rule(
         "eval.stop_head.tau",
         "float",
         gt=0,

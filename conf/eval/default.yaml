@@ -12,7 +12,8 @@ stop_head:          # eval.stop=head only (chosen on val; sweep with -m eval.sto
 inputs: null        # per-step extra policy inputs (null: the checkpoint's model.inputs; a list that
                     # differs from the checkpoint's is refused: they are part of the trained model)
 bearing_noise_deg: 0.0  # rollouts of a goal_pose / goal_pose_in_view policy: Gaussian error (std, deg)
-                    # on the goal's bearing at every step, as from an imperfect goal locator; 0: exact
+                    # on the goal's bearing, as from an imperfect goal locator; 0: exact
+bearing_noise_kind: step  # step (a fresh draw every step) | episode (one draw per episode: a constant bias)
 online:             # online rollouts (ignav.evaluate and the online_eval training callback)
   batch_size: 16    # environments stepping together (results do not depend on it)
   context_length: null   # FIFO length T (null: the checkpoint's T; larger than the model's is an error)

@@ -2,9 +2,10 @@
 
     python experiments/ladder/inview_noise_table.py $IGNAV_ROOT/outputs/ladder experiments/ladder
 
-Reads $ROOT/p4v/s*/test_k2 (exact bearing) and test_k2_noise<DEG> (a Gaussian error of std DEG
-degrees on the in-view goal's bearing at every step, `eval.bearing_noise_deg`), pools each noise
-level over the seeds (95% percentile bootstrap CI over the episode results, per-seed successes
+Reads $ROOT/p4v/s*/test_k2 (exact bearing), test_k2_noise<DEG> (a Gaussian error of std DEG
+degrees on the in-view goal's bearing, drawn afresh at every step: `eval.bearing_noise_deg`) and
+test_k2_bias<DEG> (one draw per episode, a constant bias: `eval.bearing_noise_kind=episode`), pools
+each noise level over the seeds (95% percentile bootstrap CI over the episode results, per-seed successes
 beside it), and writes privileged_in_view_noise.{md,csv}. The mean absolute error of a Gaussian is
 0.80 std: that column compares with the encoders' held-out bearing errors to a visible goal.
 """
@@ -25,17 +26,22 @@ from ignav.eval.metrics import FAILURE_MODES
 
 def main(root: Path, out: Path) -> None:
     seeds = sorted(p for p in (root / "p4v").glob("s*") if p.is_dir())
-    levels = sorted(
-        {0.0}
-        | {float(m[1]) for p in seeds for d in p.glob("test_k2_noise*") if (m := re.search(r"noise([\d.]+)$", d.name))}
-    )
+    found = {
+        (m[1], float(m[2]))
+        for p in seeds
+        for d in p.glob("test_k2_*")
+        if (m := re.fullmatch(r"test_k2_(noise|bias)([\d.]+)", d.name))
+    }
+    levels = [("exact", 0.0)] + sorted(found, key=lambda t: (t[0] != "noise", t[1]))
+    kinds = {"exact": "exact", "noise": "every step", "bias": "per episode (bias)"}
     lines = [
-        "| bearing error std (deg) | mean abs. error (deg) | seeds | k = 2 Success [95% CI] | per seed | SPL | failures (summed over seeds) |",
-        "|---|---|---|---|---|---|---|",
+        "| error drawn | bearing error std (deg) | mean abs. error (deg) | seeds | k = 2 Success [95% CI] "
+        "| per seed | SPL | failures (summed over seeds) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     records = []
-    for deg in levels:
-        tag = "" if deg == 0 else f"_noise{deg:g}"
+    for kind, deg in levels:
+        tag = "" if kind == "exact" else f"_{kind}{deg:g}"
         per_seed, eps_all = [], []
         for p in seeds:
             if (eps := episodes(p / f"test_k2{tag}")) is not None:
@@ -47,11 +53,11 @@ def main(root: Path, out: Path) -> None:
         fails = {f: sum(e["failure"] == f for e in eps_all) for f in FAILURE_MODES}
         mae = deg * math.sqrt(2 / math.pi)
         lines.append(
-            f"| {deg:g} | {mae:.1f} | {len(per_seed)} | {_ci(succ)} | "
+            f"| {kinds[kind]} | {deg:g} | {mae:.1f} | {len(per_seed)} | {_ci(succ)} | "
             + ", ".join(f"{100 * s:.1f}" for s in per_seed)
             + f" | {_ci(spl)} | " + ", ".join(f"{n} {c}" for n, c in fails.items() if c) + " |"
         )
-        records.append({"bearing_noise_deg": deg, "mean_abs_err_deg": mae, "seeds": len(per_seed),
+        records.append({"drawn": kind, "bearing_noise_deg": deg, "mean_abs_err_deg": mae, "seeds": len(per_seed),
                         "n": len(eps_all), "success": succ[0], "success_ci_low": succ[1],
                         "success_ci_high": succ[2], "spl": spl[0],
                         **{f"fail_{n}": c for n, c in fails.items()}})  # fmt: skip

@@ -67,5 +67,6 @@ def build_agent(kind: str, ckpt: str | None, cfg, label: str) -> tuple[object, P
         inputs=cfg.eval.get("inputs"),
         stop_head=_plain(cfg.eval.get("stop_head")),
         bearing_noise_deg=cfg.eval.get("bearing_noise_deg", 0.0),
+        bearing_noise_kind=cfg.eval.get("bearing_noise_kind", "step"),
     )
     return agent, path

@@ -122,10 +122,12 @@ class LearnedAgent:
         stop_head: the head rule's settings (`eval.stop_head`: tau, n).
         inputs: the per-step extra inputs requested (`eval.inputs`); None: the module's own
             (`module.inputs`, what it was trained with). Any other list is an error naming the fix.
-        bearing_noise_deg: `eval.bearing_noise_deg`: at every step, the goal's bearing in the
-            `goal_pose` / `goal_pose_in_view` input moves by a Gaussian error of this standard
-            deviation (degrees; one RNG per episode, from its seed), as from an imperfect goal
-            locator. 0: exact. A checkpoint without a goal-pose input refuses a value above 0.
+        bearing_noise_deg: `eval.bearing_noise_deg`: the goal's bearing in the `goal_pose` /
+            `goal_pose_in_view` input moves by a Gaussian error of this standard deviation
+            (degrees; one RNG per episode, from its seed), as from an imperfect goal locator.
+            0: exact. A checkpoint without a goal-pose input refuses a value above 0.
+        bearing_noise_kind: `eval.bearing_noise_kind`: "step" (a fresh draw at every step) or
+            "episode" (one draw per episode: a constant bias, the correlated extreme).
 
     The extra inputs (ignav.sim.step_inputs) are computed from each env's state at every step, and a
     module with `episode_state` carries its recurrent policy's hidden state over whole episodes.
@@ -142,6 +144,7 @@ class LearnedAgent:
         stop_head: dict | None = None,
         inputs=None,
         bearing_noise_deg: float = 0.0,
+        bearing_noise_kind: str = "step",
     ):
         self.module, self.name = module, name
         self.policy = module.policy
@@ -163,7 +166,13 @@ class LearnedAgent:
                 f"with a goal-pose input, but it has model.inputs={self.inputs}; leave "
                 "eval.bearing_noise_deg=0 or evaluate a +experiment=privileged(_in_view) run"
             )
+        if bearing_noise_kind not in ("step", "episode"):
+            raise IgnavError(
+                f"eval.bearing_noise_kind={bearing_noise_kind!r}: choose step or episode"
+            )
+        self.noise_per_step = bearing_noise_kind == "step"
         self.noise_rngs: dict[int, np.random.Generator] = {}
+        self.noise_bias: dict[int, float] = {}
         # GCBCModule.encode moves images to the module's device; a bare encoder is called directly.
         self.encoder = getattr(module, "encode", None) or module.encoder
         # A goal-fused encoder encodes each observation with its episode's goal image (kept per slot).
@@ -203,7 +212,15 @@ class LearnedAgent:
             self.goal_images.update(zip(slots, goals))
         for slot, seed in zip(slots, seeds, strict=True):  # apart from the action sampling's RNG
             self.noise_rngs[slot] = np.random.default_rng([int(seed), 0x6E6F6973])
+            bias = np.random.default_rng([int(seed), 0x62696173])  # kind "episode": its own RNG
+            self.noise_bias[slot] = bias.normal(0.0, self.bearing_noise)
         self.inference.reset(slots, self._encode(goals, goals), seeds)
+
+    def _noise(self, slot: int) -> float:
+        """This step's bearing error (radians) of the episode in `slot`."""
+        if self.noise_per_step:
+            return self.noise_rngs[slot].normal(0.0, self.bearing_noise)
+        return self.noise_bias[slot]
 
     def act(self, slots, obs, envs) -> list[int]:
         """Encode the new observations in one batch; decode all contexts in one batch and sample."""
@@ -215,10 +232,7 @@ class LearnedAgent:
             rows = [env_step_inputs(self.inputs, envs[s]) for s in slots]
             if self.bearing_noise:
                 rows = [
-                    turn_goal_bearing(
-                        r, self.inputs, self.noise_rngs[s].normal(0.0, self.bearing_noise)
-                    )
-                    for r, s in zip(rows, slots)
+                    turn_goal_bearing(r, self.inputs, self._noise(s)) for r, s in zip(rows, slots)
                 ]
             extra = torch.from_numpy(np.stack(rows))
         actions = self.inference.select_action(slots, feats, extra)

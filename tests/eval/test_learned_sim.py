@@ -214,3 +214,16 @@ def test_bearing_noise_turns_the_goal_pose_input_reproducibly(
     np.testing.assert_allclose(exact, env_step_inputs(["goal_pose"], env))
     with pytest.raises(IgnavError, match=r"eval\.bearing_noise_deg=20.*model\.inputs=\[\]"):
         LearnedAgent(load_learned_module(tiny_ckpt), bearing_noise_deg=20)
+    # kind "step" draws afresh at every step, "episode" once per episode (a constant bias).
+    for kind in ("step", "episode"):
+        agent, angles = LearnedAgent(module, k=1, bearing_noise_deg=30, bearing_noise_kind=kind), []
+        draw = agent._noise
+        agent._noise = lambda slot, draw=draw, angles=angles: (
+            angles.append(draw(slot)) or angles[-1]
+        )
+        rollout(agent, few_episodes[:1], make, batch_size=1, seed=3)
+        assert len(angles) >= 2 and len(set(angles)) == (len(angles) if kind == "step" else 1)
+    with pytest.raises(
+        IgnavError, match=r"eval\.bearing_noise_kind='walk': choose step or episode"
+    ):
+        LearnedAgent(module, bearing_noise_deg=30, bearing_noise_kind="walk")

@@ -6,7 +6,8 @@ context_length: ${datamodule.context_length}
 # Per-step extra policy inputs (ignav.task.STEP_INPUTS, computed by ignav.sim.step_inputs), added to
 # each observation token: [] (the paper's model) | [goal_pose] (privileged GPS + compass, an upper
 # bound) | [goal_pose_in_view] (the same only while the goal is in view: what a perfect goal-locating
-# encoder could give) | [collided] (bump sensor: the previous move was blocked) | [goal_pose, collided].
+# encoder could give) | [goal_bearing_in_view] (of that, the bearing and the bit only) |
+# [collided] (bump sensor: the previous move was blocked) | [goal_pose, collided].
 inputs: []
 # true: at rollout the GRU steps once per action and keeps its hidden state for the whole episode
 # (training still runs on T-step windows from a zero state; train with a long T, e.g.

@@ -16,7 +16,8 @@ context_length: ${datamodule.context_length}
 # Per-step extra policy inputs (ignav.task.STEP_INPUTS, computed by ignav.sim.step_inputs), added to
 # each observation token: [] (the paper's model) | [goal_pose] (privileged GPS + compass, an upper
 # bound) | [goal_pose_in_view] (the same only while the goal is in view: what a perfect goal-locating
-# encoder could give) | [collided] (bump sensor: the previous move was blocked) | [goal_pose, collided].
+# encoder could give) | [goal_bearing_in_view] (of that, the bearing and the bit only) |
+# [collided] (bump sensor: the previous move was blocked) | [goal_pose, collided].
 inputs: []
 episode_state: false  # recurrent policies only (model=gru); a Transformer decodes T-step windows
 # > 0: a goal-distance head (log1p geodesic metres) trained jointly with this loss weight; 0: none (the paper)

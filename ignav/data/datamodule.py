@@ -37,7 +37,13 @@ from ignav.data.windows import (
 )
 from ignav.errors import IgnavError
 from ignav.data.goal_view import goal_in_view_frames
-from ignav.sim.step_inputs import check_step_inputs, frame_step_inputs, turn_goal_bearing
+from ignav.sim.step_inputs import (
+    BEARING_PAIRS,
+    IN_VIEW_INPUTS,
+    check_step_inputs,
+    frame_step_inputs,
+    turn_goal_bearing,
+)
 from ignav.task import DIFFICULTIES, PATH_TYPES, SPLITS
 
 
@@ -80,7 +86,7 @@ class TrajectoryDataModule(L.LightningDataModule):
             (1, the default: the paper's one window) or "proportional" (ceil(num_steps / T) each,
             so long trajectories, e.g. DAgger rounds, are seen in proportion to their length).
         bearing_noise_deg: std (degrees) of a fixed Gaussian error per frame on the goal's bearing
-            in a goal_pose / goal_pose_in_view input (every split; 0: exact). Rollouts take theirs
+            in a goal input (ignav.sim.step_inputs.BEARING_PAIRS; every split; 0: exact). Rollouts take theirs
             from `eval.bearing_noise_deg`.
     """
 
@@ -109,7 +115,7 @@ class TrajectoryDataModule(L.LightningDataModule):
             raise IgnavError(f"datamodule.{err}") from None
         self.inputs = check_step_inputs(list(inputs or []))
         self.bearing_noise = math.radians(float(bearing_noise_deg))
-        if self.bearing_noise and not {"goal_pose", "goal_pose_in_view"} & set(self.inputs):
+        if self.bearing_noise and not set(BEARING_PAIRS) & set(self.inputs):
             raise IgnavError(
                 f"datamodule.bearing_noise_deg={bearing_noise_deg} turns a goal-pose input, but "
                 f"model.inputs={self.inputs}; add model.inputs=[goal_pose_in_view] (or goal_pose) "
@@ -220,7 +226,7 @@ class TrajectoryDataModule(L.LightningDataModule):
             store.read_frames("episode_index", 0, n),
             store.read_goals("position", slice(None)),
             store.read_goals("heading", slice(None)),
-            goal_in_view_frames(store) if "goal_pose_in_view" in self.inputs else None,
+            goal_in_view_frames(store) if set(IN_VIEW_INPUTS) & set(self.inputs) else None,
         )
         if self.bearing_noise:
             rng = np.random.default_rng([self.seed, SPLITS.index(split), 0x6E6F6973])

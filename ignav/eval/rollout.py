@@ -37,7 +37,12 @@ from ignav.sim.env import GridHouseEnv
 from ignav.sim.metrics import nrns_success
 from ignav.sim.nav import ShortestPathFollower
 from ignav.sim.scenes import scene_config
-from ignav.sim.step_inputs import check_step_inputs, env_step_inputs, turn_goal_bearing
+from ignav.sim.step_inputs import (
+    BEARING_PAIRS,
+    check_step_inputs,
+    env_step_inputs,
+    turn_goal_bearing,
+)
 from ignav.sim.views import blank_view
 from ignav.task import MOVE_FORWARD, NUM_ACTIONS, STOP, TURN_LEFT, TURN_RIGHT
 
@@ -122,8 +127,8 @@ class LearnedAgent:
         stop_head: the head rule's settings (`eval.stop_head`: tau, n).
         inputs: the per-step extra inputs requested (`eval.inputs`); None: the module's own
             (`module.inputs`, what it was trained with). Any other list is an error naming the fix.
-        bearing_noise_deg: `eval.bearing_noise_deg`: the goal's bearing in the `goal_pose` /
-            `goal_pose_in_view` input moves by a Gaussian error of this standard deviation
+        bearing_noise_deg: `eval.bearing_noise_deg`: the goal's bearing in a goal input
+            (`goal_pose`, `goal_pose_in_view`, `goal_bearing_in_view`) moves by a Gaussian error of this standard deviation
             (degrees; one RNG per episode, from its seed), as from an imperfect goal locator.
             0: exact. A checkpoint without a goal-pose input refuses a value above 0.
         bearing_noise_kind: `eval.bearing_noise_kind`: "step" (a fresh draw at every step) or
@@ -160,7 +165,7 @@ class LearnedAgent:
                     "to use the checkpoint's own inputs"
                 )
         self.bearing_noise = math.radians(float(bearing_noise_deg))
-        if self.bearing_noise and not {"goal_pose", "goal_pose_in_view"} & set(self.inputs):
+        if self.bearing_noise and not set(BEARING_PAIRS) & set(self.inputs):
             raise IgnavError(
                 f"{name}: eval.bearing_noise_deg={bearing_noise_deg} needs a checkpoint trained "
                 f"with a goal-pose input, but it has model.inputs={self.inputs}; leave "

@@ -11,6 +11,8 @@ with `model.inputs=[...]` receives beside its observation (concatenated in the c
   is in view (`ignav.sim.visibility.in_view`: inside the field of view, no wall on the sight line,
   at any range), zeros while it is not, then the in-view bit. It is what an encoder that locates a
   visible goal perfectly could give the policy, so it bounds what issue 10's encoder targets buy.
+- `goal_bearing_in_view` (3): of that, only cos and sin of the goal's bearing and the in-view bit:
+  where in the view the goal is, without its distance or heading (what a detector gives).
 - `collided` (1, a bump sensor): 1.0 when the agent's previous action was a blocked move, else 0.0
   (0.0 before an episode's first action).
 
@@ -28,6 +30,10 @@ from ignav.errors import IgnavError
 from ignav.sim.visibility import in_view as goal_in_view
 from ignav.task import STEP_INPUT_DIMS, STEP_INPUTS
 
+# The inputs that carry the goal's bearing, with the offsets of their (x, y) pairs that turn with it
+# (`turn_goal_bearing`), and those that need the in-view bit of each step.
+BEARING_PAIRS = {"goal_pose": (0, 3), "goal_pose_in_view": (0, 3), "goal_bearing_in_view": (0,)}
+IN_VIEW_INPUTS = ("goal_pose_in_view", "goal_bearing_in_view")
 GOAL_POSE_SCALE = 5.0  # metres: the hard episodes' goals lie within 10 m, so values stay O(1)
 
 
@@ -88,20 +94,29 @@ def goal_pose_in_view(pose: np.ndarray, visible) -> np.ndarray:
     return np.concatenate([np.where(visible, pose, 0.0), visible], axis=-1).astype(np.float32)
 
 
+def goal_input(name: str, pose: np.ndarray, visible=None) -> np.ndarray:
+    """The block of goal input `name` from `goal_pose` rows [..., 7] and in-view bits [...]."""
+    if name == "goal_pose":
+        return pose
+    if visible is None:
+        raise ValueError(f"{name} needs each step's in-view bit")
+    seen = goal_pose_in_view(pose, visible)
+    return seen if name == "goal_pose_in_view" else seen[..., [3, 4, 7]]
+
+
 def turn_goal_bearing(values: np.ndarray, names: Sequence[str], angle) -> np.ndarray:
     """A copy of concatenated inputs [..., E] (`names` in order) with the goal's bearing in each
-    `goal_pose` / `goal_pose_in_view` block moved by `angle` radians ([...] or a scalar; positive:
-    to the left): the goal position (forward, left) and (cos, sin) of its bearing turn about the
-    agent; distance and relative heading stay. Zeros (a goal out of view) stay zeros. An imperfect
-    goal locator."""
+    block of `BEARING_PAIRS` moved by `angle` radians ([...] or a scalar; positive: to the left):
+    the goal position (forward, left) and (cos, sin) of its bearing turn about the agent; distance
+    and relative heading stay. Zeros (a goal out of view) stay zeros. An imperfect goal locator."""
     out = np.array(values, np.float32)
     c, s = np.cos(angle), np.sin(angle)
     at = 0
     for name in check_step_inputs(names):
-        if name in ("goal_pose", "goal_pose_in_view"):
-            for i in (at, at + 3):  # (forward, left), then (cos, sin) of the bearing
-                x, y = out[..., i].copy(), out[..., i + 1].copy()
-                out[..., i], out[..., i + 1] = c * x - s * y, s * x + c * y
+        for i in BEARING_PAIRS.get(name, ()):
+            i += at
+            x, y = out[..., i].copy(), out[..., i + 1].copy()
+            out[..., i], out[..., i + 1] = c * x - s * y, s * x + c * y
         at += STEP_INPUT_DIMS[name]
     return out
 
@@ -127,20 +142,16 @@ def frame_step_inputs(
 ) -> np.ndarray:
     """float32 [N, E] for a store's frames: pose [N,2] / [N] before acting, `collided` [N] of each
     frame's own step, `episode_index` [N] into the goals [E,2] / [E]; `in_view` [N] (whether each
-    frame saw its goal, `ignav.data.goal_view`) is needed for `goal_pose_in_view` only."""
+    frame saw its goal, `ignav.data.goal_view`) is needed for `IN_VIEW_INPUTS` only."""
     names = check_step_inputs(names)
     n = len(heading)
     parts = []
     for name in names:
-        if name in ("goal_pose", "goal_pose_in_view"):
+        if name in BEARING_PAIRS:
             g = np.asarray(episode_index, np.int64)
             gp, gh = np.asarray(goal_position)[g], np.asarray(goal_heading)[g]
             pose = goal_pose(position[:, 0], position[:, 1], heading, gp[:, 0], gp[:, 1], gh)
-            if name == "goal_pose_in_view":
-                if in_view is None:
-                    raise ValueError("goal_pose_in_view needs each frame's in_view bit")
-                pose = goal_pose_in_view(pose, in_view)
-            parts.append(pose)
+            parts.append(goal_input(name, pose, in_view))
         elif name == "collided":
             parts.append(previous_collided(collided, episode_index)[:, None].astype(np.float32))
     return np.concatenate(parts, axis=1) if parts else np.zeros((n, 0), np.float32)
@@ -151,14 +162,14 @@ def env_step_inputs(names: Sequence[str], env) -> np.ndarray:
     names = check_step_inputs(names)
     parts = []
     for name in names:
-        if name in ("goal_pose", "goal_pose_in_view"):
+        if name in BEARING_PAIRS:
             s, ep = env.state, env.episode
             gx, gy = ep.goal_position
             pose = goal_pose(s.x, s.y, s.heading, gx, gy, ep.goal_heading)
-            if name == "goal_pose_in_view":
+            seen = None
+            if name in IN_VIEW_INPUTS:
                 seen = goal_in_view(env.scene, s.x, s.y, s.heading, gx, gy, env.hfov_deg)
-                pose = goal_pose_in_view(pose, seen)
-            parts.append(pose)
+            parts.append(goal_input(name, pose, seen))
         elif name == "collided":
             parts.append(np.array([float(bool(env.collided))], np.float32))
     return np.concatenate(parts) if parts else np.zeros(0, np.float32)

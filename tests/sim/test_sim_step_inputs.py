@@ -60,8 +60,12 @@ def test_goal_pose_in_view_is_the_pose_where_visible_and_zeros_elsewhere():
     np.testing.assert_array_equal(
         frame_step_inputs(["goal_pose_in_view"], *args, in_view=np.array([1, 0, 1], bool)), out
     )
-    with pytest.raises(ValueError, match="in_view"):
+    with pytest.raises(ValueError, match="in-view bit"):
         frame_step_inputs(["goal_pose_in_view"], *args)
+    # goal_bearing_in_view keeps (cos, sin) of the bearing and the bit.
+    bearing = frame_step_inputs(["goal_bearing_in_view"], *args, in_view=np.array([1, 0, 1], bool))
+    np.testing.assert_array_equal(bearing, out[:, [3, 4, 7]])
+    np.testing.assert_allclose(bearing[2], [-1, 0, 1], atol=1e-6)  # the goal 1 m behind
 
 
 def test_turning_the_bearing_moves_the_goal_about_the_agent_only():
@@ -72,10 +76,13 @@ def test_turning_the_bearing_moves_the_goal_about_the_agent_only():
     # A quarter turn to the left: the goal now lies 2 m to the left, bearing +90 degrees.
     np.testing.assert_allclose(out[1:8], goal_pose(0.0, 0.0, 0.0, 0.0, 2.0, 0.5), atol=1e-6)
     assert out[0] == 1.0 and (out[8:] == 0).all() and (values[1:8] == ahead).all()
-    # A goal in view: both pose blocks turn alike, the in-view bit stays.
-    t = turn_goal_bearing(np.r_[0.0, ahead, goal_pose_in_view(ahead, True)], names, 0.3)
+    # A goal in view: the pose blocks and the bearing block turn alike, the in-view bits stay.
+    names += ["goal_bearing_in_view"]
+    seen = goal_pose_in_view(ahead, True)
+    t = turn_goal_bearing(np.r_[0.0, ahead, seen, seen[[3, 4, 7]]], names, 0.3)
     np.testing.assert_allclose(t[8:15], t[1:8])
-    assert math.isclose(math.atan2(t[5], t[4]), 0.3, abs_tol=1e-6) and t[15] == 1.0
+    np.testing.assert_allclose(t[16:18], t[4:6])
+    assert math.isclose(math.atan2(t[5], t[4]), 0.3, abs_tol=1e-6) and t[15] == t[18] == 1.0
 
 
 def test_previous_collided_shifts_within_episodes_only():
@@ -106,14 +113,15 @@ def test_frame_inputs_concatenate_in_the_configured_order():
 def test_unknown_or_repeated_input_names_are_one_clear_error():
     assert check_step_inputs(None) == [] and check_step_inputs("collided") == ["collided"]
     with pytest.raises(
-        IgnavError, match=r"unknown input 'gps'.*goal_pose, goal_pose_in_view, collided"
+        IgnavError,
+        match=r"unknown input 'gps'.*goal_pose, goal_pose_in_view, goal_bearing_in_view, collided",
     ):
         check_step_inputs(["goal_pose", "gps"])
     with pytest.raises(IgnavError, match=r"eval\.inputs"):
         check_step_inputs(["gps"], "eval.inputs")
     with pytest.raises(IgnavError, match="twice"):
         check_step_inputs(["collided", "collided"])
-    assert step_input_dim(list(STEP_INPUT_DIMS)) == sum(STEP_INPUT_DIMS.values()) == 16
+    assert step_input_dim(list(STEP_INPUT_DIMS)) == sum(STEP_INPUT_DIMS.values()) == 19
 
 
 def test_env_inputs_follow_the_env_state_and_its_last_collision():
@@ -156,11 +164,12 @@ def test_env_in_view_input_follows_the_sight_line_to_the_goal():
     env.reset(options={"episode": ep})
     seen = []
     for _ in range(12):  # a full turn on the spot: the goal enters and leaves the view
-        v = env_step_inputs(["goal_pose_in_view"], env)
+        v = env_step_inputs(["goal_pose_in_view", "goal_bearing_in_view"], env)
         s = env.state
         bit = in_view(env.scene, s.x, s.y, s.heading, *ep.goal_position, env.hfov_deg)
         full = goal_pose(s.x, s.y, s.heading, *ep.goal_position, ep.goal_heading)
-        np.testing.assert_allclose(v, np.r_[full, 1.0] if bit else np.zeros(8), atol=1e-6)
+        np.testing.assert_allclose(v[:8], np.r_[full, 1.0] if bit else np.zeros(8), atol=1e-6)
+        np.testing.assert_array_equal(v[8:], v[[3, 4, 7]])
         seen.append(bit)
         env.step(TURN_LEFT)
     assert any(seen) and not all(seen)

@@ -3,7 +3,9 @@
     python experiments/encoders/turn_split.py <data dir> <split> <out.md> NAME=<run dir or .ckpt> ...
 
 Each NAME=<checkpoint> gets two tables (all goal-in-view expert-turn frames; only the turn onsets) (the run directory resolves to the checkpoint its offline test
-used); the tables go to <out.md> and a CSV beside it (<out>.csv, one row per policy and bin).
+used); the tables go to <out.md> and a CSV beside it (<out>.csv, one row per policy and bin; its
+`name` column is NAME, `policy` the share where the policy's turn equals the expert's). CSVs written
+before `name` existed lost NAME to that share in a column both called `policy`.
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ def main(data_dir: str, split: str, out: str, *runs: str) -> None:
             title = f"{name}: {frames} ({split}, {module.encoder.key})"
             md.append(turn_split_markdown(rows, title))
             table += [
-                {"policy": name, "encoder_key": module.encoder.key, "onsets": onsets, **r}
+                {"name": name, "encoder_key": module.encoder.key, "onsets": onsets, **r}
                 for r in rows
             ]
             print(md[-1], flush=True)

@@ -206,7 +206,8 @@ def plot(figs: dict, path: Path) -> None:
     ax.set_xticks(range(len(rows)), rows)
     ax.set_ylabel("test success (%)")
     ax.set_title(
-        "The ladder: success on 240 unseen-scene test episodes, pooled over seeds (95% CI)"
+        f"{'The ladder' if path.stem == 'ladder' else path.stem}: success on 240 unseen-scene "
+        "test episodes, pooled over seeds (95% CI)"
     )
     ax.legend()
     fig.tight_layout()

@@ -28,6 +28,7 @@ from torch.utils.data import DataLoader
 
 from ignav.data.distances import goal_distances
 from ignav.data.features_cache import load_features
+from ignav.data.goal_view import goal_in_view_frames
 from ignav.data.store import TrajectoryStore
 from ignav.data.windows import (
     WindowDataset,
@@ -36,7 +37,6 @@ from ignav.data.windows import (
     passthrough,
 )
 from ignav.errors import IgnavError
-from ignav.data.goal_view import goal_in_view_frames
 from ignav.sim.step_inputs import (
     BEARING_PAIRS,
     IN_VIEW_INPUTS,
@@ -86,8 +86,8 @@ class TrajectoryDataModule(L.LightningDataModule):
             (1, the default: the paper's one window) or "proportional" (ceil(num_steps / T) each,
             so long trajectories, e.g. DAgger rounds, are seen in proportion to their length).
         bearing_noise_deg: std (degrees) of a fixed Gaussian error per frame on the goal's bearing
-            in a goal input (ignav.sim.step_inputs.BEARING_PAIRS; every split; 0: exact). Rollouts take theirs
-            from `eval.bearing_noise_deg`.
+            in a goal input (ignav.sim.step_inputs.BEARING_PAIRS; every split; 0: exact).
+            Rollouts take theirs from `eval.bearing_noise_deg`.
     """
 
     def __init__(
@@ -117,7 +117,7 @@ class TrajectoryDataModule(L.LightningDataModule):
         self.bearing_noise = math.radians(float(bearing_noise_deg))
         if self.bearing_noise and not set(BEARING_PAIRS) & set(self.inputs):
             raise IgnavError(
-                f"datamodule.bearing_noise_deg={bearing_noise_deg} turns a goal-pose input, but "
+                f"datamodule.bearing_noise_deg={bearing_noise_deg} turns a goal input's bearing, but "
                 f"model.inputs={self.inputs}; add model.inputs=[goal_pose_in_view] (or goal_pose) "
                 "or leave datamodule.bearing_noise_deg=0"
             )

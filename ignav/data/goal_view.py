@@ -1,9 +1,9 @@
-"""Whether each stored frame saw its episode's goal: `ignav.sim.visibility.in_view` at the frame's pose.
+"""Whether each stored frame saw its episode's goal (`ignav.sim.visibility.in_view` at its pose).
 
 Stores do not hold it, but its inputs: each frame's pose (before acting), each episode's goal
 position and scene id, and the simulator settings the scenes were built with. Used to split results
 by "goal in view" (`ignav.eval.predictability`, `ignav.eval.turn_split`) and by the DataModule for the
-`goal_pose_in_view` step input.
+in-view step inputs (`goal_pose_in_view`, `goal_bearing_in_view`).
 """
 
 from __future__ import annotations

@@ -16,7 +16,6 @@ the scenes and cached in `distance_cache_dir`.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -38,8 +37,8 @@ from ignav.data.windows import (
 )
 from ignav.errors import IgnavError
 from ignav.sim.step_inputs import (
-    BEARING_PAIRS,
     IN_VIEW_INPUTS,
+    bearing_noise_radians,
     check_step_inputs,
     frame_step_inputs,
     turn_goal_bearing,
@@ -114,13 +113,12 @@ class TrajectoryDataModule(L.LightningDataModule):
         except ValueError as err:
             raise IgnavError(f"datamodule.{err}") from None
         self.inputs = check_step_inputs(list(inputs or []))
-        self.bearing_noise = math.radians(float(bearing_noise_deg))
-        if self.bearing_noise and not set(BEARING_PAIRS) & set(self.inputs):
-            raise IgnavError(
-                f"datamodule.bearing_noise_deg={bearing_noise_deg} turns a goal input's bearing, but "
-                f"model.inputs={self.inputs}; add model.inputs=[goal_pose_in_view] (or goal_pose) "
-                "or leave datamodule.bearing_noise_deg=0"
-            )
+        self.bearing_noise = bearing_noise_radians(
+            bearing_noise_deg,
+            self.inputs,
+            "datamodule.bearing_noise_deg",
+            "add model.inputs=[goal_pose_in_view] (or another) or leave datamodule.bearing_noise_deg=0",
+        )
         self.goal_distance, self.distance_cache_dir = bool(goal_distance), distance_cache_dir
         if source not in ("features", "images"):
             raise IgnavError(f"datamodule.source={source!r}: choose 'features' or 'images'")

@@ -38,7 +38,7 @@ from ignav.sim.metrics import nrns_success
 from ignav.sim.nav import ShortestPathFollower
 from ignav.sim.scenes import scene_config
 from ignav.sim.step_inputs import (
-    BEARING_PAIRS,
+    bearing_noise_radians,
     check_step_inputs,
     env_step_inputs,
     turn_goal_bearing,
@@ -128,9 +128,9 @@ class LearnedAgent:
         inputs: the per-step extra inputs requested (`eval.inputs`); None: the module's own
             (`module.inputs`, what it was trained with). Any other list is an error naming the fix.
         bearing_noise_deg: `eval.bearing_noise_deg`: the goal's bearing in a goal input
-            (`goal_pose`, `goal_pose_in_view`, `goal_bearing_in_view`) moves by a Gaussian error of this standard deviation
-            (degrees; one RNG per episode, from its seed), as from an imperfect goal locator.
-            0: exact. A checkpoint without a goal-pose input refuses a value above 0.
+            (ignav.sim.step_inputs.BEARING_PAIRS) moves by a Gaussian error of this standard
+            deviation (degrees; one RNG per episode, from its seed), as from an imperfect goal
+            locator. 0: exact. A checkpoint without a goal input refuses a value above 0.
         bearing_noise_kind: `eval.bearing_noise_kind`: "step" (a fresh draw at every step) or
             "episode" (one draw per episode: a constant bias, the correlated extreme).
 
@@ -164,13 +164,13 @@ class LearnedAgent:
                     "+experiment=privileged trains with [goal_pose]), or leave eval.inputs=null "
                     "to use the checkpoint's own inputs"
                 )
-        self.bearing_noise = math.radians(float(bearing_noise_deg))
-        if self.bearing_noise and not set(BEARING_PAIRS) & set(self.inputs):
-            raise IgnavError(
-                f"{name}: eval.bearing_noise_deg={bearing_noise_deg} needs a checkpoint trained "
-                f"with a goal-pose input, but it has model.inputs={self.inputs}; leave "
-                "eval.bearing_noise_deg=0 or evaluate a +experiment=privileged(_in_view) run"
-            )
+        self.bearing_noise = bearing_noise_radians(
+            bearing_noise_deg,
+            self.inputs,
+            f"{name}: eval.bearing_noise_deg",
+            "leave eval.bearing_noise_deg=0 or evaluate a checkpoint trained with one "
+            "(+experiment=privileged_in_view)",
+        )
         if bearing_noise_kind not in ("step", "episode"):
             raise IgnavError(
                 f"eval.bearing_noise_kind={bearing_noise_kind!r}: choose step or episode"

@@ -22,6 +22,7 @@ rollouts (one env state: `env_step_inputs`), so both see identical numbers for i
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -102,6 +103,19 @@ def goal_input(name: str, pose: np.ndarray, visible=None) -> np.ndarray:
         raise ValueError(f"{name} needs each step's in-view bit")
     seen = goal_pose_in_view(pose, visible)
     return seen if name == "goal_pose_in_view" else seen[..., [3, 4, 7]]
+
+
+def bearing_noise_radians(deg, names: Sequence[str], key: str, fix: str) -> float:
+    """`deg` (a bearing error's std) in radians; IgnavError, one line naming `fix`, when it is above
+    0 and `names` holds no input of `BEARING_PAIRS` for it to turn. `key` names the setting."""
+    rad = math.radians(float(deg))
+    names = check_step_inputs(names)
+    if rad and not set(BEARING_PAIRS) & set(names):
+        raise IgnavError(
+            f"{key}={deg} turns a goal input's bearing ({', '.join(BEARING_PAIRS)}), but "
+            f"model.inputs={names} has none; {fix}"
+        )
+    return rad
 
 
 def turn_goal_bearing(values: np.ndarray, names: Sequence[str], angle) -> np.ndarray:

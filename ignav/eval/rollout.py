@@ -215,10 +215,13 @@ class LearnedAgent:
         goals = [o["goal_rgb"] for o in obs]
         if self.goal_fused:
             self.goal_images.update(zip(slots, goals))
-        for slot, seed in zip(slots, seeds, strict=True):  # apart from the action sampling's RNG
-            self.noise_rngs[slot] = np.random.default_rng([int(seed), 0x6E6F6973])
-            bias = np.random.default_rng([int(seed), 0x62696173])  # kind "episode": its own RNG
-            self.noise_bias[slot] = bias.normal(0.0, self.bearing_noise)
+        for slot, seed in zip(slots, seeds, strict=True) if self.bearing_noise else ():
+            # Apart from the action sampling's RNG; each kind its own, so neither moves the other.
+            if self.noise_per_step:
+                self.noise_rngs[slot] = np.random.default_rng([int(seed), 0x6E6F6973])
+            else:
+                bias = np.random.default_rng([int(seed), 0x62696173])
+                self.noise_bias[slot] = bias.normal(0.0, self.bearing_noise)
         self.inference.reset(slots, self._encode(goals, goals), seeds)
 
     def _noise(self, slot: int) -> float:

@@ -18,10 +18,9 @@ import re
 import sys
 from pathlib import Path
 
-import numpy as np
-from table import _ci, episodes, pooled  # experiments/ladder/table.py
+from table import _ci, online_figures  # experiments/ladder/table.py
 
-from ignav.eval.metrics import FAILURE_MODES
+from ignav.io import atomic_file
 
 
 def main(root: Path, out: Path) -> None:
@@ -42,15 +41,10 @@ def main(root: Path, out: Path) -> None:
     records = []
     for kind, deg in levels:
         tag = "" if kind == "exact" else f"_{kind}{deg:g}"
-        per_seed, eps_all = [], []
-        for p in seeds:
-            if (eps := episodes(p / f"test_k2{tag}")) is not None:
-                per_seed.append(float(np.mean([e["success"] for e in eps])))
-                eps_all += eps
-        if not eps_all:
+        if (o := online_figures(seeds, f"test_k2{tag}")) is None:
             continue
-        succ, spl = pooled(eps_all, "success"), pooled(eps_all, "spl")
-        fails = {f: sum(e["failure"] == f for e in eps_all) for f in FAILURE_MODES}
+        per_seed = [v for _, v in o["per_seed"]]
+        succ, spl, fails = o["success"], o["spl"], o["fails"]
         mae = deg * math.sqrt(2 / math.pi)
         lines.append(
             f"| {kinds[kind]} | {deg:g} | {mae:.1f} | {len(per_seed)} | {_ci(succ)} | "
@@ -58,13 +52,14 @@ def main(root: Path, out: Path) -> None:
             + f" | {_ci(spl)} | " + ", ".join(f"{n} {c}" for n, c in fails.items() if c) + " |"
         )
         records.append({"drawn": kind, "bearing_noise_deg": deg, "mean_abs_err_deg": mae, "seeds": len(per_seed),
-                        "n": len(eps_all), "success": succ[0], "success_ci_low": succ[1],
+                        "n": o["n"], "success": succ[0], "success_ci_low": succ[1],
                         "success_ci_high": succ[2], "spl": spl[0],
                         **{f"fail_{n}": c for n, c in fails.items()}})  # fmt: skip
     if not records:
         sys.exit(f"error: no finished p4v test runs under {root}")
-    (out / "privileged_in_view_noise.md").write_text("\n".join(lines) + "\n")
-    with (out / "privileged_in_view_noise.csv").open("w", newline="") as fh:
+    with atomic_file(out / "privileged_in_view_noise.md") as tmp:
+        tmp.write_text("\n".join(lines) + "\n")
+    with atomic_file(out / "privileged_in_view_noise.csv") as tmp, tmp.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(records[0]))
         w.writeheader()
         w.writerows(records)

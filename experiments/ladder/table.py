@@ -89,24 +89,30 @@ def row_figures(root: Path, row: str) -> dict:
         if (o := offline(p / "train")) is not None:
             out["offline"].append(o)
     for k in (2, 1):
-        per_seed, eps_all = [], []
-        for p in seeds:
-            eps = episodes(p / f"test_k{k}")
-            if eps is None:
-                continue
-            per_seed.append((p.name, float(np.mean([e["success"] for e in eps]))))
-            eps_all += eps
-        if eps_all:
-            fails = {f: sum(e["failure"] == f for e in eps_all) for f in FAILURE_MODES}
-            out["online"][k] = {
-                "per_seed": per_seed,
-                "n": len(eps_all),
-                **{m: pooled(eps_all, m) for m in ("success", "spl", "soft_spl")},
-                "straight": pooled(eps_all, "success", "straight"),
-                "curved": pooled(eps_all, "success", "curved"),
-                "fails": fails,
-            }
+        if (o := online_figures(seeds, f"test_k{k}")) is not None:
+            out["online"][k] = o
     return out
+
+
+def online_figures(seeds: list[Path], folder: str) -> dict | None:
+    """The online test `folder` of each seed's run, pooled (None if no seed has finished it)."""
+    per_seed, eps_all = [], []
+    for p in seeds:
+        eps = episodes(p / folder)
+        if eps is None:
+            continue
+        per_seed.append((p.name, float(np.mean([e["success"] for e in eps]))))
+        eps_all += eps
+    if not eps_all:
+        return None
+    return {
+        "per_seed": per_seed,
+        "n": len(eps_all),
+        **{m: pooled(eps_all, m) for m in ("success", "spl", "soft_spl")},
+        "straight": pooled(eps_all, "success", "straight"),
+        "curved": pooled(eps_all, "success", "curved"),
+        "fails": {f: sum(e["failure"] == f for e in eps_all) for f in FAILURE_MODES},
+    }
 
 
 def _ci(t: tuple[float, float, float]) -> str:

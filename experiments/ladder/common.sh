@@ -19,6 +19,13 @@ R2="data.name=study_explorer_fusedpt $FUSED"                          # + the ex
 R3="$R2 datamodule.context_length=32"                                 # + memory: T = 32
 R4="data.name=study_xnoise_fusedpt $FUSED datamodule.context_length=32" # + expert noise 0.1 in the train split
 log() { echo "$(date -u +%T) $*"; }
+# link_store SRC.zarr DST.zarr: DST shares SRC's frames, episodes and goals (symlinks) and keeps its
+# own features, so an encoder's features can be cached beside a read-only store
+link_store() {
+  mkdir -p "$2"
+  for part in episodes episodes.json.gz frames goals; do [ -e "$2/$part" ] || ln -s "$1/$part" "$2/$part"; done
+  [ -e "$2/zarr.json" ] || cp "$1/zarr.json" "$2/zarr.json"
+}
 # train ROW SEED OVERRIDES...: $O/ROW/sSEED/train
 train() {
   local row=$1 seed=$2; shift 2; local dir=$O/$row/s$seed/train

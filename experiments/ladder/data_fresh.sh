@@ -19,12 +19,8 @@ for split in val test; do
     { log "FAILED collect explorer $split"; exit 1; }
 done
 F=$D/study_explorer_fusedpt
-for split in val test; do  # symlinks to the explorer stores' frames; the features are its own
-  mkdir -p $F/$split.zarr
-  for part in episodes episodes.json.gz frames goals; do
-    [ -e $F/$split.zarr/$part ] || ln -s $D/study_explorer/$split.zarr/$part $F/$split.zarr/$part
-  done
-  [ -e $F/$split.zarr/zarr.json ] || cp $D/study_explorer/$split.zarr/zarr.json $F/$split.zarr/zarr.json
+for split in val test; do  # the explorer stores' frames, with features of their own
+  link_store $D/study_explorer/$split.zarr $F/$split.zarr
   [ -e $F/$split.json.gz ] || ln -s $D/study_explorer/$split.json.gz $F/$split.json.gz
 done
 for split in val test; do

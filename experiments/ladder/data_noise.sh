@@ -13,11 +13,7 @@ if [ ! -f $N/train_summary.json ]; then
 fi
 [ "$1" = collect ] && exit 0  # `data_noise.sh collect`: the collection only (data_fresh.sh runs it beside)
 F=$D/study_xnoise_fusedpt
-mkdir -p $F/train.zarr
-for part in episodes episodes.json.gz frames goals; do  # the frames are shared, the features are its own
-  [ -e $F/train.zarr/$part ] || ln -s $N/train.zarr/$part $F/train.zarr/$part
-done
-[ -e $F/train.zarr/zarr.json ] || cp $N/train.zarr/zarr.json $F/train.zarr/zarr.json
+link_store $N/train.zarr $F/train.zarr  # the frames are shared, the features are its own
 for split in val test; do  # the clean explorer stores, with their features
   [ -e $F/$split.zarr ] || ln -s $D/study_explorer_fusedpt/$split.zarr $F/$split.zarr
   [ -e $F/$split.json.gz ] || ln -s $D/study_explorer_fusedpt/$split.json.gz $F/$split.json.gz

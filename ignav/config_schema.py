@@ -321,7 +321,7 @@ TRAIN = (
         "datamodule.bearing_noise_deg",
         "float",
         ge=0,
-        what="std (deg) of the goal-bearing error per frame; goal-pose inputs only",
+        what="std (deg) of the goal-bearing error per frame; goal inputs only",
         example=20.0,
     ),
     Rule("model.optimizer.lr", "float", gt=0, what="learning rate", example=5e-4),
@@ -380,7 +380,7 @@ EVALUATE = (
         "eval.bearing_noise_deg",
         "float",
         ge=0,
-        what="std (deg) of the goal-bearing error at rollout; goal-pose inputs only",
+        what="std (deg) of the goal-bearing error at rollout; goal inputs only",
         example=20.0,
     ),
     Rule(

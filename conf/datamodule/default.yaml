@@ -19,7 +19,7 @@ windows_per_trajectory: 1
 # ignav.train turns it on when model.distance_weight > 0), computed from the scenes, cached here.
 goal_distance: false
 distance_cache_dir: ${paths.root_dir}/cache/goal_distance
-# With a goal-pose input (model.inputs=[goal_pose_in_view] or [goal_pose]): std (deg) of a Gaussian
-# error on the goal's bearing, one fixed draw per frame, as from an imperfect goal locator (0: exact;
-# rollouts: eval.bearing_noise_deg).
+# With a goal input (model.inputs=[goal_pose], [goal_pose_in_view] or [goal_bearing_in_view]): std
+# (deg) of a Gaussian error on the goal's bearing, one fixed draw per frame, as from an imperfect goal
+# locator (0: exact; rollouts: eval.bearing_noise_deg).
 bearing_noise_deg: 0.0

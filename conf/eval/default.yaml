@@ -11,8 +11,9 @@ stop_head:          # eval.stop=head only (chosen on val; sweep with -m eval.sto
   n: 2              # consecutive steps below tau, >= 1
 inputs: null        # per-step extra policy inputs (null: the checkpoint's model.inputs; a list that
                     # differs from the checkpoint's is refused: they are part of the trained model)
-bearing_noise_deg: 0.0  # rollouts of a goal_pose / goal_pose_in_view policy: Gaussian error (std, deg)
-                    # on the goal's bearing, as from an imperfect goal locator; 0: exact
+bearing_noise_deg: 0.0  # rollouts of a policy with a goal input (goal_pose, goal_pose_in_view,
+                    # goal_bearing_in_view): Gaussian error (std, deg) on the goal's bearing, as
+                    # from an imperfect goal locator; 0: exact
 bearing_noise_kind: step  # step (a fresh draw every step) | episode (one draw per episode: a constant bias)
 online:             # online rollouts (ignav.evaluate and the online_eval training callback)
   batch_size: 16    # environments stepping together (results do not depend on it)

@@ -27,9 +27,15 @@ SPLITS = ("train", "val", "test")
 # Optional per-step policy inputs (`model.inputs`), name -> width; ignav.sim.step_inputs computes
 # them: `goal_pose` the goal in the agent's frame (privileged GPS + compass), `goal_pose_in_view` the
 # same only while the goal is in view (what a perfect goal-locating encoder could give),
-# `goal_bearing_in_view` of that only the bearing and the in-view bit, `collided` whether the previous
-# action was a blocked move (a bump sensor).
-STEP_INPUT_DIMS = {"goal_pose": 7, "goal_pose_in_view": 8, "goal_bearing_in_view": 3, "collided": 1}
+# `goal_bearing_in_view` of that only the bearing and the in-view bit, `goal_in_view` the bit alone,
+# `collided` whether the previous action was a blocked move (a bump sensor).
+STEP_INPUT_DIMS = {
+    "goal_pose": 7,
+    "goal_pose_in_view": 8,
+    "goal_bearing_in_view": 3,
+    "goal_in_view": 1,
+    "collided": 1,
+}
 STEP_INPUTS = tuple(STEP_INPUT_DIMS)
 
 __all__ = [

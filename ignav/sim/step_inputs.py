@@ -13,6 +13,8 @@ with `model.inputs=[...]` receives beside its observation (concatenated in the c
   visible goal perfectly could give the policy, so it bounds what issue 10's encoder targets buy.
 - `goal_bearing_in_view` (3): of that, only cos and sin of the goal's bearing and the in-view bit:
   where in the view the goal is, without its distance or heading (what a detector gives).
+- `goal_in_view` (1): the in-view bit alone: whether the goal is in view, not where (what a
+  classifier of "is the goal in this view?" gives).
 - `collided` (1, a bump sensor): 1.0 when the agent's previous action was a blocked move, else 0.0
   (0.0 before an episode's first action).
 
@@ -34,7 +36,8 @@ from ignav.task import STEP_INPUT_DIMS, STEP_INPUTS
 # The inputs that carry the goal's bearing, with the offsets of their (x, y) pairs that turn with it
 # (`turn_goal_bearing`), and those that need the in-view bit of each step.
 BEARING_PAIRS = {"goal_pose": (0, 3), "goal_pose_in_view": (0, 3), "goal_bearing_in_view": (0,)}
-IN_VIEW_INPUTS = ("goal_pose_in_view", "goal_bearing_in_view")
+IN_VIEW_INPUTS = ("goal_pose_in_view", "goal_bearing_in_view", "goal_in_view")
+GOAL_INPUTS = ("goal_pose", *IN_VIEW_INPUTS)  # computed from the agent's pose and its goal
 GOAL_POSE_SCALE = 5.0  # metres: the hard episodes' goals lie within 10 m, so values stay O(1)
 
 
@@ -102,7 +105,8 @@ def goal_input(name: str, pose: np.ndarray, visible=None) -> np.ndarray:
     if visible is None:
         raise ValueError(f"{name} needs each step's in-view bit")
     seen = goal_pose_in_view(pose, visible)
-    return seen if name == "goal_pose_in_view" else seen[..., [3, 4, 7]]
+    columns = {"goal_pose_in_view": slice(None), "goal_bearing_in_view": [3, 4, 7]}
+    return seen[..., columns.get(name, [7])]
 
 
 def bearing_noise_radians(deg, names: Sequence[str], key: str, fix: str) -> float:
@@ -161,7 +165,7 @@ def frame_step_inputs(
     n = len(heading)
     parts = []
     for name in names:
-        if name in BEARING_PAIRS:
+        if name in GOAL_INPUTS:
             g = np.asarray(episode_index, np.int64)
             gp, gh = np.asarray(goal_position)[g], np.asarray(goal_heading)[g]
             pose = goal_pose(position[:, 0], position[:, 1], heading, gp[:, 0], gp[:, 1], gh)
@@ -171,19 +175,20 @@ def frame_step_inputs(
     return np.concatenate(parts, axis=1) if parts else np.zeros((n, 0), np.float32)
 
 
-def env_step_inputs(names: Sequence[str], env) -> np.ndarray:
-    """float32 [E] for a GridHouseEnv's current state: its agent pose, episode goal, last collision."""
+def env_step_inputs(names: Sequence[str], env, seen: bool | None = None) -> np.ndarray:
+    """float32 [E] for a GridHouseEnv's current state: its agent pose, episode goal, last collision.
+    `seen` overrides the in-view bit of `IN_VIEW_INPUTS` (None: computed from the env's scene)."""
     names = check_step_inputs(names)
     parts = []
     for name in names:
-        if name in BEARING_PAIRS:
+        if name in GOAL_INPUTS:
             s, ep = env.state, env.episode
             gx, gy = ep.goal_position
             pose = goal_pose(s.x, s.y, s.heading, gx, gy, ep.goal_heading)
-            seen = None
-            if name in IN_VIEW_INPUTS:
-                seen = goal_in_view(env.scene, s.x, s.y, s.heading, gx, gy, env.hfov_deg)
-            parts.append(goal_input(name, pose, seen))
+            bit = seen
+            if name in IN_VIEW_INPUTS and bit is None:
+                bit = goal_in_view(env.scene, s.x, s.y, s.heading, gx, gy, env.hfov_deg)
+            parts.append(goal_input(name, pose, bit))
         elif name == "collided":
             parts.append(np.array([float(bool(env.collided))], np.float32))
     return np.concatenate(parts) if parts else np.zeros(0, np.float32)

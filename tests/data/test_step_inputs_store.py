@@ -13,7 +13,7 @@ from ignav.eval.rollout import make_env_factory
 from ignav.sim.episodes import load_episodes
 from ignav.sim.step_inputs import env_step_inputs
 
-NAMES = ["goal_pose", "collided", "goal_pose_in_view", "goal_bearing_in_view"]
+NAMES = ["goal_pose", "collided", "goal_pose_in_view", "goal_bearing_in_view", "goal_in_view"]
 
 
 def test_batches_carry_the_inputs_a_replay_of_the_episode_computes(tiny_data_dir):
@@ -22,7 +22,7 @@ def test_batches_carry_the_inputs_a_replay_of_the_episode_computes(tiny_data_dir
     dm = TrajectoryDataModule(str(tiny_data_dir), key, context_length=64, batch_size=2, inputs=NAMES)
     dm.setup("test")
     batch = next(iter(dm.test_dataloader()))
-    assert batch["step_inputs"].shape == (2, 64, 19)
+    assert batch["step_inputs"].shape == (2, 64, 20)
     assert (batch["step_inputs"][~batch["mask"]] == 0).all()
     episodes = {e.episode_id: e for e in load_episodes(tiny_data_dir / "test.json.gz")}
     env = make_env_factory(store.attrs["sim"])()

@@ -66,6 +66,9 @@ def test_goal_pose_in_view_is_the_pose_where_visible_and_zeros_elsewhere():
     bearing = frame_step_inputs(["goal_bearing_in_view"], *args, in_view=np.array([1, 0, 1], bool))
     np.testing.assert_array_equal(bearing, out[:, [3, 4, 7]])
     np.testing.assert_allclose(bearing[2], [-1, 0, 1], atol=1e-6)  # the goal 1 m behind
+    # goal_in_view is the bit alone.
+    bit = frame_step_inputs(["goal_in_view"], *args, in_view=np.array([1, 0, 1], bool))
+    assert bit.shape == (3, 1) and bit[:, 0].tolist() == [1.0, 0.0, 1.0]
 
 
 def test_turning_the_bearing_moves_the_goal_about_the_agent_only():
@@ -114,14 +117,14 @@ def test_unknown_or_repeated_input_names_are_one_clear_error():
     assert check_step_inputs(None) == [] and check_step_inputs("collided") == ["collided"]
     with pytest.raises(
         IgnavError,
-        match=r"unknown input 'gps'.*goal_pose, goal_pose_in_view, goal_bearing_in_view, collided",
+        match=r"unknown input 'gps'.*goal_pose, goal_pose_in_view, goal_bearing_in_view, goal_in_view, collided",
     ):
         check_step_inputs(["goal_pose", "gps"])
     with pytest.raises(IgnavError, match=r"eval\.inputs"):
         check_step_inputs(["gps"], "eval.inputs")
     with pytest.raises(IgnavError, match="twice"):
         check_step_inputs(["collided", "collided"])
-    assert step_input_dim(list(STEP_INPUT_DIMS)) == sum(STEP_INPUT_DIMS.values()) == 19
+    assert step_input_dim(list(STEP_INPUT_DIMS)) == sum(STEP_INPUT_DIMS.values()) == 20
 
 
 def test_env_inputs_follow_the_env_state_and_its_last_collision():
@@ -164,12 +167,12 @@ def test_env_in_view_input_follows_the_sight_line_to_the_goal():
     env.reset(options={"episode": ep})
     seen = []
     for _ in range(12):  # a full turn on the spot: the goal enters and leaves the view
-        v = env_step_inputs(["goal_pose_in_view", "goal_bearing_in_view"], env)
+        v = env_step_inputs(["goal_pose_in_view", "goal_bearing_in_view", "goal_in_view"], env)
         s = env.state
         bit = in_view(env.scene, s.x, s.y, s.heading, *ep.goal_position, env.hfov_deg)
         full = goal_pose(s.x, s.y, s.heading, *ep.goal_position, ep.goal_heading)
         np.testing.assert_allclose(v[:8], np.r_[full, 1.0] if bit else np.zeros(8), atol=1e-6)
-        np.testing.assert_array_equal(v[8:], v[[3, 4, 7]])
+        np.testing.assert_array_equal(v[8:], v[[3, 4, 7, 7]])
         seen.append(bit)
         env.step(TURN_LEFT)
     assert any(seen) and not all(seen)

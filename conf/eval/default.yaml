@@ -15,6 +15,12 @@ bearing_noise_deg: 0.0  # rollouts of a policy with a goal input (goal_pose, goa
                     # goal_bearing_in_view): Gaussian error (std, deg) on the goal's bearing, as
                     # from an imperfect goal locator; 0: exact
 bearing_noise_kind: step  # step (a fresh draw every step) | episode (one draw per episode: a constant bias)
+# A goal detector's errors on an in-view input (goal_pose_in_view, goal_bearing_in_view,
+# goal_in_view; ignav.sim.locator), 0: none. Per step, from each episode's own RNG:
+bearing_bins: 0           # N > 0: a visible goal's bearing is the centre of one of N equal bins across the view
+in_view_miss: 0.0         # probability that a goal in view reads as out of view
+in_view_false_alarm: 0.0  # probability that a goal out of view reads as in view, at a uniform bearing
+                          # (goal_bearing_in_view, goal_in_view)
 online:             # online rollouts (ignav.evaluate and the online_eval training callback)
   batch_size: 16    # environments stepping together (results do not depend on it)
   context_length: null   # FIFO length T (null: the checkpoint's T; larger than the model's is an error)

@@ -68,5 +68,8 @@ def build_agent(kind: str, ckpt: str | None, cfg, label: str) -> tuple[object, P
         stop_head=_plain(cfg.eval.get("stop_head")),
         bearing_noise_deg=cfg.eval.get("bearing_noise_deg", 0.0),
         bearing_noise_kind=cfg.eval.get("bearing_noise_kind", "step"),
+        bearing_bins=cfg.eval.get("bearing_bins", 0),
+        in_view_miss=cfg.eval.get("in_view_miss", 0.0),
+        in_view_false_alarm=cfg.eval.get("in_view_false_alarm", 0.0),
     )
     return agent, path

@@ -34,15 +34,11 @@ from ignav.errors import IgnavError
 from ignav.eval.metrics import classify_failure
 from ignav.models.inference import PolicyInference, action_rule
 from ignav.sim.env import GridHouseEnv
+from ignav.sim.locator import LocatorErrors
 from ignav.sim.metrics import nrns_success
 from ignav.sim.nav import ShortestPathFollower
 from ignav.sim.scenes import scene_config
-from ignav.sim.step_inputs import (
-    bearing_noise_radians,
-    check_step_inputs,
-    env_step_inputs,
-    turn_goal_bearing,
-)
+from ignav.sim.step_inputs import check_step_inputs
 from ignav.sim.views import blank_view
 from ignav.task import MOVE_FORWARD, NUM_ACTIONS, STOP, TURN_LEFT, TURN_RIGHT
 
@@ -127,12 +123,11 @@ class LearnedAgent:
         stop_head: the head rule's settings (`eval.stop_head`: tau, n).
         inputs: the per-step extra inputs requested (`eval.inputs`); None: the module's own
             (`module.inputs`, what it was trained with). Any other list is an error naming the fix.
-        bearing_noise_deg: `eval.bearing_noise_deg`: the goal's bearing in a goal input
-            (ignav.sim.step_inputs.BEARING_PAIRS) moves by a Gaussian error of this standard
-            deviation (degrees; one RNG per episode, from its seed), as from an imperfect goal
-            locator. 0: exact. A checkpoint without a goal input refuses a value above 0.
-        bearing_noise_kind: `eval.bearing_noise_kind`: "step" (a fresh draw at every step) or
-            "episode" (one draw per episode: a constant bias, the correlated extreme).
+        bearing_noise_deg, bearing_noise_kind, bearing_bins, in_view_miss,
+        in_view_false_alarm: `eval.<same name>`, an imperfect goal locator's errors on the goal
+            inputs (ignav.sim.locator.LocatorErrors: a Gaussian bearing error per step or per
+            episode, a binned bearing, missed and false detections); 0: exact. A checkpoint whose
+            inputs they cannot apply to refuses them, one line naming the fix.
 
     The extra inputs (ignav.sim.step_inputs) are computed from each env's state at every step, and a
     module with `episode_state` carries its recurrent policy's hidden state over whole episodes.
@@ -150,6 +145,9 @@ class LearnedAgent:
         inputs=None,
         bearing_noise_deg: float = 0.0,
         bearing_noise_kind: str = "step",
+        bearing_bins: int = 0,
+        in_view_miss: float = 0.0,
+        in_view_false_alarm: float = 0.0,
     ):
         self.module, self.name = module, name
         self.policy = module.policy
@@ -164,20 +162,15 @@ class LearnedAgent:
                     "+experiment=privileged trains with [goal_pose]), or leave eval.inputs=null "
                     "to use the checkpoint's own inputs"
                 )
-        self.bearing_noise = bearing_noise_radians(
-            bearing_noise_deg,
+        self.locator = LocatorErrors(
             self.inputs,
-            f"{name}: eval.bearing_noise_deg",
-            "leave eval.bearing_noise_deg=0 or evaluate a checkpoint trained with one "
-            "(+experiment=privileged_in_view)",
+            bearing_noise_deg,
+            bearing_noise_kind,
+            bearing_bins,
+            in_view_miss,
+            in_view_false_alarm,
+            who=name,
         )
-        if bearing_noise_kind not in ("step", "episode"):
-            raise IgnavError(
-                f"eval.bearing_noise_kind={bearing_noise_kind!r}: choose step or episode"
-            )
-        self.noise_per_step = bearing_noise_kind == "step"
-        self.noise_rngs: dict[int, np.random.Generator] = {}
-        self.noise_bias: dict[int, float] = {}
         # GCBCModule.encode moves images to the module's device; a bare encoder is called directly.
         self.encoder = getattr(module, "encode", None) or module.encoder
         # A goal-fused encoder encodes each observation with its episode's goal image (kept per slot).
@@ -215,20 +208,9 @@ class LearnedAgent:
         goals = [o["goal_rgb"] for o in obs]
         if self.goal_fused:
             self.goal_images.update(zip(slots, goals))
-        for slot, seed in zip(slots, seeds, strict=True) if self.bearing_noise else ():
-            # Apart from the action sampling's RNG; each kind its own, so neither moves the other.
-            if self.noise_per_step:
-                self.noise_rngs[slot] = np.random.default_rng([int(seed), 0x6E6F6973])
-            else:
-                bias = np.random.default_rng([int(seed), 0x62696173])
-                self.noise_bias[slot] = bias.normal(0.0, self.bearing_noise)
+        for slot, seed in zip(slots, seeds, strict=True) if self.locator.active else ():
+            self.locator.start(slot, seed)
         self.inference.reset(slots, self._encode(goals, goals), seeds)
-
-    def _noise(self, slot: int) -> float:
-        """This step's bearing error (radians) of the episode in `slot`."""
-        if self.noise_per_step:
-            return self.noise_rngs[slot].normal(0.0, self.bearing_noise)
-        return self.noise_bias[slot]
 
     def act(self, slots, obs, envs) -> list[int]:
         """Encode the new observations in one batch; decode all contexts in one batch and sample."""
@@ -237,11 +219,7 @@ class LearnedAgent:
         t0 = time.perf_counter()
         extra = None
         if self.inputs:
-            rows = [env_step_inputs(self.inputs, envs[s]) for s in slots]
-            if self.bearing_noise:
-                rows = [
-                    turn_goal_bearing(r, self.inputs, self._noise(s)) for r, s in zip(rows, slots)
-                ]
+            rows = [self.locator.row(s, envs[s]) for s in slots]
             extra = torch.from_numpy(np.stack(rows))
         actions = self.inference.select_action(slots, feats, extra)
         self.timings["decode"] += time.perf_counter() - t0

@@ -214,17 +214,9 @@ def test_bearing_noise_turns_the_goal_pose_input_reproducibly(
     np.testing.assert_allclose(exact, env_step_inputs(["goal_pose"], env))
     with pytest.raises(IgnavError, match=r"eval\.bearing_noise_deg=20.*model\.inputs=\[\]"):
         LearnedAgent(load_learned_module(tiny_ckpt), bearing_noise_deg=20)
-    # kind "step" draws afresh at every step, "episode" once per episode (a constant bias).
-    # The tiny policy may STOP after its first step, so three more draws follow the rollout's.
-    for kind in ("step", "episode"):
-        agent, calls = LearnedAgent(module, k=1, bearing_noise_deg=30, bearing_noise_kind=kind), []
-        draw = agent._noise
-        agent._noise = lambda slot, draw=draw, calls=calls: (
-            calls.append((slot, draw(slot))) or calls[-1][1]
-        )
-        rollout(agent, few_episodes[:1], make, batch_size=1, seed=3)
-        angles = [a for _, a in calls] + [draw(calls[0][0]) for _ in range(3)]
-        assert len(set(angles)) == (len(angles) if kind == "step" else 1), (kind, angles)
+    # The detector's errors are refused for a checkpoint without an in-view input, naming the fix.
+    with pytest.raises(IgnavError, match=r"eval\.in_view_miss model a goal detector.*goal_pose"):
+        LearnedAgent(module, in_view_miss=0.5)
     with pytest.raises(
         IgnavError, match=r"eval\.bearing_noise_kind='walk': choose step or episode"
     ):

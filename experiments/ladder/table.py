@@ -45,6 +45,7 @@ ROWS = [
 EXTRA_ROWS = [
     ("p4v", "beside: r4 + the goal's pose only while it is in view (the in-view bound)", "explorer"),
     ("p4b", "beside: r4 + only the goal's bearing while it is in view (no distance)", "explorer"),
+    ("p4i", "beside: r4 + only whether the goal is in view (no bearing)", "explorer"),
 ]
 # Expert success on the same 240 test episodes (experiments/explorer/explorer_on_test.md,
 # oracle_on_test.md): (straight, curved, all).

@@ -1,0 +1,148 @@
+"""Test success of the in-view rows against the errors of their goal locator (ignav.sim.locator).
+
+    python experiments/ladder/locator_table.py $IGNAV_ROOT/outputs/ladder experiments/ladder
+
+Two tables, each level pooled over the seeds (95% percentile bootstrap CI over the episode results,
+per-seed successes beside it):
+
+- privileged_in_view_noise.{md,csv} (privileged_in_view_noise.sh, privileged_in_view_bias.sh): row
+  p4v's test_k2 (exact bearing), test_k2_noise<DEG> (a Gaussian error of std DEG degrees on the
+  in-view goal's bearing, drawn afresh at every step: `eval.bearing_noise_deg`) and
+  test_k2_bias<DEG> (one draw per episode, a constant bias: `eval.bearing_noise_kind=episode`). The
+  mean absolute error of a Gaussian is 0.80 std: that column compares with the encoders' held-out
+  bearing errors to a visible goal.
+- privileged_detector.{md,csv} (privileged_detector.sh): row p4b's test_k2 (exact), test_k2_bins<N>
+  (the bearing as the centre of one of N bins across the view: `eval.bearing_bins`),
+  test_k2_miss<P> (a goal in view reads as out of view with probability 0.P per step:
+  `eval.in_view_miss`) and test_k2_fa<Q> (a goal out of view reads as in view with probability
+  0.Q per step: `eval.in_view_false_alarm`); then row p4i (the in-view bit alone), exact.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import re
+import sys
+from pathlib import Path
+
+from table import _ci, online_figures  # experiments/ladder/table.py
+
+from ignav.io import atomic_file
+
+DETECTOR = {
+    "bins": ("bearing in N bins", "eval.bearing_bins", lambda v: int(v)),
+    "miss": ("missed detections", "eval.in_view_miss", lambda v: float(f"0.{v}")),
+    "fa": ("false alarms", "eval.in_view_false_alarm", lambda v: float(f"0.{v}")),
+}
+
+
+def _seeds(root: Path, row: str) -> list[Path]:
+    return sorted(p for p in (root / row).glob("s*") if p.is_dir())
+
+
+def _levels(seeds: list[Path], pattern: str) -> set[tuple[str, str]]:
+    """(kind, value as written in the folder name) of every test_k2_<kind><value> folder."""
+    return {
+        (m[1], m[2])
+        for p in seeds
+        for d in p.glob("test_k2_*")
+        if (m := re.fullmatch(rf"test_k2_({pattern})([\d.]+)", d.name))
+    }
+
+
+def _cells(o: dict) -> tuple[list[str], dict]:
+    """The seeds, success, per-seed, SPL and failure cells of pooled figures, and their record."""
+    per_seed = [v for _, v in o["per_seed"]]
+    succ, spl, fails = o["success"], o["spl"], o["fails"]
+    cells = [
+        str(len(per_seed)),
+        _ci(succ),
+        ", ".join(f"{100 * s:.1f}" for s in per_seed),
+        _ci(spl),
+        ", ".join(f"{n} {c}" for n, c in fails.items() if c),
+    ]
+    record = {"seeds": len(per_seed), "n": o["n"], "success": succ[0],
+              "success_ci_low": succ[1], "success_ci_high": succ[2], "spl": spl[0],
+              **{f"fail_{n}": c for n, c in fails.items()}}  # fmt: skip
+    return cells, record
+
+
+def _write(out: Path, name: str, lines: list[str], records: list[dict]) -> None:
+    with atomic_file(out / f"{name}.md") as tmp:
+        tmp.write_text("\n".join(lines) + "\n")
+    with atomic_file(out / f"{name}.csv") as tmp, tmp.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(records[0]))
+        w.writeheader()
+        w.writerows(records)
+    print("\n".join(lines) + "\n")
+
+
+def noise_table(root: Path, out: Path) -> bool:
+    """privileged_in_view_noise.{md,csv}; False if p4v has no finished test."""
+    seeds = _seeds(root, "p4v")
+    found = {(kind, float(v)) for kind, v in _levels(seeds, "noise|bias")}
+    levels = [("exact", 0.0), *sorted(found, key=lambda t: (t[0] != "noise", t[1]))]
+    kinds = {"exact": "exact", "noise": "every step", "bias": "per episode (bias)"}
+    lines = [
+        "| error drawn | bearing error std (deg) | mean abs. error (deg) | seeds | k = 2 Success [95% CI] "
+        "| per seed | SPL | failures (summed over seeds) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    records = []
+    for kind, deg in levels:
+        tag = "" if kind == "exact" else f"_{kind}{deg:g}"
+        if (o := online_figures(seeds, f"test_k2{tag}")) is None:
+            continue
+        cells, record = _cells(o)
+        mae = deg * math.sqrt(2 / math.pi)
+        lines.append(f"| {kinds[kind]} | {deg:g} | {mae:.1f} | " + " | ".join(cells) + " |")
+        records.append({"drawn": kind, "bearing_noise_deg": deg, "mean_abs_err_deg": mae, **record})
+    if records:
+        _write(out, "privileged_in_view_noise", lines, records)
+    return bool(records)
+
+
+def detector_table(root: Path, out: Path) -> bool:
+    """privileged_detector.{md,csv}; False if p4b has no finished test."""
+    seeds = _seeds(root, "p4b")
+    found = _levels(seeds, "|".join(DETECTOR))
+    order = list(DETECTOR)
+    levels = [("exact", ""), *sorted(found, key=lambda t: (order.index(t[0]), float(t[1])))]
+    lines = [
+        "| row | locator error | setting | seeds | k = 2 Success [95% CI] | per seed | SPL "
+        "| failures (summed over seeds) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    records = []
+    for kind, value in levels:
+        if (
+            o := online_figures(seeds, f"test_k2{'' if kind == 'exact' else f'_{kind}{value}'}")
+        ) is None:
+            continue
+        what, key, parse = DETECTOR.get(kind, ("exact", "", str))
+        setting = f"{key}={parse(value)}" if key else "–"
+        cells, record = _cells(o)
+        lines.append(f"| p4b | {what} | {setting} | " + " | ".join(cells) + " |")
+        records.append({"row": "p4b", "error": kind, "setting": setting, **record})
+    if (o := online_figures(_seeds(root, "p4i"), "test_k2")) is not None:
+        cells, record = _cells(o)
+        lines.append(
+            "| p4i | exact (the in-view bit alone, no bearing) | – | " + " | ".join(cells) + " |"
+        )
+        records.append({"row": "p4i", "error": "exact", "setting": "–", **record})
+    if records:
+        _write(out, "privileged_detector", lines, records)
+    return bool(records)
+
+
+def main(root: Path, out: Path) -> None:
+    found = [noise_table(root, out), detector_table(root, out)]
+    if not any(found):
+        sys.exit(f"error: no finished p4v, p4b or p4i test runs under {root}")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 3:
+        sys.exit("usage: locator_table.py ROOT OUT")
+    main(Path(sys.argv[1]), Path(sys.argv[2]))

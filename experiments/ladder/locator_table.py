@@ -11,11 +11,12 @@ per-seed successes beside it):
   test_k2_bias<DEG> (one draw per episode, a constant bias: `eval.bearing_noise_kind=episode`). The
   mean absolute error of a Gaussian is 0.80 std: that column compares with the encoders' held-out
   bearing errors to a visible goal.
-- privileged_detector.{md,csv} (privileged_detector.sh): row p4b's test_k2 (exact), test_k2_bins<N>
-  (the bearing as the centre of one of N bins across the view: `eval.bearing_bins`),
-  test_k2_miss<P> (a goal in view reads as out of view with probability 0.P per step:
-  `eval.in_view_miss`) and test_k2_fa<Q> (a goal out of view reads as in view with probability
-  0.Q per step: `eval.in_view_false_alarm`); then row p4i (the in-view bit alone), exact.
+- privileged_detector.{md,csv} (privileged_detector.sh): rows p4i (the in-view bit alone) and p4b
+  (bearing + bit), each with its test_k2 (exact), test_k2_miss<P> (a goal in view reads as out of
+  view with probability 0.P per step: `eval.in_view_miss`), test_k2_fa<Q> (a goal out of view
+  reads as in view with probability 0.Q per step: `eval.in_view_false_alarm`) and, for p4b,
+  test_k2_bins<N> (the bearing as the centre of one of N bins across the view:
+  `eval.bearing_bins`).
 """
 
 from __future__ import annotations
@@ -104,33 +105,26 @@ def noise_table(root: Path, out: Path) -> bool:
 
 
 def detector_table(root: Path, out: Path) -> bool:
-    """privileged_detector.{md,csv}; False if p4b has no finished test."""
-    seeds = _seeds(root, "p4b")
-    found = _levels(seeds, "|".join(DETECTOR))
-    order = list(DETECTOR)
-    levels = [("exact", ""), *sorted(found, key=lambda t: (order.index(t[0]), float(t[1])))]
+    """privileged_detector.{md,csv}; False if neither p4i nor p4b has a finished test."""
     lines = [
         "| row | locator error | setting | seeds | k = 2 Success [95% CI] | per seed | SPL "
         "| failures (summed over seeds) |",
         "|---|---|---|---|---|---|---|---|",
     ]
-    records = []
-    for kind, value in levels:
-        if (
-            o := online_figures(seeds, f"test_k2{'' if kind == 'exact' else f'_{kind}{value}'}")
-        ) is None:
-            continue
-        what, key, parse = DETECTOR.get(kind, ("exact", "", str))
-        setting = f"{key}={parse(value)}" if key else "–"
-        cells, record = _cells(o)
-        lines.append(f"| p4b | {what} | {setting} | " + " | ".join(cells) + " |")
-        records.append({"row": "p4b", "error": kind, "setting": setting, **record})
-    if (o := online_figures(_seeds(root, "p4i"), "test_k2")) is not None:
-        cells, record = _cells(o)
-        lines.append(
-            "| p4i | exact (the in-view bit alone, no bearing) | – | " + " | ".join(cells) + " |"
-        )
-        records.append({"row": "p4i", "error": "exact", "setting": "–", **record})
+    records, order = [], list(DETECTOR)
+    for row in ("p4i", "p4b"):
+        seeds = _seeds(root, row)
+        found = _levels(seeds, "|".join(DETECTOR))
+        levels = [("exact", ""), *sorted(found, key=lambda t: (order.index(t[0]), float(t[1])))]
+        for kind, value in levels:
+            tag = "" if kind == "exact" else f"_{kind}{value}"
+            if (o := online_figures(seeds, f"test_k2{tag}")) is None:
+                continue
+            what, key, parse = DETECTOR.get(kind, ("exact", "", str))
+            setting = f"{key}={parse(value)}" if key else "–"
+            cells, record = _cells(o)
+            lines.append(f"| {row} | {what} | {setting} | " + " | ".join(cells) + " |")
+            records.append({"row": row, "error": kind, "setting": setting, **record})
     if records:
         _write(out, "privileged_detector", lines, records)
     return bool(records)

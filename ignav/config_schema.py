@@ -414,6 +414,13 @@ EVALUATE = (
         example=0.05,
     ),
     Rule(
+        "eval.in_view_probe",
+        "str",
+        nullable=True,
+        what="a probe directory giving a goal_in_view policy its bit from the camera; null: none",
+        example="outputs/probe",
+    ),
+    Rule(
         "eval.stop_head.tau",
         "float",
         gt=0,

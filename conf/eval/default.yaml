@@ -21,6 +21,8 @@ bearing_bins: 0           # N > 0: a visible goal's bearing is the centre of one
 in_view_miss: 0.0         # probability that a goal in view reads as out of view
 in_view_false_alarm: 0.0  # probability that a goal out of view reads as in view, at a uniform bearing
                           # (goal_bearing_in_view, goal_in_view)
+in_view_probe: null  # a directory of `python -m ignav.eval.in_view_probe`: a model.inputs=[goal_in_view]
+                    # policy reads its in-view bit from that MLP on its own encoder features (camera only)
 online:             # online rollouts (ignav.evaluate and the online_eval training callback)
   batch_size: 16    # environments stepping together (results do not depend on it)
   context_length: null   # FIFO length T (null: the checkpoint's T; larger than the model's is an error)

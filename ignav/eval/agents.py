@@ -71,5 +71,6 @@ def build_agent(kind: str, ckpt: str | None, cfg, label: str) -> tuple[object, P
         bearing_bins=cfg.eval.get("bearing_bins", 0),
         in_view_miss=cfg.eval.get("in_view_miss", 0.0),
         in_view_false_alarm=cfg.eval.get("in_view_false_alarm", 0.0),
+        in_view_probe=cfg.eval.get("in_view_probe"),
     )
     return agent, path

@@ -32,13 +32,14 @@ from tqdm import tqdm
 
 from ignav.errors import IgnavError
 from ignav.eval.metrics import classify_failure
+from ignav.models.in_view import load_probe
 from ignav.models.inference import PolicyInference, action_rule
 from ignav.sim.env import GridHouseEnv
 from ignav.sim.locator import LocatorErrors
 from ignav.sim.metrics import nrns_success
 from ignav.sim.nav import ShortestPathFollower
 from ignav.sim.scenes import scene_config
-from ignav.sim.step_inputs import check_step_inputs
+from ignav.sim.step_inputs import check_step_inputs, env_step_inputs
 from ignav.sim.views import blank_view
 from ignav.task import MOVE_FORWARD, NUM_ACTIONS, STOP, TURN_LEFT, TURN_RIGHT
 
@@ -128,6 +129,11 @@ class LearnedAgent:
             inputs (ignav.sim.locator.LocatorErrors: a Gaussian bearing error per step or per
             episode, a binned bearing, missed and false detections); 0: exact. A checkpoint whose
             inputs they cannot apply to refuses them, one line naming the fix.
+        in_view_probe: `eval.in_view_probe`: a probe directory (ignav.models.in_view) whose MLP on
+            this agent's own encoder features says whether the goal is in view; the bit of
+            `model.inputs=[goal_in_view]` then comes from it, not from the simulator, so the
+            policy acts on its camera alone. Refused for other goal inputs, beside locator errors,
+            or for a probe fitted on another encoder's features.
 
     The extra inputs (ignav.sim.step_inputs) are computed from each env's state at every step, and a
     module with `episode_state` carries its recurrent policy's hidden state over whole episodes.
@@ -148,6 +154,7 @@ class LearnedAgent:
         bearing_bins: int = 0,
         in_view_miss: float = 0.0,
         in_view_false_alarm: float = 0.0,
+        in_view_probe: str | None = None,
     ):
         self.module, self.name = module, name
         self.policy = module.policy
@@ -171,6 +178,10 @@ class LearnedAgent:
             in_view_false_alarm,
             who=name,
         )
+        self.probe = None
+        if in_view_probe:
+            self.probe = self._load_probe(in_view_probe, module)
+        self.goal_feats: dict[int, torch.Tensor] = {}
         # GCBCModule.encode moves images to the module's device; a bare encoder is called directly.
         self.encoder = getattr(module, "encode", None) or module.encoder
         # A goal-fused encoder encodes each observation with its episode's goal image (kept per slot).
@@ -184,6 +195,18 @@ class LearnedAgent:
         )
         self.T = self.inference.T  # context steps kept per episode
         self.timings = {"encode": 0.0, "decode": 0.0}
+
+    def _load_probe(self, path: str, module):
+        others = [n for n in self.inputs if n not in ("goal_in_view", "collided")]
+        if "goal_in_view" not in self.inputs or others or self.locator.active:
+            raise IgnavError(
+                f"{self.name}: eval.in_view_probe gives the bit of model.inputs=[goal_in_view] "
+                f"(beside collided at most, with no eval locator errors), but this checkpoint has "
+                f"model.inputs=[{', '.join(self.inputs)}]; evaluate a policy trained with "
+                "model.inputs=[goal_in_view], or leave eval.in_view_probe=null"
+            )
+        probe, _ = load_probe(path, str(getattr(module.encoder, "key", "")))
+        return probe
 
     @property
     def device(self) -> torch.device:
@@ -210,7 +233,10 @@ class LearnedAgent:
             self.goal_images.update(zip(slots, goals))
         for slot, seed in zip(slots, seeds, strict=True) if self.locator.active else ():
             self.locator.start(slot, seed)
-        self.inference.reset(slots, self._encode(goals, goals), seeds)
+        goal_feats = self._encode(goals, goals)
+        if self.probe is not None:
+            self.goal_feats.update(zip(slots, goal_feats))
+        self.inference.reset(slots, goal_feats, seeds)
 
     def act(self, slots, obs, envs) -> list[int]:
         """Encode the new observations in one batch; decode all contexts in one batch and sample."""
@@ -219,11 +245,20 @@ class LearnedAgent:
         t0 = time.perf_counter()
         extra = None
         if self.inputs:
-            rows = [self.locator.row(s, envs[s]) for s in slots]
+            if self.probe is not None:  # the in-view bit from the camera, not the simulator
+                said = self._probe_says(feats, slots)
+                rows = [env_step_inputs(self.inputs, envs[s], seen=b) for s, b in zip(slots, said)]
+            else:
+                rows = [self.locator.row(s, envs[s]) for s in slots]
             extra = torch.from_numpy(np.stack(rows))
         actions = self.inference.select_action(slots, feats, extra)
         self.timings["decode"] += time.perf_counter() - t0
         return actions
+
+    def _probe_says(self, feats: torch.Tensor, slots) -> list[bool]:
+        goals = torch.stack([self.goal_feats[s] for s in slots])
+        probe = self.probe.to(feats.device)
+        return [bool(b) for b in probe.in_view(feats, goals).cpu()]
 
 
 class ExpertAgent:

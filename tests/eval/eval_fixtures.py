@@ -6,12 +6,45 @@ import dataclasses
 import gzip
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import torch
+from omegaconf import OmegaConf
 from torch import nn
 
 from ignav.sim import metrics
+
+ROOT = Path(__file__).resolve().parents[2]
+SIM_CFG = OmegaConf.load(ROOT / "conf" / "sim" / "default.yaml")
+
+
+def save_tiny_checkpoint(path: Path, overrides=()) -> Path:
+    """Build the smoke experiment's GCBCModule and write it as a Lightning checkpoint."""
+    import lightning as L
+    from hydra import compose, initialize_config_dir
+    from hydra.utils import instantiate
+
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
+        cfg = compose("train", overrides=["+experiment=smoke", "logger=none", *overrides])
+    module = instantiate(cfg.model)
+    trainer = L.Trainer(logger=False, enable_checkpointing=False, accelerator="cpu", devices=1)
+    trainer.strategy.connect(module)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    trainer.save_checkpoint(path)
+    return path
+
+
+def sample_few_episodes():
+    """Four GridHouse episodes of one scene (straight and curved, easy and medium)."""
+    from ignav.sim.episodes import sample_episodes
+    from ignav.sim.nav import NavGrid
+    from ignav.sim.scenes import make_scene
+    from ignav.task import DIFFICULTIES, PATH_TYPES
+
+    scene = make_scene(200000)
+    quotas = {(p, d): 1 for p in PATH_TYPES for d in DIFFICULTIES if d != "hard"}
+    return sample_episodes(scene, NavGrid(scene), quotas, seed=1)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -3,18 +3,13 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
 from app_runner import run_app
-from eval_fixtures import write_gibson_episodes
-from omegaconf import OmegaConf
+from eval_fixtures import ROOT, SIM_CFG, write_gibson_episodes
 
 from ignav.eval.rollout import ExpertAgent, RandomAgent, make_env_factory, rollout
-
-ROOT = Path(__file__).resolve().parents[2]
-SIM_CFG = OmegaConf.load(ROOT / "conf" / "sim" / "default.yaml")
 
 
 @pytest.fixture(scope="module")

@@ -1,0 +1,91 @@
+"""A goal-in-view probe: a small MLP on a frozen encoder's features that says whether the goal is in
+view, from the camera alone (pure torch).
+
+Input: a frame's features [B, D] and its episode goal's features [B, D], the same vectors the policy
+reads (for a goal-fused encoder, the encoding of (observation, goal) and of (goal, goal)); output:
+the logit [B] of "the goal position is in view" (`ignav.sim.visibility.in_view`). The features are
+standardised with the training frames' mean and std, kept as buffers. `python -m
+ignav.eval.in_view_probe` fits one on a store's cached features; `eval.in_view_probe=<dir>` makes a
+rollout read the in-view bit of `model.inputs=[goal_in_view]` from it instead of the simulator, so
+that policy runs on its camera only.
+
+A probe directory holds `probe.pt` (the state dict) and `manifest.json` (the encoder's feature key,
+the widths, the held-out figures and the command that wrote it).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import torch
+from torch import nn
+
+from ignav.errors import IgnavError
+
+PROBE_FILE, MANIFEST_FILE = "probe.pt", "manifest.json"
+
+
+class InViewProbe(nn.Module):
+    """MLP [frame features ⊕ goal features] -> in-view logit.
+
+    Args:
+        dim: the encoder's feature width D.
+        hidden: the hidden width.
+    """
+
+    def __init__(self, dim: int, hidden: int = 256):
+        super().__init__()
+        self.dim, self.hidden = int(dim), int(hidden)
+        self.register_buffer("mean", torch.zeros(2 * self.dim))
+        self.register_buffer("std", torch.ones(2 * self.dim))
+        self.net = nn.Sequential(
+            nn.Linear(2 * self.dim, self.hidden), nn.ReLU(), nn.Linear(self.hidden, 1)
+        )
+
+    def set_normalisation(self, x: torch.Tensor) -> None:
+        """Standardise inputs [N, 2D] with their mean and std (from the training frames)."""
+        self.mean.copy_(x.mean(0))
+        self.std.copy_(x.std(0).clamp_min(1e-6))
+
+    def forward(self, frames: torch.Tensor, goals: torch.Tensor) -> torch.Tensor:
+        """Features [B, D] of the frames and of their goals -> logits [B]."""
+        x = torch.cat([frames.float(), goals.float()], dim=1)
+        return self.net((x - self.mean) / self.std).squeeze(1)
+
+    @torch.no_grad()
+    def in_view(self, frames: torch.Tensor, goals: torch.Tensor) -> torch.Tensor:
+        """bool [B]: the probe says the goal is in view (logit > 0)."""
+        return self(frames, goals) > 0
+
+
+def save_probe(probe: InViewProbe, out: Path, manifest: dict) -> None:
+    """Write `probe.pt` and `manifest.json` (with the widths) into the directory `out`."""
+    out.mkdir(parents=True, exist_ok=True)
+    torch.save(probe.state_dict(), out / PROBE_FILE)
+    full = {**manifest, "dim": probe.dim, "hidden": probe.hidden}
+    (out / MANIFEST_FILE).write_text(json.dumps(full, indent=2) + "\n")
+
+
+def load_probe(path: str | Path, encoder_key: str) -> tuple[InViewProbe, dict]:
+    """The probe in directory `path` and its manifest; IgnavError (one line, naming the fix) when it
+    is missing, unreadable or was fitted on another encoder's features than `encoder_key`."""
+    path = Path(path).expanduser()
+    fix = "fit one with `python -m ignav.eval.in_view_probe <data dir> --out <dir>`"
+    files = path / PROBE_FILE, path / MANIFEST_FILE
+    if not all(f.is_file() for f in files):
+        raise IgnavError(
+            f"eval.in_view_probe={path}: no {PROBE_FILE} + {MANIFEST_FILE} there; {fix}"
+        )
+    try:
+        manifest = json.loads(files[1].read_text())
+        probe = InViewProbe(int(manifest["dim"]), int(manifest["hidden"]))
+        probe.load_state_dict(torch.load(files[0], map_location="cpu", weights_only=True))
+    except (OSError, ValueError, KeyError, RuntimeError) as err:
+        raise IgnavError(f"eval.in_view_probe={path}: unreadable probe ({err}); {fix}") from None
+    if manifest.get("encoder_key") != encoder_key:
+        raise IgnavError(
+            f"eval.in_view_probe={path} was fitted on features {manifest.get('encoder_key')!r}, "
+            f"but this checkpoint's encoder gives {encoder_key!r}; {fix} on that encoder's features"
+        )
+    return probe.eval(), manifest

@@ -1,0 +1,100 @@
+"""The goal-in-view probe: its figures, fit -> directory -> load, refusals, and a rollout reading
+its bit instead of the simulator's."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from eval_fixtures import SIM_CFG, sample_few_episodes, save_tiny_checkpoint
+from omegaconf import OmegaConf
+
+from ignav.errors import IgnavError
+from ignav.eval.in_view_probe import detection_figures, fit
+from ignav.models.in_view import load_probe
+
+
+def test_detection_figures_match_a_hand_computed_case():
+    said = np.array([1, 1, 0, 0, 1], bool)
+    seen = np.array([1, 0, 1, 0, 0], bool)
+    f = detection_figures(said, seen)
+    # 1 hit of 3 said and 2 seen; 2 false alarms among 3 out-of-view frames; 2 of 5 right.
+    assert f["precision"] == pytest.approx(1 / 3) and f["recall"] == pytest.approx(1 / 2)
+    assert f["f1"] == pytest.approx(0.4) and f["false_alarm"] == pytest.approx(2 / 3)
+    assert f["accuracy"] == pytest.approx(0.4)
+
+
+@pytest.fixture(scope="module")
+def probe_dir(tiny_data_dir, tmp_path_factory):
+    out = tmp_path_factory.mktemp("probe") / "p"
+    manifest = fit(tiny_data_dir, out, epochs=2, hidden=16, progress=False, command="test")
+    return out, manifest
+
+
+def test_fit_writes_a_probe_chosen_on_val_that_loads(probe_dir):
+    out, manifest = probe_dir
+    assert len(manifest["history"]) == 2 and manifest["command"] == "test"
+    best = max(manifest["history"], key=lambda h: h["f1"])
+    assert manifest["chosen_on_val"] == best
+    assert 0 < manifest["in_view_share"]["train"] < 1  # both labels were trained on
+    probe, again = load_probe(out, manifest["encoder_key"])
+    assert again["dim"] == probe.dim and probe.hidden == 16
+    x = torch.zeros(3, probe.dim)
+    assert probe(x, x).shape == (3,) and probe.in_view(x, x).dtype == torch.bool
+
+
+def test_bad_probe_input_is_one_line_and_writes_nothing(probe_dir, tiny_data_dir, tmp_path):
+    out, manifest = probe_dir
+    with pytest.raises(IgnavError, match=r"fitted on features .* but this checkpoint's encoder"):
+        load_probe(out, "another-key")
+    with pytest.raises(IgnavError, match=r"no probe\.pt \+ manifest\.json there; fit one"):
+        load_probe(tmp_path / "missing", manifest["encoder_key"])
+    with pytest.raises(IgnavError, match=r"--key 'nope' is not cached in both train and val"):
+        fit(tiny_data_dir, tmp_path / "a", key="nope", progress=False)
+    with pytest.raises(IgnavError, match=r"no store .*train\.zarr"):
+        fit(tmp_path, tmp_path / "b", progress=False)
+    with pytest.raises(IgnavError, match="--epochs"):
+        fit(tiny_data_dir, tmp_path / "c", epochs=0, progress=False)
+    assert not any((tmp_path / n).exists() for n in "abc")
+
+
+def test_a_rollout_reads_its_in_view_bit_from_the_probe(probe_dir, tmp_path, tiny_ckpt_dir):
+    from ignav.eval.checkpoints import load_learned_module
+    from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
+
+    out, _ = probe_dir
+    ckpt = save_tiny_checkpoint(
+        tmp_path / "ck" / "last.ckpt", ["model.inputs=[goal_in_view,collided]"]
+    )
+    module = load_learned_module(ckpt)
+    make = make_env_factory(
+        {**OmegaConf.to_container(SIM_CFG), "step_limits": {"easy": 5, "medium": 5, "hard": 5}}
+    )
+    episodes = sample_few_episodes()[:2]
+    for answer in (True, False):
+        agent = LearnedAgent(module, k=1, in_view_probe=str(out))
+        agent.probe.in_view = lambda f, g, answer=answer: torch.full((len(f),), answer)
+        seen, select = [], agent.inference.select_action
+
+        def spy(slots, feats, extra, select=select, seen=seen):
+            seen.append(extra.clone())
+            return select(slots, feats, extra)
+
+        agent.inference.select_action = spy
+        rollout(agent, episodes, make, batch_size=2, seed=0)
+        bits = torch.cat(seen)[:, 0]
+        assert (bits == float(answer)).all()  # the probe's word, whatever the simulator's
+    # A checkpoint without goal_in_view, or with a bearing input, refuses the probe.
+    for names in ([], ["goal_bearing_in_view"]):
+        other = load_learned_module(tiny_ckpt_dir(names))
+        with pytest.raises(IgnavError, match=r"eval\.in_view_probe gives the bit of"):
+            LearnedAgent(other, in_view_probe=str(out))
+
+
+@pytest.fixture
+def tiny_ckpt_dir(tmp_path):
+    def make(names):
+        path = tmp_path / "_".join(names or ["none"]) / "last.ckpt"
+        return save_tiny_checkpoint(path, [f"model.inputs=[{','.join(names)}]"])
+
+    return make

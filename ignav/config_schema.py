@@ -324,6 +324,13 @@ TRAIN = (
         what="std (deg) of the goal-bearing error per frame; goal inputs only",
         example=20.0,
     ),
+    Rule(
+        "datamodule.in_view_probe",
+        "str",
+        nullable=True,
+        what="a probe directory giving goal_in_view's bit per frame; null: the simulator's",
+        example="outputs/probe",
+    ),
     Rule("model.optimizer.lr", "float", gt=0, what="learning rate", example=5e-4),
     Rule(
         "model.inputs",

@@ -36,6 +36,7 @@ from ignav.data.windows import (
     passthrough,
 )
 from ignav.errors import IgnavError
+from ignav.models.in_view import load_probe, probe_inputs_problem
 from ignav.sim.step_inputs import (
     IN_VIEW_INPUTS,
     bearing_noise_radians,
@@ -87,6 +88,11 @@ class TrajectoryDataModule(L.LightningDataModule):
         bearing_noise_deg: std (degrees) of a fixed Gaussian error per frame on the goal's bearing
             in a goal input (ignav.sim.step_inputs.BEARING_PAIRS; every split; 0: exact).
             Rollouts take theirs from `eval.bearing_noise_deg`.
+        in_view_probe: a probe directory (`python -m ignav.eval.in_view_probe`, fitted on this
+            encoder's features): the in-view bit of `inputs=[goal_in_view]` comes from the probe
+            on each frame's cached features, every split, instead of the simulator, so a policy
+            trains on what its camera's detector says (rollouts: `eval.in_view_probe`). Cached
+            features only.
     """
 
     def __init__(
@@ -106,6 +112,7 @@ class TrajectoryDataModule(L.LightningDataModule):
         distance_cache_dir: str | None = None,
         windows_per_trajectory: int | str = 1,
         bearing_noise_deg: float = 0.0,
+        in_view_probe: str | None = None,
     ):
         super().__init__()
         try:
@@ -122,6 +129,17 @@ class TrajectoryDataModule(L.LightningDataModule):
         self.goal_distance, self.distance_cache_dir = bool(goal_distance), distance_cache_dir
         if source not in ("features", "images"):
             raise IgnavError(f"datamodule.source={source!r}: choose 'features' or 'images'")
+        self.probe = None
+        if in_view_probe:
+            problem = probe_inputs_problem(self.inputs) or (
+                "it reads cached features, not images" if source == "images" else None
+            )
+            if problem:
+                raise IgnavError(
+                    f"datamodule.in_view_probe: {problem}; train with model.inputs=[goal_in_view] "
+                    "on cached features, or leave datamodule.in_view_probe=null"
+                )
+            self.probe, _ = load_probe(in_view_probe, encoder_key)
         if context_length < 1 or batch_size < 1:
             raise IgnavError("datamodule.context_length and datamodule.batch_size must be >= 1")
         self.dir, self.encoder_key = Path(dir), encoder_key
@@ -224,12 +242,23 @@ class TrajectoryDataModule(L.LightningDataModule):
             store.read_frames("episode_index", 0, n),
             store.read_goals("position", slice(None)),
             store.read_goals("heading", slice(None)),
-            goal_in_view_frames(store) if set(IN_VIEW_INPUTS) & set(self.inputs) else None,
+            self._in_view(store) if set(IN_VIEW_INPUTS) & set(self.inputs) else None,
         )
         if self.bearing_noise:
             rng = np.random.default_rng([self.seed, SPLITS.index(split), 0x6E6F6973])
             values = turn_goal_bearing(values, self.inputs, rng.normal(0.0, self.bearing_noise, n))
         return torch.from_numpy(values)
+
+    def _in_view(self, store: TrajectoryStore) -> np.ndarray:
+        """bool [N]: each frame's in-view bit, from the simulator or from the probe."""
+        if self.probe is None:
+            return goal_in_view_frames(store)
+        frames, goals = load_features(store, self.encoder_key)
+        episode = torch.from_numpy(store.read_frames("episode_index", 0, store.num_frames))
+        x, g = torch.from_numpy(frames), torch.from_numpy(goals)
+        return torch.cat(
+            [self.probe.in_view(x[i], g[episode[i]]) for i in torch.arange(len(x)).split(65536)]
+        ).numpy()
 
     def label_counts(self, split: str) -> np.ndarray:
         """How often each expert action is the target over the split's (filtered) steps [4]."""

@@ -32,7 +32,7 @@ from tqdm import tqdm
 
 from ignav.errors import IgnavError
 from ignav.eval.metrics import classify_failure
-from ignav.models.in_view import load_probe
+from ignav.models.in_view import load_probe, probe_inputs_problem
 from ignav.models.inference import PolicyInference, action_rule
 from ignav.sim.env import GridHouseEnv
 from ignav.sim.locator import LocatorErrors
@@ -197,13 +197,13 @@ class LearnedAgent:
         self.timings = {"encode": 0.0, "decode": 0.0}
 
     def _load_probe(self, path: str, module):
-        others = [n for n in self.inputs if n not in ("goal_in_view", "collided")]
-        if "goal_in_view" not in self.inputs or others or self.locator.active:
+        problem = probe_inputs_problem(self.inputs)
+        if problem or self.locator.active:
             raise IgnavError(
-                f"{self.name}: eval.in_view_probe gives the bit of model.inputs=[goal_in_view] "
-                f"(beside collided at most, with no eval locator errors), but this checkpoint has "
-                f"model.inputs=[{', '.join(self.inputs)}]; evaluate a policy trained with "
-                "model.inputs=[goal_in_view], or leave eval.in_view_probe=null"
+                f"{self.name}: eval.in_view_probe: "
+                + (problem or "it cannot be combined with the eval locator errors")
+                + "; evaluate a policy trained with model.inputs=[goal_in_view] (no locator "
+                "errors), or leave eval.in_view_probe=null"
             )
         probe, _ = load_probe(path, str(getattr(module.encoder, "key", "")))
         return probe

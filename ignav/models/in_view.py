@@ -59,6 +59,19 @@ class InViewProbe(nn.Module):
         return self(frames, goals) > 0
 
 
+def probe_inputs_problem(names) -> str | None:
+    """Why a policy with `model.inputs=names` cannot take its in-view bit from a probe (None: it
+    can): the probe says only whether the goal is in view, so the inputs must be `goal_in_view`,
+    with `collided` at most beside it (a bearing or pose would come from the simulator)."""
+    names = list(names)
+    if "goal_in_view" in names and set(names) <= {"goal_in_view", "collided"}:
+        return None
+    return (
+        f"a probe gives the bit of model.inputs=[goal_in_view] (beside collided at most), but "
+        f"model.inputs=[{', '.join(names)}]"
+    )
+
+
 def save_probe(probe: InViewProbe, out: Path, manifest: dict) -> None:
     """Write `probe.pt` and `manifest.json` (with the widths) into the directory `out`."""
     out.mkdir(parents=True, exist_ok=True)

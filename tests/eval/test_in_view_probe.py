@@ -87,7 +87,7 @@ def test_a_rollout_reads_its_in_view_bit_from_the_probe(probe_dir, tmp_path, tin
     # A checkpoint without goal_in_view, or with a bearing input, refuses the probe.
     for names in ([], ["goal_bearing_in_view"]):
         other = load_learned_module(tiny_ckpt_dir(names))
-        with pytest.raises(IgnavError, match=r"eval\.in_view_probe gives the bit of"):
+        with pytest.raises(IgnavError, match=r"eval\.in_view_probe: a probe gives the bit of"):
             LearnedAgent(other, in_view_probe=str(out))
 
 
@@ -98,3 +98,29 @@ def tiny_ckpt_dir(tmp_path):
         return save_tiny_checkpoint(path, [f"model.inputs=[{','.join(names)}]"])
 
     return make
+
+
+def test_training_frames_take_their_in_view_bit_from_the_probe(probe_dir, tiny_data_dir):
+    from ignav.data.datamodule import TrajectoryDataModule
+    from ignav.data.features_cache import load_features
+    from ignav.data.store import TrajectoryStore
+
+    out, manifest = probe_dir
+    key = manifest["encoder_key"]
+    names = ["collided", "goal_in_view"]
+    dm = TrajectoryDataModule(str(tiny_data_dir), key, inputs=names, in_view_probe=str(out))
+    store = TrajectoryStore.open(tiny_data_dir / "train.zarr")
+    frames, goals = load_features(store, key)
+    episode = store.read_frames("episode_index", 0, store.num_frames)
+    probe, _ = load_probe(out, key)
+    said = probe.in_view(torch.from_numpy(frames), torch.from_numpy(goals[episode])).numpy()
+    values = dm._step_inputs(store, "train").numpy()
+    np.testing.assert_array_equal(values[:, 1], said.astype(np.float32))
+    sim = TrajectoryDataModule(str(tiny_data_dir), key, inputs=names)._step_inputs(store, "train")
+    np.testing.assert_array_equal(values[:, 0], sim[:, 0].numpy())  # collided is untouched
+    for kwargs, message in (
+        ({"inputs": ["goal_bearing_in_view"]}, r"model\.inputs=\[goal_bearing_in_view\]"),
+        ({"inputs": ["goal_in_view"], "source": "images"}, "reads cached features, not images"),
+    ):
+        with pytest.raises(IgnavError, match=rf"datamodule\.in_view_probe: .*{message}"):
+            TrajectoryDataModule(str(tiny_data_dir), key, in_view_probe=str(out), **kwargs)

@@ -1,0 +1,52 @@
+"""Prototype (see README.md): a linear and an MLP probe on the shipped fused encoder's cached features for
+(out of view | in view in bearing bin 1..3). Usage: python frozen_feature_probe.py TRAIN.zarr VAL.zarr"""
+import sys, math, numpy as np, torch
+from ignav.data.store import TrajectoryStore
+from ignav.data.features_cache import feature_keys, load_features
+from ignav.data.goal_view import goal_in_view_frames
+from ignav.sim.step_inputs import goal_pose
+torch.set_num_threads(1)
+def load(path):
+    st = TrajectoryStore.open(path)
+    key = [k for k in feature_keys(st) if k.startswith("fused_cnn_gridhouse")][0]
+    f, g = load_features(st, key)
+    seen = goal_in_view_frames(st)
+    ep = st.read_frames("episode_index", 0, st.num_frames)
+    pos = st.read_frames("position", 0, st.num_frames); hd = st.read_frames("heading", 0, st.num_frames)
+    gp = st.read_goals("position", slice(None))[ep]; gh = st.read_goals("heading", slice(None))[ep]
+    p = goal_pose(pos[:,0], pos[:,1], hd, gp[:,0], gp[:,1], gh)
+    b = np.arctan2(p[:,4], p[:,3])
+    x = np.concatenate([f.astype(np.float32), g[ep].astype(np.float32)], 1)
+    return x, seen, b, key
+xtr, str_, btr, key = load(sys.argv[1]); xva, sva, bva, _ = load(sys.argv[2])
+print(key, xtr.shape, "in view share train", str_.mean(), "val", sva.mean())
+BINS = 3
+def label(seen, b):  # 0: out of view; 1..BINS: bearing bin (left to right... by angle)
+    h = math.pi/2; w = h/BINS
+    idx = np.clip(np.floor((b + h/2)/w), 0, BINS-1).astype(int)
+    return np.where(seen, 1 + idx, 0)
+ytr, yva = label(str_, btr), label(sva, bva)
+Xtr, Xva = torch.tensor(xtr), torch.tensor(xva)
+mu, sd = Xtr.mean(0), Xtr.std(0) + 1e-6
+Xtr, Xva = (Xtr-mu)/sd, (Xva-mu)/sd
+for hidden in (0, 256):
+    torch.manual_seed(0)
+    d = Xtr.shape[1]
+    net = torch.nn.Linear(d, BINS+1) if not hidden else torch.nn.Sequential(torch.nn.Linear(d, hidden), torch.nn.ReLU(), torch.nn.Linear(hidden, BINS+1))
+    opt = torch.optim.AdamW(net.parameters(), 1e-3, weight_decay=1e-2)
+    Y = torch.tensor(ytr)
+    for epoch in range(15):
+        perm = torch.randperm(len(Y))
+        for i in range(0, len(Y), 256):
+            j = perm[i:i+256]; loss = torch.nn.functional.cross_entropy(net(Xtr[j]), Y[j])
+            opt.zero_grad(); loss.backward(); opt.step()
+    with torch.no_grad():
+        pva = net(Xva).argmax(1).numpy(); ptr = net(Xtr).argmax(1).numpy()
+    def report(p, y, name):
+        det, true = p > 0, y > 0
+        prec = (det & true).sum()/max(det.sum(),1); rec = (det & true).sum()/max(true.sum(),1)
+        both = det & true
+        binacc = (p[both] == y[both]).mean() if both.any() else float('nan')
+        fa = (det & ~true).sum()/max((~true).sum(),1)
+        print(f"  {name}: acc {np.mean(p==y):.3f} in-view precision {prec:.3f} recall {rec:.3f} false-alarm rate {fa:.3f} bin acc when both {binacc:.3f} (majority bin {np.bincount(y[true]).max()/true.sum():.3f})")
+    print("hidden", hidden); report(ptr, ytr, "train"); report(pva, yva, "val")

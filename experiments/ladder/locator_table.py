@@ -17,6 +17,9 @@ per-seed successes beside it):
   reads as in view with probability 0.Q per step: `eval.in_view_false_alarm`) and, for p4b,
   test_k2_bins<N> (the bearing as the centre of one of N bins across the view:
   `eval.bearing_bins`).
+- camera_in_view.{md,csv} (camera_in_view_probe.sh, camera_in_view_trained.sh): the bit-only
+  policies with the bit from the simulator or from the in-view probe (`eval.in_view_probe`):
+  p4i's test_k2 and test_k2_probe, and p4ip's test_k2 (trained and tested on the probe's bits).
 """
 
 from __future__ import annotations
@@ -130,10 +133,36 @@ def detector_table(root: Path, out: Path) -> bool:
     return bool(records)
 
 
+CAMERA = [
+    ("p4i", "test_k2", "the simulator's", "the simulator's (privileged)"),
+    ("p4i", "test_k2_probe", "the simulator's", "the probe's (camera only)"),
+    ("p4ip", "test_k2", "the probe's", "the probe's (camera only)"),
+]
+
+
+def camera_table(root: Path, out: Path) -> bool:
+    """camera_in_view.{md,csv}: the bit-only policies with the simulator's bit or the probe's."""
+    lines = [
+        "| row | in-view bit in training | in-view bit at test | seeds | k = 2 Success [95% CI] "
+        "| per seed | SPL | failures (summed over seeds) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    records = []
+    for row, folder, trained, tested in CAMERA:
+        if (o := online_figures(_seeds(root, row), folder)) is None:
+            continue
+        cells, record = _cells(o)
+        lines.append(f"| {row} | {trained} | {tested} | " + " | ".join(cells) + " |")
+        records.append({"row": row, "trained_bit": trained, "test_bit": tested, **record})
+    if records:
+        _write(out, "camera_in_view", lines, records)
+    return bool(records)
+
+
 def main(root: Path, out: Path) -> None:
-    found = [noise_table(root, out), detector_table(root, out)]
+    found = [noise_table(root, out), detector_table(root, out), camera_table(root, out)]
     if not any(found):
-        sys.exit(f"error: no finished p4v, p4b or p4i test runs under {root}")
+        sys.exit(f"error: no finished p4v, p4b, p4i or p4ip test runs under {root}")
 
 
 if __name__ == "__main__":

@@ -428,6 +428,14 @@ EVALUATE = (
         example="outputs/probe",
     ),
     Rule(
+        "eval.in_view_probe_threshold",
+        "float",
+        gt=0,
+        le=1,
+        what="the probability above which the in-view probe says 'in view'",
+        example=0.5,
+    ),
+    Rule(
         "eval.stop_head.tau",
         "float",
         gt=0,

@@ -23,6 +23,7 @@ in_view_false_alarm: 0.0  # probability that a goal out of view reads as in view
                           # (goal_bearing_in_view, goal_in_view)
 in_view_probe: null  # a directory of `python -m ignav.eval.in_view_probe`: a model.inputs=[goal_in_view]
                     # policy reads its in-view bit from that MLP on its own encoder features (camera only)
+in_view_probe_threshold: 0.5  # the probe says "in view" above this probability (choose it on val)
 online:             # online rollouts (ignav.evaluate and the online_eval training callback)
   batch_size: 16    # environments stepping together (results do not depend on it)
   context_length: null   # FIFO length T (null: the checkpoint's T; larger than the model's is an error)

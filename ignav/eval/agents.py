@@ -72,5 +72,6 @@ def build_agent(kind: str, ckpt: str | None, cfg, label: str) -> tuple[object, P
         in_view_miss=cfg.eval.get("in_view_miss", 0.0),
         in_view_false_alarm=cfg.eval.get("in_view_false_alarm", 0.0),
         in_view_probe=cfg.eval.get("in_view_probe"),
+        in_view_probe_threshold=cfg.eval.get("in_view_probe_threshold", 0.5),
     )
     return agent, path

@@ -134,6 +134,8 @@ class LearnedAgent:
             `model.inputs=[goal_in_view]` then comes from it, not from the simulator, so the
             policy acts on its camera alone. Refused for other goal inputs, beside locator errors,
             or for a probe fitted on another encoder's features.
+        in_view_probe_threshold: `eval.in_view_probe_threshold`: the probe says "in view" above
+            this probability (0.5 by default; lower: fewer misses, more false alarms).
 
     The extra inputs (ignav.sim.step_inputs) are computed from each env's state at every step, and a
     module with `episode_state` carries its recurrent policy's hidden state over whole episodes.
@@ -155,6 +157,7 @@ class LearnedAgent:
         in_view_miss: float = 0.0,
         in_view_false_alarm: float = 0.0,
         in_view_probe: str | None = None,
+        in_view_probe_threshold: float = 0.5,
     ):
         self.module, self.name = module, name
         self.policy = module.policy
@@ -181,6 +184,12 @@ class LearnedAgent:
         self.probe = None
         if in_view_probe:
             self.probe = self._load_probe(in_view_probe, module)
+        self.probe_threshold = float(in_view_probe_threshold)
+        if not 0 < self.probe_threshold < 1:
+            raise IgnavError(
+                f"eval.in_view_probe_threshold={in_view_probe_threshold}: give a probability "
+                "strictly between 0 and 1 (e.g. 0.5)"
+            )
         self.goal_feats: dict[int, torch.Tensor] = {}
         # GCBCModule.encode moves images to the module's device; a bare encoder is called directly.
         self.encoder = getattr(module, "encode", None) or module.encoder
@@ -258,7 +267,7 @@ class LearnedAgent:
     def _probe_says(self, feats: torch.Tensor, slots) -> list[bool]:
         goals = torch.stack([self.goal_feats[s] for s in slots])
         probe = self.probe.to(feats.device)
-        return [bool(b) for b in probe.in_view(feats, goals).cpu()]
+        return [bool(b) for b in probe.in_view(feats, goals, self.probe_threshold).cpu()]
 
 
 class ExpertAgent:

@@ -54,9 +54,11 @@ class InViewProbe(nn.Module):
         return self.net((x - self.mean) / self.std).squeeze(1)
 
     @torch.no_grad()
-    def in_view(self, frames: torch.Tensor, goals: torch.Tensor) -> torch.Tensor:
-        """bool [B]: the probe says the goal is in view (logit > 0)."""
-        return self(frames, goals) > 0
+    def in_view(
+        self, frames: torch.Tensor, goals: torch.Tensor, threshold: float = 0.5
+    ) -> torch.Tensor:
+        """bool [B]: the probe says the goal is in view (its probability above `threshold`)."""
+        return torch.sigmoid(self(frames, goals)) > threshold
 
 
 def probe_inputs_problem(names) -> str | None:

@@ -41,6 +41,11 @@ def test_fit_writes_a_probe_chosen_on_val_that_loads(probe_dir):
     assert again["dim"] == probe.dim and probe.hidden == 16
     x = torch.zeros(3, probe.dim)
     assert probe(x, x).shape == (3,) and probe.in_view(x, x).dtype == torch.bool
+    # The threshold is a probability: "in view" above it, so a lower one says it more often.
+    x = torch.randn(200, probe.dim)
+    p = torch.sigmoid(probe(x, x))
+    for t in (0.1, 0.5, 0.9):
+        assert torch.equal(probe.in_view(x, x, t), p > t)
 
 
 def test_bad_probe_input_is_one_line_and_writes_nothing(probe_dir, tiny_data_dir, tmp_path):
@@ -73,7 +78,7 @@ def test_a_rollout_reads_its_in_view_bit_from_the_probe(probe_dir, tmp_path, tin
     episodes = sample_few_episodes()[:2]
     for answer in (True, False):
         agent = LearnedAgent(module, k=1, in_view_probe=str(out))
-        agent.probe.in_view = lambda f, g, answer=answer: torch.full((len(f),), answer)
+        agent.probe.in_view = lambda f, g, t, answer=answer: torch.full((len(f),), answer)
         seen, select = [], agent.inference.select_action
 
         def spy(slots, feats, extra, select=select, seen=seen):
@@ -84,6 +89,8 @@ def test_a_rollout_reads_its_in_view_bit_from_the_probe(probe_dir, tmp_path, tin
         rollout(agent, episodes, make, batch_size=2, seed=0)
         bits = torch.cat(seen)[:, 0]
         assert (bits == float(answer)).all()  # the probe's word, whatever the simulator's
+    with pytest.raises(IgnavError, match=r"eval\.in_view_probe_threshold=1\.0: give a probability"):
+        LearnedAgent(module, in_view_probe=str(out), in_view_probe_threshold=1.0)
     # A checkpoint without goal_in_view, or with a bearing input, refuses the probe.
     for names in ([], ["goal_bearing_in_view"]):
         other = load_learned_module(tiny_ckpt_dir(names))

@@ -19,7 +19,10 @@ per-seed successes beside it):
   `eval.bearing_bins`).
 - camera_in_view.{md,csv} (camera_in_view_probe.sh, camera_in_view_trained.sh): the bit-only
   policies with the bit from the simulator or from the in-view probe (`eval.in_view_probe`):
-  p4i's test_k2 and test_k2_probe, and p4ip's test_k2 (trained and tested on the probe's bits).
+  p4i's test_k2, test_k2_probe and test_k2_probe_t70 (the threshold chosen on val), and p4ip's
+  test_k2 (trained and tested on the probe's bits).
+- camera_in_view_threshold.{md,csv} (camera_in_view_threshold.sh): p4i with the probe at each
+  threshold tried on the 192 val16 episodes (val16_k2_probe_t<T>, threshold 0.T).
 """
 
 from __future__ import annotations
@@ -136,6 +139,7 @@ def detector_table(root: Path, out: Path) -> bool:
 CAMERA = [
     ("p4i", "test_k2", "the simulator's", "the simulator's (privileged)"),
     ("p4i", "test_k2_probe", "the simulator's", "the probe's (camera only)"),
+    ("p4i", "test_k2_probe_t70", "the simulator's", "the probe's above 0.7, chosen on val"),
     ("p4ip", "test_k2", "the probe's", "the probe's (camera only)"),
 ]
 
@@ -159,8 +163,31 @@ def camera_table(root: Path, out: Path) -> bool:
     return bool(records)
 
 
+def threshold_table(root: Path, out: Path) -> bool:
+    """camera_in_view_threshold.{md,csv}: p4i on val16 with the probe at each threshold tried."""
+    seeds = _seeds(root, "p4i")
+    found = sorted({int(m[1]) for p in seeds for d in p.glob("val16_k2_probe_t*")
+                    if (m := re.fullmatch(r"val16_k2_probe_t(\d+)", d.name))})  # fmt: skip
+    lines = [
+        "| threshold | seeds | val16 k = 2 Success [95% CI] | per seed | SPL "
+        "| failures (summed over seeds) |",
+        "|---|---|---|---|---|---|",
+    ]
+    records = []
+    for t in found:
+        if (o := online_figures(seeds, f"val16_k2_probe_t{t}")) is None:
+            continue
+        cells, record = _cells(o)
+        lines.append(f"| 0.{t} | " + " | ".join(cells) + " |")
+        records.append({"threshold": t / 100, **record})
+    if records:
+        _write(out, "camera_in_view_threshold", lines, records)
+    return bool(records)
+
+
 def main(root: Path, out: Path) -> None:
     found = [noise_table(root, out), detector_table(root, out), camera_table(root, out)]
+    found.append(threshold_table(root, out))
     if not any(found):
         sys.exit(f"error: no finished p4v, p4b, p4i or p4ip test runs under {root}")
 

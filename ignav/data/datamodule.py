@@ -199,7 +199,9 @@ class TrajectoryDataModule(L.LightningDataModule):
         labels = torch.from_numpy(
             store.read_frames("expert_action", 0, store.num_frames).astype(np.int64)
         )
-        extra = self._step_inputs(store, split) if self.inputs else None
+        # Cached features are read once: the probe's in-view bits come from the same arrays.
+        features = None if self.source == "images" else load_features(store, self.encoder_key)
+        extra = self._step_inputs(store, split, features) if self.inputs else None
         dist = None
         if self.goal_distance:
             dist = torch.from_numpy(goal_distances(store, self.distance_cache_dir))
@@ -216,7 +218,7 @@ class TrajectoryDataModule(L.LightningDataModule):
                 step_inputs=extra,
                 distances=dist,
             )
-        frames, goals = load_features(store, self.encoder_key)  # IgnavError naming the fix
+        frames, goals = features
         return WindowDataset(
             torch.from_numpy(frames),
             torch.from_numpy(goals),
@@ -229,35 +231,39 @@ class TrajectoryDataModule(L.LightningDataModule):
             distances=dist,
         )
 
-    def _step_inputs(self, store: TrajectoryStore, split: str) -> torch.Tensor:
-        """Per-frame extra inputs [N, E] of `self.inputs` from the store's poses and collisions;
+    def _step_inputs(self, store: TrajectoryStore, split: str, features) -> torch.Tensor:
+        """Per-frame extra inputs [N, E] of `self.inputs` from the store's poses and collisions
+        (`features`: the store's cached (frames, goals), None for an image source);
         with `bearing_noise_deg`, each frame's goal bearing moved by one fixed Gaussian draw
         (seeded by the seed and the split), as from an imperfect goal locator."""
         n = store.num_frames
+        episode = store.read_frames("episode_index", 0, n)
         values = frame_step_inputs(
             self.inputs,
             store.read_frames("position", 0, n),
             store.read_frames("heading", 0, n),
             store.read_frames("collided", 0, n),
-            store.read_frames("episode_index", 0, n),
+            episode,
             store.read_goals("position", slice(None)),
             store.read_goals("heading", slice(None)),
-            self._in_view(store) if set(IN_VIEW_INPUTS) & set(self.inputs) else None,
+            self._in_view(store, episode, features)
+            if set(IN_VIEW_INPUTS) & set(self.inputs)
+            else None,
         )
         if self.bearing_noise:
             rng = np.random.default_rng([self.seed, SPLITS.index(split), 0x6E6F6973])
             values = turn_goal_bearing(values, self.inputs, rng.normal(0.0, self.bearing_noise, n))
         return torch.from_numpy(values)
 
-    def _in_view(self, store: TrajectoryStore) -> np.ndarray:
-        """bool [N]: each frame's in-view bit, from the simulator or from the probe."""
+    def _in_view(self, store: TrajectoryStore, episode: np.ndarray, features) -> np.ndarray:
+        """bool [N]: each frame's in-view bit, from the simulator or from the probe on the
+        frames' cached `features` (the probe refuses an image source in __init__)."""
         if self.probe is None:
             return goal_in_view_frames(store)
-        frames, goals = load_features(store, self.encoder_key)
-        episode = torch.from_numpy(store.read_frames("episode_index", 0, store.num_frames))
-        x, g = torch.from_numpy(frames), torch.from_numpy(goals)
+        x, g = (torch.from_numpy(a) for a in features)
+        ep = torch.from_numpy(episode)
         return torch.cat(
-            [self.probe.in_view(x[i], g[episode[i]]) for i in torch.arange(len(x)).split(65536)]
+            [self.probe.in_view(x[i], g[ep[i]]) for i in torch.arange(len(x)).split(65536)]
         ).numpy()
 
     def label_counts(self, split: str) -> np.ndarray:

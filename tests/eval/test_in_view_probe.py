@@ -121,9 +121,9 @@ def test_training_frames_take_their_in_view_bit_from_the_probe(probe_dir, tiny_d
     episode = store.read_frames("episode_index", 0, store.num_frames)
     probe, _ = load_probe(out, key)
     said = probe.in_view(torch.from_numpy(frames), torch.from_numpy(goals[episode])).numpy()
-    values = dm._step_inputs(store, "train").numpy()
+    values = dm.dataset("train").step_inputs.numpy()
     np.testing.assert_array_equal(values[:, 1], said.astype(np.float32))
-    sim = TrajectoryDataModule(str(tiny_data_dir), key, inputs=names)._step_inputs(store, "train")
+    sim = TrajectoryDataModule(str(tiny_data_dir), key, inputs=names).dataset("train").step_inputs
     np.testing.assert_array_equal(values[:, 0], sim[:, 0].numpy())  # collided is untouched
     for kwargs, message in (
         ({"inputs": ["goal_bearing_in_view"]}, r"model\.inputs=\[goal_bearing_in_view\]"),

@@ -36,7 +36,14 @@ from ignav.task import STEP_INPUT_DIMS, STEP_INPUTS
 # The inputs that carry the goal's bearing, with the offsets of their (x, y) pairs that turn with it
 # (`turn_goal_bearing`), and those that need the in-view bit of each step.
 BEARING_PAIRS = {"goal_pose": (0, 3), "goal_pose_in_view": (0, 3), "goal_bearing_in_view": (0,)}
-IN_VIEW_INPUTS = ("goal_pose_in_view", "goal_bearing_in_view", "goal_in_view")
+# Each in-view input's columns of `goal_pose_in_view` (the pose, cos and sin of the bearing at 3, 4,
+# the bit at 7); their names are the in-view inputs.
+IN_VIEW_COLUMNS = {
+    "goal_pose_in_view": slice(None),
+    "goal_bearing_in_view": [3, 4, 7],
+    "goal_in_view": [7],
+}
+IN_VIEW_INPUTS = tuple(IN_VIEW_COLUMNS)
 GOAL_INPUTS = ("goal_pose", *IN_VIEW_INPUTS)  # computed from the agent's pose and its goal
 GOAL_POSE_SCALE = 5.0  # metres: the hard episodes' goals lie within 10 m, so values stay O(1)
 
@@ -104,9 +111,7 @@ def goal_input(name: str, pose: np.ndarray, visible=None) -> np.ndarray:
         return pose
     if visible is None:
         raise ValueError(f"{name} needs each step's in-view bit")
-    seen = goal_pose_in_view(pose, visible)
-    columns = {"goal_pose_in_view": slice(None), "goal_bearing_in_view": [3, 4, 7]}
-    return seen[..., columns.get(name, [7])]
+    return goal_pose_in_view(pose, visible)[..., IN_VIEW_COLUMNS[name]]
 
 
 def bearing_noise_radians(deg, names: Sequence[str], key: str, fix: str) -> float:

@@ -2,7 +2,7 @@
 
     python experiments/ladder/locator_table.py $IGNAV_ROOT/outputs/ladder experiments/ladder
 
-Two tables, each level pooled over the seeds (95% percentile bootstrap CI over the episode results,
+Four tables, each level pooled over the seeds (95% percentile bootstrap CI over the episode results,
 per-seed successes beside it):
 
 - privileged_in_view_noise.{md,csv} (privileged_in_view_noise.sh, privileged_in_view_bias.sh): row
@@ -48,34 +48,43 @@ def _seeds(root: Path, row: str) -> list[Path]:
     return sorted(p for p in (root / row).glob("s*") if p.is_dir())
 
 
-def _levels(seeds: list[Path], pattern: str) -> set[tuple[str, str]]:
-    """(kind, value as written in the folder name) of every test_k2_<kind><value> folder."""
+def _levels(seeds: list[Path], pattern: str, prefix: str = "test_k2_") -> set[tuple[str, str]]:
+    """(kind, value as written in the folder name) of every <prefix><kind><value> folder."""
     return {
         (m[1], m[2])
         for p in seeds
-        for d in p.glob("test_k2_*")
-        if (m := re.fullmatch(rf"test_k2_({pattern})([\d.]+)", d.name))
+        for d in p.glob(f"{prefix}*")
+        if (m := re.fullmatch(rf"{prefix}({pattern})([\d.]+)", d.name))
     }
 
 
-def _cells(o: dict) -> tuple[list[str], dict]:
-    """The seeds, success, per-seed, SPL and failure cells of pooled figures, and their record."""
-    per_seed = [v for _, v in o["per_seed"]]
-    succ, spl, fails = o["success"], o["spl"], o["fails"]
-    cells = [
-        str(len(per_seed)),
-        _ci(succ),
-        ", ".join(f"{100 * s:.1f}" for s in per_seed),
-        _ci(spl),
-        ", ".join(f"{n} {c}" for n, c in fails.items() if c),
-    ]
-    record = {"seeds": len(per_seed), "n": o["n"], "success": succ[0],
-              "success_ci_low": succ[1], "success_ci_high": succ[2], "spl": spl[0],
-              **{f"fail_{n}": c for n, c in fails.items()}}  # fmt: skip
-    return cells, record
-
-
-def _write(out: Path, name: str, lines: list[str], records: list[dict]) -> None:
+def _table(out: Path, name: str, columns: list[str], rows, success: str = "k = 2") -> bool:
+    """NAME.{md,csv} of the finished rows; False if none has finished. Each row is (its first
+    cells, its record's first fields, the seeds' run folders, the test folder); the pooled
+    figures follow as the seeds, success, per-seed, SPL and failure columns."""
+    header = [*columns, "seeds", f"{success} Success [95% CI]", "per seed", "SPL",
+              "failures (summed over seeds)"]  # fmt: skip
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    records = []
+    for first, head, seeds, folder in rows:
+        if (o := online_figures(seeds, folder)) is None:
+            continue
+        per_seed = [v for _, v in o["per_seed"]]
+        succ, spl, fails = o["success"], o["spl"], o["fails"]
+        cells = [
+            *first,
+            str(len(per_seed)),
+            _ci(succ),
+            ", ".join(f"{100 * s:.1f}" for s in per_seed),
+            _ci(spl),
+            ", ".join(f"{n} {c}" for n, c in fails.items() if c),
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+        records.append({**head, "seeds": len(per_seed), "n": o["n"], "success": succ[0],
+                        "success_ci_low": succ[1], "success_ci_high": succ[2], "spl": spl[0],
+                        **{f"fail_{n}": c for n, c in fails.items()}})  # fmt: skip
+    if not records:
+        return False
     with atomic_file(out / f"{name}.md") as tmp:
         tmp.write_text("\n".join(lines) + "\n")
     with atomic_file(out / f"{name}.csv") as tmp, tmp.open("w", newline="") as fh:
@@ -83,57 +92,39 @@ def _write(out: Path, name: str, lines: list[str], records: list[dict]) -> None:
         w.writeheader()
         w.writerows(records)
     print("\n".join(lines) + "\n")
+    return True
 
 
 def noise_table(root: Path, out: Path) -> bool:
-    """privileged_in_view_noise.{md,csv}; False if p4v has no finished test."""
+    """privileged_in_view_noise.{md,csv}."""
     seeds = _seeds(root, "p4v")
     found = {(kind, float(v)) for kind, v in _levels(seeds, "noise|bias")}
     levels = [("exact", 0.0), *sorted(found, key=lambda t: (t[0] != "noise", t[1]))]
     kinds = {"exact": "exact", "noise": "every step", "bias": "per episode (bias)"}
-    lines = [
-        "| error drawn | bearing error std (deg) | mean abs. error (deg) | seeds | k = 2 Success [95% CI] "
-        "| per seed | SPL | failures (summed over seeds) |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    records = []
+    rows = []
     for kind, deg in levels:
-        tag = "" if kind == "exact" else f"_{kind}{deg:g}"
-        if (o := online_figures(seeds, f"test_k2{tag}")) is None:
-            continue
-        cells, record = _cells(o)
         mae = deg * math.sqrt(2 / math.pi)
-        lines.append(f"| {kinds[kind]} | {deg:g} | {mae:.1f} | " + " | ".join(cells) + " |")
-        records.append({"drawn": kind, "bearing_noise_deg": deg, "mean_abs_err_deg": mae, **record})
-    if records:
-        _write(out, "privileged_in_view_noise", lines, records)
-    return bool(records)
+        head = {"drawn": kind, "bearing_noise_deg": deg, "mean_abs_err_deg": mae}
+        tag = "" if kind == "exact" else f"_{kind}{deg:g}"
+        rows.append(([kinds[kind], f"{deg:g}", f"{mae:.1f}"], head, seeds, f"test_k2{tag}"))
+    columns = ["error drawn", "bearing error std (deg)", "mean abs. error (deg)"]
+    return _table(out, "privileged_in_view_noise", columns, rows)
 
 
 def detector_table(root: Path, out: Path) -> bool:
-    """privileged_detector.{md,csv}; False if neither p4i nor p4b has a finished test."""
-    lines = [
-        "| row | locator error | setting | seeds | k = 2 Success [95% CI] | per seed | SPL "
-        "| failures (summed over seeds) |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    records, order = [], list(DETECTOR)
+    """privileged_detector.{md,csv}."""
+    rows, order = [], list(DETECTOR)
     for row in ("p4i", "p4b"):
         seeds = _seeds(root, row)
         found = _levels(seeds, "|".join(DETECTOR))
         levels = [("exact", ""), *sorted(found, key=lambda t: (order.index(t[0]), float(t[1])))]
         for kind, value in levels:
-            tag = "" if kind == "exact" else f"_{kind}{value}"
-            if (o := online_figures(seeds, f"test_k2{tag}")) is None:
-                continue
             what, key, parse = DETECTOR.get(kind, ("exact", "", str))
             setting = f"{key}={parse(value)}" if key else "–"
-            cells, record = _cells(o)
-            lines.append(f"| {row} | {what} | {setting} | " + " | ".join(cells) + " |")
-            records.append({"row": row, "error": kind, "setting": setting, **record})
-    if records:
-        _write(out, "privileged_detector", lines, records)
-    return bool(records)
+            tag = "" if kind == "exact" else f"_{kind}{value}"
+            head = {"row": row, "error": kind, "setting": setting}
+            rows.append(([row, what, setting], head, seeds, f"test_k2{tag}"))
+    return _table(out, "privileged_detector", ["row", "locator error", "setting"], rows)
 
 
 CAMERA = [
@@ -146,43 +137,21 @@ CAMERA = [
 
 def camera_table(root: Path, out: Path) -> bool:
     """camera_in_view.{md,csv}: the bit-only policies with the simulator's bit or the probe's."""
-    lines = [
-        "| row | in-view bit in training | in-view bit at test | seeds | k = 2 Success [95% CI] "
-        "| per seed | SPL | failures (summed over seeds) |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    records = []
-    for row, folder, trained, tested in CAMERA:
-        if (o := online_figures(_seeds(root, row), folder)) is None:
-            continue
-        cells, record = _cells(o)
-        lines.append(f"| {row} | {trained} | {tested} | " + " | ".join(cells) + " |")
-        records.append({"row": row, "trained_bit": trained, "test_bit": tested, **record})
-    if records:
-        _write(out, "camera_in_view", lines, records)
-    return bool(records)
+    rows = [
+        ([row, trained, tested], {"row": row, "trained_bit": trained, "test_bit": tested},
+         _seeds(root, row), folder)
+        for row, folder, trained, tested in CAMERA
+    ]  # fmt: skip
+    columns = ["row", "in-view bit in training", "in-view bit at test"]
+    return _table(out, "camera_in_view", columns, rows)
 
 
 def threshold_table(root: Path, out: Path) -> bool:
     """camera_in_view_threshold.{md,csv}: p4i on val16 with the probe at each threshold tried."""
     seeds = _seeds(root, "p4i")
-    found = sorted({int(m[1]) for p in seeds for d in p.glob("val16_k2_probe_t*")
-                    if (m := re.fullmatch(r"val16_k2_probe_t(\d+)", d.name))})  # fmt: skip
-    lines = [
-        "| threshold | seeds | val16 k = 2 Success [95% CI] | per seed | SPL "
-        "| failures (summed over seeds) |",
-        "|---|---|---|---|---|---|",
-    ]
-    records = []
-    for t in found:
-        if (o := online_figures(seeds, f"val16_k2_probe_t{t}")) is None:
-            continue
-        cells, record = _cells(o)
-        lines.append(f"| 0.{t} | " + " | ".join(cells) + " |")
-        records.append({"threshold": t / 100, **record})
-    if records:
-        _write(out, "camera_in_view_threshold", lines, records)
-    return bool(records)
+    found = sorted(int(t) for _, t in _levels(seeds, "t", "val16_k2_probe_"))
+    rows = [([f"0.{t}"], {"threshold": t / 100}, seeds, f"val16_k2_probe_t{t}") for t in found]
+    return _table(out, "camera_in_view_threshold", ["threshold"], rows, success="val16 k = 2")
 
 
 def main(root: Path, out: Path) -> None:

@@ -1,31 +1,22 @@
 """Prototype (see README.md): a linear and an MLP probe on the shipped fused encoder's cached features for
 (out of view | in view in bearing bin 1..3). Usage: python frozen_feature_probe.py TRAIN.zarr VAL.zarr"""
-import sys, math, numpy as np, torch
+import sys, numpy as np, torch
+sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
+from data import bin_labels, frame_labels
 from ignav.data.store import TrajectoryStore
 from ignav.data.features_cache import feature_keys, load_features
-from ignav.data.goal_view import goal_in_view_frames
-from ignav.sim.step_inputs import goal_pose
 torch.set_num_threads(1)
 def load(path):
     st = TrajectoryStore.open(path)
     key = [k for k in feature_keys(st) if k.startswith("fused_cnn_gridhouse")][0]
     f, g = load_features(st, key)
-    seen = goal_in_view_frames(st)
-    ep = st.read_frames("episode_index", 0, st.num_frames)
-    pos = st.read_frames("position", 0, st.num_frames); hd = st.read_frames("heading", 0, st.num_frames)
-    gp = st.read_goals("position", slice(None))[ep]; gh = st.read_goals("heading", slice(None))[ep]
-    p = goal_pose(pos[:,0], pos[:,1], hd, gp[:,0], gp[:,1], gh)
-    b = np.arctan2(p[:,4], p[:,3])
+    seen, ep, b = frame_labels(st)
     x = np.concatenate([f.astype(np.float32), g[ep].astype(np.float32)], 1)
     return x, seen, b, key
 xtr, str_, btr, key = load(sys.argv[1]); xva, sva, bva, _ = load(sys.argv[2])
 print(key, xtr.shape, "in view share train", str_.mean(), "val", sva.mean())
 BINS = 3
-def label(seen, b):  # 0: out of view; 1..BINS: bearing bin (left to right... by angle)
-    h = math.pi/2; w = h/BINS
-    idx = np.clip(np.floor((b + h/2)/w), 0, BINS-1).astype(int)
-    return np.where(seen, 1 + idx, 0)
-ytr, yva = label(str_, btr), label(sva, bva)
+ytr, yva = bin_labels(str_, btr, BINS), bin_labels(sva, bva, BINS)
 Xtr, Xva = torch.tensor(xtr), torch.tensor(xva)
 mu, sd = Xtr.mean(0), Xtr.std(0) + 1e-6
 Xtr, Xva = (Xtr-mu)/sd, (Xva-mu)/sd

@@ -1,9 +1,9 @@
 """Prototype (see README.md): the fused CNN fine-tuned from the shipped weights to say (out of view | in view
 in bearing bin 1..3). Usage: python fused_detector.py TRAIN.zarr VAL.zarr [STRIDE] [SECONDS]"""
-import sys, math, time, numpy as np, torch, torch.nn.functional as F
+import sys, time, numpy as np, torch, torch.nn.functional as F
+sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
+from data import bin_labels, frame_labels
 from ignav.data.store import TrajectoryStore
-from ignav.data.goal_view import goal_in_view_frames
-from ignav.sim.step_inputs import goal_pose
 from ignav.models.fused_cnn import FusedCNNEncoder
 torch.set_num_threads(1); torch.manual_seed(0)
 BINS, STRIDE = 3, int(sys.argv[3]) if len(sys.argv) > 3 else 2
@@ -11,18 +11,11 @@ def small(x):  # uint8 [n,128,128,3] -> uint8 [n,64,64,3] (2x2 mean)
     return x.reshape(len(x), 64, 2, 64, 2, 3).mean((2, 4)).astype(np.uint8)
 def load(path, stride):
     st = TrajectoryStore.open(path)
-    seen = goal_in_view_frames(st)
-    ep = st.read_frames("episode_index", 0, st.num_frames)
-    pos = st.read_frames("position", 0, st.num_frames); hd = st.read_frames("heading", 0, st.num_frames)
-    gp = st.read_goals("position", slice(None))[ep]; gh = st.read_goals("heading", slice(None))[ep]
-    p = goal_pose(pos[:,0], pos[:,1], hd, gp[:,0], gp[:,1], gh)
-    b = np.arctan2(p[:,4], p[:,3])
+    seen, ep, b = frame_labels(st)
     keep = np.arange(0, st.num_frames, stride)
     imgs = np.concatenate([small(st.read_frames("rgb", lo, min(lo+4096, st.num_frames)))[::1] for lo in range(0, st.num_frames, 4096)])[keep]
     goals = small(st.read_goals("rgb", slice(None)))
-    h = math.pi/2; w = h/BINS
-    idx = np.clip(np.floor((b + h/2)/w), 0, BINS-1).astype(int)
-    y = np.where(seen, 1 + idx, 0)[keep]
+    y = bin_labels(seen, b, BINS)[keep]
     return torch.from_numpy(imgs), torch.from_numpy(goals), torch.from_numpy(ep[keep]), torch.from_numpy(y)
 t0 = time.time()
 tr = load(sys.argv[1], STRIDE); va = load(sys.argv[2], 1)

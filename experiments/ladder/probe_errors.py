@@ -47,7 +47,12 @@ def runs(flags: np.ndarray, episode: np.ndarray) -> list[int]:
 
 
 def main(data: Path, probe_dir: Path, out: Path) -> None:
-    key = json.loads((probe_dir / "manifest.json").read_text())["encoder_key"]
+    manifest = probe_dir / "manifest.json"
+    if not manifest.is_file():
+        sys.exit(f"error: no probe at {probe_dir} (no manifest.json); run camera_in_view_probe.sh")
+    if not (data / "test.zarr").exists():
+        sys.exit(f"error: no test store {data / 'test.zarr'}")
+    key = json.loads(manifest.read_text())["encoder_key"]
     probe, _ = load_probe(probe_dir, key)
     store = TrajectoryStore.open(data / "test.zarr")
     x, g, seen = split_data(store, key)

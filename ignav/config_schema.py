@@ -431,7 +431,7 @@ EVALUATE = (
         "eval.in_view_probe_threshold",
         "float",
         gt=0,
-        le=1,
+        check=lambda v: None if v < 1 else "give one below 1: at 1 the probe never says 'in view'",
         what="the probability above which the in-view probe says 'in view'",
         example=0.5,
     ),

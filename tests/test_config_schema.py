@@ -232,6 +232,12 @@ BAD = [
     ("train", "model.inputs=goal_pose", "model.inputs=goal_pose is not valid"),
     ("train", "model.inputs=[collided,collided]", "model.inputs=[collided, collided] is not valid"),
     ("evaluate", "eval.inputs=[gps]", "eval.inputs=[gps] is not valid"),
+    (
+        "evaluate",
+        "eval.in_view_probe_threshold=1.0",
+        "eval.in_view_probe_threshold=1.0 is not valid (the probability above which the in-view "
+        "probe says 'in view'): give one below 1: at 1 the probe never says 'in view'",
+    ),
 ]
 
 

@@ -139,7 +139,7 @@ class TrajectoryDataModule(L.LightningDataModule):
                     f"datamodule.in_view_probe: {problem}; train with model.inputs=[goal_in_view] "
                     "on cached features, or leave datamodule.in_view_probe=null"
                 )
-            self.probe, _ = load_probe(in_view_probe, encoder_key)
+            self.probe, _ = load_probe(in_view_probe, encoder_key, "datamodule.in_view_probe")
         if context_length < 1 or batch_size < 1:
             raise IgnavError("datamodule.context_length and datamodule.batch_size must be >= 1")
         self.dir, self.encoder_key = Path(dir), encoder_key

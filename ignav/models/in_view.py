@@ -82,25 +82,26 @@ def save_probe(probe: InViewProbe, out: Path, manifest: dict) -> None:
     (out / MANIFEST_FILE).write_text(json.dumps(full, indent=2) + "\n")
 
 
-def load_probe(path: str | Path, encoder_key: str) -> tuple[InViewProbe, dict]:
-    """The probe in directory `path` and its manifest; IgnavError (one line, naming the fix) when it
-    is missing, unreadable or was fitted on another encoder's features than `encoder_key`."""
+def load_probe(
+    path: str | Path, encoder_key: str, setting: str = "eval.in_view_probe"
+) -> tuple[InViewProbe, dict]:
+    """The probe in directory `path` and its manifest; IgnavError (one line naming `setting`, the
+    config key that gave `path`, and the fix) when it is missing, unreadable or was fitted on
+    another encoder's features than `encoder_key`."""
     path = Path(path).expanduser()
     fix = "fit one with `python -m ignav.eval.in_view_probe <data dir> --out <dir>`"
     files = path / PROBE_FILE, path / MANIFEST_FILE
     if not all(f.is_file() for f in files):
-        raise IgnavError(
-            f"eval.in_view_probe={path}: no {PROBE_FILE} + {MANIFEST_FILE} there; {fix}"
-        )
+        raise IgnavError(f"{setting}={path}: no {PROBE_FILE} + {MANIFEST_FILE} there; {fix}")
     try:
         manifest = json.loads(files[1].read_text())
         probe = InViewProbe(int(manifest["dim"]), int(manifest["hidden"]))
         probe.load_state_dict(torch.load(files[0], map_location="cpu", weights_only=True))
     except (OSError, ValueError, KeyError, RuntimeError) as err:
-        raise IgnavError(f"eval.in_view_probe={path}: unreadable probe ({err}); {fix}") from None
+        raise IgnavError(f"{setting}={path}: unreadable probe ({err}); {fix}") from None
     if manifest.get("encoder_key") != encoder_key:
         raise IgnavError(
-            f"eval.in_view_probe={path} was fitted on features {manifest.get('encoder_key')!r}, "
+            f"{setting}={path} was fitted on features {manifest.get('encoder_key')!r}, "
             f"but this checkpoint's encoder gives {encoder_key!r}; {fix} on that encoder's features"
         )
     return probe.eval(), manifest

@@ -125,6 +125,10 @@ def test_training_frames_take_their_in_view_bit_from_the_probe(probe_dir, tiny_d
     np.testing.assert_array_equal(values[:, 1], said.astype(np.float32))
     sim = TrajectoryDataModule(str(tiny_data_dir), key, inputs=names).dataset("train").step_inputs
     np.testing.assert_array_equal(values[:, 0], sim[:, 0].numpy())  # collided is untouched
+    with pytest.raises(IgnavError, match=r"^datamodule\.in_view_probe=.*missing: no probe\.pt"):
+        TrajectoryDataModule(
+            str(tiny_data_dir), key, inputs=names, in_view_probe=str(out) + "missing"
+        )
     for kwargs, message in (
         ({"inputs": ["goal_bearing_in_view"]}, r"model\.inputs=\[goal_bearing_in_view\]"),
         ({"inputs": ["goal_in_view"], "source": "images"}, "reads cached features, not images"),

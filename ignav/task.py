@@ -34,6 +34,7 @@ STEP_INPUT_DIMS = {
     "goal_pose_in_view": 8,
     "goal_bearing_in_view": 3,
     "goal_in_view": 1,
+    "goal_overlap": 1,
     "collided": 1,
 }
 STEP_INPUTS = tuple(STEP_INPUT_DIMS)

@@ -20,6 +20,7 @@ expert:
   kind: oracle           # oracle (reads the map and goal) | explorer (maps from its own depth views)
   explorer:              # explorer settings (ignav.sim.explorer.ExplorerConfig; ignored by the oracle)
     view_range: 4.0      # the goal counts as seen once in view within this distance (m)
+    trigger: in_view     # what makes the goal seen: in_view (its position) | overlap (the goal image's content)
   noise: 0.0             # probability of a random action per step (the expert then recovers)
   stop_radius: 0.25      # the expert walks to within this of the goal, turns to its heading, STOPs
   stop_region:           # where STOP is labelled (ignav.sim.experts): pose (walk to stop_radius, turn to

@@ -17,7 +17,7 @@ context_length: ${datamodule.context_length}
 # each observation token: [] (the paper's model) | [goal_pose] (privileged GPS + compass, an upper
 # bound) | [goal_pose_in_view] (the same only while the goal is in view: what a perfect goal-locating
 # encoder could give) | [goal_bearing_in_view] (of that, the bearing and the bit only) |
-# [goal_in_view] (the in-view bit alone) |
+# [goal_in_view] (the in-view bit alone) | [goal_overlap] (the goal image's content is in view) |
 # [collided] (bump sensor: the previous move was blocked) | [goal_pose, collided].
 inputs: []
 episode_state: false  # recurrent policies only (model=gru); a Transformer decodes T-step windows

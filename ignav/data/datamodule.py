@@ -27,7 +27,7 @@ from torch.utils.data import DataLoader
 
 from ignav.data.distances import goal_distances
 from ignav.data.features_cache import load_features
-from ignav.data.goal_view import goal_in_view_frames
+from ignav.data.goal_view import goal_in_view_frames, goal_overlap_frames
 from ignav.data.store import TrajectoryStore
 from ignav.data.windows import (
     WindowDataset,
@@ -249,6 +249,7 @@ class TrajectoryDataModule(L.LightningDataModule):
             self._in_view(store, episode, features)
             if set(IN_VIEW_INPUTS) & set(self.inputs)
             else None,
+            goal_overlap_frames(store) if "goal_overlap" in self.inputs else None,
         )
         if self.bearing_noise:
             rng = np.random.default_rng([self.seed, SPLITS.index(split), 0x6E6F6973])

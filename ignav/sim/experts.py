@@ -176,6 +176,8 @@ def expert_spec(settings: dict) -> dict:
     if kind == "explorer":
         cfg = dataclasses.asdict(explorer_config(explorer))
         cfg.pop("stop_radius")  # the expert's stop_radius applies
+        if cfg["trigger"] == "in_view":  # the default adds no key: older stores' fingerprints hold
+            cfg.pop("trigger")
         spec["explorer"] = cfg
     region = stop_region_of(spec.pop("stop_region", None))
     if region is not None:  # `pose` (today's behaviour) adds no key: old fingerprints hold

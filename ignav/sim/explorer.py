@@ -2,7 +2,9 @@
 
 It keeps an occupancy map on the scene's 10 cm grid, built from the depth images it renders along
 its path, and knows neither the scene map nor the goal position until the goal comes into view
-(`visibility.in_view`: inside the field of view, not behind a wall, within `view_range`). Until then
+(`visibility.in_view`: inside the field of view, not behind a wall, within `view_range`; with
+`trigger="overlap"`, once the goal image's content is in view instead, `visibility.view_overlap` of
+at least `OVERLAP_SEEN`, the goal within `view_range`: a switch a camera can see). Until then
 it walks to the frontier of its own map that is cheapest to reach, counting a frontier's distance
 from the start too (`start_weight`: the search spreads outwards from where it began instead of
 leaving unexplored pockets behind); afterwards it walks to the goal on its own map and
@@ -58,10 +60,11 @@ from ignav.sim.agent import (
 from ignav.sim.heap import heap_pop, heap_push
 from ignav.sim.render import Renderer
 from ignav.sim.scenes import WALL_HEIGHT, Scene
-from ignav.sim.visibility import in_view
+from ignav.sim.visibility import OVERLAP_SEEN, goal_view_points, in_view, view_overlap
 from ignav.task import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT
 
 UNKNOWN, EXPLORED = 0, 1  # `seen` values
+TRIGGERS = ("in_view", "overlap")  # ExplorerConfig.trigger
 _EPS = 1e-4  # metres a back-projected point moves along its ray (into a face, back from the floor)
 _FLOOR_Z = 0.02  # points below this height are floor
 _CEIL_Z = WALL_HEIGHT - 0.02  # points above this are ceiling
@@ -82,6 +85,8 @@ class ExplorerConfig:
         hfov_deg: the camera's horizontal field of view (degrees).
         camera_height: the camera's height (m).
         agent_radius: the agent disc the planner inflates obstacles by (m).
+        trigger: what makes the goal seen: "in_view" (its position in view) or "overlap" (the goal
+            image's content in view, `visibility.view_overlap` >= OVERLAP_SEEN).
     """
 
     view_range: float = 4.0
@@ -93,8 +98,11 @@ class ExplorerConfig:
     hfov_deg: float = 90.0
     camera_height: float = 1.25
     agent_radius: float = AGENT_RADIUS
+    trigger: str = "in_view"
 
     def __post_init__(self) -> None:
+        if self.trigger not in TRIGGERS:
+            raise IgnavError(f"explorer trigger={self.trigger!r}: choose one of {list(TRIGGERS)}")
         if not (isinstance(self.view_range, int | float) and self.view_range > 0):
             raise IgnavError(
                 f"explorer view_range must be a positive distance (m), got {self.view_range!r}"
@@ -346,6 +354,7 @@ class ExplorerExpert:
         self.scene = scene
         self.cell = float(scene.cell)
         self._goal = (float(goal_xy[0]), float(goal_xy[1]))
+        self._goal_heading = float(goal_heading_rad)
         self._goal_heading_index = heading_index(goal_heading_rad)
         c = self.cfg
         if renderer is None:
@@ -393,13 +402,22 @@ class ExplorerExpert:
         if self.cfg.near_radius > 0:
             _mark_disc(self.seen, self.cell, x, y, self.cfg.near_radius, EXPLORED)
         if not self.goal_seen:
-            self.goal_seen = in_view(
-                self.scene, x, y, heading, *self._goal, self.renderer.hfov_deg, self.cfg.view_range
-            )
+            self.goal_seen = self._sees_goal(x, y, heading)
         self.state = AgentState(x, y, h)
         if self.origin is None:
             self.origin = (x, y)
         self.num_observations += 1
+
+    def _sees_goal(self, x: float, y: float, heading: float) -> bool:
+        c, hfov = self.cfg, self.renderer.hfov_deg
+        if c.trigger == "in_view":
+            return in_view(self.scene, x, y, heading, *self._goal, hfov, c.view_range)
+        if math.hypot(self._goal[0] - x, self._goal[1] - y) > c.view_range:
+            return False
+        points = goal_view_points(
+            self.scene, *self._goal, self._goal_heading, hfov, c.camera_height
+        )
+        return view_overlap(self.scene, x, y, heading, points, hfov) >= OVERLAP_SEEN - 1e-9
 
     def _record_collision(self, prev: AgentState) -> None:
         h = prev.heading_index % NUM_HEADINGS

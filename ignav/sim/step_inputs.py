@@ -15,6 +15,9 @@ with `model.inputs=[...]` receives beside its observation (concatenated in the c
   where in the view the goal is, without its distance or heading (what a detector gives).
 - `goal_in_view` (1): the in-view bit alone: whether the goal is in view, not where (what a
   classifier of "is the goal in this view?" gives).
+- `goal_overlap` (1): whether the goal image's content is in view: at least `OVERLAP_SEEN` of the
+  goal view's horizon surfaces are (`ignav.sim.visibility.view_overlap`). Unlike the in-view bit,
+  it is a question a camera can answer by matching what it sees to the goal image.
 - `collided` (1, a bump sensor): 1.0 when the agent's previous action was a blocked move, else 0.0
   (0.0 before an episode's first action).
 
@@ -30,6 +33,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ignav.errors import IgnavError
+from ignav.sim.visibility import OVERLAP_SEEN, goal_view_points, view_overlap
 from ignav.sim.visibility import in_view as goal_in_view
 from ignav.task import STEP_INPUT_DIMS, STEP_INPUTS
 
@@ -114,6 +118,19 @@ def goal_input(name: str, pose: np.ndarray, visible=None) -> np.ndarray:
     return goal_pose_in_view(pose, visible)[..., IN_VIEW_COLUMNS[name]]
 
 
+def overlap_bit(overlap) -> np.ndarray:
+    """float32 [...]: 1.0 where a view overlap reaches `OVERLAP_SEEN` (the `goal_overlap` input)."""
+    return (np.asarray(overlap) >= OVERLAP_SEEN - 1e-9).astype(np.float32)
+
+
+def env_overlap(env) -> float:
+    """`view_overlap` of a GridHouseEnv's current view with its episode's goal view."""
+    s, ep = env.state, env.episode
+    gx, gy = ep.goal_position
+    points = goal_view_points(env.scene, gx, gy, ep.goal_heading, env.hfov_deg, env.camera_height)
+    return view_overlap(env.scene, s.x, s.y, s.heading, points, env.hfov_deg)
+
+
 def bearing_noise_radians(deg, names: Sequence[str], key: str, fix: str) -> float:
     """`deg` (a bearing error's std) in radians; IgnavError, one line naming `fix`, when it is above
     0 and `names` holds no input of `BEARING_PAIRS` for it to turn. `key` names the setting."""
@@ -162,10 +179,12 @@ def frame_step_inputs(
     goal_position: np.ndarray,
     goal_heading: np.ndarray,
     in_view: np.ndarray | None = None,
+    overlap: np.ndarray | None = None,
 ) -> np.ndarray:
     """float32 [N, E] for a store's frames: pose [N,2] / [N] before acting, `collided` [N] of each
     frame's own step, `episode_index` [N] into the goals [E,2] / [E]; `in_view` [N] (whether each
-    frame saw its goal, `ignav.data.goal_view`) is needed for `IN_VIEW_INPUTS` only."""
+    frame saw its goal, `ignav.data.goal_view`) is needed for `IN_VIEW_INPUTS` only, and `overlap`
+    [N] (each frame's `view_overlap` with its goal view) for `goal_overlap` only."""
     names = check_step_inputs(names)
     n = len(heading)
     parts = []
@@ -175,6 +194,10 @@ def frame_step_inputs(
             gp, gh = np.asarray(goal_position)[g], np.asarray(goal_heading)[g]
             pose = goal_pose(position[:, 0], position[:, 1], heading, gp[:, 0], gp[:, 1], gh)
             parts.append(goal_input(name, pose, in_view))
+        elif name == "goal_overlap":
+            if overlap is None:
+                raise ValueError("goal_overlap needs each frame's view overlap")
+            parts.append(overlap_bit(overlap)[:, None])
         elif name == "collided":
             parts.append(previous_collided(collided, episode_index)[:, None].astype(np.float32))
     return np.concatenate(parts, axis=1) if parts else np.zeros((n, 0), np.float32)
@@ -194,6 +217,8 @@ def env_step_inputs(names: Sequence[str], env, seen: bool | None = None) -> np.n
             if name in IN_VIEW_INPUTS and bit is None:
                 bit = goal_in_view(env.scene, s.x, s.y, s.heading, gx, gy, env.hfov_deg)
             parts.append(goal_input(name, pose, bit))
+        elif name == "goal_overlap":
+            parts.append(overlap_bit([env_overlap(env)]))
         elif name == "collided":
             parts.append(np.array([float(bool(env.collided))], np.float32))
     return np.concatenate(parts) if parts else np.zeros(0, np.float32)

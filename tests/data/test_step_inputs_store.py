@@ -13,7 +13,14 @@ from ignav.eval.rollout import make_env_factory
 from ignav.sim.episodes import load_episodes
 from ignav.sim.step_inputs import env_step_inputs
 
-NAMES = ["goal_pose", "collided", "goal_pose_in_view", "goal_bearing_in_view", "goal_in_view"]
+NAMES = [
+    "goal_pose",
+    "collided",
+    "goal_pose_in_view",
+    "goal_bearing_in_view",
+    "goal_in_view",
+    "goal_overlap",
+]
 
 
 def test_batches_carry_the_inputs_a_replay_of_the_episode_computes(tiny_data_dir):
@@ -22,13 +29,13 @@ def test_batches_carry_the_inputs_a_replay_of_the_episode_computes(tiny_data_dir
     dm = TrajectoryDataModule(str(tiny_data_dir), key, context_length=64, batch_size=2, inputs=NAMES)
     dm.setup("test")
     batch = next(iter(dm.test_dataloader()))
-    assert batch["step_inputs"].shape == (2, 64, 20)
+    assert batch["step_inputs"].shape == (2, 64, 21)
     assert (batch["step_inputs"][~batch["mask"]] == 0).all()
     episodes = {e.episode_id: e for e in load_episodes(tiny_data_dir / "test.json.gz")}
     env = make_env_factory(store.attrs["sim"])()
     actions = store.read_frames("action", 0, store.num_frames)
     collided = store.read_frames("collided", 0, store.num_frames)
-    in_view = []
+    in_view, overlap = [], []
     for row in range(2):
         traj = int(batch["trajectory"][row])
         ep = episodes[str(store.episodes["episode_id"][traj])]
@@ -41,8 +48,10 @@ def test_batches_carry_the_inputs_a_replay_of_the_episode_computes(tiny_data_dir
             np.testing.assert_allclose(got, env_step_inputs(NAMES, env), atol=1e-3)
             assert got[7] == (float(collided[start + t - 1]) if t else 0.0)
             in_view.append(got[15])
+            overlap.append(got[20])
             env.step(int(actions[start + t]))
     assert 0 < np.mean(in_view) < 1  # both cases of the in-view input were compared
+    assert 0 < np.mean(overlap) < 1  # and of the overlap input
 
 
 def _feature_key(store) -> str:

@@ -179,6 +179,12 @@ def test_bad_settings_are_user_errors(scene, nav):
     assert "explorer" not in expert_spec({"kind": "oracle", "explorer": {"view_range": 3.0}})
     full = expert_spec({"kind": "explorer", "explorer": {"view_range": 3.0}})["explorer"]
     assert full["view_range"] == 3.0 and "depth_size" in full and "stop_radius" not in full
+    # The default trigger adds no key (stores collected before it existed keep their fingerprint).
+    assert "trigger" not in full
+    spec = expert_spec({"kind": "explorer", "explorer": {"trigger": "overlap"}})
+    assert spec["explorer"]["trigger"] == "overlap"
+    with pytest.raises(IgnavError, match=r"trigger='seen': choose one of \['in_view', 'overlap'\]"):
+        expert_spec({"kind": "explorer", "explorer": {"trigger": "seen"}})
 
 
 def test_measuring_command(capsys):
@@ -190,3 +196,34 @@ def test_measuring_command(capsys):
     with pytest.raises(SystemExit) as err:
         main(["--view-range", "0"])
     assert err.value.code == 2 and "view_range" in capsys.readouterr().err
+
+
+def test_overlap_trigger_sees_the_goal_images_content_not_its_position():
+    # Half a metre in front of the goal camera, facing it: the goal position is in view, but what
+    # the goal image shows lies behind the agent. Just behind the goal, facing its heading, both are.
+    ep = _episode_in(TWO_ROOMS, TWO_NAV, ("straight", "easy"))
+    (gx, gy), gh = ep.goal_position, heading_index(ep.goal_heading)
+    h = ep.goal_heading
+    front = (gx + 0.5 * math.cos(h), gy + 0.5 * math.sin(h))
+    behind = (gx - 0.3 * math.cos(h), gy - 0.3 * math.sin(h))
+    assert TWO_NAV.is_free(*front) and TWO_NAV.is_free(*behind)
+    poses = {
+        "facing the goal": AgentState(*front, (gh + 6) % 12),
+        "behind the goal": AgentState(*behind, gh),
+    }
+    expect = {"in_view": (True, True), "overlap": (False, True)}
+    for trigger, seen in expect.items():
+        for (name, pose), want in zip(poses.items(), seen):
+            ex = ExplorerExpert(
+                TWO_ROOMS, ep.goal_position, ep.goal_heading, ExplorerConfig(trigger=trigger)
+            )
+            ex.observe(pose)
+            assert ex.goal_seen is want, (trigger, name)
+    # Beyond view_range, content in view does not count.
+    cfg = ExplorerConfig(trigger="overlap", view_range=0.01)
+    far = ExplorerExpert(TWO_ROOMS, ep.goal_position, ep.goal_heading, cfg)
+    far.observe(AgentState(*front, gh))
+    assert not far.goal_seen
+    # The overlap explorer still finds a goal behind the door.
+    actions = _execute(TWO_ROOMS, TWO_NAV, _episode_in(TWO_ROOMS, TWO_NAV), trigger="overlap")[2]
+    assert actions[-1] == STOP

@@ -117,14 +117,14 @@ def test_unknown_or_repeated_input_names_are_one_clear_error():
     assert check_step_inputs(None) == [] and check_step_inputs("collided") == ["collided"]
     with pytest.raises(
         IgnavError,
-        match=r"unknown input 'gps'.*goal_pose, goal_pose_in_view, goal_bearing_in_view, goal_in_view, collided",
+        match=r"unknown input 'gps'.*goal_pose, goal_pose_in_view, goal_bearing_in_view, goal_in_view, goal_overlap, collided",
     ):
         check_step_inputs(["goal_pose", "gps"])
     with pytest.raises(IgnavError, match=r"eval\.inputs"):
         check_step_inputs(["gps"], "eval.inputs")
     with pytest.raises(IgnavError, match="twice"):
         check_step_inputs(["collided", "collided"])
-    assert step_input_dim(list(STEP_INPUT_DIMS)) == sum(STEP_INPUT_DIMS.values()) == 20
+    assert step_input_dim(list(STEP_INPUT_DIMS)) == sum(STEP_INPUT_DIMS.values()) == 21
 
 
 def test_env_inputs_follow_the_env_state_and_its_last_collision():

@@ -41,3 +41,32 @@ def test_field_of_view_range_and_walls(scene):
         s.__dict__.update({k: v for k, v in scene.__dict__.items() if k != "_see_through"})
         object.__setattr__(s, "kind", np.array(blocked))
         assert in_view(s, x, y, 0.0, gx, y) is visible
+
+
+def test_view_overlap_is_what_the_camera_sees_of_the_goal_view(scene):
+    from ignav.sim.nav import NavGrid
+    from ignav.sim.visibility import OVERLAP_COLUMNS, goal_view_points, view_overlap
+
+    nav = NavGrid(scene)
+    rng = np.random.default_rng(0)
+    x0, y0, x1, y1 = scene.bounds
+    gx, gy = next((x, y) for x, y in rng.uniform((x0, y0), (x1, y1), (500, 2)) if nav.is_free(x, y))
+    for gh in (0.0, math.pi / 2):
+        pts = goal_view_points(scene, gx, gy, gh)
+        assert pts.shape == (OVERLAP_COLUMNS, 2)
+        assert goal_view_points(scene, gx, gy, gh) is pts  # cached per scene and goal
+        # Every point lies in front of the goal camera, within ±45° of its heading, at the first
+        # wall along its column: the goal camera itself sees all of them.
+        assert view_overlap(scene, gx, gy, gh, pts) == 1.0
+        assert all(abs(bearing(gx, gy, gh, px, py)) <= math.pi / 4 + 1e-6 for px, py in pts)
+        # Facing away from the goal view, none of it is in view.
+        assert view_overlap(scene, gx, gy, gh + math.pi, pts) == 0.0
+        # A quarter turn leaves the half of the columns on that side (the edge column at ±45°).
+        half = view_overlap(scene, gx, gy, gh + math.pi / 4, pts)
+        assert 0.4 <= half <= 0.6
+    # Hand-made points: two in view ahead, one behind the agent, one behind a wall cell.
+    x, y = gx, gy
+    ahead = [(x + 0.3, y), (x + 0.3, y + 0.1)]
+    assert view_overlap(scene, x, y, 0.0, np.array(ahead)) == 1.0
+    assert view_overlap(scene, x, y, 0.0, np.array([*ahead, (x - 0.5, y)])) == 2 / 3
+    assert view_overlap(scene, x, y, 0.0, np.zeros((0, 2))) == 0.0

@@ -70,28 +70,20 @@ def _pick_key(stores: list[TrajectoryStore], key: str | None) -> str:
     return common.pop()
 
 
-def fit(
-    data_dir: Path,
-    out: Path,
-    key: str | None = None,
+def fit_probe(
+    train: tuple,
+    val: tuple,
     epochs: int = 15,
     hidden: int = 256,
     seed: int = 0,
     batch_size: int = 256,
     lr: float = 1e-3,
-    progress: bool = True,
-    command: str = "",
-) -> dict:
-    """Fit, choose the epoch on val, write the probe directory; returns its manifest."""
-    if epochs < 1 or hidden < 1 or batch_size < 1 or lr <= 0:
-        raise IgnavError("--epochs, --hidden and --batch-size must be >= 1 and --lr > 0")
-    paths = [data_dir / f"{split}.zarr" for split in ("train", "val")]
-    for p in paths:
-        if not p.exists():
-            raise IgnavError(f"no store {p}; collect it with `python -m ignav.collect`")
-    stores = [TrajectoryStore.open(p) for p in paths]
-    key = _pick_key(stores, key)
-    (xt, gt, yt), (xv, gv, yv) = (split_data(s, key) for s in stores)
+    progress: bool = False,
+) -> tuple[InViewProbe, dict, list[dict]]:
+    """(probe, the val figures of the epoch kept, every epoch's) fitted on train = (frame
+    features [N,D], goal features [N,D], bits [N]), keeping the epoch of the best F1 on val."""
+    xt, gt, yt = train
+    xv, gv, yv = val
     torch.manual_seed(seed)
     probe = InViewProbe(xt.shape[1], hidden)
     probe.set_normalisation(torch.cat([xt, gt], dim=1))
@@ -115,6 +107,34 @@ def fit(
             best = history[-1]
             best_state = {k: v.clone() for k, v in probe.state_dict().items()}
     probe.load_state_dict(best_state)
+    return probe, best, history
+
+
+def fit(
+    data_dir: Path,
+    out: Path,
+    key: str | None = None,
+    epochs: int = 15,
+    hidden: int = 256,
+    seed: int = 0,
+    batch_size: int = 256,
+    lr: float = 1e-3,
+    progress: bool = True,
+    command: str = "",
+) -> dict:
+    """Fit, choose the epoch on val, write the probe directory; returns its manifest."""
+    if epochs < 1 or hidden < 1 or batch_size < 1 or lr <= 0:
+        raise IgnavError("--epochs, --hidden and --batch-size must be >= 1 and --lr > 0")
+    paths = [data_dir / f"{split}.zarr" for split in ("train", "val")]
+    for p in paths:
+        if not p.exists():
+            raise IgnavError(f"no store {p}; collect it with `python -m ignav.collect`")
+    stores = [TrajectoryStore.open(p) for p in paths]
+    key = _pick_key(stores, key)
+    (xt, gt, yt), (xv, gv, yv) = (split_data(s, key) for s in stores)
+    probe, best, history = fit_probe(
+        (xt, gt, yt), (xv, gv, yv), epochs, hidden, seed, batch_size, lr, progress
+    )
     manifest = {
         "encoder_key": key,
         "data_dir": str(data_dir),

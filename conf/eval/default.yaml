@@ -22,7 +22,8 @@ in_view_miss: 0.0         # probability that a goal in view reads as out of view
 in_view_false_alarm: 0.0  # probability that a goal out of view reads as in view, at a uniform bearing
                           # (goal_bearing_in_view, goal_in_view)
 in_view_probe: null  # a directory of `python -m ignav.eval.in_view_probe`: a model.inputs=[goal_in_view]
-                    # policy reads its in-view bit from that MLP on its own encoder features (camera only)
+                    # (or [goal_overlap], with a probe fitted --input goal_overlap) policy reads its
+                    # bit from that MLP on its own encoder features (camera only)
 in_view_probe_threshold: 0.5  # the probe says "in view" above this probability (choose it on val)
 online:             # online rollouts (ignav.evaluate and the online_eval training callback)
   batch_size: 16    # environments stepping together (results do not depend on it)

@@ -36,7 +36,7 @@ from ignav.data.windows import (
     passthrough,
 )
 from ignav.errors import IgnavError
-from ignav.models.in_view import load_probe, probe_inputs_problem
+from ignav.models.in_view import load_probe, probe_input, probe_inputs_problem
 from ignav.sim.step_inputs import (
     IN_VIEW_INPUTS,
     bearing_noise_radians,
@@ -129,17 +129,21 @@ class TrajectoryDataModule(L.LightningDataModule):
         self.goal_distance, self.distance_cache_dir = bool(goal_distance), distance_cache_dir
         if source not in ("features", "images"):
             raise IgnavError(f"datamodule.source={source!r}: choose 'features' or 'images'")
-        self.probe = None
+        self.probe, self.probe_input = None, None
         if in_view_probe:
             problem = probe_inputs_problem(self.inputs) or (
                 "it reads cached features, not images" if source == "images" else None
             )
             if problem:
                 raise IgnavError(
-                    f"datamodule.in_view_probe: {problem}; train with model.inputs=[goal_in_view] "
+                    f"datamodule.in_view_probe: {problem}; train with model.inputs=[goal_in_view] (or "
+                    "[goal_overlap]) "
                     "on cached features, or leave datamodule.in_view_probe=null"
                 )
-            self.probe, _ = load_probe(in_view_probe, encoder_key, "datamodule.in_view_probe")
+            self.probe, manifest = load_probe(
+                in_view_probe, encoder_key, "datamodule.in_view_probe", inputs=self.inputs
+            )
+            self.probe_input = probe_input(manifest)
         if context_length < 1 or batch_size < 1:
             raise IgnavError("datamodule.context_length and datamodule.batch_size must be >= 1")
         self.dir, self.encoder_key = Path(dir), encoder_key
@@ -246,21 +250,24 @@ class TrajectoryDataModule(L.LightningDataModule):
             episode,
             store.read_goals("position", slice(None)),
             store.read_goals("heading", slice(None)),
-            self._in_view(store, episode, features)
+            self._bits(store, episode, features, "goal_in_view", goal_in_view_frames)
             if set(IN_VIEW_INPUTS) & set(self.inputs)
             else None,
-            goal_overlap_frames(store) if "goal_overlap" in self.inputs else None,
+            self._bits(store, episode, features, "goal_overlap", goal_overlap_frames)
+            if "goal_overlap" in self.inputs
+            else None,
         )
         if self.bearing_noise:
             rng = np.random.default_rng([self.seed, SPLITS.index(split), 0x6E6F6973])
             values = turn_goal_bearing(values, self.inputs, rng.normal(0.0, self.bearing_noise, n))
         return torch.from_numpy(values)
 
-    def _in_view(self, store: TrajectoryStore, episode: np.ndarray, features) -> np.ndarray:
-        """bool [N]: each frame's in-view bit, from the simulator or from the probe on the
-        frames' cached `features` (the probe refuses an image source in __init__)."""
-        if self.probe is None:
-            return goal_in_view_frames(store)
+    def _bits(self, store, episode: np.ndarray, features, name: str, simulator) -> np.ndarray:
+        """[N]: each frame's values behind input `name`'s bit: `simulator(store)` (in-view bits or
+        view overlaps), or the bits of a probe of `name` on the frames' cached `features` (the
+        probe refuses an image source in __init__)."""
+        if self.probe is None or self.probe_input != name:
+            return simulator(store)
         x, g = (torch.from_numpy(a) for a in features)
         ep = torch.from_numpy(episode)
         return torch.cat(

@@ -1,13 +1,16 @@
 """Fit a goal-in-view probe (ignav.models.in_view) on a dataset's cached frozen-encoder features.
 
     python -m ignav.eval.in_view_probe <data dir> --out <probe dir> [--key KEY] [--epochs 15]
+        [--input goal_in_view | goal_overlap]
 
 It reads `<data dir>/train.zarr` and `val.zarr`, each frame's cached features and its episode
-goal's, and labels every frame with whether its goal was in view (ignav.data.goal_view). It trains
+goal's, and labels every frame with whether its goal was in view (ignav.data.goal_view), or with
+`--input goal_overlap` whether its goal image's content was (the `goal_overlap` bit). It trains
 on train and keeps the epoch with the best F1 of "in view" on val (the choice is made on val only).
 The probe directory gets the weights and a manifest with the val figures (precision, recall, the
 false-alarm rate on out-of-view frames) and this command; `eval.in_view_probe=<probe dir>` then
-gives a `model.inputs=[goal_in_view]` policy its in-view bit from the camera at rollout.
+gives a `model.inputs=[goal_in_view]` (or `[goal_overlap]`) policy its bit from the camera at
+rollout.
 """
 
 from __future__ import annotations
@@ -22,19 +25,25 @@ import torch
 from tqdm import tqdm
 
 from ignav.data.features_cache import feature_keys, load_features
-from ignav.data.goal_view import goal_in_view_frames
+from ignav.data.goal_view import goal_in_view_frames, goal_overlap_frames
 from ignav.data.store import TrajectoryStore
 from ignav.errors import IgnavError, exit_on_error
 from ignav.io import atomic_dir
-from ignav.models.in_view import InViewProbe, save_probe
+from ignav.models.in_view import PROBE_INPUTS, InViewProbe, save_probe
+from ignav.sim.step_inputs import overlap_bit
 
 
-def split_data(store: TrajectoryStore, key: str) -> tuple[torch.Tensor, torch.Tensor, np.ndarray]:
-    """(frame features [N,D], their goals' features [N,D], in-view bits [N]) of one store."""
+def split_data(
+    store: TrajectoryStore, key: str, bit: str = "goal_in_view"
+) -> tuple[torch.Tensor, torch.Tensor, np.ndarray]:
+    """(frame features [N,D], their goals' features [N,D], the bits [N] of input `bit`) of one
+    store: whether each frame's goal was in view, or (goal_overlap) its goal image's content."""
     frames, goals = load_features(store, key)
     episode = store.read_frames("episode_index", 0, store.num_frames)
     x = torch.from_numpy(frames.astype(np.float32))
     g = torch.from_numpy(goals.astype(np.float32))[torch.from_numpy(episode.astype(np.int64))]
+    if bit == "goal_overlap":
+        return x, g, overlap_bit(goal_overlap_frames(store)).astype(bool)
     return x, g, goal_in_view_frames(store)
 
 
@@ -121,22 +130,26 @@ def fit(
     lr: float = 1e-3,
     progress: bool = True,
     command: str = "",
+    bit: str = "goal_in_view",
 ) -> dict:
     """Fit, choose the epoch on val, write the probe directory; returns its manifest."""
     if epochs < 1 or hidden < 1 or batch_size < 1 or lr <= 0:
         raise IgnavError("--epochs, --hidden and --batch-size must be >= 1 and --lr > 0")
+    if bit not in PROBE_INPUTS:
+        raise IgnavError(f"--input {bit}: choose one of {', '.join(PROBE_INPUTS)}")
     paths = [data_dir / f"{split}.zarr" for split in ("train", "val")]
     for p in paths:
         if not p.exists():
             raise IgnavError(f"no store {p}; collect it with `python -m ignav.collect`")
     stores = [TrajectoryStore.open(p) for p in paths]
     key = _pick_key(stores, key)
-    (xt, gt, yt), (xv, gv, yv) = (split_data(s, key) for s in stores)
+    (xt, gt, yt), (xv, gv, yv) = (split_data(s, key, bit) for s in stores)
     probe, best, history = fit_probe(
         (xt, gt, yt), (xv, gv, yv), epochs, hidden, seed, batch_size, lr, progress
     )
     manifest = {
         "encoder_key": key,
+        "input": bit,
         "data_dir": str(data_dir),
         "train_frames": len(xt),
         "val_frames": len(xv),
@@ -166,16 +179,19 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--batch-size", type=int, default=256)
     parser.add_argument("--lr", type=float, default=1e-3)
+    parser.add_argument(
+        "--input", default="goal_in_view", help="the bit to give: goal_in_view | goal_overlap"
+    )
     args = parser.parse_args(argv)
     command = shlex.join(["python", "-m", "ignav.eval.in_view_probe", *(argv or sys.argv[1:])])
     with exit_on_error():
         m = fit(args.data_dir, args.out, args.key, args.epochs, args.hidden, args.seed,
-                args.batch_size, args.lr, command=command)  # fmt: skip
+                args.batch_size, args.lr, command=command, bit=args.input)  # fmt: skip
         b = m["chosen_on_val"]
         print(
-            f"in-view probe -> {args.out} (epoch {b['epoch']}, val: precision {b['precision']:.3f} "
-            f"recall {b['recall']:.3f} false alarms {b['false_alarm']:.3f} on "
-            f"{m['val_frames']} frames, {100 * m['in_view_share']['val']:.1f}% in view)"
+            f"{m['input']} probe -> {args.out} (epoch {b['epoch']}, val: precision "
+            f"{b['precision']:.3f} recall {b['recall']:.3f} false alarms {b['false_alarm']:.3f} "
+            f"on {m['val_frames']} frames, {100 * m['in_view_share']['val']:.1f}% with the bit)"
         )
 
 

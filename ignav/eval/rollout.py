@@ -211,10 +211,10 @@ class LearnedAgent:
             raise IgnavError(
                 f"{self.name}: eval.in_view_probe: "
                 + (problem or "it cannot be combined with the eval locator errors")
-                + "; evaluate a policy trained with model.inputs=[goal_in_view] (no locator "
-                "errors), or leave eval.in_view_probe=null"
+                + "; evaluate a policy trained with model.inputs=[goal_in_view] (or "
+                "[goal_overlap]; no locator errors), or leave eval.in_view_probe=null"
             )
-        probe, _ = load_probe(path, str(getattr(module.encoder, "key", "")))
+        probe, _ = load_probe(path, str(getattr(module.encoder, "key", "")), inputs=self.inputs)
         return probe
 
     @property
@@ -254,7 +254,7 @@ class LearnedAgent:
         t0 = time.perf_counter()
         extra = None
         if self.inputs:
-            if self.probe is not None:  # the in-view bit from the camera, not the simulator
+            if self.probe is not None:  # the probe's bit from the camera, not the simulator
                 said = self._probe_says(feats, slots)
                 rows = [env_step_inputs(self.inputs, envs[s], seen=b) for s, b in zip(slots, said)]
             else:

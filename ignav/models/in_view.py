@@ -9,8 +9,11 @@ ignav.eval.in_view_probe` fits one on a store's cached features; `eval.in_view_p
 rollout read the in-view bit of `model.inputs=[goal_in_view]` from it instead of the simulator, so
 that policy runs on its camera only.
 
-A probe directory holds `probe.pt` (the state dict) and `manifest.json` (the encoder's feature key,
-the widths, the held-out figures and the command that wrote it).
+A probe gives the bit of one input of `PROBE_INPUTS`: `goal_in_view` (the default) or, fitted with
+`--input goal_overlap`, whether the goal image's content is in view (`ignav.sim.visibility.
+view_overlap`); its manifest's `input` says which (probes written before it existed give
+`goal_in_view`). A probe directory holds `probe.pt` (the state dict) and `manifest.json` (the
+encoder's feature key, the input, the widths, the held-out figures and the command that wrote it).
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from torch import nn
 from ignav.errors import IgnavError
 
 PROBE_FILE, MANIFEST_FILE = "probe.pt", "manifest.json"
+PROBE_INPUTS = ("goal_in_view", "goal_overlap")  # the one-bit step inputs a probe can give
 
 
 class InViewProbe(nn.Module):
@@ -61,16 +65,23 @@ class InViewProbe(nn.Module):
         return torch.sigmoid(self(frames, goals)) > threshold
 
 
-def probe_inputs_problem(names) -> str | None:
-    """Why a policy with `model.inputs=names` cannot take its in-view bit from a probe (None: it
-    can): the probe says only whether the goal is in view, so the inputs must be `goal_in_view`,
-    with `collided` at most beside it (a bearing or pose would come from the simulator)."""
+def probe_input(manifest: dict) -> str:
+    """The input whose bit a probe gives (`goal_in_view` for probes from before the key)."""
+    return str(manifest.get("input", "goal_in_view"))
+
+
+def probe_inputs_problem(names, given: str | None = None) -> str | None:
+    """Why a policy with `model.inputs=names` cannot take its bit from a probe of input `given`
+    (None: it can): the probe says one bit only, so the inputs must be `given`, with `collided` at
+    most beside it (a bearing, a pose or another bit would come from the simulator). `given`
+    None: whichever of `PROBE_INPUTS` the inputs hold (the check before a probe is read)."""
     names = list(names)
-    if "goal_in_view" in names and set(names) <= {"goal_in_view", "collided"}:
+    given = given or next((n for n in PROBE_INPUTS if n in names), PROBE_INPUTS[0])
+    if given in names and set(names) <= {given, "collided"}:
         return None
     return (
-        f"a probe gives the bit of model.inputs=[goal_in_view] (beside collided at most), but "
-        f"model.inputs=[{', '.join(names)}]"
+        f"a probe of {given} gives the bit of model.inputs=[{given}] (beside collided at most), "
+        f"but model.inputs=[{', '.join(names)}]"
     )
 
 
@@ -83,11 +94,12 @@ def save_probe(probe: InViewProbe, out: Path, manifest: dict) -> None:
 
 
 def load_probe(
-    path: str | Path, encoder_key: str, setting: str = "eval.in_view_probe"
+    path: str | Path, encoder_key: str, setting: str = "eval.in_view_probe", inputs=None
 ) -> tuple[InViewProbe, dict]:
     """The probe in directory `path` and its manifest; IgnavError (one line naming `setting`, the
-    config key that gave `path`, and the fix) when it is missing, unreadable or was fitted on
-    another encoder's features than `encoder_key`."""
+    config key that gave `path`, and the fix) when it is missing, unreadable, was fitted on
+    another encoder's features than `encoder_key`, or (with `inputs`, the policy's model.inputs)
+    gives a bit those inputs cannot take (`probe_inputs_problem`)."""
     path = Path(path).expanduser()
     fix = "fit one with `python -m ignav.eval.in_view_probe <data dir> --out <dir>`"
     files = path / PROBE_FILE, path / MANIFEST_FILE
@@ -103,5 +115,10 @@ def load_probe(
         raise IgnavError(
             f"{setting}={path} was fitted on features {manifest.get('encoder_key')!r}, "
             f"but this checkpoint's encoder gives {encoder_key!r}; {fix} on that encoder's features"
+        )
+    if inputs is not None and (problem := probe_inputs_problem(inputs, probe_input(manifest))):
+        raise IgnavError(
+            f"{setting}={path}: {problem}; fit a probe with --input matching the policy's bit, "
+            f"or leave {setting}=null"
         )
     return probe.eval(), manifest

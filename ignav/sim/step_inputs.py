@@ -205,7 +205,8 @@ def frame_step_inputs(
 
 def env_step_inputs(names: Sequence[str], env, seen: bool | None = None) -> np.ndarray:
     """float32 [E] for a GridHouseEnv's current state: its agent pose, episode goal, last collision.
-    `seen` overrides the in-view bit of `IN_VIEW_INPUTS` (None: computed from the env's scene)."""
+    `seen` overrides the bit of `IN_VIEW_INPUTS` and of `goal_overlap` (None: computed from the
+    env's scene)."""
     names = check_step_inputs(names)
     parts = []
     for name in names:
@@ -218,7 +219,8 @@ def env_step_inputs(names: Sequence[str], env, seen: bool | None = None) -> np.n
                 bit = goal_in_view(env.scene, s.x, s.y, s.heading, gx, gy, env.hfov_deg)
             parts.append(goal_input(name, pose, bit))
         elif name == "goal_overlap":
-            parts.append(overlap_bit([env_overlap(env)]))
+            bit = float(seen) if seen is not None else overlap_bit(env_overlap(env))
+            parts.append(np.array([bit], np.float32))
         elif name == "collided":
             parts.append(np.array([float(bool(env.collided))], np.float32))
     return np.concatenate(parts) if parts else np.zeros(0, np.float32)

@@ -60,7 +60,11 @@ def test_bad_probe_input_is_one_line_and_writes_nothing(probe_dir, tiny_data_dir
         fit(tmp_path, tmp_path / "b", progress=False)
     with pytest.raises(IgnavError, match="--epochs"):
         fit(tiny_data_dir, tmp_path / "c", epochs=0, progress=False)
-    assert not any((tmp_path / n).exists() for n in "abc")
+    with pytest.raises(
+        IgnavError, match="--input goal_pose: choose one of goal_in_view, goal_overlap"
+    ):
+        fit(tiny_data_dir, tmp_path / "d", progress=False, bit="goal_pose")
+    assert not any((tmp_path / n).exists() for n in "abcd")
 
 
 def test_a_rollout_reads_its_in_view_bit_from_the_probe(probe_dir, tmp_path, tiny_ckpt_dir):
@@ -94,7 +98,9 @@ def test_a_rollout_reads_its_in_view_bit_from_the_probe(probe_dir, tmp_path, tin
     # A checkpoint without goal_in_view, or with a bearing input, refuses the probe.
     for names in ([], ["goal_bearing_in_view"]):
         other = load_learned_module(tiny_ckpt_dir(names))
-        with pytest.raises(IgnavError, match=r"eval\.in_view_probe: a probe gives the bit of"):
+        with pytest.raises(
+            IgnavError, match=r"eval\.in_view_probe: a probe of goal_in_view gives the bit of"
+        ):
             LearnedAgent(other, in_view_probe=str(out))
 
 
@@ -135,3 +141,54 @@ def test_training_frames_take_their_in_view_bit_from_the_probe(probe_dir, tiny_d
     ):
         with pytest.raises(IgnavError, match=rf"datamodule\.in_view_probe: .*{message}"):
             TrajectoryDataModule(str(tiny_data_dir), key, in_view_probe=str(out), **kwargs)
+
+
+@pytest.fixture(scope="module")
+def overlap_probe_dir(tiny_data_dir, tmp_path_factory):
+    out = tmp_path_factory.mktemp("probe") / "overlap"
+    manifest = fit(tiny_data_dir, out, epochs=1, hidden=16, progress=False, bit="goal_overlap")
+    return out, manifest
+
+
+def test_an_overlap_probe_is_fitted_on_overlap_bits_and_gives_only_that_input(
+    overlap_probe_dir, probe_dir, tiny_data_dir, tmp_path, tiny_ckpt_dir
+):
+    from ignav.data.datamodule import TrajectoryDataModule
+    from ignav.data.features_cache import load_features
+    from ignav.data.goal_view import goal_in_view_frames, goal_overlap_frames
+    from ignav.data.store import TrajectoryStore
+    from ignav.eval.checkpoints import load_learned_module
+    from ignav.eval.rollout import LearnedAgent
+    from ignav.sim.step_inputs import overlap_bit
+
+    out, manifest = overlap_probe_dir
+    store = TrajectoryStore.open(tiny_data_dir / "train.zarr")
+    bits = overlap_bit(goal_overlap_frames(store))
+    assert manifest["input"] == "goal_overlap"
+    assert manifest["in_view_share"]["train"] == pytest.approx(bits.mean())
+    assert bits.mean() != pytest.approx(goal_in_view_frames(store).mean())  # another label
+    # Training frames of a goal_overlap policy take the probe's bits.
+    key = manifest["encoder_key"]
+    dm = TrajectoryDataModule(
+        str(tiny_data_dir), key, inputs=["goal_overlap"], in_view_probe=str(out)
+    )
+    frames, goals = load_features(store, key)
+    episode = store.read_frames("episode_index", 0, store.num_frames)
+    probe, _ = load_probe(out, key)
+    said = probe.in_view(torch.from_numpy(frames), torch.from_numpy(goals[episode])).numpy()
+    values = dm.dataset("train").step_inputs.numpy()
+    np.testing.assert_array_equal(values[:, 0], said.astype(np.float32))
+    # A probe gives the one input it was fitted for: either way round is refused in one line.
+    with pytest.raises(IgnavError, match=r"datamodule\.in_view_probe=.*: a probe of goal_overlap"):
+        TrajectoryDataModule(
+            str(tiny_data_dir), key, inputs=["goal_in_view"], in_view_probe=str(out)
+        )
+    overlap_policy = load_learned_module(tiny_ckpt_dir(["goal_overlap"]))
+    in_view_policy = load_learned_module(tiny_ckpt_dir(["goal_in_view"]))
+    assert LearnedAgent(overlap_policy, in_view_probe=str(out)).probe is not None
+    for module, wrong, name in (
+        (in_view_policy, out, "goal_overlap"),
+        (overlap_policy, probe_dir[0], "goal_in_view"),
+    ):
+        with pytest.raises(IgnavError, match=rf"eval\.in_view_probe=.*: a probe of {name} gives"):
+            LearnedAgent(module, in_view_probe=str(wrong))

@@ -176,3 +176,29 @@ def test_env_in_view_input_follows_the_sight_line_to_the_goal():
         seen.append(bit)
         env.step(TURN_LEFT)
     assert any(seen) and not all(seen)
+
+
+def test_env_overlap_input_is_the_goal_views_overlap_bit_unless_told():
+    from ignav.sim.env import GridHouseEnv
+    from ignav.sim.episodes import sample_episodes
+    from ignav.sim.nav import NavGrid
+    from ignav.sim.scenes import make_scene
+    from ignav.sim.visibility import OVERLAP_SEEN, goal_view_points, view_overlap
+    from ignav.task import TURN_LEFT
+
+    scene = make_scene(200000)
+    ep = sample_episodes(scene, NavGrid(scene), {("straight", "easy"): 1}, seed=1)[0]
+    env = GridHouseEnv(width=16, height=16)
+    env.reset(options={"episode": ep})
+    points = goal_view_points(scene, *ep.goal_position, ep.goal_heading)
+    bits = []
+    for _ in range(12):  # a full turn on the spot
+        s = env.state
+        share = view_overlap(env.scene, s.x, s.y, s.heading, points)
+        bit = env_step_inputs(["goal_overlap"], env)[0]
+        assert bit == float(share >= OVERLAP_SEEN)
+        for told in (True, False):  # a probe's word replaces it
+            assert env_step_inputs(["goal_overlap"], env, seen=told)[0] == float(told)
+        bits.append(bit)
+        env.step(TURN_LEFT)
+    assert 0 < np.mean(bits) < 1

@@ -39,7 +39,9 @@ def main(episodes_file: str, overrides: list[str]) -> None:
         )
         rows.append((ep.category, bool(info["success"]), float(info["spl"]),
                      float(info["path_length"]), len(frames["action"])))  # fmt: skip
-    print(f"expert {spec['expert']['kind']} on {episodes_file} ({len(rows)} episodes)\n")
+    trigger = spec["expert"].get("explorer", {}).get("trigger")  # present when not the default
+    name = spec["expert"]["kind"] + (f" (trigger {trigger})" if trigger else "")
+    print(f"expert {name} on {episodes_file} ({len(rows)} episodes)\n")
     print(
         "| path type | difficulty | n | Success [95% CI] | SPL [95% CI] | path length (m) | steps |"
     )

@@ -43,13 +43,24 @@ ROWS = [
 ]
 # beside the ladder, tabled on their own (`table.py ROOT OUT NAME ROW...`)
 EXTRA_ROWS = [
-    ("p4v", "beside: r4 + the goal's pose only while it is in view (the in-view bound)", "explorer"),
+    (
+        "p4v",
+        "beside: r4 + the goal's pose only while it is in view (the in-view bound)",
+        "explorer",
+    ),
     ("p4b", "beside: r4 + only the goal's bearing while it is in view (no distance)", "explorer"),
     ("p4i", "beside: r4 + only whether the goal is in view (no bearing)", "explorer"),
+    ("p4o", "beside: r4 + only whether the goal image's content is in view", "explorer"),
+    ("r4o", "beside: r4's recipe on the overlap explorer's data (camera only)", "explorer_overlap"),
+    ("p4x", "beside: r4o + whether the goal image's content is in view", "explorer_overlap"),
 ]
 # Expert success on the same 240 test episodes (experiments/explorer/explorer_on_test.md,
-# oracle_on_test.md): (straight, curved, all).
-EXPERT = {"oracle": (1.0, 1.0, 1.0), "explorer": (119 / 120, 115 / 120, 234 / 240)}
+# oracle_on_test.md, overlap_explorer_on_test.md): (straight, curved, all).
+EXPERT = {
+    "oracle": (1.0, 1.0, 1.0),
+    "explorer": (119 / 120, 115 / 120, 234 / 240),
+    "explorer_overlap": (119 / 120, 116 / 120, 235 / 240),  # overlap_explorer_on_test.md
+}
 
 
 def offline(train: Path) -> dict | None:

@@ -6,6 +6,8 @@ stop: sample        # when the policy may STOP: sample (the paper: STOP is one m
                     # argmax (STOP only when it is the arg-max; otherwise top-k among the moves) |
                     # head (STOP once the goal-distance head reads < stop_head.tau for stop_head.n
                     # consecutive steps; otherwise top-k among the moves; needs model.distance_weight > 0)
+                    # | oracle (privileged, ignav.evaluate only: STOP exactly when a STOP would succeed,
+                    # the simulator says; otherwise top-k among the moves: what a perfect stop buys)
 stop_head:          # eval.stop=head only (chosen on val; sweep with -m eval.stop_head.tau=0.5,1.0,1.5)
   tau: 1.0          # metres, > 0
   n: 2              # consecutive steps below tau, >= 1

@@ -260,7 +260,10 @@ class LearnedAgent:
             else:
                 rows = [self.locator.row(s, envs[s]) for s in slots]
             extra = torch.from_numpy(np.stack(rows))
-        actions = self.inference.select_action(slots, feats, extra)
+        at_goal = None
+        if getattr(self.inference.rule, "needs_at_goal", False):  # eval.stop=oracle (privileged)
+            at_goal = [envs[s].stop_would_succeed for s in slots]
+        actions = self.inference.select_action(slots, feats, extra, at_goal)
         self.timings["decode"] += time.perf_counter() - t0
         return actions
 

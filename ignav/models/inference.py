@@ -22,7 +22,9 @@ stop_head)` builds the rule of the `eval.stop` setting (`STOP_RULES`: `sample`, 
 STOP is one more token for top-k; `argmax`, `ArgmaxStop`; `head`, `HeadStop`: STOP once the
 policy's goal-distance head reads below tau for n consecutive steps, `eval.stop_head.{tau,n}`) and
 is the one place that maps that setting to a rule, for ignav.evaluate and the training callbacks
-alike. A rule that needs more than the logits says so: `needs_distance = True` makes
+alike (`oracle`, `OracleStop`, privileged: STOP exactly when a STOP would succeed, which the
+caller passes as `select_action(..., at_goal=...)`; ignav.evaluate's rollouts do, other callers
+are refused in one line). A rule that needs more than the logits says so: `needs_distance = True` makes
 PolicyInference decode with the policy's `heads` and pass the slots' predicted distances (m) and
 slot ids as keywords (`rule(logits, generators, distance=..., slots=...)`), and a rule with
 per-episode state has `reset(slots)`, which PolicyInference calls when episodes start. Every episode samples from
@@ -234,11 +236,49 @@ class HeadStop:
         return out
 
 
+ORACLE_STOP_FIX = (
+    "eval.stop=oracle reads the simulator at every step, which only ignav.evaluate's rollouts "
+    "give it; use eval.stop=sample, argmax or head here"
+)
+
+
+class OracleStop:
+    """Privileged: STOP exactly when a STOP would succeed (the simulator says so), otherwise top-k
+    sampling among the moves; the policy's STOP logit is ignored. An upper bound: what a perfect
+    stop detector would buy the policy's navigation.
+
+    Args:
+        sampling: the top-k rule used among the moves.
+    """
+
+    needs_at_goal = True
+
+    def __init__(self, sampling: TopKSampling):
+        self.sampling = sampling
+        self.moves = MoveSampling(sampling)
+
+    def __call__(
+        self,
+        logits: torch.Tensor,
+        generators: Sequence[torch.Generator],
+        at_goal: Sequence[bool] | None = None,
+    ) -> list[int]:
+        """One action per row; `at_goal` [n]: whether a STOP would succeed for each row."""
+        if at_goal is None:
+            raise IgnavError(ORACLE_STOP_FIX)
+        logits = logits.float().cpu()
+        return [
+            STOP if bool(a) else self.moves(logits[i : i + 1], g)
+            for i, (g, a) in enumerate(zip(generators, at_goal, strict=True))
+        ]
+
+
 # The `eval.stop` rules: name -> builder from the top-k sampling rule and `eval.stop_head`.
 STOP_RULES = {
     "sample": lambda sampling, head: sampling,
     "argmax": lambda sampling, head: ArgmaxStop(sampling),
     "head": lambda sampling, head: HeadStop(sampling, **head),
+    "oracle": lambda sampling, head: OracleStop(sampling),
 }
 STOP_HEAD_KEYS = ("tau", "n")
 
@@ -499,12 +539,16 @@ class PolicyInference:
         slots: Sequence[int],
         obs_features: torch.Tensor,
         step_inputs: torch.Tensor | None = None,
+        at_goal: Sequence[bool] | None = None,
     ) -> list[int]:
         """One action per slot for its new observation [n, D] (and its extra inputs [n, E] when
-        the policy takes them); the actions are recorded."""
+        the policy takes them); the actions are recorded. `at_goal` [n] (whether a STOP would
+        succeed) is read by the privileged `eval.stop=oracle` rule only."""
         logits = self.next_logits(slots, obs_features, step_inputs)
         generators = [self.generators[int(s)] for s in slots]
-        if self.needs_distance:
+        if getattr(self.rule, "needs_at_goal", False):
+            actions = self.rule(logits, generators, at_goal=at_goal)
+        elif self.needs_distance:
             actions = self.rule(logits, generators, distance=self.last_distance, slots=slots)
         else:
             actions = self.rule(logits, generators)

@@ -219,6 +219,12 @@ class GridHouseEnv(gym.Env):
         return self._obs(), float(reward), terminated, truncated, self._info()
 
     @property
+    def stop_would_succeed(self) -> bool:
+        """Whether a STOP now would succeed (geodesic distance below the success distance): what
+        the privileged `eval.stop=oracle` rule reads."""
+        return bool(success(True, self._distance, self.success_distance))
+
+    @property
     def collided(self) -> bool:
         """Whether the last step's move was blocked (False after reset and after STOP)."""
         return bool(getattr(self, "_collided", False))

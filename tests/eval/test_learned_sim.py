@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -195,3 +196,42 @@ def test_bearing_noise_turns_the_goal_pose_input_reproducibly(
         IgnavError, match=r"eval\.bearing_noise_kind='walk': choose step or episode"
     ):
         LearnedAgent(module, bearing_noise_deg=30, bearing_noise_kind="walk")
+
+
+def test_oracle_stop_stops_exactly_when_a_stop_would_succeed(tiny_ckpt, few_episodes):
+    from ignav.models.inference import PolicyInference, action_rule
+    from ignav.task import STOP
+
+    module = load_learned_module(tiny_ckpt)
+    limits = {"easy": 60, "medium": 60, "hard": 60}
+    make = make_env_factory({**OmegaConf.to_container(SIM_CFG), "step_limits": limits})
+    # An episode that starts at its goal stops at once; the others (an untrained policy never
+    # comes near their goals) never STOP at all.
+    at_goal = dataclasses.replace(
+        few_episodes[0], episode_id="at-goal", start_position=few_episodes[0].goal_position
+    )
+    episodes = [at_goal, *few_episodes]
+    results = rollout(LearnedAgent(module, k=2, stop="oracle"), episodes, make, 2, seed=3)
+    assert results[0].actions == [STOP] and results[0].success == 1.0
+    assert [r.success for r in results[1:]] == [0.0] * len(few_episodes)
+    for r in results:
+        assert STOP not in r.actions[:-1]
+        assert r.success == float(r.min_distance_to_goal < 1.0)  # SIM_CFG's success distance
+        assert r.failure not in ("missed_stop",) and not str(r.failure).startswith("premature")
+        assert r.called_stop == bool(r.success)
+    # Against the same policy's own stops, a hand-made case: a row at the goal STOPs without
+    # drawing, a row elsewhere never STOPs though STOP has the largest logit.
+    rule = action_rule(4, 1.0, "oracle")
+    logits = torch.tensor([[5.0, 1.0, 0.5, 0.2]]).repeat(2, 1)
+    gens = [torch.Generator().manual_seed(i) for i in range(2)]
+    state = gens[0].get_state()
+    for _ in range(30):
+        out = rule(logits, gens, at_goal=[True, False])
+        assert out[0] == STOP and out[1] != STOP
+    assert torch.equal(gens[0].get_state(), state)
+    # Outside ignav.evaluate's rollouts (no simulator at hand) it is one clear error.
+    dim = int(module.encoder.dim)
+    inference = PolicyInference(module.policy, rule=rule)
+    inference.reset([0], torch.zeros(1, dim), [0])
+    with pytest.raises(IgnavError, match=r"eval\.stop=oracle reads the simulator"):
+        inference.select_action([0], torch.zeros(1, dim))

@@ -23,6 +23,11 @@ per-seed successes beside it):
   test_k2 (trained and tested on the probe's bits).
 - camera_in_view_threshold.{md,csv} (camera_in_view_threshold.sh): p4i with the probe at each
   threshold tried on the 192 val16 episodes (val16_k2_probe_t<T>, threshold 0.T).
+- overlap_switch.{md,csv} (privileged_overlap_bit.sh, overlap_rows.sh, camera_overlap_probe.sh,
+  oracle_stop.sh): which switch the explorer's labels turn on (the goal position in view, or the
+  goal image's content: `data.expert.explorer.trigger=overlap`), which bit the policy gets, and
+  how it stops: p4i, p4o, r4o, p4x's test_k2, p4x's test_k2_probe (the overlap probe's bit) and
+  r4o, p4x's test_k2_oraclestop (`eval.stop=oracle`, a perfect stop).
 """
 
 from __future__ import annotations
@@ -146,6 +151,31 @@ def camera_table(root: Path, out: Path) -> bool:
     return _table(out, "camera_in_view", columns, rows)
 
 
+OVERLAP = [  # (row, folder, the expert's switch, the bit in training -> at test, how it stops)
+    ("p4i", "test_k2", "goal position in view", "position in view (simulator)", "its own"),
+    ("p4o", "test_k2", "goal position in view", "content in view (simulator)", "its own"),
+    ("r4o", "test_k2", "goal image's content in view", "none (camera only)", "its own"),
+    ("p4x", "test_k2", "goal image's content in view", "content in view (simulator)", "its own"),
+    ("p4x", "test_k2_probe", "goal image's content in view",
+     "content in view: simulator -> the probe's (camera only)", "its own"),
+    ("r4o", "test_k2_oraclestop", "goal image's content in view", "none (camera only)",
+     "perfect (eval.stop=oracle)"),
+    ("p4x", "test_k2_oraclestop", "goal image's content in view", "content in view (simulator)",
+     "perfect (eval.stop=oracle)"),
+]  # fmt: skip
+
+
+def overlap_table(root: Path, out: Path) -> bool:
+    """overlap_switch.{md,csv}: the expert's switch, the policy's bit and its stop, row by row."""
+    rows = [
+        ([row, switch, bit, stop], {"row": row, "folder": folder, "expert_switch": switch,
+         "bit": bit, "stop": stop}, _seeds(root, row), folder)
+        for row, folder, switch, bit, stop in OVERLAP
+    ]  # fmt: skip
+    columns = ["row", "the expert's switch", "the policy's bit", "STOP"]
+    return _table(out, "overlap_switch", columns, rows)
+
+
 def threshold_table(root: Path, out: Path) -> bool:
     """camera_in_view_threshold.{md,csv}: p4i on val16 with the probe at each threshold tried."""
     seeds = _seeds(root, "p4i")
@@ -156,7 +186,7 @@ def threshold_table(root: Path, out: Path) -> bool:
 
 def main(root: Path, out: Path) -> None:
     found = [noise_table(root, out), detector_table(root, out), camera_table(root, out)]
-    found.append(threshold_table(root, out))
+    found += [threshold_table(root, out), overlap_table(root, out)]
     if not any(found):
         sys.exit(f"error: no finished p4v, p4b, p4i or p4ip test runs under {root}")
 

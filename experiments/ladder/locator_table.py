@@ -27,7 +27,7 @@ per-seed successes beside it):
   oracle_stop.sh): which switch the explorer's labels turn on (the goal position in view, or the
   goal image's content: `data.expert.explorer.trigger=overlap`), which bit the policy gets, and
   how it stops: p4i, p4o, r4o, p4x's test_k2, p4x's test_k2_probe (the overlap probe's bit) and
-  r4o, p4x's test_k2_oraclestop (`eval.stop=oracle`, a perfect stop).
+  r4o, p4x and p4i's test_k2_oraclestop (`eval.stop=oracle`, a perfect stop).
 """
 
 from __future__ import annotations
@@ -161,6 +161,8 @@ OVERLAP = [  # (row, folder, the expert's switch, the bit in training -> at test
     ("r4o", "test_k2_oraclestop", "goal image's content in view", "none (camera only)",
      "perfect (eval.stop=oracle)"),
     ("p4x", "test_k2_oraclestop", "goal image's content in view", "content in view (simulator)",
+     "perfect (eval.stop=oracle)"),
+    ("p4i", "test_k2_oraclestop", "goal position in view", "position in view (simulator)",
      "perfect (eval.stop=oracle)"),
 ]  # fmt: skip
 

@@ -35,6 +35,7 @@ from ignav.eval.metrics import classify_failure
 from ignav.models.in_view import load_probe, probe_inputs_problem
 from ignav.models.inference import PolicyInference, action_rule
 from ignav.sim.env import GridHouseEnv
+from ignav.sim.experts import StopRegion
 from ignav.sim.locator import LocatorErrors
 from ignav.sim.metrics import nrns_success
 from ignav.sim.nav import ShortestPathFollower
@@ -260,10 +261,14 @@ class LearnedAgent:
             else:
                 rows = [self.locator.row(s, envs[s]) for s in slots]
             extra = torch.from_numpy(np.stack(rows))
-        at_goal = None
-        if getattr(self.inference.rule, "needs_at_goal", False):  # eval.stop=oracle (privileged)
-            at_goal = [envs[s].stop_would_succeed for s in slots]
-        actions = self.inference.select_action(slots, feats, extra, at_goal)
+        at_goal, rule = None, self.inference.rule
+        if getattr(rule, "needs_at_goal", False):  # eval.stop=oracle / oracle_view (privileged)
+            if rule.view:
+                at_goal = [envs[s].in_stop_region(StopRegion()) for s in slots]
+            else:
+                at_goal = [envs[s].stop_would_succeed for s in slots]
+        kw = {} if at_goal is None else {"at_goal": at_goal}
+        actions = self.inference.select_action(slots, feats, extra, **kw)
         self.timings["decode"] += time.perf_counter() - t0
         return actions
 

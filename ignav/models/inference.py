@@ -22,9 +22,9 @@ stop_head)` builds the rule of the `eval.stop` setting (`STOP_RULES`: `sample`, 
 STOP is one more token for top-k; `argmax`, `ArgmaxStop`; `head`, `HeadStop`: STOP once the
 policy's goal-distance head reads below tau for n consecutive steps, `eval.stop_head.{tau,n}`) and
 is the one place that maps that setting to a rule, for ignav.evaluate and the training callbacks
-alike (`oracle`, `OracleStop`, privileged: STOP exactly when a STOP would succeed, which the
-caller passes as `select_action(..., at_goal=...)`; ignav.evaluate's rollouts do, other callers
-are refused in one line). A rule that needs more than the logits says so: `needs_distance = True` makes
+alike (`oracle` and `oracle_view`, `OracleStop`, privileged: STOP exactly when a STOP would
+succeed, or only in the expert's STOP region, which the caller passes as `select_action(...,
+at_goal=...)`; ignav.evaluate's rollouts do, other callers are refused in one line). A rule that needs more than the logits says so: `needs_distance = True` makes
 PolicyInference decode with the policy's `heads` and pass the slots' predicted distances (m) and
 slot ids as keywords (`rule(logits, generators, distance=..., slots=...)`), and a rule with
 per-episode state has `reset(slots)`, which PolicyInference calls when episodes start. Every episode samples from
@@ -237,24 +237,29 @@ class HeadStop:
 
 
 ORACLE_STOP_FIX = (
-    "eval.stop=oracle reads the simulator at every step, which only ignav.evaluate's rollouts "
-    "give it; use eval.stop=sample, argmax or head here"
+    "eval.stop=oracle (and oracle_view) reads the simulator at every step, which only "
+    "ignav.evaluate's rollouts give it; use eval.stop=sample, argmax or head here"
 )
 
 
 class OracleStop:
-    """Privileged: STOP exactly when a STOP would succeed (the simulator says so), otherwise top-k
+    """Privileged: STOP exactly when the caller says the agent is at the goal, otherwise top-k
     sampling among the moves; the policy's STOP logit is ignored. An upper bound: what a perfect
-    stop detector would buy the policy's navigation.
+    stop detector would buy the policy's navigation. `view=False` (`eval.stop=oracle`): wherever
+    a STOP would succeed (within the success distance, any heading); `view=True`
+    (`eval.stop=oracle_view`): only in the expert's STOP region (`ignav.sim.experts.StopRegion`'s
+    defaults: within 0.75 m, heading within 30 degrees of the goal's), where the view shows what
+    the goal image shows, so a camera could tell.
 
     Args:
         sampling: the top-k rule used among the moves.
+        view: which of the two the caller tests.
     """
 
     needs_at_goal = True
 
-    def __init__(self, sampling: TopKSampling):
-        self.sampling = sampling
+    def __init__(self, sampling: TopKSampling, view: bool = False):
+        self.sampling, self.view = sampling, bool(view)
         self.moves = MoveSampling(sampling)
 
     def __call__(
@@ -279,6 +284,7 @@ STOP_RULES = {
     "argmax": lambda sampling, head: ArgmaxStop(sampling),
     "head": lambda sampling, head: HeadStop(sampling, **head),
     "oracle": lambda sampling, head: OracleStop(sampling),
+    "oracle_view": lambda sampling, head: OracleStop(sampling, view=True),
 }
 STOP_HEAD_KEYS = ("tau", "n")
 

@@ -29,6 +29,7 @@ import numpy as np
 from ignav.errors import IgnavError
 from ignav.sim.agent import AgentState, check_action, collision_kind, heading_index, step_agent
 from ignav.sim.episodes import Episode, sample_episodes
+from ignav.sim.experts import in_stop_region
 from ignav.sim.metrics import soft_spl, spl, success
 from ignav.sim.nav import NavGrid
 from ignav.sim.render import Renderer, check_camera
@@ -223,6 +224,12 @@ class GridHouseEnv(gym.Env):
         """Whether a STOP now would succeed (geodesic distance below the success distance): what
         the privileged `eval.stop=oracle` rule reads."""
         return bool(success(True, self._distance, self.success_distance))
+
+    def in_stop_region(self, region) -> bool:
+        """Whether the agent is in `region` (an `ignav.sim.experts.StopRegion`: geodesic distance
+        below its radius, heading within its angle of the goal heading), where the region expert
+        labels STOP: what the privileged `eval.stop=oracle_view` rule reads."""
+        return in_stop_region(self._distance, self.state.heading, self.episode.goal_heading, region)
 
     @property
     def collided(self) -> bool:

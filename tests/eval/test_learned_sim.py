@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 
 import numpy as np
 import pytest
@@ -214,6 +215,16 @@ def test_oracle_stop_stops_exactly_when_a_stop_would_succeed(tiny_ckpt, few_epis
     results = rollout(LearnedAgent(module, k=2, stop="oracle"), episodes, make, 2, seed=3)
     assert results[0].actions == [STOP] and results[0].success == 1.0
     assert [r.success for r in results[1:]] == [0.0] * len(few_episodes)
+    # oracle_view stops only in the expert's STOP region (within 0.75 m, heading within 30 degrees
+    # of the goal's): at the goal facing its heading at once; facing away, not at the first step,
+    # and any later STOP succeeds.
+    facing = dataclasses.replace(at_goal, start_heading=at_goal.goal_heading)
+    away = dataclasses.replace(
+        at_goal, episode_id="away", start_heading=at_goal.goal_heading + math.pi
+    )
+    got = rollout(LearnedAgent(module, k=2, stop="oracle_view"), [facing, away], make, 2, seed=3)
+    assert got[0].actions == [STOP] and got[0].success == 1.0
+    assert got[1].actions[0] != STOP and got[1].called_stop == bool(got[1].success)
     for r in results:
         assert STOP not in r.actions[:-1]
         assert r.success == float(r.min_distance_to_goal < 1.0)  # SIM_CFG's success distance
@@ -233,5 +244,7 @@ def test_oracle_stop_stops_exactly_when_a_stop_would_succeed(tiny_ckpt, few_epis
     dim = int(module.encoder.dim)
     inference = PolicyInference(module.policy, rule=rule)
     inference.reset([0], torch.zeros(1, dim), [0])
-    with pytest.raises(IgnavError, match=r"eval\.stop=oracle reads the simulator"):
+    with pytest.raises(
+        IgnavError, match=r"eval\.stop=oracle \(and oracle_view\) reads the simulator"
+    ):
         inference.select_action([0], torch.zeros(1, dim))

@@ -165,7 +165,8 @@ def test_stop_rule_sample_is_plain_topk_with_the_same_draws():
 
 def test_unknown_stop_rule_names_the_choices():
     with pytest.raises(
-        IgnavError, match=r"eval\.stop must be one of sample, argmax, head, oracle, got 'never'"
+        IgnavError,
+        match=r"eval\.stop must be one of sample, argmax, head, oracle, oracle_view, got 'never'",
     ):
         action_rule(2, 1.0, "never")
     with pytest.raises(IgnavError, match=r"sampling\.k"):

@@ -8,7 +8,7 @@ stop: sample        # when the policy may STOP: sample (the paper: STOP is one m
                     # consecutive steps; otherwise top-k among the moves; needs model.distance_weight > 0)
                     # | oracle (privileged, ignav.evaluate only: STOP exactly when a STOP would succeed,
                     # the simulator says; otherwise top-k among the moves: what a perfect stop buys) |
-                    # oracle_view (the same, but only in the expert's STOP region: within 0.75 m and
+                    # oracle_view (the same, but only in the default stop_region: within 0.75 m and
                     # heading within 30 degrees of the goal's, where the view shows the goal image)
 stop_head:          # eval.stop=head only (chosen on val; sweep with -m eval.stop_head.tau=0.5,1.0,1.5)
   tau: 1.0          # metres, > 0

@@ -23,7 +23,7 @@ STOP is one more token for top-k; `argmax`, `ArgmaxStop`; `head`, `HeadStop`: ST
 policy's goal-distance head reads below tau for n consecutive steps, `eval.stop_head.{tau,n}`) and
 is the one place that maps that setting to a rule, for ignav.evaluate and the training callbacks
 alike (`oracle` and `oracle_view`, `OracleStop`, privileged: STOP exactly when a STOP would
-succeed, or only in the expert's STOP region, which the caller passes as `select_action(...,
+succeed, or only in the default `StopRegion` (within 0.75 m, facing the goal heading), which the caller passes as `select_action(...,
 at_goal=...)`; ignav.evaluate's rollouts do, other callers are refused in one line). A rule that needs more than the logits says so: `needs_distance = True` makes
 PolicyInference decode with the policy's `heads` and pass the slots' predicted distances (m) and
 slot ids as keywords (`rule(logits, generators, distance=..., slots=...)`), and a rule with
@@ -247,7 +247,7 @@ class OracleStop:
     sampling among the moves; the policy's STOP logit is ignored. An upper bound: what a perfect
     stop detector would buy the policy's navigation. `view=False` (`eval.stop=oracle`): wherever
     a STOP would succeed (within the success distance, any heading); `view=True`
-    (`eval.stop=oracle_view`): only in the expert's STOP region (`ignav.sim.experts.StopRegion`'s
+    (`eval.stop=oracle_view`): only in the STOP region of `data.expert.stop_region=region` (`StopRegion`'s
     defaults: within 0.75 m, heading within 30 degrees of the goal's), where the view shows what
     the goal image shows, so a camera could tell.
 

@@ -215,7 +215,7 @@ def test_oracle_stop_stops_exactly_when_a_stop_would_succeed(tiny_ckpt, few_epis
     results = rollout(LearnedAgent(module, k=2, stop="oracle"), episodes, make, 2, seed=3)
     assert results[0].actions == [STOP] and results[0].success == 1.0
     assert [r.success for r in results[1:]] == [0.0] * len(few_episodes)
-    # oracle_view stops only in the expert's STOP region (within 0.75 m, heading within 30 degrees
+    # oracle_view stops only in the STOP region (StopRegion(): within 0.75 m, heading within 30 degrees
     # of the goal's): at the goal facing its heading at once; facing away, not at the first step,
     # and any later STOP succeeds.
     facing = dataclasses.replace(at_goal, start_heading=at_goal.goal_heading)

@@ -202,7 +202,7 @@ BAD = [
         "evaluate",
         "eval.stop=never",
         "eval.stop=never is not valid (stop rule at rollout time): expected one of "
-        "sample | argmax | head, e.g. eval.stop=sample",
+        "sample | argmax | head | oracle | oracle_view, e.g. eval.stop=sample",
     ),
     (
         "evaluate",

@@ -15,7 +15,7 @@ import numpy as np
 
 from ignav.sim.env import load_scene
 from ignav.sim.scenes import scene_config
-from ignav.sim.visibility import goal_view_points, in_view, view_overlap
+from ignav.sim.visibility import goal_overlap, in_view
 
 
 def _per_frame(store, hfov_deg, value, dtype) -> np.ndarray:
@@ -53,6 +53,6 @@ def goal_overlap_frames(store) -> np.ndarray:
     camera_height = float((store.attrs.get("sim", {}) or {}).get("camera_height", 1.25))
 
     def overlap(scene, pose, goal, hfov):
-        return view_overlap(scene, *pose, goal_view_points(scene, *goal, hfov, camera_height), hfov)
+        return goal_overlap(scene, *pose, *goal, hfov, camera_height)
 
     return _per_frame(store, None, overlap, np.float32)

@@ -30,7 +30,7 @@ from ignav.data.store import TrajectoryStore
 from ignav.errors import IgnavError, exit_on_error
 from ignav.io import atomic_dir
 from ignav.models.in_view import PROBE_INPUTS, InViewProbe, save_probe
-from ignav.sim.step_inputs import overlap_bit
+from ignav.sim.visibility import overlap_seen
 
 
 def split_data(
@@ -43,7 +43,7 @@ def split_data(
     x = torch.from_numpy(frames.astype(np.float32))
     g = torch.from_numpy(goals.astype(np.float32))[torch.from_numpy(episode.astype(np.int64))]
     if bit == "goal_overlap":
-        return x, g, overlap_bit(goal_overlap_frames(store)).astype(bool)
+        return x, g, overlap_seen(goal_overlap_frames(store))
     return x, g, goal_in_view_frames(store)
 
 

@@ -60,7 +60,7 @@ from ignav.sim.agent import (
 from ignav.sim.heap import heap_pop, heap_push
 from ignav.sim.render import Renderer
 from ignav.sim.scenes import WALL_HEIGHT, Scene
-from ignav.sim.visibility import OVERLAP_SEEN, goal_view_points, in_view, view_overlap
+from ignav.sim.visibility import goal_overlap, in_view, overlap_seen
 from ignav.task import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT
 
 UNKNOWN, EXPLORED = 0, 1  # `seen` values
@@ -414,10 +414,10 @@ class ExplorerExpert:
             return in_view(self.scene, x, y, heading, *self._goal, hfov, c.view_range)
         if math.hypot(self._goal[0] - x, self._goal[1] - y) > c.view_range:
             return False
-        points = goal_view_points(
-            self.scene, *self._goal, self._goal_heading, hfov, c.camera_height
+        goal = (*self._goal, self._goal_heading)
+        return bool(
+            overlap_seen(goal_overlap(self.scene, x, y, heading, *goal, hfov, c.camera_height))
         )
-        return view_overlap(self.scene, x, y, heading, points, hfov) >= OVERLAP_SEEN - 1e-9
 
     def _record_collision(self, prev: AgentState) -> None:
         h = prev.heading_index % NUM_HEADINGS

@@ -33,7 +33,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ignav.errors import IgnavError
-from ignav.sim.visibility import OVERLAP_SEEN, goal_view_points, view_overlap
+from ignav.sim.visibility import goal_overlap, overlap_seen
 from ignav.sim.visibility import in_view as goal_in_view
 from ignav.task import STEP_INPUT_DIMS, STEP_INPUTS
 
@@ -120,15 +120,14 @@ def goal_input(name: str, pose: np.ndarray, visible=None) -> np.ndarray:
 
 def overlap_bit(overlap) -> np.ndarray:
     """float32 [...]: 1.0 where a view overlap reaches `OVERLAP_SEEN` (the `goal_overlap` input)."""
-    return (np.asarray(overlap) >= OVERLAP_SEEN - 1e-9).astype(np.float32)
+    return overlap_seen(overlap).astype(np.float32)
 
 
 def env_overlap(env) -> float:
     """`view_overlap` of a GridHouseEnv's current view with its episode's goal view."""
     s, ep = env.state, env.episode
-    gx, gy = ep.goal_position
-    points = goal_view_points(env.scene, gx, gy, ep.goal_heading, env.hfov_deg, env.camera_height)
-    return view_overlap(env.scene, s.x, s.y, s.heading, points, env.hfov_deg)
+    goal = (*ep.goal_position, ep.goal_heading)
+    return goal_overlap(env.scene, s.x, s.y, s.heading, *goal, env.hfov_deg, env.camera_height)
 
 
 def bearing_noise_radians(deg, names: Sequence[str], key: str, fix: str) -> float:

@@ -107,3 +107,25 @@ def view_overlap(
         return 0.0
     seen = sum(in_view(scene, x, y, heading, float(px), float(py), hfov_deg) for px, py in points)
     return seen / len(points)
+
+
+def goal_overlap(
+    scene: Scene,
+    x: float,
+    y: float,
+    heading: float,
+    gx: float,
+    gy: float,
+    gh: float,
+    hfov_deg: float = 90.0,
+    camera_height: float = 1.25,
+) -> float:
+    """`view_overlap` of the view at (x, y, heading) with the goal view at (gx, gy, heading gh)."""
+    points = goal_view_points(scene, gx, gy, gh, hfov_deg, camera_height)
+    return view_overlap(scene, x, y, heading, points, hfov_deg)
+
+
+def overlap_seen(overlap):
+    """bool (or bool array): the overlap reaches `OVERLAP_SEEN`, the goal image's content counts
+    as seen (the `goal_overlap` input, the explorer's `overlap` trigger)."""
+    return np.asarray(overlap) >= OVERLAP_SEEN - 1e-9

@@ -24,7 +24,7 @@ per-seed successes beside it):
 - camera_in_view_threshold.{md,csv} (camera_in_view_threshold.sh): p4i with the probe at each
   threshold tried on the 192 val16 episodes (val16_k2_probe_t<T>, threshold 0.T).
 - overlap_switch.{md,csv} (privileged_overlap_bit.sh, overlap_rows.sh, camera_overlap_probe.sh,
-  oracle_stop.sh, oracle_view_stop.sh): which switch the explorer's labels turn on (the goal position in view, or the
+  oracle_stop.sh): which switch the explorer's labels turn on (the goal position in view, or the
   goal image's content: `data.expert.explorer.trigger=overlap`), which bit the policy gets, and
   how it stops: p4i, p4o, r4o, p4x's test_k2, p4x's test_k2_probe (the overlap probe's bit) and
   r4o, p4x and p4i's test_k2_oraclestop (`eval.stop=oracle`, a perfect stop) and

@@ -1,10 +1,19 @@
 #!/bin/bash
-# What a perfect stop buys: the camera-only r4o, the overlap-bit p4x and the in-view-bit p4i,
-# tested with `eval.stop=oracle` (privileged: STOP exactly when a STOP would succeed, the simulator
-# says; the policy's own STOP is never taken). Test at k = 2 (folder test_k2_oraclestop).
+# What a perfect stop buys: the camera-only r4o, the overlap-bit p4x and the in-view-bit p4i, tested
+# with a privileged stop rule (the policy's own STOP is never taken), at k = 2:
+#   oracle_stop.sh oracle       `eval.stop=oracle`: STOP exactly when a STOP would succeed, the
+#                               simulator says (folder test_k2_oraclestop)
+#   oracle_stop.sh oracle_view  `eval.stop=oracle_view`: only within 0.75 m and facing within 30
+#                               degrees of the goal heading, where the view shows what the goal image
+#                               shows (folder test_k2_oracleview)
 . "$(dirname "$0")/common.sh"
+case "$1" in
+  oracle) tag=_oraclestop ;;
+  oracle_view) tag=_oracleview ;;
+  *) echo "usage: oracle_stop.sh oracle|oracle_view" >&2; exit 2 ;;
+esac
 for row in r4o p4x p4i; do
   N="data.name=study_xov"; [ $row = p4i ] && N="data.name=study_xnoise_fusedpt"
-  for s in 0 1; do TAG=_oraclestop evaluate $row $s test 2 $N eval.stop=oracle & done; wait
+  for s in 0 1; do TAG=$tag evaluate $row $s test 2 $N eval.stop=$1 & done; wait
 done
 log "done"

@@ -113,22 +113,28 @@ def tiny_ckpt_dir(tmp_path):
     return make
 
 
-def test_training_frames_take_their_in_view_bit_from_the_probe(probe_dir, tiny_data_dir):
-    from ignav.data.datamodule import TrajectoryDataModule
+def _probe_says(out, key, data_dir) -> np.ndarray:
+    """float32 [N]: the probe's bit for each train frame, from its cached features and goal's."""
     from ignav.data.features_cache import load_features
     from ignav.data.store import TrajectoryStore
+
+    store = TrajectoryStore.open(data_dir / "train.zarr")
+    frames, goals = load_features(store, key)
+    episode = store.read_frames("episode_index", 0, store.num_frames)
+    probe, _ = load_probe(out, key)
+    said = probe.in_view(torch.from_numpy(frames), torch.from_numpy(goals[episode])).numpy()
+    return said.astype(np.float32)
+
+
+def test_training_frames_take_their_in_view_bit_from_the_probe(probe_dir, tiny_data_dir):
+    from ignav.data.datamodule import TrajectoryDataModule
 
     out, manifest = probe_dir
     key = manifest["encoder_key"]
     names = ["collided", "goal_in_view"]
     dm = TrajectoryDataModule(str(tiny_data_dir), key, inputs=names, in_view_probe=str(out))
-    store = TrajectoryStore.open(tiny_data_dir / "train.zarr")
-    frames, goals = load_features(store, key)
-    episode = store.read_frames("episode_index", 0, store.num_frames)
-    probe, _ = load_probe(out, key)
-    said = probe.in_view(torch.from_numpy(frames), torch.from_numpy(goals[episode])).numpy()
     values = dm.dataset("train").step_inputs.numpy()
-    np.testing.assert_array_equal(values[:, 1], said.astype(np.float32))
+    np.testing.assert_array_equal(values[:, 1], _probe_says(out, key, tiny_data_dir))
     sim = TrajectoryDataModule(str(tiny_data_dir), key, inputs=names).dataset("train").step_inputs
     np.testing.assert_array_equal(values[:, 0], sim[:, 0].numpy())  # collided is untouched
     with pytest.raises(IgnavError, match=r"^datamodule\.in_view_probe=.*missing: no probe\.pt"):
@@ -154,7 +160,6 @@ def test_an_overlap_probe_is_fitted_on_overlap_bits_and_gives_only_that_input(
     overlap_probe_dir, probe_dir, tiny_data_dir, tmp_path, tiny_ckpt_dir
 ):
     from ignav.data.datamodule import TrajectoryDataModule
-    from ignav.data.features_cache import load_features
     from ignav.data.goal_view import goal_in_view_frames, goal_overlap_frames
     from ignav.data.store import TrajectoryStore
     from ignav.eval.checkpoints import load_learned_module
@@ -172,12 +177,8 @@ def test_an_overlap_probe_is_fitted_on_overlap_bits_and_gives_only_that_input(
     dm = TrajectoryDataModule(
         str(tiny_data_dir), key, inputs=["goal_overlap"], in_view_probe=str(out)
     )
-    frames, goals = load_features(store, key)
-    episode = store.read_frames("episode_index", 0, store.num_frames)
-    probe, _ = load_probe(out, key)
-    said = probe.in_view(torch.from_numpy(frames), torch.from_numpy(goals[episode])).numpy()
     values = dm.dataset("train").step_inputs.numpy()
-    np.testing.assert_array_equal(values[:, 0], said.astype(np.float32))
+    np.testing.assert_array_equal(values[:, 0], _probe_says(out, key, tiny_data_dir))
     # A probe gives the one input it was fitted for: either way round is refused in one line.
     with pytest.raises(IgnavError, match=r"datamodule\.in_view_probe=.*: a probe of goal_overlap"):
         TrajectoryDataModule(

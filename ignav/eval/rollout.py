@@ -264,7 +264,8 @@ class LearnedAgent:
         at_goal, rule = None, self.inference.rule
         if getattr(rule, "needs_at_goal", False):  # eval.stop=oracle / oracle_view (privileged)
             if rule.view:
-                at_goal = [envs[s].in_stop_region(StopRegion()) for s in slots]
+                region = StopRegion()  # the default region: within 0.75 m, facing within 30 deg
+                at_goal = [envs[s].in_stop_region(region) for s in slots]
             else:
                 at_goal = [envs[s].stop_would_succeed for s in slots]
         kw = {} if at_goal is None else {"at_goal": at_goal}

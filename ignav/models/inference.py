@@ -23,8 +23,9 @@ STOP is one more token for top-k; `argmax`, `ArgmaxStop`; `head`, `HeadStop`: ST
 policy's goal-distance head reads below tau for n consecutive steps, `eval.stop_head.{tau,n}`) and
 is the one place that maps that setting to a rule, for ignav.evaluate and the training callbacks
 alike (`oracle` and `oracle_view`, `OracleStop`, privileged: STOP exactly when a STOP would
-succeed, or only in the default `StopRegion` (within 0.75 m, facing the goal heading), which the caller passes as `select_action(...,
-at_goal=...)`; ignav.evaluate's rollouts do, other callers are refused in one line). A rule that needs more than the logits says so: `needs_distance = True` makes
+succeed, or only in the default `StopRegion` (within 0.75 m, facing the goal heading), which the
+caller passes as `select_action(..., at_goal=...)`; ignav.evaluate's rollouts do, other callers
+are refused in one line). A rule that needs more than the logits says so: `needs_distance = True` makes
 PolicyInference decode with the policy's `heads` and pass the slots' predicted distances (m) and
 slot ids as keywords (`rule(logits, generators, distance=..., slots=...)`), and a rule with
 per-episode state has `reset(slots)`, which PolicyInference calls when episodes start. Every episode samples from

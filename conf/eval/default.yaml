@@ -6,7 +6,7 @@ stop: sample        # when the policy may STOP: sample (the paper: STOP is one m
                     # argmax (STOP only when it is the arg-max; otherwise top-k among the moves) |
                     # head (STOP once the goal-distance head reads < stop_head.tau for stop_head.n
                     # consecutive steps; otherwise top-k among the moves; needs model.distance_weight > 0)
-                    # | oracle (privileged, ignav.evaluate only: STOP exactly when a STOP would succeed,
+                    # | oracle (privileged, rollouts only: STOP exactly when a STOP would succeed,
                     # the simulator says; otherwise top-k among the moves: what a perfect stop buys) |
                     # oracle_view (the same, but only in the default stop_region: within 0.75 m and
                     # heading within 30 degrees of the goal's, where the view shows the goal image)

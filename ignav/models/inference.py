@@ -24,8 +24,9 @@ policy's goal-distance head reads below tau for n consecutive steps, `eval.stop_
 is the one place that maps that setting to a rule, for ignav.evaluate and the training callbacks
 alike (`oracle` and `oracle_view`, `OracleStop`, privileged: STOP exactly when a STOP would
 succeed, or only in the default `StopRegion` (within 0.75 m, facing the goal heading), which the
-caller passes as `select_action(..., at_goal=...)`; ignav.evaluate's rollouts do, other callers
-are refused in one line). A rule that needs more than the logits says so: `needs_distance = True` makes
+caller passes as `select_action(..., at_goal=...)`; `ignav.eval.rollout.LearnedAgent` does, so
+every rollout (ignav.evaluate, the training callbacks, DAgger) can use them, and a caller that
+passes nothing is refused in one line). A rule that needs more than the logits says so: `needs_distance = True` makes
 PolicyInference decode with the policy's `heads` and pass the slots' predicted distances (m) and
 slot ids as keywords (`rule(logits, generators, distance=..., slots=...)`), and a rule with
 per-episode state has `reset(slots)`, which PolicyInference calls when episodes start. Every episode samples from
@@ -238,8 +239,8 @@ class HeadStop:
 
 
 ORACLE_STOP_FIX = (
-    "eval.stop=oracle (and oracle_view) reads the simulator at every step, which only "
-    "ignav.evaluate's rollouts give it; use eval.stop=sample, argmax or head here"
+    "eval.stop=oracle (and oracle_view) reads the simulator at every step, which a rollout's "
+    "LearnedAgent passes (at_goal=); called without it, use eval.stop=sample, argmax or head"
 )
 
 

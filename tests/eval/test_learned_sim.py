@@ -240,7 +240,7 @@ def test_oracle_stop_stops_exactly_when_a_stop_would_succeed(tiny_ckpt, few_epis
         out = rule(logits, gens, at_goal=[True, False])
         assert out[0] == STOP and out[1] != STOP
     assert torch.equal(gens[0].get_state(), state)
-    # Outside ignav.evaluate's rollouts (no simulator at hand) it is one clear error.
+    # Called without `at_goal` (no simulator at hand) it is one clear error.
     dim = int(module.encoder.dim)
     inference = PolicyInference(module.policy, rule=rule)
     inference.reset([0], torch.zeros(1, dim), [0])

@@ -202,7 +202,19 @@ BAD = [
         "evaluate",
         "eval.stop=never",
         "eval.stop=never is not valid (stop rule at rollout time): expected one of "
-        "sample | argmax | head | oracle | oracle_view, e.g. eval.stop=sample",
+        "sample | argmax | prob | head | oracle | oracle_view | detector, e.g. eval.stop=sample",
+    ),
+    (
+        "evaluate",
+        "eval.stop_prob=1",
+        "eval.stop_prob=1 is not valid (the STOP probability from which the prob rule stops; "
+        "eval.stop=prob): give one below 1: no probability exceeds 1, e.g. eval.stop_prob=0.3",
+    ),
+    (
+        "evaluate",
+        "eval.stop_prob=0",
+        "eval.stop_prob=0 is not valid (the STOP probability from which the prob rule stops; "
+        "eval.stop=prob): expected a number > 0, e.g. eval.stop_prob=0.3",
     ),
     (
         "evaluate",

@@ -16,6 +16,8 @@ online_eval:
   temperature: ${eval.sampling.temperature}
   stop: ${eval.stop}
   stop_head: ${eval.stop_head}
+  stop_prob: ${eval.stop_prob}
+  stop_detector: ${eval.stop_detector}
   seed: ${eval.online.seed}
   sim: ${sim}
 
@@ -33,5 +35,7 @@ rollout_video:
   temperature: ${eval.sampling.temperature}
   stop: ${eval.stop}
   stop_head: ${eval.stop_head}
+  stop_prob: ${eval.stop_prob}
+  stop_detector: ${eval.stop_detector}
   seed: ${eval.online.seed}
   sim: ${sim}

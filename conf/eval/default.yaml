@@ -4,12 +4,23 @@ sampling:
   temperature: 1.0
 stop: sample        # when the policy may STOP: sample (the paper: STOP is one more top-k token) |
                     # argmax (STOP only when it is the arg-max; otherwise top-k among the moves) |
+                    # prob (STOP once the policy's STOP probability >= stop_prob; otherwise top-k
+                    # among the moves) |
                     # head (STOP once the goal-distance head reads < stop_head.tau for stop_head.n
                     # consecutive steps; otherwise top-k among the moves; needs model.distance_weight > 0)
                     # | oracle (privileged, rollouts only: STOP exactly when a STOP would succeed,
                     # the simulator says; otherwise top-k among the moves: what a perfect stop buys) |
                     # oracle_view (the same, but only in the default stop_region: within 0.75 m and
                     # heading within 30 degrees of the goal's, where the view shows the goal image)
+                    # | detector (camera only: STOP where the learned stop detector at
+                    # stop_detector.path says the view is inside that region; otherwise top-k
+                    # among the moves)
+stop_prob: 0.5      # eval.stop=prob only: softmax over all actions, in (0, 1) (choose it on val;
+                    # sweep with -m eval.stop_prob=0.1,0.2,0.3)
+stop_detector:      # eval.stop=detector only
+  path: null        # a directory of `python -m ignav.stop_detector` (detector.pt + manifest.json)
+  threshold: 0.5    # its probability of "inside the STOP region" from which the agent STOPs
+                    # (choose it on val; sweep with -m eval.stop_detector.threshold=0.5,0.7,0.9)
 stop_head:          # eval.stop=head only (chosen on val; sweep with -m eval.stop_head.tau=0.5,1.0,1.5)
   tau: 1.0          # metres, > 0
   n: 2              # consecutive steps below tau, >= 1

@@ -19,6 +19,7 @@ import torch
 from ignav.eval.episodes import load_eval_episodes
 from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
 from ignav.models.inference import action_rule
+from ignav.models.stop_detector import load_detector
 
 
 class OnlineEvalCallback(L.Callback):
@@ -33,6 +34,8 @@ class OnlineEvalCallback(L.Callback):
         temperature: sampling temperature.
         stop: the stop rule (`eval.stop`: sample | argmax | head).
         stop_head: the head rule's settings (`eval.stop_head`: tau, n).
+        stop_prob: the prob rule's STOP probability threshold (`eval.stop_prob`).
+        stop_detector: the detector rule's settings (`eval.stop_detector`: path, threshold).
         seed: episode sample and per-episode RNG seed (fixed: every evaluation sees the same list).
         sim: the `sim` config (image size, FOV, step limits, success distance).
         prefix: metric name prefix.
@@ -48,6 +51,8 @@ class OnlineEvalCallback(L.Callback):
         temperature: float = 1.0,
         stop: str = "sample",
         stop_head: dict | None = None,
+        stop_prob: float = 0.5,
+        stop_detector: dict | None = None,
         seed: int = 0,
         sim: dict | None = None,
         prefix: str = "val/online_",
@@ -57,8 +62,12 @@ class OnlineEvalCallback(L.Callback):
         self.every_n_epochs = max(1, int(every_n_epochs))
         self.batch_size, self.k, self.temperature, self.seed = batch_size, k, temperature, seed
         self.stop_head = dict(stop_head or {})
+        self.stop_prob = stop_prob
+        self.stop_detector = dict(stop_detector or {})
+        if stop == "detector":  # a missing or unreadable detector fails before training
+            load_detector(self.stop_detector.get("path"))
         # Bad sampling or stop settings fail before training.
-        action_rule(k, temperature, stop, self.stop_head)
+        action_rule(k, temperature, stop, self.stop_head, stop_prob)
         self.stop = stop
         self.sim = dict(sim or {})
         self.prefix = prefix
@@ -87,6 +96,8 @@ class OnlineEvalCallback(L.Callback):
             name="online",
             stop=self.stop,
             stop_head=self.stop_head,
+            stop_prob=self.stop_prob,
+            stop_detector=self.stop_detector,
         )
         results = rollout(
             agent,

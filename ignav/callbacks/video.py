@@ -14,6 +14,7 @@ from ignav.eval.episodes import load_eval_episodes, picture_sample
 from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
 from ignav.eval.video import topdown_frame_fn, write_video
 from ignav.models.inference import action_rule
+from ignav.models.stop_detector import load_detector
 
 
 class RolloutVideoCallback(L.Callback):
@@ -28,6 +29,8 @@ class RolloutVideoCallback(L.Callback):
         temperature: sampling temperature.
         stop: the stop rule (`eval.stop`: sample | argmax | head).
         stop_head: the head rule's settings (`eval.stop_head`: tau, n).
+        stop_prob: the prob rule's STOP probability threshold (`eval.stop_prob`).
+        stop_detector: the detector rule's settings (`eval.stop_detector`: path, threshold).
         seed: episode choice and per-episode RNG seed.
         sim: the `sim` config.
         fmt: gif | mp4 | auto.
@@ -44,6 +47,8 @@ class RolloutVideoCallback(L.Callback):
         temperature: float = 1.0,
         stop: str = "sample",
         stop_head: dict | None = None,
+        stop_prob: float = 0.5,
+        stop_detector: dict | None = None,
         seed: int = 0,
         sim: dict | None = None,
         fmt: str = "gif",
@@ -54,8 +59,12 @@ class RolloutVideoCallback(L.Callback):
         self.num_episodes, self.every_n_epochs = num_episodes, int(every_n_epochs)
         self.k, self.temperature, self.seed = k, temperature, seed
         self.stop_head = dict(stop_head or {})
+        self.stop_prob = stop_prob
+        self.stop_detector = dict(stop_detector or {})
+        if stop == "detector":  # a missing or unreadable detector fails before training
+            load_detector(self.stop_detector.get("path"))
         # Bad sampling or stop settings fail before training.
-        action_rule(k, temperature, stop, self.stop_head)
+        action_rule(k, temperature, stop, self.stop_head, stop_prob)
         self.stop = stop
         self.sim, self.fmt, self.fps = dict(sim or {}), fmt, fps
         self.written: list[Path] = []
@@ -77,6 +86,8 @@ class RolloutVideoCallback(L.Callback):
             name="video",
             stop=self.stop,
             stop_head=self.stop_head,
+            stop_prob=self.stop_prob,
+            stop_detector=self.stop_detector,
         )
         results = rollout(
             agent,

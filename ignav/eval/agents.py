@@ -66,6 +66,8 @@ def build_agent(kind: str, ckpt: str | None, cfg, label: str) -> tuple[object, P
         stop=cfg.eval.get("stop", "sample"),
         inputs=cfg.eval.get("inputs"),
         stop_head=_plain(cfg.eval.get("stop_head")),
+        stop_prob=cfg.eval.get("stop_prob", 0.5),
+        stop_detector=_plain(cfg.eval.get("stop_detector")),
         bearing_noise_deg=cfg.eval.get("bearing_noise_deg", 0.0),
         bearing_noise_kind=cfg.eval.get("bearing_noise_kind", "step"),
         bearing_bins=cfg.eval.get("bearing_bins", 0),

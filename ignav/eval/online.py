@@ -74,6 +74,8 @@ def evaluate(cfg, output_dir, overrides: list[str] | None = None) -> dict[str, A
         "sampling": {"k": int(sampling.k), "temperature": float(sampling.temperature)},
         "stop": str(cfg.eval.get("stop", "sample")),
         "stop_head": dict(cfg.eval.get("stop_head") or {}),
+        "stop_prob": float(cfg.eval.get("stop_prob", 0.5)),
+        "stop_detector": dict(cfg.eval.get("stop_detector") or {}),
         "seed": seed,
         "batch_size": int(online.batch_size),
         "agent_steps_per_s": speed,

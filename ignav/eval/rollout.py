@@ -34,6 +34,7 @@ from ignav.errors import IgnavError
 from ignav.eval.metrics import classify_failure
 from ignav.models.in_view import load_probe, probe_inputs_problem
 from ignav.models.inference import PolicyInference, action_rule
+from ignav.models.stop_detector import load_detector
 from ignav.sim.env import GridHouseEnv
 from ignav.sim.experts import StopRegion
 from ignav.sim.locator import LocatorErrors
@@ -120,9 +121,14 @@ class LearnedAgent:
         temperature: sampling temperature.
         context_length: context steps T (default: the module's; at most the policy's positions).
         name: the agent's label.
-        stop: the stop rule (`eval.stop`: sample | argmax | head, see
-            ignav.models.inference.action_rule).
+        stop: the stop rule (`eval.stop`: sample | argmax | prob | head | oracle | oracle_view,
+            see ignav.models.inference.action_rule).
         stop_head: the head rule's settings (`eval.stop_head`: tau, n).
+        stop_prob: the prob rule's STOP probability threshold (`eval.stop_prob`).
+        stop_detector: the detector rule's settings (`eval.stop_detector`: path, a directory of
+            `python -m ignav.stop_detector`; threshold, the probability from which its "inside
+            the STOP region" counts). Read for stop="detector" only: the agent runs that
+            camera-only detector on every step's (observation, goal image) and STOPs on its word.
         inputs: the per-step extra inputs requested (`eval.inputs`); None: the module's own
             (`module.inputs`, what it was trained with). Any other list is an error naming the fix.
         bearing_noise_deg, bearing_noise_kind, bearing_bins, in_view_miss,
@@ -151,6 +157,8 @@ class LearnedAgent:
         name: str = "learned",
         stop: str = "sample",
         stop_head: dict | None = None,
+        stop_prob: float = 0.5,
+        stop_detector: dict | None = None,
         inputs=None,
         bearing_noise_deg: float = 0.0,
         bearing_noise_kind: str = "step",
@@ -197,14 +205,34 @@ class LearnedAgent:
         # A goal-fused encoder encodes each observation with its episode's goal image (kept per slot).
         self.goal_fused = bool(getattr(getattr(module, "encoder", None), "goal_fused", False))
         self.goal_images: dict[int, np.ndarray] = {}
+        rule = action_rule(k, temperature, stop, stop_head, stop_prob)
+        self.detector = None
+        if getattr(rule, "source", None) == "detector":
+            self.detector, self.detector_threshold = self._load_detector(stop_detector or {})
         self.inference = PolicyInference(
             self.policy,
-            rule=action_rule(k, temperature, stop, stop_head),
+            rule=rule,
             context_length=int(context_length) if context_length else int(module.context_length),
             episode_state=bool(getattr(module, "episode_state", False)),
         )
         self.T = self.inference.T  # context steps kept per episode
         self.timings = {"encode": 0.0, "decode": 0.0}
+
+    def _load_detector(self, settings: dict):
+        unknown = sorted(set(settings) - {"path", "threshold"})
+        if unknown:
+            raise IgnavError(
+                f"unknown eval.stop_detector setting(s) {unknown}; known: ['path', 'threshold']"
+            )
+        threshold = settings.get("threshold", 0.5)
+        if not (isinstance(threshold, int | float) and not isinstance(threshold, bool)
+                and 0 < threshold < 1):  # fmt: skip
+            raise IgnavError(
+                f"eval.stop_detector.threshold={threshold!r}: give a probability strictly between "
+                "0 and 1 (e.g. 0.5)"
+            )
+        detector, _ = load_detector(settings.get("path"))
+        return detector, float(threshold)
 
     def _load_probe(self, path: str, module):
         problem = probe_inputs_problem(self.inputs)
@@ -239,7 +267,7 @@ class LearnedAgent:
     def reset(self, slots, episodes, obs, envs, seeds) -> None:
         """Encode the goals of the new episodes and start their contexts."""
         goals = [o["goal_rgb"] for o in obs]
-        if self.goal_fused:
+        if self.goal_fused or self.detector is not None:
             self.goal_images.update(zip(slots, goals))
         for slot, seed in zip(slots, seeds, strict=True) if self.locator.active else ():
             self.locator.start(slot, seed)
@@ -252,6 +280,7 @@ class LearnedAgent:
         """Encode the new observations in one batch; decode all contexts in one batch and sample."""
         goals = [self.goal_images[s] for s in slots] if self.goal_fused else None
         feats = self._encode([o["rgb"] for o in obs], goals)
+        detected = self._detector_says(obs, slots) if self.detector is not None else None
         t0 = time.perf_counter()
         extra = None
         if self.inputs:
@@ -262,8 +291,10 @@ class LearnedAgent:
                 rows = [self.locator.row(s, envs[s]) for s in slots]
             extra = torch.from_numpy(np.stack(rows))
         at_goal, rule = None, self.inference.rule
-        if getattr(rule, "needs_at_goal", False):  # eval.stop=oracle / oracle_view (privileged)
-            if rule.view:
+        if getattr(rule, "needs_at_goal", False):
+            if rule.source == "detector":  # eval.stop=detector: the camera's word
+                at_goal = detected
+            elif rule.source == "oracle_view":  # eval.stop=oracle_view / oracle (privileged)
                 region = StopRegion()  # the default region: within 0.75 m, facing within 30 deg
                 at_goal = [envs[s].in_stop_region(region) for s in slots]
             else:
@@ -272,6 +303,15 @@ class LearnedAgent:
         actions = self.inference.select_action(slots, feats, extra, **kw)
         self.timings["decode"] += time.perf_counter() - t0
         return actions
+
+    def _detector_says(self, obs, slots) -> list[bool]:
+        t0 = time.perf_counter()
+        detector = self.detector.to(self.device)
+        images = torch.from_numpy(np.stack([o["rgb"] for o in obs])).to(self.device)
+        goals = torch.from_numpy(np.stack([self.goal_images[s] for s in slots])).to(self.device)
+        said = [bool(p >= self.detector_threshold) for p in detector.prob(images, goals).cpu()]
+        self.timings["encode"] += time.perf_counter() - t0
+        return said
 
     def _probe_says(self, feats: torch.Tensor, slots) -> list[bool]:
         goals = torch.stack([self.goal_feats[s] for s in slots])

@@ -18,15 +18,17 @@ padding never reaches a real position.
 The action rule is a separate small callable (`ActionRule`): logits of the slots' next actions and
 their per-episode generators in, one action per slot out. `TopKSampling` is the paper's rule (k=1
 is greedy); a rule that treats STOP differently wraps it. `action_rule(k, temperature, stop,
-stop_head)` builds the rule of the `eval.stop` setting (`STOP_RULES`: `sample`, the paper's, where
-STOP is one more token for top-k; `argmax`, `ArgmaxStop`; `head`, `HeadStop`: STOP once the
+stop_head, stop_prob)` builds the rule of the `eval.stop` setting (`STOP_RULES`: `sample`, the paper's, where
+STOP is one more token for top-k; `argmax`, `ArgmaxStop`; `prob`, `ProbStop`: STOP once the
+policy's STOP probability reaches `eval.stop_prob`; `head`, `HeadStop`: STOP once the
 policy's goal-distance head reads below tau for n consecutive steps, `eval.stop_head.{tau,n}`) and
 is the one place that maps that setting to a rule, for ignav.evaluate and the training callbacks
 alike (`oracle` and `oracle_view`, `OracleStop`, privileged: STOP exactly when a STOP would
 succeed, or only in the default `StopRegion` (within 0.75 m, facing the goal heading), which the
 caller passes as `select_action(..., at_goal=...)`; `ignav.eval.rollout.LearnedAgent` does, so
 every rollout (ignav.evaluate, the training callbacks, DAgger) can use them, and a caller that
-passes nothing is refused in one line). A rule that needs more than the logits says so: `needs_distance = True` makes
+passes nothing is refused in one line; `detector`, `DetectorStop`, the same with the word of a
+learned camera-only stop detector, which LearnedAgent runs). A rule that needs more than the logits says so: `needs_distance = True` makes
 PolicyInference decode with the policy's `heads` and pass the slots' predicted distances (m) and
 slot ids as keywords (`rule(logits, generators, distance=..., slots=...)`), and a rule with
 per-episode state has `reset(slots)`, which PolicyInference calls when episodes start. Every episode samples from
@@ -242,16 +244,23 @@ ORACLE_STOP_FIX = (
     "eval.stop=oracle (and oracle_view) reads the simulator at every step, which a rollout's "
     "LearnedAgent passes (at_goal=); called without it, use eval.stop=sample, argmax or head"
 )
+DETECTOR_STOP_FIX = (
+    "eval.stop=detector needs the stop detector's word at every step, which a rollout's "
+    "LearnedAgent passes (at_goal=) from eval.stop_detector.path; called without it, use "
+    "eval.stop=sample, argmax or head"
+)
 
 
 class OracleStop:
-    """Privileged: STOP exactly when the caller says the agent is at the goal, otherwise top-k
-    sampling among the moves; the policy's STOP logit is ignored. An upper bound: what a perfect
-    stop detector would buy the policy's navigation. `view=False` (`eval.stop=oracle`): wherever
-    a STOP would succeed (within the success distance, any heading); `view=True`
-    (`eval.stop=oracle_view`): only in the STOP region of `data.expert.stop_region=region` (`StopRegion`'s
-    defaults: within 0.75 m, heading within 30 degrees of the goal's), where the view shows what
-    the goal image shows, so a camera could tell.
+    """STOP exactly when the caller says the agent is at the goal, otherwise top-k sampling among
+    the moves; the policy's STOP logit is ignored. The caller (`ignav.eval.rollout.LearnedAgent`)
+    reads `source` to know where the word comes from. Privileged, the simulator's: an upper bound,
+    what a perfect stop detector would buy the policy's navigation. `view=False`
+    (`eval.stop=oracle`, source `oracle`): wherever a STOP would succeed (within the success
+    distance, any heading); `view=True` (`eval.stop=oracle_view`, source `oracle_view`): only in
+    the STOP region of `data.expert.stop_region=region` (`StopRegion`'s defaults: within 0.75 m,
+    heading within 30 degrees of the goal's), where the view shows what the goal image shows, so a
+    camera could tell. `DetectorStop` is the camera's version.
 
     Args:
         sampling: the top-k rule used among the moves.
@@ -259,9 +268,11 @@ class OracleStop:
     """
 
     needs_at_goal = True
+    missing_fix = ORACLE_STOP_FIX
 
     def __init__(self, sampling: TopKSampling, view: bool = False):
         self.sampling, self.view = sampling, bool(view)
+        self.source = "oracle_view" if self.view else "oracle"
         self.moves = MoveSampling(sampling)
 
     def __call__(
@@ -270,9 +281,9 @@ class OracleStop:
         generators: Sequence[torch.Generator],
         at_goal: Sequence[bool] | None = None,
     ) -> list[int]:
-        """One action per row; `at_goal` [n]: whether a STOP would succeed for each row."""
+        """One action per row; `at_goal` [n]: whether to STOP in each row."""
         if at_goal is None:
-            raise IgnavError(ORACLE_STOP_FIX)
+            raise IgnavError(self.missing_fix)
         logits = logits.float().cpu()
         return [
             STOP if bool(a) else self.moves(logits[i : i + 1], g)
@@ -280,21 +291,79 @@ class OracleStop:
         ]
 
 
-# The `eval.stop` rules: name -> builder from the top-k sampling rule and `eval.stop_head`.
+class DetectorStop(OracleStop):
+    """Camera only (`eval.stop=detector`, source `detector`): STOP where a learned stop detector
+    (ignav.models.stop_detector) says this view is inside the goal's STOP region; otherwise top-k
+    among the moves. The caller runs the detector on each step's (observation, goal image) and
+    passes its word as `at_goal`.
+
+    Args:
+        sampling: the top-k rule used among the moves.
+    """
+
+    missing_fix = DETECTOR_STOP_FIX
+
+    def __init__(self, sampling: TopKSampling):
+        super().__init__(sampling)
+        self.source = "detector"
+
+
+class ProbStop:
+    """STOP once the policy's own STOP probability reaches `p`; otherwise top-k among the moves.
+
+    The probability is the softmax of the raw logits over every action (no temperature, no top-k),
+    so `p` reads the same whatever `eval.sampling` is. With the paper's `sample` rule STOP is taken
+    only when it is among the k most likely actions and then drawn; this rule takes it whenever the
+    policy gives it at least `p`, and never draws it (p = 0.5 is close to `argmax`, lower is more
+    eager). The STOP step itself draws nothing from its generator.
+
+    Args:
+        sampling: the top-k rule used among the moves.
+        p: the STOP probability threshold, in (0, 1).
+    """
+
+    def __init__(self, sampling: TopKSampling, p: float = 0.5):
+        if not (_is_number(p) and 0 < p < 1):
+            raise IgnavError(
+                f"eval.stop_prob must be a probability strictly between 0 and 1, got {p!r} "
+                "(e.g. eval.stop_prob=0.3)"
+            )
+        self.sampling, self.p = sampling, float(p)
+        self.moves = MoveSampling(sampling)
+
+    def __call__(self, logits: torch.Tensor, generators: Sequence[torch.Generator]) -> list[int]:
+        """One action per row, row i drawing from generators[i] (STOP rows draw nothing)."""
+        logits = logits.float().cpu()
+        p_stop = F.softmax(logits, dim=-1)[:, STOP]  # [n]
+        return [
+            STOP if float(p_stop[i]) >= self.p else self.moves(logits[i : i + 1], g)
+            for i, g in enumerate(generators)
+        ]
+
+
+# The `eval.stop` rules: name -> builder from the top-k sampling rule, `eval.stop_head` and
+# `eval.stop_prob`.
 STOP_RULES = {
-    "sample": lambda sampling, head: sampling,
-    "argmax": lambda sampling, head: ArgmaxStop(sampling),
-    "head": lambda sampling, head: HeadStop(sampling, **head),
-    "oracle": lambda sampling, head: OracleStop(sampling),
-    "oracle_view": lambda sampling, head: OracleStop(sampling, view=True),
+    "sample": lambda sampling, head, p: sampling,
+    "argmax": lambda sampling, head, p: ArgmaxStop(sampling),
+    "prob": lambda sampling, head, p: ProbStop(sampling, p),
+    "head": lambda sampling, head, p: HeadStop(sampling, **head),
+    "oracle": lambda sampling, head, p: OracleStop(sampling),
+    "oracle_view": lambda sampling, head, p: OracleStop(sampling, view=True),
+    "detector": lambda sampling, head, p: DetectorStop(sampling),
 }
 STOP_HEAD_KEYS = ("tau", "n")
 
 
 def action_rule(
-    k: int = 2, temperature: float = 1.0, stop: str = "sample", stop_head=None
+    k: int = 2,
+    temperature: float = 1.0,
+    stop: str = "sample",
+    stop_head=None,
+    stop_prob: float = 0.5,
 ) -> ActionRule:
-    """The action rule of `eval.sampling`, `eval.stop` and `eval.stop_head`; IgnavError for bad ones."""
+    """The action rule of `eval.sampling`, `eval.stop`, `eval.stop_head` and `eval.stop_prob`;
+    IgnavError for bad ones."""
     if stop not in STOP_RULES:
         raise IgnavError(f"eval.stop must be one of {', '.join(STOP_RULES)}, got {stop!r}")
     head = dict(stop_head or {})
@@ -303,7 +372,7 @@ def action_rule(
         raise IgnavError(
             f"unknown eval.stop_head setting(s) {unknown}; known: {list(STOP_HEAD_KEYS)}"
         )
-    return STOP_RULES[stop](TopKSampling(k, temperature), head)
+    return STOP_RULES[stop](TopKSampling(k, temperature), head, stop_prob)
 
 
 class ContextBuffer:

@@ -67,13 +67,14 @@ _TRAJECTORY_KEYS = (
 )
 
 
-def scene_ranges(cfg: DictConfig) -> tuple[tuple[int, int], list[int]]:
-    """(train seed range [lo, hi), held-out eval seeds); the range must stay in the train split.
+def scene_ranges(cfg: DictConfig, section: str = "pretrain") -> tuple[tuple[int, int], list[int]]:
+    """(train seed range [lo, hi), held-out eval seeds) of `cfg[section]` (its `train_scenes` and
+    `eval.scenes`; `detector` for the stop detector); the range must stay in the train split.
 
     The train split owns the seeds from data.scenes.train.seed_start up to the first val/test
     seed_start above it (the datasets' collect draws scenes from the same ranges).
     """
-    p, scenes = cfg.pretrain, cfg.data.scenes
+    p, scenes = cfg[section], cfg.data.scenes
     lo = int(p.train_scenes.seed_start)
     hi = lo + int(p.train_scenes.count)
     start = int(scenes.train.seed_start)
@@ -83,9 +84,9 @@ def scene_ranges(cfg: DictConfig) -> tuple[tuple[int, int], list[int]]:
     )
     if not (start <= lo < hi <= limit):
         raise IgnavError(
-            f"pretrain.train_scenes [{lo}, {hi}) leaves the train split's scene seeds "
-            f"[{start}, {limit}) (data.scenes); pretraining never uses val/test scenes: set "
-            f"pretrain.train_scenes.seed_start >= {start} and seed_start + count <= {limit}"
+            f"{section}.train_scenes [{lo}, {hi}) leaves the train split's scene seeds "
+            f"[{start}, {limit}) (data.scenes); training never uses val/test scenes: set "
+            f"{section}.train_scenes.seed_start >= {start} and seed_start + count <= {limit}"
         )
     v0 = int(scenes.val.seed_start)
     return (lo, hi), [v0 + k for k in range(int(p.eval.scenes))]
@@ -213,7 +214,7 @@ def evaluate(encoder: FrozenEncoder, head, banks: list[Bank]) -> dict[str, float
     return metrics
 
 
-def _atomic_save(obj, path: Path) -> None:
+def atomic_save(obj, path: Path) -> None:
     tmp = path.with_suffix(".tmp")
     torch.save(obj, tmp)
     os.replace(tmp, path)
@@ -232,7 +233,8 @@ def _load_checkpoint(out_dir: Path, fingerprint: dict) -> dict | None:
     return state
 
 
-def _loggers(cfg: DictConfig) -> list:
+def make_pretrain_loggers(cfg: DictConfig) -> list:
+    """The configured loggers (`logger`), instantiated."""
     import hydra
 
     return [
@@ -291,7 +293,7 @@ def pretrain(cfg: DictConfig, command: str) -> dict:
         visible_share=float(p.get("visible_share", 0.0)),
     )
     out_dir.mkdir(parents=True, exist_ok=True)
-    loggers = _loggers(cfg)
+    loggers = make_pretrain_loggers(cfg)
     train_encoder = not bool(p.freeze_encoder)
     t0, sim_s = time.perf_counter(), 0.0
     log_every, ckpt_every = int(p.log_every), int(p.ckpt_every)
@@ -309,7 +311,7 @@ def pretrain(cfg: DictConfig, command: str) -> dict:
                 for lg in loggers:
                     lg.log_metrics({f"pretrain/{k}": v for k, v in losses.items()}, step=step)
             if (step + 1) % ckpt_every == 0 or step + 1 == steps:
-                _atomic_save(
+                atomic_save(
                     {
                         "step": step + 1,
                         "encoder": encoder.model.state_dict(),

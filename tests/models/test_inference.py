@@ -163,10 +163,41 @@ def test_stop_rule_sample_is_plain_topk_with_the_same_draws():
     assert isinstance(action_rule(1, 1.0, "argmax"), ArgmaxStop)
 
 
+def test_stop_rule_prob_stops_from_its_threshold_and_never_draws_stop_below_it():
+    # STOP probabilities (softmax over all four actions): row 0 = 1/4 (all equal); row 1 =
+    # e^1 / (e^1 + 3) = 0.475; row 2 = e^-3 / (e^-3 + e^2 + 2) = 0.0053 (STOP far the least likely).
+    logits = torch.tensor([[0.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [-3.0, 2.0, 0.0, 0.0]])
+    gens = [torch.Generator().manual_seed(i) for i in range(3)]
+    at_025 = action_rule(2, 1.0, "prob", stop_prob=0.25)
+    at_03 = action_rule(2, 1.0, "prob", stop_prob=0.3)
+    at_05 = action_rule(2, 1.0, "prob", stop_prob=0.5)
+    for _ in range(100):
+        assert at_025(logits, gens)[:2] == [0, 0]  # 1/4 reaches 0.25 (>=), 0.475 too
+        a0, a1, _ = at_03(logits, gens)
+        assert a0 != 0 and a1 == 0
+        assert 0 not in at_05(logits, gens)  # 0.475 < 0.5: the moves only, below the threshold
+    # Below the threshold STOP is masked out even where the paper's top-2 rule would draw it.
+    second = torch.tensor([[1.0, 1.2, -1.0, -1.0]])  # STOP second best, p(STOP) = 0.40
+    assert {at_05(second, gens[:1])[0] for _ in range(200)} == {1, 2}
+    # The STOP step draws nothing: the generator is where it was.
+    g = torch.Generator().manual_seed(7)
+    state = g.get_state()
+    assert at_025(logits[1:2], [g]) == [0] and torch.equal(g.get_state(), state)
+
+
+@pytest.mark.parametrize("p", [0.0, 1.0, -0.1, float("nan"), True])
+def test_stop_rule_prob_threshold_is_validated(p):
+    with pytest.raises(
+        IgnavError, match=r"eval\.stop_prob must be a probability strictly between 0 and 1"
+    ):
+        action_rule(2, 1.0, "prob", stop_prob=p)
+
+
 def test_unknown_stop_rule_names_the_choices():
     with pytest.raises(
         IgnavError,
-        match=r"eval\.stop must be one of sample, argmax, head, oracle, oracle_view, got 'never'",
+        match=r"eval\.stop must be one of sample, argmax, prob, head, oracle, oracle_view, detector, "
+        r"got 'never'",
     ):
         action_rule(2, 1.0, "never")
     with pytest.raises(IgnavError, match=r"sampling\.k"):

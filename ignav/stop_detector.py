@@ -1,0 +1,35 @@
+"""`python -m ignav.stop_detector`: train a camera-only stop detector (ignav.models.stop_trainer)."""
+
+from __future__ import annotations
+
+import shlex
+import sys
+
+import hydra
+from omegaconf import DictConfig
+
+import ignav.utils.run_dirs  # noqa: F401  (registers the run-directory resolvers of conf/hydra)
+from ignav.errors import exit_on_error
+
+_ARGV = list(sys.argv[1:])
+
+
+@hydra.main(version_base="1.3", config_path="../conf", config_name="stop_detector")
+def main(cfg: DictConfig) -> None:
+    """Hydra entry point."""
+    with exit_on_error():
+        from ignav.models.stop_trainer import train_detector
+
+        command = shlex.join(["python", "-m", "ignav.stop_detector", *_ARGV])
+        m = train_detector(cfg, command)["heldout_metrics"]
+        print(f"\nignav.stop_detector finished: {cfg.detector.out_dir}")
+        print(
+            f"  held-out ({int(m['pairs'])} pairs, {int(m['positives'])} inside the region): "
+            f"precision {m['precision@0.5']:.3f}, recall {m['recall@0.5']:.3f} at 0.5; "
+            f"average precision {m['average_precision']:.3f}"
+        )
+        print(f"  use it: eval.stop=detector eval.stop_detector.path={cfg.detector.out_dir}")
+
+
+if __name__ == "__main__":
+    main()

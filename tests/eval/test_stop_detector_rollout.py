@@ -1,0 +1,70 @@
+"""`eval.stop=detector`: a rollout STOPs on the stop detector's word, and only on it."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+import torch
+from eval_fixtures import SIM_CFG, sample_few_episodes, save_tiny_checkpoint
+from omegaconf import OmegaConf
+
+from ignav.errors import IgnavError
+from ignav.eval.checkpoints import load_learned_module
+from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
+from ignav.models.stop_detector import build_detector, save_detector
+from ignav.task import STOP
+
+ARCH = {"layers": [[8, 4, 4], [8, 3, 2]], "dim": 16, "image_size": 32, "hidden": 8}
+
+
+def _sure(tmp_path, bias: float) -> str:
+    """A detector directory whose word is the same everywhere: yes (bias > 0) or no."""
+    detector = build_detector(ARCH)
+    with torch.no_grad():
+        detector.head[-1].weight.zero_()
+        detector.head[-1].bias.fill_(bias)
+    out = tmp_path / f"bias{bias:+g}"
+    save_detector(detector, out, {"objective": "test"})
+    return str(out)
+
+
+def test_rollouts_stop_on_the_detectors_word_only(tmp_path):
+    module = load_learned_module(save_tiny_checkpoint(tmp_path / "run/checkpoints/last.ckpt"))
+    make = make_env_factory(
+        {**OmegaConf.to_container(SIM_CFG), "step_limits": {"easy": 20, "medium": 20, "hard": 20}}
+    )
+    episodes = sample_few_episodes()
+    at_goal = dataclasses.replace(
+        episodes[0], episode_id="at-goal", start_position=episodes[0].goal_position,
+        start_heading=episodes[0].goal_heading + math.pi,
+    )  # fmt: skip
+    yes = {"path": _sure(tmp_path, 20.0), "threshold": 0.5}
+    got = rollout(
+        LearnedAgent(module, stop="detector", stop_detector=yes),
+        [at_goal, *episodes],
+        make,
+        2,
+        seed=3,
+    )
+    # "Inside the region" everywhere: every episode STOPs at its first step, and only the one that
+    # starts at its goal succeeds (facing away: the detector, not the simulator, decided).
+    assert [r.actions for r in got] == [[STOP]] * (1 + len(episodes))
+    assert [r.success for r in got] == [1.0] + [0.0] * len(episodes)
+    no = {"path": _sure(tmp_path, -20.0)}
+    never = rollout(
+        LearnedAgent(module, stop="detector", stop_detector=no), [at_goal], make, 2, seed=3
+    )
+    assert STOP not in never[0].actions and never[0].truncated
+    # The threshold is the detector's probability: 0.5 for a zero logit reaches a 0.5 threshold.
+    half = {"path": _sure(tmp_path, 0.0), "threshold": 0.5}
+    assert rollout(
+        LearnedAgent(module, stop="detector", stop_detector=half), [at_goal], make, 1, seed=3
+    )[0].actions == [STOP]
+    with pytest.raises(IgnavError, match=r"needs eval\.stop_detector\.path"):
+        LearnedAgent(module, stop="detector")
+    with pytest.raises(IgnavError, match=r"threshold=1\.0: give a probability"):
+        LearnedAgent(module, stop="detector", stop_detector={**yes, "threshold": 1.0})
+    with pytest.raises(IgnavError, match=r"unknown eval\.stop_detector setting\(s\) \['thresh'\]"):
+        LearnedAgent(module, stop="detector", stop_detector={"thresh": 0.5})

@@ -35,9 +35,12 @@ detector:
     angle_deg: 30.0      # heading within this of the goal's
   pairs:                 # ignav.data.stop_pairs.StopPairConfig
     goals_per_scene: 8
-    near: 28             # views per goal within near_radius ...
-    far: 4               # ... and anywhere in the scene
+    near: 16             # views per goal within near_radius (m) ...
     near_radius: 2.0
+    behind: 12           # ... on the way in along the goal's line of sight, behind_range m back ...
+    behind_range: [0.5, 5.0]
+    room: 8              # ... anywhere in the goal's room ...
+    far: 4               # ... and anywhere in the scene
     scenes_per_chunk: 16 # scenes rendered at a time; their steps take one shuffled pass over them
   train_scenes: {seed_start: 0, count: 100000}   # must stay inside the train split (data.scenes)
   eval:

@@ -25,6 +25,8 @@ SMALL = [
     "detector.pairs.goals_per_scene=2",
     "detector.pairs.near=6",
     "detector.pairs.far=2",
+    "detector.pairs.behind=1",
+    "detector.pairs.room=1",
     "detector.pairs.scenes_per_chunk=1",
     "detector.batch_size=4",
     "detector.eval.scenes=1",
@@ -69,9 +71,9 @@ def test_labels_are_the_stop_region_strict_in_distance_inclusive_in_angle():
 
 
 def test_scene_pairs_are_deterministic_and_labelled_from_the_scene():
-    cfg = StopPairConfig(goals_per_scene=2, near=10, far=3, image_size=32)
+    cfg = StopPairConfig(goals_per_scene=2, near=10, behind=4, room=2, far=3, image_size=32)
     a, b = render_stop_pairs(5, cfg, 1), render_stop_pairs(5, cfg, 1)
-    assert len(a) == cfg.per_scene == 26 and a.obs.shape == (26, 32, 32, 3)
+    assert len(a) == cfg.per_scene == 38 and a.obs.shape == (38, 32, 32, 3)
     assert a.goals.shape == (2, 32, 32, 3) and sorted(set(a.goal_index.tolist())) == [0, 1]
     for name in ("obs", "goals", "goal_index", "distance", "dheading_deg"):
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
@@ -82,13 +84,19 @@ def test_scene_pairs_are_deterministic_and_labelled_from_the_scene():
     assert a.dheading_deg.min() >= 0 and a.dheading_deg.max() <= 180 + 1e-3
     # Near views lie within near_radius of the goal (Euclidean <= geodesic), far ones anywhere:
     # each goal's first `near` views are near.
-    per_goal = cfg.near + cfg.far
+    per_goal = cfg.near + cfg.behind + cfg.room + cfg.far
     near = np.concatenate([np.arange(g * per_goal, g * per_goal + cfg.near) for g in range(2)])
     assert (a.distance[near] < 6 * cfg.near_radius).all()
+    # Views on the way in face within one turn of the goal heading, and lie behind the goal.
+    first = cfg.near + np.arange(2)[:, None] * per_goal
+    behind = (first + np.arange(cfg.behind)[None, :]).ravel()
+    assert (a.dheading_deg[behind] <= 30 + 1e-3).all() and a.distance[behind].max() > 1.0
     joined = StopPairs.concat([a, b])
     assert joined.goal_index.tolist() == a.goal_index.tolist() + (a.goal_index + 2).tolist()
     with pytest.raises(IgnavError, match="goals_per_scene must be >= 1"):
         StopPairConfig(goals_per_scene=0)
+    with pytest.raises(IgnavError, match="behind_range=.*0 <= lo < hi"):
+        StopPairConfig(behind_range=(3.0, 1.0))
 
 
 def test_heldout_metrics_on_a_hand_computed_case():
@@ -121,7 +129,7 @@ def test_training_writes_a_detector_the_rollout_loads(trained):
     lo, hi = manifest["scenes"]["train_range"]
     assert all(lo <= s < hi < 100000 + 1 for s in manifest["scenes"]["train_seen"])
     assert manifest["scenes"]["heldout_val"] == [100000]
-    assert manifest["heldout_metrics"]["pairs"] == 16
+    assert manifest["heldout_metrics"]["pairs"] == 2 * (6 + 1 + 1 + 2)  # one scene
     detector, _ = load_detector(out)
     fresh = build_detector(ARCH)
     state, trained_state = fresh.state_dict(), detector.state_dict()

@@ -10,6 +10,14 @@ spread them over near, same-room and other-room cases:
 - per goal, `near` views within `near_radius` metres (Euclidean): the radius uniform on
   [0, near_radius), or on [0, 0.5) for a fifth of them; the heading within one turn of the goal's
   for 30% of them, any of the 12 otherwise;
+- per goal, `behind` views on the way in along the goal's line of sight: `behind_range` metres
+  (uniform) back from the goal along its heading, up to `BEHIND_LATERAL` m to the side, heading
+  within one turn of the goal's. Their views hold the goal image's content from further back
+  (the same wall, smaller), which is how a walk up to the goal looks: the false alarms a detector
+  trained on near views alone makes 2-5 m short of the goal;
+- per goal, `room` views anywhere in the goal's room (any of the 12 headings): the other walls
+  of a room share its colours, so the same room seen from elsewhere is the other confuser (a
+  detector without them STOPs 2-4 m away, facing the opposite way);
 - per goal, `far` views anywhere in the scene (any of the 12 headings).
 
 Every pair gets the geodesic distance from the view to the goal (the goal's distance field) and the
@@ -38,6 +46,7 @@ from ignav.sim.scenes import SceneConfig, make_scene
 TURN_SHARE = 0.3  # near views whose heading is within one turn of the goal's
 CLOSE_SHARE = 0.2  # near views drawn within CLOSE_RADIUS instead of near_radius
 CLOSE_RADIUS = 0.5
+BEHIND_LATERAL = 0.5  # metres to either side of the goal's line of sight for `behind` views
 
 
 @dataclass(frozen=True)
@@ -48,17 +57,27 @@ class StopPairConfig:
     near: int = 28
     far: int = 4
     near_radius: float = 2.0
+    behind: int = 0
+    behind_range: tuple[float, float] = (0.5, 5.0)
+    room: int = 0
     image_size: int = 128
     hfov_deg: float = 90.0
     camera_height: float = 1.25
     scene: SceneConfig | None = None
 
     def __post_init__(self):
-        counts = (self.goals_per_scene, self.near, self.far)
-        if min(counts) < 0 or self.goals_per_scene < 1 or self.near + self.far < 1:
+        counts = (self.goals_per_scene, self.near, self.far, self.behind, self.room)
+        if min(counts) < 0 or self.goals_per_scene < 1 or sum(counts[1:]) < 1:
             raise IgnavError(
-                "stop detector pairs: goals_per_scene must be >= 1 and near + far >= 1 "
-                f"(got goals_per_scene={self.goals_per_scene}, near={self.near}, far={self.far})"
+                "stop detector pairs: goals_per_scene must be >= 1 and near + behind + room + far "
+                f">= 1, none below 0 (got goals_per_scene={self.goals_per_scene}, near={self.near}, "
+                f"behind={self.behind}, room={self.room}, far={self.far})"
+            )
+        lo, hi = (float(v) for v in self.behind_range)
+        if not 0 <= lo < hi:
+            raise IgnavError(
+                f"stop detector pairs: behind_range={list(self.behind_range)}; give [lo, hi] "
+                "metres with 0 <= lo < hi"
             )
         if not self.near_radius > 0:
             raise IgnavError(f"stop detector pairs: near_radius={self.near_radius}; give metres > 0")
@@ -66,7 +85,7 @@ class StopPairConfig:
     @property
     def per_scene(self) -> int:
         """Pairs rendered per scene."""
-        return self.goals_per_scene * (self.near + self.far)
+        return self.goals_per_scene * (self.near + self.behind + self.room + self.far)
 
 
 @dataclass
@@ -105,6 +124,7 @@ def render_stop_pairs(scene_seed: int, cfg: StopPairConfig, rng_seed: int) -> St
     scene = make_scene(int(scene_seed), cfg.scene)
     nav = NavGrid(scene)
     cells = _standable(nav)
+    room_of = np.array([scene.room_at(x, y) for x, y in cells])
     rng = np.random.default_rng([int(rng_seed), int(scene_seed)])
     renderer = Renderer(
         scene, cfg.image_size, cfg.image_size, cfg.hfov_deg, camera_height=cfg.camera_height
@@ -124,6 +144,23 @@ def render_stop_pairs(scene_seed: int, cfg: StopPairConfig, rng_seed: int) -> St
                 continue
             turn = int(rng.integers(-1, 2)) if rng.random() < TURN_SHARE else int(rng.integers(12))
             poses.append((x, y, (gk + turn) % NUM_HEADINGS))
+        lo, hi = cfg.behind_range
+        ux, uy = math.cos(HEADINGS[gk]), math.sin(HEADINGS[gk])
+        tries = 0
+        while len(poses) < cfg.near + cfg.behind:
+            back, side = lo + (hi - lo) * rng.random(), BEHIND_LATERAL * (2 * rng.random() - 1)
+            x, y = gx - back * ux - side * uy, gy - back * uy + side * ux
+            tries += 1
+            if tries > 50 * cfg.behind:  # a goal facing out from a wall: no room behind it
+                x, y = cells[rng.integers(len(cells))]
+            elif not (nav.is_free(x, y) and math.isfinite(field.distance(x, y))):
+                continue
+            poses.append((x, y, (gk + int(rng.integers(-1, 2))) % NUM_HEADINGS))
+        in_room = cells[room_of == scene.room_at(gx, gy)]
+        in_room = in_room if len(in_room) else cells
+        for _ in range(cfg.room):
+            x, y = in_room[rng.integers(len(in_room))]
+            poses.append((float(x), float(y), int(rng.integers(NUM_HEADINGS))))
         for _ in range(cfg.far):
             x, y = cells[rng.integers(len(cells))]
             poses.append((float(x), float(y), int(rng.integers(NUM_HEADINGS))))

@@ -95,7 +95,7 @@ def test_scene_pairs_are_deterministic_and_labelled_from_the_scene():
     assert joined.goal_index.tolist() == a.goal_index.tolist() + (a.goal_index + 2).tolist()
     with pytest.raises(IgnavError, match="goals_per_scene must be >= 1"):
         StopPairConfig(goals_per_scene=0)
-    with pytest.raises(IgnavError, match="behind_range=.*0 <= lo < hi"):
+    with pytest.raises(IgnavError, match=r"behind_range=.*0 <= lo < hi"):
         StopPairConfig(behind_range=(3.0, 1.0))
 
 

@@ -459,6 +459,13 @@ EVALUATE = (
         example=0.5,
     ),
     Rule(
+        "eval.stop_detector.n",
+        "int",
+        ge=1,
+        what="consecutive steps the stop detector must say so; eval.stop=detector",
+        example=2,
+    ),
+    Rule(
         "eval.stop_head.tau",
         "float",
         gt=0,

@@ -21,6 +21,7 @@ stop_detector:      # eval.stop=detector only
   path: null        # a directory of `python -m ignav.stop_detector` (detector.pt + manifest.json)
   threshold: 0.5    # its probability of "inside the STOP region" from which the agent STOPs
                     # (choose it on val; sweep with -m eval.stop_detector.threshold=0.5,0.7,0.9)
+  n: 1              # consecutive steps it must say so before the agent STOPs, >= 1
 stop_head:          # eval.stop=head only (chosen on val; sweep with -m eval.stop_head.tau=0.5,1.0,1.5)
   tau: 1.0          # metres, > 0
   n: 2              # consecutive steps below tau, >= 1

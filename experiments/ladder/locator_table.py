@@ -29,6 +29,12 @@ per-seed successes beside it):
   how it stops: p4i, p4o, r4o, p4x's test_k2, p4x's test_k2_probe (the overlap probe's bit) and
   r4o, p4x and p4i's test_k2_oraclestop (`eval.stop=oracle`, a perfect stop) and
   test_k2_oracleview (`eval.stop=oracle_view`, a perfect stop facing the goal view).
+- camera_stop.{md,csv} (stop_prob.sh, stop_detector.sh, oracle_stop.sh): the camera-only r4o with
+  each stop rule: its own STOP (test_k2, the paper's `sample`), STOP once its STOP probability
+  reaches P (test_k2_prob<P>, `eval.stop=prob`), STOP on the learned stop detector's word above
+  threshold T (test_k2_det<T>, `eval.stop=detector`), and the two perfect stops; and
+  camera_stop_val.{md,csv}: the same rules with every setting tried on the 192 val16 episodes
+  (seed 0), where P and T were chosen.
 """
 
 from __future__ import annotations
@@ -193,9 +199,44 @@ def threshold_table(root: Path, out: Path) -> bool:
     return _table(out, "camera_in_view_threshold", ["threshold"], rows, success="val16 k = 2")
 
 
+STOP_RULES = {  # folder kind -> (the rule, how to write its setting)
+    "prob": ("its STOP probability >= P (eval.stop=prob)", "eval.stop_prob={}"),
+    "det": ("the stop detector's word (eval.stop=detector)", "eval.stop_detector.threshold={}"),
+}
+
+
+def stop_tables(root: Path, out: Path) -> bool:
+    """camera_stop.{md,csv} (test) and camera_stop_val.{md,csv} (val16): r4o's stop rules."""
+    seeds, found = _seeds(root, "r4o"), False
+    for split, name in (("test", "camera_stop"), ("val16", "camera_stop_val")):
+        prefix = f"{split}_k2_"
+        own = f"{split}_k2" if split == "test" else f"{split}_k2_sample"
+        rows = [
+            (["its own (eval.stop=sample)", "–"], {"rule": "sample", "setting": ""}, seeds, own)
+        ]
+        levels = sorted(
+            _levels(seeds, "|".join(STOP_RULES), prefix), key=lambda t: (t[0], float(t[1]))
+        )
+        for kind, value in levels:
+            rule, setting = STOP_RULES[kind][0], STOP_RULES[kind][1].format(value)
+            rows.append(
+                ([rule, setting], {"rule": kind, "setting": setting}, seeds, prefix + kind + value)
+            )
+        if split == "test":
+            rows += [
+                (["perfect, facing the goal view (eval.stop=oracle_view)", "–"],
+                 {"rule": "oracle_view", "setting": ""}, seeds, "test_k2_oracleview"),
+                (["perfect (eval.stop=oracle)", "–"], {"rule": "oracle", "setting": ""}, seeds,
+                 "test_k2_oraclestop"),
+            ]  # fmt: skip
+        success = "k = 2" if split == "test" else "val16 k = 2"
+        found |= _table(out, name, ["STOP on", "setting"], rows, success=success)
+    return found
+
+
 def main(root: Path, out: Path) -> None:
     found = [noise_table(root, out), detector_table(root, out), camera_table(root, out)]
-    found += [threshold_table(root, out), overlap_table(root, out)]
+    found += [threshold_table(root, out), overlap_table(root, out), stop_tables(root, out)]
     if not any(found):
         sys.exit(f"error: no finished p4v, p4b, p4i or p4ip test runs under {root}")
 

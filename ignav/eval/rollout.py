@@ -127,8 +127,9 @@ class LearnedAgent:
         stop_prob: the prob rule's STOP probability threshold (`eval.stop_prob`).
         stop_detector: the detector rule's settings (`eval.stop_detector`: path, a directory of
             `python -m ignav.stop_detector`; threshold, the probability from which its "inside
-            the STOP region" counts). Read for stop="detector" only: the agent runs that
-            camera-only detector on every step's (observation, goal image) and STOPs on its word.
+            the STOP region" counts; n, how many consecutive steps it must say so). Read for
+            stop="detector" only: the agent runs that camera-only detector on every step's
+            (observation, goal image) and STOPs on its word.
         inputs: the per-step extra inputs requested (`eval.inputs`); None: the module's own
             (`module.inputs`, what it was trained with). Any other list is an error naming the fix.
         bearing_noise_deg, bearing_noise_kind, bearing_bins, in_view_miss,
@@ -208,7 +209,10 @@ class LearnedAgent:
         rule = action_rule(k, temperature, stop, stop_head, stop_prob)
         self.detector = None
         if getattr(rule, "source", None) == "detector":
-            self.detector, self.detector_threshold = self._load_detector(stop_detector or {})
+            self.detector, self.detector_threshold, self.detector_n = self._load_detector(
+                stop_detector or {}
+            )
+            self.detector_runs: dict[int, int] = {}  # slot -> consecutive steps it said "inside"
         self.inference = PolicyInference(
             self.policy,
             rule=rule,
@@ -219,10 +223,15 @@ class LearnedAgent:
         self.timings = {"encode": 0.0, "decode": 0.0}
 
     def _load_detector(self, settings: dict):
-        unknown = sorted(set(settings) - {"path", "threshold"})
+        unknown = sorted(set(settings) - {"path", "threshold", "n"})
         if unknown:
             raise IgnavError(
-                f"unknown eval.stop_detector setting(s) {unknown}; known: ['path', 'threshold']"
+                f"unknown eval.stop_detector setting(s) {unknown}; known: ['path', 'threshold', 'n']"
+            )
+        n = settings.get("n", 1)
+        if not (isinstance(n, int) and not isinstance(n, bool) and n >= 1):
+            raise IgnavError(
+                f"eval.stop_detector.n={n!r}: give an integer >= 1 (consecutive steps, e.g. 1)"
             )
         threshold = settings.get("threshold", 0.5)
         if not (isinstance(threshold, int | float) and not isinstance(threshold, bool)
@@ -232,7 +241,7 @@ class LearnedAgent:
                 "0 and 1 (e.g. 0.5)"
             )
         detector, _ = load_detector(settings.get("path"))
-        return detector, float(threshold)
+        return detector, float(threshold), n
 
     def _load_probe(self, path: str, module):
         problem = probe_inputs_problem(self.inputs)
@@ -269,6 +278,8 @@ class LearnedAgent:
         goals = [o["goal_rgb"] for o in obs]
         if self.goal_fused or self.detector is not None:
             self.goal_images.update(zip(slots, goals))
+        if self.detector is not None:
+            self.detector_runs.update(dict.fromkeys(slots, 0))
         for slot, seed in zip(slots, seeds, strict=True) if self.locator.active else ():
             self.locator.start(slot, seed)
         goal_feats = self._encode(goals, goals)
@@ -309,7 +320,11 @@ class LearnedAgent:
         detector = self.detector.to(self.device)
         images = torch.from_numpy(np.stack([o["rgb"] for o in obs])).to(self.device)
         goals = torch.from_numpy(np.stack([self.goal_images[s] for s in slots])).to(self.device)
-        said = [bool(p >= self.detector_threshold) for p in detector.prob(images, goals).cpu()]
+        said = []
+        for s, p in zip(slots, detector.prob(images, goals).cpu(), strict=True):
+            run = self.detector_runs.get(s, 0) + 1 if p >= self.detector_threshold else 0
+            self.detector_runs[s] = run
+            said.append(run >= self.detector_n)
         self.timings["encode"] += time.perf_counter() - t0
         return said
 

@@ -62,6 +62,13 @@ def test_rollouts_stop_on_the_detectors_word_only(tmp_path):
     assert rollout(
         LearnedAgent(module, stop="detector", stop_detector=half), [at_goal], make, 1, seed=3
     )[0].actions == [STOP]
+    # n consecutive steps: a detector that always says so STOPs at the n-th step.
+    for n in (2, 3):
+        agent = LearnedAgent(module, stop="detector", stop_detector={**yes, "n": n})
+        run = rollout(agent, [at_goal, episodes[0]], make, 2, seed=3)
+        assert [len(r.actions) for r in run] == [n, n] and all(r.called_stop for r in run)
+    with pytest.raises(IgnavError, match=r"eval\.stop_detector\.n=0: give an integer >= 1"):
+        LearnedAgent(module, stop="detector", stop_detector={**yes, "n": 0})
     with pytest.raises(IgnavError, match=r"needs eval\.stop_detector\.path"):
         LearnedAgent(module, stop="detector")
     with pytest.raises(IgnavError, match=r"threshold=1\.0: give a probability"):

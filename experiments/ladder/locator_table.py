@@ -32,9 +32,11 @@ per-seed successes beside it):
 - camera_stop.{md,csv} (stop_prob.sh, stop_detector.sh, oracle_stop.sh): the camera-only r4o with
   each stop rule: its own STOP (test_k2, the paper's `sample`), STOP once its STOP probability
   reaches P (test_k2_prob<P>, `eval.stop=prob`), STOP on the learned stop detector's word above
-  threshold T (test_k2_det<T>, `eval.stop=detector`), and the two perfect stops; and
+  threshold T (test_k2_det<T>, `eval.stop=detector`; test_k2_det2x<T>: for 2 consecutive
+  steps, `eval.stop_detector.n=2`), and the two perfect stops; and
   camera_stop_val.{md,csv}: the same rules with every setting tried on the 192 val16 episodes
-  (seed 0), where P and T were chosen.
+  (seed 0), where P and T were chosen, with camera_stop_val.png: success and the stop failures
+  against P and T.
 """
 
 from __future__ import annotations
@@ -202,6 +204,10 @@ def threshold_table(root: Path, out: Path) -> bool:
 STOP_RULES = {  # folder kind -> (the rule, how to write its setting)
     "prob": ("its STOP probability >= P (eval.stop=prob)", "eval.stop_prob={}"),
     "det": ("the stop detector's word (eval.stop=detector)", "eval.stop_detector.threshold={}"),
+    "det2x": (
+        "the stop detector's word, 2 steps running (eval.stop=detector)",
+        "eval.stop_detector.threshold={} n=2",
+    ),
 }
 
 
@@ -231,7 +237,43 @@ def stop_tables(root: Path, out: Path) -> bool:
             ]  # fmt: skip
         success = "k = 2" if split == "test" else "val16 k = 2"
         found |= _table(out, name, ["STOP on", "setting"], rows, success=success)
+        if split == "val16" and levels:
+            _plot_stop_sweep(seeds, levels, out / f"{name}.png")
     return found
+
+
+def _plot_stop_sweep(seeds, levels, path: Path) -> None:
+    """Success, premature stops and missed stops (% of episodes) against each rule's setting."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    kinds = sorted({k for k, _ in levels})
+    fig, axes = plt.subplots(1, len(kinds), figsize=(4.2 * len(kinds), 3.4), squeeze=False)
+    for ax, kind in zip(axes[0], kinds, strict=True):
+        xs, curves = [], {"success": [], "premature stops": [], "missed stops": []}
+        for k, value in sorted(((k, v) for k, v in levels if k == kind), key=lambda t: float(t[1])):
+            o = online_figures(seeds, f"val16_k2_{k}{value}")
+            if o is None:
+                continue
+            n = o["n"]
+            early = sum(c for f, c in o["fails"].items() if f.startswith("premature"))
+            xs.append(float(value))
+            curves["success"].append(100 * o["success"][0])
+            curves["premature stops"].append(100 * early / n)
+            curves["missed stops"].append(100 * o["fails"].get("missed_stop", 0) / n)
+        for label, ys in curves.items():
+            ax.plot(xs, ys, marker="o", label=label)
+        ax.set_xlabel(STOP_RULES[kind][1].format("x").replace("=x", ""))
+        ax.set_ylabel("% of the 192 val16 episodes")
+        ax.set_title(STOP_RULES[kind][0], fontsize=9)
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=8)
+    fig.tight_layout()
+    with atomic_file(path) as tmp:
+        fig.savefig(tmp, dpi=100, format="png")
+    plt.close(fig)
 
 
 def main(root: Path, out: Path) -> None:

@@ -121,8 +121,8 @@ class LearnedAgent:
         temperature: sampling temperature.
         context_length: context steps T (default: the module's; at most the policy's positions).
         name: the agent's label.
-        stop: the stop rule (`eval.stop`: sample | argmax | prob | head | oracle | oracle_view,
-            see ignav.models.inference.action_rule).
+        stop: the stop rule (`eval.stop`: sample | argmax | prob | head | oracle | oracle_view |
+            detector; see ignav.models.inference.action_rule).
         stop_head: the head rule's settings (`eval.stop_head`: tau, n).
         stop_prob: the prob rule's STOP probability threshold (`eval.stop_prob`).
         stop_detector: the detector rule's settings (`eval.stop_detector`: path, a directory of

@@ -349,6 +349,12 @@ TRAIN = (
     ),
 )
 
+
+def _below_one(value) -> str | None:
+    """A probability threshold that something can reach: below 1."""
+    return None if value < 1 else "give one below 1: no probability exceeds 1"
+
+
 EVALUATE = (
     Rule("eval.online.seed", "int", what="per-episode RNG seed", example=0),
     Rule(
@@ -439,7 +445,7 @@ EVALUATE = (
         "eval.stop_prob",
         "float",
         gt=0,
-        check=lambda v: None if v < 1 else "give one below 1: no probability exceeds 1",
+        check=_below_one,
         what="the STOP probability from which the prob rule stops; eval.stop=prob",
         example=0.3,
     ),
@@ -454,7 +460,7 @@ EVALUATE = (
         "eval.stop_detector.threshold",
         "float",
         gt=0,
-        check=lambda v: None if v < 1 else "give one below 1: no probability exceeds 1",
+        check=_below_one,
         what="the stop detector's probability from which the agent STOPs; eval.stop=detector",
         example=0.5,
     ),

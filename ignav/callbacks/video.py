@@ -14,7 +14,7 @@ from ignav.eval.episodes import load_eval_episodes, picture_sample
 from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
 from ignav.eval.video import topdown_frame_fn, write_video
 from ignav.models.inference import action_rule
-from ignav.models.stop_detector import load_detector
+from ignav.models.stop_detector import load_stop_detector
 
 
 class RolloutVideoCallback(L.Callback):
@@ -27,10 +27,10 @@ class RolloutVideoCallback(L.Callback):
         every_n_epochs: record after the validation of every n-th epoch (0: never).
         k: top-k sampling (1 = greedy).
         temperature: sampling temperature.
-        stop: the stop rule (`eval.stop`: sample | argmax | head).
+        stop: the stop rule (`eval.stop`; ignav.models.inference.STOP_RULES).
         stop_head: the head rule's settings (`eval.stop_head`: tau, n).
         stop_prob: the prob rule's STOP probability threshold (`eval.stop_prob`).
-        stop_detector: the detector rule's settings (`eval.stop_detector`: path, threshold).
+        stop_detector: the detector rule's settings (`eval.stop_detector`: path, threshold, n).
         seed: episode choice and per-episode RNG seed.
         sim: the `sim` config.
         fmt: gif | mp4 | auto.
@@ -61,8 +61,8 @@ class RolloutVideoCallback(L.Callback):
         self.stop_head = dict(stop_head or {})
         self.stop_prob = stop_prob
         self.stop_detector = dict(stop_detector or {})
-        if stop == "detector":  # a missing or unreadable detector fails before training
-            load_detector(self.stop_detector.get("path"))
+        if stop == "detector":  # bad settings or a missing detector fail before training
+            load_stop_detector(self.stop_detector)
         # Bad sampling or stop settings fail before training.
         action_rule(k, temperature, stop, self.stop_head, stop_prob)
         self.stop = stop

@@ -34,7 +34,7 @@ from ignav.errors import IgnavError
 from ignav.eval.metrics import classify_failure
 from ignav.models.in_view import load_probe, probe_inputs_problem
 from ignav.models.inference import PolicyInference, action_rule
-from ignav.models.stop_detector import load_detector
+from ignav.models.stop_detector import load_stop_detector
 from ignav.sim.env import GridHouseEnv
 from ignav.sim.experts import StopRegion
 from ignav.sim.locator import LocatorErrors
@@ -207,41 +207,19 @@ class LearnedAgent:
         self.goal_fused = bool(getattr(getattr(module, "encoder", None), "goal_fused", False))
         self.goal_images: dict[int, np.ndarray] = {}
         rule = action_rule(k, temperature, stop, stop_head, stop_prob)
-        self.detector = None
-        if getattr(rule, "source", None) == "detector":
-            self.detector, self.detector_threshold, self.detector_n = self._load_detector(
-                stop_detector or {}
-            )
-            self.detector_runs: dict[int, int] = {}  # slot -> consecutive steps it said "inside"
         self.inference = PolicyInference(
             self.policy,
             rule=rule,
             context_length=int(context_length) if context_length else int(module.context_length),
             episode_state=bool(getattr(module, "episode_state", False)),
         )
+        self.detector = None
+        if getattr(rule, "source", None) == "detector":
+            detector, self.detector_threshold, self.detector_n = load_stop_detector(stop_detector)
+            self.detector = detector.to(self.device)
+            self.detector_runs: dict[int, int] = {}  # slot -> consecutive steps it said "inside"
         self.T = self.inference.T  # context steps kept per episode
         self.timings = {"encode": 0.0, "decode": 0.0}
-
-    def _load_detector(self, settings: dict):
-        unknown = sorted(set(settings) - {"path", "threshold", "n"})
-        if unknown:
-            raise IgnavError(
-                f"unknown eval.stop_detector setting(s) {unknown}; known: ['path', 'threshold', 'n']"
-            )
-        n = settings.get("n", 1)
-        if not (isinstance(n, int) and not isinstance(n, bool) and n >= 1):
-            raise IgnavError(
-                f"eval.stop_detector.n={n!r}: give an integer >= 1 (consecutive steps, e.g. 1)"
-            )
-        threshold = settings.get("threshold", 0.5)
-        if not (isinstance(threshold, int | float) and not isinstance(threshold, bool)
-                and 0 < threshold < 1):  # fmt: skip
-            raise IgnavError(
-                f"eval.stop_detector.threshold={threshold!r}: give a probability strictly between "
-                "0 and 1 (e.g. 0.5)"
-            )
-        detector, _ = load_detector(settings.get("path"))
-        return detector, float(threshold), n
 
     def _load_probe(self, path: str, module):
         problem = probe_inputs_problem(self.inputs)
@@ -310,18 +288,17 @@ class LearnedAgent:
                 at_goal = [envs[s].in_stop_region(region) for s in slots]
             else:
                 at_goal = [envs[s].stop_would_succeed for s in slots]
-        kw = {} if at_goal is None else {"at_goal": at_goal}
+        kw = {} if at_goal is None else {"at_goal": at_goal}  # only rules that read it get it
         actions = self.inference.select_action(slots, feats, extra, **kw)
         self.timings["decode"] += time.perf_counter() - t0
         return actions
 
     def _detector_says(self, obs, slots) -> list[bool]:
         t0 = time.perf_counter()
-        detector = self.detector.to(self.device)
         images = torch.from_numpy(np.stack([o["rgb"] for o in obs])).to(self.device)
         goals = torch.from_numpy(np.stack([self.goal_images[s] for s in slots])).to(self.device)
         said = []
-        for s, p in zip(slots, detector.prob(images, goals).cpu(), strict=True):
+        for s, p in zip(slots, self.detector.prob(images, goals).cpu(), strict=True):
             run = self.detector_runs.get(s, 0) + 1 if p >= self.detector_threshold else 0
             self.detector_runs[s] = run
             said.append(run >= self.detector_n)

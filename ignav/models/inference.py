@@ -271,8 +271,8 @@ class OracleStop:
     missing_fix = ORACLE_STOP_FIX
 
     def __init__(self, sampling: TopKSampling, view: bool = False):
-        self.sampling, self.view = sampling, bool(view)
-        self.source = "oracle_view" if self.view else "oracle"
+        self.sampling = sampling
+        self.source = "oracle_view" if view else "oracle"
         self.moves = MoveSampling(sampling)
 
     def __call__(
@@ -619,8 +619,8 @@ class PolicyInference:
         at_goal: Sequence[bool] | None = None,
     ) -> list[int]:
         """One action per slot for its new observation [n, D] (and its extra inputs [n, E] when
-        the policy takes them); the actions are recorded. `at_goal` [n] (whether a STOP would
-        succeed) is read by the privileged `eval.stop=oracle` rule only."""
+        the policy takes them); the actions are recorded. `at_goal` [n] (whether to STOP) is read by
+        the rules that take the caller's word (`needs_at_goal`: oracle, oracle_view, detector)."""
         logits = self.next_logits(slots, obs_features, step_inputs)
         generators = [self.generators[int(s)] for s in slots]
         if getattr(self.rule, "needs_at_goal", False):

@@ -244,8 +244,8 @@ def make_pretrain_loggers(cfg: DictConfig) -> list:
     ]
 
 
-def _holds_other_files(out_dir: Path) -> bool:
-    mine = {CKPT, MANIFEST, "config.json", "model.safetensors", ".hydra", "csv", "pretrain.log"}
+def holds_other_files(out_dir: Path, mine: set[str]) -> bool:
+    """Whether `out_dir` exists and holds a file whose name is not in `mine` (a trainer's own)."""
     return out_dir.is_dir() and any(p.name not in mine for p in out_dir.iterdir())
 
 
@@ -266,7 +266,8 @@ def pretrain(cfg: DictConfig, command: str) -> dict:
                 f"{out_dir} already holds a finished pretraining ({done} steps); choose a fresh "
                 "pretrain.out_dir=<dir>, or raise pretrain.steps to continue it"
             )
-    if _holds_other_files(out_dir) and not (out_dir / CKPT).is_file():
+    mine = {CKPT, MANIFEST, "config.json", "model.safetensors", ".hydra", "csv", "pretrain.log"}
+    if holds_other_files(out_dir, mine) and not (out_dir / CKPT).is_file():
         raise IgnavError(
             f"pretrain.out_dir={out_dir} exists and holds other files; choose a fresh directory"
         )

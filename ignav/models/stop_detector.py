@@ -93,6 +93,32 @@ def save_detector(detector: StopDetector, out: Path, manifest: dict) -> None:
     )
 
 
+def load_stop_detector(settings: dict) -> tuple[StopDetector, float, int]:
+    """The detector of `eval.stop_detector` settings (path, threshold, n) with its threshold and
+    consecutive-step count; IgnavError (one line) for an unknown key, a bad value or a missing or
+    unreadable detector."""
+    settings = dict(settings or {})
+    unknown = sorted(set(settings) - {"path", "threshold", "n"})
+    if unknown:
+        raise IgnavError(
+            f"unknown eval.stop_detector setting(s) {unknown}; known: ['path', 'threshold', 'n']"
+        )
+    n = settings.get("n", 1)
+    if not (isinstance(n, int) and not isinstance(n, bool) and n >= 1):
+        raise IgnavError(
+            f"eval.stop_detector.n={n!r}: give an integer >= 1 (consecutive steps, e.g. 1)"
+        )
+    threshold = settings.get("threshold", 0.5)
+    if not (isinstance(threshold, int | float) and not isinstance(threshold, bool)
+            and 0 < threshold < 1):  # fmt: skip
+        raise IgnavError(
+            f"eval.stop_detector.threshold={threshold!r}: give a probability strictly between "
+            "0 and 1 (e.g. 0.5)"
+        )
+    detector, _ = load_detector(settings.get("path"))
+    return detector, float(threshold), n
+
+
 def load_detector(path, setting: str = "eval.stop_detector.path") -> tuple[StopDetector, dict]:
     """The detector in directory `path` (eval mode, frozen) and its manifest; IgnavError (one line
     naming `setting` and the fix) when it is missing or unreadable."""

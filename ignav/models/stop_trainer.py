@@ -28,7 +28,12 @@ from tqdm import tqdm
 from ignav.data.stop_pairs import StopPairConfig, StopPairs, render_stop_pairs, stop_labels
 from ignav.errors import IgnavError
 from ignav.models.encoder import build_encoder
-from ignav.models.pretrainer import atomic_save, make_pretrain_loggers, scene_ranges
+from ignav.models.pretrainer import (
+    atomic_save,
+    holds_other_files,
+    make_pretrain_loggers,
+    scene_ranges,
+)
 from ignav.models.stop_detector import DETECTOR_FILE, MANIFEST_FILE, StopDetector, save_detector
 from ignav.sim.experts import StopRegion
 from ignav.sim.scenes import scene_config
@@ -83,7 +88,6 @@ class ChunkedPairs:
                 f"than one batch of {self.batch_size}; raise detector.pairs.scenes_per_chunk"
             )
         self._held: tuple[int, StopPairs, np.ndarray] | None = None
-        self.seen: list[int] = []  # the scene seeds rendered in this process
         self.render_s = 0.0
 
     def scenes_of(self, chunk: int) -> list[int]:
@@ -104,12 +108,11 @@ class ChunkedPairs:
             )
             order = np.random.default_rng([self.seed, 104723, int(chunk)]).permutation(len(pairs))
             self._held = (chunk, pairs, order)
-            self.seen += seeds
             self.render_s += time.perf_counter() - t
         return self._held[1], self._held[2]
 
     def batch(self, step: int, region: StopRegion):
-        """(obs, goals, labels, distance) of `step`: uint8 tensors and float labels."""
+        """(obs, goals, labels) of `step`: uint8 images [B,H,W,3] each and float labels [B]."""
         pairs, order = self._chunk(step // self.steps_per_chunk)
         k = step % self.steps_per_chunk
         idx = order[k * self.batch_size : (k + 1) * self.batch_size]
@@ -121,9 +124,10 @@ class ChunkedPairs:
 
 
 def heldout_metrics(prob: np.ndarray, pairs: StopPairs, region: StopRegion, success_m: float):
-    """Held-out figures of probabilities `prob` [N] on `pairs`: precision, recall and F1 at 0.5,
-    average precision, and per threshold the share of firings where a STOP would succeed (within
-    `success_m`, any heading) and the false-alarm rate on pairs at least FAR_M from the goal."""
+    """Held-out figures of probabilities `prob` [N] on `pairs`: average precision, and at each of
+    THRESHOLDS the precision, recall and F1, the share of firings where a STOP would succeed
+    (within `success_m`, any heading) and the false-alarm rate on pairs at least FAR_M from the
+    goal."""
     y = stop_labels(pairs, region)
     out: dict[str, float] = {"pairs": float(len(y)), "positives": float(y.sum())}
     order = np.argsort(-prob, kind="stable")
@@ -146,7 +150,7 @@ def heldout_metrics(prob: np.ndarray, pairs: StopPairs, region: StopRegion, succ
 
 
 def _fingerprint(cfg: DictConfig) -> dict:
-    keep = {k: v for k, v in OmegaConf.to_container(cfg.detector, resolve=True).items()}
+    keep = OmegaConf.to_container(cfg.detector, resolve=True)
     for k in ("out_dir", "progress", "log_every", "ckpt_every", "name"):
         keep.pop(k, None)
     return {
@@ -189,7 +193,7 @@ def train_detector(cfg: DictConfig, command: str) -> dict:
             f"{out_dir} already holds a trained stop detector; choose a fresh detector.out_dir=<dir>"
         )
     mine = {CKPT, MANIFEST_FILE, DETECTOR_FILE, ".hydra", "csv", "stop_detector.log"}
-    if out_dir.is_dir() and any(p.name not in mine for p in out_dir.iterdir()):
+    if holds_other_files(out_dir, mine):
         raise IgnavError(f"detector.out_dir={out_dir} holds other files; choose a fresh directory")
     if cfg.get("torch_threads"):
         torch.set_num_threads(int(cfg.torch_threads))

@@ -122,7 +122,7 @@ def trained(tmp_path_factory):
 
 def test_training_writes_a_detector_the_rollout_loads(trained):
     out, manifest = trained
-    assert (out / "detector.pt").is_file() and not (out / "checkpoint.pt").exists()
+    assert (out / "detector.pt").is_file() and (out / "checkpoint.pt").is_file()
     assert json.loads((out / "manifest.json").read_text()) == manifest
     assert manifest["command"] == "cmd x" and manifest["steps"] == 4
     assert manifest["arch"] == ARCH and manifest["region"] == {"radius": 0.75, "angle_deg": 30.0}
@@ -138,7 +138,11 @@ def test_training_writes_a_detector_the_rollout_loads(trained):
     x = torch.randint(0, 255, (3, 32, 32, 3), dtype=torch.uint8)
     p = detector.prob(x, x.flip(0))
     assert p.shape == (3,) and ((p > 0) & (p < 1)).all()
-    with pytest.raises(IgnavError, match="already holds a trained stop detector"):
+    with pytest.raises(
+        IgnavError,
+        match=r"already holds a trained stop detector \(4 steps\); "
+        r"choose a fresh detector\.out_dir=<dir>, or raise detector\.steps",
+    ):
         trainer.train_detector(_cfg(out, "detector.steps=4"), "again")
 
 
@@ -168,6 +172,12 @@ def test_interrupted_training_resumes_to_the_same_detector(tmp_path, monkeypatch
     b, _ = load_detector(tmp_path / "b")
     assert all(torch.equal(v, b.state_dict()[k]) for k, v in a.state_dict().items())
     assert resumed["heldout_metrics"] == full["heldout_metrics"]
+    # A finished 4-step run raised to 6 steps goes on to the 6-step detector.
+    trainer.train_detector(_cfg(tmp_path / "c", "detector.steps=4"), "c")
+    extended = trainer.train_detector(_cfg(tmp_path / "c", "detector.steps=6"), "c")
+    c, _ = load_detector(tmp_path / "c")
+    assert all(torch.equal(v, c.state_dict()[k]) for k, v in a.state_dict().items())
+    assert extended["heldout_metrics"] == full["heldout_metrics"] and extended["steps"] == 6
 
 
 @pytest.mark.parametrize(

@@ -54,12 +54,12 @@ class StopPairConfig:
     """What a scene's pairs are: how many, where, and the camera that renders them."""
 
     goals_per_scene: int = 8
-    near: int = 28
+    near: int = 16
     far: int = 4
     near_radius: float = 2.0
-    behind: int = 0
+    behind: int = 12
     behind_range: tuple[float, float] = (0.5, 5.0)
-    room: int = 0
+    room: int = 8
     image_size: int = 128
     hfov_deg: float = 90.0
     camera_height: float = 1.25

@@ -22,6 +22,7 @@ import torch
 from torch import nn
 
 from ignav.errors import IgnavError
+from ignav.io import atomic_file
 from ignav.models.fused_cnn import FusedCNNEncoder
 
 DETECTOR_FILE, MANIFEST_FILE = "detector.pt", "manifest.json"
@@ -87,22 +88,23 @@ def save_detector(detector: StopDetector, out: Path, manifest: dict) -> None:
     """Write `detector.pt` and `manifest.json` (with the shape) into the directory `out`."""
     out.mkdir(parents=True, exist_ok=True)
     state = {"encoder": detector.encoder.model.state_dict(), "head": detector.head.state_dict()}
-    torch.save(state, out / DETECTOR_FILE)
-    (out / MANIFEST_FILE).write_text(
-        json.dumps({**manifest, "arch": detector.arch}, indent=2) + "\n"
-    )
+    # The manifest last: a directory with a manifest holds the detector it describes.
+    (out / MANIFEST_FILE).unlink(missing_ok=True)
+    with atomic_file(out / DETECTOR_FILE) as tmp:
+        torch.save(state, tmp)
+    with atomic_file(out / MANIFEST_FILE) as tmp:
+        tmp.write_text(json.dumps({**manifest, "arch": detector.arch}, indent=2) + "\n")
 
 
-def load_stop_detector(settings: dict) -> tuple[StopDetector, float, int]:
-    """The detector of `eval.stop_detector` settings (path, threshold, n) with its threshold and
-    consecutive-step count; IgnavError (one line) for an unknown key, a bad value or a missing or
-    unreadable detector."""
+def load_stop_detector(settings: dict, more=()) -> tuple[StopDetector, float, int]:
+    """The detector of `eval.stop_detector` settings (path, threshold, n; `more`: the other keys
+    the caller reads) with its threshold and consecutive-step count; IgnavError (one line) for an
+    unknown key, a bad value or a missing or unreadable detector."""
     settings = dict(settings or {})
-    unknown = sorted(set(settings) - {"path", "threshold", "n"})
+    known = ["path", "threshold", "n", *more]
+    unknown = sorted(set(settings) - set(known))
     if unknown:
-        raise IgnavError(
-            f"unknown eval.stop_detector setting(s) {unknown}; known: ['path', 'threshold', 'n']"
-        )
+        raise IgnavError(f"unknown eval.stop_detector setting(s) {unknown}; known: {known}")
     n = settings.get("n", 1)
     if not (isinstance(n, int) and not isinstance(n, bool) and n >= 1):
         raise IgnavError(

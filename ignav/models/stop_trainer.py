@@ -6,7 +6,8 @@ initialised from `encoder` (by default the GridHouse-pretrained `fused_cnn_gridh
 with the head. Pairs come in chunks: chunk c renders `detector.pairs.scenes_per_chunk` scenes drawn
 from (seed, c) in the train range, and its steps take one shuffled pass over them, so the batches
 are a pure function of (seed, step) and a resumed run sees exactly what an uninterrupted one would.
-A checkpoint is written every `ckpt_every` steps (atomically); rerunning the command resumes it.
+A checkpoint is written every `ckpt_every` steps (atomically); rerunning the command resumes it,
+and rerunning a finished one with a larger `detector.steps` continues it.
 At the end it evaluates on held-out val-split scenes (pairs drawn the same way) and writes the
 detector and a manifest (`save_detector`).
 """
@@ -88,6 +89,7 @@ class ChunkedPairs:
                 f"than one batch of {self.batch_size}; raise detector.pairs.scenes_per_chunk"
             )
         self._held: tuple[int, StopPairs, np.ndarray] | None = None
+        self._labels: tuple[int, StopRegion, np.ndarray] | None = None  # the held chunk's labels
         self.render_s = 0.0
 
     def scenes_of(self, chunk: int) -> list[int]:
@@ -113,13 +115,16 @@ class ChunkedPairs:
 
     def batch(self, step: int, region: StopRegion):
         """(obs, goals, labels) of `step`: uint8 images [B,H,W,3] each and float labels [B]."""
-        pairs, order = self._chunk(step // self.steps_per_chunk)
+        chunk = step // self.steps_per_chunk
+        pairs, order = self._chunk(chunk)
+        if self._labels is None or self._labels[:2] != (chunk, region):  # once per chunk
+            self._labels = (chunk, region, stop_labels(pairs, region).astype(np.float32))
         k = step % self.steps_per_chunk
         idx = order[k * self.batch_size : (k + 1) * self.batch_size]
         return (
             torch.from_numpy(pairs.obs[idx]),
             torch.from_numpy(pairs.goals[pairs.goal_index[idx]]),
-            torch.from_numpy(stop_labels(pairs, region)[idx].astype(np.float32)),
+            torch.from_numpy(self._labels[2][idx]),
         )
 
 
@@ -151,7 +156,9 @@ def heldout_metrics(prob: np.ndarray, pairs: StopPairs, region: StopRegion, succ
 
 def _fingerprint(cfg: DictConfig) -> dict:
     keep = OmegaConf.to_container(cfg.detector, resolve=True)
-    for k in ("out_dir", "progress", "log_every", "ckpt_every", "name"):
+    # `steps` is left out: the learning rate is flat after warmup and the batches are a pure
+    # function of (seed, step), so a finished run raised to more steps goes on exactly.
+    for k in ("out_dir", "progress", "log_every", "ckpt_every", "name", "steps"):
         keep.pop(k, None)
     return {
         "detector": keep,
@@ -188,10 +195,15 @@ def train_detector(cfg: DictConfig, command: str) -> dict:
     region = region_of(cfg)
     train_range, eval_seeds = scene_ranges(cfg, section="detector")
     fingerprint = _fingerprint(cfg)
+    ckpt = out_dir / CKPT
     if (out_dir / MANIFEST_FILE).is_file() and (out_dir / DETECTOR_FILE).is_file():
-        raise IgnavError(
-            f"{out_dir} already holds a trained stop detector; choose a fresh detector.out_dir=<dir>"
-        )
+        done = json.loads((out_dir / MANIFEST_FILE).read_text()).get("steps", 0)
+        if done >= steps or not ckpt.is_file():
+            raise IgnavError(
+                f"{out_dir} already holds a trained stop detector ({done} steps); choose a fresh "
+                "detector.out_dir=<dir>"
+                + (", or raise detector.steps to continue it" if ckpt.is_file() else "")
+            )
     mine = {CKPT, MANIFEST_FILE, DETECTOR_FILE, ".hydra", "csv", "stop_detector.log"}
     if holds_other_files(out_dir, mine):
         raise IgnavError(f"detector.out_dir={out_dir} holds other files; choose a fresh directory")
@@ -210,10 +222,11 @@ def train_detector(cfg: DictConfig, command: str) -> dict:
         weight_decay=float(d.weight_decay),
     )
     start, history = 0, []
-    ckpt = out_dir / CKPT
     if ckpt.is_file():
         state = torch.load(ckpt, weights_only=False)
-        if state.get("fingerprint") != fingerprint:
+        saved = state.get("fingerprint") or {}
+        saved.get("detector", {}).pop("steps", None)  # checkpoints of older runs kept it
+        if saved != fingerprint:
             raise IgnavError(
                 f"{ckpt} is from a training with another config; resume it with that config, or "
                 "choose a fresh detector.out_dir=<dir>"
@@ -291,6 +304,5 @@ def train_detector(cfg: DictConfig, command: str) -> dict:
         "seconds_this_run": {"train": train_s, "render": chunks.render_s},
         "versions": {"torch": torch.__version__, "python": platform.python_version()},
     }
-    save_detector(detector, out_dir, manifest)
-    ckpt.unlink(missing_ok=True)  # the detector is written: nothing left to resume
+    save_detector(detector, out_dir, manifest)  # the checkpoint stays: more steps continue it
     return json.loads((out_dir / MANIFEST_FILE).read_text())

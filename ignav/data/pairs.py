@@ -127,7 +127,7 @@ def build_bank(scene_seed: int, cfg: PairConfig, rng_seed: int) -> Bank:
     goals = np.flatnonzero(roles == ROLES.index("goal"))
     v, g = len(poses), len(goals)
     t = {name: np.zeros((v, g), np.float32) for name in TARGETS}
-    rooms = np.array([scene.room_at(x, y) for x, y, _ in poses])
+    rooms = scene.rooms_at(poses[:, 0], poses[:, 1])
     for k, gi in enumerate(goals):
         gx, gy, gh = poses[gi]
         # A field of its own (not the NavGrid's cache): banks are built once, fields not reused.

@@ -124,7 +124,7 @@ def render_stop_pairs(scene_seed: int, cfg: StopPairConfig, rng_seed: int) -> St
     scene = make_scene(int(scene_seed), cfg.scene)
     nav = NavGrid(scene)
     cells = _standable(nav)
-    room_of = np.array([scene.room_at(x, y) for x, y in cells])
+    room_of = scene.rooms_at(cells[:, 0], cells[:, 1])
     rng = np.random.default_rng([int(rng_seed), int(scene_seed)])
     renderer = Renderer(
         scene, cfg.image_size, cfg.image_size, cfg.hfov_deg, camera_height=cfg.camera_height

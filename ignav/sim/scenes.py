@@ -149,11 +149,17 @@ class Scene:
 
     def room_at(self, x: float, y: float) -> int:
         """Room index at a point (-1 on walls or outside)."""
-        i, j = int(np.floor(y / self.cell)), int(np.floor(x / self.cell))
+        return int(self.rooms_at(np.array([x]), np.array([y]))[0])
+
+    def rooms_at(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+        """Room index at each point (x[k], y[k]), int [N] (-1 on walls or outside)."""
+        i = np.floor(np.asarray(ys, np.float64) / self.cell).astype(np.int64)
+        j = np.floor(np.asarray(xs, np.float64) / self.cell).astype(np.int64)
         ny, nx = self.kind.shape
-        if not (0 <= i < ny and 0 <= j < nx):
-            return -1
-        return int(self.room[i, j])
+        inside = (i >= 0) & (i < ny) & (j >= 0) & (j < nx)
+        out = np.full(i.shape, -1, np.int64)
+        out[inside] = self.room[i[inside], j[inside]]
+        return out
 
     def fingerprint(self) -> str:
         """SHA-256 over every array of the scene (equal scenes have equal fingerprints)."""

@@ -108,3 +108,18 @@ def test_sim_never_imports_torch():
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
     ).stdout.split()
     assert out == ["False", "False"]
+
+
+def test_rooms_at_is_room_at_per_point():
+    scene = make_scene(3)
+    x0, y0, x1, y1 = scene.bounds
+    rng = np.random.default_rng(0)
+    xs = rng.uniform(x0 - 1, x1 + 1, 500)
+    ys = rng.uniform(y0 - 1, y1 + 1, 500)
+    got = scene.rooms_at(xs, ys)
+    # Outside the grid and on walls it is -1; the grid's own room index everywhere else.
+    outside = (xs < x0) | (xs >= x1) | (ys < y0) | (ys >= y1)
+    assert outside.any() and (got[outside] == -1).all()
+    i, j = (ys[~outside] / scene.cell).astype(int), (xs[~outside] / scene.cell).astype(int)
+    assert (got[~outside] == scene.room[i, j]).all() and (got >= 0).sum() > 100
+    assert [scene.room_at(x, y) for x, y in zip(xs, ys)] == got.tolist()

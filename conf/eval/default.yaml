@@ -22,6 +22,11 @@ stop_detector:      # eval.stop=detector only
   threshold: 0.5    # its probability of "inside the STOP region" from which the agent STOPs
                     # (choose it on val; sweep with -m eval.stop_detector.threshold=0.5,0.7,0.9)
   n: 1              # consecutive steps it must say so before the agent STOPs, >= 1
+  # A scan (ignav.eval.scan): the agent turns a full circle in place, the detector reading every
+  # heading, and STOPs where it fires; otherwise it takes the move its policy chose. 0: no scans.
+  scan_policy_prob: 0.0    # scan where the policy's own STOP probability reaches this, in [0, 1)
+  scan_detector_prob: 0.0  # scan where the detector's probability reaches this, in [0, 1)
+  scan_cooldown: 8         # forward moves after a scan before the next one, >= 0
 stop_head:          # eval.stop=head only (chosen on val; sweep with -m eval.stop_head.tau=0.5,1.0,1.5)
   tau: 1.0          # metres, > 0
   n: 2              # consecutive steps below tau, >= 1

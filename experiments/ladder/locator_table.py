@@ -37,6 +37,10 @@ per-seed successes beside it):
   camera_stop_val.{md,csv}: the same rules with every setting tried on the 192 val16 episodes
   (seed 0), where P and T were chosen, with camera_stop_val.png: success and the stop failures
   against P and T.
+- camera_scan_val.{md,csv} (stop_scan.sh val): r4o with the detector at 0.5, alone and with a
+  scan (a full circle in place, the detector reading every heading) where its STOP probability
+  reaches P or the detector's reaches Q (`eval.stop_detector.scan_*`), on val16 seed 0;
+  camera_scan.{md,csv} the test runs, if any.
 """
 
 from __future__ import annotations
@@ -242,6 +246,32 @@ def stop_tables(root: Path, out: Path) -> bool:
     return found
 
 
+def scan_tables(root: Path, out: Path) -> bool:
+    """camera_scan_val.{md,csv} (val16) and camera_scan.{md,csv} (test): r4o with the stop
+    detector at 0.5, alone and with scans (stop_scan.sh: folders <split>_k2_scan<P>_<Q>[_c<C>])."""
+    seeds, found = _seeds(root, "r4o"), False
+    for split, name in (("val16", "camera_scan_val"), ("test", "camera_scan")):
+        pattern = rf"{split}_k2_scan([\d.]+)_([\d.]+)(?:_c(\d+))?"
+        levels = sorted(
+            {m.groups() for p in seeds for d in p.glob(f"{split}_k2_scan*")
+             if d.is_dir() and (m := re.fullmatch(pattern, d.name))},
+            key=lambda t: (float(t[0]), float(t[1]), int(t[2] or 8)),
+        )  # fmt: skip
+        if not levels:
+            continue
+        rows = [(["–", "–", "–"], {"policy_prob": 0, "detector_prob": 0, "cooldown": ""}, seeds,
+                 f"{split}_k2_det0.5")]  # fmt: skip
+        for p, q, c in levels:
+            folder = f"{split}_k2_scan{p}_{q}" + (f"_c{c}" if c else "")
+            cells = [p if float(p) else "off", q if float(q) else "off", c or "8"]
+            head = {"policy_prob": float(p), "detector_prob": float(q), "cooldown": int(c or 8)}
+            rows.append((cells, head, seeds, folder))
+        success = "k = 2" if split == "test" else "val16 k = 2"
+        columns = ["scan at policy STOP prob", "scan at detector prob", "cooldown"]
+        found |= _table(out, name, columns, rows, success=success)
+    return found
+
+
 def _plot_stop_sweep(seeds, levels, path: Path) -> None:
     """Success, premature stops and missed stops (% of episodes) against each rule's setting."""
     import matplotlib
@@ -279,6 +309,7 @@ def _plot_stop_sweep(seeds, levels, path: Path) -> None:
 def main(root: Path, out: Path) -> None:
     found = [noise_table(root, out), detector_table(root, out), camera_table(root, out)]
     found += [threshold_table(root, out), overlap_table(root, out), stop_tables(root, out)]
+    found += [scan_tables(root, out)]
     if not any(found):
         sys.exit(f"error: no finished p4v, p4b, p4i or p4ip test runs under {root}")
 

@@ -18,8 +18,8 @@ import torch
 
 from ignav.eval.episodes import load_eval_episodes
 from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
+from ignav.eval.scan import load_detector_rule
 from ignav.models.inference import action_rule
-from ignav.models.stop_detector import load_stop_detector
 
 
 class OnlineEvalCallback(L.Callback):
@@ -35,7 +35,8 @@ class OnlineEvalCallback(L.Callback):
         stop: the stop rule (`eval.stop`; ignav.models.inference.STOP_RULES).
         stop_head: the head rule's settings (`eval.stop_head`: tau, n).
         stop_prob: the prob rule's STOP probability threshold (`eval.stop_prob`).
-        stop_detector: the detector rule's settings (`eval.stop_detector`: path, threshold, n).
+        stop_detector: the detector rule's settings (`eval.stop_detector`: path, threshold, n,
+            scan_*).
         seed: episode sample and per-episode RNG seed (fixed: every evaluation sees the same list).
         sim: the `sim` config (image size, FOV, step limits, success distance).
         prefix: metric name prefix.
@@ -65,7 +66,7 @@ class OnlineEvalCallback(L.Callback):
         self.stop_prob = stop_prob
         self.stop_detector = dict(stop_detector or {})
         if stop == "detector":  # bad settings or a missing detector fail before training
-            load_stop_detector(self.stop_detector)
+            load_detector_rule(self.stop_detector)
         # Bad sampling or stop settings fail before training.
         action_rule(k, temperature, stop, self.stop_head, stop_prob)
         self.stop = stop

@@ -12,9 +12,9 @@ import lightning as L
 
 from ignav.eval.episodes import load_eval_episodes, picture_sample
 from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
+from ignav.eval.scan import load_detector_rule
 from ignav.eval.video import topdown_frame_fn, write_video
 from ignav.models.inference import action_rule
-from ignav.models.stop_detector import load_stop_detector
 
 
 class RolloutVideoCallback(L.Callback):
@@ -30,7 +30,8 @@ class RolloutVideoCallback(L.Callback):
         stop: the stop rule (`eval.stop`; ignav.models.inference.STOP_RULES).
         stop_head: the head rule's settings (`eval.stop_head`: tau, n).
         stop_prob: the prob rule's STOP probability threshold (`eval.stop_prob`).
-        stop_detector: the detector rule's settings (`eval.stop_detector`: path, threshold, n).
+        stop_detector: the detector rule's settings (`eval.stop_detector`: path, threshold, n,
+            scan_*).
         seed: episode choice and per-episode RNG seed.
         sim: the `sim` config.
         fmt: gif | mp4 | auto.
@@ -62,7 +63,7 @@ class RolloutVideoCallback(L.Callback):
         self.stop_prob = stop_prob
         self.stop_detector = dict(stop_detector or {})
         if stop == "detector":  # bad settings or a missing detector fail before training
-            load_stop_detector(self.stop_detector)
+            load_detector_rule(self.stop_detector)
         # Bad sampling or stop settings fail before training.
         action_rule(k, temperature, stop, self.stop_head, stop_prob)
         self.stop = stop

@@ -32,9 +32,9 @@ from tqdm import tqdm
 
 from ignav.errors import IgnavError
 from ignav.eval.metrics import classify_failure
+from ignav.eval.scan import Scans, load_detector_rule
 from ignav.models.in_view import load_probe, probe_inputs_problem
 from ignav.models.inference import PolicyInference, action_rule
-from ignav.models.stop_detector import load_stop_detector
 from ignav.sim.env import GridHouseEnv
 from ignav.sim.experts import StopRegion
 from ignav.sim.locator import LocatorErrors
@@ -127,9 +127,11 @@ class LearnedAgent:
         stop_prob: the prob rule's STOP probability threshold (`eval.stop_prob`).
         stop_detector: the detector rule's settings (`eval.stop_detector`: path, a directory of
             `python -m ignav.stop_detector`; threshold, the probability from which its "inside
-            the STOP region" counts; n, how many consecutive steps it must say so). Read for
-            stop="detector" only: the agent runs that camera-only detector on every step's
-            (observation, goal image) and STOPs on its word.
+            the STOP region" counts; n, how many consecutive steps it must say so; scan_policy_prob,
+            scan_detector_prob, scan_cooldown: when the agent turns a full circle in place,
+            reading the detector at every heading, ignav.eval.scan). Read for stop="detector"
+            only: the agent runs that camera-only detector on every step's (observation, goal
+            image) and STOPs on its word.
         inputs: the per-step extra inputs requested (`eval.inputs`); None: the module's own
             (`module.inputs`, what it was trained with). Any other list is an error naming the fix.
         bearing_noise_deg, bearing_noise_kind, bearing_bins, in_view_miss,
@@ -213,11 +215,14 @@ class LearnedAgent:
             context_length=int(context_length) if context_length else int(module.context_length),
             episode_state=bool(getattr(module, "episode_state", False)),
         )
-        self.detector = None
+        self.detector, self.scans = None, None
         if getattr(rule, "source", None) == "detector":
-            detector, self.detector_threshold, self.detector_n = load_stop_detector(stop_detector)
+            detector, self.detector_threshold, self.detector_n, scan = load_detector_rule(
+                stop_detector
+            )
             self.detector = detector.to(self.device)
             self.detector_runs: dict[int, int] = {}  # slot -> consecutive steps it said "inside"
+            self.scans = Scans(scan) if scan.active else None
         self.T = self.inference.T  # context steps kept per episode
         self.timings = {"encode": 0.0, "decode": 0.0}
 
@@ -258,6 +263,8 @@ class LearnedAgent:
             self.goal_images.update(zip(slots, goals))
         if self.detector is not None:
             self.detector_runs.update(dict.fromkeys(slots, 0))
+        if self.scans is not None:
+            self.scans.reset(slots)
         for slot, seed in zip(slots, seeds, strict=True) if self.locator.active else ():
             self.locator.start(slot, seed)
         goal_feats = self._encode(goals, goals)
@@ -266,10 +273,23 @@ class LearnedAgent:
         self.inference.reset(slots, goal_feats, seeds)
 
     def act(self, slots, obs, envs) -> list[int]:
-        """Encode the new observations in one batch; decode all contexts in one batch and sample."""
+        """Encode the new observations in one batch; decode all contexts in one batch and sample.
+
+        Slots in a scan (`eval.stop_detector.scan_*`, ignav.eval.scan) only read the detector: the
+        policy neither sees nor decides those steps."""
+        det_p = self._detector_probs(obs, slots) if self.detector is not None else None
+        detected = self._detector_runs(slots, det_p) if det_p is not None else None
+        scans = self.scans
+        act = [i for i, s in enumerate(slots) if scans is None or not scans.scanning(s)]
+        actions = [STOP] * len(slots)
+        for i, s in enumerate(slots):
+            if i not in act:
+                actions[i] = scans.during(s, detected[i])
+        if not act:
+            return actions
+        slots, obs = [slots[i] for i in act], [obs[i] for i in act]
         goals = [self.goal_images[s] for s in slots] if self.goal_fused else None
         feats = self._encode([o["rgb"] for o in obs], goals)
-        detected = self._detector_says(obs, slots) if self.detector is not None else None
         t0 = time.perf_counter()
         extra = None
         if self.inputs:
@@ -282,27 +302,41 @@ class LearnedAgent:
         at_goal, rule = None, self.inference.rule
         if getattr(rule, "needs_at_goal", False):
             if rule.source == "detector":  # eval.stop=detector: the camera's word
-                at_goal = detected
+                at_goal = [detected[i] for i in act]
             elif rule.source == "oracle_view":  # eval.stop=oracle_view / oracle (privileged)
                 region = StopRegion()  # the default region: within 0.75 m, facing within 30 deg
                 at_goal = [envs[s].in_stop_region(region) for s in slots]
             else:
                 at_goal = [envs[s].stop_would_succeed for s in slots]
         kw = {} if at_goal is None else {"at_goal": at_goal}  # only rules that read it get it
-        actions = self.inference.select_action(slots, feats, extra, **kw)
+        chosen = self.inference.select_action(slots, feats, extra, **kw)
+        if scans is not None:
+            p_stop = torch.softmax(self.inference.last_logits.float(), dim=-1)[:, STOP].tolist()
+            chosen = [
+                a if a == STOP else scans.before_move(s, a, p_stop[j], float(det_p[i]))
+                for j, (i, s, a) in enumerate(zip(act, slots, chosen, strict=True))
+            ]
+        for i, a in zip(act, chosen, strict=True):
+            actions[i] = a
         self.timings["decode"] += time.perf_counter() - t0
         return actions
 
-    def _detector_says(self, obs, slots) -> list[bool]:
+    def _detector_probs(self, obs, slots) -> torch.Tensor:
+        """The stop detector's probability of "inside the STOP region" per slot [n] (CPU)."""
         t0 = time.perf_counter()
         images = torch.from_numpy(np.stack([o["rgb"] for o in obs])).to(self.device)
         goals = torch.from_numpy(np.stack([self.goal_images[s] for s in slots])).to(self.device)
+        probs = self.detector.prob(images, goals).cpu()
+        self.timings["encode"] += time.perf_counter() - t0
+        return probs
+
+    def _detector_runs(self, slots, probs: torch.Tensor) -> list[bool]:
+        """Whether the detector has said "inside" for n consecutive steps, per slot."""
         said = []
-        for s, p in zip(slots, self.detector.prob(images, goals).cpu(), strict=True):
+        for s, p in zip(slots, probs, strict=True):
             run = self.detector_runs.get(s, 0) + 1 if p >= self.detector_threshold else 0
             self.detector_runs[s] = run
             said.append(run >= self.detector_n)
-        self.timings["encode"] += time.perf_counter() - t0
         return said
 
     def _probe_says(self, feats: torch.Tensor, slots) -> list[bool]:

@@ -1,0 +1,100 @@
+"""The look-around of the camera-only stop (ignav.eval.scan): a full circle in place, the
+detector read at every heading, and the policy resuming as if the scan had not happened."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+from eval_fixtures import SIM_CFG, sample_few_episodes, save_tiny_checkpoint
+from omegaconf import OmegaConf
+
+from ignav.errors import IgnavError
+from ignav.eval.checkpoints import load_learned_module
+from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
+from ignav.eval.scan import Scans, ScanSettings, load_detector_rule
+from ignav.models.stop_detector import build_detector, save_detector
+from ignav.task import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT
+
+ARCH = {"layers": [[8, 4, 4], [8, 3, 2]], "dim": 16, "image_size": 32, "hidden": 8}
+
+
+def test_a_scan_turns_a_full_circle_then_takes_the_held_move():
+    scans = Scans(ScanSettings(policy_prob=0.2, cooldown=2))
+    scans.reset([0])
+    assert scans.before_move(0, TURN_RIGHT, policy_p=0.19, detector_p=0.9) == TURN_RIGHT
+    assert scans.before_move(0, TURN_RIGHT, policy_p=0.2, detector_p=0.0) == TURN_LEFT
+    turns = [scans.during(0, detected=False) for _ in range(11)]
+    assert turns == [TURN_LEFT] * 11 and scans.scanning(0)  # twelve turns: back at the start
+    assert scans.during(0, detected=False) == TURN_RIGHT and not scans.scanning(0)
+    # Cooldown: two forward moves before the next scan may start.
+    assert scans.before_move(0, MOVE_FORWARD, policy_p=0.9, detector_p=0.0) == MOVE_FORWARD
+    assert scans.before_move(0, MOVE_FORWARD, policy_p=0.9, detector_p=0.0) == MOVE_FORWARD
+    assert scans.before_move(0, TURN_RIGHT, policy_p=0.9, detector_p=0.0) == TURN_LEFT
+    # The detector fires at the third heading of the scan: STOP there, nothing held any more.
+    assert [scans.during(0, detected=d) for d in (False, False, True)] == [
+        TURN_LEFT, TURN_LEFT, STOP,
+    ]  # fmt: skip
+    assert not scans.scanning(0) and scans.count[0] == 2
+    scans.reset([0])
+    assert scans.count[0] == 0 and scans.forwards[0] == 2
+
+
+def test_a_scan_starts_from_the_detectors_probability_too_and_never_when_off():
+    scans = Scans(ScanSettings(detector_prob=0.3, cooldown=0))
+    scans.reset([4])
+    assert scans.before_move(4, MOVE_FORWARD, policy_p=0.99, detector_p=0.29) == MOVE_FORWARD
+    assert scans.before_move(4, MOVE_FORWARD, policy_p=0.0, detector_p=0.3) == TURN_LEFT
+    assert not ScanSettings().active and ScanSettings(policy_prob=0.1).active
+
+
+@pytest.mark.parametrize(
+    "settings, match",
+    [
+        ({"scan_policy_prob": 1.0}, r"scan_policy_prob=1\.0: give a probability in \[0, 1\)"),
+        ({"scan_detector_prob": -0.1}, r"scan_detector_prob=-0\.1: give a probability"),
+        ({"scan_cooldown": -1}, r"scan_cooldown=-1: give a number of forward moves >= 0"),
+        ({"scan_cooldwn": 3}, r"unknown eval\.stop_detector setting\(s\) \['scan_cooldwn'\]"),
+    ],
+)
+def test_bad_scan_settings_are_refused_in_one_line(settings, match):
+    with pytest.raises(IgnavError, match=match):
+        load_detector_rule(settings)
+
+
+def _unsure(tmp_path, p: float) -> str:
+    """A detector directory that says p everywhere."""
+    detector = build_detector(ARCH)
+    with torch.no_grad():
+        detector.head[-1].weight.zero_()
+        detector.head[-1].bias.fill_(float(torch.logit(torch.tensor(p))))
+    out = tmp_path / f"p{p:g}"
+    save_detector(detector, out, {"objective": "test"})
+    return str(out)
+
+
+def test_scans_stay_out_of_the_policys_context(tmp_path):
+    module = load_learned_module(save_tiny_checkpoint(tmp_path / "run/checkpoints/last.ckpt"))
+    make = make_env_factory(
+        {**OmegaConf.to_container(SIM_CFG), "step_limits": {"easy": 80, "medium": 80, "hard": 80}}
+    )
+    episodes = sample_few_episodes()[:2]
+    plain = {"path": _unsure(tmp_path, 0.3), "threshold": 0.5}  # never fires
+    base = rollout(LearnedAgent(module, stop="detector", stop_detector=plain), episodes, make, 1)
+    scan = {**plain, "scan_detector_prob": 0.25, "scan_cooldown": 3}  # a scan wherever it may
+    agent = LearnedAgent(module, stop="detector", stop_detector=scan)
+    got = rollout(agent, episodes, make, 1)
+    for b, g in zip(base, got, strict=True):
+        # The first step is a scan; then a scan after every third forward move.
+        assert g.actions[:12] == [TURN_LEFT] * 12
+        policy, i, forwards = [], 0, 3
+        while i < len(g.actions):
+            if forwards >= 3:
+                assert g.actions[i : i + 12] == [TURN_LEFT] * min(12, len(g.actions) - i)
+                i, forwards = i + 12, 0
+                continue
+            policy.append(g.actions[i])
+            forwards += g.actions[i] == MOVE_FORWARD
+            i += 1
+        # Without its scans, the episode is the plain rollout's, step for step.
+        assert policy == b.actions[: len(policy)] and len(policy) < len(b.actions)
+        assert g.path == b.path[: len(g.path)] and STOP not in g.actions

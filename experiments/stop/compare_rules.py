@@ -18,7 +18,10 @@ from ignav.eval.tables import read_jsonl
 
 out = Path(sys.argv[1])
 runs = dict(a.split("=", 1) for a in sys.argv[2:])
-records = {label: {r["episode_id"]: r for r in read_jsonl(Path(d) / "episodes.jsonl")} for label, d in runs.items()}
+records = {
+    label: {r["episode_id"]: r for r in read_jsonl(Path(d) / "episodes.jsonl")}
+    for label, d in runs.items()
+}
 common = sorted(set.intersection(*(set(r) for r in records.values())))
 rows = []
 for label, recs in records.items():
@@ -55,7 +58,9 @@ for r in rows:
     cells = [pct(r, k) for k in cols]
     bands = " | ".join(f"{100 * r[m]:.1f}" for m in PREMATURE_STOP_MODES)
     lines.append(
-        f"| {r['rule']} | {r['episodes']} | " + " | ".join(cells) + f" | {r['steps']:.1f} | {bands} |"
+        f"| {r['rule']} | {r['episodes']} | "
+        + " | ".join(cells)
+        + f" | {r['steps']:.1f} | {bands} |"
     )
 out.write_text("\n".join(lines) + "\n")
 with open(out.with_suffix(".csv"), "w", newline="") as f:

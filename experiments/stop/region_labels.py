@@ -25,7 +25,9 @@ def stats(path, region):
     d = goal_distances(st)
     e_of = np.repeat(np.arange(st.num_episodes), ep["num_steps"])
     stop = labels == 0
-    inside = np.array([in_stop_region(d[f], heading[f], gh[e_of[f]], region) for f in range(st.num_frames)])
+    inside = np.array(
+        [in_stop_region(d[f], heading[f], gh[e_of[f]], region) for f in range(st.num_frames)]
+    )
     offs = [heading_difference_deg(heading[f], gh[e_of[f]]) for f in np.flatnonzero(stop)]
     return {
         "episodes": st.num_episodes,

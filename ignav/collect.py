@@ -11,16 +11,16 @@ import time
 import hydra
 from omegaconf import DictConfig
 
-import ignav.utils.run_dirs  # noqa: F401  (registers the run-directory resolvers of conf/hydra)
 from ignav.config_schema import validate_app
 from ignav.data.collection import collect_split
 from ignav.errors import exit_on_error
+from ignav.utils.run_dirs import discard_refused_run_dir  # (and registers conf/hydra's resolvers)
 
 
 @hydra.main(config_path="../conf", config_name="collect", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
-    with exit_on_error():
+    with exit_on_error(discard_refused_run_dir):
         validate_app(cfg, "collect")
         start = time.time()
         path = collect_split(cfg, cfg.split)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 
 class IgnavError(ValueError):
@@ -12,10 +12,13 @@ class IgnavError(ValueError):
 
 
 @contextlib.contextmanager
-def exit_on_error() -> Iterator[None]:
-    """Turn an IgnavError into `error: <message>` on stderr and exit status 2."""
+def exit_on_error(on_refusal: Callable[[], None] | None = None) -> Iterator[None]:
+    """Turn an IgnavError into `error: <message>` on stderr and exit status 2, after calling
+    `on_refusal` (e.g. `ignav.utils.run_dirs.discard_refused_run_dir`)."""
     try:
         yield
     except IgnavError as err:
+        if on_refusal is not None:
+            on_refusal()
         print(f"error: {err}", file=sys.stderr)
         raise SystemExit(2) from None

@@ -12,18 +12,18 @@ import torch
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
-import ignav.utils.run_dirs  # noqa: F401  (registers the run-directory resolvers of conf/hydra)
 from ignav.config_schema import validate_app
 from ignav.errors import exit_on_error
 from ignav.eval.online import evaluate
 from ignav.eval.publish import print_and_log
 from ignav.report.hint import report_command
+from ignav.utils.run_dirs import discard_refused_run_dir  # (and registers conf/hydra's resolvers)
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="evaluate")
 def main(cfg: DictConfig) -> float:
     """Evaluate the configured agents; return the first agent's overall success (for sweepers)."""
-    with exit_on_error():
+    with exit_on_error(discard_refused_run_dir):
         validate_app(cfg, "evaluate")
         torch.manual_seed(int(cfg.eval.online.seed))
         if cfg.get("num_threads"):

@@ -29,13 +29,13 @@ import torch
 from omegaconf import DictConfig
 from tqdm import tqdm
 
-import ignav.utils.run_dirs  # noqa: F401  (registers the run-directory resolvers of conf/hydra)
 from ignav.config_schema import validate_app
 from ignav.data.features_cache import FEATURES_CHUNK, FeatureWriter
 from ignav.data.store import FRAMES_CHUNK, TrajectoryStore, store_paths
 from ignav.errors import IgnavError, exit_on_error
 from ignav.models.encoder import FrozenEncoder, build_encoder
 from ignav.task import SPLITS
+from ignav.utils.run_dirs import discard_refused_run_dir  # (and registers conf/hydra's resolvers)
 
 log = logging.getLogger(__name__)
 
@@ -229,7 +229,7 @@ def run(cfg: DictConfig) -> list[str]:
 @hydra.main(config_path="../conf", config_name="features", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
-    with exit_on_error():
+    with exit_on_error(discard_refused_run_dir):
         validate_app(cfg, "features")
         run(cfg)
 

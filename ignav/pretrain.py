@@ -8,8 +8,8 @@ import sys
 import hydra
 from omegaconf import DictConfig
 
-import ignav.utils.run_dirs  # noqa: F401  (registers the run-directory resolvers of conf/hydra)
 from ignav.errors import exit_on_error
+from ignav.utils.run_dirs import discard_refused_run_dir  # (and registers conf/hydra's resolvers)
 
 _ARGV = list(sys.argv[1:])
 
@@ -22,7 +22,7 @@ def command_line() -> str:
 @hydra.main(version_base="1.3", config_path="../conf", config_name="pretrain")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
-    with exit_on_error():
+    with exit_on_error(discard_refused_run_dir):
         from ignav.models.pretrainer import pretrain
 
         manifest = pretrain(cfg, command_line())

@@ -8,8 +8,8 @@ import sys
 import hydra
 from omegaconf import DictConfig
 
-import ignav.utils.run_dirs  # noqa: F401  (registers the run-directory resolvers of conf/hydra)
 from ignav.errors import exit_on_error
+from ignav.utils.run_dirs import discard_refused_run_dir  # (and registers conf/hydra's resolvers)
 
 _ARGV = list(sys.argv[1:])
 
@@ -17,7 +17,7 @@ _ARGV = list(sys.argv[1:])
 @hydra.main(version_base="1.3", config_path="../conf", config_name="stop_detector")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
-    with exit_on_error():
+    with exit_on_error(discard_refused_run_dir):
         from ignav.models.stop_trainer import train_detector
 
         command = shlex.join(["python", "-m", "ignav.stop_detector", *_ARGV])

@@ -21,7 +21,6 @@ from hydra import compose
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-import ignav.utils.run_dirs  # noqa: F401  (registers the run-directory resolvers of conf/hydra)
 from ignav.config_schema import validate_app
 from ignav.data.collection import collect_split
 from ignav.data.features_cache import feature_keys
@@ -40,6 +39,7 @@ from ignav.utils.instantiate import (
     make_callbacks,
     make_loggers,
 )
+from ignav.utils.run_dirs import discard_refused_run_dir  # (and registers conf/hydra's resolvers)
 
 GROUPS = (
     "paths", "sim", "data", "datamodule", "encoder", "model", "callbacks", "logger", "trainer", "eval"
@@ -213,7 +213,7 @@ def _print_summary(result: dict) -> None:
 @hydra.main(version_base="1.3", config_path="../conf", config_name="train")
 def main(cfg: DictConfig) -> float | None:
     """Hydra entry point."""
-    with exit_on_error():
+    with exit_on_error(discard_refused_run_dir):
         validate_app(cfg, "train")
         if cfg.get("ckpt_path"):
             cfg = resume_config(cfg, list(HydraConfig.get().overrides.task))

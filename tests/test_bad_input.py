@@ -188,3 +188,17 @@ def test_zero_episodes_per_category_is_refused_by_the_sampler():
 
     with pytest.raises(IgnavError, match="num_per_category"):
         sample_per_category(load_episodes(EPISODES), 0)
+
+
+def test_a_refused_command_leaves_no_run_directory_and_a_used_one_untouched(tmp_path):
+    proc = _run("ignav.train", tmp_path, "trainer.max_epochs=-5", f"hydra.run.dir={tmp_path}/run")
+    _one_error_line(proc, "trainer.max_epochs=-5 is not valid")
+    assert not (tmp_path / "run").exists()
+    # A run directory that holds more than Hydra's start-up files is left as it was.
+    kept = tmp_path / "kept"
+    (kept / "checkpoints").mkdir(parents=True)
+    (kept / "checkpoints" / "last.ckpt").write_bytes(b"weights")
+    proc = _run("ignav.evaluate", tmp_path, f"hydra.run.dir={kept}")  # no test episodes there
+    assert proc.returncode == 2 and proc.stderr.startswith("error: episode file")
+    assert (kept / "checkpoints" / "last.ckpt").read_bytes() == b"weights"
+    assert (kept / ".hydra" / "config.yaml").is_file()

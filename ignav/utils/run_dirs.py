@@ -1,7 +1,8 @@
 """Hydra resolvers behind conf/hydra/default.yaml: a resumed run writes into its own run directory.
 
 Importing this module registers `ignav_run_dir` and `ignav_output_subdir`; every app imports it
-before `hydra.main` composes its config.
+before `hydra.main` composes its config. `discard_refused_run_dir` removes the run directory that
+Hydra made for a command the app then refused.
 """
 
 from __future__ import annotations
@@ -30,3 +31,30 @@ def output_subdir_of(ckpt_path, stamp: str) -> str:
 
 OmegaConf.register_new_resolver("ignav_run_dir", run_dir_of, replace=True)
 OmegaConf.register_new_resolver("ignav_output_subdir", output_subdir_of, replace=True)
+
+
+HYDRA_START_FILES = {"config.yaml", "hydra.yaml", "overrides.yaml"}  # what Hydra writes in .hydra/
+
+
+def discard_refused_run_dir() -> None:
+    """Remove this Hydra job's run directory when it holds only what Hydra wrote as the job
+    started (`.hydra/` with its three files, and `<task>.log`): a refused command leaves nothing
+    behind. A directory with anything else in it (a resumed run's, or one the job had begun to
+    fill) is left as it is. Outside a Hydra job, nothing happens."""
+    from hydra.core.hydra_config import HydraConfig
+
+    if not HydraConfig.initialized():
+        return
+    run = Path(HydraConfig.get().runtime.output_dir)
+    log = f"{HydraConfig.get().job.name}.log"
+    hydra_dir = run / ".hydra"
+    entries = {p.name for p in run.iterdir()} if run.is_dir() else set()
+    if not entries <= {".hydra", log} or not hydra_dir.is_dir():
+        return
+    if not {p.name for p in hydra_dir.iterdir()} <= HYDRA_START_FILES:
+        return
+    for f in hydra_dir.iterdir():
+        f.unlink()
+    hydra_dir.rmdir()
+    (run / log).unlink(missing_ok=True)
+    run.rmdir()

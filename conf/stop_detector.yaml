@@ -4,7 +4,8 @@
 # rendered around goal poses in train-split scenes (ignav.data.stop_pairs). It evaluates on held-out
 # val-split scenes and writes detector.pt + manifest.json to detector.out_dir, which
 # `python -m ignav.evaluate eval.stop=detector eval.stop_detector.path=<dir>` uses to STOP.
-# Rerunning the same command after an interruption resumes from <out_dir>/checkpoint.pt.
+# Rerunning the same command after an interruption resumes from <out_dir>/checkpoint.pt, and
+# rerunning a finished one with a larger detector.steps continues it from there.
 defaults:
   - paths: default
   - sim: default

@@ -212,6 +212,14 @@ STOP_RULES = {  # folder kind -> (the rule, how to write its setting)
         "the stop detector's word, 2 steps running (eval.stop=detector)",
         "eval.stop_detector.threshold={} n=2",
     ),
+    "roomdet": (
+        "sdroom24 (24 views of the goal's room per goal), 8000 steps",
+        "eval.stop_detector.threshold={}",
+    ),
+    "room_s16000det": (
+        "sdroom24 continued to 16000 steps",
+        "eval.stop_detector.threshold={}",
+    ),
 }
 
 
@@ -247,27 +255,38 @@ def stop_tables(root: Path, out: Path) -> bool:
 
 
 def scan_tables(root: Path, out: Path) -> bool:
-    """camera_scan_val.{md,csv} (val16) and camera_scan.{md,csv} (test): r4o with the stop
-    detector at 0.5, alone and with scans (stop_scan.sh: folders <split>_k2_scan<P>_<Q>[_c<C>])."""
+    """camera_scan_val.{md,csv} (val16) and camera_scan.{md,csv} (test): r4o with a stop detector,
+    alone and with scans (stop_scan.sh: sd8000r at 0.5, folders <split>_k2_scan<P>_<Q>[_c<C>];
+    stop_detector_room.sh scanval: sdroom24 at T, folders <split>_k2_roomdet<T>_scan<P>)."""
     seeds, found = _seeds(root, "r4o"), False
     for split, name in (("val16", "camera_scan_val"), ("test", "camera_scan")):
-        pattern = rf"{split}_k2_scan([\d.]+)_([\d.]+)(?:_c(\d+))?"
-        levels = sorted(
-            {m.groups() for p in seeds for d in p.glob(f"{split}_k2_scan*")
-             if d.is_dir() and (m := re.fullmatch(pattern, d.name))},
-            key=lambda t: (float(t[0]), float(t[1]), int(t[2] or 8)),
-        )  # fmt: skip
-        if not levels:
+        rows = []
+        for det, plain, pattern in (
+            ("sd8000r", "det0.5", r"(det)(0\.5)_?scan([\d.]+)_([\d.]+)(?:_c(\d+))?"),
+            ("sdroom24", "roomdet{}", r"(roomdet)([\d.]+)_scan([\d.]+)()()"),
+        ):
+            levels = sorted(
+                {m.groups() for p in seeds for d in p.glob(f"{split}_k2_*scan*")
+                 if d.is_dir() and (m := re.fullmatch(rf"{split}_k2_{pattern}", d.name.replace(
+                     f"{split}_k2_scan", f"{split}_k2_det0.5scan")))},
+                key=lambda t: (float(t[1]), float(t[2]), float(t[3] or 0), int(t[4] or 8)),
+            )  # fmt: skip
+            for t in sorted({t[1] for t in levels}, key=float):
+                rows.append(([det, t, "–", "–", "–"], {"detector": det, "threshold": float(t),
+                             "policy_prob": 0, "detector_prob": 0, "cooldown": ""}, seeds,
+                             f"{split}_k2_{plain.format(t)}"))  # fmt: skip
+            for kind, t, p, q, c in levels:
+                folder = (f"{split}_k2_scan{p}_{q}" + (f"_c{c}" if c else "") if kind == "det"
+                          else f"{split}_k2_roomdet{t}_scan{p}")  # fmt: skip
+                cells = [det, t, p if float(p) else "off", q if q and float(q) else "off", c or "8"]
+                head = {"detector": det, "threshold": float(t), "policy_prob": float(p),
+                        "detector_prob": float(q or 0), "cooldown": int(c or 8)}  # fmt: skip
+                rows.append((cells, head, seeds, folder))
+        if not rows:
             continue
-        rows = [(["–", "–", "–"], {"policy_prob": 0, "detector_prob": 0, "cooldown": ""}, seeds,
-                 f"{split}_k2_det0.5")]  # fmt: skip
-        for p, q, c in levels:
-            folder = f"{split}_k2_scan{p}_{q}" + (f"_c{c}" if c else "")
-            cells = [p if float(p) else "off", q if float(q) else "off", c or "8"]
-            head = {"policy_prob": float(p), "detector_prob": float(q), "cooldown": int(c or 8)}
-            rows.append((cells, head, seeds, folder))
         success = "k = 2" if split == "test" else "val16 k = 2"
-        columns = ["scan at policy STOP prob", "scan at detector prob", "cooldown"]
+        columns = ["detector", "threshold", "scan at policy STOP prob", "scan at detector prob",
+                   "cooldown"]  # fmt: skip
         found |= _table(out, name, columns, rows, success=success)
     return found
 

@@ -178,6 +178,10 @@ def test_interrupted_training_resumes_to_the_same_detector(tmp_path, monkeypatch
     c, _ = load_detector(tmp_path / "c")
     assert all(torch.equal(v, c.state_dict()[k]) for k, v in a.state_dict().items())
     assert extended["heldout_metrics"] == full["heldout_metrics"] and extended["steps"] == 6
+    assert [(r["command"], r["from_step"], r["steps"]) for r in extended["runs"]] == [
+        ("c", 0, 4), ("c", 4, 6),
+    ]  # fmt: skip
+    assert [(r["from_step"], r["steps"]) for r in resumed["runs"]] == [(0, 6), (4, 6)]
 
 
 @pytest.mark.parametrize(

@@ -221,7 +221,7 @@ def train_detector(cfg: DictConfig, command: str) -> dict:
         ],
         weight_decay=float(d.weight_decay),
     )
-    start, history = 0, []
+    start, history, runs = 0, [], []
     if ckpt.is_file():
         state = torch.load(ckpt, weights_only=False)
         saved = state.get("fingerprint") or {}
@@ -234,9 +234,11 @@ def train_detector(cfg: DictConfig, command: str) -> dict:
         detector.load_state_dict(state["detector"])
         opt.load_state_dict(state["optimizer"])
         start, history = int(state["step"]), list(state["history"])
+        runs = list(state.get("runs", []))
         print(f"ignav.stop_detector: resuming {out_dir} at step {start}")
     out_dir.mkdir(parents=True, exist_ok=True)
     loggers = make_pretrain_loggers(cfg)
+    runs.append({"command": command, "from_step": start, "steps": steps})  # steps: asked for
     detector.train()
     t0 = time.perf_counter()
     with tqdm(total=steps, initial=start, desc="stop detector", disable=not d.progress) as bar:
@@ -265,6 +267,7 @@ def train_detector(cfg: DictConfig, command: str) -> dict:
                         "detector": detector.state_dict(),
                         "optimizer": opt.state_dict(),
                         "history": history,
+                        "runs": runs,
                         "fingerprint": fingerprint,
                     },
                     ckpt,
@@ -301,6 +304,7 @@ def train_detector(cfg: DictConfig, command: str) -> dict:
         "heldout_metrics": metrics,
         "final_loss": float(np.mean(history[-100:])) if history else math.nan,
         "command": command,
+        "runs": runs,  # every invocation that trained it (a resumed or continued run adds one)
         "seconds_this_run": {"train": train_s, "render": chunks.render_s},
         "versions": {"torch": torch.__version__, "python": platform.python_version()},
     }

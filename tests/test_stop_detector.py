@@ -174,6 +174,8 @@ def test_interrupted_training_resumes_to_the_same_detector(tmp_path, monkeypatch
     assert resumed["heldout_metrics"] == full["heldout_metrics"]
     # A finished 4-step run raised to 6 steps goes on to the 6-step detector.
     trainer.train_detector(_cfg(tmp_path / "c", "detector.steps=4"), "c")
+    with pytest.raises(IgnavError, match=r"already holds a trained stop detector \(4 steps\)"):
+        trainer.train_detector(_cfg(tmp_path / "c", "detector.steps=3"), "c")
     extended = trainer.train_detector(_cfg(tmp_path / "c", "detector.steps=6"), "c")
     c, _ = load_detector(tmp_path / "c")
     assert all(torch.equal(v, c.state_dict()[k]) for k, v in a.state_dict().items())
@@ -182,6 +184,12 @@ def test_interrupted_training_resumes_to_the_same_detector(tmp_path, monkeypatch
         ("c", 0, 4), ("c", 4, 6),
     ]  # fmt: skip
     assert [(r["from_step"], r["steps"]) for r in resumed["runs"]] == [(0, 6), (4, 6)]
+    # A checkpoint past the steps asked for (an interrupted continuation) is refused, not cut.
+    state = torch.load(tmp_path / "c/checkpoint.pt", weights_only=False)
+    (tmp_path / "c/manifest.json").unlink()
+    torch.save({**state, "step": 8}, tmp_path / "c/checkpoint.pt")
+    with pytest.raises(IgnavError, match=r"at step 8, past detector\.steps=6; ask for at least"):
+        trainer.train_detector(_cfg(tmp_path / "c", "detector.steps=6"), "c")
 
 
 @pytest.mark.parametrize(

@@ -280,14 +280,14 @@ class LearnedAgent:
         det_p = self._detector_probs(obs, slots) if self.detector is not None else None
         detected = self._detector_runs(slots, det_p) if det_p is not None else None
         scans = self.scans
-        act = [i for i, s in enumerate(slots) if scans is None or not scans.scanning(s)]
+        # The rows whose policy decides this step: every one not in a scan as the step begins.
+        deciding = [i for i, s in enumerate(slots) if scans is None or not scans.scanning(s)]
         actions = [STOP] * len(slots)
-        for i, s in enumerate(slots):
-            if i not in act:
-                actions[i] = scans.during(s, detected[i])
-        if not act:
+        for i in sorted(set(range(len(slots))) - set(deciding)):
+            actions[i] = scans.during(slots[i], detected[i])
+        if not deciding:
             return actions
-        slots, obs = [slots[i] for i in act], [obs[i] for i in act]
+        slots, obs = [slots[i] for i in deciding], [obs[i] for i in deciding]
         goals = [self.goal_images[s] for s in slots] if self.goal_fused else None
         feats = self._encode([o["rgb"] for o in obs], goals)
         t0 = time.perf_counter()
@@ -302,7 +302,7 @@ class LearnedAgent:
         at_goal, rule = None, self.inference.rule
         if getattr(rule, "needs_at_goal", False):
             if rule.source == "detector":  # eval.stop=detector: the camera's word
-                at_goal = [detected[i] for i in act]
+                at_goal = [detected[i] for i in deciding]
             elif rule.source == "oracle_view":  # eval.stop=oracle_view / oracle (privileged)
                 region = StopRegion()  # the default region: within 0.75 m, facing within 30 deg
                 at_goal = [envs[s].in_stop_region(region) for s in slots]
@@ -314,9 +314,9 @@ class LearnedAgent:
             p_stop = torch.softmax(self.inference.last_logits.float(), dim=-1)[:, STOP].tolist()
             chosen = [
                 a if a == STOP else scans.before_move(s, a, p_stop[j], float(det_p[i]))
-                for j, (i, s, a) in enumerate(zip(act, slots, chosen, strict=True))
+                for j, (i, s, a) in enumerate(zip(deciding, slots, chosen, strict=True))
             ]
-        for i, a in zip(act, chosen, strict=True):
+        for i, a in zip(deciding, chosen, strict=True):
             actions[i] = a
         self.timings["decode"] += time.perf_counter() - t0
         return actions

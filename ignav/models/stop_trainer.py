@@ -235,6 +235,11 @@ def train_detector(cfg: DictConfig, command: str) -> dict:
         opt.load_state_dict(state["optimizer"])
         start, history = int(state["step"]), list(state["history"])
         runs = list(state.get("runs", []))
+        if start > steps:
+            raise IgnavError(
+                f"{ckpt} is at step {start}, past detector.steps={steps}; ask for at least "
+                f"detector.steps={start}, or choose a fresh detector.out_dir=<dir>"
+            )
         print(f"ignav.stop_detector: resuming {out_dir} at step {start}")
     out_dir.mkdir(parents=True, exist_ok=True)
     loggers = make_pretrain_loggers(cfg)

@@ -19,20 +19,39 @@ ROOT = Path(__file__).resolve().parents[2]
 SIM_CFG = OmegaConf.load(ROOT / "conf" / "sim" / "default.yaml")
 
 
-def save_tiny_checkpoint(path: Path, overrides=()) -> Path:
-    """Build the smoke experiment's GCBCModule and write it as a Lightning checkpoint."""
+def save_tiny_checkpoint(path: Path, overrides=(), seed: int = 0) -> Path:
+    """Build the smoke experiment's GCBCModule and write it as a Lightning checkpoint. Its random
+    weights come from `seed`, not from whatever the tests before it left in torch's generator."""
     import lightning as L
     from hydra import compose, initialize_config_dir
     from hydra.utils import instantiate
 
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
         cfg = compose("train", overrides=["+experiment=smoke", "logger=none", *overrides])
-    module = instantiate(cfg.model)
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(seed)
+        module = instantiate(cfg.model)
     trainer = L.Trainer(logger=False, enable_checkpointing=False, accelerator="cpu", devices=1)
     trainer.strategy.connect(module)
     path.parent.mkdir(parents=True, exist_ok=True)
     trainer.save_checkpoint(path)
     return path
+
+
+DETECTOR_ARCH = {"layers": [[8, 4, 4], [8, 3, 2]], "dim": 16, "image_size": 32, "hidden": 8}
+
+
+def constant_detector(out: Path, logit: float) -> str:
+    """A tiny stop-detector directory whose logit is `logit` for every view (its head's last
+    layer zeroed but for the bias)."""
+    from ignav.models.stop_detector import build_detector, save_detector
+
+    detector = build_detector(DETECTOR_ARCH)
+    with torch.no_grad():
+        detector.head[-1].weight.zero_()
+        detector.head[-1].bias.fill_(float(logit))
+    save_detector(detector, out, {"objective": "test"})
+    return str(out)
 
 
 def sample_few_episodes():

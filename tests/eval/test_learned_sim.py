@@ -206,15 +206,24 @@ def test_oracle_stop_stops_exactly_when_a_stop_would_succeed(tiny_ckpt, few_epis
     module = load_learned_module(tiny_ckpt)
     limits = {"easy": 60, "medium": 60, "hard": 60}
     make = make_env_factory({**OmegaConf.to_container(SIM_CFG), "step_limits": limits})
-    # An episode that starts at its goal stops at once; the others (an untrained policy never
-    # comes near their goals) never STOP at all.
+    # An episode that starts at its goal stops at once. In every episode, replayed, the agent
+    # STOPs at the first step where a STOP would succeed, and only there (wherever an untrained
+    # policy happens to walk).
     at_goal = dataclasses.replace(
         few_episodes[0], episode_id="at-goal", start_position=few_episodes[0].goal_position
     )
     episodes = [at_goal, *few_episodes]
     results = rollout(LearnedAgent(module, k=2, stop="oracle"), episodes, make, 2, seed=3)
     assert results[0].actions == [STOP] and results[0].success == 1.0
-    assert [r.success for r in results[1:]] == [0.0] * len(few_episodes)
+    env = make()
+    for ep, r in zip(episodes, results, strict=True):
+        env.reset(options={"episode": ep})
+        would = []
+        for a in r.actions:
+            would.append(env.stop_would_succeed)
+            env.step(a)
+        assert [a == STOP for a in r.actions] == would[: len(r.actions)]
+        assert r.success == float(r.called_stop)
     # oracle_view stops only in the STOP region (StopRegion(): within 0.75 m, heading within 30 degrees
     # of the goal's): at the goal facing its heading at once; facing away, not at the first step,
     # and any later STOP succeeds.

@@ -3,19 +3,17 @@ detector read at every heading, and the policy resuming as if the scan had not h
 
 from __future__ import annotations
 
+import math
+
 import pytest
-import torch
-from eval_fixtures import SIM_CFG, sample_few_episodes, save_tiny_checkpoint
+from eval_fixtures import SIM_CFG, constant_detector, sample_few_episodes, save_tiny_checkpoint
 from omegaconf import OmegaConf
 
 from ignav.errors import IgnavError
 from ignav.eval.checkpoints import load_learned_module
 from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
 from ignav.eval.scan import Scans, ScanSettings, load_detector_rule
-from ignav.models.stop_detector import build_detector, save_detector
 from ignav.task import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT
-
-ARCH = {"layers": [[8, 4, 4], [8, 3, 2]], "dim": 16, "image_size": 32, "hidden": 8}
 
 
 def test_a_scan_turns_a_full_circle_then_takes_the_held_move():
@@ -63,13 +61,7 @@ def test_bad_scan_settings_are_refused_in_one_line(settings, match):
 
 def _unsure(tmp_path, p: float) -> str:
     """A detector directory that says p everywhere."""
-    detector = build_detector(ARCH)
-    with torch.no_grad():
-        detector.head[-1].weight.zero_()
-        detector.head[-1].bias.fill_(float(torch.logit(torch.tensor(p))))
-    out = tmp_path / f"p{p:g}"
-    save_detector(detector, out, {"objective": "test"})
-    return str(out)
+    return constant_detector(tmp_path / f"p{p:g}", math.log(p / (1 - p)))
 
 
 def test_scans_stay_out_of_the_policys_context(tmp_path):

@@ -6,28 +6,18 @@ import dataclasses
 import math
 
 import pytest
-import torch
-from eval_fixtures import SIM_CFG, sample_few_episodes, save_tiny_checkpoint
+from eval_fixtures import SIM_CFG, constant_detector, sample_few_episodes, save_tiny_checkpoint
 from omegaconf import OmegaConf
 
 from ignav.errors import IgnavError
 from ignav.eval.checkpoints import load_learned_module
 from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
-from ignav.models.stop_detector import build_detector, save_detector
 from ignav.task import STOP
-
-ARCH = {"layers": [[8, 4, 4], [8, 3, 2]], "dim": 16, "image_size": 32, "hidden": 8}
 
 
 def _sure(tmp_path, bias: float) -> str:
     """A detector directory whose word is the same everywhere: yes (bias > 0) or no."""
-    detector = build_detector(ARCH)
-    with torch.no_grad():
-        detector.head[-1].weight.zero_()
-        detector.head[-1].bias.fill_(bias)
-    out = tmp_path / f"bias{bias:+g}"
-    save_detector(detector, out, {"objective": "test"})
-    return str(out)
+    return constant_detector(tmp_path / f"bias{bias:+g}", bias)
 
 
 def test_rollouts_stop_on_the_detectors_word_only(tmp_path):

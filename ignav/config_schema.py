@@ -488,6 +488,12 @@ EVALUATE = (
         example=0.2,
     ),
     Rule(
+        "eval.stop_detector.scan_oracle",
+        "bool",
+        what="privileged: also scan wherever a STOP would succeed (an upper bound for the trigger)",
+        example=False,
+    ),
+    Rule(
         "eval.stop_detector.scan_cooldown",
         "int",
         ge=0,

@@ -26,6 +26,7 @@ stop_detector:      # eval.stop=detector only
   # heading, and STOPs where it fires; otherwise it takes the move its policy chose. 0: no scans.
   scan_policy_prob: 0.0    # scan where the policy's own STOP probability reaches this, in [0, 1)
   scan_detector_prob: 0.0  # scan where the detector's probability reaches this, in [0, 1)
+  scan_oracle: false       # privileged, an upper bound: also scan wherever a STOP would succeed
   scan_cooldown: 8         # forward moves after a scan before the next one, >= 0
 stop_head:          # eval.stop=head only (chosen on val; sweep with -m eval.stop_head.tau=0.5,1.0,1.5)
   tau: 1.0          # metres, > 0

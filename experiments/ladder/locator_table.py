@@ -257,7 +257,9 @@ def stop_tables(root: Path, out: Path) -> bool:
 def scan_tables(root: Path, out: Path) -> bool:
     """camera_scan_val.{md,csv} (val16) and camera_scan.{md,csv} (test): r4o with a stop detector,
     alone and with scans (stop_scan.sh: sd8000r at 0.5, folders <split>_k2_scan<P>_<Q>[_c<C>];
-    stop_detector_room.sh scanval: sdroom24 at T, folders <split>_k2_roomdet<T>_scan<P>)."""
+    stop_detector_room.sh scanval: sdroom24 at T, folders <split>_k2_roomdet<T>_scan<P>;
+    stop_scan.sh oracle and oracle_test: the privileged trigger, folders <split>_k2_scanoracle
+    and <split>_k2_roomdet0.35_scanoracle)."""
     seeds, found = _seeds(root, "r4o"), False
     for split, name in (("val16", "camera_scan_val"), ("test", "camera_scan")):
         rows = []
@@ -282,6 +284,18 @@ def scan_tables(root: Path, out: Path) -> bool:
                 head = {"detector": det, "threshold": float(t), "policy_prob": float(p),
                         "detector_prob": float(q or 0), "cooldown": int(c or 8)}  # fmt: skip
                 rows.append((cells, head, seeds, folder))
+        for det, t, plain in (("sd8000r", "0.5", "det0.5"), ("sdroom24", "0.35", "roomdet0.35")):
+            folder = f"{split}_k2_{'' if det == 'sd8000r' else plain + '_'}scanoracle"
+            if not any((p / folder).is_dir() for p in seeds):
+                continue
+            if f"{split}_k2_{plain}" not in {r[3] for r in rows}:  # the detector alone beside it
+                rows.append(([det, t, "–", "–", "–"], {"detector": det, "threshold": float(t),
+                             "policy_prob": 0, "detector_prob": 0, "cooldown": ""}, seeds,
+                             f"{split}_k2_{plain}"))  # fmt: skip
+            cells = [det, t, "privileged: wherever a STOP would succeed (scan_oracle)", "off", "8"]
+            head = {"detector": det, "threshold": float(t), "policy_prob": "oracle",
+                    "detector_prob": 0, "cooldown": 8}  # fmt: skip
+            rows.append((cells, head, seeds, folder))
         if not rows:
             continue
         success = "k = 2" if split == "test" else "val16 k = 2"

@@ -312,8 +312,9 @@ class LearnedAgent:
         chosen = self.inference.select_action(slots, feats, extra, **kw)
         if scans is not None:
             p_stop = torch.softmax(self.inference.last_logits.float(), dim=-1)[:, STOP].tolist()
+            near = [scans.settings.oracle and envs[s].stop_would_succeed for s in slots]
             chosen = [
-                a if a == STOP else scans.before_move(s, a, p_stop[j], float(det_p[i]))
+                a if a == STOP else scans.before_move(s, a, p_stop[j], float(det_p[i]), near[j])
                 for j, (i, s, a) in enumerate(zip(deciding, slots, chosen, strict=True))
             ]
         for i, a in zip(deciding, chosen, strict=True):

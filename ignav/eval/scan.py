@@ -5,8 +5,9 @@ walks past the goal facing another way never shows it that view. A scan turns th
 circle in place (twelve 30-degree turns, the same direction), the detector reading every heading:
 where it fires, the agent STOPs; otherwise the agent is back at its pose and heading and takes the
 move its policy had chosen. A scan starts where the policy's own STOP probability reaches
-`policy_prob`, or the detector's probability reaches `detector_prob` without firing, at most once
-per `cooldown` forward moves. Turns add no path length, so a scan costs steps, not SPL.
+`policy_prob`, or the detector's probability reaches `detector_prob` without firing (or, privileged,
+wherever a STOP would succeed: `oracle`, an upper bound for the trigger), at most once per
+`cooldown` forward moves. Turns add no path length, so a scan costs steps, not SPL.
 
 The scan's steps stay out of the policy's context: it ends where it began, so the policy resumes
 exactly as if its chosen move had followed its last observation. The state here is per slot and
@@ -22,7 +23,7 @@ from ignav.models.stop_detector import StopDetector, load_stop_detector
 from ignav.sim.agent import NUM_HEADINGS
 from ignav.task import MOVE_FORWARD, STOP, TURN_LEFT
 
-SCAN_KEYS = ("scan_policy_prob", "scan_detector_prob", "scan_cooldown")
+SCAN_KEYS = ("scan_policy_prob", "scan_detector_prob", "scan_oracle", "scan_cooldown")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -33,11 +34,15 @@ class ScanSettings:
         policy_prob: the policy's STOP probability (softmax over all actions) from which a scan
             starts, in [0, 1); 0: the policy never starts one.
         detector_prob: the detector's probability from which a scan starts, in [0, 1); 0: never.
+        oracle: privileged, an upper bound: a scan also starts wherever a STOP would succeed (the
+            simulator says so), a perfect "the goal is near" for the scan; the detector still
+            decides where to STOP.
         cooldown: forward moves the agent must command after a scan before the next one, >= 0.
     """
 
     policy_prob: float = 0.0
     detector_prob: float = 0.0
+    oracle: bool = False
     cooldown: int = 8
 
     def __post_init__(self):
@@ -48,6 +53,8 @@ class ScanSettings:
                     f"eval.stop_detector.scan_{name}={p!r}: give a probability in [0, 1) "
                     "(0: no scan from it; e.g. 0.2)"
                 )
+        if not isinstance(self.oracle, bool):
+            raise IgnavError(f"eval.stop_detector.scan_oracle={self.oracle!r}: give true or false")
         c = self.cooldown
         if isinstance(c, bool) or not isinstance(c, int) or c < 0:
             raise IgnavError(
@@ -57,7 +64,7 @@ class ScanSettings:
 
     @property
     def active(self) -> bool:
-        return self.policy_prob > 0 or self.detector_prob > 0
+        return self.policy_prob > 0 or self.detector_prob > 0 or self.oracle
 
     @classmethod
     def from_settings(cls, settings: dict) -> ScanSettings:
@@ -90,11 +97,15 @@ class Scans:
     def scanning(self, slot: int) -> bool:
         return slot in self.held
 
-    def before_move(self, slot: int, move: int, policy_p: float, detector_p: float) -> int:
+    def before_move(
+        self, slot: int, move: int, policy_p: float, detector_p: float, near: bool = False
+    ) -> int:
         """The action for an idle slot whose policy chose `move` (not STOP): the move itself, or
-        the first turn of a scan that holds the move back."""
+        the first turn of a scan that holds the move back. `near`: whether a STOP would succeed
+        here (read with `oracle` only)."""
         cfg = self.settings
         wants = (0 < cfg.policy_prob <= policy_p) or (0 < cfg.detector_prob <= detector_p)
+        wants = wants or (cfg.oracle and near)
         if wants and self.forwards[slot] >= cfg.cooldown:
             self.held[slot], self.left[slot] = int(move), self.turns - 1
             self.count[slot] += 1

@@ -3,6 +3,7 @@ detector read at every heading, and the policy resuming as if the scan had not h
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pytest
@@ -43,6 +44,12 @@ def test_a_scan_starts_from_the_detectors_probability_too_and_never_when_off():
     assert scans.before_move(4, MOVE_FORWARD, policy_p=0.99, detector_p=0.29) == MOVE_FORWARD
     assert scans.before_move(4, MOVE_FORWARD, policy_p=0.0, detector_p=0.3) == TURN_LEFT
     assert not ScanSettings().active and ScanSettings(policy_prob=0.1).active
+    # Privileged: wherever a STOP would succeed, whatever the probabilities say.
+    oracle = Scans(ScanSettings(oracle=True, cooldown=0))
+    oracle.reset([1])
+    assert oracle.settings.active
+    assert oracle.before_move(1, MOVE_FORWARD, policy_p=0.9, detector_p=0.9) == MOVE_FORWARD
+    assert oracle.before_move(1, MOVE_FORWARD, 0.0, 0.0, near=True) == TURN_LEFT
 
 
 @pytest.mark.parametrize(
@@ -51,6 +58,7 @@ def test_a_scan_starts_from_the_detectors_probability_too_and_never_when_off():
         ({"scan_policy_prob": 1.0}, r"scan_policy_prob=1\.0: give a probability in \[0, 1\)"),
         ({"scan_detector_prob": -0.1}, r"scan_detector_prob=-0\.1: give a probability"),
         ({"scan_cooldown": -1}, r"scan_cooldown=-1: give a number of forward moves >= 0"),
+        ({"scan_oracle": "yes"}, r"scan_oracle='yes': give true or false"),
         ({"scan_cooldwn": 3}, r"unknown eval\.stop_detector setting\(s\) \['scan_cooldwn'\]"),
     ],
 )
@@ -90,3 +98,18 @@ def test_scans_stay_out_of_the_policys_context(tmp_path):
         # Without its scans, the episode is the plain rollout's, step for step.
         assert policy == b.actions[: len(policy)] and len(policy) < len(b.actions)
         assert g.path == b.path[: len(g.path)] and STOP not in g.actions
+
+
+def test_the_privileged_trigger_scans_where_a_stop_would_succeed(tmp_path):
+    module = load_learned_module(save_tiny_checkpoint(tmp_path / "run/checkpoints/last.ckpt"))
+    make = make_env_factory(
+        {**OmegaConf.to_container(SIM_CFG), "step_limits": {"easy": 30, "medium": 30, "hard": 30}}
+    )
+    ep = sample_few_episodes()[0]
+    at_goal = dataclasses.replace(ep, episode_id="at-goal", start_position=ep.goal_position)
+    never = {"path": _unsure(tmp_path, 0.3), "threshold": 0.5, "scan_oracle": True}
+    (got,) = rollout(LearnedAgent(module, stop="detector", stop_detector=never), [at_goal], make, 1)
+    assert got.actions[:12] == [TURN_LEFT] * 12 and STOP not in got.actions  # it never fires
+    sure = {**never, "path": _unsure(tmp_path, 0.9)}
+    (got,) = rollout(LearnedAgent(module, stop="detector", stop_detector=sure), [at_goal], make, 1)
+    assert got.actions == [STOP] and got.success == 1.0  # it fires before any scan

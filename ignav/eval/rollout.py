@@ -128,8 +128,8 @@ class LearnedAgent:
         stop_detector: the detector rule's settings (`eval.stop_detector`: path, a directory of
             `python -m ignav.stop_detector`; threshold, the probability from which its "inside
             the STOP region" counts; n, how many consecutive steps it must say so; scan_policy_prob,
-            scan_detector_prob, scan_cooldown: when the agent turns a full circle in place,
-            reading the detector at every heading, ignav.eval.scan). Read for stop="detector"
+            scan_detector_prob, scan_oracle, scan_cooldown: when the agent turns a full circle in
+            place, reading the detector at every heading, ignav.eval.scan). Read for stop="detector"
             only: the agent runs that camera-only detector on every step's (observation, goal
             image) and STOPs on its word.
         inputs: the per-step extra inputs requested (`eval.inputs`); None: the module's own
@@ -280,11 +280,13 @@ class LearnedAgent:
         det_p = self._detector_probs(obs, slots) if self.detector is not None else None
         detected = self._detector_runs(slots, det_p) if det_p is not None else None
         scans = self.scans
-        # The rows whose policy decides this step: every one not in a scan as the step begins.
-        deciding = [i for i, s in enumerate(slots) if scans is None or not scans.scanning(s)]
+        # Rows in a scan as the step begins take the scan's action; the policy decides the rest.
+        in_scan = [scans is not None and scans.scanning(s) for s in slots]
+        deciding = [i for i, scanning in enumerate(in_scan) if not scanning]
         actions = [STOP] * len(slots)
-        for i in sorted(set(range(len(slots))) - set(deciding)):
-            actions[i] = scans.during(slots[i], detected[i])
+        for i, scanning in enumerate(in_scan):
+            if scanning:
+                actions[i] = scans.during(slots[i], detected[i])
         if not deciding:
             return actions
         slots, obs = [slots[i] for i in deciding], [obs[i] for i in deciding]

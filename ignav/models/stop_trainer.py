@@ -88,8 +88,8 @@ class ChunkedPairs:
                 f"a chunk of {self.scenes} scenes holds {self.scenes * cfg.per_scene} pairs, fewer "
                 f"than one batch of {self.batch_size}; raise detector.pairs.scenes_per_chunk"
             )
-        self._held: tuple[int, StopPairs, np.ndarray] | None = None
-        self._labels: tuple[int, StopRegion, np.ndarray] | None = None  # the held chunk's labels
+        # The chunk in hand: (chunk, region, its pairs, their shuffled order, their labels).
+        self._held: tuple[int, StopRegion, StopPairs, np.ndarray, np.ndarray] | None = None
         self.render_s = 0.0
 
     def scenes_of(self, chunk: int) -> list[int]:
@@ -101,30 +101,29 @@ class ChunkedPairs:
         last = (max(steps, 1) - 1) // self.steps_per_chunk
         return sorted({s for c in range(last + 1) for s in self.scenes_of(c)})
 
-    def _chunk(self, chunk: int) -> tuple[StopPairs, np.ndarray]:
-        if self._held is None or self._held[0] != chunk:
+    def _chunk(self, chunk: int, region: StopRegion) -> tuple[StopPairs, np.ndarray, np.ndarray]:
+        """Chunk `chunk`'s pairs, their shuffled order and labels (rendered once per chunk)."""
+        if self._held is None or self._held[:2] != (chunk, region):
             t = time.perf_counter()
             seeds = self.scenes_of(chunk)
             pairs = StopPairs.concat(
                 [render_stop_pairs(s, self.cfg, self.seed * 1_000_003 + chunk) for s in seeds]
             )
             order = np.random.default_rng([self.seed, 104723, int(chunk)]).permutation(len(pairs))
-            self._held = (chunk, pairs, order)
+            labels = stop_labels(pairs, region).astype(np.float32)
+            self._held = (chunk, region, pairs, order, labels)
             self.render_s += time.perf_counter() - t
-        return self._held[1], self._held[2]
+        return self._held[2:]
 
     def batch(self, step: int, region: StopRegion):
         """(obs, goals, labels) of `step`: uint8 images [B,H,W,3] each and float labels [B]."""
-        chunk = step // self.steps_per_chunk
-        pairs, order = self._chunk(chunk)
-        if self._labels is None or self._labels[:2] != (chunk, region):  # once per chunk
-            self._labels = (chunk, region, stop_labels(pairs, region).astype(np.float32))
+        pairs, order, labels = self._chunk(step // self.steps_per_chunk, region)
         k = step % self.steps_per_chunk
         idx = order[k * self.batch_size : (k + 1) * self.batch_size]
         return (
             torch.from_numpy(pairs.obs[idx]),
             torch.from_numpy(pairs.goals[pairs.goal_index[idx]]),
-            torch.from_numpy(self._labels[2][idx]),
+            torch.from_numpy(labels[idx]),
         )
 
 

@@ -38,6 +38,15 @@ def save_tiny_checkpoint(path: Path, overrides=(), seed: int = 0) -> Path:
     return path
 
 
+def gridhouse_envs(limit: int):
+    """A factory of GridHouse envs with the default sim config and `limit` steps per episode in
+    every difficulty."""
+    from ignav.eval.rollout import make_env_factory
+
+    limits = {"easy": limit, "medium": limit, "hard": limit}
+    return make_env_factory({**OmegaConf.to_container(SIM_CFG), "step_limits": limits})
+
+
 DETECTOR_ARCH = {"layers": [[8, 4, 4], [8, 3, 2]], "dim": 16, "image_size": 32, "hidden": 8}
 
 

@@ -6,8 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from eval_fixtures import SIM_CFG, sample_few_episodes, save_tiny_checkpoint
-from omegaconf import OmegaConf
+from eval_fixtures import gridhouse_envs, sample_few_episodes, save_tiny_checkpoint
 
 from ignav.errors import IgnavError
 from ignav.eval.in_view_probe import detection_figures, fit
@@ -69,16 +68,14 @@ def test_bad_probe_input_is_one_line_and_writes_nothing(probe_dir, tiny_data_dir
 
 def test_a_rollout_reads_its_in_view_bit_from_the_probe(probe_dir, tmp_path, tiny_ckpt_dir):
     from ignav.eval.checkpoints import load_learned_module
-    from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
+    from ignav.eval.rollout import LearnedAgent, rollout
 
     out, _ = probe_dir
     ckpt = save_tiny_checkpoint(
         tmp_path / "ck" / "last.ckpt", ["model.inputs=[goal_in_view,collided]"]
     )
     module = load_learned_module(ckpt)
-    make = make_env_factory(
-        {**OmegaConf.to_container(SIM_CFG), "step_limits": {"easy": 5, "medium": 5, "hard": 5}}
-    )
+    make = gridhouse_envs(5)
     episodes = sample_few_episodes()[:2]
     for answer in (True, False):
         agent = LearnedAgent(module, k=1, in_view_probe=str(out))

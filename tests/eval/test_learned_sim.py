@@ -10,12 +10,11 @@ import numpy as np
 import pytest
 import torch
 from app_runner import run_app
-from eval_fixtures import ROOT, SIM_CFG, sample_few_episodes, save_tiny_checkpoint
-from omegaconf import OmegaConf
+from eval_fixtures import ROOT, gridhouse_envs, sample_few_episodes, save_tiny_checkpoint
 
 from ignav.errors import IgnavError
 from ignav.eval.checkpoints import load_learned_module
-from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
+from ignav.eval.rollout import LearnedAgent, rollout
 
 
 @pytest.fixture(scope="module")
@@ -38,9 +37,7 @@ def few_episodes():
 @pytest.mark.parametrize("ckpt", ["tiny_ckpt", "gru_ckpt"])
 def test_learned_agent_batch_size_independent(ckpt, few_episodes, request):
     module = load_learned_module(request.getfixturevalue(ckpt))
-    make = make_env_factory(
-        {**OmegaConf.to_container(SIM_CFG), "step_limits": {"easy": 30, "medium": 30, "hard": 30}}
-    )
+    make = gridhouse_envs(30)
 
     def run(bs, k=2):
         agent = LearnedAgent(module, k=k)
@@ -123,9 +120,7 @@ def inputs_ckpts(tmp_path_factory):
 def test_rollouts_fill_the_checkpoints_inputs_from_the_env(inputs_ckpts, few_episodes):
     from ignav.sim.step_inputs import env_step_inputs
 
-    make = make_env_factory(
-        {**OmegaConf.to_container(SIM_CFG), "step_limits": {"easy": 12, "medium": 12, "hard": 12}}
-    )
+    make = gridhouse_envs(12)
     for ckpt, names in zip(inputs_ckpts, (["goal_pose"], ["goal_pose", "collided"])):
         module = load_learned_module(ckpt)
         assert module.inputs == names  # what the checkpoint recorded
@@ -162,9 +157,7 @@ def test_bearing_noise_turns_the_goal_pose_input_reproducibly(
 ):
     from ignav.sim.step_inputs import env_step_inputs, turn_goal_bearing
 
-    make = make_env_factory(
-        {**OmegaConf.to_container(SIM_CFG), "step_limits": {"easy": 6, "medium": 6, "hard": 6}}
-    )
+    make = gridhouse_envs(6)
     module = load_learned_module(inputs_ckpts[0])  # model.inputs=[goal_pose]
 
     def first_inputs(noise):
@@ -204,8 +197,7 @@ def test_oracle_stop_stops_exactly_when_a_stop_would_succeed(tiny_ckpt, few_epis
     from ignav.task import STOP
 
     module = load_learned_module(tiny_ckpt)
-    limits = {"easy": 60, "medium": 60, "hard": 60}
-    make = make_env_factory({**OmegaConf.to_container(SIM_CFG), "step_limits": limits})
+    make = gridhouse_envs(60)
     # An episode that starts at its goal stops at once. In every episode, replayed, the agent
     # STOPs at the first step where a STOP would succeed, and only there (wherever an untrained
     # policy happens to walk).

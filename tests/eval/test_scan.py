@@ -7,12 +7,16 @@ import dataclasses
 import math
 
 import pytest
-from eval_fixtures import SIM_CFG, constant_detector, sample_few_episodes, save_tiny_checkpoint
-from omegaconf import OmegaConf
+from eval_fixtures import (
+    constant_detector,
+    gridhouse_envs,
+    sample_few_episodes,
+    save_tiny_checkpoint,
+)
 
 from ignav.errors import IgnavError
 from ignav.eval.checkpoints import load_learned_module
-from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
+from ignav.eval.rollout import LearnedAgent, rollout
 from ignav.eval.scan import Scans, ScanSettings, load_detector_rule
 from ignav.task import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT
 
@@ -74,9 +78,7 @@ def _unsure(tmp_path, p: float) -> str:
 
 def test_scans_stay_out_of_the_policys_context(tmp_path):
     module = load_learned_module(save_tiny_checkpoint(tmp_path / "run/checkpoints/last.ckpt"))
-    make = make_env_factory(
-        {**OmegaConf.to_container(SIM_CFG), "step_limits": {"easy": 80, "medium": 80, "hard": 80}}
-    )
+    make = gridhouse_envs(80)
     episodes = sample_few_episodes()[:2]
     plain = {"path": _unsure(tmp_path, 0.3), "threshold": 0.5}  # never fires
     base = rollout(LearnedAgent(module, stop="detector", stop_detector=plain), episodes, make, 1)
@@ -102,9 +104,7 @@ def test_scans_stay_out_of_the_policys_context(tmp_path):
 
 def test_the_privileged_trigger_scans_where_a_stop_would_succeed(tmp_path):
     module = load_learned_module(save_tiny_checkpoint(tmp_path / "run/checkpoints/last.ckpt"))
-    make = make_env_factory(
-        {**OmegaConf.to_container(SIM_CFG), "step_limits": {"easy": 30, "medium": 30, "hard": 30}}
-    )
+    make = gridhouse_envs(30)
     ep = sample_few_episodes()[0]
     at_goal = dataclasses.replace(ep, episode_id="at-goal", start_position=ep.goal_position)
     never = {"path": _unsure(tmp_path, 0.3), "threshold": 0.5, "scan_oracle": True}

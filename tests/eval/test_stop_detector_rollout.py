@@ -6,12 +6,16 @@ import dataclasses
 import math
 
 import pytest
-from eval_fixtures import SIM_CFG, constant_detector, sample_few_episodes, save_tiny_checkpoint
-from omegaconf import OmegaConf
+from eval_fixtures import (
+    constant_detector,
+    gridhouse_envs,
+    sample_few_episodes,
+    save_tiny_checkpoint,
+)
 
 from ignav.errors import IgnavError
 from ignav.eval.checkpoints import load_learned_module
-from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
+from ignav.eval.rollout import LearnedAgent, rollout
 from ignav.task import STOP
 
 
@@ -22,9 +26,7 @@ def _sure(tmp_path, bias: float) -> str:
 
 def test_rollouts_stop_on_the_detectors_word_only(tmp_path):
     module = load_learned_module(save_tiny_checkpoint(tmp_path / "run/checkpoints/last.ckpt"))
-    make = make_env_factory(
-        {**OmegaConf.to_container(SIM_CFG), "step_limits": {"easy": 20, "medium": 20, "hard": 20}}
-    )
+    make = gridhouse_envs(20)
     episodes = sample_few_episodes()
     at_goal = dataclasses.replace(
         episodes[0], episode_id="at-goal", start_position=episodes[0].goal_position,

@@ -254,48 +254,49 @@ def stop_tables(root: Path, out: Path) -> bool:
     return found
 
 
+SCAN_FOLDER = (  # <split>_k2_[roomdet<T>_]scan(oracle | <P>[_<Q>][_c<C>]): sd8000r at 0.5 or sdroom24 at T
+    r"{split}_k2_(?:roomdet(?P<t>[\d.]+)_)?"
+    r"scan(?:(?P<oracle>oracle)|(?P<p>[\d.]+)(?:_(?P<q>[\d.]+))?(?:_c(?P<c>\d+))?)"
+)
+
+
 def scan_tables(root: Path, out: Path) -> bool:
     """camera_scan_val.{md,csv} (val16) and camera_scan.{md,csv} (test): r4o with a stop detector,
     alone and with scans (stop_scan.sh: sd8000r at 0.5, folders <split>_k2_scan<P>_<Q>[_c<C>];
     stop_detector_room.sh scanval: sdroom24 at T, folders <split>_k2_roomdet<T>_scan<P>;
     stop_scan.sh oracle and oracle_test: the privileged trigger, folders <split>_k2_scanoracle
-    and <split>_k2_roomdet0.35_scanoracle)."""
+    and <split>_k2_roomdet0.35_scanoracle). Each detector's rows follow its rows alone; the
+    privileged ones come last."""
     seeds, found = _seeds(root, "r4o"), False
     for split, name in (("val16", "camera_scan_val"), ("test", "camera_scan")):
-        rows = []
-        for det, plain, pattern in (
-            ("sd8000r", "det0.5", r"(det)(0\.5)_?scan([\d.]+)_([\d.]+)(?:_c(\d+))?"),
-            ("sdroom24", "roomdet{}", r"(roomdet)([\d.]+)_scan([\d.]+)()()"),
-        ):
-            levels = sorted(
-                {m.groups() for p in seeds for d in p.glob(f"{split}_k2_*scan*")
-                 if d.is_dir() and (m := re.fullmatch(rf"{split}_k2_{pattern}", d.name.replace(
-                     f"{split}_k2_scan", f"{split}_k2_det0.5scan")))},
-                key=lambda t: (float(t[1]), float(t[2]), float(t[3] or 0), int(t[4] or 8)),
+        scans = {}  # folder -> its settings
+        for d in (d for p in seeds for d in p.glob(f"{split}_k2_*scan*") if d.is_dir()):
+            if m := re.fullmatch(SCAN_FOLDER.format(split=split), d.name):
+                scans[d.name] = m.groupdict()
+        rows, shown = [], set()
+        for oracle, det in [(o, det) for o in (False, True) for det in ("sd8000r", "sdroom24")]:
+            group = sorted(
+                (f, g) for f, g in scans.items()
+                if bool(g["oracle"]) == oracle and (det == "sdroom24") == bool(g["t"])
             )  # fmt: skip
-            for t in sorted({t[1] for t in levels}, key=float):
-                rows.append(([det, t, "–", "–", "–"], {"detector": det, "threshold": float(t),
-                             "policy_prob": 0, "detector_prob": 0, "cooldown": ""}, seeds,
-                             f"{split}_k2_{plain.format(t)}"))  # fmt: skip
-            for kind, t, p, q, c in levels:
-                folder = (f"{split}_k2_scan{p}_{q}" + (f"_c{c}" if c else "") if kind == "det"
-                          else f"{split}_k2_roomdet{t}_scan{p}")  # fmt: skip
-                cells = [det, t, p if float(p) else "off", q if q and float(q) else "off", c or "8"]
-                head = {"detector": det, "threshold": float(t), "policy_prob": float(p),
+            group.sort(key=lambda e: (float(e[1]["t"] or 0.5), float(e[1]["p"] or 0),
+                                      float(e[1]["q"] or 0), int(e[1]["c"] or 8)))  # fmt: skip
+            for t in sorted({g["t"] or "0.5" for _, g in group}, key=float):
+                alone = f"{split}_k2_{'roomdet' if det == 'sdroom24' else 'det'}{t}"
+                if alone not in shown:
+                    shown.add(alone)
+                    rows.append(([det, t, "–", "–", "–"], {"detector": det, "threshold": float(t),
+                                 "policy_prob": 0, "detector_prob": 0, "cooldown": ""}, seeds,
+                                 alone))  # fmt: skip
+            for folder, g in group:
+                t, p, q, c = g["t"] or "0.5", g["p"], g["q"], g["c"]
+                trigger = ("privileged: wherever a STOP would succeed (scan_oracle)" if oracle
+                           else p if float(p) else "off")  # fmt: skip
+                cells = [det, t, trigger, q if q and float(q) else "off", c or "8"]
+                head = {"detector": det, "threshold": float(t),
+                        "policy_prob": "oracle" if oracle else float(p),
                         "detector_prob": float(q or 0), "cooldown": int(c or 8)}  # fmt: skip
                 rows.append((cells, head, seeds, folder))
-        for det, t, plain in (("sd8000r", "0.5", "det0.5"), ("sdroom24", "0.35", "roomdet0.35")):
-            folder = f"{split}_k2_{'' if det == 'sd8000r' else plain + '_'}scanoracle"
-            if not any((p / folder).is_dir() for p in seeds):
-                continue
-            if f"{split}_k2_{plain}" not in {r[3] for r in rows}:  # the detector alone beside it
-                rows.append(([det, t, "–", "–", "–"], {"detector": det, "threshold": float(t),
-                             "policy_prob": 0, "detector_prob": 0, "cooldown": ""}, seeds,
-                             f"{split}_k2_{plain}"))  # fmt: skip
-            cells = [det, t, "privileged: wherever a STOP would succeed (scan_oracle)", "off", "8"]
-            head = {"detector": det, "threshold": float(t), "policy_prob": "oracle",
-                    "detector_prob": 0, "cooldown": 8}  # fmt: skip
-            rows.append((cells, head, seeds, folder))
         if not rows:
             continue
         success = "k = 2" if split == "test" else "val16 k = 2"

@@ -138,12 +138,15 @@ def test_training_writes_a_detector_the_rollout_loads(trained):
     x = torch.randint(0, 255, (3, 32, 32, 3), dtype=torch.uint8)
     p = detector.prob(x, x.flip(0))
     assert p.shape == (3,) and ((p > 0) & (p < 1)).all()
+    files = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
     with pytest.raises(
         IgnavError,
         match=r"already holds a trained stop detector \(4 steps\); "
         r"choose a fresh detector\.out_dir=<dir>, or raise detector\.steps",
     ):
         trainer.train_detector(_cfg(out, "detector.steps=4"), "again")
+    after = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    assert after == files  # the refusal changed nothing on disk
 
 
 @pytest.mark.slow

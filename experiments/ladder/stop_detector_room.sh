@@ -19,8 +19,9 @@ V=${V:-8000}; R=_room; [ "$V" = 8000 ] || R=_room_s$V
 N="data.name=study_xov eval.stop=detector eval.stop_detector.path=${DET}_s$V"
 case "$1" in
   train)
+    mkdir -p "$(dirname "$DET")"
     $PY -m ignav.stop_detector data=study detector.steps=${2:-8000} detector.pairs.room=24 \
-      detector.name=sdroom24 detector.progress=false >> "$DET.log" 2>&1 || log "FAILED train"
+      detector.name=sdroom24 detector.progress=false >> "$DET.log" 2>&1 || { log "FAILED train"; exit 1; }
     steps=$(python -c "import json; print(json.load(open('$DET/manifest.json'))['steps'])")
     mkdir -p "${DET}_s$steps" && cp "$DET/detector.pt" "$DET/manifest.json" "${DET}_s$steps/" ;;
   val)

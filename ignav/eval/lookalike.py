@@ -35,14 +35,21 @@ from ignav.eval.episodes import load_eval_episodes
 from ignav.io import atomic_file
 from ignav.sim.agent import HEADINGS
 from ignav.sim.env import load_scene
-from ignav.sim.lookalike import LookalikeConfig, goal_lookalikes, render_scene_views
+from ignav.sim.lookalike import (
+    LookalikeConfig,
+    facing_distance,
+    goal_lookalikes,
+    render_scene_views,
+)
 from ignav.sim.render import Renderer
 from ignav.sim.views import BLANK_FRACTION, flat_fraction
 from ignav.task import DIFFICULTIES, PATH_TYPES
 
 PRECISION_BANDS = (0.1, 0.3, 0.6)  # upper edges of the match-precision bands of the runs table
+FACING_BANDS = (0.75, 1.5, 3.0)  # upper edges (m) of the goal view's facing-distance bands
 COLUMNS = (
-    "episode_id", "scene_id", "path_type", "difficulty", "flat_fraction", "blank", "n_reference",
+    "episode_id", "scene_id", "path_type", "difficulty", "flat_fraction", "blank", "facing_m",
+    "n_reference",
     "strict", "typical", "far_best", "far_best_geodesic", "far_best_dheading",
     "far_best_same_room", "far_strict", "far_typical", "far_typical_same_room", "near_typical",
     "match_precision", "ambiguous", "far_x", "far_y", "far_heading_deg", "ref_x", "ref_y",
@@ -59,7 +66,8 @@ def scene_rows(scene_id: str, episodes: list, cfg: LookalikeConfig) -> list[dict
     rows = []
     for ep in episodes:
         g = goal_lookalikes(ep, scene, nav, views, cfg)
-        flat = flat_fraction(renderer.render(*ep.goal_position, ep.goal_heading))
+        rgb, depth = renderer.render_rgbd(*ep.goal_position, ep.goal_heading)
+        flat = flat_fraction(rgb)
         (p, k), (q, _) = g.best_index, g.strict_index
         rows.append(
             {
@@ -69,6 +77,7 @@ def scene_rows(scene_id: str, episodes: list, cfg: LookalikeConfig) -> list[dict
                 "difficulty": ep.difficulty,
                 "flat_fraction": round(flat, 4),
                 "blank": flat >= BLANK_FRACTION,
+                "facing_m": round(facing_distance(depth), 3),
                 "n_reference": g.n_reference,
                 "strict": round(g.strict, 3),
                 "typical": round(g.typical, 3),
@@ -96,7 +105,11 @@ def measure(
     episodes_path: Path, episodes: list, out: Path, cfg: LookalikeConfig, progress: bool = True
 ) -> list[dict]:
     """Every episode's row, computing the scenes `out`/scenes/ does not hold yet."""
-    settings = {"episodes": str(Path(episodes_path).resolve()), **_settings(cfg)}
+    settings = {
+        "episodes": str(Path(episodes_path).resolve()),
+        **_settings(cfg),
+        "columns": list(COLUMNS),  # parts of another version of this table are not reused
+    }
     saved = out / "settings.json"
     if saved.exists() and json.loads(saved.read_text()) != settings:
         raise IgnavError(
@@ -143,29 +156,45 @@ def _median(values) -> str:
     return f"{np.median(v):.2f}" if v else "–"
 
 
-def summary_table(rows: list[dict]) -> list[str]:
-    """Markdown: per category and overall, split by blank goal image."""
-    lines = [
-        "| episodes | goal image | n | ambiguous (%) | look-alike places, median | "
-        "of them in the goal's room, median | match precision, median | match precision < 0.5 (%) |",
-        "|---|---|---|---|---|---|---|---|",
+def band(value: float, edges: tuple[float, ...], unit: str = "") -> str:
+    """The name of the band of `value` between consecutive `edges`: [lo, hi), the top one open."""
+    i = sum(value >= e for e in edges)
+    lo = "0" if i == 0 else f"{edges[i - 1]:g}"
+    return f"≥ {lo}{unit}" if i == len(edges) else f"[{lo}, {edges[i]:g}){unit}"
+
+
+def goal_groups(rows: list[dict]) -> list[tuple[str, object]]:
+    """(name, predicate) of the episode groups both tables use: the goal image, then categories."""
+    groups = [
+        ("all", lambda r: True),
+        ("blank goal image", lambda r: r["blank"]),
+        ("not blank", lambda r: not r["blank"]),
     ]
-    groups = [(f"{p} / {d}", p, d) for p in PATH_TYPES for d in DIFFICULTIES]
-    for name, p, d in [("all", None, None), *groups]:
-        sel = [r for r in rows if p is None or (r["path_type"], r["difficulty"]) == (p, d)]
-        for blank_name, keep in (("any", None), ("blank", True), ("not blank", False)):
-            if p is not None and keep is not None:
-                continue
-            s = [r for r in sel if keep is None or r["blank"] == keep]
-            if not s:
-                continue
-            prec = [r["match_precision"] for r in s if not math.isnan(r["match_precision"])]
-            lines.append(
-                f"| {name} | {blank_name} | {len(s)} | {_pct(r['ambiguous'] for r in s)} | "
-                f"{_median(r['far_typical'] for r in s)} | "
-                f"{_median(r['far_typical_same_room'] for r in s)} | {_median(prec)} | "
-                f"{_pct(x < 0.5 for x in prec)} |"
-            )
+    groups += [(f"facing {b}", lambda r, b=b: band(r["facing_m"], FACING_BANDS, " m") == b)
+               for b in dict.fromkeys(band(e, FACING_BANDS, " m") for e in (0.0, *FACING_BANDS))]  # fmt: skip
+    groups += [(f"{p} / {d}", lambda r, c=(p, d): (r["path_type"], r["difficulty"]) == c)
+               for p in PATH_TYPES for d in DIFFICULTIES]  # fmt: skip
+    return groups
+
+
+def summary_table(rows: list[dict]) -> list[str]:
+    """Markdown: overall, by blank goal image, by what the goal view faces, per category."""
+    lines = [
+        "| episodes | n | ambiguous (%) | look-alike places, median | "
+        "of them in the goal's room, median | match precision, median | match precision < 0.5 (%) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name, keep in goal_groups(rows):
+        s = [r for r in rows if keep(r)]
+        if not s:
+            continue
+        prec = [r["match_precision"] for r in s if not math.isnan(r["match_precision"])]
+        lines.append(
+            f"| {name} | {len(s)} | {_pct(r['ambiguous'] for r in s)} | "
+            f"{_median(r['far_typical'] for r in s)} | "
+            f"{_median(r['far_typical_same_room'] for r in s)} | {_median(prec)} | "
+            f"{_pct(x < 0.5 for x in prec)} |"
+        )
     return lines
 
 
@@ -173,10 +202,8 @@ def precision_band(value: float) -> str:
     """The runs table's band name of a match precision."""
     if math.isnan(value):
         return "no reference"
-    edges = (0.0, *PRECISION_BANDS, 1.0)
-    i = sum(value >= e for e in PRECISION_BANDS)
-    hi = "1]" if i == len(PRECISION_BANDS) else f"{edges[i + 1]:g})"
-    return f"[{edges[i]:g}, {hi}"
+    name = band(value, PRECISION_BANDS)
+    return f"[{PRECISION_BANDS[-1]:g}, 1]" if name.startswith("≥") else name
 
 
 def runs_table(rows: list[dict], runs: list[Path]) -> list[str]:
@@ -207,8 +234,7 @@ def runs_table(rows: list[dict], runs: list[Path]) -> list[str]:
     groups += [
         ("ambiguous", lambda r: r["ambiguous"]),
         ("not ambiguous", lambda r: not r["ambiguous"]),
-        ("blank goal image", lambda r: r["blank"]),
-        ("all", lambda r: True),
+        *goal_groups(rows),
     ]
     for name, keep in groups:
         s = [e for r, e in outcomes if keep(r)]

@@ -74,6 +74,12 @@ def descriptor(rgb: np.ndarray, side: int) -> np.ndarray:
     return blocks.mean(axis=(1, 3)).reshape(-1)
 
 
+def facing_distance(depth: np.ndarray) -> float:
+    """Median depth (m) of the middle half of a depth view's centre row: what the camera faces."""
+    h, w = depth.shape
+    return float(np.median(depth[h // 2, w // 4 : w - w // 4]))
+
+
 @dataclass(frozen=True)
 class SceneViews:
     """Every grid view of one scene: positions [P, 2] (m) and descriptors [P, 12, D] (uint8)."""

@@ -1,5 +1,6 @@
 """python -m ignav.eval.lookalike: the tables, the runs' join, resuming and refusals."""
 
+import csv
 import json
 import math
 
@@ -7,27 +8,38 @@ import pytest
 from eval_fixtures import sample_few_episodes
 
 from ignav.errors import IgnavError
-from ignav.eval.lookalike import main, precision_band, runs_table, summary_table
+from ignav.eval.lookalike import (
+    FACING_BANDS,
+    band,
+    main,
+    precision_band,
+    runs_table,
+    summary_table,
+)
 from ignav.sim.episodes import save_episodes
 
 QUICK = ["--spacing", "1.0", "--image-size", "32", "--side", "8", "--no-progress"]
 
 
-def _row(eid, precision, ambiguous=False, blank=False, path=("straight", "easy")):
+def _row(eid, precision, ambiguous=False, blank=False, facing=2.0, path=("straight", "easy")):
     return {"episode_id": eid, "path_type": path[0], "difficulty": path[1], "blank": blank,
-            "match_precision": precision, "ambiguous": ambiguous, "far_typical": 3,
-            "far_typical_same_room": 1}  # fmt: skip
+            "facing_m": facing, "match_precision": precision, "ambiguous": ambiguous,
+            "far_typical": 3, "far_typical_same_room": 1}  # fmt: skip
 
 
-def test_precision_bands_are_half_open_and_the_top_one_closed():
+def test_bands_are_half_open_and_the_top_one_closed():
     assert precision_band(0.0) == precision_band(0.0999) == "[0, 0.1)"
     assert precision_band(0.1) == "[0.1, 0.3)"
     assert precision_band(0.6) == precision_band(1.0) == "[0.6, 1]"
     assert precision_band(math.nan) == "no reference"
+    assert band(0.74, FACING_BANDS, " m") == "[0, 0.75) m"
+    assert band(0.75, FACING_BANDS, " m") == "[0.75, 1.5) m"
+    assert band(7.0, FACING_BANDS, " m") == "≥ 3 m"
 
 
 def test_runs_table_counts_outcomes_per_band(tmp_path):
-    rows = [_row("a", 0.05, ambiguous=True), _row("b", 0.05), _row("c", 0.9), _row("d", 0.9)]
+    rows = [_row("a", 0.05, ambiguous=True, facing=0.5), _row("b", 0.05), _row("c", 0.9),
+            _row("d", 0.9)]  # fmt: skip
     results = [
         {"episode_id": "a", "success": 0.0, "failure": "premature_stop_2_5m"},
         {"episode_id": "b", "success": 1.0, "failure": None},
@@ -41,6 +53,8 @@ def test_runs_table_counts_outcomes_per_band(tmp_path):
     assert "| match precision [0.6, 1] | 2 | 50.0 | 0.0 | 50.0 |" in lines
     assert "| ambiguous | 1 | 0.0 | 100.0 | 0.0 |" in lines
     assert "| all | 4 | 50.0 | 25.0 | 25.0 |" in lines
+    assert "| facing [0, 0.75) m | 1 | 0.0 | 100.0 | 0.0 |" in lines
+    assert "| facing [1.5, 3) m | 3 | 66.7 | 0.0 | 33.3 |" in lines
     (tmp_path / "episodes.jsonl").write_text(json.dumps({**results[0], "episode_id": "z"}) + "\n")
     with pytest.raises(IgnavError, match="holds episode z, which the measured episode file"):
         runs_table(rows, [tmp_path])
@@ -48,12 +62,15 @@ def test_runs_table_counts_outcomes_per_band(tmp_path):
         runs_table(rows, [tmp_path / "nothing"])
 
 
-def test_summary_table_splits_by_blank_goal_image():
-    rows = [_row("a", 0.2, ambiguous=True, blank=True), _row("b", 0.8), _row("c", 0.6)]
+def test_summary_table_splits_by_goal_image():
+    rows = [_row("a", 0.2, ambiguous=True, blank=True, facing=0.3), _row("b", 0.8), _row("c", 0.6)]
     lines = summary_table(rows)
-    assert "| all | any | 3 | 33.3 | 3.00 | 1.00 | 0.60 | 33.3 |" in lines
-    assert "| all | blank | 1 | 100.0 | 3.00 | 1.00 | 0.20 | 100.0 |" in lines
-    assert "| straight / easy | any | 3 | 33.3 | 3.00 | 1.00 | 0.60 | 33.3 |" in lines
+    assert "| all | 3 | 33.3 | 3.00 | 1.00 | 0.60 | 33.3 |" in lines
+    assert "| blank goal image | 1 | 100.0 | 3.00 | 1.00 | 0.20 | 100.0 |" in lines
+    assert "| facing [0, 0.75) m | 1 | 100.0 | 3.00 | 1.00 | 0.20 | 100.0 |" in lines
+    assert "| facing [1.5, 3) m | 2 | 0.0 | 3.00 | 1.00 | 0.70 | 0.0 |" in lines
+    assert "| straight / easy | 3 | 33.3 | 3.00 | 1.00 | 0.60 | 33.3 |" in lines
+    assert not any(line.startswith("| curved") for line in lines)  # no episodes there
 
 
 def test_the_app_writes_its_tables_resumes_and_refuses_other_settings(tmp_path, capsys):
@@ -63,8 +80,9 @@ def test_the_app_writes_its_tables_resumes_and_refuses_other_settings(tmp_path, 
     main([str(episodes), "--out", str(out), *QUICK])
     rows = (out / "lookalike.csv").read_text().splitlines()
     assert len(rows) == 5 and rows[0].startswith("episode_id,scene_id,path_type")
-    assert "| all | any | 4 |" in (out / "lookalike.md").read_text()
-    examples = [r for r in rows[1:] if ",True," in r or int(r.split(",")[14]) > 0]
+    assert "| all | 4 |" in (out / "lookalike.md").read_text()
+    table = list(csv.DictReader(rows))
+    examples = [r for r in table if r["ambiguous"] == "True" or int(r["far_typical"]) > 0]
     assert (out / "lookalike.png").exists() == bool(examples)  # drawn where there is an example
     part = out / "scenes" / "gridhouse_200000.json"
     assert len(json.loads(part.read_text())) == 4

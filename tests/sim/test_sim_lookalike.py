@@ -12,11 +12,13 @@ from ignav.sim.lookalike import (
     GoalLookalikes,
     LookalikeConfig,
     descriptor,
+    facing_distance,
     goal_lookalikes,
     grid_positions,
     render_scene_views,
 )
 from ignav.sim.nav import NavGrid
+from ignav.sim.render import Renderer
 from ignav.sim.scenes import custom_scene
 
 # 0.2 m grid offset by 0.1 m: the 6 m room (interior 0.1-6.1 m) is sampled symmetrically, and the
@@ -46,6 +48,12 @@ def test_descriptor_is_the_block_mean():
     assert d[0, 1].tolist() == d[1, 0].tolist() == [0, 0, 0]
     with pytest.raises(IgnavError, match="does not split into 3x3 blocks"):
         descriptor(img, 3)
+
+
+def test_facing_distance_is_the_wall_ahead():
+    renderer = Renderer(custom_scene(6.0, 6.0), 32, 32, 90.0)
+    # the west wall's face is at x = 0.1 m: 1.4 m ahead of the goal pose
+    assert facing_distance(renderer.render_depth(1.5, 3.1, math.pi)) == pytest.approx(1.4, abs=0.02)
 
 
 def test_grid_positions_stay_on_free_space_of_the_room():

@@ -41,7 +41,8 @@ detector:
     behind: 12           # ... on the way in along the goal's line of sight, behind_range m back ...
     behind_range: [0.5, 5.0]
     room: 8              # ... anywhere in the goal's room ...
-    far: 4               # ... and anywhere in the scene
+    far: 4               # ... anywhere in the scene ...
+    lookalike: 0         # ... and at the goal image's look-alike places >= 2 m away (hard negatives)
     scenes_per_chunk: 16 # scenes rendered at a time; their steps take one shuffled pass over them
   train_scenes: {seed_start: 0, count: 100000}   # must stay inside the train split (data.scenes)
   eval:

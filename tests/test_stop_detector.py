@@ -4,6 +4,7 @@ training app (weights the rollout loads, resume equivalence, refusals) and `eval
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -14,10 +15,22 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 import ignav.models.stop_trainer as trainer
-from ignav.data.stop_pairs import StopPairConfig, StopPairs, render_stop_pairs, stop_labels
+from ignav.data.pairs import _standable
+from ignav.data.stop_pairs import (
+    LOOKALIKE_GRID,
+    StopPairConfig,
+    StopPairs,
+    render_stop_pairs,
+    stop_labels,
+)
 from ignav.errors import IgnavError
 from ignav.models.stop_detector import build_detector, load_detector, save_detector
+from ignav.sim.agent import HEADINGS, NUM_HEADINGS
 from ignav.sim.experts import StopRegion
+from ignav.sim.lookalike import descriptor, render_scene_views
+from ignav.sim.nav import NavGrid
+from ignav.sim.render import Renderer
+from ignav.sim.scenes import make_scene
 
 ROOT = Path(__file__).parents[1]
 CONF = str(ROOT / "conf")
@@ -97,6 +110,37 @@ def test_scene_pairs_are_deterministic_and_labelled_from_the_scene():
         StopPairConfig(goals_per_scene=0)
     with pytest.raises(IgnavError, match=r"behind_range=.*0 <= lo < hi"):
         StopPairConfig(behind_range=(3.0, 1.0))
+
+
+def test_lookalike_views_are_far_distinct_places_most_like_the_goal_and_leave_the_rest_alone():
+    cfg = StopPairConfig(goals_per_scene=2, near=4, behind=2, room=2, far=2, image_size=32)
+    plain, hard = render_stop_pairs(5, cfg, 1), render_stop_pairs(5, replace(cfg, lookalike=3), 1)
+    n, m = cfg.per_scene // 2, replace(cfg, lookalike=3).per_scene // 2
+    assert len(hard) == 2 * m and m == n + 3
+    for name in ("obs", "distance", "dheading_deg"):  # the drawn views do not change
+        got = getattr(hard, name).reshape(2, m, -1)[:, :n]
+        assert np.array_equal(got, getattr(plain, name).reshape(2, n, -1)), name
+    extra = hard.distance.reshape(2, m)[:, n:]
+    assert (extra >= LOOKALIKE_GRID.far).all()  # hard negatives: never inside the region
+    # goal 0's are its scene's closest far grid views to the goal image, best first (its pose is
+    # the pairs' first draw)
+    scene = make_scene(5)
+    nav = NavGrid(scene)
+    rng = np.random.default_rng([1, 5])
+    cells = _standable(nav)
+    gx, gy = cells[rng.integers(len(cells))]
+    gk = int(rng.integers(NUM_HEADINGS))
+    small = Renderer(scene, 32, 32, cfg.hfov_deg, camera_height=cfg.camera_height)
+    goal = descriptor(small.render(gx, gy, HEADINGS[gk]), LOOKALIKE_GRID.side)
+    assert np.allclose(goal, descriptor(hard.goals[0], LOOKALIKE_GRID.side))  # the same goal
+    views = render_scene_views(scene, nav, LOOKALIKE_GRID)
+    d = np.abs(views.desc.astype(np.float32) - goal).mean(axis=2).min(axis=1)
+    geo = nav.distance_field((gx, gy)).distances(views.xy)
+    best3 = np.sort(d[np.isfinite(geo) & (geo >= LOOKALIKE_GRID.far)])[:3]
+    got = [np.abs(descriptor(o, LOOKALIKE_GRID.side) - goal).mean() for o in hard.obs[n:m]]
+    assert np.allclose(got, best3, atol=0.6)  # up to the grid descriptors' uint8 rounding
+    with pytest.raises(IgnavError, match="lookalike=-1"):
+        StopPairConfig(lookalike=-1)
 
 
 def test_heldout_metrics_on_a_hand_computed_case():
@@ -195,9 +239,18 @@ def test_interrupted_training_resumes_to_the_same_detector(tmp_path, monkeypatch
         trainer.train_detector(_cfg(tmp_path / "c", "detector.steps=6"), "c")
 
 
+def test_the_fingerprint_of_a_run_without_lookalike_views_is_as_before_the_option(tmp_path):
+    # runs trained before `pairs.lookalike` existed are continued, not refused as changed
+    plain = trainer._fingerprint(_cfg(tmp_path / "a"))
+    assert "lookalike" not in plain["detector"]["pairs"]
+    hard = trainer._fingerprint(_cfg(tmp_path / "a", "detector.pairs.lookalike=4"))
+    assert hard["detector"]["pairs"]["lookalike"] == 4
+
+
 @pytest.mark.parametrize(
     ("override", "message"),
     [
+        ("detector.pairs.lookalike=-2", "lookalike=-2"),
         ("detector.train_scenes.seed_start=150000", "never uses val/test scenes"),
         ("detector.steps=0", "must be >= 1"),
         ("detector.region.radius=0", "radius=0.0 must be > 0"),

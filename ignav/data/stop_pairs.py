@@ -18,7 +18,13 @@ spread them over near, same-room and other-room cases:
 - per goal, `room` views anywhere in the goal's room (any of the 12 headings): the other walls
   of a room share its colours, so the same room seen from elsewhere is the other confuser (a
   detector without them STOPs 2-4 m away, facing the opposite way);
-- per goal, `far` views anywhere in the scene (any of the 12 headings).
+- per goal, `far` views anywhere in the scene (any of the 12 headings);
+- per goal, `lookalike` views from the goal image's look-alike places (`ignav.sim.lookalike`):
+  the scene's grid views (`LOOKALIKE_GRID`: 0.5 m apart, 32-px colour descriptors) at least 2 m
+  from the goal whose descriptor is closest to the goal image's, one per place. They are the
+  views a detector trained on random room views confuses with the goal: a wall of the same
+  colour at the same distance, the same wall further along. Chosen, not drawn: the other views
+  are the same with or without them.
 
 Every pair gets the geodesic distance from the view to the goal (the goal's distance field) and the
 heading difference; `stop_labels` turns them into the target "inside the STOP region"
@@ -30,6 +36,7 @@ a pure function of (scene seed, rng seed). Plain numpy and the simulator: no tor
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -39,6 +46,7 @@ from ignav.data.pairs import _standable
 from ignav.errors import IgnavError
 from ignav.sim.agent import HEADINGS, NUM_HEADINGS
 from ignav.sim.experts import StopRegion, heading_difference_deg
+from ignav.sim.lookalike import LookalikeConfig, descriptor, render_scene_views
 from ignav.sim.nav import NavGrid
 from ignav.sim.render import Renderer
 from ignav.sim.scenes import SceneConfig, make_scene
@@ -47,6 +55,9 @@ TURN_SHARE = 0.3  # near views whose heading is within one turn of the goal's
 CLOSE_SHARE = 0.2  # near views drawn within CLOSE_RADIUS instead of near_radius
 CLOSE_RADIUS = 0.5
 BEHIND_LATERAL = 0.5  # metres to either side of the goal's line of sight for `behind` views
+# The grid `lookalike` views are chosen from: coarse and small, so that it costs about as much to
+# render as a scene's other pairs (its camera's field of view and height are the pairs').
+LOOKALIKE_GRID = LookalikeConfig(spacing=0.5, side=8, image_size=32)
 
 
 @dataclass(frozen=True)
@@ -60,18 +71,20 @@ class StopPairConfig:
     behind: int = 12
     behind_range: tuple[float, float] = (0.5, 5.0)
     room: int = 8
+    lookalike: int = 0
     image_size: int = 128
     hfov_deg: float = 90.0
     camera_height: float = 1.25
     scene: SceneConfig | None = None
 
     def __post_init__(self):
-        counts = (self.goals_per_scene, self.near, self.far, self.behind, self.room)
+        counts = (self.goals_per_scene, self.near, self.far, self.behind, self.room, self.lookalike)
         if min(counts) < 0 or self.goals_per_scene < 1 or sum(counts[1:]) < 1:
             raise IgnavError(
                 "stop detector pairs: goals_per_scene must be >= 1 and near + behind + room + far "
-                f">= 1, none below 0 (got goals_per_scene={self.goals_per_scene}, near={self.near}, "
-                f"behind={self.behind}, room={self.room}, far={self.far})"
+                f"+ lookalike >= 1, none below 0 (got goals_per_scene={self.goals_per_scene}, "
+                f"near={self.near}, behind={self.behind}, room={self.room}, far={self.far}, "
+                f"lookalike={self.lookalike})"
             )
         lo, hi = (float(v) for v in self.behind_range)
         if not 0 <= lo < hi:
@@ -80,12 +93,16 @@ class StopPairConfig:
                 "metres with 0 <= lo < hi"
             )
         if not self.near_radius > 0:
-            raise IgnavError(f"stop detector pairs: near_radius={self.near_radius}; give metres > 0")
+            raise IgnavError(
+                f"stop detector pairs: near_radius={self.near_radius}; give metres > 0"
+            )
 
     @property
     def per_scene(self) -> int:
         """Pairs rendered per scene."""
-        return self.goals_per_scene * (self.near + self.behind + self.room + self.far)
+        return self.goals_per_scene * (
+            self.near + self.behind + self.room + self.far + self.lookalike
+        )
 
 
 @dataclass
@@ -129,6 +146,14 @@ def render_stop_pairs(scene_seed: int, cfg: StopPairConfig, rng_seed: int) -> St
     renderer = Renderer(
         scene, cfg.image_size, cfg.image_size, cfg.hfov_deg, camera_height=cfg.camera_height
     )
+    grid = None
+    if cfg.lookalike:
+        grid_cfg = dataclasses.replace(
+            LOOKALIKE_GRID, hfov_deg=cfg.hfov_deg, camera_height=cfg.camera_height
+        )
+        grid = (grid_cfg, render_scene_views(scene, nav, grid_cfg))
+        small = Renderer(scene, grid_cfg.image_size, grid_cfg.image_size, cfg.hfov_deg,
+                         camera_height=cfg.camera_height)  # fmt: skip
     obs, goals, goal_index, distance, dheading = [], [], [], [], []
     for g in range(cfg.goals_per_scene):
         gx, gy = cells[rng.integers(len(cells))]
@@ -164,6 +189,10 @@ def render_stop_pairs(scene_seed: int, cfg: StopPairConfig, rng_seed: int) -> St
         for _ in range(cfg.far):
             x, y = cells[rng.integers(len(cells))]
             poses.append((float(x), float(y), int(rng.integers(NUM_HEADINGS))))
+        if grid is not None:
+            poses += _lookalike_poses(
+                grid, small.render(gx, gy, HEADINGS[gk]), field, cfg.lookalike
+            )
         for x, y, k in poses:
             obs.append(renderer.render(x, y, HEADINGS[k]))
             goal_index.append(g)
@@ -177,3 +206,16 @@ def render_stop_pairs(scene_seed: int, cfg: StopPairConfig, rng_seed: int) -> St
         np.array(distance, np.float32),
         np.array(dheading, np.float32),
     )
+
+
+def _lookalike_poses(grid, goal_small: np.ndarray, field, n: int) -> list[tuple[float, float, int]]:
+    """The n grid views >= the grid's `far` m from the goal most like its image, one per place."""
+    grid_cfg, views = grid
+    goal = descriptor(goal_small, grid_cfg.side)
+    dist = np.abs(views.desc.astype(np.float32) - goal).mean(axis=2)  # [P, 12]
+    geo = field.distances(views.xy)
+    best_k = dist.argmin(axis=1)
+    best = np.where(np.isfinite(geo) & (geo >= grid_cfg.far), dist.min(axis=1), np.inf)
+    order = np.argsort(best, kind="stable")[:n]
+    order = order[np.isfinite(best[order])]
+    return [(float(views.xy[p, 0]), float(views.xy[p, 1]), int(best_k[p])) for p in order]

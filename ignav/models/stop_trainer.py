@@ -67,6 +67,7 @@ def pair_config(cfg: DictConfig) -> StopPairConfig:
         behind=int(p.get("behind", 0)),
         behind_range=tuple(float(v) for v in p.get("behind_range", (0.5, 5.0))),
         room=int(p.get("room", 0)),
+        lookalike=int(p.get("lookalike", 0)),
         image_size=int(sim.get("width", 128)),
         hfov_deg=float(sim.get("hfov_deg", 90.0)),
         camera_height=float(sim.get("camera_height", 1.25)),
@@ -159,6 +160,8 @@ def _fingerprint(cfg: DictConfig) -> dict:
     # function of (seed, step), so a finished run raised to more steps goes on exactly.
     for k in ("out_dir", "progress", "log_every", "ckpt_every", "name", "steps"):
         keep.pop(k, None)
+    if not keep.get("pairs", {}).get("lookalike"):  # runs from before the option fingerprint alike
+        keep.get("pairs", {}).pop("lookalike", None)
     return {
         "detector": keep,
         "encoder": OmegaConf.to_container(cfg.encoder, resolve=True),

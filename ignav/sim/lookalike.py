@@ -9,16 +9,16 @@ from the pictures alone (no learned model):
   component) at the agent's 12 headings, and every view is rendered with the episode camera and
   averaged down to a `side` x `side` colour descriptor (which blurs brick and checker textures,
   so two stretches of the same wall compare as alike);
-- the *reference* distance of an episode is the median descriptor distance (mean absolute
-  difference, 0-255) between the goal image and the grid views that stand within the STOP
-  region's radius of the goal facing the goal's heading: how far a typical view a stop must
-  accept is from the goal image;
-- a *look-alike place* is a grid position at least `far` metres (geodesic; the success radius)
-  from the goal where some heading's view is at most the reference distance from the goal image;
-  the episode is *ambiguous* when it has one;
-- `match_precision` is the share of places matching that well (some heading at most the
-  reference distance) that lie inside the success radius: the chance that a stop at a random
-  such place succeeds.
+- the *reference* views of an episode are the grid views within the STOP region's radius of the
+  goal facing the goal's heading: the views a stop must accept. `strict` is the smallest
+  descriptor distance (mean absolute difference, 0-255) between one of them and the goal image
+  (for a goal on the grid, the goal view itself up to rounding), `typical` their median;
+- a *look-alike place* is a grid position at least `far` metres (geodesic) from the goal where
+  some heading's view is at most `typical` from the goal image;
+- the episode is *ambiguous* when some place `far` m or more away matches `strict`: it looks
+  at least as much like the goal image as the best view near the goal;
+- `match_precision` is the share of places matching `typical` that lie inside the success
+  radius: the chance that a stop at a random such place succeeds.
 
 The figures are about the pixels of one view, not about what a model or a memory of the path can
 tell; they say how often the goal image alone does not single out the goal's place. Plain numpy

@@ -55,8 +55,9 @@ TURN_SHARE = 0.3  # near views whose heading is within one turn of the goal's
 CLOSE_SHARE = 0.2  # near views drawn within CLOSE_RADIUS instead of near_radius
 CLOSE_RADIUS = 0.5
 BEHIND_LATERAL = 0.5  # metres to either side of the goal's line of sight for `behind` views
-# The grid `lookalike` views are chosen from: coarse and small, so that it costs about as much to
-# render as a scene's other pairs (its camera's field of view and height are the pairs').
+# The grid `lookalike` views are chosen from: coarse and small, so that rendering it adds about half
+# to a scene's other pairs (0.9 -> 1.3 s for sdroom24's recipe; its camera's field of view and
+# height are the pairs').
 LOOKALIKE_GRID = LookalikeConfig(spacing=0.5, side=8, image_size=32)
 
 

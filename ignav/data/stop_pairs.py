@@ -46,7 +46,12 @@ from ignav.data.pairs import _standable
 from ignav.errors import IgnavError
 from ignav.sim.agent import HEADINGS, NUM_HEADINGS
 from ignav.sim.experts import StopRegion, heading_difference_deg
-from ignav.sim.lookalike import LookalikeConfig, descriptor, render_scene_views
+from ignav.sim.lookalike import (
+    LookalikeConfig,
+    descriptor,
+    descriptor_distances,
+    render_scene_views,
+)
 from ignav.sim.nav import NavGrid
 from ignav.sim.render import Renderer
 from ignav.sim.scenes import SceneConfig, make_scene
@@ -153,8 +158,7 @@ def render_stop_pairs(scene_seed: int, cfg: StopPairConfig, rng_seed: int) -> St
             LOOKALIKE_GRID, hfov_deg=cfg.hfov_deg, camera_height=cfg.camera_height
         )
         grid = (grid_cfg, render_scene_views(scene, nav, grid_cfg))
-        small = Renderer(scene, grid_cfg.image_size, grid_cfg.image_size, cfg.hfov_deg,
-                         camera_height=cfg.camera_height)  # fmt: skip
+        small = grid_cfg.renderer(scene)
     obs, goals, goal_index, distance, dheading = [], [], [], [], []
     for g in range(cfg.goals_per_scene):
         gx, gy = cells[rng.integers(len(cells))]
@@ -212,8 +216,7 @@ def render_stop_pairs(scene_seed: int, cfg: StopPairConfig, rng_seed: int) -> St
 def _lookalike_poses(grid, goal_small: np.ndarray, field, n: int) -> list[tuple[float, float, int]]:
     """The n grid views >= the grid's `far` m from the goal most like its image, one per place."""
     grid_cfg, views = grid
-    goal = descriptor(goal_small, grid_cfg.side)
-    dist = np.abs(views.desc.astype(np.float32) - goal).mean(axis=2)  # [P, 12]
+    dist = descriptor_distances(views, descriptor(goal_small, grid_cfg.side))  # [P, 12]
     geo = field.distances(views.xy)
     best_k = dist.argmin(axis=1)
     best = np.where(np.isfinite(geo) & (geo >= grid_cfg.far), dist.min(axis=1), np.inf)

@@ -32,6 +32,8 @@ from tqdm import tqdm
 
 from ignav.errors import IgnavError, exit_on_error
 from ignav.eval.episodes import load_eval_episodes
+from ignav.eval.metrics import PREMATURE_STOP_MODES
+from ignav.eval.tables import read_jsonl
 from ignav.io import atomic_file
 from ignav.sim.agent import HEADINGS
 from ignav.sim.env import load_scene
@@ -41,7 +43,6 @@ from ignav.sim.lookalike import (
     goal_lookalikes,
     render_scene_views,
 )
-from ignav.sim.render import Renderer
 from ignav.sim.views import BLANK_FRACTION, flat_fraction
 from ignav.task import DIFFICULTIES, PATH_TYPES
 
@@ -60,13 +61,11 @@ def scene_rows(scene_id: str, episodes: list, cfg: LookalikeConfig) -> list[dict
     """The CSV rows of one scene's episodes (renders the scene's grid views once)."""
     scene, nav = load_scene(scene_id)
     views = render_scene_views(scene, nav, cfg)
-    renderer = Renderer(
-        scene, cfg.image_size, cfg.image_size, cfg.hfov_deg, camera_height=cfg.camera_height
-    )
+    renderer = cfg.renderer(scene)
     rows = []
     for ep in episodes:
-        g = goal_lookalikes(ep, scene, nav, views, cfg)
         rgb, depth = renderer.render_rgbd(*ep.goal_position, ep.goal_heading)
+        g = goal_lookalikes(ep, scene, nav, views, cfg, goal_rgb=rgb)
         flat = flat_fraction(rgb)
         (p, k), (q, _) = g.best_index, g.strict_index
         rows.append(
@@ -214,8 +213,7 @@ def runs_table(rows: list[dict], runs: list[Path]) -> list[str]:
         path = Path(run) / "episodes.jsonl"
         if not path.exists():
             raise IgnavError(f"{run} is not an ignav.evaluate folder (no episodes.jsonl)")
-        for line in path.open():
-            e = json.loads(line)
+        for e in read_jsonl(path):
             if e["episode_id"] not in by_id:
                 raise IgnavError(
                     f"{path} holds episode {e['episode_id']}, which the measured episode file "
@@ -243,7 +241,7 @@ def runs_table(rows: list[dict], runs: list[Path]) -> list[str]:
         fail = [e.get("failure") or "" for e in s]
         lines.append(
             f"| {name} | {len(s)} | {_pct(e['success'] for e in s)} | "
-            f"{_pct(f.startswith('premature') for f in fail)} | "
+            f"{_pct(f in PREMATURE_STOP_MODES for f in fail)} | "
             f"{_pct(f == 'missed_stop' for f in fail)} |"
         )
     return lines
@@ -264,10 +262,7 @@ def write_picture(
         return
     fig, axes = plt.subplots(3, len(picks), figsize=(1.9 * len(picks), 6.2), squeeze=False)
     for j, r in enumerate(picks):
-        scene, _ = load_scene(r["scene_id"])
-        ren = Renderer(
-            scene, cfg.image_size, cfg.image_size, cfg.hfov_deg, camera_height=cfg.camera_height
-        )
+        ren = cfg.renderer(load_scene(r["scene_id"])[0])
         ep = episodes[r["episode_id"]]
         views = [
             ren.render(*ep.goal_position, ep.goal_heading),

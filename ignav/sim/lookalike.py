@@ -64,6 +64,12 @@ class LookalikeConfig:
         if not self.far > 0:
             raise IgnavError(f"look-alikes: far={self.far} m; give a distance > 0")
 
+    def renderer(self, scene: Scene) -> Renderer:
+        """The camera these views are rendered with, in `scene`."""
+        return Renderer(
+            scene, self.image_size, self.image_size, self.hfov_deg, camera_height=self.camera_height
+        )
+
 
 def descriptor(rgb: np.ndarray, side: int) -> np.ndarray:
     """float32 [side * side * 3]: the RGB view [H, W, 3] averaged over side x side blocks."""
@@ -106,7 +112,7 @@ def grid_positions(nav: NavGrid, spacing: float) -> np.ndarray:
 def render_scene_views(scene: Scene, nav: NavGrid, cfg: LookalikeConfig) -> SceneViews:
     """Render the grid views of `scene` (positions x 12 headings) as descriptors."""
     xy = grid_positions(nav, cfg.spacing)
-    renderer = _renderer(scene, cfg)
+    renderer = cfg.renderer(scene)
     desc = np.empty((len(xy), NUM_HEADINGS, cfg.side * cfg.side * 3), np.uint8)
     for p, (x, y) in enumerate(xy):
         for k in range(NUM_HEADINGS):
@@ -115,10 +121,9 @@ def render_scene_views(scene: Scene, nav: NavGrid, cfg: LookalikeConfig) -> Scen
     return SceneViews(xy, desc)
 
 
-def _renderer(scene: Scene, cfg: LookalikeConfig) -> Renderer:
-    return Renderer(
-        scene, cfg.image_size, cfg.image_size, cfg.hfov_deg, camera_height=cfg.camera_height
-    )
+def descriptor_distances(views: SceneViews, goal: np.ndarray) -> np.ndarray:
+    """float32 [P, 12]: each grid view's descriptor distance (mean |difference|) to `goal`."""
+    return np.abs(views.desc.astype(np.float32) - goal).mean(axis=2)
 
 
 @dataclass(frozen=True)
@@ -164,11 +169,14 @@ def goal_lookalikes(
     views: SceneViews,
     cfg: LookalikeConfig,
     success_radius: float = 1.0,
+    goal_rgb: np.ndarray | None = None,
 ) -> GoalLookalikes:
-    """The look-alike figures of one episode, against its scene's grid views."""
+    """The look-alike figures of one episode, against its scene's grid views. `goal_rgb`: the
+    goal image, where the caller has rendered it with `cfg.renderer` (rendered here otherwise)."""
     gx, gy = episode.goal_position
-    goal = descriptor(_renderer(scene, cfg).render(gx, gy, episode.goal_heading), cfg.side)
-    dist = np.abs(views.desc.astype(np.float32) - goal).mean(axis=2)  # [P, 12]
+    if goal_rgb is None:
+        goal_rgb = cfg.renderer(scene).render(gx, gy, episode.goal_heading)
+    dist = descriptor_distances(views, descriptor(goal_rgb, cfg.side))  # [P, 12]
     geo = nav.distance_field((gx, gy)).distances(views.xy)  # [P], inf where unreachable
     dh = np.array([heading_difference_deg(h, episode.goal_heading) for h in HEADINGS])
     reachable = np.isfinite(geo)

@@ -205,14 +205,20 @@ def precision_band(value: float) -> str:
     return f"[{PRECISION_BANDS[-1]:g}, 1]" if name.startswith("≥") else name
 
 
+def _check_run(run: Path) -> Path:
+    """The episodes.jsonl of an ignav.evaluate folder (IgnavError for another folder)."""
+    path = Path(run) / "episodes.jsonl"
+    if not path.exists():
+        raise IgnavError(f"{run} is not an ignav.evaluate folder (no episodes.jsonl)")
+    return path
+
+
 def runs_table(rows: list[dict], runs: list[Path]) -> list[str]:
     """Markdown: the runs' outcomes per match-precision band and for ambiguous episodes."""
     by_id = {r["episode_id"]: r for r in rows}
     outcomes = []
     for run in runs:
-        path = Path(run) / "episodes.jsonl"
-        if not path.exists():
-            raise IgnavError(f"{run} is not an ignav.evaluate folder (no episodes.jsonl)")
+        path = _check_run(run)
         for e in read_jsonl(path):
             if e["episode_id"] not in by_id:
                 raise IgnavError(
@@ -304,12 +310,12 @@ def main(argv: list[str] | None = None) -> None:
         cfg = LookalikeConfig(
             spacing=args.spacing, side=args.side, far=args.far, image_size=args.image_size
         )
+        if args.examples < 0:
+            raise IgnavError(f"--examples={args.examples}: give 0 or more episodes to draw")
+        for run in args.runs:  # before any work: a bad folder is refused with nothing written
+            _check_run(run)
         episodes = load_eval_episodes(args.episodes)
         rows = measure(args.episodes, episodes, args.out, cfg, progress=not args.no_progress)
-        with atomic_file(args.out / "lookalike.csv") as tmp, tmp.open("w") as f:
-            f.write(",".join(COLUMNS) + "\n")
-            for r in rows:
-                f.write(",".join(str(r[c]) for c in COLUMNS) + "\n")
         md = [
             f"# Look-alikes of {len(rows)} goal images ({args.episodes})",
             "",
@@ -319,8 +325,12 @@ def main(argv: list[str] | None = None) -> None:
             "",
             *summary_table(rows),
         ]
-        if args.runs:
+        if args.runs:  # the join may refuse a run of other episodes: before the tables are written
             md += ["", "## Runs", "", *runs_table(rows, args.runs)]
+        with atomic_file(args.out / "lookalike.csv") as tmp, tmp.open("w") as f:
+            f.write(",".join(COLUMNS) + "\n")
+            for r in rows:
+                f.write(",".join(str(r[c]) for c in COLUMNS) + "\n")
         with atomic_file(args.out / "lookalike.md") as tmp:
             tmp.write_text("\n".join(md) + "\n")
         by_id = {ep.episode_id: ep for ep in episodes}

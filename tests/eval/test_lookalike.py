@@ -100,3 +100,20 @@ def test_the_app_writes_its_tables_resumes_and_refuses_other_settings(tmp_path, 
     assert err.startswith("error: ") and "pass another --out or delete that folder" in err
     assert "\n" not in err
     assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+    # runs that cannot be joined: refused before any table is (re)written
+    stranger = tmp_path / "stranger"
+    stranger.mkdir()
+    (stranger / "episodes.jsonl").write_text(json.dumps({"episode_id": "nope", "success": 0}))
+    for runs, message in (([tmp_path / "nothing"], "is not an ignav.evaluate folder"),
+                          ([stranger], "holds episode nope")):  # fmt: skip
+        with pytest.raises(SystemExit):
+            main([str(episodes), "--out", str(out), *QUICK, "--runs", *map(str, runs)])
+        assert message in capsys.readouterr().err
+        assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+    with pytest.raises(SystemExit):
+        main([str(episodes), "--out", str(tmp_path / "new"), *QUICK, "--runs", str(tmp_path)])
+    assert not (tmp_path / "new").exists()
+    with pytest.raises(SystemExit):
+        main([str(episodes), "--out", str(tmp_path / "new"), *QUICK, "--examples", "-1"])
+    assert "--examples=-1: give 0 or more" in capsys.readouterr().err
+    assert not (tmp_path / "new").exists()

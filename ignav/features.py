@@ -4,12 +4,12 @@ Features land in `<store>/features/<encoder.key>/` as float16, written one chunk
 time with a progress attribute after each, so an interrupted run resumes where it stopped; the
 complete marker is set last. A group written by a different encoder under the same key is refused.
 A background thread reads and decodes the next batches of images while the encoder runs on this one
-(one pipeline over frames and goals, in batch-sized pieces, so a small store pays no fixed wait),
+(one pipeline over frames and goals, in pieces of a few batches, so a small store pays no fixed wait),
 and a second one writes each finished chunk while the next is encoded.
 
 A goal-fused encoder (`encoder.goal_fused`) encodes each frame together with its own episode's goal
 image (frames/episode_index) and each goal with itself, the pairs the policy sees in training and in
-rollouts; its key says so.
+rollouts; its key says so. Each goal image is preprocessed once per read piece, not once per frame.
 """
 
 from __future__ import annotations
@@ -70,33 +70,48 @@ def _prefetch(read, blocks: list[tuple], depth: int = 2) -> Iterator[tuple[tuple
 
 
 def _encode(
-    encoder: FrozenEncoder, images: np.ndarray, batch_size: int, goals: np.ndarray | None = None
+    encoder: FrozenEncoder,
+    images: np.ndarray,
+    batch_size: int,
+    goals: np.ndarray | None = None,
+    goal_index: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Encode uint8 images [n,H,W,3] in batches -> float16 [n, dim]; a goal-fused encoder gets
-    each image's goal image from `goals` [n,H,W,3] (None: the images are the goals)."""
-    fused = getattr(encoder, "goal_fused", False)
+    """Encode uint8 images [n,H,W,3] in batches -> float16 [n, dim].
+
+    A goal-fused encoder pairs image i with goal image goals[goal_index[i]] (goals [G,H,W,3]; None:
+    each image is its own goal). Each goal image is preprocessed once here, not once per frame: the
+    same pairs, about a third less work for a 128 px store and a 64 px encoder."""
     out = np.empty((len(images), encoder.dim), dtype=np.float16)
-    for i in range(0, len(images), batch_size):
-        batch = torch.from_numpy(np.ascontiguousarray(images[i : i + batch_size]))
-        if fused:
-            pair = batch if goals is None else torch.from_numpy(goals[i : i + batch_size])
-            out[i : i + len(batch)] = encoder(batch, pair).cpu().numpy()
-        else:
+    if not getattr(encoder, "goal_fused", False):
+        for i in range(0, len(images), batch_size):
+            batch = torch.from_numpy(np.ascontiguousarray(images[i : i + batch_size]))
             out[i : i + len(batch)] = encoder(batch).cpu().numpy()
+        return out
+    with torch.no_grad():
+        if goals is not None:
+            used, local = np.unique(goal_index, return_inverse=True)
+            prepared = encoder.preprocess(torch.from_numpy(goals[used]))  # [U,S,S,3]
+        for i in range(0, len(images), batch_size):
+            x = encoder.preprocess(
+                torch.from_numpy(np.ascontiguousarray(images[i : i + batch_size]))
+            )
+            pair = x if goals is None else prepared[torch.from_numpy(local[i : i + len(x)])]
+            out[i : i + len(x)] = encoder.fuse(x, pair).cpu().numpy()
     return out
 
 
 def _frames_reader(store: TrajectoryStore, fused: bool):
-    """read(lo, hi) -> frames [lo, hi), with their episodes' goal images for a goal-fused encoder.
+    """read(lo, hi) -> (frames [lo, hi), goals, goal_index): for a goal-fused encoder, goal images
+    [G,H,W,3] and each frame's row in them (its episode's goal); otherwise (frames, None, None).
 
     Consecutive pieces mostly share their episodes, so the goal images are read as whole goal
     chunks and kept until a piece needs goals outside them, and the frames' episode ids a feature
     chunk at a time: each is read once, not once per piece."""
     if not fused:
-        return lambda lo, hi: (store.read_frames("rgb", lo, hi), None)
+        return lambda lo, hi: (store.read_frames("rgb", lo, hi), None, None)
     kept = {"lo": 0, "hi": 0, "rows": None}  # goal images of episodes [lo, hi)
 
-    def goals_of(episode: np.ndarray) -> np.ndarray:
+    def goals_of(episode: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         lo, hi = int(episode.min()), int(episode.max()) + 1
         if not (kept["lo"] <= lo and hi <= kept["hi"]):
             lo -= lo % FRAMES_CHUNK  # goal images are chunked as frame images are
@@ -107,7 +122,7 @@ def _frames_reader(store: TrajectoryStore, fused: bool):
             else:
                 rows = store.read_goals("rgb", slice(lo, hi))
             kept.update(lo=lo, hi=hi, rows=rows)
-        return kept["rows"][episode - kept["lo"]]
+        return kept["rows"], episode - kept["lo"]
 
     block = {"lo": 0, "hi": 0, "rows": None}  # episode_index of one feature chunk's frames
 
@@ -121,19 +136,30 @@ def _frames_reader(store: TrajectoryStore, fused: bool):
         return block["rows"][lo - block["lo"] : hi - block["lo"]]
 
     def read(lo: int, hi: int):
-        return store.read_frames("rgb", lo, hi), goals_of(episodes_of(lo, hi))
+        return store.read_frames("rgb", lo, hi), *goals_of(episodes_of(lo, hi))
 
     return read
 
 
-def _pieces(name: str, start: int, rows: int, batch_size: int) -> list[tuple[str, int, int]]:
-    """(name, lo, hi) read pieces of one batch each, from the resume point, that never straddle a
+# Rows per read piece: each store read is a zarr call with a fixed cost (reads alone: 7.0k images/s
+# in 64-row pieces, 9.9k in 256-row ones, on a study store, one thread), a goal image is
+# preprocessed once per piece, and the encoder still waits only for the first ~12 MB piece.
+READ_ROWS = 256
+
+
+def _pieces(name: str, start: int, rows: int, size: int) -> list[tuple[str, int, int]]:
+    """(name, lo, hi) read pieces of `size` rows, from the resume point, that never straddle a
     feature chunk: every zarr chunk is then written exactly once, when its last piece is encoded."""
     pieces = []
     for block in range(start, rows, FEATURES_CHUNK):
         end = min(block + FEATURES_CHUNK, rows)
-        pieces += [(name, lo, min(lo + batch_size, end)) for lo in range(block, end, batch_size)]
+        pieces += [(name, lo, min(lo + size, end)) for lo in range(block, end, size)]
     return pieces
+
+
+def read_size(batch_size: int) -> int:
+    """Rows per read piece for an encoder batch size (a whole number of batches)."""
+    return max(batch_size, READ_ROWS // batch_size * batch_size)
 
 
 def _build_one(path: Path, encoder: FrozenEncoder, batch_size: int, progress: bool) -> None:
@@ -145,15 +171,15 @@ def _build_one(path: Path, encoder: FrozenEncoder, batch_size: int, progress: bo
     fused = bool(getattr(encoder, "goal_fused", False))
     readers = {
         "frames": _frames_reader(store, fused),
-        "goals": lambda lo, hi: (store.read_goals("rgb", slice(lo, hi)), None),
+        "goals": lambda lo, hi: (store.read_goals("rgb", slice(lo, hi)), None, None),
     }
     rows = {"frames": writer.num_frames, "goals": writer.num_goals}
-    # One read-ahead pipeline of batch-sized pieces over frames then goals: the encoder waits only
-    # for the first batch, not for a whole chunk of each array (the fixed cost of a small store).
+    # One read-ahead pipeline of pieces over frames then goals: the encoder waits only for the
+    # first piece, not for a whole chunk of each array (the fixed cost of a small store).
     pieces = [
         piece
         for name in ("frames", "goals")
-        for piece in _pieces(name, writer.done(name), rows[name], batch_size)
+        for piece in _pieces(name, writer.done(name), rows[name], read_size(batch_size))
     ]
     total = rows["frames"] + rows["goals"]
     done = writer.done("frames") + writer.done("goals")
@@ -176,8 +202,8 @@ def _build_one(path: Path, encoder: FrozenEncoder, batch_size: int, progress: bo
         def read(name: str, lo: int, hi: int):
             return readers[name](lo, hi)
 
-        for (name, _, hi), (images, goals) in _prefetch(read, pieces, depth=4):
-            pending[name].append(_encode(encoder, images, batch_size, goals))
+        for (name, _, hi), (images, goals, goal_index) in _prefetch(read, pieces, depth=4):
+            pending[name].append(_encode(encoder, images, batch_size, goals, goal_index))
             if hi % FEATURES_CHUNK == 0 or hi == rows[name]:  # the chunk is complete
                 block = np.concatenate(pending[name])
                 pending[name] = []

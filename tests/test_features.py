@@ -242,10 +242,10 @@ def test_a_goal_fused_read_gives_each_frame_its_goal_reading_goals_and_episode_i
     read = features._frames_reader(store, fused=True)
     pieces = [(lo, min(lo + 7, store.num_frames)) for lo in range(0, store.num_frames, 7)]
     for lo, hi in pieces:
-        images, goals = read(lo, hi)
+        images, goals, goal_index = read(lo, hi)
         episode = real_frames("episode_index", lo, hi)
         np.testing.assert_array_equal(images, real_frames("rgb", lo, hi))
-        np.testing.assert_array_equal(goals, real("rgb", episode))
+        np.testing.assert_array_equal(goals[goal_index], real("rgb", episode))
     assert ranges == [slice(0, 32), slice(32, 40)]  # one read per goal chunk, in order
     # the 120 frames sit in one feature chunk: their episode ids are read once, not per piece
     assert fields.count("episode_index") == 1 and fields.count("rgb") == len(pieces)

@@ -6,12 +6,14 @@ The job number includes opening the store, chunked reads, float16 conversion and
 bare number is the encoder forward alone on frames already in memory. Target: ratio >= 0.9.
 `cpu_ratio` is the same comparison in CPU seconds of this process, which other load on a shared
 machine disturbs less than wall time. `read_images_per_s` times the job's image reads alone (the
-same batch pieces, with each frame's goal for a goal-fused encoder), and `serial_ratio` is the ratio
+same read pieces, with each frame's goal for a goal-fused encoder), and `serial_ratio` is the ratio
 a job would reach that reads and then encodes each piece with no overlap and nothing else: where
 the measured ratio is below it, the job loses time to something other than its reads.
 
 A goal-fused encoder encodes each frame with its episode's goal image and each goal with itself,
-on both sides, as `ignav.features` does.
+on both sides, as `ignav.features` does. The bare side calls the encoder on those pairs, so it
+resizes a goal image again with every frame; the job preprocesses each goal image once per read
+piece, so its ratio can exceed 1 (the features are the same).
 
 Also reported for a per-image encoder: place retrieval top-1 among 200 GridHouse views (query = the
 view one forward step later; cosine similarity after centring on the gallery mean) for the encoder
@@ -128,14 +130,14 @@ def _reads(store_path: Path, fused: bool) -> tuple[float, float]:
     """The feature job's image reads alone: its batch pieces of frames (with their goals for a
     goal-fused encoder), then the goals."""
     from ignav.data.store import TrajectoryStore
-    from ignav.features import _frames_reader, _pieces
+    from ignav.features import _frames_reader, _pieces, read_size
 
     def go():
         store = TrajectoryStore.open(store_path)
         read = _frames_reader(store, fused)
-        for _, lo, hi in _pieces("frames", 0, store.num_frames, BATCH):
+        for _, lo, hi in _pieces("frames", 0, store.num_frames, read_size(BATCH)):
             read(lo, hi)
-        for _, lo, hi in _pieces("goals", 0, store.num_episodes, BATCH):
+        for _, lo, hi in _pieces("goals", 0, store.num_episodes, read_size(BATCH)):
             store.read_goals("rgb", slice(lo, hi))
 
     return _timed(go)

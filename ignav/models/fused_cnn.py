@@ -249,5 +249,10 @@ class FusedCNNEncoder(nn.Module):
             raise ValueError(
                 f"goals {tuple(goals.shape)} must match images {tuple(images.shape)} one to one"
             )
-        x = torch.cat([self.preprocess(images), self.preprocess(goals)], dim=-1)  # [B,S,S,6]
+        return self.fuse(self.preprocess(images), self.preprocess(goals))
+
+    def fuse(self, images: torch.Tensor, goals: torch.Tensor) -> torch.Tensor:
+        """Features [B, dim] of pairs already preprocessed (float [B,S,S,3] each, `preprocess`):
+        for callers that preprocess a goal image once for the many frames paired with it."""
+        x = torch.cat([images, goals], dim=-1)  # [B,S,S,6]
         return self.model(x.permute(0, 3, 1, 2)).float()  # a channels-last [B,6,S,S] view

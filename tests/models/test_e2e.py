@@ -166,9 +166,14 @@ def test_fused_features_depend_on_the_goal_and_resize_like_the_data():
         FusedCNNEncoder(pretrained=True)
 
 
-def test_fused_cached_features_equal_on_the_fly_features_with_the_episode_goal(tmp_path):
+@pytest.mark.parametrize(
+    "store_size", [32, 64]
+)  # 64: the job preprocesses (resizes) each goal once
+def test_fused_cached_features_equal_on_the_fly_features_with_the_episode_goal(
+    tmp_path, store_size
+):
     path = tmp_path / "train.zarr"
-    write_synthetic_store(path, [5, 3, 7], image_size=32)
+    write_synthetic_store(path, [5, 3, 7], image_size=store_size)
     enc = _fused()
     key = build_features(path, enc, batch_size=4, progress=False)
     assert key == enc.key

@@ -112,6 +112,11 @@ class Agent(Protocol):
         """Next action for each active slot."""
 
 
+def _same_preprocessing(a, b) -> bool:
+    """Whether two goal-fused encoders turn a view into the same input (`preprocess`)."""
+    return type(a).preprocess is type(b).preprocess and a.image_size == b.image_size
+
+
 class LearnedAgent:
     """A trained policy: encodes observations, then its PolicyInference picks the actions.
 
@@ -205,9 +210,10 @@ class LearnedAgent:
         self.goal_feats: dict[int, torch.Tensor] = {}
         # GCBCModule.encode moves images to the module's device; a bare encoder is called directly.
         self.encoder = getattr(module, "encode", None) or module.encoder
-        # A goal-fused encoder encodes each observation with its episode's goal image (kept per slot).
+        # A goal-fused encoder encodes each observation with its episode's goal image, kept per slot
+        # as the encoder's preprocessed input (`preprocess`: resized once per episode, not per step).
         self.goal_fused = bool(getattr(getattr(module, "encoder", None), "goal_fused", False))
-        self.goal_images: dict[int, np.ndarray] = {}
+        self.goal_x: dict[int, torch.Tensor] = {}
         rule = action_rule(k, temperature, stop, stop_head, stop_prob)
         self.inference = PolicyInference(
             self.policy,
@@ -222,6 +228,11 @@ class LearnedAgent:
             )
             self.detector = detector.to(self.device)
             self.detector_runs: dict[int, int] = {}  # slot -> consecutive steps it said "inside"
+            self.detector_goal_x: dict[int, torch.Tensor] = {}  # slot -> its preprocessed goal
+            # The same preprocessing as the policy's encoder: each view is resized once per step.
+            self.shared_x = self.goal_fused and _same_preprocessing(
+                module.encoder, detector.encoder
+            )
             self.scans = Scans(scan) if scan.active else None
         self.T = self.inference.T  # context steps kept per episode
         self.timings = {"encode": 0.0, "decode": 0.0}
@@ -242,14 +253,20 @@ class LearnedAgent:
     def device(self) -> torch.device:
         return self.inference.device
 
-    def _encode(self, images: list[np.ndarray], goals: list[np.ndarray] | None) -> torch.Tensor:
+    def _encode(self, images, slots, images_x: torch.Tensor | None = None) -> torch.Tensor:
+        """Features [n, D] of uint8 views [n,H,W,3] (a list of arrays); a goal-fused encoder pairs
+        each with its slot's preprocessed goal, and takes `images_x`, the views preprocessed
+        already, where the detector's preprocessing gave them."""
         t0 = time.perf_counter()
-        x = torch.from_numpy(np.stack(images)).to(self.device)
         with torch.no_grad():
             if self.goal_fused:
-                feats = self.encoder(x, torch.from_numpy(np.stack(goals)).to(self.device)).float()
+                encoder = self.module.encoder
+                if images_x is None:
+                    images_x = encoder.preprocess(torch.from_numpy(np.stack(images)))
+                goals_x = torch.stack([self.goal_x[s] for s in slots])
+                feats = encoder.fuse(images_x, goals_x).float()
             else:
-                feats = self.encoder(x).float()
+                feats = self.encoder(torch.from_numpy(np.stack(images)).to(self.device)).float()
         if feats.is_cuda:
             # Kernels run asynchronously; without a sync the encoder's time would show up as decode.
             torch.cuda.synchronize(feats.device)
@@ -259,15 +276,23 @@ class LearnedAgent:
     def reset(self, slots, episodes, obs, envs, seeds) -> None:
         """Encode the goals of the new episodes and start their contexts."""
         goals = [o["goal_rgb"] for o in obs]
-        if self.goal_fused or self.detector is not None:
-            self.goal_images.update(zip(slots, goals))
-        if self.detector is not None:
-            self.detector_runs.update(dict.fromkeys(slots, 0))
+        t0 = time.perf_counter()
+        with torch.no_grad():
+            goals_x = None
+            if self.goal_fused:
+                goals_x = self.module.encoder.preprocess(torch.from_numpy(np.stack(goals)))
+                self.goal_x.update(zip(slots, goals_x))
+            if self.detector is not None:
+                if not self.shared_x:
+                    goals_x = self.detector.encoder.preprocess(torch.from_numpy(np.stack(goals)))
+                self.detector_goal_x.update(zip(slots, goals_x))
+                self.detector_runs.update(dict.fromkeys(slots, 0))
+        self.timings["encode"] += time.perf_counter() - t0
         if self.scans is not None:
             self.scans.reset(slots)
         for slot, seed in zip(slots, seeds, strict=True) if self.locator.active else ():
             self.locator.start(slot, seed)
-        goal_feats = self._encode(goals, goals)
+        goal_feats = self._encode(goals, slots)  # the goal token: (goal, goal) if goal-fused
         if self.probe is not None:
             self.goal_feats.update(zip(slots, goal_feats))
         self.inference.reset(slots, goal_feats, seeds)
@@ -277,7 +302,9 @@ class LearnedAgent:
 
         Slots in a scan (`eval.stop_detector.scan_*`, ignav.eval.scan) only read the detector: the
         policy neither sees nor decides those steps."""
-        det_p = self._detector_probs(obs, slots) if self.detector is not None else None
+        det_p, obs_x = (
+            self._detector_probs(obs, slots) if self.detector is not None else (None, None)
+        )
         detected = self._detector_runs(slots, det_p) if det_p is not None else None
         scans = self.scans
         # Rows in a scan as the step begins take the scan's action; the policy decides the rest.
@@ -290,8 +317,9 @@ class LearnedAgent:
         if not deciding:
             return actions
         slots, obs = [slots[i] for i in deciding], [obs[i] for i in deciding]
-        goals = [self.goal_images[s] for s in slots] if self.goal_fused else None
-        feats = self._encode([o["rgb"] for o in obs], goals)
+        if obs_x is not None and len(deciding) < len(obs_x):
+            obs_x = obs_x[deciding]
+        feats = self._encode([o["rgb"] for o in obs], slots, obs_x)
         t0 = time.perf_counter()
         extra = None
         if self.inputs:
@@ -324,14 +352,17 @@ class LearnedAgent:
         self.timings["decode"] += time.perf_counter() - t0
         return actions
 
-    def _detector_probs(self, obs, slots) -> torch.Tensor:
-        """The stop detector's probability of "inside the STOP region" per slot [n] (CPU)."""
+    def _detector_probs(self, obs, slots) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """The stop detector's probability of "inside the STOP region" per slot [n] (CPU), and the
+        views as it preprocessed them where the policy's encoder preprocesses alike (else None)."""
         t0 = time.perf_counter()
-        images = torch.from_numpy(np.stack([o["rgb"] for o in obs])).to(self.device)
-        goals = torch.from_numpy(np.stack([self.goal_images[s] for s in slots])).to(self.device)
-        probs = self.detector.prob(images, goals).cpu()
+        images_x = self.detector.encoder.preprocess(
+            torch.from_numpy(np.stack([o["rgb"] for o in obs]))
+        )
+        goals_x = torch.stack([self.detector_goal_x[s] for s in slots])
+        probs = self.detector.prob_preprocessed(images_x, goals_x).cpu()
         self.timings["encode"] += time.perf_counter() - t0
-        return probs
+        return probs, (images_x if self.shared_x else None)
 
     def _detector_runs(self, slots, probs: torch.Tensor) -> list[bool]:
         """Whether the detector has said "inside" for n consecutive steps, per slot."""

@@ -66,6 +66,15 @@ class StopDetector(nn.Module):
         self.train(was)
         return torch.cat(out) if out else torch.zeros(0)
 
+    @torch.no_grad()
+    def prob_preprocessed(self, obs_x: torch.Tensor, goals_x: torch.Tensor) -> torch.Tensor:
+        """`prob` of views already preprocessed by `self.encoder.preprocess` (float [B,S,S,3])."""
+        was = self.training
+        self.eval()
+        out = torch.sigmoid(self.head(self.encoder.fuse(obs_x, goals_x)).squeeze(-1))
+        self.train(was)
+        return out
+
     @property
     def arch(self) -> dict:
         """What determines the network's shape (the manifest keeps it)."""

@@ -5,8 +5,11 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
 import pytest
+import torch
 from eval_fixtures import (
+    DETECTOR_ARCH,
     constant_detector,
     gridhouse_envs,
     sample_few_episodes,
@@ -16,6 +19,7 @@ from eval_fixtures import (
 from ignav.errors import IgnavError
 from ignav.eval.checkpoints import load_learned_module
 from ignav.eval.rollout import LearnedAgent, rollout
+from ignav.models.stop_detector import build_detector, load_detector, save_detector
 from ignav.task import STOP
 
 
@@ -67,3 +71,32 @@ def test_rollouts_stop_on_the_detectors_word_only(tmp_path):
         LearnedAgent(module, stop="detector", stop_detector={**yes, "threshold": 1.0})
     with pytest.raises(IgnavError, match=r"unknown eval\.stop_detector setting\(s\) \['thresh'\]"):
         LearnedAgent(module, stop="detector", stop_detector={"thresh": 0.5})
+
+
+@pytest.mark.parametrize("detector_size", [32, 64])  # 32: it shares the policy's preprocessing
+def test_a_goal_fused_rollout_encodes_and_detects_as_the_networks_do_on_the_image_pairs(
+    tmp_path, detector_size
+):
+    # The agent preprocesses each goal image once per episode (and each view once per step where
+    # the detector preprocesses alike): the same numbers as the networks on the raw image pairs.
+    fused = ["encoder=fused_cnn", "encoder.dim=16", "encoder.layers=[[8,4,4],[8,3,2]]",
+             "encoder.image_size=32"]  # fmt: skip
+    module = load_learned_module(save_tiny_checkpoint(tmp_path / "run/last.ckpt", fused))
+    torch.manual_seed(0)
+    save_detector(
+        build_detector({**DETECTOR_ARCH, "image_size": detector_size}), tmp_path / "d", {}
+    )
+    agent = LearnedAgent(module, stop="detector", stop_detector={"path": str(tmp_path / "d")})
+    rng = np.random.default_rng(0)
+    views = rng.integers(0, 256, (5, 3, 128, 128, 3), dtype=np.uint8)  # [step 0..3 + goal, slot]
+    slots = [0, 1, 2]
+    agent.reset(slots, [None] * 3, [{"goal_rgb": g} for g in views[4]], [None] * 3, [0, 1, 2])
+    goals = torch.from_numpy(views[4])
+    detector, _ = load_detector(str(tmp_path / "d"))
+    for step in range(2):
+        obs = [{"rgb": v} for v in views[step]]
+        probs, obs_x = agent._detector_probs(obs, slots)
+        torch.testing.assert_close(probs, detector.prob(torch.from_numpy(views[step]), goals))
+        assert (obs_x is not None) == (detector_size == 32)
+        feats = agent._encode(list(views[step]), slots, obs_x)
+        torch.testing.assert_close(feats, module.encode(torch.from_numpy(views[step]), goals))

@@ -234,7 +234,7 @@ def test_evaluate_uses_the_trained_encoder(tmp_path):
     agent.reset([0, 1], [None, None], [{"goal_rgb": imgs[0]}, {"goal_rgb": imgs[1]}], [], [0, 0])
     actions = agent.act([0, 1], [{"rgb": imgs[2]}, {"rgb": imgs[3]}], [])
     assert len(actions) == 2
-    got = agent._encode([imgs[2], imgs[3]], [imgs[0], imgs[1]])
+    got = agent._encode([imgs[2], imgs[3]], [0, 1])  # slots 0, 1: goals imgs[0], imgs[1]
     want = module.eval().encode(torch.from_numpy(imgs[2:]), torch.from_numpy(imgs[:2]))
     torch.testing.assert_close(got, want)
     assert ckpt.is_file()

@@ -18,7 +18,7 @@ otherwise. A rule that has not fired when the trajectory ends is counted as a fa
 replayed success is a lower bound of the rollout's (`unresolved` says how often that happened).
 
 `fit` trains a GRU (inputs: detector features, its logit, previous action, the policy's STOP
-probability; 128 hidden units) on the label at every step of the training episodes, and
+probability, or without the features with STOP_MEMORY_FEATURES=0; 128 hidden units) on the label at every step of the training episodes, and
 compares, by replay on the val episodes at several thresholds, the single-view detector against
 the GRU. With TEST.npz it also replays the thresholds chosen on val there. Tables: OUT_PREFIX.md,
 OUT_PREFIX.csv.
@@ -27,6 +27,7 @@ OUT_PREFIX.csv.
 from __future__ import annotations
 
 import csv
+import os
 import sys
 import time
 from pathlib import Path
@@ -124,14 +125,17 @@ def _episodes(data) -> list[np.ndarray]:
     return np.split(order, bounds)
 
 
+# STOP_MEMORY_FEATURES=0: the GRU reads only the detector's logit, the previous action and p(STOP)
+FEATURES = os.environ.get("STOP_MEMORY_FEATURES", "1") != "0"
+
+
 def _inputs(data, rows: np.ndarray) -> torch.Tensor:
     """[t, D]: detector features, its logit, the previous action one-hot, the policy's p(STOP)."""
     prev = F.one_hot(torch.from_numpy(data["prev"][rows].astype(np.int64)), NUM_ACTIONS).float()
-    return torch.cat(
-        [torch.from_numpy(data["feat"][rows].astype(np.float32)),
-         torch.from_numpy(data["logit"][rows])[:, None] / 4, prev,
-         torch.from_numpy(data["p_stop"][rows])[:, None]], dim=1,
-    )  # fmt: skip
+    parts = [torch.from_numpy(data["feat"][rows].astype(np.float32))] if FEATURES else []
+    parts += [torch.from_numpy(data["logit"][rows])[:, None] / 4, prev,
+              torch.from_numpy(data["p_stop"][rows])[:, None]]  # fmt: skip
+    return torch.cat(parts, dim=1)
 
 
 class MemoryStop(nn.Module):

@@ -52,15 +52,15 @@ THRESHOLDS = (0.2, 0.25, 0.3, 0.35, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
 class _Recorder:
     """Wraps a LearnedAgent: records the detector's reading of every step before the agent acts."""
 
-    def __init__(self, agent: LearnedAgent, detector):
+    def __init__(self, agent: LearnedAgent, detector, episodes):
         self.agent, self.detector, self.name = agent, detector, agent.name
+        self.index = {ep.episode_id: i for i, ep in enumerate(episodes)}
         self.episode: dict[int, int] = {}  # slot -> episode index in the input list
         self.goal: dict[int, torch.Tensor] = {}
         self.prev: dict[int, int] = {}
         self.rows: dict[str, list] = {
             k: [] for k in ("ep", "feat", "logit", "prev", "p_stop", "label")
         }
-        self.index = {}
 
     def reset(self, slots, episodes, obs, envs, seeds) -> None:
         for s, ep, o in zip(slots, episodes, obs, strict=True):
@@ -100,8 +100,7 @@ def collect(run_dir: str, det_dir: str, episodes: str, out: str, n: str | None =
         lo = int(size) * int(block or 0)
         draw = np.random.default_rng(0).permutation(len(eps))[lo : lo + int(size)]
         eps = [eps[i] for i in np.sort(draw)]
-    rec = _Recorder(LearnedAgent(module, k=2, stop="oracle_view"), detector)
-    rec.index = {ep.episode_id: i for i, ep in enumerate(eps)}
+    rec = _Recorder(LearnedAgent(module, k=2, stop="oracle_view"), detector, eps)
     sim = OmegaConf.to_container(OmegaConf.load(ROOT / "conf/sim/default.yaml"))
     t = time.perf_counter()
     results = rollout(rec, eps, make_env_factory(sim), batch_size=16, seed=0)

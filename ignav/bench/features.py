@@ -127,7 +127,7 @@ def _job(encoder, store_path: Path) -> tuple[float, float]:
 
 
 def _reads(store_path: Path, fused: bool) -> tuple[float, float]:
-    """The feature job's image reads alone: its batch pieces of frames (with their goals for a
+    """The feature job's image reads alone: its read pieces of frames (with their goals for a
     goal-fused encoder), then the goals."""
     from ignav.data.store import TrajectoryStore
     from ignav.features import _frames_reader, _pieces, read_size

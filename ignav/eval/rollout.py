@@ -221,7 +221,7 @@ class LearnedAgent:
             context_length=int(context_length) if context_length else int(module.context_length),
             episode_state=bool(getattr(module, "episode_state", False)),
         )
-        self.detector, self.scans = None, None
+        self.detector, self.scans, self.shared_x = None, None, False
         if getattr(rule, "source", None) == "detector":
             detector, self.detector_threshold, self.detector_n, scan = load_detector_rule(
                 stop_detector
@@ -278,21 +278,22 @@ class LearnedAgent:
         goals = [o["goal_rgb"] for o in obs]
         t0 = time.perf_counter()
         with torch.no_grad():
-            goals_x = None
+            goals_x = None  # the policy's encoder's preprocessed goals (goal-fused only)
             if self.goal_fused:
                 goals_x = self.module.encoder.preprocess(torch.from_numpy(np.stack(goals)))
                 self.goal_x.update(zip(slots, goals_x))
             if self.detector is not None:
-                if not self.shared_x:
-                    goals_x = self.detector.encoder.preprocess(torch.from_numpy(np.stack(goals)))
-                self.detector_goal_x.update(zip(slots, goals_x))
+                detector_x = goals_x if self.shared_x else None
+                if detector_x is None:
+                    detector_x = self.detector.encoder.preprocess(torch.from_numpy(np.stack(goals)))
+                self.detector_goal_x.update(zip(slots, detector_x))
                 self.detector_runs.update(dict.fromkeys(slots, 0))
         self.timings["encode"] += time.perf_counter() - t0
         if self.scans is not None:
             self.scans.reset(slots)
         for slot, seed in zip(slots, seeds, strict=True) if self.locator.active else ():
             self.locator.start(slot, seed)
-        goal_feats = self._encode(goals, slots)  # the goal token: (goal, goal) if goal-fused
+        goal_feats = self._encode(goals, slots, goals_x)  # the goal token: (goal, goal) if fused
         if self.probe is not None:
             self.goal_feats.update(zip(slots, goal_feats))
         self.inference.reset(slots, goal_feats, seeds)

@@ -12,6 +12,9 @@ stop: sample        # when the policy may STOP: sample (the paper: STOP is one m
                     # the simulator says; otherwise top-k among the moves: what a perfect stop buys) |
                     # oracle_view (the same, but only in the default stop_region: within 0.75 m and
                     # heading within 30 degrees of the goal's, where the view shows the goal image)
+                    # | oracle_seen (like oracle, but only once the goal image's content has been in
+                    # view this episode: a camera stop that recognises the goal view once and then
+                    # tracks it by perfect odometry)
                     # | detector (camera only: STOP where the learned stop detector at
                     # stop_detector.path says the view is inside that region; otherwise top-k
                     # among the moves)

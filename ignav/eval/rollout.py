@@ -41,8 +41,9 @@ from ignav.sim.locator import LocatorErrors
 from ignav.sim.metrics import nrns_success
 from ignav.sim.nav import ShortestPathFollower
 from ignav.sim.scenes import scene_config
-from ignav.sim.step_inputs import check_step_inputs, env_step_inputs
+from ignav.sim.step_inputs import check_step_inputs, env_overlap, env_step_inputs
 from ignav.sim.views import blank_view
+from ignav.sim.visibility import overlap_seen
 from ignav.task import MOVE_FORWARD, NUM_ACTIONS, STOP, TURN_LEFT, TURN_RIGHT
 
 MOVES = (MOVE_FORWARD, TURN_LEFT, TURN_RIGHT)  # every action but STOP
@@ -127,7 +128,7 @@ class LearnedAgent:
         context_length: context steps T (default: the module's; at most the policy's positions).
         name: the agent's label.
         stop: the stop rule (`eval.stop`: sample | argmax | prob | head | oracle | oracle_view |
-            detector; see ignav.models.inference.action_rule).
+            oracle_seen | detector; see ignav.models.inference.action_rule).
         stop_head: the head rule's settings (`eval.stop_head`: tau, n).
         stop_prob: the prob rule's STOP probability threshold (`eval.stop_prob`).
         stop_detector: the detector rule's settings (`eval.stop_detector`: path, a directory of
@@ -234,6 +235,8 @@ class LearnedAgent:
                 module.encoder, detector.encoder
             )
             self.scans = Scans(scan) if scan.active else None
+        # eval.stop=oracle_seen: slot -> whether the goal image's content has been in view yet.
+        self.goal_seen: dict[int, bool] = {}
         self.T = self.inference.T  # context steps kept per episode
         self.timings = {"encode": 0.0, "decode": 0.0}
 
@@ -291,6 +294,7 @@ class LearnedAgent:
         self.timings["encode"] += time.perf_counter() - t0
         if self.scans is not None:
             self.scans.reset(slots)
+        self.goal_seen.update(dict.fromkeys(slots, False))
         for slot, seed in zip(slots, seeds, strict=True) if self.locator.active else ():
             self.locator.start(slot, seed)
         goal_feats = self._encode(goals, slots, goals_x)  # the goal token: (goal, goal) if fused
@@ -337,6 +341,12 @@ class LearnedAgent:
             elif rule.source == "oracle_view":  # eval.stop=oracle_view / oracle (privileged)
                 region = StopRegion()  # the default region: within 0.75 m, facing within 30 deg
                 at_goal = [envs[s].in_stop_region(region) for s in slots]
+            elif rule.source == "oracle_seen":  # within reach, once the goal view was seen
+                for s in slots:
+                    self.goal_seen[s] = self.goal_seen[s] or bool(
+                        overlap_seen(env_overlap(envs[s]))
+                    )
+                at_goal = [self.goal_seen[s] and envs[s].stop_would_succeed for s in slots]
             else:
                 at_goal = [envs[s].stop_would_succeed for s in slots]
         kw = {} if at_goal is None else {"at_goal": at_goal}  # only rules that read it get it

@@ -23,8 +23,9 @@ STOP is one more token for top-k; `argmax`, `ArgmaxStop`; `prob`, `ProbStop`: ST
 policy's STOP probability reaches `eval.stop_prob`; `head`, `HeadStop`: STOP once the
 policy's goal-distance head reads below tau for n consecutive steps, `eval.stop_head.{tau,n}`) and
 is the one place that maps that setting to a rule, for ignav.evaluate and the training callbacks
-alike (`oracle` and `oracle_view`, `OracleStop`, privileged: STOP exactly when a STOP would
-succeed, or only in the default `StopRegion` (within 0.75 m, facing the goal heading), which the
+alike (`oracle`, `oracle_view` and `oracle_seen`, `OracleStop`, privileged: STOP exactly when a
+STOP would succeed, or only in the default `StopRegion` (within 0.75 m, facing the goal heading),
+or only once the goal image's content has been in view this episode, which the
 caller passes as `select_action(..., at_goal=...)`; `ignav.eval.rollout.LearnedAgent` does, so
 every rollout (ignav.evaluate, the training callbacks, DAgger) can use them, and a caller that
 passes nothing is refused in one line; `detector`, `DetectorStop`, the same with the word of a
@@ -240,9 +241,11 @@ class HeadStop:
         return out
 
 
+ORACLE_STOPS = ("oracle", "oracle_view", "oracle_seen")  # OracleStop's sources, privileged
 ORACLE_STOP_FIX = (
-    "eval.stop=oracle (and oracle_view) reads the simulator at every step, which a rollout's "
-    "LearnedAgent passes (at_goal=); called without it, use eval.stop=sample, argmax or head"
+    "eval.stop=oracle (and oracle_view, oracle_seen) reads the simulator at every step, which a "
+    "rollout's LearnedAgent passes (at_goal=); called without it, use eval.stop=sample, argmax "
+    "or head"
 )
 DETECTOR_STOP_FIX = (
     "eval.stop=detector needs the stop detector's word at every step, which a rollout's "
@@ -255,24 +258,34 @@ class OracleStop:
     """STOP exactly when the caller says the agent is at the goal, otherwise top-k sampling among
     the moves; the policy's STOP logit is ignored. The caller (`ignav.eval.rollout.LearnedAgent`)
     reads `source` to know where the word comes from. Privileged, the simulator's: an upper bound,
-    what a perfect stop detector would buy the policy's navigation. `view=False`
-    (`eval.stop=oracle`, source `oracle`): wherever a STOP would succeed (within the success
-    distance, any heading); `view=True` (`eval.stop=oracle_view`, source `oracle_view`): only in
-    the STOP region of `data.expert.stop_region=region` (`StopRegion`'s defaults: within 0.75 m,
-    heading within 30 degrees of the goal's), where the view shows what the goal image shows, so a
-    camera could tell. `DetectorStop` is the camera's version.
+    what a perfect stop detector would buy the policy's navigation. `where` (the source) is one of
+    `ORACLE_STOPS`:
+    - `oracle` (`eval.stop=oracle`): wherever a STOP would succeed (within the success distance,
+      any heading);
+    - `oracle_view` (`eval.stop=oracle_view`): only in the STOP region of
+      `data.expert.stop_region=region` (`StopRegion`'s defaults: within 0.75 m, heading within 30
+      degrees of the goal's), where the view shows what the goal image shows, so a camera could
+      tell;
+    - `oracle_seen` (`eval.stop=oracle_seen`): wherever a STOP would succeed, but only once the
+      goal image's content has been in view at some step of the episode so far (the
+      `goal_overlap` bit, `ignav.sim.visibility.overlap_seen`, at any range). It is what a camera
+      stop could do that recognises the goal view once, knows from it where the goal stands, and
+      then tracks it by perfect odometry.
+    `DetectorStop` is the camera's version.
 
     Args:
         sampling: the top-k rule used among the moves.
-        view: which of the two the caller tests.
+        where: which of the three the caller tests.
     """
 
     needs_at_goal = True
     missing_fix = ORACLE_STOP_FIX
 
-    def __init__(self, sampling: TopKSampling, view: bool = False):
+    def __init__(self, sampling: TopKSampling, where: str = "oracle"):
+        if where not in ORACLE_STOPS:
+            raise IgnavError(f"an oracle stop is one of {', '.join(ORACLE_STOPS)}, got {where!r}")
         self.sampling = sampling
-        self.source = "oracle_view" if view else "oracle"
+        self.source = where
         self.moves = MoveSampling(sampling)
 
     def __call__(
@@ -304,8 +317,9 @@ class DetectorStop(OracleStop):
     missing_fix = DETECTOR_STOP_FIX
 
     def __init__(self, sampling: TopKSampling):
-        super().__init__(sampling)
+        self.sampling = sampling
         self.source = "detector"
+        self.moves = MoveSampling(sampling)
 
 
 class ProbStop:
@@ -349,7 +363,8 @@ STOP_RULES = {
     "prob": lambda sampling, head, p: ProbStop(sampling, p),
     "head": lambda sampling, head, p: HeadStop(sampling, **head),
     "oracle": lambda sampling, head, p: OracleStop(sampling),
-    "oracle_view": lambda sampling, head, p: OracleStop(sampling, view=True),
+    "oracle_view": lambda sampling, head, p: OracleStop(sampling, "oracle_view"),
+    "oracle_seen": lambda sampling, head, p: OracleStop(sampling, "oracle_seen"),
     "detector": lambda sampling, head, p: DetectorStop(sampling),
 }
 STOP_HEAD_KEYS = ("tau", "n")
@@ -620,7 +635,7 @@ class PolicyInference:
     ) -> list[int]:
         """One action per slot for its new observation [n, D] (and its extra inputs [n, E] when
         the policy takes them); the actions are recorded. `at_goal` [n] (whether to STOP) is read by
-        the rules that take the caller's word (`needs_at_goal`: oracle, oracle_view, detector)."""
+        the rules that take the caller's word (`needs_at_goal`: the oracle stops, detector)."""
         logits = self.next_logits(slots, obs_features, step_inputs)
         generators = [self.generators[int(s)] for s in slots]
         if getattr(self.rule, "needs_at_goal", False):

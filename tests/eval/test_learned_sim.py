@@ -15,6 +15,8 @@ from eval_fixtures import ROOT, gridhouse_envs, sample_few_episodes, save_tiny_c
 from ignav.errors import IgnavError
 from ignav.eval.checkpoints import load_learned_module
 from ignav.eval.rollout import LearnedAgent, rollout
+from ignav.sim.step_inputs import env_overlap
+from ignav.sim.visibility import overlap_seen
 
 
 @pytest.fixture(scope="module")
@@ -226,6 +228,23 @@ def test_oracle_stop_stops_exactly_when_a_stop_would_succeed(tiny_ckpt, few_epis
     got = rollout(LearnedAgent(module, k=2, stop="oracle_view"), [facing, away], make, 2, seed=3)
     assert got[0].actions == [STOP] and got[0].success == 1.0
     assert got[1].actions[0] != STOP and got[1].called_stop == bool(got[1].success)
+    # oracle_seen stops where a STOP would succeed, but only once the goal image's content has been
+    # in view this episode: at the goal facing away it walks on; replayed, every episode STOPs at
+    # the first step that is both.
+    seen_eps = [facing, away, *few_episodes]
+    got = rollout(LearnedAgent(module, k=2, stop="oracle_seen"), seen_eps, make, 2, seed=3)
+    assert got[0].actions == [STOP] and got[1].actions[0] != STOP
+    env.reset(options={"episode": away})  # the case the rule must tell from oracle's
+    assert env.stop_would_succeed and not overlap_seen(env_overlap(env))
+    for ep, r in zip(seen_eps, got, strict=True):
+        env.reset(options={"episode": ep})
+        seen, want = False, []
+        for a in r.actions:
+            seen = seen or bool(overlap_seen(env_overlap(env)))
+            want.append(seen and env.stop_would_succeed)
+            env.step(a)
+        assert [a == STOP for a in r.actions] == want
+        assert r.called_stop == bool(r.success)
     for r in results:
         assert STOP not in r.actions[:-1]
         assert r.success == float(r.min_distance_to_goal < 1.0)  # SIM_CFG's success distance
@@ -246,6 +265,6 @@ def test_oracle_stop_stops_exactly_when_a_stop_would_succeed(tiny_ckpt, few_epis
     inference = PolicyInference(module.policy, rule=rule)
     inference.reset([0], torch.zeros(1, dim), [0])
     with pytest.raises(
-        IgnavError, match=r"eval\.stop=oracle \(and oracle_view\) reads the simulator"
+        IgnavError, match=r"eval\.stop=oracle \(and oracle_view, oracle_seen\) reads the simulator"
     ):
         inference.select_action([0], torch.zeros(1, dim))

@@ -196,7 +196,7 @@ def test_stop_rule_prob_threshold_is_validated(p):
 def test_unknown_stop_rule_names_the_choices():
     with pytest.raises(
         IgnavError,
-        match=r"eval\.stop must be one of sample, argmax, prob, head, oracle, oracle_view, detector, "
+        match=r"eval\.stop must be one of sample, argmax, prob, head, oracle, oracle_view, oracle_seen, detector, "
         r"got 'never'",
     ):
         action_rule(2, 1.0, "never")

@@ -8,8 +8,9 @@ with the privileged `oracle_view` stop: an episode goes on until the agent stand
 STOP region (within 0.75 m, facing within 30 degrees of the goal heading) or its step limit. At
 every step it keeps
 what a camera-only stop could read: the stop detector's fused features of (view, goal image) and
-its probability, the previous action and the policy's own STOP probability; and the simulator's
-label, whether a STOP there would succeed (within 1 m, any heading).
+its probability, the previous action, the policy's own STOP probability and the policy's own
+reading of its context (the decoder's output at the step's token, which its actor reads); and the
+simulator's label, whether a STOP there would succeed (within 1 m, any heading).
 
 Until a camera-only stop fires, the policy's moves do not depend on the stop rule (every rule
 samples top-k among the moves with the episode's own generator), so replaying a rule along these
@@ -17,8 +18,11 @@ trajectories is exact up to its first firing: success if a STOP there succeeds, 
 otherwise. A rule that has not fired when the trajectory ends is counted as a failure, so the
 replayed success is a lower bound of the rollout's (`unresolved` says how often that happened).
 
-`fit` trains a GRU (inputs: detector features, its logit, previous action, the policy's STOP
-probability, or without the features with STOP_MEMORY_FEATURES=0; 128 hidden units) on the label at every step of the training episodes, and
+`fit` trains a GRU (128 hidden units) on the label at every step of the training episodes. Its
+inputs per step are the previous action and the policy's STOP probability, plus, by
+STOP_MEMORY_FEATURES: `1` (the default) the detector's features and logit, `0` the detector's
+logit only, `policy` the policy's decoder output instead of anything of the detector's (a stop head
+on the Transformer's own context). It
 compares, by replay on the val episodes at several thresholds, the single-view detector against
 the GRU. With TEST.npz it also replays the thresholds chosen on val there. Tables: OUT_PREFIX.md,
 OUT_PREFIX.csv.
@@ -59,8 +63,19 @@ class _Recorder:
         self.goal: dict[int, torch.Tensor] = {}
         self.prev: dict[int, int] = {}
         self.rows: dict[str, list] = {
-            k: [] for k in ("ep", "feat", "logit", "prev", "p_stop", "label")
+            k: [] for k in ("ep", "feat", "logit", "prev", "p_stop", "hid", "label")
         }
+        # The policy's decoder output at each row's newest token: the actor's input, caught on its
+        # way in (policy.act pads the rows to one length and reads each at its own last step).
+        policy = agent.policy
+        self._h, self._lengths, act = None, None, policy.act
+        policy.actor.register_forward_hook(lambda m, inp, out: setattr(self, "_h", inp[0]))
+
+        def act_seen(goal, obs, prev_actions, lengths=None, **kw):
+            self._lengths = lengths
+            return act(goal, obs, prev_actions, lengths, **kw)
+
+        policy.act = act_seen
 
     def reset(self, slots, episodes, obs, envs, seeds) -> None:
         for s, ep, o in zip(slots, episodes, obs, strict=True):
@@ -77,12 +92,16 @@ class _Recorder:
         logit = self.detector.head(feat).squeeze(-1)
         actions = self.agent.act(slots, obs, envs)
         p_stop = torch.softmax(self.agent.inference.last_logits.float(), -1)[:, STOP]
+        h = self._h
+        last = self._lengths - 1 if self._lengths is not None else torch.full((len(h),), -1)
+        hid = h[torch.arange(len(h)), last.to(h.device)].float().cpu()  # [n, d]
         for i, s in enumerate(slots):
             self.rows["ep"].append(self.episode[s])
             self.rows["feat"].append(feat[i].numpy().astype(np.float16))
             self.rows["logit"].append(float(logit[i]))
             self.rows["prev"].append(self.prev[s])
             self.rows["p_stop"].append(float(p_stop[i]))
+            self.rows["hid"].append(hid[i].numpy().astype(np.float16))
             self.rows["label"].append(envs[s].stop_would_succeed)
             self.prev[s] = int(actions[i])
         return actions
@@ -112,7 +131,8 @@ def collect(run_dir: str, det_dir: str, episodes: str, out: str, n: str | None =
         np.savez(
             f, ep=np.array(r["ep"], np.int32), feat=np.stack(r["feat"]),
             logit=np.array(r["logit"], np.float32), prev=np.array(r["prev"], np.int8),
-            p_stop=np.array(r["p_stop"], np.float32), label=np.array(r["label"], bool),
+            p_stop=np.array(r["p_stop"], np.float32), hid=np.stack(r["hid"]),
+            label=np.array(r["label"], bool),
         )  # fmt: skip
 
 
@@ -124,16 +144,22 @@ def _episodes(data) -> list[np.ndarray]:
     return np.split(order, bounds)
 
 
-# STOP_MEMORY_FEATURES=0: the GRU reads only the detector's logit, the previous action and p(STOP)
-FEATURES = os.environ.get("STOP_MEMORY_FEATURES", "1") != "0"
+# What the GRU reads beside the previous action and p(STOP): 1 the detector's features and logit,
+# 0 its logit only, policy the policy's decoder output (nothing of the detector's)
+FEATURES = os.environ.get("STOP_MEMORY_FEATURES", "1")
+if FEATURES not in ("0", "1", "policy"):
+    sys.exit(f"error: STOP_MEMORY_FEATURES={FEATURES!r}: expected 1, 0 or policy")
 
 
 def _inputs(data, rows: np.ndarray) -> torch.Tensor:
-    """[t, D]: detector features, its logit, the previous action one-hot, the policy's p(STOP)."""
+    """[t, D]: what FEATURES names, the previous action one-hot, the policy's p(STOP)."""
     prev = F.one_hot(torch.from_numpy(data["prev"][rows].astype(np.int64)), NUM_ACTIONS).float()
-    parts = [torch.from_numpy(data["feat"][rows].astype(np.float32))] if FEATURES else []
-    parts += [torch.from_numpy(data["logit"][rows])[:, None] / 4, prev,
-              torch.from_numpy(data["p_stop"][rows])[:, None]]  # fmt: skip
+    if FEATURES == "policy":
+        parts = [torch.from_numpy(data["hid"][rows].astype(np.float32))]
+    else:
+        parts = [torch.from_numpy(data["feat"][rows].astype(np.float32))] if FEATURES == "1" else []
+        parts.append(torch.from_numpy(data["logit"][rows])[:, None] / 4)
+    parts += [prev, torch.from_numpy(data["p_stop"][rows])[:, None]]
     return torch.cat(parts, dim=1)
 
 

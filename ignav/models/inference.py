@@ -317,9 +317,8 @@ class DetectorStop(OracleStop):
     missing_fix = DETECTOR_STOP_FIX
 
     def __init__(self, sampling: TopKSampling):
-        self.sampling = sampling
+        super().__init__(sampling)
         self.source = "detector"
-        self.moves = MoveSampling(sampling)
 
 
 class ProbStop:

@@ -44,10 +44,11 @@ from pathlib import Path
 import numpy as np
 from omegaconf import OmegaConf
 
+from ignav.errors import IgnavError
+from ignav.eval.episodes import load_eval_episodes
 from ignav.eval.metrics import bootstrap_ci
 from ignav.eval.rollout import make_env_factory
 from ignav.io import atomic_file
-from ignav.sim.episodes import load_episodes
 from ignav.sim.step_inputs import env_overlap
 from ignav.sim.visibility import overlap_seen
 from ignav.task import STOP
@@ -60,14 +61,20 @@ DRAWS = 5
 
 def trace(run: str, episodes: str, out: str) -> None:
     run_dir = Path(run)
+    for need in (".hydra/config.yaml", "episodes.jsonl"):
+        if not (run_dir / need).is_file():
+            sys.exit(
+                f"error: {run_dir / need} is missing: RUN must be a finished ignav.evaluate folder"
+            )
     cfg = OmegaConf.load(run_dir / ".hydra/config.yaml")
     make = make_env_factory(cfg.sim)
-    by_id = {ep.episode_id: ep for ep in load_episodes(episodes)}
+    by_id = {ep.episode_id: ep for ep in load_eval_episodes(episodes)}
     rows: dict[str, list] = {k: [] for k in ("ep", "x", "y", "heading", "would", "seen")}
     goals, path_types, run_stops = [], [], []
     env = make()
     lines = (run_dir / "episodes.jsonl").read_text().splitlines()
-    for i, rec in enumerate(json.loads(line) for line in lines if line.strip()):
+    records = [json.loads(line) for line in lines if line.strip()]
+    for i, rec in enumerate(records):
         ep = by_id[rec["episode_id"]]
         env.reset(options={"episode": ep})
         for a in rec["actions"]:
@@ -86,12 +93,12 @@ def trace(run: str, episodes: str, out: str) -> None:
         path_types.append(rec["path_type"])
         run_stops.append(rec["actions"][-1] == STOP)
         if i % 20 == 0:
-            print(f"{i + 1}/{len(lines)} episodes", flush=True)
+            print(f"{i + 1}/{len(records)} episodes", flush=True)
     with atomic_file(Path(out)) as tmp, open(tmp, "wb") as f:
         np.savez(
             f, **{k: np.array(v) for k, v in rows.items()}, goal=np.array(goals, np.float64),
             path_type=np.array(path_types), run_stop=np.array(run_stops),
-            episode_id=np.array([json.loads(x)["episode_id"] for x in lines if x.strip()]),
+            episode_id=np.array([rec["episode_id"] for rec in records]),
         )  # fmt: skip
 
 
@@ -127,6 +134,16 @@ def tracking_fire(d: dict, rows, sigma_b, sigma_r, radius, rng, kind="step") -> 
     return (cw > 0) & (np.hypot(mx - x, my - y) < radius)
 
 
+def tracking_outcomes(d: dict, episodes, sigma_b, sigma_r, kind, radius) -> np.ndarray:
+    """Per episode: the tracking stop's success, averaged over DRAWS error draws."""
+    draws = []
+    for k in range(DRAWS):
+        rng = np.random.default_rng([k, int(sigma_b), int(100 * sigma_r), kind == "episode"])
+        draws.append([replay(tracking_fire(d, r, sigma_b, sigma_r, radius, rng, kind),
+                             d["would"][r])[0] for r in episodes])  # fmt: skip
+    return np.mean(draws, axis=0)
+
+
 def _rate(outcomes: np.ndarray) -> tuple[float, float, float]:
     lo, hi = bootstrap_ci(list(outcomes))
     return float(outcomes.mean()), lo, hi
@@ -151,24 +168,19 @@ def table(val: str, test: str, out: str, online: str | None = None) -> None:
     for kind, sb, sr in levels:
         if kind == "episode" and sb == 0 and sr == 0:
             continue  # no error: the same as per step
-        per_radius = {}
-        for name, d in splits.items():
-            for radius in RADII:
-                draws = []
-                for k in range(DRAWS):
-                    rng = np.random.default_rng([k, int(sb), int(100 * sr), kind == "episode"])
-                    draws.append([replay(tracking_fire(d, r, sb, sr, radius, rng, kind),
-                                         d["would"][r])[0] for r in eps[name]])  # fmt: skip
-                per_radius[(name, radius)] = np.mean(draws, axis=0)
-        best = max(RADII, key=lambda rad: per_radius[("val", rad)].mean())
+        level = (sb, sr, kind)
+        val, test = (splits["val"], eps["val"]), (splits["test"], eps["test"])
+        on_val = {radius: tracking_outcomes(*val, *level, radius) for radius in RADII}
+        best = max(RADII, key=lambda rad: on_val[rad].mean())
+        chosen = {"val": on_val[best], "test": tracking_outcomes(*test, *level, best)}  # val's R
         for name in splits:
             records.append({"split": name, "rule": "tracking", "errors": f"per {kind}",
                             "sigma_b_deg": sb, "sigma_r": sr, "radius": best,
-                            "success": _rate(per_radius[(name, best)]),
+                            "success": _rate(chosen[name]),
                             "run_stops": int(splits[name]["run_stop"].sum())})  # fmt: skip
         print(f"{kind}: sigma_b {sb}, sigma_r {sr}: R {best}, val "
-              f"{100 * per_radius[('val', best)].mean():.1f}, test "
-              f"{100 * per_radius[('test', best)].mean():.1f}", flush=True)  # fmt: skip
+              f"{100 * chosen['val'].mean():.1f}, test {100 * chosen['test'].mean():.1f}",
+              flush=True)  # fmt: skip
     _write(records, out, {k: len(v) for k, v in eps.items()})
 
 
@@ -213,6 +225,10 @@ def _write(records: list[dict], out: str, n: dict) -> None:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) < 2 or sys.argv[1] not in ("trace", "table"):
+    counts = {"trace": (3,), "table": (3, 4)}  # the arguments each command takes
+    if len(sys.argv) < 2 or len(sys.argv) - 2 not in counts.get(sys.argv[1], ()):
         sys.exit(__doc__)
-    {"trace": trace, "table": table}[sys.argv[1]](*sys.argv[2:])
+    try:
+        {"trace": trace, "table": table}[sys.argv[1]](*sys.argv[2:])
+    except IgnavError as err:  # e.g. a missing episode file: one line, nothing written
+        sys.exit(f"error: {err}")

@@ -22,11 +22,11 @@ import numpy as np
 
 from ignav.data.packing import ExpertEpisode, pack_scene
 from ignav.errors import IgnavError
-from ignav.task import DIFFICULTIES, MOVE_FORWARD, PATH_TYPES, TURN_LEFT, TURN_RIGHT
 from ignav.sim.env import GridHouseEnv, load_scene
 from ignav.sim.episodes import sample_episodes
 from ignav.sim.experts import expert_from_spec
 from ignav.sim.scenes import scene_config, scene_id_of
+from ignav.task import DIFFICULTIES, MOVE_FORWARD, PATH_TYPES, TURN_LEFT, TURN_RIGHT
 
 log = logging.getLogger(__name__)
 RESAMPLE_ROUNDS = 5  # rounds of fresh samples that replace failed expert episodes
@@ -88,6 +88,12 @@ def _scene_rngs(seed: int, scene_seed: int) -> tuple[int, np.random.SeedSequence
     ss = np.random.SeedSequence([seed, scene_seed, 0x636F6C6C])  # "coll"
     sample_seed = int(ss.generate_state(1)[0])
     return sample_seed, ss
+
+
+def episode_seed(seed: int, scene_seed: int) -> int:
+    """The `sample_episodes` seed of a scene's first sampling round for dataset seed `seed`: the
+    episodes a collect of that scene starts from (later rounds only replace failed ones)."""
+    return _scene_rngs(seed, scene_seed)[0]
 
 
 def collect_scene(spec: dict, scene_seed: int) -> dict[str, np.ndarray]:

@@ -20,7 +20,8 @@ import numpy as np
 from ignav.errors import IgnavError
 from ignav.sim.scenes import FURNITURE, WALL, WALL_HEIGHT, Scene
 
-_FOG = 0.09  # brightness = 1 / (1 + _FOG * distance)
+FOG = 0.09  # brightness = 1 / (1 + FOG * distance)
+CEILING_SHADE = 0.95  # the ceiling's brightness before fog (walls: 1.0 x-facing, 0.8 y-facing)
 
 
 @numba.njit(cache=True, fastmath=True)
@@ -142,7 +143,7 @@ def _surface(
         for r in range(r_top, r_bot):
             t = k * row_inv[r]
             if want_rgb:
-                sh = 1.1 / (1.0 + _FOG * t)
+                sh = 1.1 / (1.0 + FOG * t)
                 _put(
                     rgb,
                     r,
@@ -260,7 +261,7 @@ def render_kernel(
                     face = 2 if sty > 0 else 3
                     side_shade = 0.8
                 p = pic[my, mx, face]
-                wsh = side_shade / (1.0 + _FOG * t)
+                wsh = side_shade / (1.0 + FOG * t)
                 tex = wall_tex[cur_room]
                 # The along-wall coordinate is fixed in a column: shade both colours once.
                 b0r = _u8(wall_col[cur_room, 0, 0] * wsh)
@@ -321,7 +322,7 @@ def render_kernel(
                 # Vertical side of a block (or a step up onto a taller one) at t_out.
                 r_a = max(math.ceil(hz + (cam_h - h2) * f / t_out - 0.5), 0)
                 r_b = min(lo, math.ceil(hz + (cam_h - cur_h) * f / t_out - 0.5))
-                sh = (0.85 if side == 0 else 0.7) / (1.0 + _FOG * t_out)
+                sh = (0.85 if side == 0 else 0.7) / (1.0 + FOG * t_out)
                 dz = t_out * inv_f
                 z = cam_h - (r_a + 0.5 - hz) * dz
                 for r in range(r_a, r_b):
@@ -432,8 +433,8 @@ class Renderer:
         row_inv = np.divide(1.0, rows, out=np.zeros_like(rows), where=rows != 0)
         floor_t = np.where(rows > 0, self.camera_height * f * row_inv, np.inf)
         ceil_t = np.where(rows < 0, -(WALL_HEIGHT - self.camera_height) * f * row_inv, np.inf)
-        floor_s = np.where(rows > 0, 1.0 / (1.0 + _FOG * floor_t), 0.0)
-        ceil_s = np.where(rows < 0, 0.95 / (1.0 + _FOG * ceil_t), 0.0)
+        floor_s = np.where(rows > 0, 1.0 / (1.0 + FOG * floor_t), 0.0)
+        ceil_s = np.where(rows < 0, CEILING_SHADE / (1.0 + FOG * ceil_t), 0.0)
         floor_lut = _to_u8(s.floor_col[:, :, None, :] * 255.0 * floor_s[None, None, :, None])
         ceil_lut = _to_u8(s.ceil_col[:, None, :] * 255.0 * ceil_s[None, :, None])
         # Colours pre-scaled to 0..255 so the kernel does one multiply per channel.

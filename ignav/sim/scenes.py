@@ -29,6 +29,7 @@ FREE, WALL, FURNITURE = 0, 1, 2
 NUM_WALL_TEXTURES = 6
 NUM_FLOOR_TEXTURES = 4
 NUM_PICTURE_PATTERNS = 5
+CEILING_COLOURS = (0.8, 0.97)  # range of each ceiling colour channel, in [0, 1]
 SCENE_PREFIX = "gridhouse/"
 _SCENE_ID = re.compile(r"^gridhouse/(\d{1,18})$")
 
@@ -560,7 +561,7 @@ def _palette(rng: np.random.Generator, n_rooms: int, n_boxes: int) -> dict:
         "wall_col": np.stack([wall_base, wall_pat], 1).astype(np.float32),
         "floor_tex": rng.integers(0, NUM_FLOOR_TEXTURES, n_rooms).astype(np.int32),
         "floor_col": np.stack([floor_base, floor_pat], 1).astype(np.float32),
-        "ceil_col": rng.uniform(0.8, 0.97, (n_rooms, 3)).astype(np.float32),
+        "ceil_col": rng.uniform(*CEILING_COLOURS, (n_rooms, 3)).astype(np.float32),
         "furn_col": rng.uniform(0.15, 0.85, (max(n_boxes, 1), 3)).astype(np.float32),
     }
 

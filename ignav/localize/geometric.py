@@ -1,0 +1,669 @@
+"""`localizer=geometric`: where the goal stands, from the two images and GridHouse's camera model alone.
+
+Training-free. Every step recovers structure the renderer's model fixes, column by column:
+
+1. **Depth per column from the wall's top edge.** Walls are all `WALL_HEIGHT` tall and the camera's
+   height and focal length are known, so the row where the ceiling ends gives the wall's
+   perpendicular distance. The ceiling is found by its shading: a ceiling pixel is its room's colour
+   times the renderer's fog factor of that row's distance, so down a column the ceiling's colour,
+   divided by that factor, stays inside one interval (per room); the first row that leaves it and
+   does not start another ceiling run is the wall's top edge. A column whose top row is already wall
+   (a wall nearer than about 1.3 m) gets no depth.
+2. **A distance-invariant descriptor per column**: the wall's colour in four bands of world height
+   (0.95-2.45 m, above any furniture), fog removed with the depth of step 1.
+3. **Correspondences**: each goal column's few nearest view columns by descriptor.
+4. **A rigid fit**: each correspondence, with the wall's direction at both columns (from the
+   neighbouring columns' back-projected points), proposes one 2-D rigid motion; every proposal is
+   verified densely (each goal column moved into the view, projected, and checked against the
+   view's depth and descriptor there: agreement, occlusion or see-through contradiction); the best
+   is refined by a least-squares fit to its inliers, then verified again.
+5. **Scores**: `in_view` is the share of the goal image's columns the fit verifies (an estimate of
+   how much of the goal view this view shares); `confidence` discounts it by contradictions and by
+   how close the best different motion came (a repeated texture gives two good fits).
+
+The goal stands at the goal camera's origin, moved into the view's frame: its bearing and range
+follow. All kernels are numba, one pair at a time, deterministic (no random sampling).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numba
+import numpy as np
+
+from ignav.errors import IgnavError
+from ignav.localize.base import Camera, GoalEstimate, check_images
+from ignav.sim.render import CEILING_SHADE, FOG
+from ignav.sim.scenes import CEILING_COLOURS
+
+BANDS = ((0.95, 1.25), (1.25, 1.6), (1.6, 2.0), (2.0, 2.45))  # world heights of the descriptor (m)
+DESC = 3 * len(BANDS)
+
+
+@dataclass(frozen=True)
+class GeometricConfig:
+    """Settings of the geometric localiser (defaults chosen on val-split pairs).
+
+    candidates: view columns kept per goal column as correspondences.
+    match_max: largest descriptor distance (mean abs. colour difference, 0..1) of a correspondence.
+    verify_max: largest descriptor distance at which a verified column agrees in appearance.
+    depth_tol: relative depth agreement in verification (plus 0.1 m).
+    contradiction_weight: what one see-through contradiction costs against one agreement.
+    refine_iters: least-squares refinements of the best motion.
+    min_inliers: fewer verified columns than this give no fix.
+    features_full: verified columns with structure (corners, depth jumps, appearance edges) at
+        which the structure term of the confidence reaches 1.
+    floor_weight: weight of the floor check (goal floor samples carried into the view) in a
+        motion's score.
+    """
+
+    candidates: int = 3
+    match_max: float = 0.06
+    verify_max: float = 0.04
+    depth_tol: float = 0.08
+    contradiction_weight: float = 1.0
+    refine_iters: int = 2
+    min_inliers: int = 6
+    features_full: int = 16
+    floor_weight: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.candidates, int) and 1 <= self.candidates <= 16):
+            raise IgnavError(
+                f"localizer.candidates must be an integer in [1, 16], got {self.candidates!r}"
+            )
+        for key in ("match_max", "verify_max", "depth_tol"):
+            v = getattr(self, key)
+            if not (isinstance(v, int | float) and 0.0 < v <= 1.0):
+                raise IgnavError(f"localizer.{key} must be a number in (0, 1], got {v!r}")
+        if not (
+            isinstance(self.contradiction_weight, int | float) and self.contradiction_weight >= 0
+        ):
+            raise IgnavError(
+                f"localizer.contradiction_weight must be a number >= 0, got {self.contradiction_weight!r}"
+            )
+        if not (isinstance(self.refine_iters, int) and 0 <= self.refine_iters <= 10):
+            raise IgnavError(
+                f"localizer.refine_iters must be an integer in [0, 10], got {self.refine_iters!r}"
+            )
+        if not (isinstance(self.min_inliers, int) and self.min_inliers >= 2):
+            raise IgnavError(
+                f"localizer.min_inliers must be an integer >= 2, got {self.min_inliers!r}"
+            )
+
+
+# ---------------------------------------------------------------------------------------------
+# Step 1-2: per-column depth, points, wall directions and descriptors of one image.
+
+
+def ceiling_shades(camera: Camera) -> np.ndarray:
+    """float64 [H]: the renderer's ceiling brightness factor of each row above the horizon (0 below)."""
+    rows = np.arange(camera.height) + 0.5 - 0.5 * camera.height
+    with np.errstate(divide="ignore"):
+        t = np.where(
+            rows < 0, -(camera.wall_height - camera.camera_height) * camera.focal / rows, np.inf
+        )
+    return np.where(rows < 0, CEILING_SHADE / (1.0 + FOG * t), 0.0)
+
+
+@numba.njit(cache=True)
+def _interval_ok(img, r, c, s, lo, hi, slack):
+    """Intersect the ceiling-colour interval [lo, hi] with row r's; False (unchanged) if empty."""
+    nlo = np.empty(3)
+    nhi = np.empty(3)
+    for k in range(3):
+        v = img[r, c, k]
+        nlo[k] = max(lo[k], v / s[r] - slack)
+        nhi[k] = min(hi[k], (v + 1.0) / s[r] + slack)
+        if nlo[k] > nhi[k]:
+            return False
+    for k in range(3):
+        lo[k] = nlo[k]
+        hi[k] = nhi[k]
+    return True
+
+
+@numba.njit(cache=True)
+def _in_ceiling_range(lo, hi, c_lo, c_hi):
+    ok = True
+    for k in range(3):
+        ok = ok and c_lo <= hi[k] and lo[k] <= c_hi
+    return ok
+
+
+@numba.njit(cache=True)
+def _edge_row(img, c, s, n_up, c_lo, c_hi, confirm, slack):
+    """First wall row of column c (0: the top row is already wall; n_up: no wall above the horizon)."""
+    lo = np.full(3, -1e9)
+    hi = np.full(3, 1e9)
+    _interval_ok(img, 0, c, s, lo, hi, slack)
+    r = 1
+    while r < n_up:
+        if _interval_ok(img, r, c, s, lo, hi, slack):
+            r += 1
+            continue
+        # Row r leaves the run: another room's ceiling (a run of `confirm` rows in ceiling range)?
+        if r + confirm <= n_up:
+            lo2 = np.full(3, -1e9)
+            hi2 = np.full(3, 1e9)
+            ok = True
+            for q in range(r, r + confirm):
+                if not _interval_ok(img, q, c, s, lo2, hi2, slack):
+                    ok = False
+                    break
+            if ok and _in_ceiling_range(lo2, hi2, c_lo, c_hi):
+                lo[:] = lo2
+                hi[:] = hi2
+                r += confirm
+                continue
+        break
+    return r
+
+
+@numba.njit(cache=True)
+def analyse_image(img, s, focal, cam_h, wall_h, fog, c_lo, c_hi, bands):
+    """Per column of one image: depth (NaN: none), point (fwd, left), unit wall direction
+    (NaN: none) and descriptor [W, 3 * bands]."""
+    H, W = img.shape[0], img.shape[1]
+    hz = 0.5 * H
+    n_up = 0
+    while n_up < H and n_up + 0.5 < hz:
+        n_up += 1
+    top_k = (wall_h - cam_h) * focal
+    depth = np.full(W, np.nan)
+    for c in range(W):
+        lo = np.full(3, -1e9)
+        hi = np.full(3, 1e9)
+        _interval_ok(img, 0, c, s, lo, hi, 0.25)
+        if not _in_ceiling_range(lo, hi, c_lo, c_hi):
+            continue  # the top row is no ceiling: a wall nearer than top_k / (hz - 0.5)
+        e = _edge_row(img, c, s, n_up, c_lo, c_hi, 3, 0.25)
+        if e >= n_up or e < 1:
+            continue
+        depth[c] = top_k / (hz - e)
+    pts = np.full((W, 2), np.nan)
+    for c in range(W):
+        if depth[c] == depth[c]:
+            pts[c, 0] = depth[c]
+            pts[c, 1] = depth[c] * (0.5 * W - 0.5 - c) / focal
+    # Wall direction at each column from its neighbours two columns away, where depth is smooth.
+    tang = np.full((W, 2), np.nan)
+    for c in range(2, W - 2):
+        a, b = c - 2, c + 2
+        ok = True
+        for q in range(a, b + 1):
+            if depth[q] != depth[q]:
+                ok = False
+        if not ok:
+            continue
+        # inverse depth is affine in the column on a plane: reject corners and jumps
+        i0, i1, i2 = 1.0 / depth[a], 1.0 / depth[c], 1.0 / depth[b]
+        if abs(i0 + i2 - 2.0 * i1) > 0.02 * i1 + 0.004:
+            continue
+        dx = pts[b, 0] - pts[a, 0]
+        dy = pts[b, 1] - pts[a, 1]
+        n = math.hypot(dx, dy)
+        if n < 1e-6:
+            continue
+        tang[c, 0] = dx / n
+        tang[c, 1] = dy / n
+    nb = bands.shape[0]
+    desc = np.full((W, 3 * nb), np.nan)
+    for c in range(W):
+        t = depth[c]
+        if t != t:
+            continue
+        q = focal / t
+        fogc = (1.0 + fog * t) / 255.0
+        for bi in range(nb):
+            z_lo, z_hi = bands[bi, 0], bands[bi, 1]
+            r_a = math.ceil(hz - 0.5 + (cam_h - z_hi) * q)
+            r_b = math.floor(hz - 0.5 + (cam_h - z_lo) * q)
+            if r_a > r_b:
+                r_a = r_b = math.floor(hz + (cam_h - 0.5 * (z_lo + z_hi)) * q)
+            r_a = max(r_a, 0)
+            r_b = min(r_b, H - 1)
+            acc0 = acc1 = acc2 = 0.0
+            n = 0
+            for r in range(r_a, r_b + 1):
+                acc0 += img[r, c, 0]
+                acc1 += img[r, c, 1]
+                acc2 += img[r, c, 2]
+                n += 1
+            if n == 0:
+                continue
+            desc[c, 3 * bi] = acc0 / n * fogc
+            desc[c, 3 * bi + 1] = acc1 / n * fogc
+            desc[c, 3 * bi + 2] = acc2 / n * fogc
+    # Floor samples below each second column's wall, fog removed: the floor's pattern is fixed in
+    # the world, so a motion must carry them onto the same colours in the other image.
+    ns = 0
+    fpts = np.empty((W * H // 4, 2))
+    fcol = np.empty((W * H // 4, 3))
+    for c in range(1, W, 2):
+        t = depth[c]
+        if t != t:
+            continue
+        r0 = max(math.ceil(hz - 0.5 + cam_h * focal / t) + 1, n_up + 1)
+        for r in range(r0, H - 2, 2):
+            # only pattern edges carry evidence (a plain floor agrees with any motion)
+            e = 0
+            for ch in range(3):
+                e = max(e, abs(int(img[r, c, ch]) - int(img[r + 2, c, ch])))
+                if c + 2 < W:
+                    e = max(e, abs(int(img[r, c, ch]) - int(img[r, c + 2, ch])))
+            if e < 12:
+                continue
+            ft = cam_h * focal / (r + 0.5 - hz)
+            fpts[ns, 0] = ft
+            fpts[ns, 1] = ft * (0.5 * W - 0.5 - c) / focal
+            k = (1.0 + fog * ft) / 255.0
+            fcol[ns, 0] = img[r, c, 0] * k
+            fcol[ns, 1] = img[r, c, 1] * k
+            fcol[ns, 2] = img[r, c, 2] * k
+            ns += 1
+    return depth, pts, tang, desc, fpts[:ns], fcol[:ns], img
+
+
+# ---------------------------------------------------------------------------------------------
+# Step 3-5: correspondences, proposals, dense verification, refinement.
+
+
+@numba.njit(cache=True)
+def _desc_dist(a, i, b, j):
+    d = 0.0
+    n = a.shape[1]
+    for k in range(n):
+        x = a[i, k]
+        y = b[j, k]
+        if x != x or y != y:
+            return 1e9
+        d += abs(x - y)
+    return d / n
+
+
+@numba.njit(cache=True)
+def _verify(
+    th, tx, ty, gpts, gtang, gdesc, vdepth, vdesc, focal, W, depth_tol, verify_max, inl_g, inl_v
+):
+    """(agreements, contradictions, columns predicted in view) of motion (th, tx, ty); fills the
+    inlier column pairs. A goal wall that the motion turns away from the view (the view would see
+    its back) is a contradiction."""
+    ct, st = math.cos(th), math.sin(th)
+    n_in = 0
+    n_con = 0
+    n_vis = 0
+    for k in range(gpts.shape[0]):
+        gx = gpts[k, 0]
+        if gx != gx:
+            continue
+        gy = gpts[k, 1]
+        px = ct * gx - st * gy + tx
+        py = st * gx + ct * gy + ty
+        if px < 0.3:
+            continue
+        if gtang[k, 0] == gtang[k, 0]:
+            # the wall's normal towards the goal camera, moved into the view's frame
+            nx, ny = -gtang[k, 1], gtang[k, 0]
+            if nx * gx + ny * gy > 0:
+                nx, ny = -nx, -ny
+            if (ct * nx - st * ny) * -px + (st * nx + ct * ny) * -py < 0:
+                cv = 0.5 * W - 0.5 - focal * py / px
+                if -0.5 <= cv <= W - 0.5:
+                    n_vis += 1
+                    n_con += 1
+                continue
+        cv = 0.5 * W - 0.5 - focal * py / px
+        if cv < -0.5 or cv > W - 0.5:
+            continue
+        j0 = math.floor(cv + 0.5)
+        tol = depth_tol * px + 0.1
+        best = -1
+        best_d = 1e9
+        seen_far = False
+        seen_near = False
+        looks_else = False
+        for j in range(max(j0 - 1, 0), min(j0 + 2, W)):
+            dv = vdepth[j]
+            if dv != dv:
+                seen_near = True  # the view has a wall nearer than its depth range here
+                continue
+            if abs(dv - px) <= tol:
+                d = _desc_dist(gdesc, k, vdesc, j)
+                if d <= verify_max and d < best_d:
+                    best = j
+                    best_d = d
+                elif d > 2.5 * verify_max:
+                    looks_else = True
+            elif dv > px + tol:
+                seen_far = True
+            else:
+                seen_near = True
+        n_vis += 1
+        if best >= 0:
+            inl_g[n_in] = k
+            inl_v[n_in] = best
+            n_in += 1
+        elif (seen_far or looks_else) and not seen_near:
+            n_con += 1  # the view sees through the goal's wall, or the wall looks different
+    return n_in, n_con, n_vis
+
+
+@numba.njit(cache=True)
+def _procrustes(gpts, vpts, inl_g, inl_v, n):
+    """Least-squares 2-D rigid motion taking goal points onto view points (th, tx, ty)."""
+    mgx = mgy = mvx = mvy = 0.0
+    for i in range(n):
+        mgx += gpts[inl_g[i], 0]
+        mgy += gpts[inl_g[i], 1]
+        mvx += vpts[inl_v[i], 0]
+        mvy += vpts[inl_v[i], 1]
+    mgx /= n
+    mgy /= n
+    mvx /= n
+    mvy /= n
+    sxx = sxy = 0.0
+    for i in range(n):
+        ax = gpts[inl_g[i], 0] - mgx
+        ay = gpts[inl_g[i], 1] - mgy
+        bx = vpts[inl_v[i], 0] - mvx
+        by = vpts[inl_v[i], 1] - mvy
+        sxx += ax * bx + ay * by
+        sxy += ax * by - ay * bx
+    th = math.atan2(sxy, sxx)
+    ct, st = math.cos(th), math.sin(th)
+    return th, mvx - (ct * mgx - st * mgy), mvy - (st * mgx + ct * mgy)
+
+
+@numba.njit(cache=True)
+def _floor_check(th, tx, ty, fpts, fcol, vimg, vdepth, focal, cam_h, fog, agree_max, differ_min):
+    """(agreeing, differing) floor samples of the goal image under motion (th, tx, ty), among those
+    that land on the view's visible floor."""
+    H, W = vimg.shape[0], vimg.shape[1]
+    hz = 0.5 * H
+    ct, st = math.cos(th), math.sin(th)
+    agree = 0
+    differ = 0
+    for i in range(fpts.shape[0]):
+        px = ct * fpts[i, 0] - st * fpts[i, 1] + tx
+        py = st * fpts[i, 0] + ct * fpts[i, 1] + ty
+        if px < 0.3:
+            continue
+        c = math.floor(0.5 * W - 0.5 - focal * py / px + 0.5)
+        r = math.floor(hz - 0.5 + cam_h * focal / px + 0.5)
+        if c < 0 or c >= W or r >= H or r < 0:
+            continue
+        dv = vdepth[c]
+        if dv != dv or px > dv * 0.97:
+            continue  # behind (or at) the view's wall there
+        k = (1.0 + fog * px) / 255.0
+        d = 1e9
+        for rr in range(max(r - 1, 0), min(r + 2, H)):
+            for cc in range(max(c - 1, 0), min(c + 2, W)):
+                dd = 0.0
+                for ch in range(3):
+                    dd = max(dd, abs(vimg[rr, cc, ch] * k - fcol[i, ch]))
+                d = min(d, dd)
+        if d <= agree_max:
+            agree += 1
+        elif d >= differ_min:
+            differ += 1
+    return agree, differ
+
+
+@numba.njit(cache=True)
+def _two_way(th, tx, ty, g, v, focal, W, depth_tol, verify_max, inl_g, inl_v, tmp_a, tmp_b):
+    """Verify a motion both ways: goal columns moved into the view, and view columns moved into
+    the goal image by the inverse motion. (goal->view agreements, total agreements, total
+    contradictions, goal columns predicted in view); fills the goal->view inlier pairs."""
+    gdepth, gpts, gtang, gdesc = g[0], g[1], g[2], g[3]
+    vdepth, vpts, vtang, vdesc = v[0], v[1], v[2], v[3]
+    n_in, n_con, n_vis = _verify(
+        th, tx, ty, gpts, gtang, gdesc, vdepth, vdesc, focal, W, depth_tol, verify_max, inl_g, inl_v
+    )
+    ct, st = math.cos(th), math.sin(th)
+    ix = -(ct * tx + st * ty)
+    iy = -(-st * tx + ct * ty)
+    m_in, m_con, _ = _verify(
+        -th,
+        ix,
+        iy,
+        vpts,
+        vtang,
+        vdesc,
+        gdepth,
+        gdesc,
+        focal,
+        W,
+        depth_tol,
+        verify_max,
+        tmp_a,
+        tmp_b,
+    )
+    # Each camera must stand in the other's free space: not behind a wall the other one sees.
+    behind = 0
+    for ox, oy, depth in ((tx, ty, vdepth), (ix, iy, gdepth)):
+        if ox > 0.3:
+            cv = 0.5 * W - 0.5 - focal * oy / ox
+            if -0.5 <= cv <= W - 0.5:
+                d = depth[min(max(math.floor(cv + 0.5), 0), W - 1)]
+                if d == d and d < ox - (depth_tol * ox + 0.1):
+                    behind += W // 8
+    return n_in, n_in + m_in, n_con + m_con + behind, n_vis
+
+
+@numba.njit(cache=True)
+def _wrap(a):
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+@numba.njit(cache=True)
+def _motion_score(
+    th, tx, ty, g, v, focal, W, depth_tol, verify_max, cw, cam_h, fog, floor_w,
+    inl_g, inl_v, tmp_a, tmp_b,
+):  # fmt: skip
+    """(score, goal->view agreements, both-way agreements, contradictions, goal columns in view,
+    floor term) of a motion; the floor term is the share of agreeing minus differing goal floor
+    samples, scaled to the image width."""
+    n_in, both, con, n_vis = _two_way(
+        th, tx, ty, g, v, focal, W, depth_tol, verify_max, inl_g, inl_v, tmp_a, tmp_b
+    )
+    fl = 0.0
+    if floor_w > 0 and g[4].shape[0] > 0:
+        a, d = _floor_check(th, tx, ty, g[4], g[5], v[6], v[0], focal, cam_h, fog, 0.05, 0.12)
+        fl = W * (a - d) / g[4].shape[0]
+    return both - cw * con + floor_w * fl, n_in, both, con, n_vis, fl
+
+
+@numba.njit(cache=True)
+def fit_pair(
+    g, v, focal, W, candidates, match_max, verify_max, depth_tol, cw, refine_iters, min_in,
+    cam_h, fog, floor_w,
+):  # fmt: skip
+    """float64 [7] of one pair from its two images' column analyses: the best motion's verified
+    columns, contradictions, columns in view, the best other motion's score, verified columns
+    with structure, and the goal's bearing and range under the best motion (NaN range: none)."""
+    gdepth, gpts, gtang, gdesc = g[0], g[1], g[2], g[3]
+    vpts, vtang, vdesc = v[1], v[2], v[3]
+    n_goal = 0
+    for k in range(W):
+        if gdepth[k] == gdepth[k]:
+            n_goal += 1
+    out = np.zeros(9)
+    out[6] = np.nan
+    if n_goal < min_in:
+        return out
+    inl_g = np.empty(W, np.int64)
+    inl_v = np.empty(W, np.int64)
+    best_score = -1e9
+    best = (0.0, 0.0, 0.0)
+    second_score = -1e9
+    cand_j = np.empty(candidates, np.int64)
+    cand_d = np.empty(candidates)
+    # Proposals: every goal column with a wall direction, against its nearest view columns.
+    hyps = np.empty((W * candidates * 2, 4))
+    nh = 0
+    for i in range(W):
+        if gtang[i, 0] != gtang[i, 0]:
+            continue
+        for q in range(candidates):
+            cand_j[q] = -1
+            cand_d[q] = 1e9
+        for j in range(W):
+            if vtang[j, 0] != vtang[j, 0]:
+                continue
+            d = _desc_dist(gdesc, i, vdesc, j)
+            if d > match_max or d >= cand_d[candidates - 1]:
+                continue
+            q = candidates - 1
+            while q > 0 and cand_d[q - 1] > d:
+                cand_d[q] = cand_d[q - 1]
+                cand_j[q] = cand_j[q - 1]
+                q -= 1
+            cand_d[q] = d
+            cand_j[q] = j
+        # The wall's normal, turned towards each camera, fixes the rotation.
+        ngx, ngy = -gtang[i, 1], gtang[i, 0]
+        if ngx * gpts[i, 0] + ngy * gpts[i, 1] > 0:
+            ngx, ngy = -ngx, -ngy
+        for q in range(candidates):
+            j = cand_j[q]
+            if j < 0:
+                break
+            nvx, nvy = -vtang[j, 1], vtang[j, 0]
+            if nvx * vpts[j, 0] + nvy * vpts[j, 1] > 0:
+                nvx, nvy = -nvx, -nvy
+            th = math.atan2(nvy, nvx) - math.atan2(ngy, ngx)
+            ct, st = math.cos(th), math.sin(th)
+            hyps[nh, 0] = th
+            hyps[nh, 1] = vpts[j, 0] - (ct * gpts[i, 0] - st * gpts[i, 1])
+            hyps[nh, 2] = vpts[j, 1] - (st * gpts[i, 0] + ct * gpts[i, 1])
+            hyps[nh, 3] = cand_d[q]
+            nh += 1
+    if nh == 0:
+        return out
+    scores = np.empty(nh)
+    tmp_a = np.empty(W, np.int64)
+    tmp_b = np.empty(W, np.int64)
+    for h in range(nh):
+        scores[h] = _motion_score(
+            hyps[h, 0], hyps[h, 1], hyps[h, 2], g, v, focal, W, depth_tol, verify_max, cw,
+            cam_h, fog, floor_w, inl_g, inl_v, tmp_a, tmp_b,
+        )[0]  # fmt: skip
+        if scores[h] > best_score:
+            best_score = scores[h]
+            best = (hyps[h, 0], hyps[h, 1], hyps[h, 2])
+    th, tx, ty = best
+    score, n_in, _both, n_con, n_vis, fl = _motion_score(
+        th, tx, ty, g, v, focal, W, depth_tol, verify_max, cw, cam_h, fog, floor_w,
+        inl_g, inl_v, tmp_a, tmp_b,
+    )  # fmt: skip
+    for _ in range(refine_iters):
+        if n_in < 3:
+            break
+        th2, tx2, ty2 = _procrustes(gpts, vpts, inl_g, inl_v, n_in)
+        r2 = _motion_score(
+            th2, tx2, ty2, g, v, focal, W, depth_tol, verify_max, cw, cam_h, fog, floor_w,
+            inl_g, inl_v, tmp_a, tmp_b,
+        )  # fmt: skip
+        if r2[0] < score:
+            score, n_in, _both, n_con, n_vis, fl = _motion_score(
+                th, tx, ty, g, v, focal, W, depth_tol, verify_max, cw, cam_h, fog, floor_w,
+                inl_g, inl_v, tmp_a, tmp_b,
+            )  # fmt: skip
+            break
+        th, tx, ty = th2, tx2, ty2
+        score, n_in, _both, n_con, n_vis, fl = r2
+    # The best proposal that puts the goal somewhere else (> 0.75 m or 20 degrees away).
+    for h in range(nh):
+        far = (
+            abs(_wrap(hyps[h, 0] - th)) > 0.35
+            or math.hypot(hyps[h, 1] - tx, hyps[h, 2] - ty) > 0.75
+        )
+        if far and scores[h] > second_score:
+            second_score = scores[h]
+    # Verified columns that carry structure: a corner or depth jump, or an appearance edge.
+    n_feat = 0
+    for q in range(n_in):
+        k = inl_g[q]
+        if gtang[k, 0] != gtang[k, 0]:
+            n_feat += 1
+            continue
+        for k2 in (k - 1, k + 1):
+            if 0 <= k2 < W and gdepth[k2] == gdepth[k2] and _desc_dist(gdesc, k, gdesc, k2) > 0.03:
+                n_feat += 1
+                break
+    out[0] = n_in
+    out[1] = n_con
+    out[7] = score
+    out[8] = fl
+    out[2] = n_vis
+    out[3] = max(second_score, 0.0)
+    out[4] = n_feat
+    out[5] = math.atan2(ty, tx)
+    out[6] = math.hypot(tx, ty)
+    return out
+
+
+@dataclass
+class GeometricLocalizer:
+    """Training-free goal localiser for GridHouse images (see the module docstring)."""
+
+    camera: Camera = field(default_factory=Camera)
+    config: GeometricConfig = field(default_factory=GeometricConfig)
+    name: str = "geometric"
+
+    def __post_init__(self) -> None:
+        self._shades = ceiling_shades(self.camera)
+        lo, hi = CEILING_COLOURS
+        self._c_range = (lo * 255.0 - 1.0, hi * 255.0 + 1.0)
+        self._bands = np.asarray(BANDS, np.float64)
+
+    def analyse(self, img: np.ndarray):
+        """The column analysis of one uint8 [H, W, 3] image: (depth, points, directions, descriptors)."""
+        cam = self.camera
+        return analyse_image(
+            img, self._shades, cam.focal, cam.camera_height, cam.wall_height, FOG,
+            self._c_range[0], self._c_range[1], self._bands,
+        )  # fmt: skip
+
+    def estimate(self, goal_rgb: np.ndarray, rgb: np.ndarray) -> GoalEstimate:
+        goal_rgb, rgb = check_images(self.camera, goal_rgb, rgb)
+        n = len(rgb)
+        stats = np.zeros((n, 9))
+        cfg = self.config
+        g = None
+        for b in range(n):
+            if g is None or not np.array_equal(goal_rgb[b], goal_rgb[b - 1]):
+                g = self.analyse(goal_rgb[b])  # a batch often repeats one goal image
+            v = self.analyse(rgb[b])
+            stats[b] = fit_pair(
+                g, v, self.camera.focal, self.camera.width, cfg.candidates, cfg.match_max,
+                cfg.verify_max, cfg.depth_tol, float(cfg.contradiction_weight), cfg.refine_iters,
+                cfg.min_inliers, self.camera.camera_height, FOG, float(cfg.floor_weight),
+            )  # fmt: skip
+        return self.scores(stats)
+
+    def scores(self, stats: np.ndarray) -> GoalEstimate:
+        """The estimate from `fit_pair`'s statistics [B, 7]."""
+        cfg = self.config
+        n_in, n_con, _n_vis, second, n_feat, bear, rng, score, _floor = stats.T
+        w = self.camera.width
+        fix = n_in >= cfg.min_inliers
+        in_view = n_in / w
+        ambiguity = second / np.maximum(score, 1.0)
+        conf = (
+            np.minimum(n_feat / cfg.features_full, 1.0)
+            * np.clip(1.0 - ambiguity, 0.0, 1.0)
+            * n_in
+            / np.maximum(n_in + n_con, 1.0)
+        )
+        conf = np.where(fix, np.clip(conf, 0.0, 1.0), 0.0)
+        return GoalEstimate(
+            in_view=in_view,
+            bearing=np.where(fix, bear, 0.0),
+            range=np.where(fix, rng, np.nan),
+            confidence=conf,
+        )

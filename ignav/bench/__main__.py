@@ -1,13 +1,19 @@
-"""`python -m ignav.bench <name> [--json] [--quick]`: run one benchmark and print its figures."""
+"""`python -m ignav.bench <name> [--json] [--quick]`: run one benchmark and print its figures.
+
+`python -m ignav.bench all [--json] [--out FILE] [--tiny] [--stages a,b]` runs the GPU set of
+benchmarks under time budgets into one JSON file (see `ignav.bench.suite`)."""
 
 from __future__ import annotations
 
 import argparse
 import importlib
 import json
+import shlex
 import sys
 
-NAMES = ("sim", "features", "train", "rollout", "pretrain")
+from ignav.errors import exit_on_error
+
+NAMES = ("sim", "features", "train", "rollout", "pretrain", "all")
 CONTEXT_BENCHES = ("train", "rollout")  # the benchmarks with a --context option
 
 
@@ -36,7 +42,14 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="train / rollout: also report speed per context length T, e.g. --context 8,16,32,64",
     )
-    args = parser.parse_args(argv)
+    parser.add_argument("--out", default=None, help="all: the JSON file (default $OUT/...)")
+    parser.add_argument("--tiny", action="store_true", help="all: smoke-test sizes, seconds on CPU")
+    parser.add_argument("--stages", default=None, help="all: comma-separated subset of stages")
+    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
+    if args.name == "all":
+        return _all(args, sys.argv[1:] if argv is None else argv)
+    if args.out is not None or args.tiny or args.stages is not None:
+        parser.error("--out, --tiny and --stages apply to `all` only")
     module = importlib.import_module(f"ignav.bench.{args.name}")
     if args.context is None:
         result = module.run(quick=args.quick)
@@ -55,6 +68,29 @@ def main(argv: list[str] | None = None) -> int:
     else:
         _print_table(args.name, result)
     return 0
+
+
+def _all(args, argv: list[str]) -> int:
+    from ignav.bench import suite
+
+    if args.quick or args.context is not None:
+        print("error: `all` takes --tiny, not --quick or --context", file=sys.stderr)
+        return 2
+    with exit_on_error():
+        stages = suite.select(args.stages)
+        out = suite.out_path(args.out)
+    command = shlex.join(["python", "-m", "ignav.bench", *argv])
+    report = suite.run_all(stages, tiny=args.tiny, out=out, command=command)
+    if args.json:
+        print(json.dumps(report))
+    else:
+        for name, record in report["stages"].items():
+            print(f"{name}: {record['status']}")
+        for key, value in report["summary"].items():
+            print(f"  {key}: {_fmt(value)}")
+        if out is not None:
+            print(f"written: {out}")
+    return 1 if suite.failed(report) else 0
 
 
 if __name__ == "__main__":

@@ -23,7 +23,11 @@ encoders (null for a goal-fused encoder, whose features are of (observation, goa
 The encoder defaults to the quickstart's (the features config's default, `fused_cnn_gridhouse`);
 set IGNAV_BENCH_ENCODER to comma-separated features-config overrides to measure another, e.g.
 `IGNAV_BENCH_ENCODER=encoder=tiny` or
-`IGNAV_BENCH_ENCODER=encoder=dinov2_vits14_reg,encoder.pretrained=false,encoder.recipe.pool=grid2`.
+`IGNAV_BENCH_ENCODER=encoder=dinov2_vits14_reg,encoder.pretrained=false,encoder.recipe.pool=grid2`
+(or pass `overrides` to `run`). `run(device=...)` runs the encoder there ("auto": CUDA if present);
+`tiny=True` shrinks the store and the repeats to a smoke test of seconds (figures meaningless);
+`budget` (an `ignav.bench.budget.Budget`) stops the repeats once it is spent, after at least one
+of each side (`stopped_early` then says so).
 """
 
 from __future__ import annotations
@@ -94,15 +98,24 @@ def retrieval_views(n: int = 200, seed: int = 0) -> tuple[np.ndarray, np.ndarray
 
 def top1(gallery: torch.Tensor, queries: torch.Tensor) -> float:
     """Share of queries whose nearest gallery feature (centred cosine) is their own place."""
+    gallery, queries = gallery.float(), queries.float()
     mu = gallery.mean(0, keepdim=True)
     g, q = F.normalize(gallery - mu, dim=1), F.normalize(queries - mu, dim=1)
-    return (torch.argmax(q @ g.T, dim=1) == torch.arange(len(g))).float().mean().item()
+    hits = torch.argmax(q @ g.T, dim=1) == torch.arange(len(g), device=g.device)
+    return hits.float().mean().item()
+
+
+def _sync() -> None:
+    if torch.cuda.is_available():
+        torch.cuda.synchronize()
 
 
 def _timed(fn) -> tuple[float, float]:
-    """(wall seconds, CPU seconds of this process) of fn()."""
+    """(wall seconds, CPU seconds of this process) of fn(), GPU work included."""
+    _sync()
     wall, cpu = time.perf_counter(), time.process_time()
     fn()
+    _sync()
     return time.perf_counter() - wall, time.process_time() - cpu
 
 
@@ -143,17 +156,29 @@ def _reads(store_path: Path, fused: bool) -> tuple[float, float]:
     return _timed(go)
 
 
-def run(quick: bool = False) -> dict:
-    """Measure job and bare images/s for the quickstart encoder; returns the figures."""
+def run(
+    quick: bool = False,
+    overrides: list[str] | None = None,
+    device: str = "cpu",
+    budget=None,
+    tiny: bool = False,
+) -> dict:
+    """Measure job and bare images/s for the quickstart encoder (or the one `overrides` or
+    IGNAV_BENCH_ENCODER configure) on `device`; returns the figures."""
     from ignav.data.store import TrajectoryStore
+    from ignav.features import _resolve_device
     from ignav.models.encoder import build_encoder
 
+    over = budget.over if budget is not None else (lambda: False)
     tmp = Path(tempfile.mkdtemp(prefix="ignav-bench-features-"))
     try:
-        store_path = _collect(tmp, scenes=2 if quick else 8, quota=1 if quick else 2)
-        overrides = os.environ.get("IGNAV_BENCH_ENCODER", "").split(",")
+        scenes, quota = (1, 1) if tiny else (2, 1) if quick else (8, 2)
+        store_path = _collect(tmp, scenes=scenes, quota=quota)
+        if overrides is None:
+            overrides = os.environ.get("IGNAV_BENCH_ENCODER", "").split(",")
         overrides = [o for o in overrides if o]
-        encoder = build_encoder(_compose(tmp, *overrides).encoder)
+        torch_device = _resolve_device(device)
+        encoder = build_encoder(_compose(tmp, *overrides).encoder).to(torch_device)
         store = TrajectoryStore.open(store_path)
         goal_images = store.read_goals("rgb", slice(None))
         every = torch.from_numpy(
@@ -167,7 +192,12 @@ def run(quick: bool = False) -> dict:
         # Interleave as bare, job, job, bare, ... (so a drift in machine load favours neither) and
         # keep each side's fastest run: other load only ever slows a run down.
         runs: dict[str, list[tuple[float, float]]] = {"b": [], "j": [], "r": []}
-        for side in "bjrjb" if quick else "bjrjbbjrjb":
+        stopped = None
+        sides = "bjr" if tiny else "bjrjb" if quick else "bjrjbbjrjb"
+        for k, side in enumerate(sides):
+            if k >= 3 and over():  # one run of each side first
+                stopped = f"budget spent after {k} of {len(sides)} timed runs"
+                break
             if side == "b":
                 runs[side].append(_bare(encoder, every, pairs))
             elif side == "j":
@@ -178,8 +208,10 @@ def run(quick: bool = False) -> dict:
         bare_cpu, job_cpu = (min(c for _, c in runs[k]) for k in "bj")
         images = len(every)
         retrieval = {"place_retrieval_top1": None, "pixels_retrieval_top1": None}
-        if not encoder.goal_fused:
-            gallery, queries = retrieval_views(100 if quick else 200)
+        if not encoder.goal_fused and over():
+            stopped = stopped or "budget spent before the retrieval check"
+        elif not encoder.goal_fused:
+            gallery, queries = retrieval_views(20 if tiny else 100 if quick else 200)
             g, q = torch.from_numpy(gallery), torch.from_numpy(queries)
             small = F.interpolate(torch.cat([g, q]).permute(0, 3, 1, 2).float(), 32, mode="area")
             pix = small.flatten(1)
@@ -200,6 +232,8 @@ def run(quick: bool = False) -> dict:
             # CPU seconds are less disturbed by other processes on a shared machine than wall time.
             "cpu_ratio": bare_cpu / job_cpu,
             **retrieval,
+            "device": str(torch_device),
+            **({"stopped_early": stopped} if stopped else {}),
         }
     finally:
         shutil.rmtree(tmp, ignore_errors=True)

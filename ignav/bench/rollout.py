@@ -12,6 +12,12 @@ figure is the best of a few repeats, since other jobs on shared cores only ever 
 With `--context 8,16,32,64` the tiny-encoder agent is also timed per context length T (the policy
 built with T positions) at 8 parallel envs, after T warm-up steps so that contexts are full and
 with a step limit of 2T: `steps_per_s_per_T` and `decode_share_per_T`.
+
+`run(encoders=...)` measures other encoders (name -> train-config overrides); the last one gives
+the headline keys. `tiny=True` is a smoke test of seconds (1 and 2 envs, a small decoder, a few
+steps; figures meaningless); `budget` (an `ignav.bench.budget.Budget`) stops before the next
+(encoder, batch size) once spent, after the first (`stopped_early` says where; figures not
+measured are absent and the headline keys are null).
 """
 
 from __future__ import annotations
@@ -30,6 +36,14 @@ ENCODERS = {
 
 
 CONTEXT_BATCH = 8  # parallel envs of the per-T figures
+TINY_BATCH_SIZES = (1, 2)
+TINY_POLICY = [
+    "model.policy.n_layers=1",
+    "model.policy.d_model=32",
+    "model.policy.n_heads=2",
+    "model.policy.d_ff=64",
+    "model.policy.feature_hidden=64",
+]
 
 
 def _module(overrides: list[str], device: str):
@@ -113,7 +127,13 @@ def _measure(
     return {"steps_per_s": steps * batch / wall, "wall": wall, "parts": parts}
 
 
-def run(quick: bool = False, context: list[int] | None = None) -> dict:
+def run(
+    quick: bool = False,
+    context: list[int] | None = None,
+    encoders: dict[str, list[str]] | None = None,
+    budget=None,
+    tiny: bool = False,
+) -> dict:
     """Measure steps/s per batch size for both encoders; ViT-S figures are the headline keys
     (and, with `context`, the tiny agent's steps/s per context length T)."""
     device = "cuda" if torch.cuda.is_available() else "cpu"
@@ -122,26 +142,42 @@ def run(quick: bool = False, context: list[int] | None = None) -> dict:
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
-        result = _run(quick, device)
-        if context:
+        result = _run(quick, device, ENCODERS if encoders is None else encoders, budget, tiny)
+        if context and "stopped_early" not in result:
             result.update(_per_context(quick, device, list(context)))
         return result
     finally:
         torch.set_num_threads(threads)
 
 
-def _run(quick: bool, device: str) -> dict:
+def _run(quick: bool, device: str, encoders: dict, budget, tiny: bool) -> dict:
     # Batched steps per measurement: about the same number of env steps at every batch size.
-    env_steps = 24 if quick else 96
-    repeats = 2 if quick else 3  # best of n: other jobs on shared cores only ever slow a run down
+    env_steps = 4 if tiny else 24 if quick else 96
+    repeats = 1 if tiny else 2 if quick else 3  # best of n: other jobs only ever slow a run down
     step_limit = 25  # episodes end at STOP or here; their slots refill at once
-    pool = _episodes(2 * max(BATCH_SIZES))
+    sizes = TINY_BATCH_SIZES if tiny else BATCH_SIZES
+    policy = TINY_POLICY if tiny else []
+    over = budget.over if budget is not None else (lambda: False)
+    pool = _episodes(2 * max(sizes))
     result: dict = {}
     per_encoder: dict[str, dict] = {}
-    for name, overrides in ENCODERS.items():
-        module = _module(overrides, device)
+    stopped = None
+
+    def spent(where: str) -> bool:  # after the first measurement, once the budget is spent
+        nonlocal stopped
+        if per_encoder and over():
+            stopped = f"budget spent before {where}"
+        return stopped is not None
+
+    for name, overrides in encoders.items():
+        if spent(name):
+            break
+        module = _module([*overrides, *policy], device)
         sps, shares = {}, {}
-        for b in BATCH_SIZES:
+        per_encoder[name] = {"steps_per_s": sps, "shares": shares}
+        for b in sizes:
+            if sps and spent(f"{name} at {b} envs"):
+                break
             # Warm-up at this batch shape: numba JIT of the renderer, oneDNN/cuDNN kernel choice.
             _measure(module, pool, b, 2, step_limit)
             steps = max(3, env_steps // b)
@@ -150,25 +186,32 @@ def _run(quick: bool, device: str) -> dict:
             total = sum(m["parts"].values())
             sps[str(b)] = m["steps_per_s"]
             shares[b] = {k: v / total for k, v in m["parts"].items()}
-        per_encoder[name] = {"steps_per_s": sps, "shares": shares}
         result[f"{name}_steps_per_s"] = sps
-        result[f"{name}_batch_speedup"] = sps[str(BATCH_SIZES[-1])] / sps[str(BATCH_SIZES[0])]
-        for b in BATCH_SIZES:
+        result[f"{name}_batch_speedup"] = _speedup(sps, sizes)
+        for b in shares:
             result[f"{name}_share_b{b}"] = shares[b]
         del module
-    head = per_encoder["vits"]
-    largest = BATCH_SIZES[-1]
+    head = per_encoder.get(list(encoders)[-1], {"steps_per_s": {}, "shares": {}})
+    largest = sizes[-1]
     return {
         "steps_per_s": head["steps_per_s"],
-        "encoder_share": head["shares"][largest]["encode"],
-        "batch_speedup": head["steps_per_s"][str(largest)]
-        / head["steps_per_s"][str(BATCH_SIZES[0])],
+        "encoder_share": head["shares"][largest]["encode"] if largest in head["shares"] else None,
+        "batch_speedup": _speedup(head["steps_per_s"], sizes),
+        "batch_sizes": list(sizes),
+        "headline_encoder": list(encoders)[-1],
         **result,
         "device": device,
         "torch_threads": torch.get_num_threads(),
         "env_steps_per_measurement": env_steps,
         "repeats": repeats,
+        **({"stopped_early": stopped} if stopped else {}),
     }
+
+
+def _speedup(sps: dict[str, float], sizes: tuple[int, ...]) -> float | None:
+    """steps/s at the largest batch over steps/s at the smallest (None unless both measured)."""
+    hi, lo = str(sizes[-1]), str(sizes[0])
+    return sps[hi] / sps[lo] if hi in sps and lo in sps else None
 
 
 def _per_context(quick: bool, device: str, lengths: list[int]) -> dict:

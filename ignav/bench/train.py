@@ -20,6 +20,12 @@ too and not counted), `e2e_cpu_frames_per_s` (the same per CPU second of this pr
 load on a shared machine disturbs less) and `e2e_shares`, where a step's time goes: data (batch
 gather), augment, encoder forward, policy forward + loss, backward (encoder and policy), optimiser.
 Target: e2e_frames_per_s >= 1000 on a 2-core CPU.
+
+`run(device=...)` trains on that device ("auto": CUDA if present; batches are moved there and GPU
+work is synchronised before each step's time is read); `cached_steps_per_s` is optimiser steps/s
+of the cached variant (batches of 16). `encoder` picks another DINOv2 config; `tiny=True` is a
+smoke test of seconds (tiny encoder and decoder, a few steps; figures meaningless); `budget` (an
+`ignav.bench.budget.Budget`) cuts the timed loops short once spent (`stopped_early` says where).
 """
 
 from __future__ import annotations
@@ -41,6 +47,29 @@ from ignav.data.synthetic import write_synthetic_store
 
 CONF = Path(__file__).resolve().parents[2] / "conf"
 BATCH, T, IMAGE = 16, 8, 128
+# tiny=True: a decoder small enough for a smoke test of the whole benchmark in seconds.
+TINY_POLICY = (
+    "model.policy.n_layers=1",
+    "model.policy.d_model=32",
+    "model.policy.n_heads=2",
+    "model.policy.d_ff=64",
+    "model.policy.feature_hidden=64",
+)
+
+
+def _never() -> bool:
+    return False
+
+
+def _to(batch: dict, device: torch.device) -> dict:
+    return {
+        k: v.to(device, non_blocking=True) if torch.is_tensor(v) else v for k, v in batch.items()
+    }
+
+
+def _sync(device: torch.device) -> None:
+    if device.type == "cuda":
+        torch.cuda.synchronize(device)
 
 
 def _write_store(path: Path, num_episodes: int, steps: int, key: str, dim: int) -> None:
@@ -53,41 +82,56 @@ def _write_store(path: Path, num_episodes: int, steps: int, key: str, dim: int) 
     feats.finalize()
 
 
-def _measure(module, loader, steps: int, warmup: int = 1) -> tuple[float, float]:
-    """(seconds per step, seconds per step spent waiting for data) over `steps` timed steps."""
+def _measure(module, loader, steps: int, warmup: int = 1, over=_never) -> tuple[float, float]:
+    """(seconds per step, seconds per step spent waiting for data) over `steps` timed steps (fewer
+    once `over()`, after the first), on the module's device."""
+    device = module.device
     opt = torch.optim.AdamW(module.policy.parameters(), lr=1e-4)
     module.train()
     it = iter(loader)
     data_s = total_s = 0.0
+    done = 0
     for i in range(warmup + steps):
+        if done and over():
+            break
         t0 = time.perf_counter()
         try:
             batch = next(it)
         except StopIteration:
             it = iter(loader)
             batch = next(it)
+        batch = _to(batch, device)
         t1 = time.perf_counter()
         logits = module(batch)
         loss = F.cross_entropy(logits[batch["mask"]], batch["target"][batch["mask"]])
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
+        _sync(device)
         t2 = time.perf_counter()
         if i >= warmup:
             data_s += t1 - t0
             total_s += t2 - t0
-    return total_s / steps, data_s / steps
+            done += 1
+    return total_s / done, data_s / done
 
 
-def _measure_e2e(module, loader, steps: int, warmup: int = 2) -> tuple[float, float, dict]:
-    """(wall s per step, CPU s per step, share of each phase) of end-to-end training steps."""
+def _measure_e2e(
+    module, loader, steps: int, warmup: int = 2, over=_never
+) -> tuple[float, float, dict]:
+    """(wall s per step, CPU s per step, share of each phase) of end-to-end training steps (fewer
+    once `over()`, after the first); GPU work is synchronised at each phase's end."""
+    device = module.device
     opt = module.configure_optimizers()
     opt = opt["optimizer"] if isinstance(opt, dict) else opt
     module.train()
     phases = dict.fromkeys(("data", "augment", "encoder", "policy", "backward", "optimizer"), 0.0)
     it = iter(loader)
     wall = cpu = 0.0
+    done = 0
     for i in range(warmup + steps):
+        if done and over():
+            break
         t = [time.perf_counter()]
         c0 = time.process_time()
         try:
@@ -95,6 +139,8 @@ def _measure_e2e(module, loader, steps: int, warmup: int = 2) -> tuple[float, fl
         except StopIteration:
             it = iter(loader)
             batch = next(it)
+        batch = _to(batch, device)
+        _sync(device)
         t.append(time.perf_counter())
         obs_rgb, goal_rgb = batch["obs_rgb"], batch["goal_rgb"]
         B, T = obs_rgb.shape[:2]
@@ -103,44 +149,57 @@ def _measure_e2e(module, loader, steps: int, warmup: int = 2) -> tuple[float, fl
         if aug.enabled:
             gen = aug.generator(i)
             obs_rgb, goal_rgb = aug(obs_rgb, gen), aug(goal_rgb, gen)
+        _sync(device)
         t.append(time.perf_counter())
         # What GCBCModule._inputs does, phase by phase.
         goals = goal_rgb.repeat_interleave(T, dim=0) if module.goal_fused else None
         obs = module._encode(obs_rgb, goals).view(B, T, -1)
         goal = module._encode(goal_rgb, goal_rgb)
+        _sync(device)
         t.append(time.perf_counter())
         logits = module.policy(goal, obs, batch["prev_actions"])
         loss = F.cross_entropy(logits[batch["mask"]], batch["target"][batch["mask"]])
+        _sync(device)
         t.append(time.perf_counter())
         opt.zero_grad(set_to_none=True)
         loss.backward()
+        _sync(device)
         t.append(time.perf_counter())
         opt.step()
+        _sync(device)
         t.append(time.perf_counter())
         if i >= warmup:
             for name, a, b in zip(phases, t, t[1:]):
                 phases[name] += b - a
             wall += t[-1] - t[0]
             cpu += time.process_time() - c0
-    return wall / steps, cpu / steps, {k: v / wall for k, v in phases.items()}
+            done += 1
+    return wall / done, cpu / done, {k: v / wall for k, v in phases.items()}
 
 
-def run_e2e(quick: bool = False) -> dict:
+def run_e2e(quick: bool = False, device: str = "cpu", over=_never, tiny: bool = False) -> dict:
     """End-to-end figures of the quickstart-size goal-fused CNN + decoder at 64x64."""
+    from ignav.features import _resolve_device
+
     torch.set_num_threads(1)
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        cfg = compose("train", overrides=["+experiment=e2e_fused_cnn", "model=transformer_small"])
+        overrides = ["+experiment=e2e_fused_cnn", "model=transformer_small"]
+        cfg = compose("train", overrides=[*overrides, *(TINY_POLICY if tiny else ())])
     torch.manual_seed(0)
-    module = instantiate(cfg.model)
+    module = instantiate(cfg.model).to(_resolve_device(device))
     size = int(cfg.encoder.image_size)
     with tempfile.TemporaryDirectory(prefix="ignav-bench-e2e-") as tmp:
         path = Path(tmp) / "train.zarr"
-        write_synthetic_store(path, [3 * T] * (BATCH * 4), IMAGE, attrs={"data_name": "bench"})
+        episodes = BATCH if tiny else BATCH * 4
+        write_synthetic_store(path, [3 * T] * episodes, IMAGE, attrs={"data_name": "bench"})
         dm = TrajectoryDataModule(
             tmp, "none", context_length=T, batch_size=BATCH, source="images", image_size=size
         )
         dm.dataset("train")
-        step, cpu_step, shares = _measure_e2e(module, dm.train_dataloader(), 8 if quick else 30)
+        steps = 2 if tiny else 8 if quick else 30
+        step, cpu_step, shares = _measure_e2e(
+            module, dm.train_dataloader(), steps, warmup=1 if tiny else 2, over=over
+        )
     return {
         "e2e_frames_per_s": BATCH * T / step,
         "e2e_cpu_frames_per_s": BATCH * T / cpu_step,
@@ -152,7 +211,7 @@ def run_e2e(quick: bool = False) -> dict:
     }
 
 
-def _compose(encoder: str, T: int):
+def _compose(encoder: str, T: int, extra: tuple[str, ...] = ()):
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
         return compose(
             "train",
@@ -162,6 +221,7 @@ def _compose(encoder: str, T: int):
                 "encoder.pretrained=false",
                 "encoder.weights=null",
                 f"datamodule.context_length={T}",
+                *extra,
             ],
         )
 
@@ -185,47 +245,72 @@ def _per_context(encoder: str, lengths: list[int], steps: int) -> dict[str, floa
     return out
 
 
-def run(quick: bool = False, context: list[int] | None = None) -> dict:
+def run(
+    quick: bool = False,
+    context: list[int] | None = None,
+    device: str = "cpu",
+    budget=None,
+    tiny: bool = False,
+    encoder: str | None = None,
+) -> dict:
     """Measure both variants side by side (and cached training per T); return the figures."""
+    from ignav.features import _resolve_device
+
     logging.getLogger("ignav.models.encoder").setLevel(logging.ERROR)  # the random-weights warning
     # One intra-op thread, as training runs by default (torch_threads=1): on shared cores
     # multi-threaded kernels make both timings erratic.
     torch.set_num_threads(1)
-    encoder = "dinov2_vits14_reg" if quick else "dinov2_vitb14_reg"
-    cfg = _compose(encoder, T)
+    over = budget.over if budget is not None else _never
+    if encoder is None:
+        encoder = "dinov2_vits14_reg" if quick else "dinov2_vitb14_reg"
+    cfg = _compose(encoder, T, TINY_POLICY if tiny else ())
     torch.manual_seed(0)
-    module = instantiate(cfg.model)
+    module = instantiate(cfg.model).to(_resolve_device(device))
     key, dim = module.encoder.key, module.encoder.dim
-    cached_steps, fly_steps = (20, 2) if quick else (50, 4)
+    cached_steps, fly_steps = (3, 1) if tiny else (20, 2) if quick else (50, 4)
     with tempfile.TemporaryDirectory(prefix="ignav-bench-train-") as tmp:
         _write_store(
-            Path(tmp) / "train.zarr", num_episodes=BATCH * 4, steps=3 * T, key=key, dim=dim
+            Path(tmp) / "train.zarr",
+            num_episodes=BATCH if tiny else BATCH * 4,
+            steps=3 * T,
+            key=key,
+            dim=dim,
         )
         loaders = {}
         for source in ("features", "images"):
             dm = TrajectoryDataModule(tmp, key, context_length=T, batch_size=BATCH, source=source)
             dm.dataset("train")
             loaders[source] = dm.train_dataloader()
-        cached_step, cached_data = _measure(module, loaders["features"], cached_steps)
-        fly_step, _ = _measure(module, loaders["images"], fly_steps)
+        cached_step, cached_data = _measure(module, loaders["features"], cached_steps, over=over)
+        stopped = "budget spent in the cached-feature steps" if over() else None
+        fly_step = None
+        if not stopped:
+            fly_step, _ = _measure(module, loaders["images"], fly_steps, over=over)
+            stopped = "budget spent in the on-the-fly steps" if over() else None
     cached = BATCH / cached_step
-    fly = BATCH / fly_step
-    per_t = {}
-    if context:
+    fly = BATCH / fly_step if fly_step else None
+    e2e, per_t = {}, {}
+    if not stopped:
+        e2e = run_e2e(quick, device, over, tiny)
+        stopped = "budget spent in the end-to-end steps" if over() else None
+    if context and not stopped:
         sps = _per_context(encoder, list(context), max(3, cached_steps // 2))
         per_t = {
             "cached_samples_per_s_per_T": sps,
             "cached_steps_per_s_per_T": {t: v * int(t) for t, v in sps.items()},
         }
     return {
-        **run_e2e(quick),
+        **e2e,
         "cached_samples_per_s": cached,
+        "cached_steps_per_s": 1.0 / cached_step,
         "onthefly_samples_per_s": fly,
-        "speedup": cached / fly,
+        "speedup": cached / fly if fly else None,
         "data_share": cached_data / cached_step,
         "encoder": encoder,
         "batch": BATCH,
         "context_length": T,
         "policy_params": module.policy.num_parameters(),
+        "device": str(module.device),
         **per_t,
+        **({"stopped_early": stopped} if stopped else {}),
     }

@@ -70,6 +70,8 @@ def test_a_failed_absent_or_slow_stage_is_recorded_and_the_others_run(monkeypatc
 
 def test_localize_is_a_stage_skipped_until_its_module_lands():
     assert [s.name for s in suite.STAGES] == ["features", "train", "rollout", "localize"]
+    # Every stage stopped at its budget + grace: the whole run ends within 8 minutes.
+    assert sum(s.budget_s + suite.GRACE_S for s in suite.STAGES) <= 8 * 60 - 30
     localize = suite.STAGES[-1]
     if importlib.util.find_spec("ignav.bench.localize") is None:
         record = suite.run_stage(localize, tiny=True, device="cpu")

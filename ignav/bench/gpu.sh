@@ -27,6 +27,11 @@ if [ "${1:-}" = wheels ]; then
     --implementation cp "${platforms[@]}" -d .whl "${WHEELS[@]}"
   # antlr4 4.9.3 (omegaconf's parser runtime) is published as source only: build its wheel here.
   $PYTHON -m pip wheel -q --no-deps antlr4-python3-runtime==4.9.3 -w .whl
+  # Keep .whl/ out of commits (an ignored folder still travels where it is named to be carried).
+  exclude=$(git rev-parse --git-path info/exclude 2>/dev/null || true)
+  if [ -n "$exclude" ] && ! grep -qxF /.whl/ "$exclude" 2>/dev/null; then
+    echo /.whl/ >>"$exclude"
+  fi
   du -sh .whl
   exit 0
 fi

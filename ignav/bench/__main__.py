@@ -11,7 +11,7 @@ import json
 import shlex
 import sys
 
-from ignav.errors import exit_on_error
+from ignav.errors import IgnavError, exit_on_error
 
 NAMES = ("sim", "features", "train", "rollout", "pretrain", "all")
 CONTEXT_BENCHES = ("train", "rollout")  # the benchmarks with a --context option
@@ -73,10 +73,9 @@ def main(argv: list[str] | None = None) -> int:
 def _all(args, argv: list[str]) -> int:
     from ignav.bench import suite
 
-    if args.quick or args.context is not None:
-        print("error: `all` takes --tiny, not --quick or --context", file=sys.stderr)
-        return 2
     with exit_on_error():
+        if args.quick or args.context is not None:
+            raise IgnavError("`all` takes --tiny, not --quick or --context")
         stages = suite.select(args.stages)
         out = suite.out_path(args.out)
     command = shlex.join(["python", "-m", "ignav.bench", *argv])

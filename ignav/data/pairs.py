@@ -67,14 +67,10 @@ def _wrap(a: np.ndarray | float) -> np.ndarray | float:
 
 def _standable(nav: NavGrid) -> np.ndarray:
     """[N, 2] (x, y) centres of free nav cells in the largest component with a free 3x3 around."""
-    f = nav.free & (nav.labels == nav.largest_component)
-    ok = f.copy()
-    ok[1:-1, 1:-1] &= f[:-2, 1:-1] & f[2:, 1:-1] & f[1:-1, :-2] & f[1:-1, 2:]
-    ok[0, :] = ok[-1, :] = ok[:, 0] = ok[:, -1] = False
-    ij = np.argwhere(ok)
-    if not len(ij):
+    points = nav.standable_points()
+    if not len(points):
         raise IgnavError("scene has no free space to place views")
-    return np.stack([(ij[:, 1] + 0.5) * nav.cell, (ij[:, 0] + 0.5) * nav.cell], 1)
+    return points
 
 
 def _pick_near(

@@ -1,7 +1,7 @@
 """`python -m ignav.eval.localize`: a goal localiser on held-out (goal image, view) pairs.
 
     python -m ignav.eval.localize                      # localizer=geometric, data=study, split=test
-    python -m ignav.eval.localize localizer.verify_max=0.05 split=val
+    python -m ignav.eval.localize +localizer.verify_max=0.05 split=val
 
 The pairs (`ignav.localize.pairs`) sit around the goals of a split's episodes, as `ignav.collect`
 samples them for the `data` spec (no store needed), `views_per_goal` views each, with a fixed seed.
@@ -19,6 +19,7 @@ from __future__ import annotations
 import csv
 import json
 import time
+from dataclasses import asdict
 from pathlib import Path
 
 import hydra
@@ -162,7 +163,11 @@ def run(cfg) -> dict:
     t_view = choose_in_view_threshold(est_choose, choose.truth)
     t_conf = choose_confidence_threshold(est_choose, choose.truth)
     rows = band_rows(estimate, pairs.truth, t_view, t_conf)
-    settings = OmegaConf.to_container(cfg.localizer, resolve=True)
+    settings = {
+        "name": localizer.name,
+        "camera": asdict(localizer.camera),
+        **asdict(localizer.config),
+    }
     summary = {
         "localizer": settings,
         "data": str(cfg.data.name),

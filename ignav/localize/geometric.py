@@ -52,11 +52,16 @@ class GeometricConfig:
     depth_tol: relative depth agreement in verification (plus 0.1 m).
     contradiction_weight: what one see-through contradiction costs against one agreement.
     refine_iters: least-squares refinements of the best motion.
+    refine_slack: a refinement is kept while it lowers the motion's score by at most this share.
     min_inliers: fewer verified columns than this give no fix.
     features_full: verified columns with structure (corners, depth jumps, appearance edges) at
         which the structure term of the confidence reaches 1.
     floor_weight: weight of the floor check (goal floor samples carried into the view) in a
         motion's score.
+    rare_max: a goal column looks rare when at most this share of the goal image's columns look
+        like it; verified rare columns make the confidence.
+    rare_weight: extra score of a motion per agreement at a rare column.
+    texture_depth: depth of near walls (top edge out of view) from their texture's known heights.
     """
 
     candidates: int = 3
@@ -64,10 +69,14 @@ class GeometricConfig:
     verify_max: float = 0.04
     depth_tol: float = 0.08
     contradiction_weight: float = 1.0
-    refine_iters: int = 2
+    refine_iters: int = 3
+    refine_slack: float = 0.1
     min_inliers: int = 6
     features_full: int = 16
     floor_weight: float = 1.0
+    texture_depth: bool = True
+    rare_max: float = 0.2
+    rare_weight: float = 1.0
 
     def __post_init__(self) -> None:
         if not (isinstance(self.candidates, int) and 1 <= self.candidates <= 16):
@@ -162,8 +171,72 @@ def _edge_row(img, c, s, n_up, c_lo, c_hi, confirm, slack):
     return r
 
 
+# Where the wall's top edge is out of view (a wall nearer than about 1.3 m), the texture's vertical
+# pattern still fixes the distance: its colour changes at known heights. (spacing, first offset,
+# second offset or NaN, fewest changes to accept): horizontal bands every 0.1 m, a large checker
+# every 0.5 m, bricks' mortar lines (0.025 m thick) every 0.25 m, a wainscot's rail at 0.92 m.
+TEXTURE_LATTICES = np.array(
+    [[0.1, 0.0, np.nan, 3], [0.5, 0.0, np.nan, 2], [0.25, 0.0, 0.025, 3], [100.0, 0.92, np.nan, 1]]
+)
+
+
 @numba.njit(cache=True)
-def analyse_image(img, s, focal, cam_h, wall_h, fog, c_lo, c_hi, bands):
+def _texture_depth(img, c, focal, cam_h, lattices):
+    """Perpendicular depth of a near wall in column c from where its colour changes, or NaN."""
+    H = img.shape[0]
+    hz = 0.5 * H
+    rows = np.empty(H, np.int64)
+    n = 0
+    for r in range(1, H):
+        d = 0
+        for ch in range(3):
+            d = max(d, abs(int(img[r, c, ch]) - int(img[r - 1, c, ch])))
+        if d > 8:
+            rows[n] = r
+            n += 1
+    if n == 0 or n > 40:
+        return np.nan
+    best_t = np.nan
+    best_score = 0.5
+    for m in range(lattices.shape[0]):
+        sp, o1, o2, need = lattices[m, 0], lattices[m, 1], lattices[m, 2], lattices[m, 3]
+        for ti in range(116):
+            t = 0.2 + 0.01 * ti
+            q = t / focal  # metres per row on the wall
+            z_top = cam_h + hz * q
+            z_bot = cam_h - hz * q
+            hit = 0
+            for i in range(n):
+                z = cam_h - (rows[i] - hz) * q  # height of the boundary above row rows[i]
+                for o in (o1, o2):
+                    if o != o:
+                        continue
+                    k = math.floor((z - o) / sp + 0.5)
+                    if abs(z - (k * sp + o)) / q < 0.75:
+                        hit += 1
+                        break
+            if hit < need:
+                continue
+            # the pattern's changes that should show in this column's height range
+            pred = 0
+            for o in (o1, o2):
+                if o != o:
+                    continue
+                k0 = math.ceil((z_bot - o) / sp)
+                k1 = math.floor((z_top - o) / sp)
+                if k1 >= k0:
+                    pred += k1 - k0 + 1
+            score = hit - 0.5 * (pred - hit) - 0.5 * (n - hit)
+            if score > best_score:
+                best_score = score
+                best_t = t
+    return best_t
+
+
+@numba.njit(cache=True)
+def analyse_image(
+    img, s, focal, cam_h, wall_h, fog, c_lo, c_hi, bands, lattices, alike_max, rare_max
+):
     """Per column of one image: depth (NaN: none), point (fwd, left), unit wall direction
     (NaN: none) and descriptor [W, 3 * bands]."""
     H, W = img.shape[0], img.shape[1]
@@ -178,7 +251,10 @@ def analyse_image(img, s, focal, cam_h, wall_h, fog, c_lo, c_hi, bands):
         hi = np.full(3, 1e9)
         _interval_ok(img, 0, c, s, lo, hi, 0.25)
         if not _in_ceiling_range(lo, hi, c_lo, c_hi):
-            continue  # the top row is no ceiling: a wall nearer than top_k / (hz - 0.5)
+            # the top row is no ceiling: a wall nearer than top_k / (hz - 0.5)
+            if lattices.shape[0]:
+                depth[c] = _texture_depth(img, c, focal, cam_h, lattices)
+            continue
         e = _edge_row(img, c, s, n_up, c_lo, c_hi, 3, 0.25)
         if e >= n_up or e < 1:
             continue
@@ -264,7 +340,38 @@ def analyse_image(img, s, focal, cam_h, wall_h, fog, c_lo, c_hi, bands):
             fcol[ns, 1] = img[r, c, 1] * k
             fcol[ns, 2] = img[r, c, 2] * k
             ns += 1
-    return depth, pts, tang, desc, fpts[:ns], fcol[:ns], img
+    # Columns that look rare in this image (a picture, another room through a door): the plain
+    # walls of one room look alike everywhere, so only these pin a motion down.
+    rare = np.zeros(W, np.bool_)
+    n_valid = 0
+    for c in range(W):
+        if depth[c] == depth[c]:
+            n_valid += 1
+    for c in range(W):
+        if depth[c] != depth[c]:
+            continue
+        alike = 0
+        for c2 in range(W):
+            if depth[c2] == depth[c2] and _desc_dist(desc, c, desc, c2) <= alike_max:
+                alike += 1
+        rare[c] = alike <= rare_max * n_valid
+    # Keep the floor samples whose colour is frequent among them: the floor's two colours cover
+    # most of the image's lower part; a furniture block (not on the floor plane) is dropped.
+    hist = np.zeros(16 * 16 * 16, np.int64)
+    bins = np.empty(ns, np.int64)
+    for i in range(ns):
+        b = 0
+        for ch in range(3):
+            b = b * 16 + min(max(math.floor(fcol[i, ch] * 16.0), 0), 15)
+        bins[i] = b
+        hist[b] += 1
+    keep = 0
+    for i in range(ns):
+        if hist[bins[i]] >= 0.1 * ns:
+            fpts[keep] = fpts[i]
+            fcol[keep] = fcol[i]
+            keep += 1
+    return depth, pts, tang, desc, fpts[:keep], fcol[:keep], img, rare
 
 
 # ---------------------------------------------------------------------------------------------
@@ -286,15 +393,17 @@ def _desc_dist(a, i, b, j):
 
 @numba.njit(cache=True)
 def _verify(
-    th, tx, ty, gpts, gtang, gdesc, vdepth, vdesc, focal, W, depth_tol, verify_max, inl_g, inl_v
-):
-    """(agreements, contradictions, columns predicted in view) of motion (th, tx, ty); fills the
-    inlier column pairs. A goal wall that the motion turns away from the view (the view would see
-    its back) is a contradiction."""
+    th, tx, ty, gpts, gtang, gdesc, grare, vdepth, vdesc, focal, W, depth_tol, verify_max, inl_g,
+    inl_v,
+):  # fmt: skip
+    """(agreements, contradictions, columns predicted in view, agreements at rare columns) of
+    motion (th, tx, ty); fills the inlier column pairs. A goal wall that the motion turns away
+    from the view (the view would see its back) is a contradiction."""
     ct, st = math.cos(th), math.sin(th)
     n_in = 0
     n_con = 0
     n_vis = 0
+    n_rare = 0
     for k in range(gpts.shape[0]):
         gx = gpts[k, 0]
         if gx != gx:
@@ -346,9 +455,11 @@ def _verify(
             inl_g[n_in] = k
             inl_v[n_in] = best
             n_in += 1
+            if grare[k]:
+                n_rare += 1
         elif (seen_far or looks_else) and not seen_near:
             n_con += 1  # the view sees through the goal's wall, or the wall looks different
-    return n_in, n_con, n_vis
+    return n_in, n_con, n_vis, n_rare
 
 
 @numba.njit(cache=True)
@@ -417,41 +528,29 @@ def _floor_check(th, tx, ty, fpts, fcol, vimg, vdepth, focal, cam_h, fog, agree_
 def _two_way(th, tx, ty, g, v, focal, W, depth_tol, verify_max, inl_g, inl_v, tmp_a, tmp_b):
     """Verify a motion both ways: goal columns moved into the view, and view columns moved into
     the goal image by the inverse motion. (goal->view agreements, total agreements, total
-    contradictions, goal columns predicted in view); fills the goal->view inlier pairs."""
-    gdepth, gpts, gtang, gdesc = g[0], g[1], g[2], g[3]
-    vdepth, vpts, vtang, vdesc = v[0], v[1], v[2], v[3]
-    n_in, n_con, n_vis = _verify(
-        th, tx, ty, gpts, gtang, gdesc, vdepth, vdesc, focal, W, depth_tol, verify_max, inl_g, inl_v
-    )
+    contradictions, goal columns predicted in view, total agreements at rare columns); fills the
+    goal->view inlier pairs."""
+    n_in, n_con, n_vis, n_rare = _verify(
+        th, tx, ty, g[1], g[2], g[3], g[7], v[0], v[3], focal, W, depth_tol, verify_max,
+        inl_g, inl_v,
+    )  # fmt: skip
     ct, st = math.cos(th), math.sin(th)
     ix = -(ct * tx + st * ty)
     iy = -(-st * tx + ct * ty)
-    m_in, m_con, _ = _verify(
-        -th,
-        ix,
-        iy,
-        vpts,
-        vtang,
-        vdesc,
-        gdepth,
-        gdesc,
-        focal,
-        W,
-        depth_tol,
-        verify_max,
-        tmp_a,
-        tmp_b,
-    )
+    m_in, m_con, _, m_rare = _verify(
+        -th, ix, iy, v[1], v[2], v[3], v[7], g[0], g[3], focal, W, depth_tol, verify_max,
+        tmp_a, tmp_b,
+    )  # fmt: skip
     # Each camera must stand in the other's free space: not behind a wall the other one sees.
     behind = 0
-    for ox, oy, depth in ((tx, ty, vdepth), (ix, iy, gdepth)):
+    for ox, oy, depth in ((tx, ty, v[0]), (ix, iy, g[0])):
         if ox > 0.3:
             cv = 0.5 * W - 0.5 - focal * oy / ox
             if -0.5 <= cv <= W - 0.5:
                 d = depth[min(max(math.floor(cv + 0.5), 0), W - 1)]
                 if d == d and d < ox - (depth_tol * ox + 0.1):
                     behind += W // 8
-    return n_in, n_in + m_in, n_con + m_con + behind, n_vis
+    return n_in, n_in + m_in, n_con + m_con + behind, n_vis, n_rare + m_rare
 
 
 @numba.njit(cache=True)
@@ -459,58 +558,71 @@ def _wrap(a):
     return math.atan2(math.sin(a), math.cos(a))
 
 
+STATS = ("inliers", "contradictions", "in_view_columns", "second_score", "rare_inliers",
+         "bearing", "range", "score", "floor")  # fmt: skip
+
+
 @numba.njit(cache=True)
-def _motion_score(
-    th, tx, ty, g, v, focal, W, depth_tol, verify_max, cw, cam_h, fog, floor_w,
-    inl_g, inl_v, tmp_a, tmp_b,
-):  # fmt: skip
-    """(score, goal->view agreements, both-way agreements, contradictions, goal columns in view,
-    floor term) of a motion; the floor term is the share of agreeing minus differing goal floor
-    samples, scaled to the image width."""
-    n_in, both, con, n_vis = _two_way(
+def _motion_score(th, tx, ty, g, v, focal, W, p, inl_g, inl_v, tmp_a, tmp_b):
+    """float64 [len(STATS)] of a motion (second_score left 0). Score: agreements both ways, plus
+    `rare_weight` per agreement at a rare column, minus contradictions, plus the floor term (the
+    share of agreeing minus differing goal floor samples, scaled to the image width)."""
+    depth_tol, verify_max, cw, cam_h, fog, floor_w, rare_w = (
+        p[0],
+        p[1],
+        p[2],
+        p[3],
+        p[4],
+        p[5],
+        p[6],
+    )
+    n_in, both, con, n_vis, n_rare = _two_way(
         th, tx, ty, g, v, focal, W, depth_tol, verify_max, inl_g, inl_v, tmp_a, tmp_b
     )
     fl = 0.0
     if floor_w > 0 and g[4].shape[0] > 0:
         a, d = _floor_check(th, tx, ty, g[4], g[5], v[6], v[0], focal, cam_h, fog, 0.05, 0.12)
         fl = W * (a - d) / g[4].shape[0]
-    return both - cw * con + floor_w * fl, n_in, both, con, n_vis, fl
+    out = np.zeros(9)
+    out[0] = n_in
+    out[1] = con
+    out[2] = n_vis
+    out[4] = n_rare
+    out[5] = math.atan2(ty, tx)
+    out[6] = math.hypot(tx, ty)
+    out[7] = both + rare_w * n_rare - cw * con + floor_w * fl
+    out[8] = fl
+    return out
 
 
 @numba.njit(cache=True)
-def fit_pair(
-    g, v, focal, W, candidates, match_max, verify_max, depth_tol, cw, refine_iters, min_in,
-    cam_h, fog, floor_w,
-):  # fmt: skip
-    """float64 [7] of one pair from its two images' column analyses: the best motion's verified
-    columns, contradictions, columns in view, the best other motion's score, verified columns
-    with structure, and the goal's bearing and range under the best motion (NaN range: none)."""
+def fit_pair(g, v, focal, W, candidates, match_max, min_in, refine_iters, refine_slack, p):
+    """float64 [len(STATS)] of one pair from its two images' analyses (`STATS` names the entries:
+    the best motion's goal->view agreements, contradictions, goal columns in view, the best other
+    motion's score, rare agreements, the goal's bearing and range, the score and the floor term).
+    `p` = (depth_tol, verify_max, contradiction_weight, camera height, fog, floor_weight,
+    rare_weight). No proposal: zeros with a NaN range."""
     gdepth, gpts, gtang, gdesc = g[0], g[1], g[2], g[3]
     vpts, vtang, vdesc = v[1], v[2], v[3]
+    empty = np.zeros(9)
+    empty[6] = np.nan
     n_goal = 0
     for k in range(W):
         if gdepth[k] == gdepth[k]:
             n_goal += 1
-    out = np.zeros(9)
-    out[6] = np.nan
     if n_goal < min_in:
-        return out
-    inl_g = np.empty(W, np.int64)
-    inl_v = np.empty(W, np.int64)
-    best_score = -1e9
-    best = (0.0, 0.0, 0.0)
-    second_score = -1e9
+        return empty
     cand_j = np.empty(candidates, np.int64)
     cand_d = np.empty(candidates)
-    # Proposals: every goal column with a wall direction, against its nearest view columns.
-    hyps = np.empty((W * candidates * 2, 4))
+    # Proposals: every goal column with a wall direction, against its nearest view columns; the
+    # wall's normal, turned towards each camera, fixes the rotation.
+    hyps = np.empty((W * candidates, 3))
     nh = 0
     for i in range(W):
         if gtang[i, 0] != gtang[i, 0]:
             continue
-        for q in range(candidates):
-            cand_j[q] = -1
-            cand_d[q] = 1e9
+        cand_j[:] = -1
+        cand_d[:] = 1e9
         for j in range(W):
             if vtang[j, 0] != vtang[j, 0]:
                 continue
@@ -524,7 +636,6 @@ def fit_pair(
                 q -= 1
             cand_d[q] = d
             cand_j[q] = j
-        # The wall's normal, turned towards each camera, fixes the rotation.
         ngx, ngy = -gtang[i, 1], gtang[i, 0]
         if ngx * gpts[i, 0] + ngy * gpts[i, 1] > 0:
             ngx, ngy = -ngx, -ngy
@@ -540,71 +651,45 @@ def fit_pair(
             hyps[nh, 0] = th
             hyps[nh, 1] = vpts[j, 0] - (ct * gpts[i, 0] - st * gpts[i, 1])
             hyps[nh, 2] = vpts[j, 1] - (st * gpts[i, 0] + ct * gpts[i, 1])
-            hyps[nh, 3] = cand_d[q]
             nh += 1
     if nh == 0:
-        return out
-    scores = np.empty(nh)
+        return empty
+    inl_g = np.empty(W, np.int64)
+    inl_v = np.empty(W, np.int64)
     tmp_a = np.empty(W, np.int64)
     tmp_b = np.empty(W, np.int64)
+    scores = np.empty(nh)
+    best_h = 0
     for h in range(nh):
         scores[h] = _motion_score(
-            hyps[h, 0], hyps[h, 1], hyps[h, 2], g, v, focal, W, depth_tol, verify_max, cw,
-            cam_h, fog, floor_w, inl_g, inl_v, tmp_a, tmp_b,
-        )[0]  # fmt: skip
-        if scores[h] > best_score:
-            best_score = scores[h]
-            best = (hyps[h, 0], hyps[h, 1], hyps[h, 2])
-    th, tx, ty = best
-    score, n_in, _both, n_con, n_vis, fl = _motion_score(
-        th, tx, ty, g, v, focal, W, depth_tol, verify_max, cw, cam_h, fog, floor_w,
-        inl_g, inl_v, tmp_a, tmp_b,
-    )  # fmt: skip
+            hyps[h, 0], hyps[h, 1], hyps[h, 2], g, v, focal, W, p, inl_g, inl_v, tmp_a, tmp_b
+        )[7]
+        if scores[h] > scores[best_h]:
+            best_h = h
+    th, tx, ty = hyps[best_h, 0], hyps[best_h, 1], hyps[best_h, 2]
+    res = _motion_score(th, tx, ty, g, v, focal, W, p, inl_g, inl_v, tmp_a, tmp_b)
+    # Least-squares refinement on the inliers, kept while it lowers the score by at most
+    # `refine_slack` (the count of agreeing columns is coarse; the least-squares fit is not).
     for _ in range(refine_iters):
-        if n_in < 3:
+        if res[0] < 3:
             break
-        th2, tx2, ty2 = _procrustes(gpts, vpts, inl_g, inl_v, n_in)
-        r2 = _motion_score(
-            th2, tx2, ty2, g, v, focal, W, depth_tol, verify_max, cw, cam_h, fog, floor_w,
-            inl_g, inl_v, tmp_a, tmp_b,
-        )  # fmt: skip
-        if r2[0] < score:
-            score, n_in, _both, n_con, n_vis, fl = _motion_score(
-                th, tx, ty, g, v, focal, W, depth_tol, verify_max, cw, cam_h, fog, floor_w,
-                inl_g, inl_v, tmp_a, tmp_b,
-            )  # fmt: skip
+        th2, tx2, ty2 = _procrustes(gpts, vpts, inl_g, inl_v, int(res[0]))
+        res2 = _motion_score(th2, tx2, ty2, g, v, focal, W, p, inl_g, inl_v, tmp_a, tmp_b)
+        if res2[7] < res[7] - refine_slack * abs(res[7]):
+            res = _motion_score(th, tx, ty, g, v, focal, W, p, inl_g, inl_v, tmp_a, tmp_b)
             break
-        th, tx, ty = th2, tx2, ty2
-        score, n_in, _both, n_con, n_vis, fl = r2
+        th, tx, ty, res = th2, tx2, ty2, res2
     # The best proposal that puts the goal somewhere else (> 0.75 m or 20 degrees away).
+    second = 0.0
     for h in range(nh):
         far = (
             abs(_wrap(hyps[h, 0] - th)) > 0.35
             or math.hypot(hyps[h, 1] - tx, hyps[h, 2] - ty) > 0.75
         )
-        if far and scores[h] > second_score:
-            second_score = scores[h]
-    # Verified columns that carry structure: a corner or depth jump, or an appearance edge.
-    n_feat = 0
-    for q in range(n_in):
-        k = inl_g[q]
-        if gtang[k, 0] != gtang[k, 0]:
-            n_feat += 1
-            continue
-        for k2 in (k - 1, k + 1):
-            if 0 <= k2 < W and gdepth[k2] == gdepth[k2] and _desc_dist(gdesc, k, gdesc, k2) > 0.03:
-                n_feat += 1
-                break
-    out[0] = n_in
-    out[1] = n_con
-    out[7] = score
-    out[8] = fl
-    out[2] = n_vis
-    out[3] = max(second_score, 0.0)
-    out[4] = n_feat
-    out[5] = math.atan2(ty, tx)
-    out[6] = math.hypot(tx, ty)
-    return out
+        if far and scores[h] > second:
+            second = scores[h]
+    res[3] = second
+    return res
 
 
 @dataclass
@@ -620,50 +705,58 @@ class GeometricLocalizer:
         lo, hi = CEILING_COLOURS
         self._c_range = (lo * 255.0 - 1.0, hi * 255.0 + 1.0)
         self._bands = np.asarray(BANDS, np.float64)
+        self._lattices = TEXTURE_LATTICES if self.config.texture_depth else TEXTURE_LATTICES[:0]
 
     def analyse(self, img: np.ndarray):
-        """The column analysis of one uint8 [H, W, 3] image: (depth, points, directions, descriptors)."""
-        cam = self.camera
+        """The analysis of one uint8 [H, W, 3] image: per column depth, point, wall direction and
+        descriptor; floor samples and colours; the image; per column "looks rare"."""
+        cam, cfg = self.camera, self.config
         return analyse_image(
             img, self._shades, cam.focal, cam.camera_height, cam.wall_height, FOG,
-            self._c_range[0], self._c_range[1], self._bands,
+            self._c_range[0], self._c_range[1], self._bands, self._lattices, cfg.verify_max,
+            cfg.rare_max,
         )  # fmt: skip
 
     def estimate(self, goal_rgb: np.ndarray, rgb: np.ndarray) -> GoalEstimate:
         goal_rgb, rgb = check_images(self.camera, goal_rgb, rgb)
-        n = len(rgb)
-        stats = np.zeros((n, 9))
-        cfg = self.config
+        return self.scores(self.statistics(goal_rgb, rgb))
+
+    def statistics(self, goal_rgb: np.ndarray, rgb: np.ndarray) -> np.ndarray:
+        """float64 [B, len(STATS)]: `fit_pair` of every pair (checked uint8 batches)."""
+        cam, cfg = self.camera, self.config
+        p = np.array(
+            [cfg.depth_tol, cfg.verify_max, cfg.contradiction_weight, cam.camera_height, FOG,
+             cfg.floor_weight, cfg.rare_weight], np.float64,
+        )  # fmt: skip
+        stats = np.zeros((len(rgb), len(STATS)))
         g = None
-        for b in range(n):
+        for b in range(len(rgb)):
             if g is None or not np.array_equal(goal_rgb[b], goal_rgb[b - 1]):
                 g = self.analyse(goal_rgb[b])  # a batch often repeats one goal image
-            v = self.analyse(rgb[b])
             stats[b] = fit_pair(
-                g, v, self.camera.focal, self.camera.width, cfg.candidates, cfg.match_max,
-                cfg.verify_max, cfg.depth_tol, float(cfg.contradiction_weight), cfg.refine_iters,
-                cfg.min_inliers, self.camera.camera_height, FOG, float(cfg.floor_weight),
+                g, self.analyse(rgb[b]), cam.focal, cam.width, cfg.candidates, cfg.match_max,
+                cfg.min_inliers, cfg.refine_iters, cfg.refine_slack, p,
             )  # fmt: skip
-        return self.scores(stats)
+        return stats
 
     def scores(self, stats: np.ndarray) -> GoalEstimate:
-        """The estimate from `fit_pair`'s statistics [B, 7]."""
+        """The estimate from `statistics`: in view = verified share of the goal image's columns;
+        confidence = rare agreements (up to `features_full`) x (1 - how close the best other
+        motion came) x the agreements' share among agreements and contradictions."""
         cfg = self.config
-        n_in, n_con, _n_vis, second, n_feat, bear, rng, score, _floor = stats.T
-        w = self.camera.width
+        col = {name: stats[:, i] for i, name in enumerate(STATS)}
+        n_in, n_con = col["inliers"], col["contradictions"]
         fix = n_in >= cfg.min_inliers
-        in_view = n_in / w
-        ambiguity = second / np.maximum(score, 1.0)
+        ambiguity = col["second_score"] / np.maximum(col["score"], 1.0)
         conf = (
-            np.minimum(n_feat / cfg.features_full, 1.0)
+            np.minimum(col["rare_inliers"] / cfg.features_full, 1.0)
             * np.clip(1.0 - ambiguity, 0.0, 1.0)
             * n_in
             / np.maximum(n_in + n_con, 1.0)
         )
-        conf = np.where(fix, np.clip(conf, 0.0, 1.0), 0.0)
         return GoalEstimate(
-            in_view=in_view,
-            bearing=np.where(fix, bear, 0.0),
-            range=np.where(fix, rng, np.nan),
-            confidence=conf,
+            in_view=n_in / self.camera.width,
+            bearing=np.where(fix, col["bearing"], 0.0),
+            range=np.where(fix, col["range"], np.nan),
+            confidence=np.where(fix, np.clip(conf, 0.0, 1.0), 0.0),
         )

@@ -65,23 +65,13 @@ class Pairs:
         return len(self.rgb)
 
 
-def _standable(nav) -> np.ndarray:
-    """[M, 2] centres of free nav cells in the largest component with their 3x3 free."""
-    f = nav.free & (nav.labels == nav.largest_component)
-    ok = f.copy()
-    ok[1:-1, 1:-1] &= f[:-2, 1:-1] & f[2:, 1:-1] & f[1:-1, :-2] & f[1:-1, 2:]
-    ok[0, :] = ok[-1, :] = ok[:, 0] = ok[:, -1] = False
-    ij = np.argwhere(ok)
-    return np.stack([(ij[:, 1] + 0.5) * nav.cell, (ij[:, 0] + 0.5) * nav.cell], 1)
-
-
 def scene_pairs(
     scene_seed: int, goals: list[tuple[float, float, float]], spec: PairSpec, seed: int
 ) -> Pairs:
     """`spec.views_per_goal` pairs around each goal pose (x, y, heading) of one scene."""
     scene, nav = load_scene(f"gridhouse/{int(scene_seed)}")
     renderer = Renderer(scene, spec.image_size, spec.image_size, spec.hfov_deg, spec.camera_height)
-    cells = _standable(nav)
+    cells = nav.standable_points()
     rng = np.random.default_rng([int(seed), int(scene_seed), 0x6C6F63])  # "loc"
     rows: dict[str, list] = {k: [] for k in ("goal_rgb", "rgb", "goal_pose", "pose", *TRUTH)}
     for gx, gy, gh in goals:

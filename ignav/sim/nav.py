@@ -355,6 +355,16 @@ class NavGrid:
             return -1
         return int(self.labels[i, j])
 
+    def standable_points(self) -> np.ndarray:
+        """float64 [N, 2]: centres (x, y) of the free cells of the largest component whose 3x3
+        neighbourhood is free too (places to put a view or a goal)."""
+        f = self.free & (self.labels == self.largest_component)
+        ok = f.copy()
+        ok[1:-1, 1:-1] &= f[:-2, 1:-1] & f[2:, 1:-1] & f[1:-1, :-2] & f[1:-1, 2:]
+        ok[0, :] = ok[-1, :] = ok[:, 0] = ok[:, -1] = False
+        ij = np.argwhere(ok)
+        return np.stack([(ij[:, 1] + 0.5) * self.cell, (ij[:, 0] + 0.5) * self.cell], 1)
+
     def cell_center(self, i: int, j: int) -> tuple[float, float]:
         """Centre (x, y) of nav cell (row i, col j)."""
         return ((j + 0.5) * self.cell, (i + 0.5) * self.cell)

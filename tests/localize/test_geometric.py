@@ -1,0 +1,145 @@
+"""The geometric goal localiser: depth from images, estimates on real pairs, determinism, refusals."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ignav.errors import IgnavError
+from ignav.localize import Camera, build_localizer, localizer_from_config
+from ignav.localize.pairs import PairSpec, scene_pairs
+from ignav.localize.scoring import auc, bearing_error_deg
+from ignav.sim.env import load_scene
+from ignav.sim.render import Renderer
+from ignav.sim.visibility import bearing
+
+SCENE = 100000  # a val-split scene
+
+
+def _views(n: int, seed: int):
+    scene, nav = load_scene(f"gridhouse/{SCENE}")
+    renderer = Renderer(scene)
+    rng = np.random.default_rng(seed)
+    cells = nav.standable_points()
+    for _ in range(n):
+        x, y = cells[rng.integers(len(cells))]
+        h = rng.uniform(-math.pi, math.pi)
+        yield renderer.render_rgbd(x, y, h)
+
+
+def test_column_depth_follows_the_renderer_from_the_wall_top_and_the_texture():
+    loc = build_localizer("geometric")
+    far, near = [], []
+    for rgb, depth in _views(40, 0):
+        est = loc.analyse(rgb)[0]
+        true = depth[63].astype(np.float64)  # the row above the horizon always shows wall
+        ok = np.isfinite(est)
+        rel = np.abs(est[ok] - true[ok]) / true[ok]
+        far += list(rel[true[ok] >= 1.3])
+        near += list(rel[true[ok] < 1.3])
+        assert ok[true >= 1.35].all()  # every wall whose top edge is in view gets a depth
+    far, near = np.array(far), np.array(near)
+    assert np.median(far) < 0.02 and np.quantile(far, 0.9) < 0.05
+    assert len(near) > 100 and np.median(near) < 0.03  # near walls: from the texture's heights
+
+
+def test_a_view_stepped_back_from_the_goal_finds_it_straight_ahead():
+    loc = build_localizer("geometric")
+    scene, nav = load_scene(f"gridhouse/{SCENE}")
+    renderer = Renderer(scene)
+    rng = np.random.default_rng(3)
+    cells = nav.standable_points()
+    done = 0
+    for _ in range(3000):
+        gx, gy = cells[rng.integers(len(cells))]
+        gh = rng.uniform(-math.pi, math.pi)
+        x, y = gx - 1.5 * math.cos(gh), gy - 1.5 * math.sin(gh)
+        goal_rgb, goal_depth = renderer.render_rgbd(gx, gy, gh)
+        if not nav.is_free(x, y) or goal_depth[63, 64] < 1.5:
+            continue
+        rgb, depth = renderer.render_rgbd(x, y, gh)
+        if depth[63, 64] < goal_depth[63, 64] + 1.4:  # a wall between the two cameras
+            continue
+        est = loc.estimate(goal_rgb[None], rgb[None])
+        assert np.isfinite(est.range[0])  # a fix (its confidence may be low: plain walls)
+        assert abs(math.degrees(est.bearing[0])) < 10.0
+        assert est.range[0] == pytest.approx(1.5, rel=0.1)
+        assert est.in_view[0] > 0.5
+        done += 1
+        if done == 3:
+            return
+    pytest.fail("no clear pose found")
+
+
+@pytest.fixture(scope="module")
+def pairs():
+    _, nav = load_scene(f"gridhouse/{SCENE}")
+    rng = np.random.default_rng(1)
+    cells = nav.standable_points()
+    goals = [(*cells[rng.integers(len(cells))], rng.uniform(-math.pi, math.pi)) for _ in range(40)]
+    return scene_pairs(SCENE, goals, PairSpec(views_per_goal=2), 0)
+
+
+def test_on_pairs_sharing_the_goal_view_it_beats_straight_ahead(pairs):
+    est = build_localizer("geometric").estimate(pairs.goal_rgb, pairs.rgb)
+    shared = pairs.truth["overlap"] >= 0.5
+    assert shared.sum() >= 15
+    err = bearing_error_deg(est, pairs.truth)[shared]
+    prior = np.degrees(np.abs(pairs.truth["bearing"][shared]))
+    assert np.median(err) < 10.0 and np.median(err) < 0.6 * np.median(prior)
+    # the in-view score ranks pairs by shared content better than chance
+    assert auc(est.in_view, pairs.truth["overlap"] >= 0.25) > 0.65
+
+
+def test_pairs_carry_the_simulators_truth(pairs):
+    for i in range(0, len(pairs), 7):
+        (gx, gy, _), (x, y, h) = pairs.goal_pose[i], pairs.pose[i]
+        assert pairs.truth["bearing"][i] == pytest.approx(bearing(x, y, h, gx, gy))
+        assert pairs.truth["range"][i] == pytest.approx(math.hypot(gx - x, gy - y))
+        assert 0.3 - 1e-9 <= pairs.truth["range"][i] <= 5.0 + 1e-9
+    assert 0.3 < pairs.truth["in_frustum"].mean() < 0.7
+
+
+def test_estimates_are_deterministic_and_batch_independent(pairs):
+    loc = build_localizer("geometric")
+    a = loc.estimate(pairs.goal_rgb[:12], pairs.rgb[:12])
+    b = loc.estimate(pairs.goal_rgb[:12], pairs.rgb[:12])
+    one = [loc.estimate(pairs.goal_rgb[i : i + 1], pairs.rgb[i : i + 1]) for i in range(12)]
+    for key in ("in_view", "bearing", "range", "confidence"):
+        np.testing.assert_array_equal(getattr(a, key), getattr(b, key))
+        np.testing.assert_array_equal(
+            getattr(a, key), np.concatenate([getattr(o, key) for o in one])
+        )
+    fix = np.isfinite(a.range)
+    assert (a.bearing[~fix] == 0).all() and (a.confidence[~fix] == 0).all()
+
+
+def test_bad_input_is_one_clear_error(pairs):
+    loc = build_localizer("geometric")
+    g, v = pairs.goal_rgb[:2], pairs.rgb[:2]
+    with pytest.raises(IgnavError, match="images are 64x64, but the localiser's camera is 128x128"):
+        loc.estimate(g[:, ::2, ::2], v[:, ::2, ::2])
+    with pytest.raises(IgnavError, match="empty batch"):
+        loc.estimate(g[:0], v[:0])
+    with pytest.raises(IgnavError, match="must be uint8"):
+        loc.estimate(g.astype(np.float32), v)
+    with pytest.raises(IgnavError, match="one image"):
+        loc.estimate(g[0], v[0])
+    with pytest.raises(IgnavError, match="holds 2 images but rgb holds 1"):
+        loc.estimate(g, v[:1])
+    with pytest.raises(IgnavError, match="did you mean 'verify_max'"):
+        build_localizer("geometric", verify_mx=0.1)
+    with pytest.raises(IgnavError, match=r"unknown localizer 'geometrc'.*did you mean 'geometric'"):
+        build_localizer("geometrc")
+    with pytest.raises(IgnavError, match=r"localizer\.depth_tol must be a number in"):
+        build_localizer("geometric", depth_tol=-1)
+
+
+def test_a_localiser_whose_camera_is_not_the_sims_is_refused():
+    sim = {"width": 128, "height": 128, "hfov_deg": 90.0, "camera_height": 1.25}
+    cfg = {"name": "geometric", "camera": {**sim, "hfov_deg": 70.0}}
+    with pytest.raises(IgnavError, match=r"hfov 70 deg.*but the sim's is 128x128, hfov 90 deg"):
+        localizer_from_config(cfg, type("Sim", (), sim))
+    assert Camera(**sim).focal == pytest.approx(64.0)

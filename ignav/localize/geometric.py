@@ -43,25 +43,25 @@ DESC = 3 * len(BANDS)
 
 
 @dataclass(frozen=True)
-class GeometricConfig:
-    """Settings of the geometric localiser (defaults chosen on val-split pairs).
+class FitConfig:
+    """Settings of the correspondence, rigid fit and scores that every column localiser shares
+    (`GeometricConfig` and `ignav.localize.learned.LearnedConfig` add their own; defaults chosen on
+    val-split pairs).
 
     candidates: view columns kept per goal column as correspondences.
-    match_max: largest descriptor distance (mean abs. colour difference, 0..1) of a correspondence.
+    match_max: largest descriptor distance (mean abs. difference) of a correspondence.
     verify_max: largest descriptor distance at which a verified column agrees in appearance.
     depth_tol: relative depth agreement in verification (plus 0.1 m).
     contradiction_weight: what one see-through contradiction costs against one agreement.
     refine_iters: least-squares refinements of the best motion.
     refine_slack: a refinement is kept while it lowers the motion's score by at most this share.
     min_inliers: fewer verified columns than this give no fix.
-    features_full: verified columns with structure (corners, depth jumps, appearance edges) at
-        which the structure term of the confidence reaches 1.
+    features_full: verified rare columns at which the structure term of the confidence reaches 1.
     floor_weight: weight of the floor check (goal floor samples carried into the view) in a
         motion's score.
     rare_max: a goal column looks rare when at most this share of the goal image's columns look
         like it; verified rare columns make the confidence.
     rare_weight: extra score of a motion per agreement at a rare column.
-    texture_depth: depth of near walls (top edge out of view) from their texture's known heights.
     """
 
     candidates: int = 3
@@ -74,7 +74,6 @@ class GeometricConfig:
     min_inliers: int = 6
     features_full: int = 16
     floor_weight: float = 1.0
-    texture_depth: bool = True
     rare_max: float = 0.2
     rare_weight: float = 1.0
 
@@ -101,6 +100,16 @@ class GeometricConfig:
             raise IgnavError(
                 f"localizer.min_inliers must be an integer >= 2, got {self.min_inliers!r}"
             )
+
+
+@dataclass(frozen=True)
+class GeometricConfig(FitConfig):
+    """Settings of the geometric localiser: `FitConfig`'s, plus
+
+    texture_depth: depth of near walls (top edge out of view) from their texture's known heights.
+    """
+
+    texture_depth: bool = True
 
 
 # ---------------------------------------------------------------------------------------------
@@ -234,31 +243,11 @@ def _texture_depth(img, c, focal, cam_h, lattices):
 
 
 @numba.njit(cache=True)
-def analyse_image(
-    img, s, focal, cam_h, wall_h, fog, c_lo, c_hi, bands, lattices, alike_max, rare_max
-):
-    """Per column of one image: depth (NaN: none), point (fwd, left), unit wall direction
-    (NaN: none) and descriptor [W, 3 * bands]."""
-    H, W = img.shape[0], img.shape[1]
-    hz = 0.5 * H
-    n_up = 0
-    while n_up < H and n_up + 0.5 < hz:
-        n_up += 1
-    top_k = (wall_h - cam_h) * focal
-    depth = np.full(W, np.nan)
-    for c in range(W):
-        lo = np.full(3, -1e9)
-        hi = np.full(3, 1e9)
-        _interval_ok(img, 0, c, s, lo, hi, 0.25)
-        if not _in_ceiling_range(lo, hi, c_lo, c_hi):
-            # the top row is no ceiling: a wall nearer than top_k / (hz - 0.5)
-            if lattices.shape[0]:
-                depth[c] = _texture_depth(img, c, focal, cam_h, lattices)
-            continue
-        e = _edge_row(img, c, s, n_up, c_lo, c_hi, 3, 0.25)
-        if e >= n_up or e < 1:
-            continue
-        depth[c] = top_k / (hz - e)
+def column_geometry(depth, focal):
+    """Per column of a depth row [W] (NaN: none): the back-projected point (forward, left) [W, 2]
+    and the unit wall direction [W, 2] (NaN where the neighbours two columns away are missing or
+    the wall bends: a corner or a depth jump)."""
+    W = depth.shape[0]
     pts = np.full((W, 2), np.nan)
     for c in range(W):
         if depth[c] == depth[c]:
@@ -285,6 +274,58 @@ def analyse_image(
             continue
         tang[c, 0] = dx / n
         tang[c, 1] = dy / n
+    return pts, tang
+
+
+@numba.njit(cache=True)
+def rare_columns(depth, desc, alike_max, rare_max):
+    """bool [W]: columns with a depth whose descriptor at most `rare_max` of the image's columns
+    with a depth match within `alike_max` (a picture, another room through a door: the plain
+    walls of one room look alike everywhere, so only these pin a motion down)."""
+    W = depth.shape[0]
+    rare = np.zeros(W, np.bool_)
+    n_valid = 0
+    for c in range(W):
+        if depth[c] == depth[c]:
+            n_valid += 1
+    for c in range(W):
+        if depth[c] != depth[c]:
+            continue
+        alike = 0
+        for c2 in range(W):
+            if depth[c2] == depth[c2] and _desc_dist(desc, c, desc, c2) <= alike_max:
+                alike += 1
+        rare[c] = alike <= rare_max * n_valid
+    return rare
+
+
+@numba.njit(cache=True)
+def analyse_image(
+    img, s, focal, cam_h, wall_h, fog, c_lo, c_hi, bands, lattices, alike_max, rare_max
+):
+    """Per column of one image: depth (NaN: none), point (fwd, left), unit wall direction
+    (NaN: none) and descriptor [W, 3 * bands]."""
+    H, W = img.shape[0], img.shape[1]
+    hz = 0.5 * H
+    n_up = 0
+    while n_up < H and n_up + 0.5 < hz:
+        n_up += 1
+    top_k = (wall_h - cam_h) * focal
+    depth = np.full(W, np.nan)
+    for c in range(W):
+        lo = np.full(3, -1e9)
+        hi = np.full(3, 1e9)
+        _interval_ok(img, 0, c, s, lo, hi, 0.25)
+        if not _in_ceiling_range(lo, hi, c_lo, c_hi):
+            # the top row is no ceiling: a wall nearer than top_k / (hz - 0.5)
+            if lattices.shape[0]:
+                depth[c] = _texture_depth(img, c, focal, cam_h, lattices)
+            continue
+        e = _edge_row(img, c, s, n_up, c_lo, c_hi, 3, 0.25)
+        if e >= n_up or e < 1:
+            continue
+        depth[c] = top_k / (hz - e)
+    pts, tang = column_geometry(depth, focal)
     nb = bands.shape[0]
     desc = np.full((W, 3 * nb), np.nan)
     for c in range(W):
@@ -340,21 +381,8 @@ def analyse_image(
             fcol[ns, 1] = img[r, c, 1] * k
             fcol[ns, 2] = img[r, c, 2] * k
             ns += 1
-    # Columns that look rare in this image (a picture, another room through a door): the plain
-    # walls of one room look alike everywhere, so only these pin a motion down.
-    rare = np.zeros(W, np.bool_)
-    n_valid = 0
-    for c in range(W):
-        if depth[c] == depth[c]:
-            n_valid += 1
-    for c in range(W):
-        if depth[c] != depth[c]:
-            continue
-        alike = 0
-        for c2 in range(W):
-            if depth[c2] == depth[c2] and _desc_dist(desc, c, desc, c2) <= alike_max:
-                alike += 1
-        rare[c] = alike <= rare_max * n_valid
+    # Columns that look rare in this image (a picture, another room through a door).
+    rare = rare_columns(depth, desc, alike_max, rare_max)
     # Keep the floor samples whose colour is frequent among them: the floor's two colours cover
     # most of the image's lower part; a furniture block (not on the floor plane) is dropped.
     hist = np.zeros(16 * 16 * 16, np.int64)
@@ -723,40 +751,52 @@ class GeometricLocalizer:
 
     def statistics(self, goal_rgb: np.ndarray, rgb: np.ndarray) -> np.ndarray:
         """float64 [B, len(STATS)]: `fit_pair` of every pair (checked uint8 batches)."""
-        cam, cfg = self.camera, self.config
-        p = np.array(
-            [cfg.depth_tol, cfg.verify_max, cfg.contradiction_weight, cam.camera_height, FOG,
-             cfg.floor_weight, cfg.rare_weight], np.float64,
-        )  # fmt: skip
-        stats = np.zeros((len(rgb), len(STATS)))
-        g = None
+        goals, g = [], None
         for b in range(len(rgb)):
             if g is None or not np.array_equal(goal_rgb[b], goal_rgb[b - 1]):
                 g = self.analyse(goal_rgb[b])  # a batch often repeats one goal image
-            stats[b] = fit_pair(
-                g, self.analyse(rgb[b]), cam.focal, cam.width, cfg.candidates, cfg.match_max,
-                cfg.min_inliers, cfg.refine_iters, cfg.refine_slack, p,
-            )  # fmt: skip
-        return stats
+            goals.append(g)
+        return fit_batch(goals, (self.analyse(v) for v in rgb), self.camera, self.config)
 
     def scores(self, stats: np.ndarray) -> GoalEstimate:
-        """The estimate from `statistics`: in view = verified share of the goal image's columns;
-        confidence = rare agreements (up to `features_full`) x (1 - how close the best other
-        motion came) x the agreements' share among agreements and contradictions."""
-        cfg = self.config
-        col = {name: stats[:, i] for i, name in enumerate(STATS)}
-        n_in, n_con = col["inliers"], col["contradictions"]
-        fix = n_in >= cfg.min_inliers
-        ambiguity = col["second_score"] / np.maximum(col["score"], 1.0)
-        conf = (
-            np.minimum(col["rare_inliers"] / cfg.features_full, 1.0)
-            * np.clip(1.0 - ambiguity, 0.0, 1.0)
-            * n_in
-            / np.maximum(n_in + n_con, 1.0)
-        )
-        return GoalEstimate(
-            in_view=n_in / self.camera.width,
-            bearing=np.where(fix, col["bearing"], 0.0),
-            range=np.where(fix, col["range"], np.nan),
-            confidence=np.where(fix, np.clip(conf, 0.0, 1.0), 0.0),
-        )
+        """The estimate from `statistics` (see `estimate_from_stats`)."""
+        return estimate_from_stats(stats, self.config, self.camera.width)
+
+
+def fit_batch(goals, views, camera: Camera, cfg: FitConfig) -> np.ndarray:
+    """float64 [B, len(STATS)]: `fit_pair` of every (goal, view) pair of analyses (the tuples
+    `analyse_image` returns; `goals` may repeat one object)."""
+    p = np.array(
+        [cfg.depth_tol, cfg.verify_max, cfg.contradiction_weight, camera.camera_height, FOG,
+         cfg.floor_weight, cfg.rare_weight], np.float64,
+    )  # fmt: skip
+    rows = [
+        fit_pair(
+            g, v, camera.focal, camera.width, cfg.candidates, cfg.match_max, cfg.min_inliers,
+            cfg.refine_iters, cfg.refine_slack, p,
+        )  # fmt: skip
+        for g, v in zip(goals, views, strict=True)
+    ]
+    return np.stack(rows) if rows else np.zeros((0, len(STATS)))
+
+
+def estimate_from_stats(stats: np.ndarray, cfg: FitConfig, width: int) -> GoalEstimate:
+    """The estimate from `fit_batch`'s statistics: in view = verified share of the goal image's
+    `width` columns; confidence = rare agreements (up to `features_full`) x (1 - how close the
+    best other motion came) x the agreements' share among agreements and contradictions."""
+    col = {name: stats[:, i] for i, name in enumerate(STATS)}
+    n_in, n_con = col["inliers"], col["contradictions"]
+    fix = n_in >= cfg.min_inliers
+    ambiguity = col["second_score"] / np.maximum(col["score"], 1.0)
+    conf = (
+        np.minimum(col["rare_inliers"] / cfg.features_full, 1.0)
+        * np.clip(1.0 - ambiguity, 0.0, 1.0)
+        * n_in
+        / np.maximum(n_in + n_con, 1.0)
+    )
+    return GoalEstimate(
+        in_view=n_in / width,
+        bearing=np.where(fix, col["bearing"], 0.0),
+        range=np.where(fix, col["range"], np.nan),
+        confidence=np.where(fix, np.clip(conf, 0.0, 1.0), 0.0),
+    )

@@ -1,0 +1,76 @@
+"""`ColumnNet`: per image column, the wall's log depth and a descriptor (pure torch).
+
+A small CNN that keeps every image column (stride 1 along the width) and folds the height away:
+strided 3x3 convolutions halve the rows (the width stays), the remaining rows are stacked into
+channels, then 1-D convolutions along the columns mix neighbours. Out come, at full column
+resolution W, log perpendicular depth [B, W] and an L2-normalised descriptor [B, W, D]. The
+learned localiser (`ignav.localize.learned`) builds the geometric localiser's per-column analysis
+from them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+
+@dataclass(frozen=True)
+class ColumnNetConfig:
+    """Architecture: `channels` of the row-halving convolutions (each one halves the rows),
+    `hidden` width and `column_layers` 1-D convolutions (kernel `kernel`) along the columns, and
+    the descriptor size `desc_dim`. `image_size` is the input height (and width)."""
+
+    image_size: int = 128
+    rows: int = 64  # the image is first resized to this many rows (averaging), columns kept
+    channels: tuple[int, ...] = (16, 32, 32)
+    hidden: int = 64
+    column_layers: int = 2
+    kernel: int = 5
+    desc_dim: int = 16
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["channels"] = list(self.channels)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> ColumnNetConfig:
+        d = dict(d)
+        d["channels"] = tuple(int(c) for c in d["channels"])
+        return cls(**d)
+
+
+class ColumnNet(nn.Module):
+    """uint8 [B, H, W, 3] -> (log depth [B, W], unit descriptor [B, W, D])."""
+
+    def __init__(self, config: ColumnNetConfig) -> None:
+        super().__init__()
+        self.config = config
+        convs, c_in, rows = [], 3, config.rows
+        for c in config.channels:
+            convs.append(nn.Conv2d(c_in, c, 3, stride=(2, 1), padding=1))
+            c_in, rows = c, (rows + 1) // 2
+        self.convs = nn.ModuleList(convs)
+        self.fold = nn.Conv1d(c_in * rows, config.hidden, 1)
+        pad = config.kernel // 2
+        self.columns = nn.ModuleList(
+            nn.Conv1d(config.hidden, config.hidden, config.kernel, padding=pad)
+            for _ in range(config.column_layers)
+        )
+        self.out = nn.Conv1d(config.hidden, 1 + config.desc_dim, 1)
+
+    def forward(self, images: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        x = images.permute(0, 3, 1, 2).float() * (1.0 / 255.0) - 0.5
+        if x.shape[2] != self.config.rows:
+            x = F.adaptive_avg_pool2d(x, (self.config.rows, x.shape[3]))
+        for conv in self.convs:
+            x = F.relu(conv(x))
+        b, c, h, w = x.shape
+        x = F.relu(self.fold(x.reshape(b, c * h, w)))
+        for conv in self.columns:
+            x = x + F.relu(conv(x))
+        y = self.out(x)
+        return y[:, 0], F.normalize(y[:, 1:], dim=1).transpose(1, 2)

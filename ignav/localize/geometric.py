@@ -770,13 +770,14 @@ def fit_batch(goals, views, camera: Camera, cfg: FitConfig) -> np.ndarray:
         [cfg.depth_tol, cfg.verify_max, cfg.contradiction_weight, camera.camera_height, FOG,
          cfg.floor_weight, cfg.rare_weight], np.float64,
     )  # fmt: skip
-    rows = [
-        fit_pair(
-            g, v, camera.focal, camera.width, cfg.candidates, cfg.match_max, cfg.min_inliers,
-            cfg.refine_iters, cfg.refine_slack, p,
-        )  # fmt: skip
-        for g, v in zip(goals, views, strict=True)
-    ]
+    rows = []
+    for g, v in zip(goals, views, strict=True):
+        rows.append(
+            fit_pair(
+                g, v, camera.focal, camera.width, cfg.candidates, cfg.match_max,
+                cfg.min_inliers, cfg.refine_iters, cfg.refine_slack, p,
+            )  # fmt: skip
+        )
     return np.stack(rows) if rows else np.zeros((0, len(STATS)))
 
 

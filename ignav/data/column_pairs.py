@@ -164,7 +164,12 @@ def join(parts: list[ColumnPairs]) -> ColumnPairs:
 
 
 def column_batch(
-    spec: ColumnPairSpec, seed: int, step: int, scene_range: tuple[int, int], scenes: int, per_scene: int
+    spec: ColumnPairSpec,
+    seed: int,
+    step: int,
+    scene_range: tuple[int, int],
+    scenes: int,
+    per_scene: int,
 ) -> ColumnPairs:
     """The training batch of `step`: `per_scene` pairs in each of `scenes` scenes drawn from the
     seed range [lo, hi); a pure function of its arguments."""

@@ -772,12 +772,11 @@ def fit_batch(goals, views, camera: Camera, cfg: FitConfig) -> np.ndarray:
     )  # fmt: skip
     rows = []
     for g, v in zip(goals, views, strict=True):
-        rows.append(
-            fit_pair(
-                g, v, camera.focal, camera.width, cfg.candidates, cfg.match_max,
-                cfg.min_inliers, cfg.refine_iters, cfg.refine_slack, p,
-            )  # fmt: skip
-        )
+        row = fit_pair(
+            g, v, camera.focal, camera.width, cfg.candidates, cfg.match_max, cfg.min_inliers,
+            cfg.refine_iters, cfg.refine_slack, p,
+        )  # fmt: skip
+        rows.append(row)
     return np.stack(rows) if rows else np.zeros((0, len(STATS)))
 
 

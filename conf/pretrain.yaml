@@ -17,6 +17,7 @@ seed: 0
 torch_threads: 1         # as in train.yaml: one intra-op thread is fastest on a shared 2-core machine
 
 pretrain:
+  objective: pair        # pair: the encoder pretraining below; localizer: +experiment=localizer
   name: ${encoder.name}_gridhouse
   out_dir: ${paths.log_dir}/pretrain/${pretrain.name}
   seed: ${seed}

@@ -8,7 +8,7 @@ import sys
 import hydra
 from omegaconf import DictConfig
 
-from ignav.errors import exit_on_error
+from ignav.errors import IgnavError, exit_on_error
 from ignav.utils.run_dirs import discard_refused_run_dir  # (and registers conf/hydra's resolvers)
 
 _ARGV = list(sys.argv[1:])
@@ -23,6 +23,14 @@ def command_line() -> str:
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error(discard_refused_run_dir):
+        objective = cfg.pretrain.get("objective", "pair")
+        if objective not in ("pair", "localizer"):
+            raise IgnavError(f"pretrain.objective must be pair or localizer, got {objective!r}")
+        if objective == "localizer":
+            from ignav.models.column_trainer import report, train_localizer
+
+            report(cfg, train_localizer(cfg, command_line()))
+            return
         from ignav.models.pretrainer import pretrain
 
         manifest = pretrain(cfg, command_line())

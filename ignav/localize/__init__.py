@@ -2,8 +2,9 @@
 
 One public entry, `build_localizer(name, **overrides)`; every localiser follows `Localizer`
 (`estimate(goal_rgb, rgb) -> GoalEstimate`). `geometric` is training-free (GridHouse's camera
-model: wall-edge depth, distance-invariant column descriptors, a verified rigid fit). numpy,
-numba and `ignav.sim` only.
+model: wall-edge depth, distance-invariant column descriptors, a verified rigid fit); `learned`
+runs the same fit on a trained network's per-column depth and descriptors. numpy, numba and
+`ignav.sim` only at import: torch comes in when a `learned` localiser is built.
 """
 
 from __future__ import annotations
@@ -14,8 +15,10 @@ from dataclasses import fields
 from ignav.errors import IgnavError
 from ignav.localize.base import Camera, GoalEstimate, Localizer, check_images
 from ignav.localize.geometric import GeometricConfig, GeometricLocalizer
+from ignav.localize.learned import LearnedConfig
 
-LOCALIZERS = ("geometric",)
+LOCALIZERS = ("geometric", "learned")
+CONFIGS = {"geometric": GeometricConfig, "learned": LearnedConfig}
 
 
 def _nearest(key: str, valid) -> str:
@@ -25,7 +28,7 @@ def _nearest(key: str, valid) -> str:
 
 def build_localizer(name: str, **overrides) -> Localizer:
     """The localiser `name` with its settings overridden: `camera={...}` (Camera fields) and the
-    localiser's own settings (for `geometric`: `GeometricConfig` fields). IgnavError on an unknown
+    localiser's own settings (`GeometricConfig` / `LearnedConfig` fields). IgnavError on an unknown
     name or key, naming the nearest valid one."""
     if name not in LOCALIZERS:
         raise IgnavError(f"unknown localizer {name!r}{_nearest(str(name), LOCALIZERS)}")
@@ -34,11 +37,16 @@ def build_localizer(name: str, **overrides) -> Localizer:
     for key in camera:
         if key not in cam_keys:
             raise IgnavError(f"unknown localizer.camera key {key!r}{_nearest(key, cam_keys)}")
-    keys = {f.name for f in fields(GeometricConfig)}
+    keys = {f.name for f in fields(CONFIGS[name])}
     for key in overrides:
         if key not in keys:
             raise IgnavError(f"unknown localizer key {key!r}{_nearest(key, keys | {'camera'})}")
-    return GeometricLocalizer(camera=Camera(**camera), config=GeometricConfig(**overrides))
+    config = CONFIGS[name](**overrides)
+    if name == "learned":
+        from ignav.localize.learned import LearnedLocalizer  # loads torch and the weights
+
+        return LearnedLocalizer(camera=Camera(**camera), config=config)
+    return GeometricLocalizer(camera=Camera(**camera), config=config)
 
 
 def localizer_from_config(localizer_cfg, sim_cfg) -> Localizer:
@@ -60,6 +68,7 @@ __all__ = [
     "GeometricConfig",
     "GeometricLocalizer",
     "GoalEstimate",
+    "LearnedConfig",
     "Localizer",
     "build_localizer",
     "check_images",

@@ -1,0 +1,160 @@
+"""`localizer=learned`: the geometric localiser's rigid fit on a trained network's per-column analysis.
+
+`ColumnNet` (`ignav.models.column_net`, trained by `python -m ignav.pretrain +experiment=localizer`
+on the renderer's free per-column depth and column correspondences) gives, for every image column,
+the wall's depth and a descriptor that stays the same for the same surface across views and
+distances. From them this module builds the per-column analysis that
+`ignav.localize.geometric.analyse_image` builds from wall edges (points, wall directions, rare
+columns; no floor samples), then runs the same proposals, dense verification, refinement and scores
+(`geometric.fit_batch`, `geometric.estimate_from_stats`), with descriptor thresholds of its own.
+Nothing here assumes GridHouse's wall height: what carries over to other scenes is the network.
+
+torch is imported only when a `LearnedLocalizer` is built (`import ignav.localize` stays torch-free).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ignav.errors import IgnavError
+from ignav.localize.base import Camera, GoalEstimate, check_images
+from ignav.localize.geometric import (
+    FitConfig,
+    column_geometry,
+    estimate_from_stats,
+    fit_batch,
+    rare_columns,
+)
+
+SHIPPED = "ignav:localizers/column_net_gridhouse"  # ignav:<path> = a directory under ignav/assets/
+WEIGHT_FILES = ("model.safetensors", "config.json", "manifest.json")
+
+
+@dataclass(frozen=True)
+class LearnedConfig(FitConfig):
+    """Settings of the learned localiser: `FitConfig`'s (its own descriptor thresholds, chosen on
+    val-split pairs; no floor check: the network gives no floor samples), plus
+
+    weights: the directory holding model.safetensors, config.json and manifest.json (`ignav:<path>`
+        names one shipped under ignav/assets/).
+    batch: images through the network at once.
+    """
+
+    match_max: float = 0.06
+    verify_max: float = 0.05
+    floor_weight: float = 0.0
+    weights: str = SHIPPED
+    batch: int = 256
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not (isinstance(self.batch, int) and self.batch >= 1):
+            raise IgnavError(f"localizer.batch must be an integer >= 1, got {self.batch!r}")
+
+
+def weights_dir(weights: str) -> Path:
+    """The weights directory `weights` names, or IgnavError when it lacks one of `WEIGHT_FILES`."""
+    from ignav.models.encoder import resolve_weights
+
+    path = Path(resolve_weights(str(weights))).expanduser()
+    missing = [f for f in WEIGHT_FILES if not (path / f).is_file()]
+    if missing:
+        raise IgnavError(
+            f"localizer.weights={weights}: {path} holds no {', '.join(missing)}; train one with "
+            "`python -m ignav.pretrain +experiment=localizer` and pass its pretrain.out_dir"
+        )
+    return path
+
+
+def load_column_net(weights: str, camera: Camera):
+    """(ColumnNet in eval mode, its manifest) from a weights directory trained for `camera`;
+    IgnavError when the directory is incomplete or its manifest's camera is another one."""
+    from safetensors.torch import load_file
+
+    from ignav.models.column_net import ColumnNet, ColumnNetConfig
+
+    path = weights_dir(weights)
+    manifest = json.loads((path / "manifest.json").read_text())
+    theirs = manifest.get("camera")
+    if theirs != asdict(camera):
+        raise IgnavError(
+            f"localizer.weights={weights} were trained for the camera {theirs}, but the "
+            f"localiser's camera is {asdict(camera)}; train weights for this camera "
+            "(python -m ignav.pretrain +experiment=localizer with the same sim.*)"
+        )
+    net = ColumnNet(ColumnNetConfig.from_dict(json.loads((path / "config.json").read_text())))
+    net.load_state_dict(load_file(str(path / "model.safetensors")))
+    net.eval()
+    return net, manifest
+
+
+def analyses(
+    log_depth: np.ndarray, desc: np.ndarray, images: np.ndarray, camera: Camera, cfg: FitConfig
+):
+    """Per image, the tuple `geometric.analyse_image` returns, from the network's outputs
+    (log depth [N, W], descriptors [N, W, D]): depth, points, wall directions, descriptors, no
+    floor samples, the image, rare columns."""
+    out = []
+    no_pts, no_col = np.zeros((0, 2)), np.zeros((0, 3))
+    for k in range(len(images)):
+        depth = np.exp(log_depth[k].astype(np.float64))
+        d = np.ascontiguousarray(desc[k], np.float64)
+        pts, tang = column_geometry(depth, camera.focal)
+        rare = rare_columns(depth, d, cfg.verify_max, cfg.rare_max)
+        out.append((depth, pts, tang, d, no_pts, no_col, images[k], rare))
+    return out
+
+
+@dataclass
+class LearnedLocalizer:
+    """Goal localiser from a trained `ColumnNet` and the geometric rigid fit (module docstring)."""
+
+    camera: Camera = field(default_factory=Camera)
+    config: LearnedConfig = field(default_factory=LearnedConfig)
+    name: str = "learned"
+    net: object = None  # a ColumnNet already in memory (training's held-out figures); else loaded
+
+    def __post_init__(self) -> None:
+        if self.net is None:
+            self.net, self.manifest = load_column_net(self.config.weights, self.camera)
+        else:
+            self.manifest = {}
+
+    def network(self, images: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(log depth [N, W], descriptors [N, W, D]) of uint8 images [N, H, W, 3]."""
+        import torch
+
+        depth, desc = [], []
+        with torch.no_grad():
+            for k in range(0, len(images), self.config.batch):
+                d, e = self.net(torch.from_numpy(images[k : k + self.config.batch]))
+                depth.append(d.numpy())
+                desc.append(e.numpy())
+        return np.concatenate(depth), np.concatenate(desc)
+
+    def analyse(self, images: np.ndarray) -> list:
+        """The analyses (`analyses`) of uint8 images [N, H, W, 3]."""
+        log_depth, desc = self.network(images)
+        return analyses(log_depth, desc, images, self.camera, self.config)
+
+    def estimate(self, goal_rgb: np.ndarray, rgb: np.ndarray) -> GoalEstimate:
+        goal_rgb, rgb = check_images(self.camera, goal_rgb, rgb)
+        return self.scores(self.statistics(goal_rgb, rgb))
+
+    def statistics(self, goal_rgb: np.ndarray, rgb: np.ndarray) -> np.ndarray:
+        """float64 [B, len(geometric.STATS)] of every pair (checked uint8 batches); each run of
+        one repeated goal image goes through the network once."""
+        first = [0] + [
+            b for b in range(1, len(rgb)) if not np.array_equal(goal_rgb[b], goal_rgb[b - 1])
+        ]
+        an = self.analyse(np.concatenate([goal_rgb[first], rgb]))
+        goal_of = np.cumsum(np.isin(np.arange(len(rgb)), first)) - 1
+        goals = [an[i] for i in goal_of]
+        return fit_batch(goals, an[len(first) :], self.camera, self.config)
+
+    def scores(self, stats: np.ndarray) -> GoalEstimate:
+        return estimate_from_stats(stats, self.config, self.camera.width)

@@ -265,8 +265,8 @@ def train_localizer(cfg: DictConfig, command: str) -> dict:
             history.append(loss.item())
             bar.update(1)
             if (step + 1) % int(p.log_every) == 0 or step + 1 == steps:
-                figures = {k: float(v) for k, v in losses.items()} | {"loss": float(loss)}
-                bar.set_postfix(loss=f"{float(loss):.3f}")
+                figures = {k: v.item() for k, v in losses.items()} | {"loss": loss.item()}
+                bar.set_postfix(loss=f"{loss.item():.3f}")
                 if not p.progress:
                     print(
                         f"step {step + 1}: " + " ".join(f"{k} {v:.4f}" for k, v in figures.items()),

@@ -54,8 +54,8 @@ class GeometricConfig:
     refine_iters: least-squares refinements of the best motion.
     refine_slack: a refinement is kept while it lowers the motion's score by at most this share.
     min_inliers: fewer verified columns than this give no fix.
-    features_full: verified columns with structure (corners, depth jumps, appearance edges) at
-        which the structure term of the confidence reaches 1.
+    features_full: verified rare columns at which the confidence's structure term reaches 1.
+    support_full: verified columns at which the confidence's support term reaches 1.
     floor_weight: weight of the floor check (goal floor samples carried into the view) in a
         motion's score.
     rare_max: a goal column looks rare when at most this share of the goal image's columns look
@@ -73,6 +73,7 @@ class GeometricConfig:
     refine_slack: float = 0.1
     min_inliers: int = 6
     features_full: int = 16
+    support_full: int = 64
     floor_weight: float = 1.0
     texture_depth: bool = True
     rare_max: float = 0.2
@@ -741,8 +742,9 @@ class GeometricLocalizer:
 
     def scores(self, stats: np.ndarray) -> GoalEstimate:
         """The estimate from `statistics`: in view = verified share of the goal image's columns;
-        confidence = rare agreements (up to `features_full`) x (1 - how close the best other
-        motion came) x the agreements' share among agreements and contradictions."""
+        confidence = rare agreements (up to `features_full`) x agreements (up to `support_full`)
+        x (1 - how close the best other motion came) x the agreements' share among agreements
+        and contradictions."""
         cfg = self.config
         col = {name: stats[:, i] for i, name in enumerate(STATS)}
         n_in, n_con = col["inliers"], col["contradictions"]
@@ -750,6 +752,7 @@ class GeometricLocalizer:
         ambiguity = col["second_score"] / np.maximum(col["score"], 1.0)
         conf = (
             np.minimum(col["rare_inliers"] / cfg.features_full, 1.0)
+            * np.minimum(n_in / cfg.support_full, 1.0)
             * np.clip(1.0 - ambiguity, 0.0, 1.0)
             * n_in
             / np.maximum(n_in + n_con, 1.0)

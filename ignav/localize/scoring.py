@@ -88,19 +88,19 @@ def choose_in_view_threshold(estimate: GoalEstimate, truth: dict) -> float:
 def choose_confidence_threshold(
     estimate: GoalEstimate, truth: dict, precision: float = 0.95, false_alarm: float = 0.01
 ) -> float:
-    """The smallest confidence threshold at which the confident answers are `precision` right and
-    fire on at most `false_alarm` of the pairs sharing nothing (choose it on val); where none
-    reaches both, the one with the best precision."""
+    """The smallest confidence threshold at which the confident answers on the pairs sharing the
+    goal view are `precision` right and fire on at most `false_alarm` of the pairs sharing
+    nothing (choose it on val); where none reaches both, the most precise one that fires at all."""
     conf = np.asarray(estimate.confidence)
     ok = right(estimate, truth)
+    shared = overlap_seen(truth["overlap"])
     empty = np.asarray(truth["overlap"]) <= 0.0
-    grid = np.round(np.arange(0.01, 1.0, 0.01), 2)
-    best, best_p = float(grid[-1]), -1.0
-    for t in grid:
+    best, best_p = 1.0, -1.0
+    for t in np.round(np.arange(0.01, 1.0, 0.01), 2):
         c = conf >= t
-        if not c.any():
+        if not (c & shared).any():
             break
-        p = float(ok[c].mean())
+        p = float(ok[c & shared].mean())
         fa = float(c[empty].mean()) if empty.any() else 0.0
         if p >= precision and fa <= false_alarm:
             return float(t)
@@ -116,7 +116,7 @@ def band_rows(
     err = bearing_error_deg(estimate, truth)
     rerr = range_error(estimate, truth)
     ok = right(estimate, truth)
-    fix = np.asarray(estimate.confidence) > 0
+    fix = np.isfinite(np.asarray(estimate.range, np.float64))  # an estimate, however confident
     conf = np.asarray(estimate.confidence) >= confidence_threshold
     seen = overlap_seen(truth["overlap"])
     said = np.asarray(estimate.in_view) > in_view_threshold

@@ -8,16 +8,15 @@ from __future__ import annotations
 
 import time
 
-import hydra
 from omegaconf import DictConfig
 
 from ignav.config_schema import validate_app
 from ignav.data.collection import collect_split
 from ignav.errors import exit_on_error
-from ignav.utils.run_dirs import discard_refused_run_dir  # (and registers conf/hydra's resolvers)
+from ignav.utils.run_dirs import discard_refused_run_dir, hydra_app  # (+ conf's resolvers)
 
 
-@hydra.main(config_path="../conf", config_name="collect", version_base="1.3")
+@hydra_app("../conf", "collect")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error(discard_refused_run_dir):

@@ -7,7 +7,6 @@ length and bootstrap: the `eval.*` settings (conf/eval/default.yaml), e.g.
 
 from __future__ import annotations
 
-import hydra
 import torch
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
@@ -17,10 +16,10 @@ from ignav.errors import exit_on_error
 from ignav.eval.online import evaluate
 from ignav.eval.publish import print_and_log
 from ignav.report.hint import report_command
-from ignav.utils.run_dirs import discard_refused_run_dir  # (and registers conf/hydra's resolvers)
+from ignav.utils.run_dirs import discard_refused_run_dir, hydra_app  # (+ conf's resolvers)
 
 
-@hydra.main(version_base="1.3", config_path="../conf", config_name="evaluate")
+@hydra_app("../conf", "evaluate")
 def main(cfg: DictConfig) -> float:
     """Evaluate the configured agents; return the first agent's overall success (for sweepers)."""
     with exit_on_error(discard_refused_run_dir):

@@ -23,7 +23,6 @@ from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
-import hydra
 import numpy as np
 import torch
 from omegaconf import DictConfig
@@ -35,7 +34,7 @@ from ignav.data.store import FRAMES_CHUNK, TrajectoryStore, store_paths
 from ignav.errors import IgnavError, exit_on_error
 from ignav.models.encoder import FrozenEncoder, build_encoder
 from ignav.task import SPLITS
-from ignav.utils.run_dirs import discard_refused_run_dir  # (and registers conf/hydra's resolvers)
+from ignav.utils.run_dirs import discard_refused_run_dir, hydra_app  # (+ conf's resolvers)
 
 log = logging.getLogger(__name__)
 
@@ -252,7 +251,7 @@ def run(cfg: DictConfig) -> list[str]:
     return keys
 
 
-@hydra.main(config_path="../conf", config_name="features", version_base="1.3")
+@hydra_app("../conf", "features")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error(discard_refused_run_dir):

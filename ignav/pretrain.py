@@ -5,11 +5,10 @@ from __future__ import annotations
 import shlex
 import sys
 
-import hydra
 from omegaconf import DictConfig
 
 from ignav.errors import exit_on_error
-from ignav.utils.run_dirs import discard_refused_run_dir  # (and registers conf/hydra's resolvers)
+from ignav.utils.run_dirs import discard_refused_run_dir, hydra_app  # (+ conf's resolvers)
 
 _ARGV = list(sys.argv[1:])
 
@@ -19,7 +18,7 @@ def command_line() -> str:
     return shlex.join(["python", "-m", "ignav.pretrain", *_ARGV])
 
 
-@hydra.main(version_base="1.3", config_path="../conf", config_name="pretrain")
+@hydra_app("../conf", "pretrain")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error(discard_refused_run_dir):

@@ -5,16 +5,15 @@ from __future__ import annotations
 import shlex
 import sys
 
-import hydra
 from omegaconf import DictConfig
 
 from ignav.errors import exit_on_error
-from ignav.utils.run_dirs import discard_refused_run_dir  # (and registers conf/hydra's resolvers)
+from ignav.utils.run_dirs import discard_refused_run_dir, hydra_app  # (+ conf's resolvers)
 
 _ARGV = list(sys.argv[1:])
 
 
-@hydra.main(version_base="1.3", config_path="../conf", config_name="stop_detector")
+@hydra_app("../conf", "stop_detector")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error(discard_refused_run_dir):

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import hydra
 import lightning as L
 import torch
 from hydra import compose
@@ -39,7 +38,7 @@ from ignav.utils.instantiate import (
     make_callbacks,
     make_loggers,
 )
-from ignav.utils.run_dirs import discard_refused_run_dir  # (and registers conf/hydra's resolvers)
+from ignav.utils.run_dirs import discard_refused_run_dir, hydra_app  # (+ conf's resolvers)
 
 GROUPS = (
     "paths", "sim", "data", "datamodule", "encoder", "model", "callbacks", "logger", "trainer", "eval"
@@ -210,7 +209,7 @@ def _print_summary(result: dict) -> None:
     print(report_command(result["run_dir"]))
 
 
-@hydra.main(version_base="1.3", config_path="../conf", config_name="train")
+@hydra_app("../conf", "train")
 def main(cfg: DictConfig) -> float | None:
     """Hydra entry point."""
     with exit_on_error(discard_refused_run_dir):

@@ -194,11 +194,11 @@ def test_a_refused_command_leaves_no_run_directory_and_a_used_one_untouched(tmp_
     proc = _run("ignav.train", tmp_path, "trainer.max_epochs=-5", f"hydra.run.dir={tmp_path}/run")
     _one_error_line(proc, "trainer.max_epochs=-5 is not valid")
     assert not (tmp_path / "run").exists()
-    # A run directory that holds more than Hydra's start-up files is left as it was.
+    # A run directory that existed is left as it was, byte for byte: what Hydra added goes.
     kept = tmp_path / "kept"
     (kept / "checkpoints").mkdir(parents=True)
     (kept / "checkpoints" / "last.ckpt").write_bytes(b"weights")
+    before = _snapshot(kept)
     proc = _run("ignav.evaluate", tmp_path, f"hydra.run.dir={kept}")  # no test episodes there
     assert proc.returncode == 2 and proc.stderr.startswith("error: episode file")
-    assert (kept / "checkpoints" / "last.ckpt").read_bytes() == b"weights"
-    assert (kept / ".hydra" / "config.yaml").is_file()
+    assert _snapshot(kept) == before and sorted(p.name for p in kept.iterdir()) == ["checkpoints"]

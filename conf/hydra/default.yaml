@@ -12,3 +12,8 @@ sweep:
   subdir: ${hydra.job.num}
 job:
   chdir: false
+callbacks:
+  # Notes what of the run directory exists before the job, so a refused command takes back exactly
+  # what it added (ignav.utils.run_dirs.discard_refused_run_dir).
+  run_dir_guard:
+    _target_: ignav.utils.run_dirs.RunDirGuard

@@ -1,15 +1,26 @@
-"""Hydra resolvers behind conf/hydra/default.yaml: a resumed run writes into its own run directory.
+"""What every Hydra app shares about its run directory and its command line.
 
-Importing this module registers `ignav_run_dir` and `ignav_output_subdir`; every app imports it
-before `hydra.main` composes its config. `discard_refused_run_dir` removes the run directory that
-Hydra made for a command the app then refused.
+Importing this module registers the resolvers behind conf/hydra/default.yaml (`ignav_run_dir`,
+`ignav_output_subdir`: a resumed run writes into its own run directory). `hydra_app` is the one
+decorator every Hydra app's `main` uses: it refuses an unknown option of a config group
+(`data=smok`) in one line before Hydra composes anything. `RunDirGuard` (a Hydra callback named in
+conf/hydra/default.yaml) notes, before Hydra makes the run directory, what of it already exists, so
+that `discard_refused_run_dir` can take back exactly what a refused command added: the folders it
+created, a resume's `.hydra/resume-<stamp>/` and the lines it appended to a log.
 """
 
 from __future__ import annotations
 
+import functools
+import inspect
+import shutil
+import sys
+from collections.abc import Callable
 from pathlib import Path
 
-from omegaconf import OmegaConf
+from omegaconf import DictConfig, OmegaConf
+
+from ignav.errors import IgnavError, exit_on_error
 
 
 def run_dir_of(ckpt_path, default: str) -> str:
@@ -33,28 +44,144 @@ OmegaConf.register_new_resolver("ignav_run_dir", run_dir_of, replace=True)
 OmegaConf.register_new_resolver("ignav_output_subdir", output_subdir_of, replace=True)
 
 
+# ---------------------------------------------------------------------------- config-group options
+def _options(group_dir: Path) -> list[str]:
+    """The options of a config group: its yaml files, as Hydra names them (sub/dir/name)."""
+    return sorted(str(p.relative_to(group_dir).with_suffix("")) for p in group_dir.rglob("*.yaml"))
+
+
+def unknown_option(conf_dir: Path, args: list[str]) -> str | None:
+    """The problem with the first `group=option` of `args` whose option `conf_dir/group/` lacks, as
+    one line naming the group's options; None when every group option exists. Hydra's own groups
+    (`hydra/...`), sweeps over functions, interpolations and deletions are left to Hydra."""
+    for arg in args:
+        if arg.startswith("-") or "=" not in arg:
+            continue
+        key, _, value = arg.partition("=")
+        group = key.lstrip("+~").partition("@")[0]
+        if not group or "." in group or group.startswith("hydra") or value in ("", "null"):
+            continue
+        group_dir = conf_dir / group
+        if not group_dir.is_dir() or any(c in value for c in "()${}'\" "):
+            continue
+        names = value[1:-1] if value.startswith("[") and value.endswith("]") else value
+        for name in (n.strip() for n in names.split(",")):
+            if name and not (group_dir / f"{name}.yaml").is_file():
+                return (
+                    f"{arg} is not valid (config group {group}): no {group}/{name}.yaml; "
+                    f"expected one of {' | '.join(_options(group_dir))}"
+                )
+    return None
+
+
+def hydra_app(config_path: str, config_name: str) -> Callable:
+    """`hydra.main(version_base="1.3", config_path=..., config_name=...)` that first refuses an
+    unknown config-group option on the command line with one `error:` line (exit 2)."""
+    import hydra
+
+    def decorate(task: Callable) -> Callable:
+        hydra_main = hydra.main(
+            version_base="1.3", config_path=config_path, config_name=config_name
+        )(task)
+        conf_dir = Path(inspect.getfile(task)).resolve().parent / config_path
+
+        @functools.wraps(hydra_main)
+        def main():
+            with exit_on_error():
+                why = unknown_option(conf_dir, sys.argv[1:])
+                if why:
+                    raise IgnavError(why)
+            return hydra_main()
+
+        return main
+
+    return decorate
+
+
+# ---------------------------------------------------------------------------- refused commands
+_BEFORE: dict[str, dict] = {}  # run directory -> what of it existed before Hydra made it
+
+try:
+    from hydra.experimental.callback import Callback as _Callback
+except ImportError:  # pragma: no cover (hydra-core < 1.1)
+    _Callback = object
+
+
+class RunDirGuard(_Callback):
+    """Hydra callback (conf/hydra/default.yaml): before a run's job starts, note which of its run
+    directory's folders, its output subdir and its top-level logs already exist."""
+
+    def on_run_start(self, config: DictConfig, **kwargs) -> None:
+        run = Path(str(OmegaConf.select(config, "hydra.run.dir"))).absolute()
+        subdir = OmegaConf.select(config, "hydra.output_subdir")
+        created = None  # the top folder this run will create (None: the run directory exists)
+        for folder in (run, *run.parents):
+            if folder.exists():
+                break
+            created = folder
+        _BEFORE[str(run)] = {
+            "created": created,
+            "subdir": None if subdir is None else run / str(subdir),
+            "subdir_existed": subdir is not None and (run / str(subdir)).exists(),
+            "logs": {p.name: p.stat().st_size for p in run.glob("*.log")}
+            if created is None
+            else {},
+        }
+
+
 HYDRA_START_FILES = {"config.yaml", "hydra.yaml", "overrides.yaml"}  # what Hydra writes in .hydra/
 
 
 def discard_refused_run_dir() -> None:
-    """Remove this Hydra job's run directory when it holds only what Hydra wrote as the job
-    started (`.hydra/` with its three files, and `<task>.log`): a refused command leaves nothing
-    behind. A directory with anything else in it (a resumed run's, or one the job had begun to
-    fill) is left as it is. Outside a Hydra job, nothing happens."""
+    """Take back what this Hydra job added to disk before its command was refused: the run
+    directory and every folder above it that the job created; in a run directory that existed (a
+    resume's), the output subdir it added (`.hydra/resume-<stamp>/`), the logs it began and the lines
+    it appended to the others. A job whose start was not noted (a multirun's) removes its run
+    directory only when it holds nothing but what Hydra wrote as the job started. Outside a Hydra
+    job, nothing happens."""
     from hydra.core.hydra_config import HydraConfig
 
     if not HydraConfig.initialized():
         return
     run = Path(HydraConfig.get().runtime.output_dir)
-    log = f"{HydraConfig.get().job.name}.log"
+    before = _BEFORE.pop(str(run.absolute()), None)
+    if before is None:
+        _discard_start_files(run, f"{HydraConfig.get().job.name}.log")
+        return
+    _close_logs_under(run)
+    if before["created"] is not None:
+        shutil.rmtree(before["created"], ignore_errors=True)
+        return
+    if before["subdir"] is not None and not before["subdir_existed"]:
+        shutil.rmtree(before["subdir"], ignore_errors=True)
+    for log in run.glob("*.log"):
+        size = before["logs"].get(log.name)
+        if size is None:
+            log.unlink(missing_ok=True)
+        elif log.stat().st_size > size:
+            with open(log, "r+b") as f:
+                f.truncate(size)
+
+
+def _close_logs_under(run: Path) -> None:
+    """Close and detach the logging file handlers writing under `run` (the job's own log), so
+    nothing writes there after its files are taken back."""
+    import logging
+
+    root = logging.getLogger()
+    for handler in root.handlers[:]:
+        name = getattr(handler, "baseFilename", None)
+        if name and Path(name).is_relative_to(run.absolute()):
+            handler.close()
+            root.removeHandler(handler)
+
+
+def _discard_start_files(run: Path, log: str) -> None:
+    """Remove `run` when it holds only `.hydra/` with Hydra's three start files and `log`."""
     hydra_dir = run / ".hydra"
     entries = {p.name for p in run.iterdir()} if run.is_dir() else set()
     if not entries <= {".hydra", log} or not hydra_dir.is_dir():
         return
     if not {p.name for p in hydra_dir.iterdir()} <= HYDRA_START_FILES:
         return
-    for f in hydra_dir.iterdir():
-        f.unlink()
-    hydra_dir.rmdir()
-    (run / log).unlink(missing_ok=True)
-    run.rmdir()
+    shutil.rmtree(run)

@@ -639,12 +639,88 @@ DAGGER = (
     EVALUATE[4],
 )
 
+
+def _scene_range(section: str) -> tuple[Rule, ...]:
+    """`<section>.train_scenes` and `<section>.eval`: the scenes a GridHouse trainer draws from."""
+    return (
+        Rule(f"{section}.train_scenes.seed_start", "int", ge=0, what="first train scene seed",
+             example=0),
+        Rule(f"{section}.train_scenes.count", "int", ge=1, what="train scenes to draw from",
+             example=100000),
+        Rule(f"{section}.eval.scenes", "int", ge=1, what="held-out val-split scenes", example=8),
+        Rule(f"{section}.eval.seed", "int", what="held-out views seed", example=12345),
+    )  # fmt: skip
+
+
+def _trainer(section: str, steps: int) -> tuple[Rule, ...]:
+    """The optimisation settings pretrain and stop_detector share, under `section`."""
+    return (
+        Rule(f"{section}.seed", "int", what="run seed", example=0),
+        Rule(f"{section}.steps", "int", ge=1, what="optimiser steps", example=steps),
+        Rule(f"{section}.batch_size", "int", ge=1, what="view pairs per step", example=64),
+        Rule(f"{section}.lr", "float", gt=0, what="the head's learning rate", example=1e-3),
+        Rule(f"{section}.encoder_lr", "float", gt=0, what="the encoder's learning rate",
+             example=5e-4),
+        Rule(f"{section}.weight_decay", "float", ge=0, what="AdamW weight decay", example=0.05),
+        Rule(f"{section}.warmup", "int", ge=0, what="linear warm-up steps", example=100),
+        Rule(f"{section}.log_every", "int", ge=1, what="steps between logged losses", example=25),
+        Rule(f"{section}.ckpt_every", "int", ge=1, what="steps between checkpoints", example=100),
+        Rule(f"{section}.progress", "bool", what="show a progress bar", example=True),
+        *_scene_range(section),
+        Rule("torch_threads", "int", ge=1, nullable=True, what="torch CPU threads; null: "
+             "torch's default", example=1),
+    )  # fmt: skip
+
+
+PRETRAIN = (
+    *_trainer("pretrain", 3000),
+    Rule("pretrain.retrieval", "int", ge=0, what="(twin, goal) pairs per step for the InfoNCE "
+         "term; 0: none", example=16),
+    Rule("pretrain.visible_share", "float", ge=0, le=1, what="share of a batch drawn from "
+         "goal-in-view pairs", example=0.0),
+    Rule("pretrain.render_size", "int", ge=1, what="views are rendered at this size",
+         example=64),
+    Rule("pretrain.image_size", "int", ge=1, what="the encoder's input size", example=56),
+    Rule("pretrain.places", "int", ge=1, what="goal views per scene bank", example=16),
+    Rule("pretrain.slots", "int", ge=1, what="scene banks held at once", example=4),
+    Rule("pretrain.refresh_every", "int", ge=1, what="steps a bank lives", example=400),
+    Rule("pretrain.head_hidden", "int", ge=1, what="the head's hidden width", example=256),
+    Rule("pretrain.freeze_encoder", "bool", what="train the head only", example=False),
+)  # fmt: skip
+
+STOP_DETECTOR = (
+    *_trainer("detector", 3000),
+    Rule("detector.hidden", "int", ge=1, what="the head's hidden width", example=256),
+    Rule("detector.region.radius", "float", gt=0, what="geodesic radius (m) of the STOP region",
+         example=0.75),
+    Rule("detector.region.angle_deg", "float", ge=0, le=180, what="largest heading difference "
+         "to the goal's inside the STOP region", example=30.0),
+    *(
+        Rule(f"detector.pairs.{k}", "int", ge=0, what=what, example=ex)
+        for k, what, ex in (
+            ("near", "views per goal within near_radius", 16),
+            ("behind", "views per goal on the way in, behind_range m back", 12),
+            ("room", "views per goal anywhere in its room", 8),
+            ("far", "views per goal anywhere in the scene", 4),
+            ("lookalike", "views per goal at its look-alike places (hard negatives)", 0),
+        )
+    ),
+    Rule("detector.pairs.goals_per_scene", "int", ge=1, what="goal poses per scene", example=8),
+    Rule("detector.pairs.near_radius", "float", gt=0, what="metres", example=2.0),
+    Rule("detector.pairs.scenes_per_chunk", "int", ge=1, what="scenes rendered at a time",
+         example=16),
+    Rule("encoder.trainable", "bool", what="the detector trains its CNN with the head",
+         example=True),
+)  # fmt: skip
+
 SCHEMAS: dict[str, tuple[Rule, ...]] = {
     "collect": COLLECT,
     "features": FEATURES,
     "train": TRAIN,
     "evaluate": EVALUATE,
     "dagger": DAGGER,
+    "pretrain": PRETRAIN,
+    "stop_detector": STOP_DETECTOR,
 }
 
 

@@ -7,6 +7,7 @@ import sys
 
 from omegaconf import DictConfig
 
+from ignav.config_schema import validate_app
 from ignav.errors import exit_on_error
 from ignav.utils.run_dirs import discard_refused_run_dir, hydra_app  # (+ conf's resolvers)
 
@@ -22,9 +23,12 @@ def command_line() -> str:
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error(discard_refused_run_dir):
+        validate_app(cfg, "pretrain")
         from ignav.models.pretrainer import pretrain
 
         manifest = pretrain(cfg, command_line())
+        if manifest is None:
+            return  # already finished: pretrain said so
         m = manifest["heldout_metrics"]
         print(f"\nignav.pretrain finished: {cfg.pretrain.out_dir}")
         retrieval = (

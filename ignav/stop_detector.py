@@ -7,6 +7,7 @@ import sys
 
 from omegaconf import DictConfig
 
+from ignav.config_schema import validate_app
 from ignav.errors import exit_on_error
 from ignav.utils.run_dirs import discard_refused_run_dir, hydra_app  # (+ conf's resolvers)
 
@@ -17,10 +18,14 @@ _ARGV = list(sys.argv[1:])
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error(discard_refused_run_dir):
+        validate_app(cfg, "stop_detector")
         from ignav.models.stop_trainer import train_detector
 
         command = shlex.join(["python", "-m", "ignav.stop_detector", *_ARGV])
-        m = train_detector(cfg, command)["heldout_metrics"]
+        manifest = train_detector(cfg, command)
+        if manifest is None:
+            return  # already trained: train_detector said so
+        m = manifest["heldout_metrics"]
         print(f"\nignav.stop_detector finished: {cfg.detector.out_dir}")
         print(
             f"  held-out ({int(m['pairs'])} pairs, {int(m['positives'])} inside the region): "

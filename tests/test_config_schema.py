@@ -46,6 +46,10 @@ def no_cuda(monkeypatch):
         ("dagger", []),
         ("dagger", ["+experiment=dagger_smoke"]),
         ("dagger", ["+experiment=dagger_study", "dagger.beta.schedule=[0.5,0.25,0]"]),
+        ("pretrain", []),
+        *[("pretrain", [f"+experiment={e}"]) for e in EXPERIMENTS if e.startswith("pretrain_")],
+        ("stop_detector", []),
+        ("stop_detector", ["detector.pairs.lookalike=4"]),
     ],
     ids=str,
 )
@@ -244,6 +248,26 @@ BAD = [
     ("train", "model.inputs=goal_pose", "model.inputs=goal_pose is not valid"),
     ("train", "model.inputs=[collided,collided]", "model.inputs=[collided, collided] is not valid"),
     ("evaluate", "eval.inputs=[gps]", "eval.inputs=[gps] is not valid"),
+    # pretrain and stop_detector
+    (
+        "pretrain",
+        "pretrain.lr=-1",
+        "pretrain.lr=-1 is not valid (the head's learning rate): expected a number > 0, "
+        "e.g. pretrain.lr=0.001",
+    ),
+    ("pretrain", "pretrain.lr=abc", "pretrain.lr=abc is not valid (the head's learning rate)"),
+    (
+        "pretrain",
+        "pretrain.steps=abc",
+        "pretrain.steps=abc is not valid (optimiser steps): expected an integer >= 1, "
+        "e.g. pretrain.steps=3000",
+    ),
+    ("pretrain", "pretrain.visible_share=1.5", "pretrain.visible_share=1.5 is not valid"),
+    ("pretrain", "pretrain.encoder_lr=0", "pretrain.encoder_lr=0 is not valid"),
+    ("stop_detector", "detector.lr=abc", "detector.lr=abc is not valid (the head's learning rate)"),
+    ("stop_detector", "detector.lr=-1", "detector.lr=-1 is not valid"),
+    ("stop_detector", "detector.steps=1.5", "detector.steps=1.5 is not valid (optimiser steps)"),
+    ("stop_detector", "detector.pairs.near=-1", "detector.pairs.near=-1 is not valid"),
     (
         "evaluate",
         "eval.in_view_probe_threshold=1.0",

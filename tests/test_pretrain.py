@@ -124,9 +124,10 @@ def test_interrupted_pretraining_resumes_to_the_same_weights(tmp_path, monkeypat
     b = torch.load(tmp_path / "b/checkpoint.pt", weights_only=False)
     assert all(torch.equal(a["encoder"][k], b["encoder"][k]) for k in a["encoder"])
     assert resumed["heldout_metrics"] == full["heldout_metrics"]
-    # Finished: the same command is refused; another config cannot take over its checkpoint.
+    # Finished: the same command does nothing; fewer steps or another config are refused.
+    assert pretrainer.pretrain(cfg, "b") is None
     with pytest.raises(IgnavError, match="already holds a finished pretraining"):
-        pretrainer.pretrain(cfg, "b")
+        pretrainer.pretrain(_cfg(tmp_path / "b", "pretrain.steps=5"), "b")
     with pytest.raises(IgnavError, match="another config"):
         pretrainer.pretrain(_cfg(tmp_path / "b", "pretrain.steps=8", "pretrain.lr=0.01"), "b")
 
@@ -394,3 +395,38 @@ def test_visible_share_enters_the_fingerprint_only_when_set(tmp_path):
     assert "visible_share" not in plain["pretrain"]  # older checkpoints keep resuming
     half = pretrainer._fingerprint(_cfg(tmp_path / "x", "pretrain.visible_share=0.5"))
     assert half["pretrain"]["visible_share"] == 0.5
+
+
+def _files(folder: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(folder)): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+
+
+def test_rerunning_a_finished_pretraining_is_a_no_op_that_says_so(pretrained, tmp_path):
+    out, _ = pretrained
+    before = _files(out)
+    args = (f"pretrain.out_dir={out}", *SMALL, "pretrain.steps=4", "logger=csv")
+    proc = run_app("ignav.pretrain", *args, f"hydra.run.dir={tmp_path}/run", cwd=ROOT)
+    assert proc.returncode == 0 and proc.stderr.strip() == "", proc.stderr
+    assert proc.stdout.strip().splitlines() == [
+        f"ignav.pretrain: {out} already holds this finished pretraining (4 steps); nothing to do"
+    ]
+    assert _files(out) == before
+
+
+@pytest.mark.parametrize(
+    ("bad", "message"),
+    [
+        ("pretrain.lr=-1", "pretrain.lr=-1 is not valid (the head's learning rate)"),
+        ("pretrain.lr=abc", "pretrain.lr=abc is not valid"),
+        ("pretrain.steps=abc", "pretrain.steps=abc is not valid (optimiser steps)"),
+    ],
+)
+def test_bad_values_are_one_line_and_leave_nothing(tmp_path, bad, message):
+    (tmp_path / "root").mkdir()
+    proc = run_app(
+        "ignav.pretrain", f"paths.root_dir={tmp_path}/root", bad, "logger=none", cwd=tmp_path
+    )
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr[-2000:]
+    assert lines[0].startswith(f"error: {message}"), lines
+    assert list(tmp_path.rglob("*")) == [tmp_path / "root"]  # no run folder, no out_dir

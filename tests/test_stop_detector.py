@@ -188,9 +188,10 @@ def test_training_writes_a_detector_the_rollout_loads(trained):
         match=r"already holds a trained stop detector \(4 steps\); "
         r"choose a fresh detector\.out_dir=<dir>, or raise detector\.steps",
     ):
-        trainer.train_detector(_cfg(out, "detector.steps=4"), "again")
+        trainer.train_detector(_cfg(out, "detector.steps=3"), "fewer")
+    assert trainer.train_detector(_cfg(out, "detector.steps=4"), "again") is None  # a no-op
     after = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
-    assert after == files  # the refusal changed nothing on disk
+    assert after == files  # neither changed anything on disk
 
 
 @pytest.mark.slow
@@ -292,3 +293,31 @@ def test_unreadable_or_missing_detectors_are_one_error(tmp_path):
     (tmp_path / "d/manifest.json").write_text('{"arch": {"layers": [[8, 4, 4]]}}')
     with pytest.raises(IgnavError, match="unreadable stop detector"):
         load_detector(tmp_path / "d")
+
+
+def _files(folder: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(folder)): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+
+
+def test_rerunning_a_trained_detector_is_a_no_op_that_says_so(trained, tmp_path):
+    out, _ = trained
+    before = _files(out)
+    args = (f"detector.out_dir={out}", *SMALL, "detector.steps=4")
+    proc = run_app("ignav.stop_detector", *args, f"hydra.run.dir={tmp_path}/run", cwd=ROOT)
+    assert proc.returncode == 0 and proc.stderr.strip() == "", proc.stderr
+    assert proc.stdout.strip().splitlines() == [
+        f"ignav.stop_detector: {out} already holds this trained stop detector (4 steps); "
+        "nothing to do"
+    ]
+    assert _files(out) == before
+
+
+def test_a_bad_learning_rate_is_one_line_and_leaves_nothing(tmp_path):
+    (tmp_path / "root").mkdir()
+    proc = run_app(
+        "ignav.stop_detector", f"paths.root_dir={tmp_path}/root", "detector.lr=abc", cwd=tmp_path
+    )
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr[-2000:]
+    assert lines[0].startswith("error: detector.lr=abc is not valid (the head's learning rate)")
+    assert list(tmp_path.rglob("*")) == [tmp_path / "root"]  # no run folder, no out_dir

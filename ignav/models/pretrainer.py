@@ -249,8 +249,9 @@ def holds_other_files(out_dir: Path, mine: set[str]) -> bool:
     return out_dir.is_dir() and any(p.name not in mine for p in out_dir.iterdir())
 
 
-def pretrain(cfg: DictConfig, command: str) -> dict:
-    """Run (or resume) the configured pretraining; returns the manifest it wrote."""
+def pretrain(cfg: DictConfig, command: str) -> dict | None:
+    """Run (or resume) the configured pretraining; returns the manifest it wrote, or None (after
+    one line saying so) when `out_dir` already holds this pretraining, finished."""
     p = cfg.pretrain
     out_dir = Path(p.out_dir).expanduser()
     steps = int(p.steps)
@@ -262,6 +263,11 @@ def pretrain(cfg: DictConfig, command: str) -> dict:
     if manifest_path.is_file():
         done = json.loads(manifest_path.read_text()).get("steps", 0)
         if done >= steps:
+            state = _load_checkpoint(out_dir, fingerprint)  # refuses another config's
+            if done == steps and state is not None and int(state["step"]) == steps:
+                print(f"ignav.pretrain: {out_dir} already holds this finished pretraining "
+                      f"({done} steps); nothing to do")  # fmt: skip
+                return None
             raise IgnavError(
                 f"{out_dir} already holds a finished pretraining ({done} steps); choose a fresh "
                 "pretrain.out_dir=<dir>, or raise pretrain.steps to continue it"

@@ -187,8 +187,17 @@ def _set_lr(opt, cfg: DictConfig, step: int) -> None:
         group["lr"] = float(base) * scale
 
 
-def train_detector(cfg: DictConfig, command: str) -> dict:
-    """Run (or resume) the configured training; returns the manifest it wrote."""
+def _saved_fingerprint(ckpt: Path, state: dict | None = None) -> dict:
+    """The fingerprint a checkpoint was trained with (`state`: its contents, when loaded)."""
+    state = torch.load(ckpt, weights_only=False) if state is None else state
+    saved = state.get("fingerprint") or {}
+    saved.get("detector", {}).pop("steps", None)  # checkpoints of older runs kept it
+    return saved
+
+
+def train_detector(cfg: DictConfig, command: str) -> dict | None:
+    """Run (or resume) the configured training; returns the manifest it wrote, or None (after one
+    line saying so) when `out_dir` already holds this detector, trained."""
     d = cfg.detector
     out_dir = Path(d.out_dir).expanduser()
     steps = int(d.steps)
@@ -200,6 +209,10 @@ def train_detector(cfg: DictConfig, command: str) -> dict:
     ckpt = out_dir / CKPT
     if (out_dir / MANIFEST_FILE).is_file() and (out_dir / DETECTOR_FILE).is_file():
         done = json.loads((out_dir / MANIFEST_FILE).read_text()).get("steps", 0)
+        if done == steps and ckpt.is_file() and _saved_fingerprint(ckpt) == fingerprint:
+            print(f"ignav.stop_detector: {out_dir} already holds this trained stop detector "
+                  f"({done} steps); nothing to do")  # fmt: skip
+            return None
         if done >= steps or not ckpt.is_file():
             raise IgnavError(
                 f"{out_dir} already holds a trained stop detector ({done} steps); choose a fresh "
@@ -226,9 +239,7 @@ def train_detector(cfg: DictConfig, command: str) -> dict:
     start, history, runs = 0, [], []
     if ckpt.is_file():
         state = torch.load(ckpt, weights_only=False)
-        saved = state.get("fingerprint") or {}
-        saved.get("detector", {}).pop("steps", None)  # checkpoints of older runs kept it
-        if saved != fingerprint:
+        if _saved_fingerprint(ckpt, state) != fingerprint:
             raise IgnavError(
                 f"{ckpt} is from a training with another config; resume it with that config, or "
                 "choose a fresh detector.out_dir=<dir>"

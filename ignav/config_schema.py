@@ -219,6 +219,29 @@ def _training(cfg) -> bool:
 # ---------------------------------------------------------------------------- the apps' schemas
 DEVICE = dict(type="str", check=device_problem, what="torch device")
 
+
+def _below_walls(value) -> str | None:
+    """A camera below the GridHouse walls' height (ignav.sim.render.check_camera's bound)."""
+    from ignav.sim.scenes import WALL_HEIGHT
+
+    return None if value < WALL_HEIGHT else f"the camera must sit below the walls ({WALL_HEIGHT} m)"
+
+
+# The simulator (conf/sim/default.yaml), checked before collect, train or evaluate renders a frame.
+SIM = (
+    Rule("sim.width", "int", ge=1, what="rendered frame width in pixels", example=128),
+    Rule("sim.height", "int", ge=1, what="rendered frame height in pixels", example=128),
+    Rule("sim.hfov_deg", "float", ge=1, le=170, what="horizontal field of view in degrees",
+         example=90.0),
+    Rule("sim.camera_height", "float", gt=0, check=_below_walls, what="camera height in metres",
+         example=1.25),
+    Rule("sim.forward_step", "float", gt=0, what="metres per forward move", example=0.25),
+    Rule("sim.turn_deg", "float", gt=0, what="degrees per turn", example=30),
+    Rule("sim.success_distance", "float", gt=0, what="metres from the goal a STOP succeeds",
+         example=1.0),
+    Rule("sim.step_limits.*", "int", ge=1, what="steps before an episode ends", example=100),
+)  # fmt: skip
+
 # The dataset spec (conf/data/*.yaml), read by collect and by train (which builds missing data).
 DATA_SPEC = (
     Rule("data.image_size", "int", ge=1, what="frame size in pixels", example=128),
@@ -259,6 +282,7 @@ DATA_SPEC = (
 
 COLLECT = (
     *DATA_SPEC,
+    *SIM,
     Rule("split", "str", choices=("train", "val", "test"), example="train"),
     Rule("shard", "int", ge=0, what="this job's shard index", example=0),
     Rule("num_shards", "int", ge=1, example=1),
@@ -274,6 +298,7 @@ FEATURES = (
 
 TRAIN = (
     *DATA_SPEC,
+    *SIM,
     Rule("seed", "int", what="run seed", example=0),
     Rule(
         "trainer.max_epochs",
@@ -356,6 +381,7 @@ def _below_one(value) -> str | None:
 
 
 EVALUATE = (
+    *SIM,
     Rule("eval.online.seed", "int", what="per-episode RNG seed", example=0),
     Rule(
         "num_per_category",
@@ -633,10 +659,12 @@ DAGGER = (
         what="val episodes per category; null: all",
         example=4,
     ),
-    *EVALUATE[:1],
-    EVALUATE[2],
-    EVALUATE[3],
-    EVALUATE[4],
+    *(
+        r
+        for r in EVALUATE
+        if r.key
+        in ("eval.online.seed", "eval.online.context_length", "eval.online.batch_size", "eval.stop")
+    ),
 )
 
 

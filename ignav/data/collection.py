@@ -38,6 +38,7 @@ from ignav.errors import IgnavError
 from ignav.io import atomic_dir, atomic_file
 from ignav.sim.episodes import Episode, load_episodes, save_episodes
 from ignav.sim.experts import expert_spec
+from ignav.sim.render import check_camera
 from ignav.task import DIFFICULTIES, PATH_TYPES, SPLITS
 
 log = logging.getLogger(__name__)
@@ -148,6 +149,8 @@ def collect_split(cfg: DictConfig, split: str) -> Path:
     """Collect one split (or one shard of it) as configured; returns the dataset path to open."""
     dataset, store_path, shard, count = _out_paths(cfg, split)
     spec = job_spec(cfg, split)
+    size, sim = spec["image_size"], spec["sim"]  # a camera the renderer refuses: before any work
+    check_camera(size, size, sim.get("hfov_deg", 90.0), sim.get("camera_height", 1.25))
     all_seeds = spec["scene_seeds"]
     # Contiguous scene ranges per shard, so a shard is a slice of the split's seed range.
     chunks = np.array_split(np.array(all_seeds, dtype=np.int64), count)

@@ -294,6 +294,25 @@ def write_picture(
     plt.close(fig)
 
 
+OUT_FILES = {"settings.json", "scenes", "lookalike.csv", "lookalike.md", "lookalike.png"}
+
+
+def _check_out(out: Path) -> None:
+    """Refuse an --out that is a file or a folder holding anything but this tool's own results
+    (and their temporary copies), before any work."""
+    if out.exists() and not out.is_dir():
+        raise IgnavError(f"--out {out} is a file; pass a folder")
+    if not out.is_dir():
+        return
+    for entry in sorted(out.iterdir()):
+        name = entry.name
+        if name not in OUT_FILES and not any(name.startswith(f".{f}.tmp-") for f in OUT_FILES):
+            raise IgnavError(
+                f"--out {out} holds other files ({name}); pass a fresh folder, or one that holds "
+                "only this tool's results"
+            )
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m ignav.eval.lookalike", description=__doc__)
     parser.add_argument("episodes", type=Path, help="an episode file (.json.gz)")
@@ -307,6 +326,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     with exit_on_error():
+        _check_out(args.out)
         cfg = LookalikeConfig(
             spacing=args.spacing, side=args.side, far=args.far, image_size=args.image_size
         )

@@ -47,6 +47,13 @@ def main(argv=None) -> Path:
             out = Path("report.html")
         if out.is_dir():
             raise IgnavError(f"--output {out} is a directory; give a file name (report.html)")
+        under_file = next(
+            (p for p in out.absolute().parents if p.exists() and not p.is_dir()), None
+        )
+        if under_file is not None:
+            raise IgnavError(
+                f"--output {out}: {under_file} is a file, not a folder; give a path in a folder"
+            )
         path = write_report(
             found, args.inputs, out, title=args.title, max_media=args.max_media,
             max_media_mb=args.max_media_mb,

@@ -180,6 +180,22 @@ def _build_one(path: Path, encoder: FrozenEncoder, batch_size: int, progress: bo
         for name in ("frames", "goals")
         for piece in _pieces(name, writer.done(name), rows[name], read_size(batch_size))
     ]
+    try:
+        _encode_pieces(path, encoder, batch_size, progress, writer, readers, pieces, rows)
+    except IgnavError as err:  # a corrupt store: keep nothing this run began, or say what is kept
+        if writer.created:
+            writer.discard()
+            raise
+        kept = path / "features" / encoder.key
+        raise IgnavError(
+            f"{err}; the partial features {encoder.key} written before stay in {kept} so a rerun "
+            f"resumes them (delete that folder to drop them)"
+        ) from None
+    writer.finalize()
+
+
+def _encode_pieces(path, encoder, batch_size, progress, writer, readers, pieces, rows) -> None:
+    """Encode `pieces` (read ahead) and write each finished chunk behind, in order."""
     total = rows["frames"] + rows["goals"]
     done = writer.done("frames") + writer.done("goals")
     pending: dict[str, list[np.ndarray]] = {"frames": [], "goals": []}
@@ -212,7 +228,6 @@ def _build_one(path: Path, encoder: FrozenEncoder, batch_size: int, progress: bo
             bar.update(len(images))
         if in_flight is not None:
             in_flight.result()
-    writer.finalize()
 
 
 def build_features(

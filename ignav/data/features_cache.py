@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -93,8 +94,10 @@ class FeatureWriter:
         shard = _Shard(self.path, None, check_arrays=False)
         self.num_frames, self.num_goals = shard.num_frames, shard.num_episodes
         root = zarr.open_group(str(self.path), mode="r+")
+        self.created_parent = "features" not in root
         features = root.require_group("features")
         fingerprint = json.dumps(attrs, sort_keys=True)
+        self.key, self.created = key, key not in features  # created: discard() may take it back
         if key in features:
             group = features[key]
             old = group.attrs.get("fingerprint")
@@ -127,6 +130,13 @@ class FeatureWriter:
             )
         self.group = group
         self.arrays = {name: group[name] for name in ("frames", "goals")}
+
+    def discard(self) -> None:
+        """Remove the group this writer created (and `features/` if it created that too)."""
+        if self.created:
+            shutil.rmtree(self.path / "features" / self.key, ignore_errors=True)
+        if self.created_parent:
+            shutil.rmtree(self.path / "features", ignore_errors=True)
 
     @property
     def complete(self) -> bool:

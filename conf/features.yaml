@@ -12,3 +12,4 @@ split: all        # train | val | test | all
 store: null       # an explicit store path (or shard folder) instead of ${data.dir}/<split>.zarr
 batch_size: 64
 device: auto      # auto (cuda if available) | cpu | cuda
+progress: true    # a progress bar per store

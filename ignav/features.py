@@ -261,7 +261,7 @@ def run(cfg: DictConfig) -> list[str]:
     encoder = build_encoder(cfg.encoder).to(_resolve_device(cfg.device))
     keys = []
     for path in stores:
-        keys.append(build_features(path, encoder, cfg.batch_size))
+        keys.append(build_features(path, encoder, cfg.batch_size, bool(cfg.get("progress", True))))
         print(f"features {keys[-1]} ({encoder.dim} dims) cached in {path}")
     return keys
 

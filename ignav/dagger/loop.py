@@ -147,11 +147,16 @@ def _plan(cfg: DictConfig) -> dict:
         raise IgnavError(
             f"dagger.num_shards={shards}: need 1..{len(seeds)} (one shard holds whole scenes)"
         )
-    spec = R.run_spec(cfg, R.base_fingerprints(store), str(ckpt_file) if ckpt_file else None)
-    # Not the β list itself: it grows with dagger.rounds (its settings are in spec["dagger"]).
-    spec["rollout"] = {"scene_seeds": seeds, "quota": quota, "expert": expert}
+    specs = [
+        R.run_spec(cfg, R.base_fingerprints(store), str(ckpt_file) if ckpt_file else None, legacy)
+        for legacy in (False, True)
+    ]
+    for spec in specs:
+        # Not the β list itself: it grows with dagger.rounds (its settings are in spec["dagger"]).
+        spec["rollout"] = {"scene_seeds": seeds, "quota": quota, "expert": expert}
     root = Path(d.dir)
-    resume = R.check_marker(root, spec)
+    kept = R.check_marker(root, *specs)
+    resume, spec = kept is not None, kept or specs[0]
     return {
         "root": root, "rounds": rounds, "betas": betas, "base_dir": base_dir,
         "store_path": store_path, "store": store, "encoder": encoder, "ckpt": ckpt_file,
@@ -201,7 +206,9 @@ def run(cfg: DictConfig) -> dict:
     for r in range(plan["rounds"] + 1):
         done = R.round_dir(root, r) / "round.json"
         if done.is_file():
-            prev_ckpt = json.loads(done.read_text())["ckpt"]
+            prev_ckpt = R.moved_path(root, json.loads(done.read_text())["ckpt"])
+            if r == 0 and plan["ckpt"]:
+                prev_ckpt = str(plan["ckpt"])  # as configured (the fingerprint checked it)
             continue
         row = _round(cfg, plan, r, prev_ckpt)
         with atomic_file(done) as tmp:
@@ -213,7 +220,10 @@ def run(cfg: DictConfig) -> dict:
     files = write_table(root, rows)
     result = {"rows": rows, "files": files, "dir": root}
     if plan["test_rounds"]:
-        tests = _test(cfg, plan, {r["round"]: r["ckpt"] for r in rows})
+        ckpts = {r["round"]: R.moved_path(root, r["ckpt"]) for r in rows}
+        if plan["ckpt"]:
+            ckpts[0] = str(plan["ckpt"])
+        tests = _test(cfg, plan, ckpts)
         result["test"] = tests
         result["files"].update(write_test_table(root, tests))
     print(f"ignav.dagger: table {files.get('md')}")
@@ -401,7 +411,7 @@ def _train(cfg, root: Path, r: int, init: str | None, epochs: int) -> str:
     out = R.round_dir(root, r) / "train"
     marker = out / "done.json"
     if marker.is_file():
-        return json.loads(marker.read_text())["ckpt"]
+        return R.moved_path(root, json.loads(marker.read_text())["ckpt"])
     if out.exists():
         shutil.rmtree(out)  # an interrupted training of this round restarts
     result = train_run(train_config(cfg, out, R.layout(root)["data"], init, epochs))

@@ -15,7 +15,9 @@ A DAgger run lives in one folder (`dagger.dir`):
 
 The fingerprint covers every setting that changes what a round holds (scenes, quotas, seeds,
 expert, β schedule, shard count, model, training, evaluation, the expert store's own fingerprint),
-but not the number of rounds, so a finished run can be extended; a folder with another
+but not the number of rounds, so a finished run can be extended, nor where caches live, and it
+holds paths under the data root (`paths.root_dir`) relative to it, so a run folder copied under
+another IGNAV_ROOT resumes there (runs fingerprinted before, with absolute paths, keep theirs); a folder with another
 fingerprint is refused with the settings that differ. The one difference accepted is an explicit
 β schedule (`dagger.beta.schedule`) that extends the saved one (the saved list is a prefix of the
 new one, or the other way round): the finished rounds' β are unchanged, so more rounds can follow
@@ -143,10 +145,18 @@ _VOLATILE = (
 )  # fmt: skip
 
 
-def run_spec(cfg, base_fingerprints: list, ckpt: str | None) -> dict:
-    """The plain settings a DAgger run's rounds depend on (its fingerprint is taken over these)."""
+# Where caches live: what they hold is keyed by their own hashes, so never part of a fingerprint.
+_CACHES = ("datamodule.distance_cache_dir",)
+ROOT_TAG = "<root>"  # an absolute path under paths.root_dir is fingerprinted as <root>/<relative>
+
+
+def run_spec(cfg, base_fingerprints: list, ckpt: str | None, legacy: bool = False) -> dict:
+    """The plain settings a DAgger run's rounds depend on (its fingerprint is taken over these):
+    no cache location, and every path under the data root (`paths.root_dir`) relative to it, so a
+    run copied under another IGNAV_ROOT resumes. `legacy`: the settings as fingerprinted before
+    (absolute paths and the distance cache's folder), which runs started then still match."""
     spec = OmegaConf.to_container(cfg, resolve=True)
-    for key in _VOLATILE:
+    for key in _VOLATILE + (() if legacy else _CACHES):
         node, *rest = key.split(".")
         if not rest:
             spec.pop(node, None)
@@ -156,7 +166,20 @@ def run_spec(cfg, base_fingerprints: list, ckpt: str | None) -> dict:
     spec["base_store"] = base_fingerprints
     spec["round0_ckpt"] = _file_identity(ckpt) if ckpt else None
     spec["format"] = {"name": FORMAT, "version": VERSION}
-    return spec
+    return spec if legacy else _relative_to(spec, Path(str(cfg.paths.root_dir)).resolve())
+
+
+def _relative_to(value, root: Path):
+    """`value` with every absolute path string under `root` written as <root>/<relative>."""
+    if isinstance(value, dict):
+        return {k: _relative_to(v, root) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_relative_to(v, root) for v in value]
+    if isinstance(value, str) and value.startswith("/"):
+        path = Path(value).resolve()
+        if path.is_relative_to(root):
+            return f"{ROOT_TAG}/{path.relative_to(root).as_posix()}".rstrip("/")
+    return value
 
 
 def _file_identity(path: str) -> dict:
@@ -165,6 +188,17 @@ def _file_identity(path: str) -> dict:
     with open(p, "rb") as f:
         h.update(f.read(1 << 20))
     return {"path": str(p.resolve()), "size": p.stat().st_size, "head": h.hexdigest()}
+
+
+def moved_path(root: Path, recorded: str) -> str:
+    """A path a round recorded (its checkpoint), found in this run folder if the folder moved:
+    `recorded` itself if it exists, else the same `rounds/...` path under `root`."""
+    p = Path(recorded)
+    if p.exists() or "rounds" not in p.parts:
+        return recorded
+    i = len(p.parts) - 1 - p.parts[::-1].index("rounds")
+    here = Path(root).joinpath(*p.parts[i:])
+    return str(here) if here.exists() else recorded
 
 
 def fingerprint_of(spec: dict) -> str:
@@ -180,11 +214,13 @@ def _flat(d, prefix="") -> dict:
     return {prefix[:-1]: d}
 
 
-def check_marker(root: Path, spec: dict) -> bool:
-    """True if `root` holds this run (resume), False if it is new; IgnavError for another one."""
+def check_marker(root: Path, spec: dict, legacy: dict | None = None) -> dict | None:
+    """The settings of the run `root` holds when it is this run (resume): `spec`, or `legacy` for
+    a run fingerprinted before fingerprints held paths relative to the root (it keeps its
+    fingerprint); None if the run is new; IgnavError for another one."""
     marker = layout(root)["marker"]
     if not root.exists() or (root.is_dir() and not any(root.iterdir())):
-        return False
+        return None
     if not marker.is_file():
         raise IgnavError(
             f"dagger.dir={root} exists and is not a DAgger run folder (no dagger.json); choose a "
@@ -194,10 +230,11 @@ def check_marker(root: Path, spec: dict) -> bool:
         saved = json.loads(marker.read_text())
     except (OSError, ValueError) as err:
         raise IgnavError(f"{marker} is unreadable ({err}); choose a new dagger.dir") from None
-    if saved.get("fingerprint") == fingerprint_of(spec):
-        return True
-    if schedule_change(saved.get("spec", {}), spec) is not None:
-        return True
+    for mine in (spec, legacy) if legacy is not None else (spec,):
+        if saved.get("fingerprint") == fingerprint_of(mine):
+            return mine
+        if schedule_change(saved.get("spec", {}), mine) is not None:
+            return mine
     old, new = _flat(saved.get("spec", {})), _flat(spec)
     diffs = [
         f"{k}: {old.get(k, '<unset>')!r} there, {new.get(k, '<unset>')!r} now"

@@ -204,7 +204,7 @@ def write_results(
 
 
 # ------------------------------------------------------------------------------------------------
-# Multirun sweeps (e.g. `python -m ignav.evaluate -m sampling.k=1,2,3,4`)
+# Multirun sweeps (e.g. `python -m ignav.evaluate -m eval.sampling.k=1,2,3,4`)
 # ------------------------------------------------------------------------------------------------
 
 

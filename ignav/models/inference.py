@@ -118,9 +118,9 @@ class TopKSampling:
 
     def __init__(self, k: int = 2, temperature: float = 1.0):
         if not (_is_int(k) and 1 <= k <= NUM_ACTIONS):
-            raise IgnavError(f"sampling.k must be an integer in 1..{NUM_ACTIONS}, got {k!r}")
+            raise IgnavError(f"eval.sampling.k must be an integer in 1..{NUM_ACTIONS}, got {k!r}")
         if not (_is_number(temperature) and temperature > 0):
-            raise IgnavError(f"sampling.temperature must be a number > 0, got {temperature!r}")
+            raise IgnavError(f"eval.sampling.temperature must be a number > 0, got {temperature!r}")
         self.k, self.temperature = int(k), float(temperature)
 
     def sample(
@@ -527,11 +527,11 @@ class PolicyInference:
         self.T = int(context_length) if context_length else model_T
         if model_T < self.T:
             raise IgnavError(
-                f"context_length={self.T} is larger than the model's {model_T} positions; "
-                f"use context_length<={model_T}"
+                f"eval.online.context_length={self.T} is larger than the model's {model_T} "
+                f"positions; use eval.online.context_length<={model_T} (or null: the model's)"
             )
         if self.T < 1:
-            raise IgnavError(f"context_length must be >= 1, got {self.T}")
+            raise IgnavError(f"eval.online.context_length must be >= 1, got {self.T}")
         self.needs_distance = bool(getattr(self.rule, "needs_distance", False))
         if self.needs_distance and not getattr(policy, "has_distance_head", False):
             raise IgnavError(NO_HEAD_FIX)

@@ -110,7 +110,11 @@ BAD = [
         "sim.hfov_deg=0 is not valid (horizontal field of view in degrees): expected a number "
         ">= 1 and <= 170, e.g. sim.hfov_deg=90.0",
     ),
-    ("collect", "sim.camera_height=3", "sim.camera_height=3 is not valid (camera height in metres)"),
+    (
+        "collect",
+        "sim.camera_height=3",
+        "sim.camera_height=3 is not valid (camera height in metres)",
+    ),
     ("evaluate", "sim.step_limits.easy=0", "sim.step_limits.easy=0 is not valid"),
     ("train", "sim.success_distance=-1", "sim.success_distance=-1 is not valid"),
     # features

@@ -6,11 +6,14 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
+import test_dagger
 from app_runner import FAST_SIM, run_app
-from test_dagger import CONF, _cfg, ckpt  # noqa: F401  (ckpt: the round-0 policy fixture)
+from test_dagger import _cfg
 
 from ignav.dagger import loop
 from ignav.dagger import rounds as R
+
+ckpt = test_dagger.ckpt  # the round-0 policy fixture, built once for this module too
 
 
 def _files(folder: Path) -> dict[str, bytes]:
@@ -24,7 +27,7 @@ def _files(folder: Path) -> dict[str, bytes]:
 def test_the_fingerprint_holds_no_cache_folder_and_paths_under_the_root_relative(
     tiny_data_dir,
     tmp_path,
-    ckpt,  # noqa: F811
+    ckpt,
 ):
     def spec(root, *more):
         return R.run_spec(_cfg(tiny_data_dir, root, f"paths.root_dir={root}", *more), [], None)
@@ -52,7 +55,7 @@ def test_a_finished_run_moved_under_another_root_resumes_there(
     tmp_path,
     ckpt,
     monkeypatch,
-    one_torch_thread,  # noqa: F811
+    one_torch_thread,
 ):
     def args(root: Path) -> list[str]:
         return [

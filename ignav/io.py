@@ -1,4 +1,5 @@
-"""Atomic writes: build aside, rename into place, so an interruption never leaves a half-written result.
+"""Atomic writes: build aside, rename into place, so an interruption never leaves a half-written result;
+and `portable_paths`, how a fingerprint holds a path under the data root (relative to it).
 
 The temporary copy is a dot-prefixed sibling named after its final path, `.<name>.tmp-<8 hex>`. A
 directory build holds an advisory lock (flock) on its temporary directory while it runs; the kernel
@@ -117,3 +118,23 @@ def atomic_file(final_path: str | os.PathLike) -> Iterator[Path]:
     finally:
         if tmp.exists():
             tmp.unlink()
+
+
+ROOT_TAG = "<root>"  # a fingerprint holds an absolute path under the data root as <root>/<relative>
+
+
+def portable_paths(value, root: str | os.PathLike):
+    """`value` (plain dicts, lists, strings) with every absolute path string under `root` (the
+    data root, `paths.root_dir`) written as `<root>/<relative>`, so a fingerprint taken over it
+    holds where things are relative to the root and survives a moved root; other values as they
+    are."""
+    root = Path(root).resolve()
+    if isinstance(value, dict):
+        return {k: portable_paths(v, root) for k, v in value.items()}
+    if isinstance(value, list):
+        return [portable_paths(v, root) for v in value]
+    if isinstance(value, str) and value.startswith("/"):
+        path = Path(value).resolve()
+        if path.is_relative_to(root):
+            return f"{ROOT_TAG}/{path.relative_to(root).as_posix()}".rstrip("/")
+    return value

@@ -430,3 +430,26 @@ def test_bad_values_are_one_line_and_leave_nothing(tmp_path, bad, message):
     assert proc.returncode == 2 and len(lines) == 1, proc.stderr[-2000:]
     assert lines[0].startswith(f"error: {message}"), lines
     assert list(tmp_path.rglob("*")) == [tmp_path / "root"]  # no run folder, no out_dir
+
+
+def test_the_fingerprint_holds_paths_under_the_root_relative_and_old_checkpoints_resume(tmp_path):
+    def fingerprint(root, legacy=False):
+        weights = f"encoder.weights={root}/weights/enc"
+        return pretrainer._fingerprint(_cfg(tmp_path, f"paths.root_dir={root}", weights), legacy)
+
+    moved = fingerprint(tmp_path / "a")
+    assert moved == fingerprint(tmp_path / "b")  # a root moved elsewhere: the same pretraining
+    assert moved["encoder"]["weights"] == "<root>/weights/enc"
+    assert (
+        fingerprint(tmp_path / "a", legacy=True)["encoder"]["weights"]
+        == f"{tmp_path}/a/weights/enc"
+    )
+    assert pretrainer._fingerprint(_cfg(tmp_path)) == pretrainer._fingerprint(_cfg(tmp_path), True)
+    # A checkpoint holding the fingerprint as taken before (absolute paths) is still this run's.
+    out = tmp_path / "out"
+    out.mkdir()
+    torch.save({"fingerprint": fingerprint(tmp_path / "a", True)}, out / pretrainer.CKPT)
+    state = pretrainer._load_checkpoint(out, moved, fingerprint(tmp_path / "a", True))
+    assert state["fingerprint"] == fingerprint(tmp_path / "a", True)
+    with pytest.raises(IgnavError, match="another config"):
+        pretrainer._load_checkpoint(out, moved, fingerprint(tmp_path / "b", True))

@@ -321,3 +321,14 @@ def test_a_bad_learning_rate_is_one_line_and_leaves_nothing(tmp_path):
     assert proc.returncode == 2 and len(lines) == 1, proc.stderr[-2000:]
     assert lines[0].startswith("error: detector.lr=abc is not valid (the head's learning rate)")
     assert list(tmp_path.rglob("*")) == [tmp_path / "root"]  # no run folder, no out_dir
+
+
+def test_the_fingerprint_holds_paths_under_the_root_relative(tmp_path):
+    def fingerprint(root, legacy=False):
+        weights = f"encoder.weights={root}/cnn"
+        return trainer._fingerprint(_cfg(tmp_path, f"paths.root_dir={root}", weights), legacy)
+
+    assert fingerprint(tmp_path / "a") == fingerprint(tmp_path / "b")
+    assert fingerprint(tmp_path / "a")["encoder"]["weights"] == "<root>/cnn"
+    assert fingerprint(tmp_path / "a", legacy=True)["encoder"]["weights"] == f"{tmp_path}/a/cnn"
+    assert trainer._fingerprint(_cfg(tmp_path)) == trainer._fingerprint(_cfg(tmp_path), True)

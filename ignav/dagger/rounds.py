@@ -36,7 +36,7 @@ from omegaconf import OmegaConf
 
 from ignav.data.store import TrajectoryStore, store_paths
 from ignav.errors import IgnavError
-from ignav.io import atomic_file
+from ignav.io import atomic_file, portable_paths
 from ignav.sim.episodes import Episode, sample_episodes
 from ignav.sim.scenes import Scene
 from ignav.task import DIFFICULTIES, PATH_TYPES
@@ -147,7 +147,6 @@ _VOLATILE = (
 
 # Where caches live: what they hold is keyed by their own hashes, so never part of a fingerprint.
 _CACHES = ("datamodule.distance_cache_dir",)
-ROOT_TAG = "<root>"  # an absolute path under paths.root_dir is fingerprinted as <root>/<relative>
 
 
 def run_spec(cfg, base_fingerprints: list, ckpt: str | None, legacy: bool = False) -> dict:
@@ -166,20 +165,7 @@ def run_spec(cfg, base_fingerprints: list, ckpt: str | None, legacy: bool = Fals
     spec["base_store"] = base_fingerprints
     spec["round0_ckpt"] = _file_identity(ckpt) if ckpt else None
     spec["format"] = {"name": FORMAT, "version": VERSION}
-    return spec if legacy else _relative_to(spec, Path(str(cfg.paths.root_dir)).resolve())
-
-
-def _relative_to(value, root: Path):
-    """`value` with every absolute path string under `root` written as <root>/<relative>."""
-    if isinstance(value, dict):
-        return {k: _relative_to(v, root) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_relative_to(v, root) for v in value]
-    if isinstance(value, str) and value.startswith("/"):
-        path = Path(value).resolve()
-        if path.is_relative_to(root):
-            return f"{ROOT_TAG}/{path.relative_to(root).as_posix()}".rstrip("/")
-    return value
+    return spec if legacy else portable_paths(spec, str(cfg.paths.root_dir))
 
 
 def _file_identity(path: str) -> dict:

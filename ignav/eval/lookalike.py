@@ -22,6 +22,7 @@ remembers its settings and refuses a rerun with others.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
 from collections import defaultdict
@@ -105,12 +106,14 @@ def measure(
 ) -> list[dict]:
     """Every episode's row, computing the scenes `out`/scenes/ does not hold yet."""
     settings = {
-        "episodes": str(Path(episodes_path).resolve()),
+        # what the episodes hold, not where the file is: a moved folder and file still resume
+        "episodes": hashlib.blake2b(Path(episodes_path).read_bytes(), digest_size=16).hexdigest(),
         **_settings(cfg),
         "columns": list(COLUMNS),  # parts of another version of this table are not reused
     }
+    legacy = {**settings, "episodes": str(Path(episodes_path).resolve())}  # settings.json before
     saved = out / "settings.json"
-    if saved.exists() and json.loads(saved.read_text()) != settings:
+    if saved.exists() and json.loads(saved.read_text()) not in (settings, legacy):
         raise IgnavError(
             f"{out} holds look-alikes measured with other settings ({saved}); "
             "pass another --out or delete that folder"

@@ -30,6 +30,7 @@ from tqdm import tqdm
 
 from ignav.data.pairs import ROLES, Bank, PairConfig, PairSampler, build_bank
 from ignav.errors import IgnavError
+from ignav.io import portable_paths
 from ignav.models.encoder import FrozenEncoder, build_encoder
 from ignav.models.pretrain import (
     LOSS_WEIGHTS,
@@ -92,15 +93,18 @@ def scene_ranges(cfg: DictConfig, section: str = "pretrain") -> tuple[tuple[int,
     return (lo, hi), [v0 + k for k in range(int(p.eval.scenes))]
 
 
-def _fingerprint(cfg: DictConfig) -> dict:
+def _fingerprint(cfg: DictConfig, legacy: bool = False) -> dict:
+    """What a checkpoint must have been trained with to be resumed: paths under the data root
+    relative to it (`legacy`: as absolute paths, as checkpoints from before hold them)."""
     p = OmegaConf.to_container(cfg.pretrain, resolve=True)
     keys = {k: p[k] for k in _TRAJECTORY_KEYS}
     if p.get("visible_share"):  # 0 (the default) adds no key: older checkpoints keep resuming
         keys["visible_share"] = p["visible_share"]
-    return {
+    fingerprint = {
         "pretrain": keys,
         "encoder": OmegaConf.to_container(cfg.encoder, resolve=True),
     }
+    return fingerprint if legacy else portable_paths(fingerprint, str(cfg.paths.root_dir))
 
 
 def _pair_config(cfg: DictConfig) -> PairConfig:
@@ -220,12 +224,12 @@ def atomic_save(obj, path: Path) -> None:
     os.replace(tmp, path)
 
 
-def _load_checkpoint(out_dir: Path, fingerprint: dict) -> dict | None:
+def _load_checkpoint(out_dir: Path, fingerprint: dict, legacy: dict | None = None) -> dict | None:
     path = out_dir / CKPT
     if not path.is_file():
         return None
     state = torch.load(path, weights_only=False)
-    if state.get("fingerprint") != fingerprint:
+    if state.get("fingerprint") not in (fingerprint, legacy or fingerprint):
         raise IgnavError(
             f"{path} is from a pretraining with another config; resume it with that config, or "
             "choose a fresh pretrain.out_dir=<dir>"
@@ -258,12 +262,12 @@ def pretrain(cfg: DictConfig, command: str) -> dict | None:
     if steps < 1:
         raise IgnavError(f"pretrain.steps={steps}; must be >= 1")
     train_range, eval_seeds = scene_ranges(cfg)
-    fingerprint = _fingerprint(cfg)
+    fingerprint, legacy = _fingerprint(cfg), _fingerprint(cfg, legacy=True)
     manifest_path = out_dir / MANIFEST
     if manifest_path.is_file():
         done = json.loads(manifest_path.read_text()).get("steps", 0)
         if done >= steps:
-            state = _load_checkpoint(out_dir, fingerprint)  # refuses another config's
+            state = _load_checkpoint(out_dir, fingerprint, legacy)  # refuses another config's
             if done == steps and state is not None and int(state["step"]) == steps:
                 print(f"ignav.pretrain: {out_dir} already holds this finished pretraining "
                       f"({done} steps); nothing to do")  # fmt: skip
@@ -281,7 +285,7 @@ def pretrain(cfg: DictConfig, command: str) -> dict | None:
         torch.set_num_threads(int(cfg.torch_threads))
     encoder, head = _build(cfg)
     opt = _optimizer(cfg, encoder, head)
-    state = _load_checkpoint(out_dir, fingerprint)
+    state = _load_checkpoint(out_dir, fingerprint, legacy)
     start, history = 0, []
     if state is not None:
         encoder.model.load_state_dict(state["encoder"])

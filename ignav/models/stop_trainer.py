@@ -28,6 +28,7 @@ from tqdm import tqdm
 
 from ignav.data.stop_pairs import StopPairConfig, StopPairs, render_stop_pairs, stop_labels
 from ignav.errors import IgnavError
+from ignav.io import portable_paths
 from ignav.models.encoder import build_encoder
 from ignav.models.pretrainer import (
     atomic_save,
@@ -154,7 +155,9 @@ def heldout_metrics(prob: np.ndarray, pairs: StopPairs, region: StopRegion, succ
     return out
 
 
-def _fingerprint(cfg: DictConfig) -> dict:
+def _fingerprint(cfg: DictConfig, legacy: bool = False) -> dict:
+    """What a checkpoint must have been trained with to be continued: paths under the data root
+    relative to it (`legacy`: as absolute paths, as checkpoints from before hold them)."""
     keep = OmegaConf.to_container(cfg.detector, resolve=True)
     # `steps` is left out: the learning rate is flat after warmup and the batches are a pure
     # function of (seed, step), so a finished run raised to more steps goes on exactly.
@@ -162,11 +165,12 @@ def _fingerprint(cfg: DictConfig) -> dict:
         keep.pop(k, None)
     if not keep.get("pairs", {}).get("lookalike"):  # runs from before the option fingerprint alike
         keep.get("pairs", {}).pop("lookalike", None)
-    return {
+    fingerprint = {
         "detector": keep,
         "encoder": OmegaConf.to_container(cfg.encoder, resolve=True),
         "sim": OmegaConf.to_container(cfg.sim, resolve=True),
     }
+    return fingerprint if legacy else portable_paths(fingerprint, str(cfg.paths.root_dir))
 
 
 def _build(cfg: DictConfig) -> StopDetector:
@@ -206,10 +210,11 @@ def train_detector(cfg: DictConfig, command: str) -> dict | None:
     region = region_of(cfg)
     train_range, eval_seeds = scene_ranges(cfg, section="detector")
     fingerprint = _fingerprint(cfg)
+    ours = (fingerprint, _fingerprint(cfg, legacy=True))  # a checkpoint of this training
     ckpt = out_dir / CKPT
     if (out_dir / MANIFEST_FILE).is_file() and (out_dir / DETECTOR_FILE).is_file():
         done = json.loads((out_dir / MANIFEST_FILE).read_text()).get("steps", 0)
-        if done == steps and ckpt.is_file() and _saved_fingerprint(ckpt) == fingerprint:
+        if done == steps and ckpt.is_file() and _saved_fingerprint(ckpt) in ours:
             print(f"ignav.stop_detector: {out_dir} already holds this trained stop detector "
                   f"({done} steps); nothing to do")  # fmt: skip
             return None
@@ -239,7 +244,7 @@ def train_detector(cfg: DictConfig, command: str) -> dict | None:
     start, history, runs = 0, [], []
     if ckpt.is_file():
         state = torch.load(ckpt, weights_only=False)
-        if _saved_fingerprint(ckpt, state) != fingerprint:
+        if _saved_fingerprint(ckpt, state) not in ours:
             raise IgnavError(
                 f"{ckpt} is from a training with another config; resume it with that config, or "
                 "choose a fresh detector.out_dir=<dir>"

@@ -117,3 +117,25 @@ def test_the_app_writes_its_tables_resumes_and_refuses_other_settings(tmp_path, 
         main([str(episodes), "--out", str(tmp_path / "new"), *QUICK, "--examples", "-1"])
     assert "--examples=-1: give 0 or more" in capsys.readouterr().err
     assert not (tmp_path / "new").exists()
+
+
+def test_a_moved_folder_and_episode_file_resume_and_old_settings_still_match(tmp_path, monkeypatch):
+    import shutil
+
+    import ignav.eval.lookalike as lookalike
+
+    (tmp_path / "a").mkdir()
+    episodes = tmp_path / "a" / "eps.json.gz"
+    save_episodes(episodes, sample_few_episodes())
+    main([str(episodes), "--out", str(tmp_path / "a" / "la"), *QUICK])
+    shutil.move(tmp_path / "a", tmp_path / "b")
+    out = tmp_path / "b" / "la"
+    parts = {p: p.read_bytes() for p in (out / "scenes").iterdir()}
+    monkeypatch.setattr(lookalike, "scene_rows", lambda *a: pytest.fail("measured again"))
+    main([str(tmp_path / "b" / "eps.json.gz"), "--out", str(out), *QUICK])  # resumed: no refusal
+    assert {p: p.read_bytes() for p in (out / "scenes").iterdir()} == parts
+    # settings.json as written before (the episode file's path) still matches where it is
+    saved = json.loads((out / "settings.json").read_text())
+    saved["episodes"] = str((tmp_path / "b" / "eps.json.gz").resolve())
+    (out / "settings.json").write_text(json.dumps(saved))
+    main([str(tmp_path / "b" / "eps.json.gz"), "--out", str(out), *QUICK])

@@ -114,19 +114,20 @@ class RunDirGuard(_Callback):
     def on_run_start(self, config: DictConfig, **kwargs) -> None:
         run = Path(str(OmegaConf.select(config, "hydra.run.dir"))).absolute()
         subdir = OmegaConf.select(config, "hydra.output_subdir")
-        created = None  # the top folder this run will create (None: the run directory exists)
+        created = []  # the folders this run will create, the run directory first ([]: it exists)
         for folder in (run, *run.parents):
             if folder.exists():
                 break
-            created = folder
+            created.append(folder)
         _BEFORE[str(run)] = {
             "created": created,
             "subdir": None if subdir is None else run / str(subdir),
             "subdir_existed": subdir is not None and (run / str(subdir)).exists(),
-            "logs": {p.name: p.stat().st_size for p in run.glob("*.log")}
-            if created is None
-            else {},
+            "logs": {p.name: p.stat().st_size for p in run.glob("*.log")},
         }
+
+    def on_run_end(self, config: DictConfig, **kwargs) -> None:
+        _BEFORE.pop(str(Path(str(OmegaConf.select(config, "hydra.run.dir"))).absolute()), None)
 
 
 HYDRA_START_FILES = {"config.yaml", "hydra.yaml", "overrides.yaml"}  # what Hydra writes in .hydra/
@@ -149,8 +150,15 @@ def discard_refused_run_dir() -> None:
         _discard_start_files(run, f"{HydraConfig.get().job.name}.log")
         return
     _close_logs_under(run)
-    if before["created"] is not None:
-        shutil.rmtree(before["created"], ignore_errors=True)
+    if before["created"]:
+        # The run directory this job made goes; a folder above it only while empty (another job
+        # may have begun to fill it meanwhile).
+        shutil.rmtree(before["created"][0], ignore_errors=True)
+        for folder in before["created"][1:]:
+            try:
+                folder.rmdir()
+            except OSError:
+                break
         return
     if before["subdir"] is not None and not before["subdir_existed"]:
         shutil.rmtree(before["subdir"], ignore_errors=True)

@@ -12,7 +12,7 @@ from app_runner import AppResult, run_app
 from collect_fixtures import collect_cfg
 from hydra import compose, initialize_config_dir
 
-import ignav.train  # noqa: F401  (registers the run-dir resolver)
+import ignav.train  # (registers the run-dir resolver; a test patches its run)
 from ignav.errors import IgnavError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -236,3 +236,16 @@ def test_evaluate_names_the_keys_as_they_are_spelled(
     )  # fmt: skip
     _refused(proc, message)
     assert list(tmp_path.iterdir()) == [] and _snapshot(tiny_data_dir, trained_run) == before
+
+
+def test_a_run_refused_once_training_began_keeps_its_checkpoints(tmp_path, monkeypatch):
+    def nan_after_a_checkpoint(cfg):
+        (Path(cfg.paths.output_dir) / "checkpoints").mkdir(parents=True)
+        (Path(cfg.paths.output_dir) / "checkpoints" / "last.ckpt").write_bytes(b"epoch 0")
+        raise IgnavError("training loss became nan at epoch 1; the last checkpoint is kept")
+
+    monkeypatch.setattr(ignav.train, "run", nan_after_a_checkpoint)
+    proc = _run("ignav.train", tmp_path, f"paths.root_dir={tmp_path}", "+experiment=smoke")
+    _refused(proc, "training loss became nan")
+    (run,) = (tmp_path / "outputs" / "train" / "runs").iterdir()
+    assert (run / "checkpoints" / "last.ckpt").read_bytes() == b"epoch 0"

@@ -135,7 +135,8 @@ HYDRA_START_FILES = {"config.yaml", "hydra.yaml", "overrides.yaml"}  # what Hydr
 
 def discard_refused_run_dir() -> None:
     """Take back what this Hydra job added to disk before its command was refused: the run
-    directory and every folder above it that the job created; in a run directory that existed (a
+    directory it created (unless it holds weights: refused once training began, e.g. on a nan loss)
+    and the folders above it that it created, while empty; in a run directory that existed (a
     resume's), the output subdir it added (`.hydra/resume-<stamp>/`), the logs it began and the lines
     it appended to the others. A job whose start was not noted (a multirun's) removes its run
     directory only when it holds nothing but what Hydra wrote as the job started. Outside a Hydra
@@ -151,6 +152,8 @@ def discard_refused_run_dir() -> None:
         return
     _close_logs_under(run)
     if before["created"]:
+        if _holds_weights(run):
+            return  # refused after training began (e.g. a nan loss): its checkpoints stay
         # The run directory this job made goes; a folder above it only while empty (another job
         # may have begun to fill it meanwhile).
         shutil.rmtree(before["created"][0], ignore_errors=True)
@@ -169,6 +172,14 @@ def discard_refused_run_dir() -> None:
         elif log.stat().st_size > size:
             with open(log, "r+b") as f:
                 f.truncate(size)
+
+
+WEIGHT_SUFFIXES = (".ckpt", ".pt", ".safetensors")  # what a refusal never takes back
+
+
+def _holds_weights(run: Path) -> bool:
+    """Whether `run` holds a checkpoint or weights file (what a job wrote once training began)."""
+    return any(p.suffix in WEIGHT_SUFFIXES and p.is_file() for p in run.rglob("*"))
 
 
 def _close_logs_under(run: Path) -> None:

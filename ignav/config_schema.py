@@ -294,6 +294,7 @@ FEATURES = (
     Rule("split", "str", choices=("train", "val", "test", "all"), example="all"),
     Rule("batch_size", "int", ge=1, what="frames per encoder batch", example=64),
     Rule("device", **DEVICE),
+    Rule("progress", "bool", what="a progress bar per store", example=True),
 )
 
 TRAIN = (

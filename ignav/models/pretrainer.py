@@ -269,8 +269,8 @@ def pretrain(cfg: DictConfig, command: str) -> dict | None:
         if done >= steps:
             state = _load_checkpoint(out_dir, fingerprint, legacy)  # refuses another config's
             if done == steps and state is not None and int(state["step"]) == steps:
-                print(f"ignav.pretrain: {out_dir} already holds this finished pretraining "
-                      f"({done} steps); nothing to do")  # fmt: skip
+                done_line = f"{out_dir} already holds this finished pretraining ({done} steps)"
+                print(f"ignav.pretrain: {done_line}; nothing to do")
                 return None
             raise IgnavError(
                 f"{out_dir} already holds a finished pretraining ({done} steps); choose a fresh "

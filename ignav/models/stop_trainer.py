@@ -215,8 +215,8 @@ def train_detector(cfg: DictConfig, command: str) -> dict | None:
     if (out_dir / MANIFEST_FILE).is_file() and (out_dir / DETECTOR_FILE).is_file():
         done = json.loads((out_dir / MANIFEST_FILE).read_text()).get("steps", 0)
         if done == steps and ckpt.is_file() and _saved_fingerprint(ckpt) in ours:
-            print(f"ignav.stop_detector: {out_dir} already holds this trained stop detector "
-                  f"({done} steps); nothing to do")  # fmt: skip
+            done_line = f"{out_dir} already holds this trained stop detector ({done} steps)"
+            print(f"ignav.stop_detector: {done_line}; nothing to do")
             return None
         if done >= steps or not ckpt.is_file():
             raise IgnavError(

@@ -15,10 +15,10 @@ A DAgger run lives in one folder (`dagger.dir`):
 
 The fingerprint covers every setting that changes what a round holds (scenes, quotas, seeds,
 expert, β schedule, shard count, model, training, evaluation, the expert store's own fingerprint),
-but not the number of rounds, so a finished run can be extended, nor where caches live, and it
-holds paths under the data root (`paths.root_dir`) relative to it, so a run folder copied under
-another IGNAV_ROOT resumes there (runs fingerprinted before, with absolute paths, keep theirs); a folder with another
-fingerprint is refused with the settings that differ. The one difference accepted is an explicit
+but not the number of rounds, so a finished run can be extended, nor where caches live; it holds
+paths under the data root (`paths.root_dir`) relative to it, so a run folder copied under another
+IGNAV_ROOT resumes there (runs fingerprinted before, with absolute paths, keep theirs). A folder
+with another fingerprint is refused with the settings that differ. The one difference accepted is an explicit
 β schedule (`dagger.beta.schedule`) that extends the saved one (the saved list is a prefix of the
 new one, or the other way round): the finished rounds' β are unchanged, so more rounds can follow
 with β the old list had no entry for (the marker then records the longer list).
@@ -177,13 +177,14 @@ def _file_identity(path: str) -> dict:
 
 
 def moved_path(root: Path, recorded: str) -> str:
-    """A path a round recorded (its checkpoint), found in this run folder if the folder moved:
-    `recorded` itself if it exists, else the same `rounds/...` path under `root`."""
+    """A path a round recorded (its checkpoint, absolute) as found in the run folder `root`, which
+    may have been moved or copied since: the same `rounds/...` path under `root` where it exists,
+    else `recorded` as it is."""
     p = Path(recorded)
-    if p.exists() or "rounds" not in p.parts:
+    if "rounds" not in p.parts:
         return recorded
     i = len(p.parts) - 1 - p.parts[::-1].index("rounds")
-    here = Path(root).joinpath(*p.parts[i:])
+    here = Path(root).absolute().joinpath(*p.parts[i:])
     return str(here) if here.exists() else recorded
 
 

@@ -131,6 +131,7 @@ def test_known_options_and_hydra_groups_are_left_to_hydra():
             "-m", "data=smoke,paper", "data.dir=/x", "~logger", "eval.sampling.k=2"]  # fmt: skip
     assert unknown_option(CONF, fine) is None
     assert unknown_option(CONF, ["-m", "data=smoke,nope"]).startswith("data=smoke,nope is not")
+    assert unknown_option(CONF, ["--config-dir", "/mine", "data=mine"]) is None  # Hydra knows
 
 
 # ---------------------------------------------------------------------------- collect, features

@@ -53,7 +53,11 @@ def _options(group_dir: Path) -> list[str]:
 def unknown_option(conf_dir: Path, args: list[str]) -> str | None:
     """The problem with the first `group=option` of `args` whose option `conf_dir/group/` lacks, as
     one line naming the group's options; None when every group option exists. Hydra's own groups
-    (`hydra/...`), sweeps over functions, interpolations and deletions are left to Hydra."""
+    (`hydra/...`), sweeps over functions, interpolations and deletions are left to Hydra, and so
+    is every option when the command adds a config folder (`--config-dir`, `hydra.searchpath`)."""
+    more = ("--config-dir", "-cd", "--config-path", "-cp", "hydra.searchpath", "+hydra.searchpath")
+    if any(arg.startswith(more) for arg in args):
+        return None
     for arg in args:
         if arg.startswith("-") or "=" not in arg:
             continue

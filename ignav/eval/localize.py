@@ -22,7 +22,6 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
-import hydra
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
@@ -44,7 +43,7 @@ from ignav.sim.env import load_scene
 from ignav.sim.episodes import sample_episodes
 from ignav.sim.scenes import scene_config
 from ignav.task import DIFFICULTIES, PATH_TYPES, SPLITS
-from ignav.utils.run_dirs import discard_refused_run_dir
+from ignav.utils.run_dirs import discard_refused_run_dir, hydra_app
 
 
 def split_goals(data_cfg, split: str, sim_cfg) -> dict[int, list[tuple[float, float, float]]]:
@@ -214,7 +213,7 @@ def run(cfg) -> dict:
     return summary
 
 
-@hydra.main(config_path="../../conf", config_name="localize", version_base="1.3")
+@hydra_app("../../conf", "localize")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error(discard_refused_run_dir):

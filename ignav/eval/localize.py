@@ -122,10 +122,10 @@ def _plot(path, pairs: Pairs, estimate, conf_threshold: float) -> None:
     cov, prec = [], []
     shared = pairs.truth["overlap"] >= 0.25 - 1e-9
     for t in taus:
-        c = estimate.confidence >= max(t, 1e-9)
+        c = (estimate.confidence >= max(t, 1e-9)) & shared
         if not c.any():
             break
-        cov.append(c[shared].mean() if shared.any() else 0.0)
+        cov.append(c[shared].mean())
         prec.append(ok[c].mean())
     b.plot(cov, prec, "-o", ms=2)
     c = estimate.confidence >= conf_threshold
@@ -139,7 +139,7 @@ def _plot(path, pairs: Pairs, estimate, conf_threshold: float) -> None:
         )
         b.legend(fontsize=7)
     b.set_xlabel("coverage of the pairs sharing >= 25%")
-    b.set_ylabel("confident answers right (10 deg, 25% range)")
+    b.set_ylabel("their confident answers right (10 deg, 25% range)")
     b.grid(alpha=0.3)
     fig.tight_layout()
     with atomic_file(path) as tmp:

@@ -1,0 +1,131 @@
+"""A goal tracker: where the goal stands in the agent's frame between a localiser's fixes.
+
+After a confident fix the tracker keeps the goal's position (x forward, y left, metres) in the
+agent's own frame by its own actions: a forward step that did not collide moves the goal back by
+`forward_step`, a turn rotates it by the opposite angle, a collided step or a STOP changes nothing
+(GridHouse does not slide). Later fixes are averaged in, weighted by confidence over squared range
+(near views locate better), and a fix farther from the track than `gate_m` plus `gate_rel` of its
+range is an outlier and ignored. A track that no fix has confirmed for `forget_steps` steps is
+dropped. Batched over B slots (one per environment), numpy only.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ignav.errors import IgnavError
+from ignav.localize.base import GoalEstimate
+from ignav.sim.agent import FORWARD_STEP, TURN_ANGLE
+from ignav.task import MOVE_FORWARD, TURN_LEFT, TURN_RIGHT
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """min_confidence: a fix counts from this confidence on; gate_m, gate_rel: the outlier gate;
+    forget_steps: steps without a confirming fix after which the track is dropped."""
+
+    min_confidence: float = 0.2
+    gate_m: float = 0.75
+    gate_rel: float = 0.25
+    forget_steps: int = 40
+    forward_step: float = FORWARD_STEP
+    turn_rad: float = TURN_ANGLE
+    hfov_deg: float = 90.0
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.min_confidence <= 1.0:
+            raise IgnavError(
+                f"tracker.min_confidence must lie in [0, 1], got {self.min_confidence!r}"
+            )
+        if self.gate_m < 0 or self.gate_rel < 0:
+            raise IgnavError(f"tracker gates must be >= 0, got {self.gate_m!r}, {self.gate_rel!r}")
+        if not (isinstance(self.forget_steps, int) and self.forget_steps >= 1):
+            raise IgnavError(
+                f"tracker.forget_steps must be an integer >= 1, got {self.forget_steps!r}"
+            )
+
+
+class GoalTracker:
+    """Tracks B goals, one per slot; `reset`, then per step `move` (the actions taken) and
+    `update` (the localiser's estimate of the new views)."""
+
+    def __init__(self, batch: int, config: TrackerConfig | None = None) -> None:
+        self.config = config or TrackerConfig()
+        self.xy = np.zeros((batch, 2))  # goal position in the agent's frame
+        self.weight = np.zeros(batch)  # accumulated fix weight; 0: no track
+        self.since_fix = np.zeros(batch, np.int64)  # steps since the last fix that confirmed it
+
+    @property
+    def tracked(self) -> np.ndarray:
+        """bool [B]: the slot has a track."""
+        return self.weight > 0
+
+    def reset(self, slots=None) -> None:
+        """Drop the tracks of `slots` (all by default), e.g. at an episode start."""
+        sel = slice(None) if slots is None else np.asarray(slots)
+        self.xy[sel] = 0.0
+        self.weight[sel] = 0.0
+        self.since_fix[sel] = 0
+
+    def move(self, actions, collided) -> None:
+        """Carry every track through the actions just taken ([B] action ids, [B] collided)."""
+        actions = np.asarray(actions)
+        collided = np.asarray(collided, bool)
+        fwd = (actions == MOVE_FORWARD) & ~collided
+        self.xy[fwd, 0] -= self.config.forward_step
+        for action, sign in ((TURN_LEFT, -1.0), (TURN_RIGHT, 1.0)):
+            m = actions == action
+            if m.any():
+                a = sign * self.config.turn_rad
+                c, s = math.cos(a), math.sin(a)
+                x, y = self.xy[m, 0].copy(), self.xy[m, 1].copy()
+                self.xy[m, 0] = c * x - s * y
+                self.xy[m, 1] = s * x + c * y
+        self.since_fix[self.tracked] += 1
+        lost = self.tracked & (self.since_fix > self.config.forget_steps)
+        self.reset(np.flatnonzero(lost))
+
+    def update(self, estimate: GoalEstimate) -> np.ndarray:
+        """Take in the fixes of `estimate` ([B]); bool [B]: the slots whose track a fix started or
+        confirmed."""
+        cfg = self.config
+        conf = np.asarray(estimate.confidence, np.float64)
+        rng = np.asarray(estimate.range, np.float64)
+        fix = (conf >= max(cfg.min_confidence, 1e-12)) & np.isfinite(rng)
+        bear = np.asarray(estimate.bearing, np.float64)
+        q = np.stack([rng * np.cos(bear), rng * np.sin(bear)], 1)
+        w = np.where(fix, conf / np.maximum(np.nan_to_num(rng), 0.5) ** 2, 0.0)
+        gap = np.linalg.norm(np.nan_to_num(q) - self.xy, axis=1)
+        inlier = ~self.tracked | (gap <= cfg.gate_m + cfg.gate_rel * np.nan_to_num(rng))
+        take = fix & inlier
+        total = self.weight[take] + w[take]
+        self.xy[take] = (self.xy[take] * self.weight[take, None] + q[take] * w[take, None]) / total[
+            :, None
+        ]
+        self.weight[take] = total
+        self.since_fix[take] = 0
+        return take
+
+    def goal(self) -> GoalEstimate:
+        """The tracked goal as an estimate: in_view 1 where it is tracked inside the field of view
+        (occlusion unknown), bearing, range (NaN: none), confidence (1 at a fix, falling linearly
+        to 0 at `forget_steps`)."""
+        t = self.tracked
+        bearing = np.where(t, np.arctan2(self.xy[:, 1], self.xy[:, 0]), 0.0)
+        ahead = np.abs(bearing) <= math.radians(self.config.hfov_deg) / 2
+        return GoalEstimate(
+            in_view=(t & ahead).astype(np.float64),
+            bearing=bearing,
+            range=np.where(t, np.hypot(self.xy[:, 0], self.xy[:, 1]), np.nan),
+            confidence=np.where(t, 1.0 - self.since_fix / (self.config.forget_steps + 1), 0.0),
+        )
+
+    def stop(self, radius: float, confirmed_within: int) -> np.ndarray:
+        """bool [B]: the `eval.stop=tracking` rule, the tracked goal within `radius` m and
+        confirmed by a fix within the last `confirmed_within` steps."""
+        g = self.goal()
+        with np.errstate(invalid="ignore"):
+            return self.tracked & (g.range <= radius) & (self.since_fix <= confirmed_within)

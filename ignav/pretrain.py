@@ -5,11 +5,11 @@ from __future__ import annotations
 import shlex
 import sys
 
-import hydra
 from omegaconf import DictConfig
 
-from ignav.errors import IgnavError, exit_on_error
-from ignav.utils.run_dirs import discard_refused_run_dir  # (and registers conf/hydra's resolvers)
+from ignav.config_schema import validate_app
+from ignav.errors import exit_on_error
+from ignav.utils.run_dirs import discard_refused_run_dir, hydra_app  # (+ conf's resolvers)
 
 _ARGV = list(sys.argv[1:])
 
@@ -19,21 +19,22 @@ def command_line() -> str:
     return shlex.join(["python", "-m", "ignav.pretrain", *_ARGV])
 
 
-@hydra.main(version_base="1.3", config_path="../conf", config_name="pretrain")
+@hydra_app("../conf", "pretrain")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error(discard_refused_run_dir):
-        objective = cfg.pretrain.get("objective", "pair")
-        if objective not in ("pair", "localizer"):
-            raise IgnavError(f"pretrain.objective must be pair or localizer, got {objective!r}")
-        if objective == "localizer":
+        if cfg.pretrain.get("objective") == "localizer":  # ColumnNet for localizer=learned
+            validate_app(cfg, "pretrain_localizer")
             from ignav.models.column_trainer import report, train_localizer
 
             report(cfg, train_localizer(cfg, command_line()))
             return
+        validate_app(cfg, "pretrain")
         from ignav.models.pretrainer import pretrain
 
         manifest = pretrain(cfg, command_line())
+        if manifest is None:
+            return  # already finished: pretrain said so
         m = manifest["heldout_metrics"]
         print(f"\nignav.pretrain finished: {cfg.pretrain.out_dir}")
         retrieval = (

@@ -22,7 +22,6 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
-import hydra
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
@@ -44,7 +43,7 @@ from ignav.sim.env import load_scene
 from ignav.sim.episodes import sample_episodes
 from ignav.sim.scenes import scene_config
 from ignav.task import DIFFICULTIES, PATH_TYPES, SPLITS
-from ignav.utils.run_dirs import discard_refused_run_dir
+from ignav.utils.run_dirs import discard_refused_run_dir, hydra_app
 
 
 def split_goals(data_cfg, split: str, sim_cfg) -> dict[int, list[tuple[float, float, float]]]:
@@ -123,10 +122,10 @@ def _plot(path, pairs: Pairs, estimate, conf_threshold: float) -> None:
     cov, prec = [], []
     shared = pairs.truth["overlap"] >= 0.25 - 1e-9
     for t in taus:
-        c = estimate.confidence >= max(t, 1e-9)
+        c = (estimate.confidence >= max(t, 1e-9)) & shared
         if not c.any():
             break
-        cov.append(c[shared].mean() if shared.any() else 0.0)
+        cov.append(c[shared].mean())
         prec.append(ok[c].mean())
     b.plot(cov, prec, "-o", ms=2)
     c = estimate.confidence >= conf_threshold
@@ -140,7 +139,7 @@ def _plot(path, pairs: Pairs, estimate, conf_threshold: float) -> None:
         )
         b.legend(fontsize=7)
     b.set_xlabel("coverage of the pairs sharing >= 25%")
-    b.set_ylabel("confident answers right (10 deg, 25% range)")
+    b.set_ylabel("their confident answers right (10 deg, 25% range)")
     b.grid(alpha=0.3)
     fig.tight_layout()
     with atomic_file(path) as tmp:
@@ -214,7 +213,7 @@ def run(cfg) -> dict:
     return summary
 
 
-@hydra.main(config_path="../../conf", config_name="localize", version_base="1.3")
+@hydra_app("../../conf", "localize")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error(discard_refused_run_dir):

@@ -56,7 +56,8 @@ class FitConfig:
     refine_iters: least-squares refinements of the best motion.
     refine_slack: a refinement is kept while it lowers the motion's score by at most this share.
     min_inliers: fewer verified columns than this give no fix.
-    features_full: verified rare columns at which the structure term of the confidence reaches 1.
+    features_full: verified rare columns at which the confidence's structure term reaches 1.
+    support_full: verified columns at which the confidence's support term reaches 1.
     floor_weight: weight of the floor check (goal floor samples carried into the view) in a
         motion's score.
     rare_max: a goal column looks rare when at most this share of the goal image's columns look
@@ -73,6 +74,7 @@ class FitConfig:
     refine_slack: float = 0.1
     min_inliers: int = 6
     features_full: int = 16
+    support_full: int = 64
     floor_weight: float = 1.0
     rare_max: float = 0.2
     rare_weight: float = 1.0
@@ -782,14 +784,16 @@ def fit_batch(goals, views, camera: Camera, cfg: FitConfig) -> np.ndarray:
 
 def estimate_from_stats(stats: np.ndarray, cfg: FitConfig, width: int) -> GoalEstimate:
     """The estimate from `fit_batch`'s statistics: in view = verified share of the goal image's
-    `width` columns; confidence = rare agreements (up to `features_full`) x (1 - how close the
-    best other motion came) x the agreements' share among agreements and contradictions."""
+    `width` columns; confidence = rare agreements (up to `features_full`) x agreements (up to
+    `support_full`) x (1 - how close the best other motion came) x the agreements' share among
+    agreements and contradictions."""
     col = {name: stats[:, i] for i, name in enumerate(STATS)}
     n_in, n_con = col["inliers"], col["contradictions"]
     fix = n_in >= cfg.min_inliers
     ambiguity = col["second_score"] / np.maximum(col["score"], 1.0)
     conf = (
         np.minimum(col["rare_inliers"] / cfg.features_full, 1.0)
+        * np.minimum(n_in / cfg.support_full, 1.0)
         * np.clip(1.0 - ambiguity, 0.0, 1.0)
         * n_in
         / np.maximum(n_in + n_con, 1.0)

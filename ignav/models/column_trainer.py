@@ -82,18 +82,6 @@ def _fingerprint(cfg: DictConfig) -> dict:
     return {"pretrain": {k: p[k] for k in _TRAJECTORY_KEYS}, "camera": asdict(camera_of(cfg))}
 
 
-def _check(p: DictConfig) -> None:
-    for key in ("steps", "scenes_per_step", "pairs_per_scene", "lr_halve_every", "log_every",
-                "ckpt_every"):  # fmt: skip
-        v = p[key]
-        if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
-            raise IgnavError(f"pretrain.{key} must be an integer >= 1, got {v!r}")
-    for key in ("lr", "temperature"):
-        v = p[key]
-        if not (isinstance(v, int | float) and not isinstance(v, bool) and v > 0):
-            raise IgnavError(f"pretrain.{key} must be a number > 0, got {v!r}")
-
-
 def column_losses(net: ColumnNet, batch, temperature: float) -> dict[str, torch.Tensor]:
     """{"depth", "match", "top1"} of one batch of `ColumnPairs` (`top1`: the goal columns with a
     correspondence whose nearest view column by descriptor is the matched one, or a neighbour)."""
@@ -118,6 +106,19 @@ def column_losses(net: ColumnNet, batch, temperature: float) -> dict[str, torch.
     matching = 0.5 * (F.cross_entropy(fwd, v_idx) + F.cross_entropy(rev, g_idx))
     top1 = ((sim[b_idx, g_idx].argmax(1) - v_idx).abs() <= 1).float().mean()
     return {"depth": depth, "match": matching, "top1": top1.detach()}
+
+
+def _checkpoint(out_dir: Path, fingerprint: dict) -> dict | None:
+    """The checkpoint in `out_dir` (None: none), or IgnavError when another config wrote it."""
+    if not (out_dir / CKPT).is_file():
+        return None
+    state = torch.load(out_dir / CKPT, weights_only=False)
+    if state.get("fingerprint") != fingerprint:
+        raise IgnavError(
+            f"{out_dir / CKPT} is from a training with another config; resume it with that "
+            "config, or choose a fresh pretrain.out_dir=<dir>"
+        )
+    return state
 
 
 def _lr(p: DictConfig, step: int) -> float:
@@ -204,22 +205,31 @@ def heldout(net: ColumnNet, cfg: DictConfig, eval_seeds: list[int]) -> dict:
     return metrics
 
 
-def train_localizer(cfg: DictConfig, command: str) -> dict:
-    """Run (or resume) the localiser network's training; returns the manifest it wrote."""
+def train_localizer(cfg: DictConfig, command: str) -> dict | None:
+    """Run (or resume) the localiser network's training; returns the manifest it wrote, or None
+    (after one line saying so) when `out_dir` already holds this training, finished. The app
+    checks the settings first (`config_schema.PRETRAIN_LOCALIZER`)."""
     from safetensors.torch import save_file
 
     p = cfg.pretrain
-    _check(p)
     out_dir = Path(p.out_dir).expanduser()
     steps = int(p.steps)
     train_range, eval_seeds = scene_ranges(cfg)
     spec, net_cfg = _spec(cfg), _net_config(cfg)
+    fingerprint = _fingerprint(cfg)
     manifest_path = out_dir / MANIFEST
     if manifest_path.is_file():
-        done = json.loads(manifest_path.read_text())
-        if done.get("steps", 0) >= steps:
-            print(f"ignav.pretrain: {out_dir} already holds this training ({done['steps']} steps)")
-            return done
+        done = int(json.loads(manifest_path.read_text()).get("steps", 0))
+        state = _checkpoint(out_dir, fingerprint)  # refuses another config's
+        if done == steps and state is not None and int(state["step"]) == steps:
+            print(f"ignav.pretrain: {out_dir} already holds this finished training ({done} "
+                  "steps); nothing to do")  # fmt: skip
+            return None
+        if done >= steps:
+            raise IgnavError(
+                f"{out_dir} already holds a finished training ({done} steps); choose a fresh "
+                "pretrain.out_dir=<dir>, or raise pretrain.steps to continue it"
+            )
     mine = {CKPT, MANIFEST, "config.json", "model.safetensors", ".hydra", "csv", "pretrain.log"}
     if holds_other_files(out_dir, mine) and not (out_dir / CKPT).is_file():
         raise IgnavError(
@@ -230,15 +240,9 @@ def train_localizer(cfg: DictConfig, command: str) -> dict:
     torch.manual_seed(int(p.seed))
     net = ColumnNet(net_cfg)
     opt = torch.optim.AdamW(net.parameters(), lr=float(p.lr), weight_decay=float(p.weight_decay))
-    fingerprint = _fingerprint(cfg)
     start, history = 0, []
-    if (out_dir / CKPT).is_file():
-        state = torch.load(out_dir / CKPT, weights_only=False)
-        if state.get("fingerprint") != fingerprint:
-            raise IgnavError(
-                f"{out_dir / CKPT} is from a training with another config; resume it with that "
-                "config, or choose a fresh pretrain.out_dir=<dir>"
-            )
+    state = _checkpoint(out_dir, fingerprint)
+    if state is not None:
         net.load_state_dict(state["net"])
         opt.load_state_dict(state["optimizer"])
         start, history = int(state["step"]), list(state["history"])
@@ -314,8 +318,11 @@ def train_localizer(cfg: DictConfig, command: str) -> dict:
     return manifest
 
 
-def report(cfg: DictConfig, manifest: dict) -> None:
-    """The app's closing lines: where the weights are, the held-out figures, how to use them."""
+def report(cfg: DictConfig, manifest: dict | None) -> None:
+    """The app's closing lines: where the weights are, the held-out figures, how to use them
+    (nothing when the training had already finished)."""
+    if manifest is None:
+        return
     m = manifest["heldout_metrics"]
     print(f"\nignav.pretrain finished: {cfg.pretrain.out_dir}")
     print(

@@ -17,6 +17,7 @@ import torch
 from app_runner import run_app
 from hydra import compose, initialize_config_dir
 
+from ignav.config_schema import SCHEMAS, missing_keys, validate
 from ignav.data.column_pairs import ColumnPairSpec, column_batch, column_matches, horizon_depth
 from ignav.errors import IgnavError
 from ignav.localize import Camera, build_localizer
@@ -199,12 +200,22 @@ def test_an_interrupted_training_resumes_to_the_same_weights_and_a_rerun_is_a_no
     assert all(torch.equal(wa[k], wb[k]) for k in wa)
     before = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "a").iterdir()}
     again = _train(tmp_path / "a", "pretrain.steps=4", "pretrain.ckpt_every=2")
-    assert again == json.loads((tmp_path / "a" / "manifest.json").read_text())
+    assert again is None
     assert {p.name: p.stat().st_mtime_ns for p in (tmp_path / "a").iterdir()} == before
 
 
+def test_the_experiment_passes_its_schema_and_every_schema_key_exists(tmp_path):
+    cfg = _cfg(tmp_path / "x", small=False)
+    validate(cfg, SCHEMAS["pretrain_localizer"])
+    assert missing_keys(cfg, SCHEMAS["pretrain_localizer"]) == []
+    with pytest.raises(IgnavError, match=r"pretrain\.temperature=0 is not valid"):
+        validate(_cfg(tmp_path / "x", "pretrain.temperature=0"), SCHEMAS["pretrain_localizer"])
+
+
 def test_a_missing_or_other_camera_weights_dir_is_refused(weights, tmp_path):
-    with pytest.raises(IgnavError, match=r"holds no model\.safetensors, config\.json, manifest\.json"):
+    with pytest.raises(
+        IgnavError, match=r"holds no model\.safetensors, config\.json, manifest\.json"
+    ):
         build_localizer("learned", weights=str(tmp_path / "nothing"))
     other = tmp_path / "other"
     shutil.copytree(weights[0], other)

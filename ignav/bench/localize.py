@@ -5,6 +5,8 @@ study test scenes, built once and untimed. Following `ignav.bench.sim`, the work
 batches of 32 pairs that do identical work on every repeat; each batch keeps its fastest repeat and
 the rate is pairs over the sum of those minima (`pairs_per_s`), beside the plain wall-clock rate
 (`pairs_per_s_wall`). Numba compilation and cache loading are excluded (a warm-up pair first).
+`--localizer learned` runs the learned one with torch on one thread (its network sees each run of
+one repeated goal image once; here three views share each goal: about 1.3 images per pair).
 """
 
 from __future__ import annotations
@@ -37,6 +39,10 @@ def run(quick: bool = False, name: str = "geometric") -> dict:
     """Figures of `localizer=name` with its default settings."""
     pairs = _pairs(8 if quick else 32)
     localizer = build_localizer(name)
+    if name == "learned":
+        import torch
+
+        torch.set_num_threads(1)  # one core, as the geometric figure
     localizer.estimate(pairs.goal_rgb[:1], pairs.rgb[:1])
     batches = [slice(k, k + BATCH) for k in range(0, len(pairs), BATCH)]
     repeats = 2 if quick else 3

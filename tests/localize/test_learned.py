@@ -269,6 +269,17 @@ def test_the_shipped_localiser_is_small_has_a_manifest_and_loads():
     assert len(est) == 2 and np.isfinite(est.in_view).all()
 
 
+def test_the_benchmark_times_the_learned_localiser(capsys):
+    from ignav.bench.__main__ import main
+
+    with torch.random.fork_rng(devices=[]):
+        assert main(["localize", "--quick", "--json", "--localizer", "learned"]) == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert result["localizer"] == "learned" and result["pairs"] == 72 and result["pairs_per_s"] > 0
+    with pytest.raises(SystemExit):
+        main(["sim", "--localizer", "learned"])
+
+
 @pytest.mark.slow
 def test_the_manifest_command_reproduces_the_start_of_the_shipped_training(tmp_path):
     manifest = json.loads((SHIPPED / "manifest.json").read_text())

@@ -39,6 +39,8 @@ class LearnedConfig(FitConfig):
     """Settings of the learned localiser: `FitConfig`'s (its own descriptor thresholds, chosen on
     val-split pairs; no floor check: the network gives no floor samples), plus
 
+    depth_scale_max: columns whose predicted error scale of log depth exceeds this get no depth
+        (as the geometric localiser's columns with no wall edge).
     weights: the directory holding model.safetensors, config.json and manifest.json (`ignav:<path>`
         names one shipped under ignav/assets/).
     batch: images through the network at once.
@@ -47,11 +49,15 @@ class LearnedConfig(FitConfig):
     match_max: float = 0.06
     verify_max: float = 0.05
     floor_weight: float = 0.0
+    depth_scale_max: float = 0.1
     weights: str = SHIPPED
     batch: int = 256
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        v = self.depth_scale_max
+        if not (isinstance(v, int | float) and not isinstance(v, bool) and v > 0):
+            raise IgnavError(f"localizer.depth_scale_max must be a number > 0, got {v!r}")
         if not (isinstance(self.batch, int) and self.batch >= 1):
             raise IgnavError(f"localizer.batch must be an integer >= 1, got {self.batch!r}")
 
@@ -93,15 +99,24 @@ def load_column_net(weights: str, camera: Camera):
 
 
 def analyses(
-    log_depth: np.ndarray, desc: np.ndarray, images: np.ndarray, camera: Camera, cfg: FitConfig
+    log_depth: np.ndarray,
+    desc: np.ndarray,
+    images: np.ndarray,
+    camera: Camera,
+    cfg: FitConfig,
+    log_scale: np.ndarray | None = None,
+    scale_max: float = np.inf,
 ):
     """Per image, the tuple `geometric.analyse_image` returns, from the network's outputs
-    (log depth [N, W], descriptors [N, W, D]): depth, points, wall directions, descriptors, no
-    floor samples, the image, rare columns."""
+    (log depth [N, W], descriptors [N, W, D], log error scale [N, W]: columns above `scale_max`
+    get no depth): depth, points, wall directions, descriptors, no floor samples, the image, rare
+    columns."""
     out = []
     no_pts, no_col = np.zeros((0, 2)), np.zeros((0, 3))
     for k in range(len(images)):
         depth = np.exp(log_depth[k].astype(np.float64))
+        if log_scale is not None:
+            depth[np.exp(log_scale[k]) > scale_max] = np.nan
         d = np.ascontiguousarray(desc[k], np.float64)
         pts, tang = column_geometry(depth, camera.focal)
         rare = rare_columns(depth, d, cfg.verify_max, cfg.rare_max)
@@ -124,22 +139,24 @@ class LearnedLocalizer:
         else:
             self.manifest = {}
 
-    def network(self, images: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(log depth [N, W], descriptors [N, W, D]) of uint8 images [N, H, W, 3]."""
+    def network(self, images: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(log depth [N, W], log error scale [N, W], descriptors [N, W, D]) of uint8 images
+        [N, H, W, 3]."""
         import torch
 
-        depth, desc = [], []
+        outs = []
         with torch.no_grad():
             for k in range(0, len(images), self.config.batch):
-                d, e = self.net(torch.from_numpy(images[k : k + self.config.batch]))
-                depth.append(d.numpy())
-                desc.append(e.numpy())
-        return np.concatenate(depth), np.concatenate(desc)
+                outs.append(self.net(torch.from_numpy(images[k : k + self.config.batch])))
+        return tuple(np.concatenate([o[i].numpy() for o in outs]) for i in range(3))
 
     def analyse(self, images: np.ndarray) -> list:
         """The analyses (`analyses`) of uint8 images [N, H, W, 3]."""
-        log_depth, desc = self.network(images)
-        return analyses(log_depth, desc, images, self.camera, self.config)
+        log_depth, log_scale, desc = self.network(images)
+        return analyses(
+            log_depth, desc, images, self.camera, self.config, log_scale,
+            self.config.depth_scale_max,
+        )  # fmt: skip
 
     def estimate(self, goal_rgb: np.ndarray, rgb: np.ndarray) -> GoalEstimate:
         goal_rgb, rgb = check_images(self.camera, goal_rgb, rgb)

@@ -1,9 +1,11 @@
 """`ColumnNet`: per image column, the wall's log depth and a descriptor (pure torch).
 
 A small CNN that keeps every image column (stride 1 along the width) and folds the height away:
-strided 3x3 convolutions halve the rows (the width stays), the remaining rows are stacked into
-channels, then 1-D convolutions along the columns mix neighbours. Out come, at full column
-resolution W, log perpendicular depth [B, W] and an L2-normalised descriptor [B, W, D]. The
+the image is resized to `rows` rows, strided 3x3 convolutions halve them (the width stays), the
+remaining rows are stacked into channels, then 1-D convolutions along the columns mix neighbours.
+Out come, at full column resolution W, log perpendicular depth [B, W], the log scale of its error
+[B, W] (a Laplace fit: large where the image says little, e.g. a plain wall too near for its top
+edge to show) and an L2-normalised descriptor [B, W, D]. The
 learned localiser (`ignav.localize.learned`) builds the geometric localiser's per-column analysis
 from them.
 """
@@ -15,6 +17,8 @@ from dataclasses import asdict, dataclass
 import torch
 from torch import nn
 from torch.nn import functional as F
+
+LOG_SCALE_RANGE = (-5.0, 2.0)  # the predicted log error scale is clamped to this
 
 
 @dataclass(frozen=True)
@@ -44,7 +48,7 @@ class ColumnNetConfig:
 
 
 class ColumnNet(nn.Module):
-    """uint8 [B, H, W, 3] -> (log depth [B, W], unit descriptor [B, W, D])."""
+    """uint8 [B, H, W, 3] -> (log depth [B, W], log error scale [B, W], unit descriptor [B, W, D])."""
 
     def __init__(self, config: ColumnNetConfig) -> None:
         super().__init__()
@@ -60,9 +64,9 @@ class ColumnNet(nn.Module):
             nn.Conv1d(config.hidden, config.hidden, config.kernel, padding=pad)
             for _ in range(config.column_layers)
         )
-        self.out = nn.Conv1d(config.hidden, 1 + config.desc_dim, 1)
+        self.out = nn.Conv1d(config.hidden, 2 + config.desc_dim, 1)
 
-    def forward(self, images: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    def forward(self, images: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         x = images.permute(0, 3, 1, 2).float() * (1.0 / 255.0) - 0.5
         if x.shape[2] != self.config.rows:
             x = F.adaptive_avg_pool2d(x, (self.config.rows, x.shape[3]))
@@ -73,4 +77,5 @@ class ColumnNet(nn.Module):
         for conv in self.columns:
             x = x + F.relu(conv(x))
         y = self.out(x)
-        return y[:, 0], F.normalize(y[:, 1:], dim=1).transpose(1, 2)
+        log_scale = y[:, 1].clamp(*LOG_SCALE_RANGE)
+        return y[:, 0], log_scale, F.normalize(y[:, 2:], dim=1).transpose(1, 2)

@@ -3,7 +3,8 @@
 Every step renders (goal image, view) pairs in train-split scenes (`ignav.data.column_pairs`, a
 pure function of (seed, step)) with dense targets for every column of both images: the wall's
 perpendicular depth and the column correspondences that the renderer's hit points give. The loss
-is L1 on log depth over all columns, plus an InfoNCE, both ways, over the view's columns for every
+is a Laplace likelihood of log depth over all columns (L1 divided by the predicted error scale,
+plus its log: the network says where it cannot tell the depth), plus an InfoNCE, both ways, over the view's columns for every
 goal column with a correspondence (and over the goal's for its view column): the descriptor must
 pick the same surface out across views and distances (the matched column's two neighbours, which
 show nearly the same surface, are left out of the negatives).
@@ -83,20 +84,27 @@ def _fingerprint(cfg: DictConfig) -> dict:
 
 
 def column_losses(net: ColumnNet, batch, temperature: float) -> dict[str, torch.Tensor]:
-    """{"depth", "match", "top1"} of one batch of `ColumnPairs` (`top1`: the goal columns with a
-    correspondence whose nearest view column by descriptor is the matched one, or a neighbour)."""
+    """{"depth" (Laplace negative log likelihood of log depth), "depth_l1", "match", "top1"} of one
+    batch of `ColumnPairs` (`top1`: the goal columns with a correspondence whose nearest view column
+    by descriptor is the matched one, or a neighbour)."""
     n = len(batch)
     images = torch.from_numpy(np.concatenate([batch.goal_rgb, batch.rgb]))
-    log_depth, desc = net(images)
+    log_depth, log_scale, desc = net(images)
     target = torch.from_numpy(np.concatenate([batch.goal_depth, batch.depth])).clamp(*DEPTH_RANGE)
-    depth = (log_depth - target.log()).abs().mean()
+    l1 = (log_depth - target.log()).abs()
+    depth = (l1 * torch.exp(-log_scale) + log_scale).mean()
     match = torch.from_numpy(batch.match)  # [N, W]
     w = match.shape[1]
     sim = torch.einsum("niw,njw->nij", desc[:n], desc[n:]) / temperature  # [N, Wg, Wv]
     b_idx, g_idx = torch.nonzero(match >= 0, as_tuple=True)
     if len(b_idx) == 0:
         zero = log_depth.sum() * 0.0
-        return {"depth": depth, "match": zero, "top1": zero.detach()}
+        return {
+            "depth": depth,
+            "depth_l1": l1.mean().detach(),
+            "match": zero,
+            "top1": zero.detach(),
+        }
     v_idx = match[b_idx, g_idx]
     cols = torch.arange(w)
     near = (cols[None, :] - v_idx[:, None]).abs() == 1  # the match's neighbours: no negatives
@@ -105,7 +113,12 @@ def column_losses(net: ColumnNet, batch, temperature: float) -> dict[str, torch.
     rev = sim[b_idx, :, v_idx].masked_fill(near_g, float("-inf"))  # [M, Wg]
     matching = 0.5 * (F.cross_entropy(fwd, v_idx) + F.cross_entropy(rev, g_idx))
     top1 = ((sim[b_idx, g_idx].argmax(1) - v_idx).abs() <= 1).float().mean()
-    return {"depth": depth, "match": matching, "top1": top1.detach()}
+    return {
+        "depth": depth,
+        "depth_l1": l1.mean().detach(),
+        "match": matching,
+        "top1": top1.detach(),
+    }
 
 
 def _checkpoint(out_dir: Path, fingerprint: dict) -> dict | None:
@@ -152,9 +165,12 @@ def heldout(net: ColumnNet, cfg: DictConfig, eval_seeds: list[int]) -> dict:
     )
     with torch.no_grad():
         losses = column_losses(net, cols, float(cfg.pretrain.temperature))
-        log_depth, desc = net(torch.from_numpy(np.concatenate([cols.goal_rgb, cols.rgb])))
+        log_depth, log_scale, desc = net(
+            torch.from_numpy(np.concatenate([cols.goal_rgb, cols.rgb]))
+        )
     truth = np.concatenate([cols.goal_depth, cols.depth])
     rel = np.abs(np.exp(log_depth.numpy()) - truth) / truth
+    kept = np.exp(log_scale.numpy()) <= LearnedConfig().depth_scale_max
     n = len(cols)
     b, g = np.nonzero(cols.match >= 0)
     d = desc.numpy()
@@ -166,7 +182,9 @@ def heldout(net: ColumnNet, cfg: DictConfig, eval_seeds: list[int]) -> dict:
         "correspondences": len(b),
         "depth_rel_err_median": float(np.median(rel)),
         "depth_within_5pct": float((rel <= 0.05).mean()),
-        "depth_l1_log": float(losses["depth"]),
+        "depth_l1_log": float(losses["depth_l1"]),
+        "depth_kept": float(kept.mean()),
+        "depth_rel_err_median_kept": float(np.median(rel[kept])) if kept.any() else math.nan,
         "match_top1": float(losses["top1"]),
         "desc_dist_match_q50": float(np.median(pos)) if len(b) else math.nan,
         "desc_dist_match_q90": float(np.quantile(pos, 0.9)) if len(b) else math.nan,

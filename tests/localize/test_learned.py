@@ -129,8 +129,8 @@ def test_a_view_stepped_back_matches_the_goal_centre_to_its_centre():
 def test_column_net_keeps_every_column_and_gives_unit_descriptors():
     net = ColumnNet(ColumnNetConfig(desc_dim=12))
     x = torch.from_numpy(np.random.default_rng(0).integers(0, 255, (2, 128, 128, 3), np.uint8))
-    depth, desc = net(x)
-    assert depth.shape == (2, 128) and desc.shape == (2, 128, 12)
+    depth, scale, desc = net(x)
+    assert depth.shape == scale.shape == (2, 128) and desc.shape == (2, 128, 12)
     assert torch.allclose(desc.norm(dim=-1), torch.ones(2, 128), atol=1e-5)
 
 

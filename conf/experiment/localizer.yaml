@@ -10,7 +10,7 @@ experiment_name: localizer
 pretrain:
   objective: localizer       # ignav.models.column_trainer (not the encoder pretraining)
   name: column_net_gridhouse
-  steps: 8000
+  steps: 6000
   scenes_per_step: 2         # one batch: pairs_per_scene (goal, view) pairs in each of these scenes
   pairs_per_scene: 12
   lr: 2.0e-3

@@ -46,8 +46,8 @@ class LearnedConfig(FitConfig):
     batch: images through the network at once.
     """
 
-    match_max: float = 0.06
-    verify_max: float = 0.05
+    match_max: float = 0.15
+    verify_max: float = 0.12
     floor_weight: float = 0.0
     depth_scale_max: float = 0.1
     weights: str = SHIPPED

@@ -63,6 +63,7 @@ class FitConfig:
     rare_max: a goal column looks rare when at most this share of the goal image's columns look
         like it; verified rare columns make the confidence.
     rare_weight: extra score of a motion per agreement at a rare column.
+    proposal_stride: proposals come from every this-many-th goal column (1: all; fewer is faster).
     """
 
     candidates: int = 3
@@ -78,8 +79,13 @@ class FitConfig:
     floor_weight: float = 1.0
     rare_max: float = 0.2
     rare_weight: float = 1.0
+    proposal_stride: int = 1
 
     def __post_init__(self) -> None:
+        if not (isinstance(self.proposal_stride, int) and self.proposal_stride >= 1):
+            raise IgnavError(
+                f"localizer.proposal_stride must be an integer >= 1, got {self.proposal_stride!r}"
+            )
         if not (isinstance(self.candidates, int) and 1 <= self.candidates <= 16):
             raise IgnavError(
                 f"localizer.candidates must be an integer in [1, 16], got {self.candidates!r}"
@@ -626,12 +632,15 @@ def _motion_score(th, tx, ty, g, v, focal, W, p, inl_g, inl_v, tmp_a, tmp_b):
 
 
 @numba.njit(cache=True)
-def fit_pair(g, v, focal, W, candidates, match_max, min_in, refine_iters, refine_slack, p):
+def fit_pair(
+    g, v, focal, W, candidates, match_max, min_in, refine_iters, refine_slack, p, stride=1
+):
     """float64 [len(STATS)] of one pair from its two images' analyses (`STATS` names the entries:
     the best motion's goal->view agreements, contradictions, goal columns in view, the best other
     motion's score, rare agreements, the goal's bearing and range, the score and the floor term).
     `p` = (depth_tol, verify_max, contradiction_weight, camera height, fog, floor_weight,
-    rare_weight). No proposal: zeros with a NaN range."""
+    rare_weight). Proposals come from every `stride`-th goal column. No proposal: zeros with a NaN
+    range."""
     gdepth, gpts, gtang, gdesc = g[0], g[1], g[2], g[3]
     vpts, vtang, vdesc = v[1], v[2], v[3]
     empty = np.zeros(9)
@@ -648,7 +657,7 @@ def fit_pair(g, v, focal, W, candidates, match_max, min_in, refine_iters, refine
     # wall's normal, turned towards each camera, fixes the rotation.
     hyps = np.empty((W * candidates, 3))
     nh = 0
-    for i in range(W):
+    for i in range(0, W, stride):
         if gtang[i, 0] != gtang[i, 0]:
             continue
         cand_j[:] = -1
@@ -776,7 +785,7 @@ def fit_batch(goals, views, camera: Camera, cfg: FitConfig) -> np.ndarray:
     for g, v in zip(goals, views, strict=True):
         row = fit_pair(
             g, v, camera.focal, camera.width, cfg.candidates, cfg.match_max, cfg.min_inliers,
-            cfg.refine_iters, cfg.refine_slack, p,
+            cfg.refine_iters, cfg.refine_slack, p, cfg.proposal_stride,
         )  # fmt: skip
         rows.append(row)
     return np.stack(rows) if rows else np.zeros((0, len(STATS)))

@@ -226,6 +226,10 @@ def test_a_missing_or_other_camera_weights_dir_is_refused(weights, tmp_path):
         build_localizer("learned", weights=str(other))
     with pytest.raises(IgnavError, match="did you mean 'weights'"):
         build_localizer("learned", weigths="x")
+    with pytest.raises(IgnavError, match=r"localizer\.proposal_stride must be an integer >= 1"):
+        build_localizer("learned", proposal_stride=0)
+    with pytest.raises(IgnavError, match=r"localizer\.depth_scale_max must be a number > 0"):
+        build_localizer("learned", depth_scale_max=0)
 
 
 def _app(tmp_path, *args):

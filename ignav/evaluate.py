@@ -8,14 +8,11 @@ length and bootstrap: the `eval.*` settings (conf/eval/default.yaml), e.g.
 from __future__ import annotations
 
 import hydra
-import torch
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 from ignav.config_schema import validate_app
 from ignav.errors import exit_on_error
-from ignav.eval.online import evaluate
-from ignav.eval.publish import print_and_log
 from ignav.report.hint import report_command
 from ignav.utils.run_dirs import discard_refused_run_dir  # (and registers conf/hydra's resolvers)
 
@@ -25,6 +22,12 @@ def main(cfg: DictConfig) -> float:
     """Evaluate the configured agents; return the first agent's overall success (for sweepers)."""
     with exit_on_error(discard_refused_run_dir):
         validate_app(cfg, "evaluate")
+        # Deferred: torch takes seconds to import, and `--help` / `--cfg` need none of it.
+        import torch
+
+        from ignav.eval.online import evaluate
+        from ignav.eval.publish import print_and_log
+
         torch.manual_seed(int(cfg.eval.online.seed))
         if cfg.get("num_threads"):
             # Small models on few shared cores lose more to thread sync than they gain.

@@ -15,20 +15,12 @@ from __future__ import annotations
 from pathlib import Path
 
 import hydra
-import lightning as L
-import torch
 from hydra import compose
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf, open_dict
 
 from ignav.config_schema import validate_app
-from ignav.data.collection import collect_split
-from ignav.data.features_cache import feature_keys
-from ignav.data.store import TrajectoryStore
 from ignav.errors import IgnavError, exit_on_error
-from ignav.eval.checkpoints import read_checkpoint, resolve_checkpoint
-from ignav.features import build_features
-from ignav.models.module import trainable_source_error
 from ignav.report.hint import report_command
 from ignav.task import SPLITS
 from ignav.utils.console import quiet_lightning
@@ -48,6 +40,8 @@ GROUPS = (
 
 def resume_config(cfg: DictConfig, overrides: list[str]) -> DictConfig:
     """The run's own config for ckpt_path, with the command line's key=value overrides applied."""
+    from ignav.eval.checkpoints import read_checkpoint, resolve_checkpoint
+
     ckpt = Path(cfg.ckpt_path).expanduser().resolve()
     if ckpt.is_dir():
         # A run directory: training resumes from its last epoch; testing only (train=false) uses
@@ -82,6 +76,11 @@ def resume_config(cfg: DictConfig, overrides: list[str]) -> DictConfig:
 
 def ensure_data(cfg: DictConfig, encoder) -> None:
     """Build the dataset's missing split stores and the encoder's missing feature caches."""
+    from ignav.data.collection import collect_split
+    from ignav.data.features_cache import feature_keys
+    from ignav.data.store import TrajectoryStore
+    from ignav.features import build_features
+
     data_dir = Path(cfg.data.dir)
     missing = [s for s in SPLITS if not (data_dir / f"{s}.zarr").exists()]
     if missing:
@@ -112,6 +111,8 @@ def init_weights(
     """Start from the policy weights of a checkpoint (a fine-tune: fresh optimiser, epoch 0).
     `key` and `fix` name the setting and the remedy in the error of a checkpoint that does not fit
     (ignav.dagger checks its round-0 checkpoint with them)."""
+    from ignav.eval.checkpoints import read_checkpoint, resolve_checkpoint
+
     path = resolve_checkpoint(ckpt_path)
     state = read_checkpoint(path).get("state_dict")
     if not isinstance(state, dict):
@@ -134,6 +135,12 @@ def init_weights(
 
 def run(cfg: DictConfig) -> dict:
     """Fit and test as configured; return the figures and paths the run produced."""
+    # Deferred: torch and Lightning take seconds to import, and `--help` / `--cfg` need neither.
+    import lightning as L
+    import torch
+
+    from ignav.models.module import trainable_source_error
+
     if cfg.encoder.get("trainable", False) and cfg.datamodule.get("source") != "images":
         raise IgnavError(trainable_source_error())  # before anything is built or written
     quiet_lightning()

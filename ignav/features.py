@@ -252,7 +252,7 @@ def run(cfg: DictConfig) -> list[str]:
     return keys
 
 
-@hydra.main(config_path="../conf", config_name="features", version_base="1.3")
+@hydra.main(config_path="conf", config_name="features", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error(discard_refused_run_dir):

@@ -19,7 +19,7 @@ def command_line() -> str:
     return shlex.join(["python", "-m", "ignav.pretrain", *_ARGV])
 
 
-@hydra.main(version_base="1.3", config_path="../conf", config_name="pretrain")
+@hydra.main(version_base="1.3", config_path="conf", config_name="pretrain")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error(discard_refused_run_dir):

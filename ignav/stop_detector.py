@@ -14,7 +14,7 @@ from ignav.utils.run_dirs import discard_refused_run_dir  # (and registers conf/
 _ARGV = list(sys.argv[1:])
 
 
-@hydra.main(version_base="1.3", config_path="../conf", config_name="stop_detector")
+@hydra.main(version_base="1.3", config_path="conf", config_name="stop_detector")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error(discard_refused_run_dir):

@@ -217,7 +217,7 @@ def _print_summary(result: dict) -> None:
     print(report_command(result["run_dir"]))
 
 
-@hydra.main(version_base="1.3", config_path="../conf", config_name="train")
+@hydra.main(version_base="1.3", config_path="conf", config_name="train")
 def main(cfg: DictConfig) -> float | None:
     """Hydra entry point."""
     with exit_on_error(discard_refused_run_dir):

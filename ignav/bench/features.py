@@ -39,7 +39,9 @@ import torch
 import torch.nn.functional as F
 from hydra import compose, initialize_config_dir
 
-CONF = str(Path(__file__).resolve().parents[2] / "conf")
+from ignav import CONF_DIR
+
+CONF = str(CONF_DIR)
 BATCH = 64
 
 

@@ -16,11 +16,11 @@ from __future__ import annotations
 
 import tempfile
 import time
-from pathlib import Path
 
 import torch
 from hydra import compose, initialize_config_dir
 
+from ignav import CONF_DIR
 from ignav.data.pairs import PairSampler
 from ignav.models.pretrainer import (
     _build,
@@ -31,7 +31,7 @@ from ignav.models.pretrainer import (
     train_step,
 )
 
-CONF = Path(__file__).parents[2] / "conf"
+CONF = CONF_DIR
 WARMUP = 5
 
 

@@ -33,13 +33,12 @@ CONTEXT_BATCH = 8  # parallel envs of the per-T figures
 
 
 def _module(overrides: list[str], device: str):
-    from pathlib import Path
-
     from hydra import compose, initialize_config_dir
     from hydra.utils import instantiate
 
-    conf = Path(__file__).resolve().parents[2] / "conf"
-    with initialize_config_dir(config_dir=str(conf), version_base="1.3"):
+    from ignav import CONF_DIR
+
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
         cfg = compose("train", overrides=["logger=none", "model=transformer", *overrides])
     torch.manual_seed(0)
     return instantiate(cfg.model).to(device).eval()

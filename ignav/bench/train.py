@@ -35,11 +35,12 @@ import torch.nn.functional as F
 from hydra import compose, initialize_config_dir
 from hydra.utils import instantiate
 
+from ignav import CONF_DIR
 from ignav.data.datamodule import TrajectoryDataModule
 from ignav.data.features_cache import FeatureWriter
 from ignav.data.synthetic import write_synthetic_store
 
-CONF = Path(__file__).resolve().parents[2] / "conf"
+CONF = CONF_DIR
 BATCH, T, IMAGE = 16, 8, 128
 
 

@@ -11,7 +11,7 @@ from ignav.errors import exit_on_error
 from ignav.utils.run_dirs import discard_refused_run_dir  # (and registers conf/hydra's resolvers)
 
 
-@hydra.main(version_base="1.3", config_path="../../conf", config_name="dagger")
+@hydra.main(version_base="1.3", config_path="../conf", config_name="dagger")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error(discard_refused_run_dir):

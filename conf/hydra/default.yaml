@@ -12,3 +12,8 @@ sweep:
   subdir: ${hydra.job.num}
 job:
   chdir: false
+# A cluster sweep that cannot start (hydra-submitit-launcher not installed, no `srun`) is refused in
+# one `error:` line before anything is written (ignav/utils/launch.py).
+callbacks:
+  launcher_check:
+    _target_: ignav.utils.launch.LauncherCheck

@@ -24,8 +24,11 @@ from ignav.report.wandb_panels import wandb_identity
 
 
 def is_rank_zero() -> bool:
-    """Whether this is the main process (Lightning's DDP launcher re-runs the app with ranks set)."""
-    return os.environ.get("LOCAL_RANK", "0") == "0" and os.environ.get("NODE_RANK", "0") == "0"
+    """Whether this is the main process: Lightning's DDP launcher re-runs the app with ranks set,
+    and under SLURM (`hydra/launcher=slurm`) every task runs the app, SLURM_PROCID its rank."""
+    return all(
+        os.environ.get(name, "0") == "0" for name in ("LOCAL_RANK", "NODE_RANK", "SLURM_PROCID")
+    )
 
 
 def instantiate(cfg, **kwargs):

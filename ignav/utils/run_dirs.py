@@ -11,6 +11,8 @@ from pathlib import Path
 
 from omegaconf import OmegaConf
 
+import ignav.utils.launch  # noqa: F401  (registers the SLURM launcher's resolver)
+
 
 def run_dir_of(ckpt_path, default: str) -> str:
     """hydra.run.dir: the run directory of `<run>` or `<run>/checkpoints/x.ckpt`, else `default`."""

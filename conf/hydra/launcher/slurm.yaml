@@ -1,16 +1,19 @@
 # @package hydra.launcher
-# SLURM via hydra-submitit-launcher (`pip install -e ".[slurm]"`), e.g.
+# SLURM via hydra-submitit-launcher (the [slurm] extra: `pip install -e ".[slurm]"`), a multirun only:
 #   python -m ignav.train -m +experiment=ablate_context hydra/launcher=slurm trainer=ddp \
-#     trainer.devices=4 hydra.launcher.partition=gpu
-# Each job is one Lightning run; DDP inside a job uses the allocation's tasks (one per GPU).
+#     trainer.accelerator=gpu trainer.devices=4 trainer.num_nodes=2 hydra.launcher.partition=gpu
+# Each job is one Lightning run on `nodes` × `tasks_per_node` SLURM tasks, one per device: nodes
+# follows trainer.num_nodes, tasks and GPUs per node follow trainer.devices (no GPUs for
+# trainer.accelerator=cpu), and Lightning's DDP takes its ranks from SLURM.
+# (`hydra/launcher=submitit_slurm` is the plugin's own config: one task, no GPUs, one node.)
 _target_: hydra_plugins.hydra_submitit_launcher.submitit_launcher.SlurmLauncher
 submitit_folder: ${hydra.sweep.dir}/.submitit/%j
 timeout_min: 240
 cpus_per_task: 8
-gpus_per_node: ${trainer.devices}
+gpus_per_node: ${ignav_slurm_gpus:${trainer.accelerator},${trainer.devices}}
 tasks_per_node: ${trainer.devices}
 mem_gb: 64
-nodes: 1
+nodes: ${oc.select:trainer.num_nodes,1}
 name: ${hydra.job.name}
 stderr_to_stdout: true
 partition: null

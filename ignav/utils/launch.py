@@ -18,6 +18,7 @@ import shutil
 from typing import Any
 
 from hydra.core.config_store import ConfigStore
+from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
 from ignav.errors import IgnavError, exit_on_error
@@ -77,7 +78,7 @@ if not _installed(SUBMITIT_PLUGIN):
     register_submitit_slurm()
 
 
-class LauncherCheck:
+class LauncherCheck(Callback):
     """Hydra callback: one `error:` line for a launcher that cannot start, before anything is
     written."""
 

@@ -141,13 +141,14 @@ def test_only_the_first_rank_is_rank_zero(env, zero, monkeypatch):
     assert is_rank_zero() is zero
 
 
-def test_the_launcher_check_is_silent_in_a_run(tmp_path):
-    # Hydra calls every callback hook of a run; the check implements one and must not be noisy
-    # in the others (a refused run prints its one line, nothing more).
+def test_the_launcher_check_answers_every_hook_hydra_calls(recwarn, tmp_path):
+    # Hydra calls every hook of a callback in a run and warns of each one missing: a refused run
+    # must show its one line and no warnings.
     out = run_app(
         "ignav.train", "+experiment=smoke", "trainer.max_epochs=0",
         f"hydra.run.dir={tmp_path}/run", f"paths.root_dir={tmp_path}/root",
     )  # fmt: skip
     assert out.returncode == 2
-    assert len(out.stderr.strip().splitlines()) == 1, out.stderr
+    assert out.stderr.strip().splitlines() == [out.stderr.strip()]
     assert out.stderr.startswith("error: trainer.max_epochs=0")
+    assert not [w for w in recwarn if "LauncherCheck" in str(w.message)]

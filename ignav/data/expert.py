@@ -22,28 +22,22 @@ import numpy as np
 
 from ignav.data.packing import ExpertEpisode, pack_scene
 from ignav.errors import IgnavError
-from ignav.task import DIFFICULTIES, MOVE_FORWARD, PATH_TYPES, TURN_LEFT, TURN_RIGHT
-from ignav.sim.env import GridHouseEnv, load_scene
+from ignav.sim.env import load_scene
 from ignav.sim.episodes import sample_episodes
-from ignav.sim.experts import expert_from_spec
+from ignav.sim.protocol import NavEnv
+from ignav.sim.protocol import make_env as make_sim_env
 from ignav.sim.scenes import scene_config, scene_id_of
+from ignav.task import DIFFICULTIES, MOVE_FORWARD, PATH_TYPES, TURN_LEFT, TURN_RIGHT
 
 log = logging.getLogger(__name__)
 RESAMPLE_ROUNDS = 5  # rounds of fresh samples that replace failed expert episodes
 
 
-def make_env(spec: dict) -> GridHouseEnv:
-    """The GridHouse env a collection spec describes (its sim settings, square images)."""
-    sim, size = spec["sim"], spec["image_size"]
-    return GridHouseEnv(
-        width=size,
-        height=size,
-        hfov_deg=sim.get("hfov_deg", 90.0),
-        step_limits=sim.get("step_limits"),
-        success_distance=sim.get("success_distance", 1.0),
-        scene_cfg=scene_config(sim),
-        camera_height=sim.get("camera_height", 1.25),
-    )
+def make_env(spec: dict) -> NavEnv:
+    """The env a collection spec describes (its sim settings, `sim._target_`'s backend: GridHouse
+    without one; square images of the dataset's size)."""
+    size = spec["image_size"]
+    return make_sim_env(spec["sim"], width=size, height=size)
 
 
 def run_expert(
@@ -54,26 +48,26 @@ def run_expert(
     stop_radius: float = 0.25,
     spec: dict | None = None,
 ):
-    """Roll the expert (`spec`: data.expert; None: the oracle) out on one episode.
+    """Roll the expert (`spec`: data.expert; None: the oracle) out on one episode, reading the env
+    through the env protocol (ignav.sim.protocol): its observations, info and `env.expert`.
 
     Returns (per-frame dict of lists, final info, goal rgb).
     """
     obs, info = env.reset(options={"episode": episode})
-    follower = expert_from_spec(spec, env, episode, stop_radius)
+    follower = env.expert(spec, stop_radius)
     collided = False
     frames = {k: [] for k in ("rgb", "action", "expert_action", "position", "heading")}
     frames.update(collided=[], reward=[])
     random_actions = (MOVE_FORWARD, TURN_LEFT, TURN_RIGHT)  # never STOP: that would end the episode
     while True:
-        state = env.state
-        expert = follower.next_action(state, collided)
+        expert = follower.next_action(collided)
         action = expert
         if noise > 0 and rng.random() < noise:
             action = random_actions[int(rng.integers(len(random_actions)))]
             follower.reset()  # re-plan from the perturbed state, even if it had arrived
         frames["rgb"].append(obs["rgb"])
-        frames["position"].append(state.position)
-        frames["heading"].append(state.heading)
+        frames["position"].append(tuple(info["position"]))  # the pose before acting
+        frames["heading"].append(info["heading"])
         frames["expert_action"].append(expert)
         frames["action"].append(action)
         obs, reward, terminated, truncated, info = env.step(action)
@@ -93,7 +87,8 @@ def _scene_rngs(seed: int, scene_seed: int) -> tuple[int, np.random.SeedSequence
 def collect_scene(spec: dict, scene_seed: int) -> dict[str, np.ndarray]:
     """Expert episodes of one scene as flat arrays (episode columns, frames, goals, attempt counts)."""
     env = make_env(spec)
-    scene, nav = load_scene(scene_id_of(scene_seed), env.scene_cfg)
+    # The episodes are GridHouse's: sampled in its procedural scene of this seed.
+    scene, nav = load_scene(scene_id_of(scene_seed), scene_config(spec["sim"]))
     sample_seed, ss = _scene_rngs(spec["seed"], scene_seed)
     noise_rngs = ss.spawn(1)[0]
     categories = [(p, d) for p in PATH_TYPES for d in DIFFICULTIES]

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import inspect
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -35,13 +34,10 @@ from ignav.eval.metrics import classify_failure
 from ignav.eval.scan import Scans, load_detector_rule
 from ignav.models.in_view import load_probe, probe_inputs_problem
 from ignav.models.inference import PolicyInference, action_rule
-from ignav.sim.env import GridHouseEnv
-from ignav.sim.experts import StopRegion
 from ignav.sim.locator import LocatorErrors
 from ignav.sim.metrics import nrns_success
-from ignav.sim.nav import ShortestPathFollower
-from ignav.sim.scenes import scene_config
-from ignav.sim.step_inputs import check_step_inputs, env_overlap, env_step_inputs
+from ignav.sim.protocol import env_class, make_env
+from ignav.sim.step_inputs import check_step_inputs
 from ignav.sim.views import blank_view
 from ignav.sim.visibility import overlap_seen
 from ignav.task import MOVE_FORWARD, NUM_ACTIONS, STOP, TURN_LEFT, TURN_RIGHT
@@ -330,7 +326,10 @@ class LearnedAgent:
         if self.inputs:
             if self.probe is not None:  # the probe's bit from the camera, not the simulator
                 said = self._probe_says(feats, slots)
-                rows = [env_step_inputs(self.inputs, envs[s], seen=b) for s, b in zip(slots, said)]
+                rows = [
+                    envs[s].sensor("step_inputs", names=self.inputs, seen=b)
+                    for s, b in zip(slots, said)
+                ]
             else:
                 rows = [self.locator.row(s, envs[s]) for s in slots]
             extra = torch.from_numpy(np.stack(rows))
@@ -339,21 +338,23 @@ class LearnedAgent:
             if rule.source == "detector":  # eval.stop=detector: the camera's word
                 at_goal = [detected[i] for i in deciding]
             elif rule.source == "oracle_view":  # eval.stop=oracle_view / oracle (privileged)
-                region = StopRegion()  # the default region: within 0.75 m, facing within 30 deg
-                at_goal = [envs[s].in_stop_region(region) for s in slots]
+                # The default region: within 0.75 m, facing within 30 deg of the goal heading.
+                at_goal = [envs[s].sensor("at_goal") for s in slots]
             elif rule.source == "oracle_seen":  # within reach, once the goal view was seen
                 for s in slots:
                     self.goal_seen[s] = self.goal_seen[s] or bool(
-                        overlap_seen(env_overlap(envs[s]))
+                        overlap_seen(envs[s].sensor("goal_overlap"))
                     )
-                at_goal = [self.goal_seen[s] and envs[s].stop_would_succeed for s in slots]
+                at_goal = [
+                    self.goal_seen[s] and envs[s].sensor("stop_would_succeed") for s in slots
+                ]
             else:
-                at_goal = [envs[s].stop_would_succeed for s in slots]
+                at_goal = [envs[s].sensor("stop_would_succeed") for s in slots]
         kw = {} if at_goal is None else {"at_goal": at_goal}  # only rules that read it get it
         chosen = self.inference.select_action(slots, feats, extra, **kw)
         if scans is not None:
             p_stop = torch.softmax(self.inference.last_logits.float(), dim=-1)[:, STOP].tolist()
-            near = [scans.settings.oracle and envs[s].stop_would_succeed for s in slots]
+            near = [scans.settings.oracle and envs[s].sensor("stop_would_succeed") for s in slots]
             chosen = [
                 a if a == STOP else scans.before_move(s, a, p_stop[j], float(det_p[i]), near[j])
                 for j, (i, s, a) in enumerate(zip(deciding, slots, chosen, strict=True))
@@ -391,7 +392,7 @@ class LearnedAgent:
 
 
 class ExpertAgent:
-    """The oracle: the simulator's shortest-path follower towards the goal pose."""
+    """The oracle: the env's shortest-path expert towards the goal pose (`env.expert()`)."""
 
     name = "expert"
 
@@ -400,17 +401,14 @@ class ExpertAgent:
         self.followers: dict[int, Any] = {}
 
     def reset(self, slots, episodes, obs, envs, seeds) -> None:
-        """Build one follower per new episode on its env's navigation grid."""
+        """Ask each new episode's env for its oracle expert."""
         kw = {} if self.stop_radius is None else {"stop_radius": self.stop_radius}
-        for slot, ep in zip(slots, episodes):
-            env = envs[slot]
-            self.followers[slot] = ShortestPathFollower(
-                env.nav, tuple(ep.goal_position), ep.goal_heading, **kw
-            )
+        for slot in slots:
+            self.followers[slot] = envs[slot].expert(**kw)
 
     def act(self, slots, obs, envs) -> list[int]:
-        """The follower's next action from each env's current state."""
-        return [int(self.followers[s].next_action(envs[s].state)) for s in slots]
+        """The expert's next action in each env's current state."""
+        return [int(self.followers[s].next_action()) for s in slots]
 
 
 class RandomAgent:
@@ -447,18 +445,12 @@ class RandomAgent:
 
 
 def make_env_factory(sim_cfg) -> Callable[[], Any]:
-    """A factory of GridHouseEnv built from the `sim` config group."""
+    """A factory of the env the `sim` config group names (`_target_`; GridHouse without one)."""
     if isinstance(sim_cfg, DictConfig):  # plain containers for the frozen dataclasses
         sim_cfg = OmegaConf.to_container(sim_cfg, resolve=True)
     cfg = dict(sim_cfg or {})
-    if "step_limits" in cfg:
-        cfg["step_limits"] = {k: int(v) for k, v in dict(cfg["step_limits"]).items()}
-    # The sim config also holds keys other tools read (agent_radius...); pass what the env takes.
-    accepted = inspect.signature(GridHouseEnv).parameters
-    kwargs = {k: v for k, v in cfg.items() if k in accepted}
-    # Stores collected with `sim.scene.*` overrides must replay in the same scenes.
-    kwargs["scene_cfg"] = scene_config(cfg)
-    return lambda: GridHouseEnv(**kwargs)
+    env_class(cfg)  # a bad `_target_` is refused here, before any rollout
+    return lambda: make_env(cfg)
 
 
 @dataclasses.dataclass
@@ -469,6 +461,7 @@ class _Slot:
     collided: list
     collision_kinds: list
     min_distance: float
+    path: list  # positions: the start, then each one a step moved to
     blank_goal: bool
     frames: list | None
     last_info: dict
@@ -488,9 +481,10 @@ def rollout(
 ) -> list[EpisodeResult]:
     """Run every episode to STOP or its step limit with `batch_size` envs; results in input order.
 
-    Each env's step `info` must carry the env's measures (GridHouseEnv's: distance_to_goal,
-    success, spl, soft_spl, path_length, collided, collision_kind); success therefore uses the
-    env's own success_distance, and so does the failure taxonomy (the env's `success_distance`). `nrns_radius` is the NRNS success radius (euclidean, no STOP needed).
+    The envs are read through the env protocol only (ignav.sim.protocol, docs/ENV_PROTOCOL.md):
+    each step's `info` carries the env's measures (distance_to_goal, success, spl, soft_spl,
+    path_length, collided, collision_kind, position); success therefore uses the env's own
+    success distance, and so does the failure taxonomy (the env's `success_distance`). `nrns_radius` is the NRNS success radius (euclidean, no STOP needed).
     `record` names episode ids whose frames are kept: `frame_fn(env, obs)` turns each step into a
     picture (default: the egocentric RGB).
     """
@@ -526,7 +520,8 @@ def rollout(
             frames = [frame_fn(envs[s], o)] if keep else None
             d0 = float(info.get("distance_to_goal", math.inf))
             blank = blank_view(o["goal_rgb"])
-            slots[s] = _Slot(i, ep, [], [], [], d0, blank, frames, info)
+            path = [tuple(info["position"])]
+            slots[s] = _Slot(i, ep, [], [], [], d0, path, blank, frames, info)
             started.append(s)
             eps.append(ep)
             seeds.append(episode_seed(seed, ep.episode_id))
@@ -547,6 +542,8 @@ def rollout(
             slot.collided.append(bool(info.get("collided", False)))
             slot.collision_kinds.append(info.get("collision_kind"))
             slot.min_distance = min(slot.min_distance, float(info["distance_to_goal"]))
+            if tuple(info["position"]) != slot.path[-1]:
+                slot.path.append(tuple(info["position"]))
             slot.last_info = info
             if slot.frames is not None:
                 slot.frames.append(frame_fn(envs[s], o))
@@ -574,8 +571,7 @@ def _finish(env, slot: _Slot, truncated: bool, nrns_radius: float) -> EpisodeRes
     """The episode's result: the env's measures from its last info, plus what only we track."""
     ep, info = slot.episode, slot.last_info
     called_stop = bool(slot.actions) and slot.actions[-1] == STOP and not truncated
-    state = env.state
-    final_euclid = math.dist((state.x, state.y), tuple(ep.goal_position))
+    final_euclid = math.dist(tuple(info["position"]), tuple(ep.goal_position))
     succeeded = float(info["success"])
     return EpisodeResult(
         episode_id=ep.episode_id,
@@ -608,7 +604,7 @@ def _finish(env, slot: _Slot, truncated: bool, nrns_radius: float) -> EpisodeRes
             success_distance=float(env.success_distance),
         ),
         actions=slot.actions,
-        path=[tuple(map(float, p)) for p in getattr(env, "path", [])],
+        path=[tuple(map(float, p)) for p in slot.path],
         frames=slot.frames,
         episode=ep,
     )

@@ -29,11 +29,14 @@ import numpy as np
 from ignav.errors import IgnavError
 from ignav.sim.agent import AgentState, check_action, collision_kind, heading_index, step_agent
 from ignav.sim.episodes import Episode, sample_episodes
-from ignav.sim.experts import in_stop_region
+from ignav.sim.experts import StopRegion, expert_from_spec, in_stop_region
 from ignav.sim.metrics import soft_spl, spl, success
 from ignav.sim.nav import NavGrid
+from ignav.sim.protocol import SENSORS
 from ignav.sim.render import Renderer, check_camera
 from ignav.sim.scenes import SceneConfig, scene_from_id
+from ignav.sim.step_inputs import env_overlap, env_step_inputs
+from ignav.sim.visibility import bearing, in_view
 from ignav.task import DIFFICULTIES, MOVE_FORWARD, NUM_ACTIONS, PATH_TYPES, STOP
 
 DEFAULT_STEP_LIMITS = {"easy": 100, "medium": 350, "hard": 350}
@@ -231,6 +234,31 @@ class GridHouseEnv(gym.Env):
         labels STOP: what the privileged `eval.stop=oracle_view` rule reads."""
         return in_stop_region(self._distance, self.state.heading, self.episode.goal_heading, region)
 
+    # -- the env protocol's privileged sensors and expert (ignav.sim.protocol) ----------------
+    def sensor(self, name: str, **kwargs):
+        """The privileged sensor `name` (`ignav.sim.protocol.SENSORS`) in the current state:
+        `at_goal` takes `region=` (a StopRegion; the default one otherwise), `step_inputs`
+        `names=` (model.inputs) and `seen=` (a bit given for the in-view inputs)."""
+        if name == "stop_would_succeed":
+            return self.stop_would_succeed
+        if name == "at_goal":
+            return self.in_stop_region(kwargs.get("region") or StopRegion())
+        if name == "goal_overlap":
+            return float(env_overlap(self))
+        s, (gx, gy) = self.state, self.episode.goal_position
+        if name == "goal_visible":
+            return bool(in_view(self.scene, s.x, s.y, s.heading, gx, gy, self.hfov_deg))
+        if name == "goal_bearing":
+            return float(bearing(s.x, s.y, s.heading, gx, gy))
+        if name == "step_inputs":
+            return env_step_inputs(kwargs.get("names") or [], self, seen=kwargs.get("seen"))
+        raise IgnavError(f"GridHouseEnv has no sensor {name!r}; it has {', '.join(SENSORS)}")
+
+    def expert(self, spec: dict | None = None, stop_radius: float = 0.25) -> BoundExpert:
+        """The expert of `spec` (data.expert; None: the shortest-path oracle) for the current
+        episode, bound to this env's state."""
+        return BoundExpert(self, expert_from_spec(spec, self, self.episode, stop_radius))
+
     @property
     def collided(self) -> bool:
         """Whether the last step's move was blocked (False after reset and after STOP)."""
@@ -252,6 +280,8 @@ class GridHouseEnv(gym.Env):
             "num_steps": self.num_steps,
             "path_length": self.path_length,
             "episode_id": self.episode.episode_id,
+            "position": self.state.position,  # (x, y), m
+            "heading": self.state.heading,  # rad
         }
 
     def shortest_path(self) -> list[tuple[float, float]]:
@@ -262,6 +292,22 @@ class GridHouseEnv(gym.Env):
         """The agent's current RGB view (render_mode "rgb_array")."""
         s = self.state
         return None if s is None else self.renderer.render(s.x, s.y, s.heading)
+
+
+class BoundExpert:
+    """A GridHouse expert (ignav.sim.experts) that reads its env's state: the protocol's
+    `Expert`."""
+
+    def __init__(self, env: GridHouseEnv, expert) -> None:
+        self.env, self.inner = env, expert
+
+    def next_action(self, collided: bool = False) -> int:
+        """The expert's action in the env's current state."""
+        return int(self.inner.next_action(self.env.state, collided))
+
+    def reset(self) -> None:
+        """Re-plan from the current state."""
+        self.inner.reset()
 
 
 def register() -> None:

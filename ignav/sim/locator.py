@@ -32,10 +32,8 @@ from ignav.sim.step_inputs import (
     IN_VIEW_INPUTS,
     bearing_noise_radians,
     check_step_inputs,
-    env_step_inputs,
     turn_goal_bearing,
 )
-from ignav.sim.visibility import bearing, in_view
 
 NOISE_KINDS = ("step", "episode")
 
@@ -139,16 +137,15 @@ class LocatorErrors:
             self.detector_rngs[slot] = np.random.default_rng([int(seed), 0x64657463])
 
     def row(self, slot: int, env) -> np.ndarray:
-        """float32 [E]: the inputs of `names` for `env`'s current state, as the locator says."""
+        """float32 [E]: the inputs of `names` for `env`'s current state, as the locator says (read
+        through the env protocol's sensors: `step_inputs`, `goal_visible`, `goal_bearing`)."""
         if not self.detector:
-            values = env_step_inputs(self.names, env)
+            values = env.sensor("step_inputs", names=self.names)
             return self._turn(values, slot, 0.0) if self.noise else values
-        s, ep = env.state, env.episode
-        gx, gy = ep.goal_position
-        seen = in_view(env.scene, s.x, s.y, s.heading, gx, gy, env.hfov_deg)
+        seen = env.sensor("goal_visible")
         said, turn = seen, 0.0
         hfov = math.radians(env.hfov_deg)
-        truth = bearing(s.x, s.y, s.heading, gx, gy)
+        truth = env.sensor("goal_bearing")
         if self.miss or self.false_alarm:
             rng = self.detector_rngs[slot]
             draw = rng.random()  # one draw every step, so the stream stays aligned with the steps
@@ -158,7 +155,7 @@ class LocatorErrors:
                 said, turn = True, rng.uniform(-hfov / 2, hfov / 2) - truth
         if seen and said and self.bins:
             turn = bin_bearing(truth, self.bins, hfov) - truth
-        return self._turn(env_step_inputs(self.names, env, seen=said), slot, turn)
+        return self._turn(env.sensor("step_inputs", names=self.names, seen=said), slot, turn)
 
     def _turn(self, values: np.ndarray, slot: int, turn: float) -> np.ndarray:
         if self.noise:

@@ -127,7 +127,14 @@ class FakeEnv:
         self.path = [(x, y)]
         self.num_steps = 0
         self.path_length = 0.0
-        return self._obs(), {"distance_to_goal": self._dist()}
+        return self._obs(), {"distance_to_goal": self._dist(), **self._pose()}
+
+    def _pose(self) -> dict:
+        """The env protocol's pose keys of `info` (ignav.sim.protocol.INFO_KEYS)."""
+        return {
+            "position": (self.state.x, self.state.y),
+            "heading": self.state.heading_index * math.pi / 6,
+        }
 
     def step(self, action):
         s, collided = self.state, False
@@ -157,6 +164,7 @@ class FakeEnv:
             "soft_spl": metrics.soft_spl(d, geo, self.path_length),
             "num_steps": self.num_steps,
             "path_length": self.path_length,
+            **self._pose(),
         }
         return self._obs(), 0.0, terminated, truncated, info
 

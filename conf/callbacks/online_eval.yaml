@@ -8,6 +8,8 @@ defaults:
 
 online_eval:
   _target_: ignav.callbacks.online_eval.OnlineEvalCallback
+  _recursive_: false   # sim._target_ names the env class the callback builds, not an object
+  _convert_: all
   episodes: ${data.dir}/val.json.gz
   num_per_category: 2
   every_n_epochs: 1
@@ -27,6 +29,8 @@ model_checkpoint:
 
 rollout_video:
   _target_: ignav.callbacks.video.RolloutVideoCallback
+  _recursive_: false   # sim._target_ names the env class the callback builds, not an object
+  _convert_: all
   episodes: ${data.dir}/val.json.gz
   output_dir: ${paths.output_dir}
   num_episodes: 2

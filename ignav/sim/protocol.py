@@ -183,8 +183,9 @@ def conformance_problems(
 ) -> list[str]:
     """What breaks the protocol when an env from `make()` runs its own expert through `episodes`
     (empty: it conforms). Checked: the attributes, the observation and info keys and types after
-    reset and every step, every sensor at every step, the expert's actions, and that a STOP ends
-    the episode with `info["success"]` equal to what `stop_would_succeed` said just before it."""
+    reset and every step, every sensor at every step, the expert's actions, and that a STOP (the
+    expert's, and one at the start) ends the episode with `info["success"]` equal to what
+    `stop_would_succeed` said just before it."""
     env = make()
     out = []
     for attr in ("success_distance", "hfov_deg"):
@@ -237,4 +238,14 @@ def conformance_problems(
                 break
             if truncated:
                 break
+        # A STOP right at the start: where an episode begins, STOP must say what the sensor said.
+        env.reset(options={"episode": ep})
+        would = bool(env.sensor("stop_would_succeed"))
+        _obs, _reward, terminated, _truncated, info = env.step(STOP)
+        if not terminated or bool(info.get("success")) != would:
+            out.append(
+                f"{where}: a STOP at the start gave terminated={terminated}, "
+                f"info['success']={info.get('success')}, but sensor('stop_would_succeed') said "
+                f"{would} just before"
+            )
     return out

@@ -1,4 +1,6 @@
 # GridHouse embedded simulator settings shared by collect, training callbacks and evaluate.
+# Another simulator: `_target_: <its env class>` (absent: ignav.sim.env.GridHouseEnv), an env of
+# the protocol in docs/ENV_PROTOCOL.md; it gets the settings below that its constructor takes.
 width: 128
 height: 128
 hfov_deg: 90.0

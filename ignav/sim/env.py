@@ -7,6 +7,9 @@ geodesic distance to the goal, minus 0.01 per step, plus 2.5 for a successful ST
 the measures of ignav.sim.metrics, computed each step (success and SPL are only non-zero once STOP
 was called); rollouts report these, so each measure has one definition. `info["collided"]` says
 whether the last action bumped into something, `info["collision_kind"]` what ("wall" or "furniture").
+`info["position"]` and `info["heading"]` give the agent's pose. The env meets the env protocol
+(ignav.sim.protocol, docs/ENV_PROTOCOL.md): privileged sensors by name (`sensor`) and the expert of
+a `data.expert` spec bound to the env's state (`expert`).
 
 Scenes, NavGrids and renderers are cached per (scene_id, scene config) in a module-level LRU shared
 by every env of a process (32 envs side by side reuse one scene), and each NavGrid caches its

@@ -23,7 +23,6 @@ from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
-import hydra
 import numpy as np
 import torch
 from omegaconf import DictConfig
@@ -35,7 +34,7 @@ from ignav.data.store import FRAMES_CHUNK, TrajectoryStore, store_paths
 from ignav.errors import IgnavError, exit_on_error
 from ignav.models.encoder import FrozenEncoder, build_encoder
 from ignav.task import SPLITS
-from ignav.utils.run_dirs import discard_refused_run_dir  # (and registers conf/hydra's resolvers)
+from ignav.utils.run_dirs import discard_refused_run_dir, hydra_app  # (+ conf's resolvers)
 
 log = logging.getLogger(__name__)
 
@@ -181,6 +180,22 @@ def _build_one(path: Path, encoder: FrozenEncoder, batch_size: int, progress: bo
         for name in ("frames", "goals")
         for piece in _pieces(name, writer.done(name), rows[name], read_size(batch_size))
     ]
+    try:
+        _encode_pieces(path, encoder, batch_size, progress, writer, readers, pieces, rows)
+    except IgnavError as err:  # a corrupt store: keep nothing this run began, or say what is kept
+        if writer.created:
+            writer.discard()
+            raise
+        kept = path / "features" / encoder.key
+        raise IgnavError(
+            f"{err}; the partial features {encoder.key} written before stay in {kept} so a rerun "
+            f"resumes them (delete that folder to drop them)"
+        ) from None
+    writer.finalize()
+
+
+def _encode_pieces(path, encoder, batch_size, progress, writer, readers, pieces, rows) -> None:
+    """Encode `pieces` (read ahead) and write each finished chunk behind, in order."""
     total = rows["frames"] + rows["goals"]
     done = writer.done("frames") + writer.done("goals")
     pending: dict[str, list[np.ndarray]] = {"frames": [], "goals": []}
@@ -213,7 +228,6 @@ def _build_one(path: Path, encoder: FrozenEncoder, batch_size: int, progress: bo
             bar.update(len(images))
         if in_flight is not None:
             in_flight.result()
-    writer.finalize()
 
 
 def build_features(
@@ -247,12 +261,12 @@ def run(cfg: DictConfig) -> list[str]:
     encoder = build_encoder(cfg.encoder).to(_resolve_device(cfg.device))
     keys = []
     for path in stores:
-        keys.append(build_features(path, encoder, cfg.batch_size))
+        keys.append(build_features(path, encoder, cfg.batch_size, bool(cfg.get("progress", True))))
         print(f"features {keys[-1]} ({encoder.dim} dims) cached in {path}")
     return keys
 
 
-@hydra.main(config_path="conf", config_name="features", version_base="1.3")
+@hydra_app("conf", "features")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error(discard_refused_run_dir):

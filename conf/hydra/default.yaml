@@ -12,8 +12,12 @@ sweep:
   subdir: ${hydra.job.num}
 job:
   chdir: false
-# A cluster sweep that cannot start (hydra-submitit-launcher not installed, no `srun`) is refused in
-# one `error:` line before anything is written (ignav/utils/launch.py).
 callbacks:
+  # Notes what of the run directory exists before the job, so a refused command takes back exactly
+  # what it added (ignav.utils.run_dirs.discard_refused_run_dir).
+  run_dir_guard:
+    _target_: ignav.utils.run_dirs.RunDirGuard
+  # A cluster sweep that cannot start (hydra-submitit-launcher not installed, no `srun`) is refused
+  # in one `error:` line before anything is written (ignav/utils/launch.py).
   launcher_check:
     _target_: ignav.utils.launch.LauncherCheck

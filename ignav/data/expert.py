@@ -84,6 +84,12 @@ def _scene_rngs(seed: int, scene_seed: int) -> tuple[int, np.random.SeedSequence
     return sample_seed, ss
 
 
+def episode_seed(seed: int, scene_seed: int) -> int:
+    """The `sample_episodes` seed of a scene's first sampling round for dataset seed `seed`: the
+    episodes a collect of that scene starts from (later rounds only replace failed ones)."""
+    return _scene_rngs(seed, scene_seed)[0]
+
+
 def collect_scene(spec: dict, scene_seed: int) -> dict[str, np.ndarray]:
     """Expert episodes of one scene as flat arrays (episode columns, frames, goals, attempt counts)."""
     env = make_env(spec)

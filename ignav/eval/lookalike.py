@@ -22,6 +22,7 @@ remembers its settings and refuses a rerun with others.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
 from collections import defaultdict
@@ -105,12 +106,14 @@ def measure(
 ) -> list[dict]:
     """Every episode's row, computing the scenes `out`/scenes/ does not hold yet."""
     settings = {
-        "episodes": str(Path(episodes_path).resolve()),
+        # what the episodes hold, not where the file is: a moved folder and file still resume
+        "episodes": hashlib.blake2b(Path(episodes_path).read_bytes(), digest_size=16).hexdigest(),
         **_settings(cfg),
         "columns": list(COLUMNS),  # parts of another version of this table are not reused
     }
+    legacy = {**settings, "episodes": str(Path(episodes_path).resolve())}  # settings.json before
     saved = out / "settings.json"
-    if saved.exists() and json.loads(saved.read_text()) != settings:
+    if saved.exists() and json.loads(saved.read_text()) not in (settings, legacy):
         raise IgnavError(
             f"{out} holds look-alikes measured with other settings ({saved}); "
             "pass another --out or delete that folder"
@@ -294,6 +297,25 @@ def write_picture(
     plt.close(fig)
 
 
+OUT_FILES = {"settings.json", "scenes", "lookalike.csv", "lookalike.md", "lookalike.png"}
+
+
+def _check_out(out: Path) -> None:
+    """Refuse an --out that is a file or a folder holding anything but this tool's own results
+    (and their temporary copies), before any work."""
+    if out.exists() and not out.is_dir():
+        raise IgnavError(f"--out {out} is a file; pass a folder")
+    if not out.is_dir():
+        return
+    for entry in sorted(out.iterdir()):
+        name = entry.name
+        if name not in OUT_FILES and not any(name.startswith(f".{f}.tmp-") for f in OUT_FILES):
+            raise IgnavError(
+                f"--out {out} holds other files ({name}); pass a fresh folder, or one that holds "
+                "only this tool's results"
+            )
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m ignav.eval.lookalike", description=__doc__)
     parser.add_argument("episodes", type=Path, help="an episode file (.json.gz)")
@@ -307,6 +329,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     with exit_on_error():
+        _check_out(args.out)
         cfg = LookalikeConfig(
             spacing=args.spacing, side=args.side, far=args.far, image_size=args.image_size
         )

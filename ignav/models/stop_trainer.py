@@ -28,6 +28,7 @@ from tqdm import tqdm
 
 from ignav.data.stop_pairs import StopPairConfig, StopPairs, render_stop_pairs, stop_labels
 from ignav.errors import IgnavError
+from ignav.io import portable_paths
 from ignav.models.encoder import build_encoder
 from ignav.models.pretrainer import (
     atomic_save,
@@ -154,7 +155,9 @@ def heldout_metrics(prob: np.ndarray, pairs: StopPairs, region: StopRegion, succ
     return out
 
 
-def _fingerprint(cfg: DictConfig) -> dict:
+def _fingerprint(cfg: DictConfig, legacy: bool = False) -> dict:
+    """What a checkpoint must have been trained with to be continued: paths under the data root
+    relative to it (`legacy`: as absolute paths, as checkpoints from before hold them)."""
     keep = OmegaConf.to_container(cfg.detector, resolve=True)
     # `steps` is left out: the learning rate is flat after warmup and the batches are a pure
     # function of (seed, step), so a finished run raised to more steps goes on exactly.
@@ -162,11 +165,12 @@ def _fingerprint(cfg: DictConfig) -> dict:
         keep.pop(k, None)
     if not keep.get("pairs", {}).get("lookalike"):  # runs from before the option fingerprint alike
         keep.get("pairs", {}).pop("lookalike", None)
-    return {
+    fingerprint = {
         "detector": keep,
         "encoder": OmegaConf.to_container(cfg.encoder, resolve=True),
         "sim": OmegaConf.to_container(cfg.sim, resolve=True),
     }
+    return fingerprint if legacy else portable_paths(fingerprint, str(cfg.paths.root_dir))
 
 
 def _build(cfg: DictConfig) -> StopDetector:
@@ -187,8 +191,17 @@ def _set_lr(opt, cfg: DictConfig, step: int) -> None:
         group["lr"] = float(base) * scale
 
 
-def train_detector(cfg: DictConfig, command: str) -> dict:
-    """Run (or resume) the configured training; returns the manifest it wrote."""
+def _saved_fingerprint(ckpt: Path, state: dict | None = None) -> dict:
+    """The fingerprint a checkpoint was trained with (`state`: its contents, when loaded)."""
+    state = torch.load(ckpt, weights_only=False) if state is None else state
+    saved = state.get("fingerprint") or {}
+    saved.get("detector", {}).pop("steps", None)  # checkpoints of older runs kept it
+    return saved
+
+
+def train_detector(cfg: DictConfig, command: str) -> dict | None:
+    """Run (or resume) the configured training; returns the manifest it wrote, or None (after one
+    line saying so) when `out_dir` already holds this detector, trained."""
     d = cfg.detector
     out_dir = Path(d.out_dir).expanduser()
     steps = int(d.steps)
@@ -197,9 +210,14 @@ def train_detector(cfg: DictConfig, command: str) -> dict:
     region = region_of(cfg)
     train_range, eval_seeds = scene_ranges(cfg, section="detector")
     fingerprint = _fingerprint(cfg)
+    ours = (fingerprint, _fingerprint(cfg, legacy=True))  # a checkpoint of this training
     ckpt = out_dir / CKPT
     if (out_dir / MANIFEST_FILE).is_file() and (out_dir / DETECTOR_FILE).is_file():
         done = json.loads((out_dir / MANIFEST_FILE).read_text()).get("steps", 0)
+        if done == steps and ckpt.is_file() and _saved_fingerprint(ckpt) in ours:
+            done_line = f"{out_dir} already holds this trained stop detector ({done} steps)"
+            print(f"ignav.stop_detector: {done_line}; nothing to do")
+            return None
         if done >= steps or not ckpt.is_file():
             raise IgnavError(
                 f"{out_dir} already holds a trained stop detector ({done} steps); choose a fresh "
@@ -226,9 +244,7 @@ def train_detector(cfg: DictConfig, command: str) -> dict:
     start, history, runs = 0, [], []
     if ckpt.is_file():
         state = torch.load(ckpt, weights_only=False)
-        saved = state.get("fingerprint") or {}
-        saved.get("detector", {}).pop("steps", None)  # checkpoints of older runs kept it
-        if saved != fingerprint:
+        if _saved_fingerprint(ckpt, state) not in ours:
             raise IgnavError(
                 f"{ckpt} is from a training with another config; resume it with that config, or "
                 "choose a fresh detector.out_dir=<dir>"

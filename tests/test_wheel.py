@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -40,6 +41,17 @@ def _build_wheel(tmp: Path) -> Path:
 def test_checkout_links_its_one_conf_tree():
     link = REPO / "ignav" / "conf"
     assert link.is_symlink() and link.resolve() == (REPO / "conf").resolve()
+
+
+def test_every_app_reads_the_packaged_conf():
+    # `../conf` from ignav/ would be the checkout's conf/, which a wheel does not have.
+    apps = 0
+    for module in (REPO / "ignav").rglob("*.py"):
+        for path in re.findall(r'hydra_app\("([^"]+)"', module.read_text()):
+            where = os.path.normpath(module.parent / path)
+            assert where == str(REPO / "ignav" / "conf"), f"{module.relative_to(REPO)}: {path!r}"
+            apps += 1
+    assert apps >= 8
 
 
 @pytest.mark.slow  # ~13-27 s: builds the wheel, then collects, trains and tests the smoke run

@@ -213,7 +213,7 @@ def run(cfg) -> dict:
     return summary
 
 
-@hydra_app("../../conf", "localize")
+@hydra_app("../conf", "localize")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error(discard_refused_run_dir):

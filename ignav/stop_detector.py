@@ -14,7 +14,7 @@ from ignav.utils.run_dirs import discard_refused_run_dir, hydra_app  # (+ conf's
 _ARGV = list(sys.argv[1:])
 
 
-@hydra_app("../conf", "stop_detector")
+@hydra_app("conf", "stop_detector")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error(discard_refused_run_dir):

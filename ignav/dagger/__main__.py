@@ -10,7 +10,7 @@ from ignav.errors import exit_on_error
 from ignav.utils.run_dirs import discard_refused_run_dir, hydra_app  # (+ conf's resolvers)
 
 
-@hydra_app("../../conf", "dagger")
+@hydra_app("../conf", "dagger")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error(discard_refused_run_dir):

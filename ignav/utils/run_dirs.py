@@ -1,7 +1,8 @@
 """What every Hydra app shares about its run directory and its command line.
 
 Importing this module registers the resolvers behind conf/hydra/default.yaml (`ignav_run_dir`,
-`ignav_output_subdir`: a resumed run writes into its own run directory). `hydra_app` is the one
+`ignav_output_subdir`: a resumed run writes into its own run directory; and, by importing
+`ignav.utils.launch`, `ignav_slurm_gpus`). `hydra_app` is the one
 decorator every Hydra app's `main` uses: it refuses an unknown option of a config group
 (`data=smok`) in one line before Hydra composes anything. `RunDirGuard` (a Hydra callback named in
 conf/hydra/default.yaml) notes, before Hydra makes the run directory, what of it already exists, so
@@ -20,6 +21,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
+import ignav.utils.launch  # noqa: F401  (registers the SLURM launcher's resolver)
 from ignav.errors import IgnavError, exit_on_error
 
 

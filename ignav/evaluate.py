@@ -14,8 +14,9 @@ from omegaconf import DictConfig
 
 from ignav.config_schema import validate_app
 from ignav.errors import exit_on_error
+from ignav.eval.checkpoints import follow_checkpoint_data
 from ignav.eval.online import evaluate
-from ignav.eval.publish import print_and_log
+from ignav.eval.publish import evaluate_config, print_and_log
 from ignav.report.hint import report_command
 from ignav.utils.run_dirs import discard_refused_run_dir  # (and registers conf/hydra's resolvers)
 
@@ -30,8 +31,10 @@ def main(cfg: DictConfig) -> float:
             # Small models on few shared cores lose more to thread sync than they gain.
             torch.set_num_threads(int(cfg.num_threads))
         overrides = list(HydraConfig.get().overrides.task)
+        follow_checkpoint_data(cfg, overrides)  # the checkpoint's dataset unless data= is given
         result = evaluate(cfg, cfg.paths.output_dir, overrides)
-        print_and_log(result, cfg.get("logger"), cfg.paths.output_dir, job_type=cfg.task_name)
+        print_and_log(result, cfg.get("logger"), cfg.paths.output_dir, job_type=cfg.task_name,
+                      config=evaluate_config(cfg, result))  # fmt: skip
         print(report_command(cfg.paths.output_dir))
         first = next(iter(result["summaries"].values()))
         return float(first[-1]["success"])

@@ -36,6 +36,7 @@ from ignav.utils.instantiate import (
     check_trainer_config,
     instantiate,
     is_rank_zero,
+    logged_config,
     make_callbacks,
     make_loggers,
 )
@@ -156,7 +157,9 @@ def run(cfg: DictConfig) -> dict:
         cfg.datamodule, encoder_key=model.encoder.key, inputs=list(model.inputs), **kw
     )
     callbacks = make_callbacks(cfg.get("callbacks"))
-    loggers = make_loggers(cfg.get("logger"), run_dir, job_type=cfg.get("task_name"))
+    loggers = make_loggers(
+        cfg.get("logger"), run_dir, job_type=cfg.get("task_name"), config=logged_config(cfg)
+    )
     check_trainer_config(cfg.trainer)
     trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False)
     result: dict = {"run_dir": run_dir}

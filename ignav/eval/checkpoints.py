@@ -127,6 +127,55 @@ def pick_device(device: str) -> str:
     return device
 
 
+def run_config_file(ckpt_path) -> Path | None:
+    """The resolved `config.yaml` of the train run a run directory or checkpoint belongs to."""
+    p = Path(str(ckpt_path)).expanduser()
+    saved = p / "config.yaml" if p.is_dir() else p.parent.parent / "config.yaml"
+    return saved if saved.is_file() else None
+
+
+def explicit_data(overrides) -> bool:
+    """Whether the command line sets the dataset itself (`data=<name>` or any `data.*` key)."""
+    keys = (str(o).lstrip("+~").partition("=")[0] for o in overrides or [])
+    return any(k == "data" or k.startswith("data.") or k.startswith("data/") for k in keys)
+
+
+def follow_checkpoint_data(cfg, overrides) -> str | None:
+    """Evaluate on the dataset the checkpoints were trained on, unless the command line names one.
+
+    Replaces `cfg.data` (in place) by the data spec of the learned agents' train run
+    (`<run>/config.yaml`); returns that spec's name, or None when `cfg.data` stays as composed (no
+    learned agent, a checkpoint outside a run directory, or `data=` / `data.*` given). Agents of
+    different datasets need `data=` to say which episodes to use."""
+    from omegaconf import open_dict
+
+    if explicit_data(overrides):
+        return None
+    ckpts = cfg.get("ckpts") or {}
+    paths = list(ckpts.values()) if isinstance(ckpts, Mapping) and ckpts else []
+    if not paths and cfg.get("agent", "learned") == "learned" and cfg.get("ckpt_path"):
+        paths = [cfg.ckpt_path]
+    specs = {}
+    for path in paths:
+        saved = run_config_file(path)
+        data = OmegaConf.load(saved).get("data") if saved else None
+        if data is not None:
+            specs[str(path)] = OmegaConf.to_container(data, resolve=True)
+    if not specs:
+        return None
+    distinct = {OmegaConf.to_yaml(OmegaConf.create(d)) for d in specs.values()}
+    if len(distinct) > 1:
+        names = ", ".join(f"{p}: data={d.get('name')}" for p, d in specs.items())
+        raise IgnavError(
+            f"the checkpoints were trained on different datasets ({names}); choose the episodes "
+            "with data=<name> (or episodes=<file.json.gz>)"
+        )
+    data = next(iter(specs.values()))
+    with open_dict(cfg):
+        cfg.data = OmegaConf.create(data)
+    return str(data.get("name"))
+
+
 def warn_sim_mismatch(ckpt: Path, sim_cfg, label: str) -> list[str]:
     """Warn when the camera settings differ from those the run was trained with (its config.yaml)."""
     saved = ckpt.parent.parent / "config.yaml"

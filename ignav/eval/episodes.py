@@ -27,13 +27,55 @@ def resolve_episodes_path(episodes: str | None, data_dir: str) -> Path:
     return p
 
 
-def load_eval_episodes(path, num_per_category: int | None = None, seed: int = 0, sim=None) -> list:
-    """Load GridHouse episodes (IgnavError for a missing file or another simulator's episodes)."""
+def collect_command(data_cfg, split: str = "test") -> str:
+    """The `python -m ignav.collect` line that builds `split` of this data spec: `data=<name>`
+    plus each `data.*` setting that differs from that named config (inside a Hydra app, where the
+    named config can be composed; elsewhere `data.dir` is named)."""
+    from omegaconf import OmegaConf
+
+    data = OmegaConf.to_container(OmegaConf.create(data_cfg), resolve=True)
+    name = data.get("name")
+    cmd = f"python -m ignav.collect data={name} split={split}"
+    base = None
+    try:
+        from hydra import compose
+        from hydra.core.global_hydra import GlobalHydra
+
+        if GlobalHydra.instance().is_initialized():
+            composed = compose(config_name="collect", overrides=[f"data={name}"])
+            base = OmegaConf.to_container(composed.data, resolve=True)
+    except Exception:  # not a named data config, or no config to compose: name the folder
+        base = None
+    if base is None:
+        return f"{cmd} data.dir={data.get('dir')}"
+    flat, ref = _leaves(data), _leaves(base)
+    extra = [f"data.{k}={v}" for k, v in flat.items() if ref.get(k, object()) != v]
+    return " ".join([cmd, *extra])
+
+
+def _leaves(node, prefix: str = "") -> dict:
+    if isinstance(node, dict):
+        out: dict = {}
+        for key, value in node.items():
+            out.update(_leaves(value, f"{prefix}{key}."))
+        return out
+    return {prefix[:-1]: node}
+
+
+def load_eval_episodes(
+    path, num_per_category: int | None = None, seed: int = 0, sim=None, data=None
+) -> list:
+    """Load GridHouse episodes (IgnavError for a missing file or another simulator's episodes).
+    `data`: the data spec the file belongs to, whose collect command a missing file's error names."""
     path = Path(path)
     if not path.exists():
+        fix = (
+            f"build it with `{collect_command(data, 'test')}`"
+            if data is not None
+            else "build the test split with `python -m ignav.collect split=test`"
+        )
         raise IgnavError(
-            f"episode file {path} does not exist; build the test split with "
-            f"`python -m ignav.collect` or pass episodes=<file.json.gz>"
+            f"episode file {path} does not exist; {fix} or pass episodes=<file.json.gz>"
         )
     try:
         episodes = load_episodes(path)

@@ -14,12 +14,15 @@ import time
 from pathlib import Path
 from typing import Any
 
+from omegaconf import OmegaConf
+
 from ignav.eval.agents import agent_specs, build_agent
 from ignav.eval.episodes import load_eval_episodes, picture_sample, resolve_episodes_path
 from ignav.eval.pictures import write_pictures
 from ignav.eval.rollout import make_env_factory, rollout
 from ignav.eval.tables import summarize, write_results
 from ignav.eval.video import topdown_frame_fn
+from ignav.io import atomic_file
 
 log = logging.getLogger(__name__)
 
@@ -30,7 +33,8 @@ def evaluate(cfg, output_dir, overrides: list[str] | None = None) -> dict[str, A
     online, sampling = cfg.eval.online, cfg.eval.sampling
     seed = int(online.seed)
     path = resolve_episodes_path(cfg.get("episodes"), cfg.data.dir)
-    episodes = load_eval_episodes(path, cfg.get("num_per_category"), seed, cfg.sim)
+    data = None if cfg.get("episodes") else cfg.data  # the episodes of that dataset's test split
+    episodes = load_eval_episodes(path, cfg.get("num_per_category"), seed, cfg.sim, data=data)
     specs = agent_specs(cfg)
     agents = [(label, *build_agent(kind, ckpt, cfg, label)) for label, kind, ckpt in specs]
     make_env = make_env_factory(cfg.sim)
@@ -82,5 +86,9 @@ def evaluate(cfg, output_dir, overrides: list[str] | None = None) -> dict[str, A
         "agent_wall_s": elapsed,
     }
     files = write_results(out, summaries, records, extra)
+    # The resolved config beside the results (as a train run keeps its own): the report reads the
+    # run's data.dir and settings from it, not from a re-resolution in its own environment.
+    with atomic_file(out / "config.yaml") as tmp:
+        tmp.write_text(OmegaConf.to_yaml(cfg, resolve=True))
     pictures = write_pictures(out, per_agent, picked, make_env, video) if picked else {}
     return {"summaries": summaries, "files": files, "pictures": pictures, **extra}

@@ -8,17 +8,19 @@ from typing import Any
 
 from ignav.eval.tables import csv_columns, full_markdown, table2_markdown
 from ignav.report.wandb_panels import log_run_panels
-from ignav.utils.instantiate import make_loggers
+from ignav.utils.instantiate import logged_config, make_loggers
 
 
 def print_and_log(
-    result: dict, logger_cfg, run_dir, title: str = "Online evaluation", job_type: str = "evaluate"
-) -> None:
-    """Print the tables and log metrics, tables and pictures to the configured loggers."""
+    result: dict, logger_cfg, run_dir, title: str = "Online evaluation", job_type: str = "evaluate",
+    config: dict | None = None,
+) -> None:  # fmt: skip
+    """Print the tables and log metrics, tables and pictures to the configured loggers (`config`:
+    the run config W&B records, `ignav.utils.instantiate.logged_config`)."""
     summaries = result["summaries"]
     print(full_markdown(summaries, title))
     print(f"results: {result['files']['markdown'].parent}")
-    for logger in make_loggers(logger_cfg, run_dir, job_type=job_type):
+    for logger in make_loggers(logger_cfg, run_dir, job_type=job_type, config=config):
         metrics = {}
         for label, rows in summaries.items():
             overall = rows[-1]
@@ -51,3 +53,24 @@ def _log_wandb(logger, result: dict, markdown: str) -> None:
     for p in result["pictures"].get("paths", []):
         payload[f"online/path/{Path(p).stem}"] = wandb.Image(p)
     logger.experiment.log(payload)
+
+
+TRAIN_CONFIG_KEYS = ("experiment_name", "seed", "data", "datamodule", "encoder", "model", "trainer")
+
+
+def evaluate_config(cfg, result: dict) -> dict:
+    """The W&B config of an evaluate run: its resolved config, the checkpoint of each learned
+    agent (`checkpoint`: label -> file) and, under `train`, the training config of the first one
+    (its run's config.yaml: data, datamodule, encoder, model, trainer, seed, experiment)."""
+    from omegaconf import OmegaConf
+
+    from ignav.eval.checkpoints import run_config_file
+
+    ckpts = {s["label"]: s["checkpoint"] for s in result["agents_spec"] if s.get("checkpoint")}
+    extra: dict[str, Any] = {"checkpoint": ckpts}
+    saved = next((run_config_file(c) for c in ckpts.values() if run_config_file(c)), None)
+    if saved is not None:
+        train = OmegaConf.to_container(OmegaConf.load(saved), resolve=True)
+        extra["train"] = {k: train[k] for k in TRAIN_CONFIG_KEYS if k in train}
+    return logged_config(cfg, **extra)
+

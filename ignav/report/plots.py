@@ -36,6 +36,12 @@ def _plt():
     return plt
 
 
+def plain(text) -> str:
+    """Text drawn as written: run paths, overrides and labels may hold `$` (an unresolved
+    `${...}`), which matplotlib would otherwise parse as mathtext (and fail on)."""
+    return str(text).replace("$", r"\$")
+
+
 def png_bytes(fig, dpi: int = 90) -> bytes:
     """Encode a figure as PNG and close it."""
     buf = io.BytesIO()
@@ -74,7 +80,7 @@ def window_figure(rows: Sequence[dict], title: str):
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=8, loc="lower left")
     axes[0].set_ylabel("accuracy (%), mean ± std")
-    fig.suptitle(title, fontsize=10)
+    fig.suptitle(plain(title), fontsize=10)
     fig.tight_layout()
     return fig
 
@@ -101,20 +107,20 @@ def taxonomy_figure(bars: Sequence[tuple[str, dict[str, int]]], title: str = "Ep
     for _, counts in bars:
         modes += [m for m in counts if m not in modes]
     fig, ax = plt.subplots(figsize=(9, 0.45 * len(bars) + 1.4))
-    labels = [b[0] for b in bars]
+    labels = [plain(b[0]) for b in bars]
     left = [0.0] * len(bars)
     for m in modes:
         width = []
         for _, counts in bars:
             total = sum(counts.values()) or 1
             width.append(100 * counts.get(m, 0) / total)
-        ax.barh(labels, width, left=left, label=m, color=FAILURE_COLORS.get(m))
+        ax.barh(labels, width, left=left, label=plain(m), color=FAILURE_COLORS.get(m))
         left = [a + b for a, b in zip(left, width)]
     ax.invert_yaxis()
     ax.set_xlim(0, 100)
     ax.set_xlabel("episodes (%)")
     ax.legend(ncol=len(modes), fontsize=8, loc="lower center", bbox_to_anchor=(0.5, 1.0))
-    ax.set_title(title, fontsize=10, pad=24)
+    ax.set_title(plain(title), fontsize=10, pad=24)
     fig.tight_layout()
     return fig
 
@@ -175,22 +181,22 @@ def sweep_figure(runs: Sequence[Run], keys: Sequence[str], title: str):
                     [max(0.0, pts[i][1] - pts[i][2]) for i in order],
                     [max(0.0, pts[i][3] - pts[i][1]) for i in order],
                 ]
-                ax.errorbar(xs, ys, yerr=err, marker="o", ms=4, capsize=3, label=label)
+                ax.errorbar(xs, ys, yerr=err, marker="o", ms=4, capsize=3, label=plain(label))
             else:
-                ax.plot(xs, ys, marker="o", ms=4, label=label)
+                ax.plot(xs, ys, marker="o", ms=4, label=plain(label))
         tops = [(p[3] if p[3] is not None else p[1]) for pts in series[panel].values() for p in pts]
         top = max([t for t in tops if math.isfinite(t)], default=0.0)
         ax.set_ylim(0, max(5.0, 1.1 * top))  # rates: from 0, and room above the largest CI
         if cats:
-            ax.set_xticks(range(len(cats)), cats, rotation=30, fontsize=8)
+            ax.set_xticks(range(len(cats)), [plain(c) for c in cats], rotation=30, fontsize=8)
         elif all(isinstance(x, int) for x in all_x if x is not None):
             from matplotlib.ticker import MaxNLocator
 
             ax.xaxis.set_major_locator(MaxNLocator(integer=True))
-        ax.set_xlabel(axis_label(x_key) or x_key)
+        ax.set_xlabel(plain(axis_label(x_key) or x_key))
         ax.set_ylabel(panel)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
-    fig.suptitle(title, fontsize=10)
+    fig.suptitle(plain(title), fontsize=10)
     fig.tight_layout()
     return fig

@@ -219,8 +219,41 @@ def read_config(run_dir: Path) -> dict[str, Any]:
             except Exception:
                 continue
             if OmegaConf.is_dict(cfg) and "task_name" in cfg:
-                return canonical_config(_flatten(cfg))
+                flat = _flatten(cfg)
+                if path.parent.name == ".hydra":
+                    # Unresolved: what depends on the run's environment or its paths
+                    # (IGNAV_ROOT, data.dir) would resolve in the report's, not the run's.
+                    raw = _flatten_raw(OmegaConf.to_container(cfg, resolve=False))
+                    flat = {k: v for k, v in flat.items() if not _depends_on_env(raw.get(k))}
+                return canonical_config(flat)
     return {}
+
+
+ENV_DEPENDENT = ("oc.env", "paths.", "hydra:")
+
+
+def _depends_on_env(raw) -> bool:
+    return isinstance(raw, str) and "${" in raw and any(m in raw for m in ENV_DEPENDENT)
+
+
+def _flatten_raw(node, prefix: str = "") -> dict[str, Any]:
+    if isinstance(node, dict):
+        out: dict[str, Any] = {}
+        for key, value in node.items():
+            out.update(_flatten_raw(value, f"{prefix}{key}."))
+        return out
+    return {prefix[:-1]: node}
+
+
+def _absolute_paths(config: dict[str, Any], cwd) -> None:
+    """Relative `data.dir` / `paths.*` of a run, made absolute against the run's own working
+    directory (as the app resolved them), not the report's."""
+    if not cwd:
+        return
+    for key, value in config.items():
+        if (key == "data.dir" or key.startswith("paths.")) and isinstance(value, str) and value:
+            if "${" not in value and not Path(value).is_absolute():
+                config[key] = os.path.normpath(Path(cwd) / value)
 
 
 def read_hydra(run_dir: Path) -> dict[str, Any]:
@@ -234,12 +267,26 @@ def read_hydra(run_dir: Path) -> dict[str, Any]:
         h = OmegaConf.to_container(OmegaConf.load(path), resolve=False).get("hydra", {})
     except Exception:
         return {}
+    sweep_dir = (h.get("sweep") or {}).get("dir")
+    if isinstance(sweep_dir, str) and "${" in sweep_dir:
+        # Hydra keeps the configured pattern (`${paths.log_dir}/.../${now:...}`), not the directory
+        # it made: the sweep directory is the job's nearest ancestor holding multirun.yaml.
+        sweep_dir = _multirun_dir(run_dir)
     return {
         "mode": str(h.get("mode") or ""),
-        "sweep_dir": (h.get("sweep") or {}).get("dir"),
+        "sweep_dir": sweep_dir,
         "job_num": (h.get("job") or {}).get("num"),
         "overrides": (h.get("overrides") or {}).get("task") or [],
+        "cwd": (h.get("runtime") or {}).get("cwd"),
     }
+
+
+def _multirun_dir(job_dir: Path) -> str:
+    """The directory of the multirun a job belongs to (its parent when no multirun.yaml is found)."""
+    for parent in list(job_dir.resolve().parents)[:3]:
+        if (parent / "multirun.yaml").is_file():
+            return str(parent)
+    return str(job_dir.resolve().parent)
 
 
 def read_overrides(run_dir: Path) -> list[str]:
@@ -287,6 +334,7 @@ def read_run(run_dir) -> Run:
     d = Path(run_dir)
     config = read_config(d)
     hydra = read_hydra(d)
+    _absolute_paths(config, hydra.get("cwd"))
     task = str(config.get("task_name") or "")
     summary_path = d / "summary.json"
     if task == "evaluate" or (not task and summary_path.is_file()):

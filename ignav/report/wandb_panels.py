@@ -15,6 +15,7 @@
 
 from __future__ import annotations
 
+import json
 import logging
 import struct
 from pathlib import Path
@@ -185,7 +186,8 @@ def _records(raw: bytes) -> list[bytes]:
 
 
 def read_offline_run(run_dir) -> dict[str, Any]:
-    """{keys, group, job_type, tags, name, files, runs} of every offline W&B run under `run_dir`.
+    """{keys, group, job_type, tags, name, files, runs, config} of every offline W&B run under
+    `run_dir` (`config`: the run config, top-level key -> value).
 
     `keys` are the logged history/summary keys with media sub-fields folded (`report/table2`, not
     `report/table2/_type`).
@@ -195,7 +197,8 @@ def read_offline_run(run_dir) -> dict[str, Any]:
     files = sorted(Path(run_dir).glob("**/offline-run-*/*.wandb"))
     if not files:
         raise IgnavError(f"{run_dir}: no offline W&B run (wandb/offline-run-*/run-*.wandb)")
-    out: dict[str, Any] = {"keys": set(), "files": set(), "tags": set(), "runs": len(files)}
+    out: dict[str, Any] = {"keys": set(), "files": set(), "tags": set(), "runs": len(files),
+                           "config": {}}  # fmt: skip
     media_fields = {"_type", "path", "sha256", "size", "ncols", "nrows", "artifact_path",
                     "_latest_artifact_path", "log_mode", "filenames", "width", "height", "format",
                     "count", "captions", "grouping"}  # fmt: skip
@@ -211,6 +214,7 @@ def read_offline_run(run_dir) -> dict[str, Any]:
                 out["group"], out["job_type"] = rec.run.run_group, rec.run.job_type
                 out["name"] = rec.run.display_name
                 out["tags"] |= set(rec.run.tags)
+                _read_config(rec.run.config.update, out["config"])
             elif kind in ("history", "summary"):
                 items = rec.history.item if kind == "history" else rec.summary.update
                 for item in items:
@@ -219,4 +223,15 @@ def read_offline_run(run_dir) -> dict[str, Any]:
                     out["keys"].add(head if head and last in media_fields else key)
             elif kind == "files":
                 out["files"] |= {x.path for x in rec.files.files}
+            elif kind == "config":
+                _read_config(rec.config.update, out["config"])
     return out
+
+
+def _read_config(items, into: dict) -> None:
+    """Run-config items (the run record's, then later updates) into `into`: key -> value."""
+    for item in items:
+        key = item.key or "/".join(item.nested_key)
+        value = json.loads(item.value_json)
+        # W&B wraps each run-config value as {"value": ...} (with "desc").
+        into[key] = value["value"] if isinstance(value, dict) and "value" in value else value

@@ -79,8 +79,20 @@ def _logger_cfgs(logger_cfg) -> list:
     return [c for c in logger_cfg.values() if c and "_target_" in c]
 
 
-def make_loggers(logger_cfg, run_dir: str | os.PathLike, job_type: str | None = None) -> list:
-    """Instantiate the configured loggers; W&B gets its mode, a job type and the run dir's run id."""
+def logged_config(cfg, **extra) -> dict:
+    """The whole resolved run config a logger records (W&B's run config: data, encoder,
+    datamodule, model, eval, seeds, trainer, ...), without Hydra's own node, plus `extra` keys."""
+    out = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
+    out.pop("hydra", None)
+    out.update(extra)
+    return out
+
+
+def make_loggers(
+    logger_cfg, run_dir: str | os.PathLike, job_type: str | None = None, config: dict | None = None
+) -> list:
+    """Instantiate the configured loggers; W&B gets its mode, a job type, the run dir's run id and
+    `config` (`logged_config`) as the run's config, so runs can be filtered and grouped by it."""
     loggers = []
     for lcfg in _logger_cfgs(logger_cfg):
         kwargs = {}
@@ -98,6 +110,8 @@ def make_loggers(logger_cfg, run_dir: str | os.PathLike, job_type: str | None = 
             # WandbLogger always passes anonymous= (None when unset) to wandb.init, which W&B now
             # answers with a deprecation warning on every run; the setting has no effect.
             logger._wandb_init.pop("anonymous", None)
+            if config:
+                logger._wandb_init["config"] = config  # wandb.init(config=...) on first use
         loggers.append(logger)
     return loggers
 

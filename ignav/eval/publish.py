@@ -73,4 +73,3 @@ def evaluate_config(cfg, result: dict) -> dict:
         train = OmegaConf.to_container(OmegaConf.load(saved), resolve=True)
         extra["train"] = {k: train[k] for k in TRAIN_CONFIG_KEYS if k in train}
     return logged_config(cfg, **extra)
-

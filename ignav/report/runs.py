@@ -251,9 +251,10 @@ def _absolute_paths(config: dict[str, Any], cwd) -> None:
     if not cwd:
         return
     for key, value in config.items():
-        if (key == "data.dir" or key.startswith("paths.")) and isinstance(value, str) and value:
-            if "${" not in value and not Path(value).is_absolute():
-                config[key] = os.path.normpath(Path(cwd) / value)
+        path_key = key == "data.dir" or key.startswith("paths.")
+        relative = isinstance(value, str) and value and not Path(value).is_absolute()
+        if path_key and relative and "${" not in value:
+            config[key] = os.path.normpath(Path(cwd) / value)
 
 
 def read_hydra(run_dir: Path) -> dict[str, Any]:

@@ -15,3 +15,4 @@ num_shards: 1
 workers: auto         # worker processes (auto = one per CPU core); results do not depend on it
 out: ${data.dir}/${split}.zarr
 progress: true
+verbose: false        # true: print the summary tables of each split (always in <split>_summary.md)

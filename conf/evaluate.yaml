@@ -29,6 +29,7 @@ num_per_category: null  # seeded random sample of N episodes per path type x dif
 device: auto            # auto | cpu | cuda
 num_threads: null       # torch CPU threads (null: torch's default; 1 is fastest on a busy shared CPU)
 progress: true
+verbose: false          # true: the W&B banner and end-of-run history
 video:
   num_episodes: 4       # episodes with a video and a final-path PNG (0: none)
   format: gif           # gif | mp4 (needs imageio-ffmpeg) | auto

@@ -25,9 +25,15 @@ torch_threads: 1
 train: true
 test: true
 build_data: true           # first build the missing stores/features of ${data.name} (collect + features)
+verbose: false             # true: W&B banner and history, Lightning model summary, collect tables
 features_batch_size: 64    # images per encoder batch when build_data caches features
 # Resume: ckpt_path=<run>/checkpoints/last.ckpt continues that run (its config, run dir, W&B id).
 ckpt_path: null
 # Fine-tune: init_weights=<run dir or .ckpt> starts from its weights (new optimiser, epoch 0).
 init_weights: null
 resume_ckpt: ${ckpt_path}  # conf/hydra/default.yaml: a resumed run keeps its run directory
+
+hydra:
+  callbacks:            # a multirun that sweeps eval.* settings would train the same model again
+    eval_sweep_guard:
+      _target_: ignav.eval.eval_sweep.EvalSweepGuard

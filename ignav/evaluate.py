@@ -34,7 +34,7 @@ def main(cfg: DictConfig) -> float:
         follow_checkpoint_data(cfg, overrides)  # the checkpoint's dataset unless data= is given
         result = evaluate(cfg, cfg.paths.output_dir, overrides)
         print_and_log(result, cfg.get("logger"), cfg.paths.output_dir, job_type=cfg.task_name,
-                      config=evaluate_config(cfg, result))  # fmt: skip
+                      config=evaluate_config(cfg, result), verbose=bool(cfg.get("verbose")))  # fmt: skip
         print(report_command(cfg.paths.output_dir))
         first = next(iter(result["summaries"].values()))
         return float(first[-1]["success"])

@@ -27,6 +27,7 @@ from ignav.data.features_cache import feature_keys
 from ignav.data.store import TrajectoryStore
 from ignav.errors import IgnavError, exit_on_error
 from ignav.eval.checkpoints import read_checkpoint, resolve_checkpoint
+from ignav.eval.eval_sweep import check_jobs, eval_sweep_jobs, run_eval_sweep
 from ignav.features import build_features
 from ignav.models.module import trainable_source_error
 from ignav.report.hint import report_command
@@ -95,6 +96,7 @@ def ensure_data(cfg: DictConfig, encoder) -> None:
                 collect_cfg[group] = OmegaConf.create(
                     OmegaConf.to_container(cfg[group], resolve=True)
                 )
+            collect_cfg.verbose = bool(cfg.get("verbose"))  # the summary tables, or one line
         for split in missing:
             collect_split(collect_cfg, split)
     if cfg.datamodule.get("source") == "images":
@@ -137,6 +139,10 @@ def run(cfg: DictConfig) -> dict:
     """Fit and test as configured; return the figures and paths the run produced."""
     if cfg.encoder.get("trainable", False) and cfg.datamodule.get("source") != "images":
         raise IgnavError(trainable_source_error())  # before anything is built or written
+    # An experiment that sweeps only eval.* (ablate_topk): train once, then evaluate at each value.
+    sweep_jobs = eval_sweep_jobs(HydraConfig.get()) if HydraConfig.initialized() else []
+    if sweep_jobs:
+        check_jobs(cfg, sweep_jobs)  # bad swept values are refused before training
     quiet_lightning()
     run_dir = Path(cfg.paths.output_dir)
     if is_rank_zero():
@@ -158,8 +164,9 @@ def run(cfg: DictConfig) -> dict:
     )
     callbacks = make_callbacks(cfg.get("callbacks"))
     loggers = make_loggers(
-        cfg.get("logger"), run_dir, job_type=cfg.get("task_name"), config=logged_config(cfg)
-    )
+        cfg.get("logger"), run_dir, job_type=cfg.get("task_name"), config=logged_config(cfg),
+        verbose=bool(cfg.get("verbose")),
+    )  # fmt: skip
     check_trainer_config(cfg.trainer)
     trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False)
     result: dict = {"run_dir": run_dir}
@@ -173,7 +180,14 @@ def run(cfg: DictConfig) -> dict:
             result.setdefault(key, getattr(ckpt, "best_model_path", "") or None)
         if cfg.get("test", True):
             best = result.get("best_ckpt") if cfg.get("train", True) else cfg.get("ckpt_path")
-            trainer.test(model, datamodule=datamodule, ckpt_path=best or None)
+            # Lightning's metric table only with verbose=true: the summary below and the test
+            # tables (test_accuracy.md) hold the same figures.
+            trainer.test(
+                model,
+                datamodule=datamodule,
+                ckpt_path=best or None,
+                verbose=bool(cfg.get("verbose")),
+            )
             result["test_acc"] = float(trainer.callback_metrics["test/acc"])
             result["test_metrics"] = {k: float(v) for k, v in trainer.callback_metrics.items()}
             result["constant_acc"] = datamodule.constant_baseline()
@@ -184,6 +198,9 @@ def run(cfg: DictConfig) -> dict:
             import wandb  # deferred: a slow import, needed only when W&B logs
 
             wandb.finish()
+    if sweep_jobs and trainer.is_global_zero:
+        ckpt = result.get("best_ckpt") or result.get("last_ckpt") or cfg.get("ckpt_path")
+        result["eval_sweep_md"] = run_eval_sweep(cfg, sweep_jobs, ckpt, run_dir)
     if trainer.is_global_zero:
         _print_summary(result)
     return result
@@ -202,6 +219,7 @@ def _print_summary(result: dict) -> None:
         "window_csv",
         "confusion_md",
         "confusion_csv",
+        "eval_sweep_md",
     ):
         if result.get(key):
             print(f"  {key:<14}: {result[key]}")

@@ -1,9 +1,8 @@
 # @package _global_
-# Top-k sampling ablation (k = 1, 2, 3, 4) in online evaluation of one trained checkpoint:
-#   python -m ignav.train                                                    # train once
-#   python -m ignav.evaluate -m +experiment=ablate_topk ckpt_path=<run dir>   # a row per k + sweep.md
-# It changes no model or data group, so it composes with both apps; with `ignav.train -m` the k only
-# reaches the periodic online evaluation (callbacks=online_eval).
+# Top-k sampling ablation (k = 1, 2, 3, 4) in online evaluation on the test episodes:
+#   python -m ignav.train +experiment=ablate_topk       # train once, then a row per k: <run>/eval_sweep/
+#   python -m ignav.evaluate -m +experiment=ablate_topk ckpt_path=<run dir>   # a trained run: a job per k
+# It sweeps only eval.*, so `ignav.train -m` refuses it (each job would train the same model).
 experiment_name: ablate_topk
 hydra:
   sweeper:

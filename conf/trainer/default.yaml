@@ -14,6 +14,7 @@ check_val_every_n_epoch: 1
 log_every_n_steps: 5
 num_sanity_val_steps: 2
 enable_progress_bar: true
+enable_model_summary: ${oc.select:verbose,false}   # the layer table: with verbose=true
 deterministic: false
 # windows.WindowSampler shards windows across processes itself (and seeds each epoch), so Lightning
 # must not wrap it in a DistributedSampler.

@@ -160,7 +160,7 @@ def collect_split(cfg: DictConfig, split: str) -> Path:
     if _up_to_date(store_path, fingerprint):
         if not _publish_episode_file(store_path, only_if_missing=True):
             print(f"{store_path} is up to date (same config); nothing to do")
-        _write_dataset_outputs(dataset, store_path, count, progress)
+        _write_dataset_outputs(dataset, store_path, count, progress, bool(cfg.get("verbose")))
         return dataset
 
     work = store_path.with_name(f".{store_path.name}.work")
@@ -191,7 +191,7 @@ def collect_split(cfg: DictConfig, split: str) -> Path:
                     bar.update(quota_total)
     _assemble(store_path, work, spec, fingerprint, _command(cfg, split, shard, count), cfg)
     shutil.rmtree(work, ignore_errors=True)
-    _write_dataset_outputs(dataset, store_path, count, progress)
+    _write_dataset_outputs(dataset, store_path, count, progress, bool(cfg.get("verbose")))
     return dataset
 
 
@@ -278,9 +278,11 @@ def _publish_episode_file(store_path: Path, only_if_missing: bool = False) -> bo
     return True
 
 
-def _write_dataset_outputs(dataset: Path, store_path: Path, count: int, echo: bool) -> None:
+def _write_dataset_outputs(
+    dataset: Path, store_path: Path, count: int, echo: bool, verbose: bool = False
+) -> None:
     """Summary beside this store; for shards, also the whole dataset's once every shard exists."""
-    write_summary(TrajectoryStore.open(store_path), store_path.with_suffix(""), echo)
+    write_summary(TrajectoryStore.open(store_path), store_path.with_suffix(""), echo, verbose)
     if count == 1:
         return
     try:

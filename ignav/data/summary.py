@@ -70,15 +70,22 @@ def _fmt(v, pct: bool = False, spl: bool = False) -> str:
     return str(v)
 
 
+def summary_counts(summary: dict) -> str:
+    """Episodes, frames, scenes, mean length and expert success of a store, in one sentence."""
+    return (
+        f"{summary['episodes']} episodes, {summary['frames']} frames, {summary['scenes']} scenes; "
+        f"mean episode length {_fmt(summary['mean_episode_length'])} steps; expert success "
+        f"{_fmt(summary['expert_success'], True)} ({summary['expert_failed_dropped']} failed "
+        "episodes dropped)"
+    )
+
+
 def summary_markdown(summary: dict) -> str:
     """The summary as markdown tables."""
     lines = [
         f"# Expert trajectories: {summary['store']}",
         "",
-        f"{summary['episodes']} episodes, {summary['frames']} frames, {summary['scenes']} scenes; "
-        f"mean episode length {_fmt(summary['mean_episode_length'])} steps; expert success "
-        f"{_fmt(summary['expert_success'], True)} ({summary['expert_failed_dropped']} failed "
-        "episodes dropped)",
+        summary_counts(summary),
         "",
         "| path type | difficulty | episodes | expert success | mean length | expert SPL |",
         "| --- | --- | ---: | ---: | ---: | ---: |",
@@ -121,8 +128,11 @@ def _plot_lengths(summary: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def write_summary(store: TrajectoryStore, stem: Path, echo: bool = True) -> dict:
-    """Write `<stem>_summary.{json,md,png}` for a store; returns the summary."""
+def write_summary(
+    store: TrajectoryStore, stem: Path, echo: bool = True, verbose: bool = False
+) -> dict:
+    """Write `<stem>_summary.{json,md,png}` for a store; returns the summary. `echo` prints one
+    line (what the store holds, where its tables are), `verbose` the tables themselves."""
     summary = summarize_store(store)
     base = stem.with_name(stem.name + "_summary")
     with atomic_file(base.with_suffix(".json")) as tmp:
@@ -131,7 +141,9 @@ def write_summary(store: TrajectoryStore, stem: Path, echo: bool = True) -> dict
     with atomic_file(base.with_suffix(".md")) as tmp:
         tmp.write_text(text)
     _plot_lengths(summary, base.with_suffix(".png"))
-    if echo:
+    if echo and verbose:
         print(text, end="")
+    elif echo:
+        print(f"{store.path.name}: {summary_counts(summary)}; tables: {base.with_suffix('.md')}")
     return summary
 

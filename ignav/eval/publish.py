@@ -13,14 +13,16 @@ from ignav.utils.instantiate import logged_config, make_loggers
 
 def print_and_log(
     result: dict, logger_cfg, run_dir, title: str = "Online evaluation", job_type: str = "evaluate",
-    config: dict | None = None,
+    config: dict | None = None, verbose: bool = False,
 ) -> None:  # fmt: skip
     """Print the tables and log metrics, tables and pictures to the configured loggers (`config`:
     the run config W&B records, `ignav.utils.instantiate.logged_config`)."""
     summaries = result["summaries"]
     print(full_markdown(summaries, title))
     print(f"results: {result['files']['markdown'].parent}")
-    for logger in make_loggers(logger_cfg, run_dir, job_type=job_type, config=config):
+    for logger in make_loggers(
+        logger_cfg, run_dir, job_type=job_type, config=config, verbose=verbose
+    ):
         metrics = {}
         for label, rows in summaries.items():
             overall = rows[-1]

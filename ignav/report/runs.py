@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from ignav.errors import IgnavError
+from ignav.eval.eval_sweep import EVAL_SWEEP_DIR
 
 # Directories never holding runs of their own (pruned from the walk).
 PRUNE = {"wandb", "checkpoints", "videos", "paths", ".hydra", "csv", "tensorboard", "__pycache__"}
@@ -530,16 +531,20 @@ def _scan(root: Path) -> tuple[list[Run], list[str]]:
             and depth < MAX_DEPTH
         )  # fmt: skip
         if is_run_dir(d):
-            dirnames[:] = []  # a run holds no other runs
+            # A run holds no other runs, except a train run's evaluations of an eval.* sweep.
+            dirnames[:] = [EVAL_SWEEP_DIR] if (d / EVAL_SWEEP_DIR).is_dir() else []
             try:
                 run = read_run(d)
             except IgnavError as err:
                 skipped.append(f"{d}: {err}")
                 continue
-            if run.group is None and (d.parent / "multirun.yaml").is_file():
+            in_sweep = (d.parent / "multirun.yaml").is_file() or d.parent.name == EVAL_SWEEP_DIR
+            if run.group is None and in_sweep:
                 run.group = str(d.parent)
             runs.append(run)
             continue
+        if d.name == EVAL_SWEEP_DIR:
+            continue  # its sweep.csv/md repeat the jobs' own results, read from the jobs
         if "multirun.yaml" in filenames:
             continue  # its sweep.csv/md repeat the jobs' own results, read from the jobs
         for name in sorted(filenames):
@@ -552,8 +557,10 @@ def _name_runs(runs: list[Run]) -> None:
     """Short display names: run paths relative to their common parent."""
     dirs = [r.path.resolve() for r in runs if r.kind != "study"]
     common = Path(os.path.commonpath(dirs)) if dirs else None
-    if common is not None and len(dirs) == 1:
-        common = common.parent
+    if common is not None and (len(dirs) == 1 or common in dirs):
+        common = (
+            common.parent
+        )  # a run among the others (a train run and its eval sweep) keeps its name
     for r in runs:
         if r.kind == "study":
             continue

@@ -89,10 +89,12 @@ def logged_config(cfg, **extra) -> dict:
 
 
 def make_loggers(
-    logger_cfg, run_dir: str | os.PathLike, job_type: str | None = None, config: dict | None = None
-) -> list:
+    logger_cfg, run_dir: str | os.PathLike, job_type: str | None = None,
+    config: dict | None = None, verbose: bool = False,
+) -> list:  # fmt: skip
     """Instantiate the configured loggers; W&B gets its mode, a job type, the run dir's run id and
-    `config` (`logged_config`) as the run's config, so runs can be filtered and grouped by it."""
+    `config` (`logged_config`) as the run's config, so runs can be filtered and grouped by it.
+    W&B prints its banner and end-of-run history only when `verbose`."""
     loggers = []
     for lcfg in _logger_cfgs(logger_cfg):
         kwargs = {}
@@ -112,6 +114,10 @@ def make_loggers(
             logger._wandb_init.pop("anonymous", None)
             if config:
                 logger._wandb_init["config"] = config  # wandb.init(config=...) on first use
+            if not verbose:
+                import wandb  # already imported by WandbLogger
+
+                logger._wandb_init["settings"] = wandb.Settings(silent=True)
         loggers.append(logger)
     return loggers
 

@@ -31,9 +31,10 @@ def collect_command(data_cfg, split: str = "test") -> str:
     """The `python -m ignav.collect` line that builds `split` of this data spec: `data=<name>`
     plus each `data.*` setting that differs from that named config (inside a Hydra app, where the
     named config can be composed; elsewhere `data.dir` is named)."""
-    from omegaconf import OmegaConf
+    from omegaconf import DictConfig, OmegaConf
 
-    data = OmegaConf.to_container(OmegaConf.create(data_cfg), resolve=True)
+    node = data_cfg if isinstance(data_cfg, DictConfig) else OmegaConf.create(data_cfg)
+    data = OmegaConf.to_container(node, resolve=True)  # a node resolves within its whole config
     name = data.get("name")
     cmd = f"python -m ignav.collect data={name} split={split}"
     base = None

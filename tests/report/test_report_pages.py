@@ -163,9 +163,10 @@ def test_a_run_with_only_hydra_files_and_unresolvable_interpolations_is_read(tmp
         "eval:\n  sampling:\n    k: 3\nrun_dir: ${ignav_run_dir:${ckpt_path},x}\nckpt_path: null\n"
     )
     (found,) = discover([run]).runs
-    assert found.config["data.dir"] == "/r/data/smoke" and found.dataset == "smoke"
-    assert found.config["paths.output_dir"] == "${hydra:runtime.output_dir}"  # kept, not fatal
-    assert found.config["eval.sampling.k"] == 3
+    assert found.dataset == "smoke" and found.config["eval.sampling.k"] == 3
+    # What resolves through the environment or paths.* would resolve in the report's own (its
+    # IGNAV_ROOT, its hydra state), not the run's: left out rather than guessed.
+    assert "data.dir" not in found.config and "paths.output_dir" not in found.config
 
 
 def test_a_train_run_without_the_offline_test_says_so(tmp_path):

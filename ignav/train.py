@@ -140,7 +140,9 @@ def run(cfg: DictConfig) -> dict:
     if cfg.encoder.get("trainable", False) and cfg.datamodule.get("source") != "images":
         raise IgnavError(trainable_source_error())  # before anything is built or written
     # An experiment that sweeps only eval.* (ablate_topk): train once, then evaluate at each value.
+    # test=false skips it with the offline test.
     sweep_jobs = eval_sweep_jobs(HydraConfig.get()) if HydraConfig.initialized() else []
+    sweep_jobs = sweep_jobs if cfg.get("test", True) else []
     if sweep_jobs:
         check_jobs(cfg, sweep_jobs)  # bad swept values are refused before training
     quiet_lightning()

@@ -203,6 +203,7 @@ def test_ddp_on_cpu_with_two_processes(smoke_dir, tmp_path):
     assert out.returncode == 0, out.stderr[-3000:]
     assert (tmp_path / "checkpoints/last.ckpt").is_file()
     assert "test accuracy" in out.stdout
+    assert "sync_dist" not in out.stderr  # epoch-level logs say they are synced (no warnings)
     assert _weights(tmp_path / "checkpoints/last.ckpt")["policy.pos_emb"].isfinite().all()
 
 

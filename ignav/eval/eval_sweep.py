@@ -4,13 +4,16 @@ An experiment such as `ablate_topk` declares its sweep as Hydra sweeper params
 (`hydra.sweeper.params: {eval.sampling.k: 1,2,3,4}`), so `ignav.evaluate -m +experiment=ablate_topk`
 runs one job per value. On `ignav.train` those values change no training, so:
 
-- without `-m`, `eval_sweep_jobs` reads the sweep and `run_eval_sweep` evaluates the trained
-  checkpoint online on the dataset's test episodes once per value (`ignav.eval.online.evaluate`, the
-  `ignav.evaluate` defaults, no videos, no logger), each job in `<run>/eval_sweep/<n>/` as an evaluate
-  run of its own, then writes the sweep table and plot there (`ignav.eval.tables.write_sweep`:
-  sweep.md, sweep.csv, sweep_stops.png). The report reads that folder as a sweep of the train run;
-- with `-m`, each job would train the same model again: `EvalSweepGuard` (a Hydra callback of
-  conf/train.yaml) refuses such a multirun in one line before anything is written.
+- `eval_sweep_jobs` reads the sweep and `run_eval_sweep` evaluates the trained checkpoint online
+  on the dataset's test episodes once per value, after the offline test (`test=false` skips both):
+  `ignav.eval.online.evaluate` with `ignav.evaluate`'s defaults, no videos, no logger, each job in
+  `<run>/eval_sweep/<n>/` as an evaluate run of its own; then the sweep table and plot there
+  (`ignav.eval.tables.write_sweep`: sweep.md, sweep.csv, sweep_stops.png). The report reads that
+  folder as a sweep beside the train run;
+- in a multirun, `EvalSweepGuard` (a Hydra callback of conf/train.yaml) takes such a sweep out of
+  the jobs, so each job trains once and sweeps itself (`-m +experiment=ablate_topk`: one job;
+  `... seed=0,1`: two), and refuses an `eval.*` sweep on the command line in one line, before
+  anything is written (each value would train the same model again).
 
 Nothing here imports torch at import time (Hydra instantiates the callback for every train command).
 """
@@ -60,12 +63,11 @@ def eval_sweep_jobs(hydra_cfg) -> list[list[str]]:
 def job_configs(cfg, jobs: list[list[str]], ckpt, sweep_dir: Path) -> list:
     """The evaluate config of each job: `ignav.evaluate`'s defaults, the train run's paths, sim,
     data and eval settings, the job's `eval.*` values, the checkpoint, no videos and no logger."""
-    from hydra import compose
     from omegaconf import OmegaConf, open_dict
 
     out = []
     for num, job in enumerate(jobs):
-        job_cfg = compose(config_name="evaluate")
+        job_cfg = _evaluate_defaults()
         with open_dict(job_cfg):
             for group in ("paths", "sim", "data", "eval"):
                 job_cfg[group] = OmegaConf.create(OmegaConf.to_container(cfg[group], resolve=True))
@@ -79,6 +81,18 @@ def job_configs(cfg, jobs: list[list[str]], ckpt, sweep_dir: Path) -> list:
             job_cfg.progress = False
         out.append(job_cfg)
     return out
+
+
+def _evaluate_defaults():
+    """`ignav.evaluate`'s composed config (inside an app, from its config search path; called
+    outside one, as tests call `ignav.train.run`, from the same conf/ that `ignav.train` reads)."""
+    from hydra import compose, initialize
+    from hydra.core.global_hydra import GlobalHydra
+
+    if GlobalHydra.instance().is_initialized():
+        return compose(config_name="evaluate")
+    with initialize(config_path="../../conf", version_base="1.3"):  # ignav/train.py's ../conf
+        return compose(config_name="evaluate")
 
 
 def check_jobs(cfg, jobs: list[list[str]]) -> None:

@@ -253,13 +253,12 @@ class GCBCModule(L.LightningModule):
         metric = getattr(self, f"{stage}_acc")
         if not metric.update_called:
             return
-        result = metric.compute()  # synced across processes: the same value on every rank, so
-        # sync_dist=True only tells Lightning so (it warns about each epoch-level key under DDP)
-        self.log(f"{stage}/acc", result["overall"].float(), prog_bar=True, sync_dist=True)
+        result = metric.compute()  # synced across processes
+        self.log(f"{stage}/acc", result["overall"].float(), prog_bar=True)
         if stage != "train":
             for name, acc, n in zip(GROUPS, result["groups"], result["total"]):
                 if n > 0:
-                    self.log(f"{stage}/acc/{name}", acc.float(), sync_dist=True)
+                    self.log(f"{stage}/acc/{name}", acc.float())
         if reset:
             metric.reset()
 
@@ -317,7 +316,7 @@ class GCBCModule(L.LightningModule):
 
     def on_train_epoch_start(self) -> None:
         lr = self.trainer.optimizers[0].param_groups[0]["lr"]
-        self.log("train/lr", lr, on_step=False, on_epoch=True, sync_dist=True)  # same on all ranks
+        self.log("train/lr", lr, on_step=False, on_epoch=True)
 
     # --- checkpoints -------------------------------------------------------------------------------
 

@@ -4,7 +4,8 @@ Lightning gives its `lightning` logger a console handler of its own and lets rec
 the root logger too; under Hydra (whose job logging owns the root logger: console and the run's
 log file) every Lightning line would then appear twice. `quiet_lightning()` leaves the printing to
 the root handlers, drops Lightning's "Tip: ... try installing" advertisements, and silences one
-deprecation warning that Lightning's own code raises with recent torch versions.
+deprecation warning that Lightning's own code raises with recent torch versions, and Lightning's
+per-key `sync_dist=True` advice under DDP (our epoch-level values are synced already).
 """
 
 from __future__ import annotations
@@ -40,3 +41,10 @@ def quiet_lightning() -> None:
             logger.addFilter(_FILTER)
     # Raised inside lightning.pytorch.utilities._pytree on each fit/test, not by our calls.
     warnings.filterwarnings("ignore", message=r".*isinstance\(treespec, LeafSpec\)")
+    # Under DDP, Lightning advises sync_dist=True for every epoch-level key (18 lines per run). Ours
+    # are torchmetrics values already computed across processes (GroupAccuracy, stop precision /
+    # recall) or the same on every rank (the learning rate); a second reduction adds nothing, and
+    # per-group keys logged by only some ranks would make it hang.
+    warnings.filterwarnings(
+        "ignore", message=r"It is recommended to use `self\.log\(.*sync_dist=True"
+    )

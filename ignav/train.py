@@ -142,7 +142,8 @@ def run(cfg: DictConfig) -> dict:
     # An experiment that sweeps only eval.* (ablate_topk): train once, then evaluate at each value.
     # test=false skips it with the offline test.
     sweep_jobs = eval_sweep_jobs(HydraConfig.get()) if HydraConfig.initialized() else []
-    sweep_jobs = sweep_jobs if cfg.get("test", True) else []
+    # (ignav.dagger's rounds call run() inside its own app: its sweeps are not this one's.)
+    sweep_jobs = sweep_jobs if cfg.get("test", True) and cfg.get("task_name") == "train" else []
     if sweep_jobs:
         check_jobs(cfg, sweep_jobs)  # bad swept values are refused before training
     quiet_lightning()

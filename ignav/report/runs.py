@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from ignav.errors import IgnavError
+from ignav.eval.eval_sweep import EVAL_SWEEP_DIR
 
 # Directories never holding runs of their own (pruned from the walk).
 PRUNE = {"wandb", "checkpoints", "videos", "paths", ".hydra", "csv", "tensorboard", "__pycache__"}
@@ -219,8 +220,42 @@ def read_config(run_dir: Path) -> dict[str, Any]:
             except Exception:
                 continue
             if OmegaConf.is_dict(cfg) and "task_name" in cfg:
-                return canonical_config(_flatten(cfg))
+                flat = _flatten(cfg)
+                if path.parent.name == ".hydra":
+                    # Unresolved: what depends on the run's environment or its paths
+                    # (IGNAV_ROOT, data.dir) would resolve in the report's, not the run's.
+                    raw = _flatten_raw(OmegaConf.to_container(cfg, resolve=False))
+                    flat = {k: v for k, v in flat.items() if not _depends_on_env(raw.get(k))}
+                return canonical_config(flat)
     return {}
+
+
+ENV_DEPENDENT = ("oc.env", "paths.", "hydra:")
+
+
+def _depends_on_env(raw) -> bool:
+    return isinstance(raw, str) and "${" in raw and any(m in raw for m in ENV_DEPENDENT)
+
+
+def _flatten_raw(node, prefix: str = "") -> dict[str, Any]:
+    if isinstance(node, dict):
+        out: dict[str, Any] = {}
+        for key, value in node.items():
+            out.update(_flatten_raw(value, f"{prefix}{key}."))
+        return out
+    return {prefix[:-1]: node}
+
+
+def _absolute_paths(config: dict[str, Any], cwd) -> None:
+    """Relative `data.dir` / `paths.*` of a run, made absolute against the run's own working
+    directory (as the app resolved them), not the report's."""
+    if not cwd:
+        return
+    for key, value in config.items():
+        path_key = key == "data.dir" or key.startswith("paths.")
+        relative = isinstance(value, str) and value and not Path(value).is_absolute()
+        if path_key and relative and "${" not in value:
+            config[key] = os.path.normpath(Path(cwd) / value)
 
 
 def read_hydra(run_dir: Path) -> dict[str, Any]:
@@ -234,12 +269,26 @@ def read_hydra(run_dir: Path) -> dict[str, Any]:
         h = OmegaConf.to_container(OmegaConf.load(path), resolve=False).get("hydra", {})
     except Exception:
         return {}
+    sweep_dir = (h.get("sweep") or {}).get("dir")
+    if isinstance(sweep_dir, str) and "${" in sweep_dir:
+        # Hydra keeps the configured pattern (`${paths.log_dir}/.../${now:...}`), not the directory
+        # it made: the sweep directory is the job's nearest ancestor holding multirun.yaml.
+        sweep_dir = _multirun_dir(run_dir)
     return {
         "mode": str(h.get("mode") or ""),
-        "sweep_dir": (h.get("sweep") or {}).get("dir"),
+        "sweep_dir": sweep_dir,
         "job_num": (h.get("job") or {}).get("num"),
         "overrides": (h.get("overrides") or {}).get("task") or [],
+        "cwd": (h.get("runtime") or {}).get("cwd"),
     }
+
+
+def _multirun_dir(job_dir: Path) -> str:
+    """The directory of the multirun a job belongs to (its parent when no multirun.yaml is found)."""
+    for parent in list(job_dir.resolve().parents)[:3]:
+        if (parent / "multirun.yaml").is_file():
+            return str(parent)
+    return str(job_dir.resolve().parent)
 
 
 def read_overrides(run_dir: Path) -> list[str]:
@@ -287,6 +336,7 @@ def read_run(run_dir) -> Run:
     d = Path(run_dir)
     config = read_config(d)
     hydra = read_hydra(d)
+    _absolute_paths(config, hydra.get("cwd"))
     task = str(config.get("task_name") or "")
     summary_path = d / "summary.json"
     if task == "evaluate" or (not task and summary_path.is_file()):
@@ -481,16 +531,20 @@ def _scan(root: Path) -> tuple[list[Run], list[str]]:
             and depth < MAX_DEPTH
         )  # fmt: skip
         if is_run_dir(d):
-            dirnames[:] = []  # a run holds no other runs
+            # A run holds no other runs, except a train run's evaluations of an eval.* sweep.
+            dirnames[:] = [EVAL_SWEEP_DIR] if (d / EVAL_SWEEP_DIR).is_dir() else []
             try:
                 run = read_run(d)
             except IgnavError as err:
                 skipped.append(f"{d}: {err}")
                 continue
-            if run.group is None and (d.parent / "multirun.yaml").is_file():
+            in_sweep = (d.parent / "multirun.yaml").is_file() or d.parent.name == EVAL_SWEEP_DIR
+            if run.group is None and in_sweep:
                 run.group = str(d.parent)
             runs.append(run)
             continue
+        if d.name == EVAL_SWEEP_DIR:
+            continue  # its sweep.csv/md repeat the jobs' own results, read from the jobs
         if "multirun.yaml" in filenames:
             continue  # its sweep.csv/md repeat the jobs' own results, read from the jobs
         for name in sorted(filenames):
@@ -503,8 +557,10 @@ def _name_runs(runs: list[Run]) -> None:
     """Short display names: run paths relative to their common parent."""
     dirs = [r.path.resolve() for r in runs if r.kind != "study"]
     common = Path(os.path.commonpath(dirs)) if dirs else None
-    if common is not None and len(dirs) == 1:
-        common = common.parent
+    if common is not None and (len(dirs) == 1 or common in dirs):
+        common = (
+            common.parent
+        )  # a run among the others (a train run and its eval sweep) keeps its name
     for r in runs:
         if r.kind == "study":
             continue

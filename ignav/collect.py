@@ -16,7 +16,7 @@ from ignav.errors import exit_on_error
 from ignav.utils.run_dirs import discard_refused_run_dir, hydra_app  # (+ conf's resolvers)
 
 
-@hydra_app("../conf", "collect")
+@hydra_app("conf", "collect")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error(discard_refused_run_dir):

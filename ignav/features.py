@@ -266,7 +266,7 @@ def run(cfg: DictConfig) -> list[str]:
     return keys
 
 
-@hydra_app("../conf", "features")
+@hydra_app("conf", "features")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error(discard_refused_run_dir):

@@ -19,7 +19,7 @@ def command_line() -> str:
     return shlex.join(["python", "-m", "ignav.pretrain", *_ARGV])
 
 
-@hydra_app("../conf", "pretrain")
+@hydra_app("conf", "pretrain")
 def main(cfg: DictConfig) -> None:
     """Hydra entry point."""
     with exit_on_error(discard_refused_run_dir):

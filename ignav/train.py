@@ -14,20 +14,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import lightning as L
-import torch
 from hydra import compose
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf, open_dict
 
 from ignav.config_schema import validate_app
-from ignav.data.collection import collect_split
-from ignav.data.features_cache import feature_keys
-from ignav.data.store import TrajectoryStore
 from ignav.errors import IgnavError, exit_on_error
-from ignav.eval.checkpoints import read_checkpoint, resolve_checkpoint
-from ignav.features import build_features
-from ignav.models.module import trainable_source_error
 from ignav.report.hint import report_command
 from ignav.task import SPLITS
 from ignav.utils.console import quiet_lightning
@@ -35,6 +27,7 @@ from ignav.utils.instantiate import (
     check_trainer_config,
     instantiate,
     is_rank_zero,
+    logged_config,
     make_callbacks,
     make_loggers,
 )
@@ -47,6 +40,8 @@ GROUPS = (
 
 def resume_config(cfg: DictConfig, overrides: list[str]) -> DictConfig:
     """The run's own config for ckpt_path, with the command line's key=value overrides applied."""
+    from ignav.eval.checkpoints import read_checkpoint, resolve_checkpoint
+
     ckpt = Path(cfg.ckpt_path).expanduser().resolve()
     if ckpt.is_dir():
         # A run directory: training resumes from its last epoch; testing only (train=false) uses
@@ -81,6 +76,11 @@ def resume_config(cfg: DictConfig, overrides: list[str]) -> DictConfig:
 
 def ensure_data(cfg: DictConfig, encoder) -> None:
     """Build the dataset's missing split stores and the encoder's missing feature caches."""
+    from ignav.data.collection import collect_split
+    from ignav.data.features_cache import feature_keys
+    from ignav.data.store import TrajectoryStore
+    from ignav.features import build_features
+
     data_dir = Path(cfg.data.dir)
     missing = [s for s in SPLITS if not (data_dir / f"{s}.zarr").exists()]
     if missing:
@@ -93,6 +93,7 @@ def ensure_data(cfg: DictConfig, encoder) -> None:
                 collect_cfg[group] = OmegaConf.create(
                     OmegaConf.to_container(cfg[group], resolve=True)
                 )
+            collect_cfg.verbose = bool(cfg.get("verbose"))  # the summary tables, or one line
         for split in missing:
             collect_split(collect_cfg, split)
     if cfg.datamodule.get("source") == "images":
@@ -111,6 +112,8 @@ def init_weights(
     """Start from the policy weights of a checkpoint (a fine-tune: fresh optimiser, epoch 0).
     `key` and `fix` name the setting and the remedy in the error of a checkpoint that does not fit
     (ignav.dagger checks its round-0 checkpoint with them)."""
+    from ignav.eval.checkpoints import read_checkpoint, resolve_checkpoint
+
     path = resolve_checkpoint(ckpt_path)
     state = read_checkpoint(path).get("state_dict")
     if not isinstance(state, dict):
@@ -133,8 +136,22 @@ def init_weights(
 
 def run(cfg: DictConfig) -> dict:
     """Fit and test as configured; return the figures and paths the run produced."""
+    # Deferred: torch and Lightning take seconds to import, and `--help` / `--cfg` need neither.
+    import lightning as L
+    import torch
+
+    from ignav.eval.eval_sweep import check_jobs, eval_sweep_jobs, run_eval_sweep
+    from ignav.models.module import trainable_source_error
+
     if cfg.encoder.get("trainable", False) and cfg.datamodule.get("source") != "images":
         raise IgnavError(trainable_source_error())  # before anything is built or written
+    # An experiment that sweeps only eval.* (ablate_topk): train once, then evaluate at each value.
+    # test=false skips it with the offline test.
+    sweep_jobs = eval_sweep_jobs(HydraConfig.get()) if HydraConfig.initialized() else []
+    # (ignav.dagger's rounds call run() inside its own app: its sweeps are not this one's.)
+    sweep_jobs = sweep_jobs if cfg.get("test", True) and cfg.get("task_name") == "train" else []
+    if sweep_jobs:
+        check_jobs(cfg, sweep_jobs)  # bad swept values are refused before training
     quiet_lightning()
     run_dir = Path(cfg.paths.output_dir)
     if is_rank_zero():
@@ -155,7 +172,10 @@ def run(cfg: DictConfig) -> dict:
         cfg.datamodule, encoder_key=model.encoder.key, inputs=list(model.inputs), **kw
     )
     callbacks = make_callbacks(cfg.get("callbacks"))
-    loggers = make_loggers(cfg.get("logger"), run_dir, job_type=cfg.get("task_name"))
+    loggers = make_loggers(
+        cfg.get("logger"), run_dir, job_type=cfg.get("task_name"), config=logged_config(cfg),
+        verbose=bool(cfg.get("verbose")),
+    )  # fmt: skip
     check_trainer_config(cfg.trainer)
     trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False)
     result: dict = {"run_dir": run_dir}
@@ -169,7 +189,14 @@ def run(cfg: DictConfig) -> dict:
             result.setdefault(key, getattr(ckpt, "best_model_path", "") or None)
         if cfg.get("test", True):
             best = result.get("best_ckpt") if cfg.get("train", True) else cfg.get("ckpt_path")
-            trainer.test(model, datamodule=datamodule, ckpt_path=best or None)
+            # Lightning's metric table only with verbose=true: the summary below and the test
+            # tables (test_accuracy.md) hold the same figures.
+            trainer.test(
+                model,
+                datamodule=datamodule,
+                ckpt_path=best or None,
+                verbose=bool(cfg.get("verbose")),
+            )
             result["test_acc"] = float(trainer.callback_metrics["test/acc"])
             result["test_metrics"] = {k: float(v) for k, v in trainer.callback_metrics.items()}
             result["constant_acc"] = datamodule.constant_baseline()
@@ -180,6 +207,9 @@ def run(cfg: DictConfig) -> dict:
             import wandb  # deferred: a slow import, needed only when W&B logs
 
             wandb.finish()
+    if sweep_jobs and trainer.is_global_zero:
+        ckpt = result.get("best_ckpt") or result.get("last_ckpt") or cfg.get("ckpt_path")
+        result["eval_sweep_md"] = run_eval_sweep(cfg, sweep_jobs, ckpt, run_dir)
     if trainer.is_global_zero:
         _print_summary(result)
     return result
@@ -198,6 +228,7 @@ def _print_summary(result: dict) -> None:
         "window_csv",
         "confusion_md",
         "confusion_csv",
+        "eval_sweep_md",
     ):
         if result.get(key):
             print(f"  {key:<14}: {result[key]}")
@@ -209,7 +240,7 @@ def _print_summary(result: dict) -> None:
     print(report_command(result["run_dir"]))
 
 
-@hydra_app("../conf", "train")
+@hydra_app("conf", "train")
 def main(cfg: DictConfig) -> float | None:
     """Hydra entry point."""
     with exit_on_error(discard_refused_run_dir):

@@ -17,3 +17,7 @@ callbacks:
   # what it added (ignav.utils.run_dirs.discard_refused_run_dir).
   run_dir_guard:
     _target_: ignav.utils.run_dirs.RunDirGuard
+  # A cluster sweep that cannot start (hydra-submitit-launcher not installed, no `srun`) is refused
+  # in one `error:` line before anything is written (ignav/utils/launch.py).
+  launcher_check:
+    _target_: ignav.utils.launch.LauncherCheck

@@ -24,8 +24,11 @@ from ignav.report.wandb_panels import wandb_identity
 
 
 def is_rank_zero() -> bool:
-    """Whether this is the main process (Lightning's DDP launcher re-runs the app with ranks set)."""
-    return os.environ.get("LOCAL_RANK", "0") == "0" and os.environ.get("NODE_RANK", "0") == "0"
+    """Whether this is the main process: Lightning's DDP launcher re-runs the app with ranks set,
+    and under SLURM (`hydra/launcher=slurm`) every task runs the app, SLURM_PROCID its rank."""
+    return all(
+        os.environ.get(name, "0") == "0" for name in ("LOCAL_RANK", "NODE_RANK", "SLURM_PROCID")
+    )
 
 
 def instantiate(cfg, **kwargs):
@@ -79,8 +82,22 @@ def _logger_cfgs(logger_cfg) -> list:
     return [c for c in logger_cfg.values() if c and "_target_" in c]
 
 
-def make_loggers(logger_cfg, run_dir: str | os.PathLike, job_type: str | None = None) -> list:
-    """Instantiate the configured loggers; W&B gets its mode, a job type and the run dir's run id."""
+def logged_config(cfg, **extra) -> dict:
+    """The whole resolved run config a logger records (W&B's run config: data, encoder,
+    datamodule, model, eval, seeds, trainer, ...), without Hydra's own node, plus `extra` keys."""
+    out = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
+    out.pop("hydra", None)
+    out.update(extra)
+    return out
+
+
+def make_loggers(
+    logger_cfg, run_dir: str | os.PathLike, job_type: str | None = None,
+    config: dict | None = None, verbose: bool = False,
+) -> list:  # fmt: skip
+    """Instantiate the configured loggers; W&B gets its mode, a job type, the run dir's run id and
+    `config` (`logged_config`) as the run's config, so runs can be filtered and grouped by it.
+    W&B prints its banner and end-of-run history only when `verbose`."""
     loggers = []
     for lcfg in _logger_cfgs(logger_cfg):
         kwargs = {}
@@ -98,6 +115,12 @@ def make_loggers(logger_cfg, run_dir: str | os.PathLike, job_type: str | None = 
             # WandbLogger always passes anonymous= (None when unset) to wandb.init, which W&B now
             # answers with a deprecation warning on every run; the setting has no effect.
             logger._wandb_init.pop("anonymous", None)
+            if config:
+                logger._wandb_init["config"] = config  # wandb.init(config=...) on first use
+            if not verbose:
+                import wandb  # already imported by WandbLogger
+
+                logger._wandb_init["settings"] = wandb.Settings(silent=True)
         loggers.append(logger)
     return loggers
 

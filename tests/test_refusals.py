@@ -196,10 +196,10 @@ def test_lookalike_refuses_an_out_holding_other_files(tmp_path):
     (out / "notes.txt").write_text("the user's")
     (tmp_path / "file").write_text("a file")
     before = _snapshot(tmp_path)
-    proc = _run("ignav.eval.lookalike", tmp_path, str(EPISODES), "--out", str(out), *QUICK)
+    proc = _run("ignav.analysis.lookalike", tmp_path, str(EPISODES), "--out", str(out), *QUICK)
     _refused(proc, f"--out {out} holds other files (notes.txt); pass a fresh folder")
     proc = _run(
-        "ignav.eval.lookalike", tmp_path, str(EPISODES), "--out", f"{tmp_path}/file", *QUICK
+        "ignav.analysis.lookalike", tmp_path, str(EPISODES), "--out", f"{tmp_path}/file", *QUICK
     )
     _refused(proc, f"--out {tmp_path}/file is a file")
     assert _snapshot(tmp_path) == before

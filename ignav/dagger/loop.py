@@ -426,7 +426,7 @@ def _train(cfg, root: Path, r: int, init: str | None, epochs: int) -> str:
 def offline_accuracy(cfg, ckpt: str, data_dir: Path, split: str) -> float:
     """Arg-max accuracy of a checkpoint on a split's labels (non-overlapping windows)."""
     from ignav.eval.checkpoints import load_checkpoint, module_datamodule
-    from ignav.eval.predictability import split_predictions
+    from ignav.eval.predictions import split_predictions
 
     _, module = load_checkpoint(ckpt, "cpu")
     ds, _, preds = split_predictions(module, module_datamodule(module, data_dir), split)

@@ -88,7 +88,7 @@ class TrajectoryDataModule(L.LightningDataModule):
         bearing_noise_deg: std (degrees) of a fixed Gaussian error per frame on the goal's bearing
             in a goal input (ignav.sim.step_inputs.BEARING_PAIRS; every split; 0: exact).
             Rollouts take theirs from `eval.bearing_noise_deg`.
-        in_view_probe: a probe directory (`python -m ignav.eval.in_view_probe`, fitted on this
+        in_view_probe: a probe directory (`python -m ignav.analysis.in_view_probe`, fitted on this
             encoder's features): the in-view bit of `inputs=[goal_in_view]` comes from the probe
             on each frame's cached features, every split, instead of the simulator, so a policy
             trains on what its camera's detector says (rollouts: `eval.in_view_probe`). Cached

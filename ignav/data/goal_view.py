@@ -3,7 +3,7 @@ how much of its goal view it saw (`view_overlap`, for the `goal_overlap` input).
 
 Stores do not hold it, but its inputs: each frame's pose (before acting), each episode's goal
 position and scene id, and the simulator settings the scenes were built with. Used to split results
-by "goal in view" (`ignav.eval.predictability`, `ignav.eval.turn_split`) and by the DataModule for the
+by "goal in view" (`ignav.analysis.predictability`, `ignav.analysis.turn_split`) and by the DataModule for the
 in-view step inputs (`goal_pose_in_view`, `goal_bearing_in_view`).
 """
 

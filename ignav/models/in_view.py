@@ -5,7 +5,7 @@ Input: a frame's features [B, D] and its episode goal's features [B, D], the sam
 reads (for a goal-fused encoder, the encoding of (observation, goal) and of (goal, goal)); output:
 the logit [B] of "the goal position is in view" (`ignav.sim.visibility.in_view`). The features are
 standardised with the training frames' mean and std, kept as buffers. `python -m
-ignav.eval.in_view_probe` fits one on a store's cached features; `eval.in_view_probe=<dir>` makes a
+ignav.analysis.in_view_probe` fits one on a store's cached features; `eval.in_view_probe=<dir>` makes a
 rollout read the in-view bit of `model.inputs=[goal_in_view]` from it instead of the simulator, so
 that policy runs on its camera only.
 
@@ -101,7 +101,7 @@ def load_probe(
     another encoder's features than `encoder_key`, or (with `inputs`, the policy's model.inputs)
     gives a bit those inputs cannot take (`probe_inputs_problem`)."""
     path = Path(path).expanduser()
-    fix = "fit one with `python -m ignav.eval.in_view_probe <data dir> --out <dir>`"
+    fix = "fit one with `python -m ignav.analysis.in_view_probe <data dir> --out <dir>`"
     files = path / PROBE_FILE, path / MANIFEST_FILE
     if not all(f.is_file() for f in files):
         raise IgnavError(f"{setting}={path}: no {PROBE_FILE} + {MANIFEST_FILE} there; {fix}")

@@ -209,10 +209,12 @@ def canonical_config(flat: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def read_config(run_dir: Path) -> dict[str, Any]:
-    """The run's config, flat, canonical keys: `config.yaml` (resolved) or `.hydra/config.yaml`."""
+def load_config(run_dir) -> tuple[Any, Path] | None:
+    """(the run's config as an OmegaConf DictConfig, its file): `config.yaml` (resolved) or else
+    `.hydra/config.yaml`, the first that is an ignav app's config (has `task_name`); None if neither."""
     from omegaconf import OmegaConf
 
+    run_dir = Path(run_dir)
     for path in (run_dir / "config.yaml", run_dir / ".hydra" / "config.yaml"):
         if path.is_file():
             try:
@@ -220,14 +222,25 @@ def read_config(run_dir: Path) -> dict[str, Any]:
             except Exception:
                 continue
             if OmegaConf.is_dict(cfg) and "task_name" in cfg:
-                flat = _flatten(cfg)
-                if path.parent.name == ".hydra":
-                    # Unresolved: what depends on the run's environment or its paths
-                    # (IGNAV_ROOT, data.dir) would resolve in the report's, not the run's.
-                    raw = _flatten_raw(OmegaConf.to_container(cfg, resolve=False))
-                    flat = {k: v for k, v in flat.items() if not _depends_on_env(raw.get(k))}
-                return canonical_config(flat)
-    return {}
+                return cfg, path
+    return None
+
+
+def read_config(run_dir: Path) -> dict[str, Any]:
+    """The run's config, flat, canonical keys: `config.yaml` (resolved) or `.hydra/config.yaml`."""
+    from omegaconf import OmegaConf
+
+    found = load_config(run_dir)
+    if found is None:
+        return {}
+    cfg, path = found
+    flat = _flatten(cfg)
+    if path.parent.name == ".hydra":
+        # Unresolved: what depends on the run's environment or its paths
+        # (IGNAV_ROOT, data.dir) would resolve in the report's, not the run's.
+        raw = _flatten_raw(OmegaConf.to_container(cfg, resolve=False))
+        flat = {k: v for k, v in flat.items() if not _depends_on_env(raw.get(k))}
+    return canonical_config(flat)
 
 
 ENV_DEPENDENT = ("oc.env", "paths.", "hydra:")

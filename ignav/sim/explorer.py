@@ -34,7 +34,7 @@ decision is a function of the map and the seen-goal flag only, so replaying any 
 for DAgger) through `observe` gives the labels the explorer would give along it (`relabel` does
 that for a whole path). Nothing is random.
 
-`python -m ignav.sim.measure --episodes N` measures it (and the oracle) on test-range scenes.
+`python -m ignav.analysis.measure --episodes N` measures it (and the oracle) on test-range scenes.
 """
 
 from __future__ import annotations

@@ -8,12 +8,12 @@ import math
 import numpy as np
 import pytest
 
+from ignav.analysis.measure import rollout
 from ignav.errors import IgnavError
 from ignav.sim.agent import AgentState, heading_index, step_agent
 from ignav.sim.episodes import sample_episodes
 from ignav.sim.experts import EXPERT_KINDS, expert_spec, make_expert
 from ignav.sim.explorer import EXPLORED, ExplorerConfig, ExplorerExpert, relabel
-from ignav.sim.measure import rollout
 from ignav.sim.nav import NavGrid
 from ignav.sim.scenes import FREE, custom_scene
 from ignav.sim.visibility import in_view
@@ -188,7 +188,7 @@ def test_bad_settings_are_user_errors(scene, nav):
 
 
 def test_measuring_command(capsys):
-    from ignav.sim.measure import main
+    from ignav.analysis.measure import main
 
     with pytest.raises(SystemExit) as err:
         main(["--experts", "explorer,teacher"])

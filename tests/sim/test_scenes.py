@@ -103,7 +103,7 @@ def test_sim_never_imports_torch():
     import subprocess
     import sys
 
-    code = "import sys, ignav.sim, ignav.sim.demo, ignav.sim.topdown; print('torch' in sys.modules, 'lightning' in sys.modules)"
+    code = "import sys, ignav.sim, ignav.analysis.demo, ignav.analysis.measure, ignav.sim.topdown; print('torch' in sys.modules, 'lightning' in sys.modules)"
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
     ).stdout.split()

@@ -8,8 +8,8 @@ import pytest
 import torch
 from eval_fixtures import gridhouse_envs, sample_few_episodes, save_tiny_checkpoint
 
+from ignav.analysis.in_view_probe import detection_figures, fit
 from ignav.errors import IgnavError
-from ignav.eval.in_view_probe import detection_figures, fit
 from ignav.models.in_view import load_probe
 
 

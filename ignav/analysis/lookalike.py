@@ -1,6 +1,6 @@
 """How often a goal image has look-alikes far from the goal, and what that does to a camera-only stop.
 
-    python -m ignav.eval.lookalike EPISODES.json.gz --out DIR [--runs EVAL_DIR ...]
+    python -m ignav.analysis.lookalike EPISODES.json.gz --out DIR [--runs EVAL_DIR ...]
 
 Per episode, `ignav.sim.lookalike` compares the goal image with every grid view of its scene (a
 colour descriptor per view) and asks whether a place at least `--far` m from the goal looks as
@@ -317,7 +317,7 @@ def _check_out(out: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m ignav.eval.lookalike", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m ignav.analysis.lookalike", description=__doc__)
     parser.add_argument("episodes", type=Path, help="an episode file (.json.gz)")
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     parser.add_argument("--runs", type=Path, nargs="*", default=[], help="ignav.evaluate folders")
@@ -344,7 +344,7 @@ def main(argv: list[str] | None = None) -> None:
             "",
             f"Grid {cfg.spacing:g} m x 12 headings, descriptor {cfg.side}x{cfg.side} colours, "
             f"look-alikes at least {cfg.far:g} m (geodesic) from the goal; reference views within "
-            f"{cfg.region.radius:g} m facing the goal heading (`python -m ignav.eval.lookalike`).",
+            f"{cfg.region.radius:g} m facing the goal heading (`python -m ignav.analysis.lookalike`).",
             "",
             *summary_table(rows),
         ]

@@ -1,6 +1,6 @@
 """Fit a goal-in-view probe (ignav.models.in_view) on a dataset's cached frozen-encoder features.
 
-    python -m ignav.eval.in_view_probe <data dir> --out <probe dir> [--key KEY] [--epochs 15]
+    python -m ignav.analysis.in_view_probe <data dir> --out <probe dir> [--key KEY] [--epochs 15]
         [--input goal_in_view | goal_overlap]
 
 It reads `<data dir>/train.zarr` and `val.zarr`, each frame's cached features and its episode
@@ -166,7 +166,9 @@ def fit(
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m ignav.eval.in_view_probe", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="python -m ignav.analysis.in_view_probe", description=__doc__
+    )
     parser.add_argument(
         "data_dir", type=Path, help="a dataset directory with train.zarr and val.zarr"
     )
@@ -183,7 +185,7 @@ def main(argv: list[str] | None = None) -> None:
         "--input", default="goal_in_view", help="the bit to give: goal_in_view | goal_overlap"
     )
     args = parser.parse_args(argv)
-    command = shlex.join(["python", "-m", "ignav.eval.in_view_probe", *(argv or sys.argv[1:])])
+    command = shlex.join(["python", "-m", "ignav.analysis.in_view_probe", *(argv or sys.argv[1:])])
     with exit_on_error():
         m = fit(args.data_dir, args.out, args.key, args.epochs, args.hidden, args.seed,
                 args.batch_size, args.lr, command=command, bit=args.input)  # fmt: skip

@@ -6,7 +6,7 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 
-from ignav.sim.demo import main, run_demo
+from ignav.analysis.demo import main, run_demo
 from ignav.sim.scenes import custom_scene
 from ignav.sim.topdown import (
     AGENT_PATH_RGB,

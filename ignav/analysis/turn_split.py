@@ -134,7 +134,7 @@ def policy_turn_split(
     """`turn_split` of a fitted GCBC module on a TrajectoryDataModule split's labels (`onsets`:
     only the frames where the previous executed action was not a turn, `turn_onsets`)."""
     from ignav.data.goal_view import goal_in_view_frames
-    from ignav.eval.predictability import split_predictions
+    from ignav.eval.predictions import split_predictions
 
     ds, store, preds = split_predictions(module, datamodule, split, batch_size)
     view = goal_in_view_frames(store)

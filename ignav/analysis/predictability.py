@@ -11,51 +11,27 @@ imitation gap sits. One table per (expert, policy):
 From the command line, for checkpoints of `python -m ignav.train` (each on its own run's data unless
 `--data-dir` says otherwise; `checkpoint_predictability` is the same from Python):
 
-    python -m ignav.eval.predictability RUN_DIR [RUN_DIR ...] [--split train] [--out table.md]
+    python -m ignav.analysis.predictability RUN_DIR [RUN_DIR ...] [--split train] [--out table.md]
 
 Pieces: `goal_in_view_frames` (per stored frame, from its pose and its episode's goal; it lives in
 `ignav.data.goal_view`, which the DataModule also reads),
 `window_predictions` (the policy's argmax action per frame, from non-overlapping windows as in
-offline evaluation), `predictability` (the table from plain arrays).
+offline evaluation; in `ignav.eval.predictions`, which the DAgger loop also reads),
+`predictability` (the table from plain arrays).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 from ignav.data.goal_view import goal_in_view_frames
 from ignav.errors import IgnavError, exit_on_error
+from ignav.eval.predictions import split_predictions
 from ignav.task import PATH_TYPES, SPLITS
-
-
-def window_predictions(predict: Callable, dataset, batch_size: int = 64) -> np.ndarray:
-    """int64 [num store frames]: `predict(batch)` logits' argmax per frame, -1 where not covered.
-
-    `dataset` is a `WindowDataset`; windows are the non-overlapping ones (starts 0, T, 2T, ...).
-    """
-    import torch
-
-    from ignav.data.windows import sequential_windows
-
-    keys = sequential_windows(dataset.num_steps.numpy(), dataset.T)
-    out = np.full(int(dataset.labels.shape[0]), -1, np.int64)
-    with torch.no_grad():
-        for i in range(0, len(keys), batch_size):
-            batch = dataset.__getitems__([tuple(k) for k in keys[i : i + batch_size].tolist()])
-            preds = predict(batch).argmax(dim=-1).cpu()  # [B, T]
-            frame = (
-                dataset.frame_start[batch["trajectory"]][:, None]
-                + batch["start"][:, None]
-                + torch.arange(dataset.T)
-            )
-            mask = batch["mask"]
-            out[frame[mask].numpy()] = preds[mask].numpy()
-    return out
 
 
 def predictability(
@@ -121,24 +97,6 @@ def label_predictability(
     return predictability(preds, ds.labels.numpy(), view, frame_pt)
 
 
-def split_predictions(module, datamodule, split: str, batch_size: int = 64):
-    """(WindowDataset, TrajectoryStore, argmax per frame [num frames]) of a fitted module on a
-    TrajectoryDataModule split, predicted in eval mode (the module's mode is restored)."""
-    from ignav.data.store import TrajectoryStore
-
-    ds = datamodule.dataset(split)
-    store = TrajectoryStore.open(datamodule.store_path(split))
-    was_training = getattr(module, "training", False)
-    if hasattr(module, "eval"):
-        module.eval()
-    try:
-        preds = window_predictions(module, ds, batch_size)
-    finally:
-        if was_training:
-            module.train()
-    return ds, store, preds
-
-
 def run_data_dir(ckpt: Path) -> Path:
     """The dataset folder a checkpoint was trained on (its run's config.yaml), or IgnavError."""
     from omegaconf import OmegaConf
@@ -180,9 +138,9 @@ def checkpoint_predictability(
 
 
 def main(argv: list[str] | None = None) -> int:
-    """`python -m ignav.eval.predictability`: each checkpoint's accuracy on its own labels."""
+    """`python -m ignav.analysis.predictability`: each checkpoint's accuracy on its own labels."""
     p = argparse.ArgumentParser(
-        prog="python -m ignav.eval.predictability", description=main.__doc__
+        prog="python -m ignav.analysis.predictability", description=main.__doc__
     )
     p.add_argument("ckpts", nargs="+", help="run directories or .ckpt files of `ignav.train`")
     p.add_argument("--data-dir", default=None, help="dataset folder (default: each run's own)")

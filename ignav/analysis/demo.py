@@ -1,4 +1,4 @@
-"""`python -m ignav.sim.demo`: run the expert on one GridHouse episode and save frames and a map.
+"""`python -m ignav.analysis.demo`: run the expert on one GridHouse episode and save frames and a map.
 
 Writes into `outputs/demo/` (or `--out`): `frame_XXX.png` (the agent's views along the expert's
 path), `goal.png` (the goal image), `strip.png` (start, middle, last view and goal side by side)
@@ -79,7 +79,7 @@ def run_demo(
 def main(argv: list[str] | None = None) -> int:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(
-        prog="python -m ignav.sim.demo", description=__doc__.splitlines()[0]
+        prog="python -m ignav.analysis.demo", description=__doc__.splitlines()[0]
     )
     parser.add_argument(
         "--out", default="outputs/demo", help="output folder (default outputs/demo)"

@@ -1,6 +1,6 @@
 """Measuring the experts: Success / SPL / path length per category on sampled episodes.
 
-`python -m ignav.sim.measure --scenes 10 --episodes 4` rolls the exploring expert and the oracle out
+`python -m ignav.analysis.measure --scenes 10 --episodes 4` rolls the exploring expert and the oracle out
 on episodes sampled in test-range scenes (no RGB rendered; the explorer renders its own depth) and
 prints one Markdown table.
 """
@@ -134,8 +134,8 @@ def summary_table(results: dict[str, list[dict]]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """`python -m ignav.sim.measure`: measure the explorer and the oracle on test-range scenes."""
-    p = argparse.ArgumentParser(prog="python -m ignav.sim.measure", description=main.__doc__)
+    """`python -m ignav.analysis.measure`: measure the explorer and the oracle on test-range scenes."""
+    p = argparse.ArgumentParser(prog="python -m ignav.analysis.measure", description=main.__doc__)
     p.add_argument("--scenes", type=int, default=10, help="number of scenes (default 10)")
     p.add_argument("--seed-start", type=int, default=200000, help="first scene seed (test range)")
     p.add_argument("--episodes", type=int, default=4, help="episodes per category per scene")

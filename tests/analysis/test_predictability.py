@@ -13,19 +13,19 @@ import pytest
 import torch
 from hydra import compose, initialize_config_dir
 
-from ignav.data.datamodule import TrajectoryDataModule
-from ignav.data.goal_view import goal_in_view_frames
-from ignav.data.store import TrajectoryStore, TrajectoryStoreWriter
-from ignav.data.windows import WindowDataset
-from ignav.eval.checkpoints import load_checkpoint, resolve_checkpoint
-from ignav.eval.predictability import (
+from ignav.analysis.predictability import (
     checkpoint_predictability,
     label_predictability,
     main,
     predictability,
     predictability_markdown,
-    window_predictions,
 )
+from ignav.data.datamodule import TrajectoryDataModule
+from ignav.data.goal_view import goal_in_view_frames
+from ignav.data.store import TrajectoryStore, TrajectoryStoreWriter
+from ignav.data.windows import WindowDataset
+from ignav.eval.checkpoints import load_checkpoint, resolve_checkpoint
+from ignav.eval.predictions import window_predictions
 from ignav.sim.env import load_scene
 from ignav.sim.nav import NavGrid
 from ignav.sim.scenes import SceneConfig

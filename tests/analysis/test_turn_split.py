@@ -7,7 +7,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from ignav.eval.turn_split import goal_bearing_frames, towards, turn_split, turn_split_markdown
+from ignav.analysis.turn_split import goal_bearing_frames, towards, turn_split, turn_split_markdown
 from ignav.task import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT
 
 L, R, F = TURN_LEFT, TURN_RIGHT, MOVE_FORWARD
@@ -75,7 +75,7 @@ def test_goal_bearing_frames_is_the_goal_angle_in_the_agent_frame():
 
 
 def test_turn_onsets_are_frames_whose_previous_action_was_not_a_turn():
-    from ignav.eval.turn_split import turn_onsets
+    from ignav.analysis.turn_split import turn_onsets
 
     # Two episodes: [L, L, F, R] and [R, R]; the second's first frame follows no action of its own.
     actions = np.array([L, L, F, R, R, R])

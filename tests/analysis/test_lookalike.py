@@ -1,4 +1,4 @@
-"""python -m ignav.eval.lookalike: the tables, the runs' join, resuming and refusals."""
+"""python -m ignav.analysis.lookalike: the tables, the runs' join, resuming and refusals."""
 
 import csv
 import json
@@ -7,8 +7,7 @@ import math
 import pytest
 from eval_fixtures import sample_few_episodes
 
-from ignav.errors import IgnavError
-from ignav.eval.lookalike import (
+from ignav.analysis.lookalike import (
     FACING_BANDS,
     band,
     main,
@@ -16,6 +15,7 @@ from ignav.eval.lookalike import (
     runs_table,
     summary_table,
 )
+from ignav.errors import IgnavError
 from ignav.sim.episodes import save_episodes
 
 QUICK = ["--spacing", "1.0", "--image-size", "32", "--side", "8", "--no-progress"]
@@ -122,7 +122,7 @@ def test_the_app_writes_its_tables_resumes_and_refuses_other_settings(tmp_path, 
 def test_a_moved_folder_and_episode_file_resume_and_old_settings_still_match(tmp_path, monkeypatch):
     import shutil
 
-    import ignav.eval.lookalike as lookalike
+    import ignav.analysis.lookalike as lookalike
 
     (tmp_path / "a").mkdir()
     episodes = tmp_path / "a" / "eps.json.gz"

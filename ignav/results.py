@@ -40,6 +40,16 @@ class EvalRun:
         left out when the run has one agent."""
         return self.report.online[self._agent(agent)]
 
+    def overall(self, agent: str | None = None) -> dict:
+        """The agent's overall row (Success, SPL, their CIs, the failure counts, n)."""
+        return next(r for r in self.results(agent) if r["path_type"] == "overall")
+
+    @property
+    def settings(self) -> dict:
+        """summary.json beside the agents' tables: `sampling`, `stop`, `stop_detector`,
+        `overrides`, `episodes_file`, ..."""
+        return self.report.extra
+
     @property
     def episodes_file(self) -> Path:
         """The episode file the run evaluated."""

@@ -24,6 +24,6 @@ distance_cache_dir: ${paths.root_dir}/cache/goal_distance
 # locator (0: exact; rollouts: eval.bearing_noise_deg).
 bearing_noise_deg: 0.0
 # With model.inputs=[goal_in_view] (or [goal_overlap]): a probe directory (python -m
-# ignav.eval.in_view_probe, --input for goal_overlap) whose MLP on the cached features gives each
+# ignav.analysis.in_view_probe, --input for goal_overlap) whose MLP on the cached features gives each
 # frame's bit instead of the simulator (null: the simulator's); rollouts: eval.in_view_probe.
 in_view_probe: null

@@ -46,7 +46,7 @@ bearing_bins: 0           # N > 0: a visible goal's bearing is the centre of one
 in_view_miss: 0.0         # probability that a goal in view reads as out of view
 in_view_false_alarm: 0.0  # probability that a goal out of view reads as in view, at a uniform bearing
                           # (goal_bearing_in_view, goal_in_view)
-in_view_probe: null  # a directory of `python -m ignav.eval.in_view_probe`: a model.inputs=[goal_in_view]
+in_view_probe: null  # a directory of `python -m ignav.analysis.in_view_probe`: a model.inputs=[goal_in_view]
                     # (or [goal_overlap], with a probe fitted --input goal_overlap) policy reads its
                     # bit from that MLP on its own encoder features (camera only)
 in_view_probe_threshold: 0.5  # the probe says "in view" above this probability (choose it on val)

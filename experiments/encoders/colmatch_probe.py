@@ -207,7 +207,7 @@ class Probe:
             config_dir=str(Path(__file__).resolve().parents[2] / "conf"), version_base="1.3"
         ):
             cfg = compose("pretrain", overrides=["+experiment=pretrain_fused_cnn", "data=study"])
-        self.pc = P._pair_config(cfg)
+        self.pc = P.pretrain_pair_config(cfg)
         (self.lo, self.hi), self.eval_seeds = P.scene_ranges(cfg)
         self.slopes = column_slopes(self.pc.hfov_deg)
         self.tan_half = math.tan(math.radians(self.pc.hfov_deg) / 2)

@@ -20,7 +20,7 @@ from hydra import compose, initialize_config_dir
 from ignav.data.pairs import build_bank
 from ignav.models.encoder import FrozenEncoder
 from ignav.models.pretrain import PairHead
-from ignav.models.pretrainer import _pair_config, evaluate, scene_ranges
+from ignav.models.pretrainer import evaluate, pretrain_pair_config, scene_ranges
 
 CONF = Path(__file__).parents[2] / "conf"
 KEYS = (
@@ -45,7 +45,7 @@ def main(out: str, *dirs: str) -> None:
                 cfg = compose("pretrain", overrides=[f"pretrain.render_size={size}"])
             seeds = scene_ranges(cfg)[1]
             banks[size] = [
-                build_bank(s, _pair_config(cfg), rng_seed=int(cfg.pretrain.eval.seed))
+                build_bank(s, pretrain_pair_config(cfg), rng_seed=int(cfg.pretrain.eval.seed))
                 for s in seeds
             ]
         state = torch.load(d / "checkpoint.pt", weights_only=False)

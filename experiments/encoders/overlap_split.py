@@ -30,7 +30,7 @@ st = torch.load(ckpt, weights_only=False)
 enc.model.load_state_dict(st["encoder"])
 head.load_state_dict(st["head"])
 _, seeds = P.scene_ranges(cfg)
-pc = P._pair_config(cfg)
+pc = P.pretrain_pair_config(cfg)
 COLS = 16
 
 

@@ -1,4 +1,4 @@
-"""The goal-in-view turn split of trained policies (ignav.eval.turn_split) on a split of a dataset.
+"""The goal-in-view turn split of trained policies (ignav.analysis.turn_split) on a split of a dataset.
 
     python experiments/encoders/turn_split.py <data dir> <split> <out.md> NAME=<run dir or .ckpt> ...
 
@@ -14,9 +14,9 @@ import csv
 import sys
 from pathlib import Path
 
+from ignav.analysis.turn_split import policy_turn_split, turn_split_markdown
 from ignav.data.datamodule import TrajectoryDataModule
 from ignav.eval.checkpoints import load_checkpoint
-from ignav.eval.turn_split import policy_turn_split, turn_split_markdown
 
 
 def main(data_dir: str, split: str, out: str, *runs: str) -> None:

@@ -9,25 +9,25 @@ taxonomy (overall row of each summary.json).
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
 from ignav.eval.metrics import FAILURE_MODES as FAILS  # the taxonomy's names, defined once
+from ignav.results import load_eval_run
 
 
 def main(sweep: str, experts: dict[str, float]) -> None:
     print("| k | agent | n | Success [95% CI] | SPL [95% CI] | vs expert | steps | failures |")
     print("|---|---|---|---|---|---|---|---|")
     for job in sorted(Path(sweep).glob("*/summary.json"), key=lambda p: int(p.parent.name)):
-        d = json.loads(job.read_text())
-        for agent, rows in d["agents"].items():
-            r = next(x for x in rows if x["path_type"] == "overall")
+        run = load_eval_run(job.parent)
+        for agent in run.agents:
+            r = run.overall(agent)
             ref = next((v for k, v in experts.items() if agent.startswith(k)), None)
             rel = f"{100 * r['success'] / ref:.1f}% of {100 * ref:.1f}" if ref else "-"
             fails = ", ".join(f"{f} {r['fail_' + f]}" for f in FAILS if r.get("fail_" + f))
             print(
-                f"| {d['sampling']['k']} | {agent} | {r['n']} "
+                f"| {run.settings['sampling']['k']} | {agent} | {r['n']} "
                 f"| {100 * r['success']:.1f} [{100 * r['success_ci_low']:.1f}, "
                 f"{100 * r['success_ci_high']:.1f}] "
                 f"| {100 * r['spl']:.1f} [{100 * r['spl_ci_low']:.1f}, {100 * r['spl_ci_high']:.1f}] "

@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from ignav.analysis.in_view_probe import detection_figures, split_data
 from ignav.data.store import TrajectoryStore
-from ignav.eval.in_view_probe import detection_figures, split_data
 from ignav.io import atomic_file
 from ignav.models.in_view import load_probe
 

@@ -10,7 +10,6 @@ finished `ignav.evaluate` run directory of r4o with that detector, adds its val1
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
@@ -22,6 +21,7 @@ from ignav.io import atomic_file
 from ignav.models.pretrainer import scene_ranges
 from ignav.models.stop_detector import load_detector
 from ignav.models.stop_trainer import heldout_metrics, pair_config, region_of
+from ignav.results import load_eval_run
 
 ROOT = Path(__file__).parents[2]
 
@@ -46,10 +46,9 @@ def main(out: Path, specs: list[str]) -> None:
         m = heldout_metrics(detector.prob(obs, goals).numpy(), pairs, region, 1.0)
         val = "–"
         for r in filter(None, run.split(",")):
-            summary = json.loads((Path(r) / "summary.json").read_text())
-            (rows,) = summary["agents"].values()
-            overall = next(x for x in rows if x["path_type"] == "overall")
-            t = summary["stop_detector"].get("threshold", "?")
+            run = load_eval_run(r)
+            overall = run.overall()
+            t = run.settings["stop_detector"].get("threshold", "?")
             val = (val if val != "–" else "") + f"{100 * overall['success']:.1f} ({t}) "
         cells = [name, f"{m['average_precision']:.3f}", f"{m['precision@0.5']:.3f}",
                  f"{m['recall@0.5']:.3f}", f"{m['success_precision@0.5']:.3f}",

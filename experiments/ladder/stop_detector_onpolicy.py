@@ -23,7 +23,6 @@ from pathlib import Path
 import numpy as np
 import torch
 import torch.nn.functional as F
-from omegaconf import OmegaConf
 
 from ignav.dagger.rollout import RecordingEnv
 from ignav.data.stop_pairs import StopPairConfig
@@ -31,12 +30,12 @@ from ignav.eval.checkpoints import load_learned_module
 from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
 from ignav.models.stop_detector import load_detector, save_detector
 from ignav.models.stop_trainer import ChunkedPairs
+from ignav.results import run_config
 from ignav.sim.env import load_scene
 from ignav.sim.episodes import load_episodes
 from ignav.sim.experts import StopRegion, in_stop_region
 
 NEAR_M, FAR_EVERY = 3.0, 4
-ROOT = Path(__file__).parents[2]
 
 
 def collect(run_dir: str, episodes: str, out: str, rule: str, n: int = 384) -> None:
@@ -54,8 +53,7 @@ def collect(run_dir: str, episodes: str, out: str, rule: str, n: int = 384) -> N
             stop="detector",
             stop_detector={"path": path, "threshold": float(threshold)},
         )
-    sim = OmegaConf.to_container(OmegaConf.load(ROOT / "conf/sim/default.yaml"))
-    make = make_env_factory(sim)
+    make = make_env_factory(run_config(run_dir).sim)  # the training run's simulator
     region, kept = StopRegion(), {"obs": [], "goal_index": [], "label": [], "distance": []}
     goals: list[np.ndarray] = []
 

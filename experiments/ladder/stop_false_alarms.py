@@ -2,8 +2,8 @@
 
     python experiments/ladder/stop_false_alarms.py RUN_DIR EPISODES.json.gz OUT_PREFIX
 
-RUN_DIR is an `ignav.evaluate` folder (its .hydra/config.yaml and episodes.jsonl). Every episode
-that ended in a premature STOP is replayed in GridHouse with its recorded actions; at the STOP it
+RUN_DIR is an `ignav.evaluate` folder. Every episode that ended in a premature STOP is replayed in
+its env with its recorded actions (ignav.results.replay); at the STOP it
 notes whether the agent stood in the goal's room, how far its heading was from the goal heading,
 and the distance to the goal. Writes OUT_PREFIX.md (counts) and OUT_PREFIX.png (the view at the
 STOP beside the goal image, for the first 8 such episodes in the goal's room).
@@ -12,36 +12,32 @@ STOP beside the goal image, for the first 8 such episodes in the goal's room).
 from __future__ import annotations
 
 import collections
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
-from omegaconf import OmegaConf
 
-from ignav.eval.episodes import load_eval_episodes
-from ignav.eval.rollout import make_env_factory
 from ignav.io import atomic_file
+from ignav.results import episodes as run_episodes
+from ignav.results import replay
 from ignav.sim.experts import heading_difference_deg
 
 
 def main(run: Path, episodes: Path, out: Path) -> None:
-    cfg = OmegaConf.load(run / ".hydra" / "config.yaml")
-    env = make_env_factory(cfg.sim)()
-    eps = {e.episode_id: e for e in load_eval_episodes(episodes)}
-    rows = [json.loads(line) for line in (run / "episodes.jsonl").open()]
     stops = []
-    for r in rows:
-        if not (r["failure"] or "").startswith("premature"):
-            continue
-        ep = eps[r["episode_id"]]
-        obs, _ = env.reset(options={"episode": ep})
-        for a in r["actions"][:-1]:
-            obs, *_ = env.step(a)
-        st, scene = env.state, env.scene
-        same = scene.room_at(st.x, st.y) == scene.room_at(*ep.goal_position[:2])
-        dh = heading_difference_deg(st.heading, ep.goal_heading)
-        stops.append((r["distance_to_goal"], same, dh, obs["rgb"], obs["goal_rgb"]))
+
+    def at_stop(rec, t, obs, env):  # the observation the STOP was called on
+        if t == len(rec["actions"]) - 1:
+            st, scene, ep = env.state, env.scene, env.episode
+            same = scene.room_at(st.x, st.y) == scene.room_at(*ep.goal_position[:2])
+            dh = heading_difference_deg(st.heading, ep.goal_heading)
+            stops.append((rec["distance_to_goal"], same, dh, obs["rgb"], obs["goal_rgb"]))
+
+    replay(
+        run, at_stop, select=lambda r: (r["failure"] or "").startswith("premature"),
+        episodes_file=episodes,
+    )  # fmt: skip
+    rows = run_episodes(run)
     n = len(stops)
     if not n:
         sys.exit(f"error: no premature stops in {run}")

@@ -39,17 +39,16 @@ from pathlib import Path
 import numpy as np
 import torch
 import torch.nn.functional as F
-from omegaconf import OmegaConf
 from torch import nn
 
 from ignav.eval.checkpoints import load_learned_module
 from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
 from ignav.io import atomic_file
 from ignav.models.stop_detector import load_detector
+from ignav.results import run_config
 from ignav.sim.episodes import load_episodes
 from ignav.task import NUM_ACTIONS, STOP
 
-ROOT = Path(__file__).parents[2]
 THRESHOLDS = (0.2, 0.25, 0.3, 0.35, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
 
 
@@ -120,7 +119,7 @@ def collect(run_dir: str, det_dir: str, episodes: str, out: str, n: str | None =
         draw = np.random.default_rng(0).permutation(len(eps))[lo : lo + int(size)]
         eps = [eps[i] for i in np.sort(draw)]
     rec = _Recorder(LearnedAgent(module, k=2, stop="oracle_view"), detector, eps)
-    sim = OmegaConf.to_container(OmegaConf.load(ROOT / "conf/sim/default.yaml"))
+    sim = run_config(run_dir).sim  # the training run's simulator
     t = time.perf_counter()
     results = rollout(rec, eps, make_env_factory(sim), batch_size=16, seed=0)
     r = rec.rows

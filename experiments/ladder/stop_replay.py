@@ -3,7 +3,7 @@ step and read the detector and the simulator at every observation.
 
     python experiments/ladder/stop_replay.py RUN_DIR EPISODES.json.gz DETECTOR_DIR
 
-Prints, for RUN_DIR's episodes (its .hydra/config.yaml and episodes.jsonl):
+Prints, for RUN_DIR's episodes (replayed through its env by ignav.results.replay):
 - the missed stops that came within the success distance but never into the STOP region
   (within 0.75 m, facing within 30 degrees: where the detector is trained to fire);
 - the runs of 11 or more left turns the agent made (full circles in place);
@@ -13,53 +13,45 @@ Prints, for RUN_DIR's episodes (its .hydra/config.yaml and episodes.jsonl):
 
 from __future__ import annotations
 
-import json
 import re
 import sys
 from pathlib import Path
 
 import numpy as np
 import torch
-from omegaconf import OmegaConf
 
-from ignav.eval.episodes import load_eval_episodes
-from ignav.eval.rollout import make_env_factory
 from ignav.models.stop_detector import load_detector
+from ignav.results import replay
 from ignav.sim.experts import StopRegion
 
 WINDOWS, LEVELS = (1, 4, 8, 12), (0.1, 0.2, 0.3)
 
 
-def replay(run: Path, episodes: Path, detector_dir: Path) -> list[dict]:
+def detector_steps(run: Path, episodes: Path, detector_dir: Path) -> list[dict]:
     """Per episode: its result row, and per observation the detector's probability, whether the
-    agent was in the STOP region and whether a STOP would succeed."""
+    agent was in the STOP region and whether a STOP would succeed (ignav.results.replay)."""
     torch.set_num_threads(1)
-    env = make_env_factory(OmegaConf.load(run / ".hydra" / "config.yaml").sim)()
-    eps = {e.episode_id: e for e in load_eval_episodes(episodes)}
     detector, _ = load_detector(detector_dir)
-    region, out = StopRegion(), []
-    for line in (run / "episodes.jsonl").open():
-        r = json.loads(line)
-        obs, _ = env.reset(options={"episode": eps[r["episode_id"]]})
-        views, in_region, near = (
-            [obs["rgb"]],
-            [env.in_stop_region(region)],
-            [env.stop_would_succeed],
-        )
-        for a in r["actions"][:-1]:
-            obs, *_ = env.step(a)
-            views.append(obs["rgb"])
-            in_region.append(env.in_stop_region(region))
-            near.append(env.stop_would_succeed)
+    region, out, views, in_region, near = StopRegion(), [], [], [], []
+
+    def hook(rec, t, obs, env):
+        views.append(obs["rgb"])
+        in_region.append(env.in_stop_region(region))
+        near.append(env.stop_would_succeed)
+        if t < len(rec["actions"]) - 1:
+            return
         goals = torch.from_numpy(np.stack([obs["goal_rgb"]] * len(views)))
         with torch.no_grad():
             p = detector.prob(torch.from_numpy(np.stack(views)), goals).numpy()
-        out.append({"row": r, "p": p, "in_region": np.array(in_region), "near": np.array(near)})
+        out.append({"row": rec, "p": p, "in_region": np.array(in_region), "near": np.array(near)})
+        views.clear(), in_region.clear(), near.clear()
+
+    replay(run, hook, episodes_file=episodes)
     return out
 
 
 def main(run: Path, episodes: Path, detector_dir: Path) -> None:
-    eps = replay(run, episodes, detector_dir)
+    eps = detector_steps(run, episodes, detector_dir)
     missed = [e for e in eps if e["row"]["failure"] == "missed_stop"]
     never = sum(1 for e in missed if e["near"].any() and not e["in_region"].any())
     print(f"{run.name}: {len(eps)} episodes, {len(missed)} missed stops, {never} of them within "

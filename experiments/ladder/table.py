@@ -18,14 +18,16 @@ A row or seed that has not run yet is shown as missing, never filled in.
 from __future__ import annotations
 
 import csv
-import json
 import re
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from ignav.eval.metrics import FAILURE_MODES, bootstrap_ci
+from ignav.errors import IgnavError
+from ignav.eval.metrics import FAILURE_MODES
+from ignav.results import episodes as run_episodes
+from ignav.results import pooled
 
 # (row, what it adds, the expert whose labels it learns from)
 ROWS = [
@@ -82,16 +84,11 @@ def offline(train: Path) -> dict | None:
 
 
 def episodes(run: Path) -> list[dict] | None:
-    path = run / "episodes.jsonl"
-    if not (run / "results.md").exists() or not path.exists():
+    """The evaluate run's episode records (ignav.results), None while it has not finished."""
+    try:
+        return run_episodes(run)
+    except IgnavError:
         return None
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
-
-
-def pooled(eps: list[dict], key: str, path_type: str | None = None) -> tuple[float, float, float]:
-    v = [float(e[key]) for e in eps if path_type in (None, e["path_type"])]
-    lo, hi = bootstrap_ci(v)
-    return float(np.mean(v)), lo, hi
 
 
 def row_figures(root: Path, row: str) -> dict:

@@ -36,19 +36,18 @@ Tables: OUT_PREFIX.md and OUT_PREFIX.csv.
 from __future__ import annotations
 
 import csv
-import json
 import math
 import sys
 from pathlib import Path
 
 import numpy as np
-from omegaconf import OmegaConf
 
 from ignav.errors import IgnavError
 from ignav.eval.episodes import load_eval_episodes
 from ignav.eval.metrics import bootstrap_ci
-from ignav.eval.rollout import make_env_factory
 from ignav.io import atomic_file
+from ignav.results import episodes as run_episodes
+from ignav.results import replay as replay_run
 from ignav.sim.step_inputs import env_overlap
 from ignav.sim.visibility import overlap_seen
 from ignav.task import STOP
@@ -60,44 +59,31 @@ DRAWS = 5
 
 
 def trace(run: str, episodes: str, out: str) -> None:
-    run_dir = Path(run)
-    for need in (".hydra/config.yaml", "episodes.jsonl"):
-        if not (run_dir / need).is_file():
-            sys.exit(
-                f"error: {run_dir / need} is missing: RUN must be a finished ignav.evaluate folder"
-            )
-    cfg = OmegaConf.load(run_dir / ".hydra/config.yaml")
-    make = make_env_factory(cfg.sim)
-    by_id = {ep.episode_id: ep for ep in load_eval_episodes(episodes)}
     rows: dict[str, list] = {k: [] for k in ("ep", "x", "y", "heading", "would", "seen")}
-    goals, path_types, run_stops = [], [], []
-    env = make()
-    lines = (run_dir / "episodes.jsonl").read_text().splitlines()
-    records = [json.loads(line) for line in lines if line.strip()]
-    for i, rec in enumerate(records):
-        ep = by_id[rec["episode_id"]]
-        env.reset(options={"episode": ep})
-        for a in rec["actions"]:
-            s = env.state
-            rows["ep"].append(i)
-            rows["x"].append(s.x)
-            rows["y"].append(s.y)
-            rows["heading"].append(s.heading)
-            rows["would"].append(env.stop_would_succeed)
-            rows["seen"].append(bool(overlap_seen(env_overlap(env))))
-            info = env.step(a)[-1]
-        if abs(info["distance_to_goal"] - rec["distance_to_goal"]) > 1e-6:
-            sys.exit(f"error: episode {rec['episode_id']} does not replay (final distance "
-                     f"{info['distance_to_goal']:.3f} m, recorded {rec['distance_to_goal']:.3f} m)")  # fmt: skip
-        goals.append(ep.goal_position)
-        path_types.append(rec["path_type"])
-        run_stops.append(rec["actions"][-1] == STOP)
-        if i % 20 == 0:
-            print(f"{i + 1}/{len(records)} episodes", flush=True)
+    done, total = [0], len(run_episodes(run))
+
+    def hook(rec, t, obs, env):
+        s = env.state
+        rows["ep"].append(done[0])
+        rows["x"].append(s.x)
+        rows["y"].append(s.y)
+        rows["heading"].append(s.heading)
+        rows["would"].append(env.stop_would_succeed)
+        rows["seen"].append(bool(overlap_seen(env_overlap(env))))
+        if t == len(rec["actions"]) - 1:
+            if done[0] % 20 == 0:
+                print(f"{done[0] + 1}/{total} episodes", flush=True)
+            done[0] += 1
+
+    # ignav.results.replay: the run's env and episodes; refuses a run whose final distances differ
+    records = replay_run(run, hook, episodes_file=episodes)
+    by_id = {ep.episode_id: ep for ep in load_eval_episodes(episodes)}
     with atomic_file(Path(out)) as tmp, open(tmp, "wb") as f:
         np.savez(
-            f, **{k: np.array(v) for k, v in rows.items()}, goal=np.array(goals, np.float64),
-            path_type=np.array(path_types), run_stop=np.array(run_stops),
+            f, **{k: np.array(v) for k, v in rows.items()},
+            goal=np.array([by_id[r["episode_id"]].goal_position for r in records], np.float64),
+            path_type=np.array([r["path_type"] for r in records]),
+            run_stop=np.array([r["actions"][-1] == STOP for r in records]),
             episode_id=np.array([rec["episode_id"] for rec in records]),
         )  # fmt: skip
 
@@ -185,8 +171,7 @@ def table(val: str, test: str, out: str, online: str | None = None) -> None:
 
 
 def _check_online(d: dict, got, online: Path) -> None:
-    rec = [json.loads(x) for x in (online / "episodes.jsonl").read_text().splitlines() if x.strip()]
-    by_id = {r["episode_id"]: r for r in rec}
+    by_id = {r["episode_id"]: r for r in run_episodes(online)}
     same = 0
     for eid, (ok, step) in zip(d["episode_id"], got, strict=True):
         r = by_id[str(eid)]

@@ -25,8 +25,8 @@ from ignav.data.pairs import PairSampler
 from ignav.models.pretrainer import (
     _build,
     _optimizer,
-    _pair_config,
     _set_lr,
+    pretrain_pair_config,
     scene_ranges,
     train_step,
 )
@@ -43,7 +43,7 @@ def _measure(overrides: list[str], periods: int) -> dict:
     encoder, head = _build(cfg)
     opt = _optimizer(cfg, encoder, head)
     sampler = PairSampler(
-        _pair_config(cfg),
+        pretrain_pair_config(cfg),
         scene_ranges(cfg)[0],
         slots=int(p.slots),
         refresh_every=int(p.refresh_every),

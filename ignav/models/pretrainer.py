@@ -107,7 +107,8 @@ def _fingerprint(cfg: DictConfig, legacy: bool = False) -> dict:
     return fingerprint if legacy else portable_paths(fingerprint, str(cfg.paths.root_dir))
 
 
-def _pair_config(cfg: DictConfig) -> PairConfig:
+def pretrain_pair_config(cfg: DictConfig) -> PairConfig:
+    """The view-pair settings of a pretraining config (`pretrain.*` and its `sim`)."""
     sim = OmegaConf.to_container(cfg.sim, resolve=True)
     return PairConfig(
         image_size=int(cfg.pretrain.render_size),
@@ -294,7 +295,7 @@ def pretrain(cfg: DictConfig, command: str) -> dict | None:
         start, history = int(state["step"]), list(state["history"])
         print(f"ignav.pretrain: resuming {out_dir} at step {start}")
     sampler = PairSampler(  # checks its settings: a refused one leaves no out_dir behind
-        _pair_config(cfg),
+        pretrain_pair_config(cfg),
         train_range,
         slots=int(p.slots),
         refresh_every=int(p.refresh_every),
@@ -334,7 +335,7 @@ def pretrain(cfg: DictConfig, command: str) -> dict | None:
                     out_dir / CKPT,
                 )
     train_s = time.perf_counter() - t0
-    eval_cfg = _pair_config(cfg)
+    eval_cfg = pretrain_pair_config(cfg)
     banks = [build_bank(s, eval_cfg, rng_seed=int(p.eval.seed)) for s in eval_seeds]
     metrics = evaluate(encoder, head, banks)
     for lg in loggers:

@@ -1,7 +1,7 @@
 """Is "the goal image's content is in view" easier for a camera to say than "the goal is in view"?
 
 For each frame of r4's stores (study_xnoise_fusedpt: train, val, test), the view overlap with its
-goal view (ignav.data.goal_view.goal_overlap_frames), cached in $IGNAV_ROOT/outputs/overlap/. Then in-view probes (ignav.eval.in_view_probe.fit_probe)
+goal view (ignav.data.goal_view.goal_overlap_frames), cached in $IGNAV_ROOT/outputs/overlap/. Then in-view probes (ignav.analysis.in_view_probe.fit_probe)
 are fitted on the frozen fused_cnn_gridhouse features with each label and compared on val and test.
 
 Usage: python experiments/encoders/overlap/overlap_probe.py  (IGNAV_ROOT set)
@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from ignav.analysis.in_view_probe import detection_figures, fit_probe, split_data
 from ignav.data.goal_view import goal_in_view_frames, goal_overlap_frames
 from ignav.data.store import TrajectoryStore
-from ignav.eval.in_view_probe import detection_figures, fit_probe, split_data
 
 torch.set_num_threads(1)
 ROOT = Path(os.environ["IGNAV_ROOT"])

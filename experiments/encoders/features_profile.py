@@ -52,10 +52,10 @@ def _pieces_s(array, rows: int) -> float:
 def main() -> None:
     tmp = Path(tempfile.mkdtemp(prefix="ignav-features-profile-"))
     try:
-        store_path = bench._collect(tmp, scenes=8, quota=2)
-        encoder = build_encoder(bench._compose(tmp).encoder).eval()
+        store_path = bench.collect_bench_store(tmp, scenes=8, quota=2)
+        encoder = build_encoder(bench.compose_features(tmp).encoder).eval()
         for _ in range(3):
-            print(f"job {bench._job(encoder, store_path)[0]:.3f} s")
+            print(f"job {bench.time_feature_job(encoder, store_path)[0]:.3f} s")
         store = TrajectoryStore.open(store_path)
         n = store.num_frames
         t = time.perf_counter()

@@ -49,12 +49,14 @@ CONF = str(CONF_DIR)
 BATCH = 64
 
 
-def _compose(root: Path, *overrides: str):
+def compose_features(root: Path, *overrides: str):
+    """The `features` app's config with its outputs under `root`."""
     with initialize_config_dir(CONF, version_base="1.3"):
         return compose("features", overrides=[f"paths.root_dir={root}", *overrides])
 
 
-def _collect(root: Path, scenes: int, quota: int) -> Path:
+def collect_bench_store(root: Path, scenes: int, quota: int) -> Path:
+    """A small val-split store under `root` (`scenes` scenes, `quota` episodes per category)."""
     from ignav.data.collection import collect_split
 
     with initialize_config_dir(CONF, version_base="1.3"):
@@ -134,7 +136,8 @@ def _bare(encoder, frames: torch.Tensor, goals: torch.Tensor | None) -> tuple[fl
     return _timed(go)
 
 
-def _job(encoder, store_path: Path) -> tuple[float, float]:
+def time_feature_job(encoder, store_path: Path) -> tuple[float, float]:
+    """(wall s, cpu s) of one feature job over the store, its cached features removed first."""
     from ignav.features import build_features
 
     shutil.rmtree(store_path / "features", ignore_errors=True)
@@ -175,12 +178,12 @@ def run(
     tmp = Path(tempfile.mkdtemp(prefix="ignav-bench-features-"))
     try:
         scenes, quota = (1, 1) if tiny else (2, 1) if quick else (8, 2)
-        store_path = _collect(tmp, scenes=scenes, quota=quota)
+        store_path = collect_bench_store(tmp, scenes=scenes, quota=quota)
         if overrides is None:
             overrides = os.environ.get("IGNAV_BENCH_ENCODER", "").split(",")
         overrides = [o for o in overrides if o]
         torch_device = _resolve_device(device)
-        encoder = build_encoder(_compose(tmp, *overrides).encoder).to(torch_device)
+        encoder = build_encoder(compose_features(tmp, *overrides).encoder).to(torch_device)
         store = TrajectoryStore.open(store_path)
         goal_images = store.read_goals("rgb", slice(None))
         every = torch.from_numpy(
@@ -203,7 +206,7 @@ def run(
             if side == "b":
                 runs[side].append(_bare(encoder, every, pairs))
             elif side == "j":
-                runs[side].append(_job(encoder, store_path))
+                runs[side].append(time_feature_job(encoder, store_path))
             else:
                 runs[side].append(_reads(store_path, encoder.goal_fused))
         bare, job, reads = (min(w for w, _ in runs[k]) for k in "bjr")

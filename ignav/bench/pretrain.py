@@ -23,9 +23,9 @@ from hydra import compose, initialize_config_dir
 from ignav import CONF_DIR
 from ignav.data.pairs import PairSampler
 from ignav.models.pretrainer import (
-    _build,
     _optimizer,
     _set_lr,
+    build_pretrain_model,
     pretrain_pair_config,
     scene_ranges,
     train_step,
@@ -40,7 +40,7 @@ def _measure(overrides: list[str], periods: int) -> dict:
         cfg = compose("pretrain", overrides=overrides)
     p = cfg.pretrain
     torch.set_num_threads(int(cfg.torch_threads))
-    encoder, head = _build(cfg)
+    encoder, head = build_pretrain_model(cfg)
     opt = _optimizer(cfg, encoder, head)
     sampler = PairSampler(
         pretrain_pair_config(cfg),

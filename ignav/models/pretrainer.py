@@ -120,7 +120,8 @@ def pretrain_pair_config(cfg: DictConfig) -> PairConfig:
     )
 
 
-def _build(cfg: DictConfig) -> tuple[FrozenEncoder, PairHead | FusedPairHead]:
+def build_pretrain_model(cfg: DictConfig) -> tuple[FrozenEncoder, PairHead | FusedPairHead]:
+    """The encoder and pair head a pretraining config describes."""
     enc_cfg = OmegaConf.create(OmegaConf.to_container(cfg.encoder, resolve=True))
     with open_dict(enc_cfg):
         enc_cfg.dtype = "fp32"  # trained in fp32 (saved weights are fp32 too)
@@ -160,7 +161,7 @@ def _encode(encoder: FrozenEncoder, images: np.ndarray, grad: bool) -> torch.Ten
         return encoder.features(torch.from_numpy(images))
 
 
-def _pair_outputs(encoder, head, images: np.ndarray, obs, goal, grad: bool):
+def pair_outputs(encoder, head, images: np.ndarray, obs, goal, grad: bool):
     """Head outputs for (obs[i], goal[i]) pairs of `images` (and the per-image features, or None
     for a goal-fused encoder, which encodes each pair as one input)."""
     if getattr(encoder, "goal_fused", False):
@@ -174,7 +175,7 @@ def _pair_outputs(encoder, head, images: np.ndarray, obs, goal, grad: bool):
 def train_step(encoder, head, opt, batch, train_encoder: bool) -> dict[str, float]:
     """One optimisation step on a Batch; returns the losses as floats."""
     t = {k: torch.from_numpy(v) for k, v in batch.targets.items()}
-    out, feats = _pair_outputs(encoder, head, batch.images, batch.obs, batch.goal, train_encoder)
+    out, feats = pair_outputs(encoder, head, batch.images, batch.obs, batch.goal, train_encoder)
     losses = pair_losses(out, t)
     if feats is not None:
         losses["retrieval"] = retrieval_loss(feats[batch.twin], feats[batch.twin_goal])
@@ -197,7 +198,7 @@ def evaluate(encoder: FrozenEncoder, head, banks: list[Bank]) -> dict[str, float
     queries, gallery, truth = [], [], []
     for bank in banks:
         v, g = np.nonzero(bank.category >= 0)
-        out, feats = _pair_outputs(encoder, head, bank.images, v, bank.goals[g], False)
+        out, feats = pair_outputs(encoder, head, bank.images, v, bank.goals[g], False)
         for k in OUTPUTS:
             outs[k].append(out[k].numpy())
         for k, arr in bank.targets.items():
@@ -284,7 +285,7 @@ def pretrain(cfg: DictConfig, command: str) -> dict | None:
         )
     if cfg.get("torch_threads"):
         torch.set_num_threads(int(cfg.torch_threads))
-    encoder, head = _build(cfg)
+    encoder, head = build_pretrain_model(cfg)
     opt = _optimizer(cfg, encoder, head)
     state = _load_checkpoint(out_dir, fingerprint, legacy)
     start, history = 0, []

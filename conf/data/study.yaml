@@ -1,6 +1,6 @@
 # The experiments/ study: the quickstart recipe scaled up so that collect + features +
 # train (Transformer, BC-GRU, context sweep, seeds) + online evaluation fit a CPU budget
-# (experiments/README.md trains on it with datamodule.batch_size=32).
+# (experiments/study1/README.md trains on it with datamodule.batch_size=32).
 # Self-contained (not `defaults: [quickstart]`) so that later quickstart changes cannot alter it.
 # Dataset spec (read by ignav.collect, ignav.features and ignav.train): scene seed ranges per split
 # are disjoint (unseen test scenes).

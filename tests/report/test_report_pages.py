@@ -145,7 +145,7 @@ def test_the_page_is_self_contained_and_shows_every_section(results_tree):
 
 
 def test_the_study_folder_is_read_from_its_csv_layouts():
-    found = discover([ROOT / "experiments"])
+    found = discover([ROOT / "experiments" / "study1"])
     names = {r.name for r in found.runs}
     assert {"table2_results", "table3_ctx_0", "fig5_window_accuracy_gru"} <= names
     assert "topk_sweep [sampling.k=1]" in names

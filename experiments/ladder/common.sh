@@ -12,7 +12,7 @@ D=$IGNAV_ROOT/data
 TRAIN="data=study model=transformer_small datamodule.batch_size=32 logger=csv build_data=false trainer.max_epochs=20 trainer.enable_progress_bar=false"
 EVAL="data=study logger=none num_threads=1 progress=false video.num_episodes=0"
 FUSED="encoder=fused_cnn_gridhouse"
-# The rows: each adds one change to the row above (README.md says why r5 branches off).
+# The rows: each adds one change to the row above (README.md, "The rows", says why r5 branches off).
 R0="data.name=study encoder=tiny"                                     # tiny, random weights, oracle data
 R1="data.name=study_fusedpt $FUSED"                                   # + GridHouse-pretrained goal-fused CNN (frozen)
 R2="data.name=study_explorer_fusedpt $FUSED"                          # + the exploring expert's data

@@ -1,7 +1,7 @@
 #!/bin/bash
 # The paper's claims re-tested on the best recipe that the ladder had when this ran: row r3 (the
 # shipped goal-fused encoder, frozen; the exploring expert's data; T = 32), chosen over r2 on the
-# 192-episode val split (README.md). Rows are "$O/<name>/s<seed>" like the ladder's.
+# 192-episode val split (README.md, "How to read every number here"). Rows are "$O/<name>/s<seed>" like the ladder's.
 #   gru:   the BC-GRU on the same data and windows, test k = 2 and k = 1; seed 0 first (a 4.1 M
 #          parameter GRU at T = 32 trains for about 20 min here), seeds 1, 2 last, as time allows
 #   ctxT:  the Transformer at T = 2, 4, 16 (T = 8 is r2, T = 32 is r3), seed 0, test k = 2

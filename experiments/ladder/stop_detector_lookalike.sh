@@ -2,7 +2,7 @@
 # Hard negatives from the goal image's look-alike places: sdroom24's recipe (room = 24 views per
 # goal) plus, per goal, the 16 grid views at least 2 m away whose colours are closest to the goal
 # image's (`detector.pairs.lookalike=16`), because ignav.analysis.lookalike finds such places for most
-# goals that face a wall up close, where the detector stops early (README: "Look-alike goals").
+# goals that face a wall up close, where the detector stops early (questions/lookalike.md).
 #   stop_detector_lookalike.sh train        python -m ignav.stop_detector, 8000 steps, into
 #                                           $IGNAV_ROOT/outputs/stop_detector/sdlook16
 #   stop_detector_lookalike.sh val T...     r4o seed 0 on the val16 episodes at each threshold T,

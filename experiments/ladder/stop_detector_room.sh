@@ -1,7 +1,7 @@
 #!/bin/bash
 # More views of the goal's own room for the stop detector: sd8000r's recipe with room = 24 views
 # per goal (8 before), because 53 of its 60 premature stops on val16 were in the goal's room,
-# most facing 120-180 degrees away from the goal heading (README: "More of the goal's room").
+# most facing 120-180 degrees away from the goal heading (questions/look_around.md).
 #   stop_detector_room.sh train [STEPS]  python -m ignav.stop_detector, 8000 steps (or STEPS: a
 #                                        finished run raised to more steps goes on), into
 #                                        $IGNAV_ROOT/outputs/stop_detector/sdroom24

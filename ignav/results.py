@@ -5,6 +5,7 @@
     pool = pool_seeds([load_eval_run(d) for d in seed_dirs])  # one setting, several seeds
     pooled(pool, "success", path_type="curved")              # (mean, ci_low, ci_high)
     replay(run, hook)                                        # the recorded actions, through the env
+    offline_results("outputs/train/runs/<stamp>")            # a train run's offline test rows
 
 It reads through `ignav.report.runs` (the run's folder, config and summary) and
 `ignav.eval.tables.read_jsonl` (its episodes), so there is one reader of result files.
@@ -79,6 +80,21 @@ def run_config(run_dir):
     if found is None:
         raise IgnavError(f"{run_dir} holds no run config (config.yaml or .hydra/config.yaml)")
     return found[0]
+
+
+def offline_results(run_dir) -> list[dict]:
+    """A finished train run's offline test rows (test_accuracy.csv: path_type, difficulty,
+    accuracy, steps; the last row is path_type "all"); IgnavError (naming it, and why) otherwise."""
+    d = Path(run_dir)
+    if not d.is_dir():
+        raise IgnavError(f"{d} is not a folder: pass an ignav.train run folder")
+    try:
+        run = read_run(d)
+    except IgnavError as err:
+        raise IgnavError(f"{d}: {err}") from None
+    if run.kind != "train":
+        raise IgnavError(f"{d} is an {run.kind} run: pass an ignav.train run folder")
+    return run.offline
 
 
 def load_eval_run(run_dir) -> EvalRun:

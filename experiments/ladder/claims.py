@@ -11,7 +11,6 @@ histograms (Figure 6). Pooling and CIs as table.py.
 
 from __future__ import annotations
 
-import csv
 import shutil
 import sys
 from pathlib import Path
@@ -19,7 +18,9 @@ from pathlib import Path
 import numpy as np
 from table import _ci, episodes, offline, pooled  # experiments/ladder/table.py
 
+from ignav.errors import IgnavError
 from ignav.eval.metrics import PREMATURE_STOP_MODES
+from ignav.results import offline_results
 
 CATS = [(p, d) for p in ("straight", "curved") for d in ("easy", "medium", "hard")]
 MODELS = [("Transformer (r3)", "r3"), ("BC-GRU", "gru")]
@@ -65,11 +66,11 @@ def table3(root: Path) -> str:
     for label, row in MODELS:
         accs = []
         for p in seed_dirs(root, row):
-            path = p / "train" / "test_accuracy.csv"
-            if path.exists():
-                with path.open() as f:
-                    accs.append({(r["path_type"], r["difficulty"]): float(r["accuracy"])
-                                 for r in csv.DictReader(f)})  # fmt: skip
+            try:
+                rows = offline_results(p / "train")
+            except IgnavError:  # not finished yet
+                continue
+            accs.append({(r["path_type"], r["difficulty"]): float(r["accuracy"]) for r in rows})
         if not accs:
             continue
         keys = [*CATS, ("all", "all")]

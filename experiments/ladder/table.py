@@ -27,7 +27,7 @@ import numpy as np
 from ignav.errors import IgnavError
 from ignav.eval.metrics import FAILURE_MODES
 from ignav.results import episodes as run_episodes
-from ignav.results import pooled
+from ignav.results import offline_results, pooled
 
 # (row, what it adds, the expert whose labels it learns from)
 ROWS = [
@@ -67,11 +67,10 @@ EXPERT = {
 
 def offline(train: Path) -> dict | None:
     """Test accuracy and STOP recall/precision of one training run (None if it has not finished)."""
-    acc = train / "test_accuracy.csv"
-    if not acc.exists():
+    try:
+        total = next(r for r in offline_results(train) if r["path_type"] == "all")
+    except IgnavError:  # not finished yet
         return None
-    with acc.open() as f:
-        total = next(r for r in csv.DictReader(f) if r["path_type"] == "all")
     if (conf := train / "test_confusion.csv").exists():
         with conf.open() as f:
             stop = {r[0]: float(r[1]) for r in csv.reader(f) if r[0].startswith("stop_")}

@@ -18,14 +18,16 @@ A row or seed that has not run yet is shown as missing, never filled in.
 from __future__ import annotations
 
 import csv
-import json
 import re
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from ignav.eval.metrics import FAILURE_MODES, bootstrap_ci
+from ignav.errors import IgnavError
+from ignav.eval.metrics import FAILURE_MODES
+from ignav.results import episodes as run_episodes
+from ignav.results import offline_results, pooled
 
 # (row, what it adds, the expert whose labels it learns from)
 ROWS = [
@@ -65,11 +67,10 @@ EXPERT = {
 
 def offline(train: Path) -> dict | None:
     """Test accuracy and STOP recall/precision of one training run (None if it has not finished)."""
-    acc = train / "test_accuracy.csv"
-    if not acc.exists():
+    try:
+        total = next(r for r in offline_results(train) if r["path_type"] == "all")
+    except IgnavError:  # not finished yet
         return None
-    with acc.open() as f:
-        total = next(r for r in csv.DictReader(f) if r["path_type"] == "all")
     if (conf := train / "test_confusion.csv").exists():
         with conf.open() as f:
             stop = {r[0]: float(r[1]) for r in csv.reader(f) if r[0].startswith("stop_")}
@@ -82,16 +83,11 @@ def offline(train: Path) -> dict | None:
 
 
 def episodes(run: Path) -> list[dict] | None:
-    path = run / "episodes.jsonl"
-    if not (run / "results.md").exists() or not path.exists():
+    """The evaluate run's episode records (ignav.results), None while it has not finished."""
+    try:
+        return run_episodes(run)
+    except IgnavError:
         return None
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
-
-
-def pooled(eps: list[dict], key: str, path_type: str | None = None) -> tuple[float, float, float]:
-    v = [float(e[key]) for e in eps if path_type in (None, e["path_type"])]
-    lo, hi = bootstrap_ci(v)
-    return float(np.mean(v)), lo, hi
 
 
 def row_figures(root: Path, row: str) -> dict:

@@ -23,10 +23,10 @@ from hydra import compose, initialize_config_dir
 from ignav import CONF_DIR
 from ignav.data.pairs import PairSampler
 from ignav.models.pretrainer import (
-    _build,
     _optimizer,
-    _pair_config,
     _set_lr,
+    build_pretrain_model,
+    pretrain_pair_config,
     scene_ranges,
     train_step,
 )
@@ -40,10 +40,10 @@ def _measure(overrides: list[str], periods: int) -> dict:
         cfg = compose("pretrain", overrides=overrides)
     p = cfg.pretrain
     torch.set_num_threads(int(cfg.torch_threads))
-    encoder, head = _build(cfg)
+    encoder, head = build_pretrain_model(cfg)
     opt = _optimizer(cfg, encoder, head)
     sampler = PairSampler(
-        _pair_config(cfg),
+        pretrain_pair_config(cfg),
         scene_ranges(cfg)[0],
         slots=int(p.slots),
         refresh_every=int(p.refresh_every),

@@ -26,7 +26,7 @@ def main(cfg: DictConfig) -> float:
 
         from ignav.eval.checkpoints import follow_checkpoint_data
         from ignav.eval.online import evaluate
-        from ignav.eval.publish import evaluate_config, print_and_log
+        from ignav.utils.publish import evaluate_config, print_and_log
 
         torch.manual_seed(int(cfg.eval.online.seed))
         if cfg.get("num_threads"):

@@ -41,7 +41,7 @@ def tiny_data_dir(tmp_path_factory) -> Path:
     from hydra import compose, initialize_config_dir
     from hydra.utils import instantiate
 
-    from ignav.train import ensure_data
+    from ignav.training import ensure_data
 
     root = tmp_path_factory.mktemp("tiny_data")
     conf = Path(__file__).parents[1] / "conf"

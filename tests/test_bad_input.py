@@ -103,7 +103,7 @@ def test_collect_refuses_an_out_that_is_the_dataset_folder(tmp_path):
 
 
 def test_collect_split_refuses_an_empty_dataset(tmp_path):
-    from ignav.collect import collect_split
+    from ignav.data.collection import collect_split
 
     with pytest.raises(IgnavError, match="count"):
         collect_split(collect_cfg(tmp_path, "data.scenes.val.count=0"), "val")
@@ -112,7 +112,7 @@ def test_collect_split_refuses_an_empty_dataset(tmp_path):
 
 @pytest.mark.slow
 def test_collect_rebuilds_a_lost_episode_file_from_its_store(tmp_path):
-    from ignav.collect import collect_split
+    from ignav.data.collection import collect_split
 
     cfg = collect_cfg(tmp_path, "data.scenes.val.count=1")
     store = collect_split(cfg, "val")
@@ -135,7 +135,7 @@ def test_train_resumes_from_a_run_directory_like_evaluate(tmp_path):
     from omegaconf import OmegaConf
 
     from ignav.eval.checkpoints import resolve_checkpoint
-    from ignav.train import resume_config
+    from ignav.training import resume_config
 
     run = tmp_path / "run"
     (run / "checkpoints").mkdir(parents=True)

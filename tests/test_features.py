@@ -10,11 +10,12 @@ import torch
 from hydra import compose, initialize_config_dir
 
 import ignav.data.features_cache as cache_mod
-import ignav.features as features
+import ignav.data.featurize as features
 from ignav.data.features_cache import feature_attrs, feature_keys, load_features
 from ignav.data.store import TrajectoryStore, TrajectoryStoreWriter
 from ignav.errors import IgnavError
 from ignav.models.encoder import build_encoder
+from ignav.training import feature_job
 
 CONF = str(Path(__file__).resolve().parents[1] / "conf")
 
@@ -178,14 +179,14 @@ def test_app_builds_every_split_and_reports_missing_stores(tmp_path, capsys):
     for split in ("train", "val"):
         make_store(data_dir / f"{split}.zarr", steps=(5, 6))
     with pytest.raises(IgnavError, match=r"no trajectory store.*collect data=smoke split=test"):
-        features.run(cfg)
+        feature_job(cfg)
     make_store(data_dir / "test.zarr", steps=(4,))
-    keys = features.run(cfg)
+    keys = feature_job(cfg)
     assert len(set(keys)) == 1 and "cached in" in capsys.readouterr().out
     for split in ("train", "val", "test"):
         assert feature_keys(TrajectoryStore.open(data_dir / f"{split}.zarr")) == keys[:1]
     # A second run finds the cache complete and leaves it alone.
-    assert features.run(cfg) == keys
+    assert feature_job(cfg) == keys
 
 
 def test_prefetch_surfaces_reader_errors():

@@ -312,10 +312,9 @@ def test_the_manifest_command_reproduces_the_start_of_the_shipped_pretraining(tm
 def test_features_and_training_run_on_pretrained_weights(pretrained, tiny_data_dir, tmp_path):
     import shutil
 
-    import ignav.features as features
     from ignav.data.features_cache import feature_keys
     from ignav.data.store import TrajectoryStore
-    from ignav.train import run
+    from ignav.training import feature_job, run
 
     out, _ = pretrained
     data = tmp_path / "smoke"
@@ -341,7 +340,7 @@ def test_features_and_training_run_on_pretrained_weights(pretrained, tiny_data_d
                 *enc,
             ],
         )
-    (key,) = set(features.run(fcfg))
+    (key,) = set(feature_job(fcfg))
     assert key.startswith("tiny.pt-") and key in feature_keys(
         TrajectoryStore.open(data / "train.zarr")
     )

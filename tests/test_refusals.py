@@ -142,7 +142,8 @@ def test_collect_refuses_bad_sim_settings_before_any_work(tmp_path):
     )  # fmt: skip
     _refused(proc, "sim.hfov_deg=0 is not valid (horizontal field of view in degrees)")
     assert list(tmp_path.iterdir()) == []  # no .val.zarr.work/job.json, no run folder
-    from ignav.collect import collect_split  # the same refusal for a direct call (ignav.train)
+    # The same refusal for a direct call (ignav.training.ensure_data).
+    from ignav.data.collection import collect_split
 
     with pytest.raises(IgnavError, match=r"hfov_deg must be a number in \[1, 170\]"):
         collect_split(collect_cfg(tmp_path, "sim.hfov_deg=0"), "val")

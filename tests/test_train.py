@@ -13,7 +13,7 @@ from hydra import compose, initialize_config_dir
 from hydra.core.hydra_config import HydraConfig
 
 from ignav.errors import IgnavError
-from ignav.train import resume_config, run
+from ignav.training import resume_config, run
 
 ROOT = Path(__file__).parents[1]
 CONF = str(ROOT / "conf")

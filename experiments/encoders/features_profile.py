@@ -20,8 +20,8 @@ import zarr
 from zarr.codecs import BloscCodec, ZstdCodec
 
 from ignav.bench import features as bench
+from ignav.data.featurize import build_features
 from ignav.data.store import TrajectoryStore
-from ignav.features import build_features
 from ignav.models.encoder import build_encoder
 
 CODECS = {

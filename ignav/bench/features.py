@@ -135,7 +135,7 @@ def _bare(encoder, frames: torch.Tensor, goals: torch.Tensor | None) -> tuple[fl
 
 
 def _job(encoder, store_path: Path) -> tuple[float, float]:
-    from ignav.features import build_features
+    from ignav.data.featurize import build_features
 
     shutil.rmtree(store_path / "features", ignore_errors=True)
     return _timed(lambda: build_features(store_path, encoder, BATCH, progress=False))
@@ -144,8 +144,8 @@ def _job(encoder, store_path: Path) -> tuple[float, float]:
 def _reads(store_path: Path, fused: bool) -> tuple[float, float]:
     """The feature job's image reads alone: its read pieces of frames (with their goals for a
     goal-fused encoder), then the goals."""
+    from ignav.data.featurize import _frames_reader, _pieces, read_size
     from ignav.data.store import TrajectoryStore
-    from ignav.features import _frames_reader, _pieces, read_size
 
     def go():
         store = TrajectoryStore.open(store_path)
@@ -167,8 +167,8 @@ def run(
 ) -> dict:
     """Measure job and bare images/s for the quickstart encoder (or the one `overrides` or
     IGNAV_BENCH_ENCODER configure) on `device`; returns the figures."""
+    from ignav.data.featurize import resolve_device
     from ignav.data.store import TrajectoryStore
-    from ignav.features import _resolve_device
     from ignav.models.encoder import build_encoder
 
     over = budget.over if budget is not None else (lambda: False)
@@ -179,7 +179,7 @@ def run(
         if overrides is None:
             overrides = os.environ.get("IGNAV_BENCH_ENCODER", "").split(",")
         overrides = [o for o in overrides if o]
-        torch_device = _resolve_device(device)
+        torch_device = resolve_device(device)
         encoder = build_encoder(_compose(tmp, *overrides).encoder).to(torch_device)
         store = TrajectoryStore.open(store_path)
         goal_images = store.read_goals("rgb", slice(None))

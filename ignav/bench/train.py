@@ -180,14 +180,14 @@ def _measure_e2e(
 
 def run_e2e(quick: bool = False, device: str = "cpu", over=_never, tiny: bool = False) -> dict:
     """End-to-end figures of the quickstart-size goal-fused CNN + decoder at 64x64."""
-    from ignav.features import _resolve_device
+    from ignav.data.featurize import resolve_device
 
     torch.set_num_threads(1)
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
         overrides = ["+experiment=e2e_fused_cnn", "model=transformer_small"]
         cfg = compose("train", overrides=[*overrides, *(TINY_POLICY if tiny else ())])
     torch.manual_seed(0)
-    module = instantiate(cfg.model).to(_resolve_device(device))
+    module = instantiate(cfg.model).to(resolve_device(device))
     size = int(cfg.encoder.image_size)
     with tempfile.TemporaryDirectory(prefix="ignav-bench-e2e-") as tmp:
         path = Path(tmp) / "train.zarr"
@@ -255,7 +255,7 @@ def run(
     encoder: str | None = None,
 ) -> dict:
     """Measure both variants side by side (and cached training per T); return the figures."""
-    from ignav.features import _resolve_device
+    from ignav.data.featurize import resolve_device
 
     logging.getLogger("ignav.models.encoder").setLevel(logging.ERROR)  # the random-weights warning
     # One intra-op thread, as training runs by default (torch_threads=1): on shared cores
@@ -266,7 +266,7 @@ def run(
         encoder = "dinov2_vits14_reg" if quick else "dinov2_vitb14_reg"
     cfg = _compose(encoder, T, TINY_POLICY if tiny else ())
     torch.manual_seed(0)
-    module = instantiate(cfg.model).to(_resolve_device(device))
+    module = instantiate(cfg.model).to(resolve_device(device))
     key, dim = module.encoder.key, module.encoder.dim
     cached_steps, fly_steps = (3, 1) if tiny else (20, 2) if quick else (50, 4)
     with tempfile.TemporaryDirectory(prefix="ignav-bench-train-") as tmp:

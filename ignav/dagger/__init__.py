@@ -2,6 +2,6 @@
 
 `python -m ignav.dagger` (this package's `__main__`) runs the rounds; `rounds` holds the plan (β
 schedule, run-folder layout, fingerprint, each round's episodes), `rollout` the labelling rollouts
-and the shard writer, `loop` the rounds themselves (train with ignav.train, measure), `table` the
+and the shard writer, `loop` the rounds themselves (train with ignav.training, measure), `table` the
 per-round table and plot.
 """

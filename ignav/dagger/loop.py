@@ -1,7 +1,7 @@
 """The DAgger loop: check everything, then per round roll out, label, cache features, train, measure.
 
 Round 0 is the expert store: with `dagger.round0_ckpt` its policy is that checkpoint, otherwise
-round 0 trains one on the store with ignav.train's machinery (`ignav.train.run`, as every round
+round 0 trains one on the store with ignav.train's machinery (`ignav.training.run`, as every round
 does). Round r >= 1 rolls out round r-1's policy on fresh train-scene episodes (ignav.dagger.rollout;
 its shards in parallel with joblib, or as submitit jobs on a cluster with `dagger.launcher=submitit`;
 each shard caches the learner's own features of its new frames, the configured encoder's, and
@@ -170,7 +170,7 @@ def _plan(cfg: DictConfig) -> dict:
 def _check_fits(model_cfg: DictConfig, ckpt: str) -> None:
     """Refuse a round-0 checkpoint that the configured model cannot load (other model.* settings,
     e.g. model.inputs), before round 1 has rolled anything out."""
-    from ignav.train import init_weights
+    from ignav.training import init_weights
     from ignav.utils.instantiate import instantiate
 
     fix = "the rounds fine-tune it: give the model.* settings of its run (its config.yaml)"
@@ -379,7 +379,7 @@ def _submit_shards(scfg, tasks: list[dict]) -> list[dict]:
 
 def _cache_features(plan, r: int) -> None:
     """The configured encoder's features for round r's new shards (resumable per shard)."""
-    from ignav.features import build_features
+    from ignav.data.featurize import build_features
 
     root = plan["root"]
     for i in range(plan["shards"]):
@@ -404,9 +404,9 @@ def train_config(cfg, out_dir: Path, data_dir: Path, init: str | None, epochs: i
 
 
 def _train(cfg, root: Path, r: int, init: str | None, epochs: int) -> str:
-    """Train round r's policy with ignav.train; returns its checkpoint (best val/acc, else last)."""
+    """Train round r's policy with ignav.training.run; returns its checkpoint (best val/acc, else last)."""
     from ignav.eval.checkpoints import resolve_checkpoint
-    from ignav.train import run as train_run
+    from ignav.training import run as train_run
 
     out = R.round_dir(root, r) / "train"
     marker = out / "done.json"

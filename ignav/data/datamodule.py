@@ -9,7 +9,7 @@ per batch, or, with `image_size` set, every frame and goal of a split read once,
 antialiased, as the encoders resize) to image_size x image_size and held in memory as uint8.
 With `inputs` (the model's `model.inputs`, names of ignav.task.STEP_INPUTS) batches also carry
 `step_inputs` [B, T, E], computed by ignav.sim.step_inputs from the store's frame poses, collisions
-and goal poses. With `goal_distance=True` (set by ignav.train when the model has a goal-distance
+and goal poses. With `goal_distance=True` (set by ignav.training when the model has a goal-distance
 head) batches also carry each step's geodesic distance to the goal (`goal_distance`), computed from
 the scenes and cached in `distance_cache_dir`.
 """
@@ -36,7 +36,6 @@ from ignav.data.windows import (
     passthrough,
 )
 from ignav.errors import IgnavError
-from ignav.models.in_view import load_probe, probe_input, probe_inputs_problem
 from ignav.sim.step_inputs import (
     IN_VIEW_INPUTS,
     bearing_noise_radians,
@@ -45,7 +44,6 @@ from ignav.sim.step_inputs import (
     turn_goal_bearing,
 )
 from ignav.task import DIFFICULTIES, PATH_TYPES, SPLITS
-
 
 
 def _codes(values: np.ndarray, names: Sequence[str], what: str) -> np.ndarray:
@@ -78,7 +76,7 @@ class TrajectoryDataModule(L.LightningDataModule):
         source: "features" (cached) or "images" (raw frames, encoded by the module).
         image_size: with source="images", hold the split's images in memory at this size (None:
             read full-size frames from the store per batch).
-        inputs: per-step extra policy inputs (ignav.task.STEP_INPUTS names; ignav.train passes
+        inputs: per-step extra policy inputs (ignav.task.STEP_INPUTS names; ignav.training passes
             the model's `inputs`), served as `step_inputs` [B, T, E].
         goal_distance: batches carry `goal_distance` [B,T] (ignav.data.distances).
         distance_cache_dir: where those distances are cached (None: recomputed every run).
@@ -88,11 +86,11 @@ class TrajectoryDataModule(L.LightningDataModule):
         bearing_noise_deg: std (degrees) of a fixed Gaussian error per frame on the goal's bearing
             in a goal input (ignav.sim.step_inputs.BEARING_PAIRS; every split; 0: exact).
             Rollouts take theirs from `eval.bearing_noise_deg`.
-        in_view_probe: a probe directory (`python -m ignav.eval.in_view_probe`, fitted on this
-            encoder's features): the in-view bit of `inputs=[goal_in_view]` comes from the probe
-            on each frame's cached features, every split, instead of the simulator, so a policy
-            trains on what its camera's detector says (rollouts: `eval.in_view_probe`). Cached
-            features only.
+        frame_bits: {input: {split: bool [N]}}: the bits of a one-bit input (`goal_in_view` or
+            `goal_overlap`) for every frame of each split's store, given by the caller instead of
+            the simulator's: `datamodule.in_view_probe`'s bits, an in-view probe on the frames'
+            cached features (`ignav.training.probe_frame_bits`), so a policy trains on what its
+            camera's detector says (rollouts: `eval.in_view_probe`).
     """
 
     def __init__(
@@ -112,7 +110,7 @@ class TrajectoryDataModule(L.LightningDataModule):
         distance_cache_dir: str | None = None,
         windows_per_trajectory: int | str = 1,
         bearing_noise_deg: float = 0.0,
-        in_view_probe: str | None = None,
+        frame_bits: dict | None = None,
     ):
         super().__init__()
         try:
@@ -129,21 +127,7 @@ class TrajectoryDataModule(L.LightningDataModule):
         self.goal_distance, self.distance_cache_dir = bool(goal_distance), distance_cache_dir
         if source not in ("features", "images"):
             raise IgnavError(f"datamodule.source={source!r}: choose 'features' or 'images'")
-        self.probe, self.probe_input = None, None
-        if in_view_probe:
-            problem = probe_inputs_problem(self.inputs) or (
-                "it reads cached features, not images" if source == "images" else None
-            )
-            if problem:
-                raise IgnavError(
-                    f"datamodule.in_view_probe: {problem}; train with model.inputs=[goal_in_view] (or "
-                    "[goal_overlap]) "
-                    "on cached features, or leave datamodule.in_view_probe=null"
-                )
-            self.probe, manifest = load_probe(
-                in_view_probe, encoder_key, "datamodule.in_view_probe", inputs=self.inputs
-            )
-            self.probe_input = probe_input(manifest)
+        self.frame_bits = dict(frame_bits or {})
         if context_length < 1 or batch_size < 1:
             raise IgnavError("datamodule.context_length and datamodule.batch_size must be >= 1")
         self.dir, self.encoder_key = Path(dir), encoder_key
@@ -203,9 +187,8 @@ class TrajectoryDataModule(L.LightningDataModule):
         labels = torch.from_numpy(
             store.read_frames("expert_action", 0, store.num_frames).astype(np.int64)
         )
-        # Cached features are read once: the probe's in-view bits come from the same arrays.
         features = None if self.source == "images" else load_features(store, self.encoder_key)
-        extra = self._step_inputs(store, split, features) if self.inputs else None
+        extra = self._step_inputs(store, split) if self.inputs else None
         dist = None
         if self.goal_distance:
             dist = torch.from_numpy(goal_distances(store, self.distance_cache_dir))
@@ -235,11 +218,11 @@ class TrajectoryDataModule(L.LightningDataModule):
             distances=dist,
         )
 
-    def _step_inputs(self, store: TrajectoryStore, split: str, features) -> torch.Tensor:
+    def _step_inputs(self, store: TrajectoryStore, split: str) -> torch.Tensor:
         """Per-frame extra inputs [N, E] of `self.inputs` from the store's poses and collisions
-        (`features`: the store's cached (frames, goals), None for an image source);
-        with `bearing_noise_deg`, each frame's goal bearing moved by one fixed Gaussian draw
-        (seeded by the seed and the split), as from an imperfect goal locator."""
+        (a one-bit input's bits from `frame_bits` where given); with `bearing_noise_deg`, each
+        frame's goal bearing moved by one fixed Gaussian draw (seeded by the seed and the split),
+        as from an imperfect goal locator."""
         n = store.num_frames
         episode = store.read_frames("episode_index", 0, n)
         values = frame_step_inputs(
@@ -250,10 +233,10 @@ class TrajectoryDataModule(L.LightningDataModule):
             episode,
             store.read_goals("position", slice(None)),
             store.read_goals("heading", slice(None)),
-            self._bits(store, episode, features, "goal_in_view", goal_in_view_frames)
+            self._bits(store, split, "goal_in_view", goal_in_view_frames)
             if set(IN_VIEW_INPUTS) & set(self.inputs)
             else None,
-            self._bits(store, episode, features, "goal_overlap", goal_overlap_frames)
+            self._bits(store, split, "goal_overlap", goal_overlap_frames)
             if "goal_overlap" in self.inputs
             else None,
         )
@@ -262,17 +245,19 @@ class TrajectoryDataModule(L.LightningDataModule):
             values = turn_goal_bearing(values, self.inputs, rng.normal(0.0, self.bearing_noise, n))
         return torch.from_numpy(values)
 
-    def _bits(self, store, episode: np.ndarray, features, name: str, simulator) -> np.ndarray:
+    def _bits(self, store, split: str, name: str, simulator) -> np.ndarray:
         """[N]: each frame's values behind input `name`'s bit: `simulator(store)` (in-view bits or
-        view overlaps), or the bits of a probe of `name` on the frames' cached `features` (the
-        probe refuses an image source in __init__)."""
-        if self.probe is None or self.probe_input != name:
+        view overlaps), or the caller's `frame_bits[name][split]`."""
+        if name not in self.frame_bits:
             return simulator(store)
-        x, g = (torch.from_numpy(a) for a in features)
-        ep = torch.from_numpy(episode)
-        return torch.cat(
-            [self.probe.in_view(x[i], g[ep[i]]) for i in torch.arange(len(x)).split(65536)]
-        ).numpy()
+        bits = self.frame_bits[name].get(split)
+        if bits is None or len(bits) != store.num_frames:
+            got = "none" if bits is None else f"{len(bits)}"
+            raise IgnavError(
+                f"frame_bits[{name!r}][{split!r}]: {got} bits for the {store.num_frames} frames of "
+                f"{self.store_path(split)}"
+            )
+        return np.asarray(bits)
 
     def label_counts(self, split: str) -> np.ndarray:
         """How often each expert action is the target over the split's (filtered) steps [4]."""
@@ -317,7 +302,6 @@ class TrajectoryDataModule(L.LightningDataModule):
 
     def test_dataloader(self) -> DataLoader:
         return self._loader("test", "sequential")
-
 
     def _images(self, store: TrajectoryStore):
         if self.image_size is None:

@@ -85,7 +85,7 @@ def job_configs(cfg, jobs: list[list[str]], ckpt, sweep_dir: Path) -> list:
 
 def _evaluate_defaults():
     """`ignav.evaluate`'s composed config (inside an app, from its config search path; called
-    outside one, as tests call `ignav.train.run`, from the same conf/ that `ignav.train` reads)."""
+    outside one, as tests call `ignav.training.run`, from the same conf/ that `ignav.train` reads)."""
     from hydra import compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
@@ -95,14 +95,6 @@ def _evaluate_defaults():
         return compose(config_name="evaluate")
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):  # what the apps read
         return compose(config_name="evaluate")
-
-
-def check_jobs(cfg, jobs: list[list[str]]) -> None:
-    """Refuse bad swept values before training (the evaluate schema on each job's config)."""
-    from ignav.config_schema import validate_app
-
-    for job_cfg in job_configs(cfg, jobs, None, Path(".")):
-        validate_app(job_cfg, "evaluate")
 
 
 def run_eval_sweep(cfg, jobs: list[list[str]], ckpt, run_dir: Path) -> Path | None:

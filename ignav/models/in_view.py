@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import torch
 from torch import nn
 
@@ -63,6 +64,17 @@ class InViewProbe(nn.Module):
     ) -> torch.Tensor:
         """bool [B]: the probe says the goal is in view (its probability above `threshold`)."""
         return torch.sigmoid(self(frames, goals)) > threshold
+
+
+def frame_bits(probe: InViewProbe, frames, goals, episode) -> np.ndarray:
+    """bool [N]: the probe's bit for each stored frame, from the frames' cached features [N, D],
+    the goals' [E, D] and each frame's episode [N] (numpy arrays, as a store's feature cache holds
+    them); what `datamodule.in_view_probe` trains on."""
+    x, g = torch.from_numpy(frames), torch.from_numpy(goals)
+    ep = torch.from_numpy(episode)
+    return torch.cat(
+        [probe.in_view(x[i], g[ep[i]]) for i in torch.arange(len(x)).split(65536)]
+    ).numpy()
 
 
 def probe_input(manifest: dict) -> str:

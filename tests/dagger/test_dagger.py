@@ -56,7 +56,7 @@ def _cfg(data_dir: Path, out: Path, *overrides):
 @pytest.fixture(scope="module")
 def ckpt(tiny_data_dir, tmp_path_factory):
     """A one-epoch smoke policy trained on the smoke store (the round-0 checkpoint)."""
-    from ignav.train import run
+    from ignav.training import run
 
     out = tmp_path_factory.mktemp("round0")
     cfg = _cfg(tiny_data_dir, out)
@@ -68,7 +68,7 @@ def ckpt(tiny_data_dir, tmp_path_factory):
 def test_offline_accuracy_feeds_a_policy_its_step_inputs(tiny_data_dir, tmp_path):
     # A policy with per-step inputs (privileged goal pose + bump sensor) is scored offline on
     # windows that carry them, the same accuracy its own training validation measured.
-    from ignav.train import run
+    from ignav.training import run
 
     cfg = _cfg(tiny_data_dir, tmp_path, "model.inputs=[goal_pose,collided]")
     out = loop.train_config(cfg, tmp_path / "run", tiny_data_dir, None, 1)
@@ -410,7 +410,7 @@ def test_round_shards_open_beside_the_expert_store_as_one_dataset(tiny_data_dir,
 
 
 def test_init_weights_fine_tunes_from_a_checkpoint_and_refuses_another_model(ckpt, tmp_path):
-    from ignav.train import init_weights
+    from ignav.training import init_weights
     from ignav.utils.instantiate import instantiate
 
     cfg = _cfg(tmp_path, tmp_path)

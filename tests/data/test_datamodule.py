@@ -30,7 +30,7 @@ def write_store(path: Path, num_steps, seed=0, features=True) -> None:
         path, num_steps, S, seed=seed, action_probs=[0.05, 0.65, 0.15, 0.15], attrs={"data_name": "fake"}
     )
     if features:
-        from ignav.features import build_features
+        from ignav.data.featurize import build_features
 
         build_features(path, _FakeEncoder(), batch_size=64, progress=False)
 

@@ -123,27 +123,37 @@ def _probe_says(out, key, data_dir) -> np.ndarray:
     return said.astype(np.float32)
 
 
-def test_training_frames_take_their_in_view_bit_from_the_probe(probe_dir, tiny_data_dir):
-    from ignav.data.datamodule import TrajectoryDataModule
+def _datamodule(data_dir, key, probe, inputs, **settings):
+    """The training datamodule of `datamodule.in_view_probe=<probe>` (`ignav.training`'s: the
+    probe's bits computed there, handed to the datamodule as data)."""
+    from omegaconf import OmegaConf
 
+    from ignav.training import make_datamodule
+
+    dm_cfg = OmegaConf.create(
+        {"_target_": "ignav.data.datamodule.TrajectoryDataModule", "dir": str(data_dir),
+         "in_view_probe": None if probe is None else str(probe), **settings}
+    )  # fmt: skip
+    return make_datamodule(dm_cfg, encoder_key=key, inputs=list(inputs))
+
+
+def test_training_frames_take_their_in_view_bit_from_the_probe(probe_dir, tiny_data_dir):
     out, manifest = probe_dir
     key = manifest["encoder_key"]
     names = ["collided", "goal_in_view"]
-    dm = TrajectoryDataModule(str(tiny_data_dir), key, inputs=names, in_view_probe=str(out))
+    dm = _datamodule(tiny_data_dir, key, out, names)
     values = dm.dataset("train").step_inputs.numpy()
     np.testing.assert_array_equal(values[:, 1], _probe_says(out, key, tiny_data_dir))
-    sim = TrajectoryDataModule(str(tiny_data_dir), key, inputs=names).dataset("train").step_inputs
+    sim = _datamodule(tiny_data_dir, key, None, names).dataset("train").step_inputs
     np.testing.assert_array_equal(values[:, 0], sim[:, 0].numpy())  # collided is untouched
     with pytest.raises(IgnavError, match=r"^datamodule\.in_view_probe=.*missing: no probe\.pt"):
-        TrajectoryDataModule(
-            str(tiny_data_dir), key, inputs=names, in_view_probe=str(out) + "missing"
-        )
+        _datamodule(tiny_data_dir, key, str(out) + "missing", names)
     for kwargs, message in (
         ({"inputs": ["goal_bearing_in_view"]}, r"model\.inputs=\[goal_bearing_in_view\]"),
         ({"inputs": ["goal_in_view"], "source": "images"}, "reads cached features, not images"),
     ):
         with pytest.raises(IgnavError, match=rf"datamodule\.in_view_probe: .*{message}"):
-            TrajectoryDataModule(str(tiny_data_dir), key, in_view_probe=str(out), **kwargs)
+            _datamodule(tiny_data_dir, key, out, **kwargs)
 
 
 @pytest.fixture(scope="module")
@@ -156,7 +166,6 @@ def overlap_probe_dir(tiny_data_dir, tmp_path_factory):
 def test_an_overlap_probe_is_fitted_on_overlap_bits_and_gives_only_that_input(
     overlap_probe_dir, probe_dir, tiny_data_dir, tmp_path, tiny_ckpt_dir
 ):
-    from ignav.data.datamodule import TrajectoryDataModule
     from ignav.data.goal_view import goal_in_view_frames, goal_overlap_frames
     from ignav.data.store import TrajectoryStore
     from ignav.eval.checkpoints import load_learned_module
@@ -171,16 +180,12 @@ def test_an_overlap_probe_is_fitted_on_overlap_bits_and_gives_only_that_input(
     assert bits.mean() != pytest.approx(goal_in_view_frames(store).mean())  # another label
     # Training frames of a goal_overlap policy take the probe's bits.
     key = manifest["encoder_key"]
-    dm = TrajectoryDataModule(
-        str(tiny_data_dir), key, inputs=["goal_overlap"], in_view_probe=str(out)
-    )
+    dm = _datamodule(tiny_data_dir, key, out, ["goal_overlap"])
     values = dm.dataset("train").step_inputs.numpy()
     np.testing.assert_array_equal(values[:, 0], _probe_says(out, key, tiny_data_dir))
     # A probe gives the one input it was fitted for: either way round is refused in one line.
     with pytest.raises(IgnavError, match=r"datamodule\.in_view_probe=.*: a probe of goal_overlap"):
-        TrajectoryDataModule(
-            str(tiny_data_dir), key, inputs=["goal_in_view"], in_view_probe=str(out)
-        )
+        _datamodule(tiny_data_dir, key, out, ["goal_in_view"])
     overlap_policy = load_learned_module(tiny_ckpt_dir(["goal_overlap"]))
     in_view_policy = load_learned_module(tiny_ckpt_dir(["goal_in_view"]))
     assert LearnedAgent(overlap_policy, in_view_probe=str(out)).probe is not None

@@ -172,7 +172,7 @@ def test_goal_in_view_frames_and_the_whole_table(tmp_path):
 @pytest.fixture(scope="module")
 def smoke_run(tiny_data_dir, tmp_path_factory):
     """A one-epoch smoke policy (T = 4) trained on the smoke store: its run directory."""
-    from ignav.train import run
+    from ignav.training import run
 
     out = tmp_path_factory.mktemp("predictability_run")
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):

@@ -10,12 +10,12 @@ from hydra.utils import instantiate
 
 from ignav.data.datamodule import TrajectoryDataModule, resize_uint8
 from ignav.data.features_cache import load_features
+from ignav.data.featurize import build_features
 from ignav.data.store import TrajectoryStore
 from ignav.data.synthetic import write_synthetic_store
 from ignav.errors import IgnavError
 from ignav.eval.checkpoints import load_learned_module
 from ignav.eval.rollout import LearnedAgent
-from ignav.features import build_features
 from ignav.models.augment import ImageAugment
 from ignav.models.fused_cnn import FusedCNNEncoder
 from ignav.models.module import GCBCModule
@@ -84,7 +84,7 @@ def test_frozen_encoders_get_no_gradients_and_stay_out_of_the_optimiser():
 
 
 def test_trainable_encoder_with_cached_features_is_refused_naming_the_override(tmp_path):
-    from ignav.train import run
+    from ignav.training import run
 
     cfg = _cfg("+experiment=e2e_fused_cnn", *TINY, "datamodule.source=features")
     with pytest.raises(IgnavError, match=r"datamodule\.source=images") as err:

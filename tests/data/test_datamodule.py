@@ -108,3 +108,21 @@ def test_constant_baseline(data_dir):
     train, test = dm.label_counts("train"), dm.label_counts("test")
     assert train.sum() == 65 and test.sum() == 72
     assert dm.constant_baseline() == pytest.approx(test[np.argmax(train)] / 72)
+
+
+def test_a_one_bit_input_takes_the_callers_bits_and_refuses_a_wrong_count(data_dir):
+    from ignav.data.store import TrajectoryStore
+
+    n = TrajectoryStore.open(data_dir / "train.zarr").num_frames
+    bits = np.arange(n) % 3 == 0
+    dm = TrajectoryDataModule(
+        str(data_dir), "fake.k", inputs=["goal_in_view"], frame_bits={"goal_in_view": {"train": bits}}
+    )
+    np.testing.assert_array_equal(dm.dataset("train").step_inputs[:, 0].numpy(), bits)
+    for given, what in ((bits[:-1], f"{n - 1} bits"), (None, "none bits")):
+        split_bits = {} if given is None else {"val": given, "train": given}
+        wrong = TrajectoryDataModule(
+            str(data_dir), "fake.k", inputs=["goal_in_view"], frame_bits={"goal_in_view": split_bits}
+        )
+        with pytest.raises(IgnavError, match=rf"frame_bits\['goal_in_view'\]\['train'\]: {what} for"):
+            wrong.dataset("train")

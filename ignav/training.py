@@ -11,9 +11,10 @@
   the probe's in-view bits of every split's frames are computed here and handed to the
   datamodule as data (`probe_frame_bits`).
 
-Resume (`resume_config`): `ckpt_path=<run>/checkpoints/last.ckpt` reloads the run's resolved config (command-line
-`key=value` overrides still apply, config-group changes are refused), writes into the same run
-directory, continues the same W&B run (id in `<run>/wandb_id.txt`) and the same epoch count.
+Resume (`resume_config`): `ckpt_path=<run>/checkpoints/last.ckpt` reloads the run's resolved
+config (command-line `key=value` overrides still apply, config-group changes are refused), writes
+into the same run directory, continues the same W&B run (id in `<run>/wandb_id.txt`) and the same
+epoch count.
 """
 
 from __future__ import annotations

@@ -25,7 +25,7 @@ def main(cfg: DictConfig) -> None:
     with exit_on_error(discard_refused_run_dir):
         if cfg.pretrain.get("objective") == "localizer":  # ColumnNet for localizer=learned
             validate_app(cfg, "pretrain_localizer")
-            from ignav.models.column_trainer import report, train_localizer
+            from ignav.localize.trainer import report, train_localizer
 
             report(cfg, train_localizer(cfg, command_line()))
             return

@@ -8,7 +8,7 @@
 #   python -m ignav.pretrain +experiment=localizer
 experiment_name: localizer
 pretrain:
-  objective: localizer       # ignav.models.column_trainer (not the encoder pretraining)
+  objective: localizer       # ignav.localize.trainer (not the encoder pretraining)
   name: column_net_gridhouse
   steps: 6000
   scenes_per_step: 2         # one batch: pairs_per_scene (goal, view) pairs in each of these scenes

@@ -23,8 +23,8 @@ from ignav.errors import IgnavError
 from ignav.localize import Camera, build_localizer
 from ignav.localize.geometric import STATS, estimate_from_stats, fit_batch
 from ignav.localize.learned import LearnedConfig, analyses
-from ignav.models.column_net import ColumnNet, ColumnNetConfig
 from ignav.localize.trainer import train_localizer
+from ignav.models.column_net import ColumnNet, ColumnNetConfig
 from ignav.models.encoder import ASSETS
 from ignav.sim.env import load_scene
 from ignav.sim.render import Renderer

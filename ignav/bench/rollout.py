@@ -78,12 +78,13 @@ def _measure(
 ) -> dict:
     """Steady-state throughput: `steps` batched steps with every slot busy (finished slots refill),
     timed after `warm` untimed steps."""
-    from ignav.eval.rollout import LearnedAgent, episode_seed, make_env_factory
+    from ignav.agent import Agent, eval_settings
+    from ignav.eval.rollout import episode_seed, make_env_factory
 
     limits = dict.fromkeys(DIFFICULTIES, step_limit)
     make_env = make_env_factory({"step_limits": limits})
     envs = [make_env() for _ in range(batch)]
-    agent = LearnedAgent(module, k=2)
+    agent = Agent.from_config(eval_settings(k=2), module)
     # Enough episodes for the worst case, every slot ending its episode at every step (warm-up
     # steps included): the batch's first episodes plus one per slot and step.
     queue = iter(episodes * (1 + ((warm + steps + 1) * batch) // max(len(episodes), 1)))
@@ -95,7 +96,8 @@ def _measure(
         eps = [next(queue) for _ in slots]
         obs = [envs[s].reset(options={"episode": e})[0] for s, e in zip(slots, eps)]
         sim += time.perf_counter() - t
-        agent.reset(slots, eps, obs, envs, [episode_seed(0, e.episode_id) for e in eps])
+        seeds = [episode_seed(0, e.episode_id) for e in eps]
+        agent.reset({"slot": slots, "seed": seeds, "goal_rgb": [o["goal_rgb"] for o in obs]})
         return obs
 
     slots = list(range(batch))
@@ -108,7 +110,7 @@ def _measure(
             sync()
             t0, sim = time.perf_counter(), 0.0
             agent.timings = dict.fromkeys(agent.timings, 0.0)
-        actions = agent.act(slots, obs, envs)
+        actions = agent.select_action({"slot": slots, "rgb": [o["rgb"] for o in obs]})
         t = time.perf_counter()
         done = []
         for s, a in zip(slots, actions):

@@ -1,6 +1,6 @@
 """Periodic online evaluation during training: a small fixed, seeded episode list every n epochs.
 
-It runs the same path as `python -m ignav.evaluate`: a LearnedAgent (the module's encoder, then
+It runs the same path as `python -m ignav.evaluate`: an ignav.agent.Agent (the module's encoder, then
 ignav.models.inference.PolicyInference) in ignav.eval.rollout, whose results carry the env's measures.
 
 Logs `val/online_success` and `val/online_spl` (and SoftSPL) at the end of validation, so a
@@ -16,10 +16,9 @@ from __future__ import annotations
 import lightning as L
 import torch
 
+from ignav.agent import Agent, check_stop_settings, eval_settings
 from ignav.eval.episodes import load_eval_episodes
-from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
-from ignav.eval.scan import load_detector_rule
-from ignav.models.inference import action_rule
+from ignav.eval.rollout import make_env_factory, rollout
 
 
 class OnlineEvalCallback(L.Callback):
@@ -65,16 +64,19 @@ class OnlineEvalCallback(L.Callback):
         self.stop_head = dict(stop_head or {})
         self.stop_prob = stop_prob
         self.stop_detector = dict(stop_detector or {})
-        if stop == "detector":  # bad settings or a missing detector fail before training
-            load_detector_rule(self.stop_detector)
-        # Bad sampling or stop settings fail before training.
-        action_rule(k, temperature, stop, self.stop_head, stop_prob)
         self.stop = stop
+        check_stop_settings(self._eval())  # bad settings or a missing detector fail before training
         self.sim = dict(sim or {})
         self.prefix = prefix
         self._episodes: list | None = None
         self.last: dict[str, float] | None = None
         self.history: list[dict] = []
+
+    def _eval(self) -> dict:
+        """The `eval` settings this callback was given, as the agent reads them."""
+        return eval_settings(
+            self.k, self.temperature, self.stop, self.stop_head, self.stop_prob, self.stop_detector
+        )
 
     def episodes(self) -> list:
         """The fixed episode sample (loaded on first use: the data may be built after __init__)."""
@@ -90,16 +92,7 @@ class OnlineEvalCallback(L.Callback):
     def evaluate(self, trainer: L.Trainer, pl_module) -> dict[str, float]:
         """Roll out this process's share of the episodes; reduce sums over processes."""
         eps = self.episodes()[trainer.global_rank :: trainer.world_size]
-        agent = LearnedAgent(
-            pl_module,
-            k=self.k,
-            temperature=self.temperature,
-            name="online",
-            stop=self.stop,
-            stop_head=self.stop_head,
-            stop_prob=self.stop_prob,
-            stop_detector=self.stop_detector,
-        )
+        agent = Agent.from_config(self._eval(), pl_module, name="online")
         results = rollout(
             agent,
             eps,

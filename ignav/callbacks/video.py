@@ -10,11 +10,10 @@ from pathlib import Path
 
 import lightning as L
 
+from ignav.agent import Agent, check_stop_settings, eval_settings
 from ignav.eval.episodes import load_eval_episodes, picture_sample
-from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
-from ignav.eval.scan import load_detector_rule
+from ignav.eval.rollout import make_env_factory, rollout
 from ignav.eval.video import topdown_frame_fn, write_video
-from ignav.models.inference import action_rule
 
 
 class RolloutVideoCallback(L.Callback):
@@ -62,13 +61,16 @@ class RolloutVideoCallback(L.Callback):
         self.stop_head = dict(stop_head or {})
         self.stop_prob = stop_prob
         self.stop_detector = dict(stop_detector or {})
-        if stop == "detector":  # bad settings or a missing detector fail before training
-            load_detector_rule(self.stop_detector)
-        # Bad sampling or stop settings fail before training.
-        action_rule(k, temperature, stop, self.stop_head, stop_prob)
         self.stop = stop
+        check_stop_settings(self._eval())  # bad settings or a missing detector fail before training
         self.sim, self.fmt, self.fps = dict(sim or {}), fmt, fps
         self.written: list[Path] = []
+
+    def _eval(self) -> dict:
+        """The `eval` settings this callback was given, as the agent reads them."""
+        return eval_settings(
+            self.k, self.temperature, self.stop, self.stop_head, self.stop_prob, self.stop_detector
+        )
 
     def on_validation_epoch_end(self, trainer: L.Trainer, pl_module) -> None:
         epoch = trainer.current_epoch
@@ -80,16 +82,7 @@ class RolloutVideoCallback(L.Callback):
         episodes = load_eval_episodes(self.episodes_path, sim=self.sim)
         ids = set(picture_sample(episodes, self.num_episodes, self.seed))
         chosen = [e for e in episodes if e.episode_id in ids]
-        agent = LearnedAgent(
-            pl_module,
-            k=self.k,
-            temperature=self.temperature,
-            name="video",
-            stop=self.stop,
-            stop_head=self.stop_head,
-            stop_prob=self.stop_prob,
-            stop_detector=self.stop_detector,
-        )
+        agent = Agent.from_config(self._eval(), pl_module, name="video")
         results = rollout(
             agent,
             chosen,

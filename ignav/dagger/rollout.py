@@ -1,6 +1,6 @@
 """DAgger rollouts: the learner drives, the expert acts with probability β, every state is labelled.
 
-`MixingAgent` wraps a LearnedAgent (ignav.eval.rollout, whose PolicyInference keeps the context)
+`MixingAgent` wraps an ignav.agent.Agent (whose PolicyInference keeps the context)
 for the batched `rollout` loop of ignav.eval.rollout. At every step it asks the expert what it
 would do in each env's current state (the label), draws whether the expert acts (probability β,
 from the episode's own generator), and records, when the expert acts, that action in the policy's
@@ -28,11 +28,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from ignav.agent import Agent, eval_settings
 from ignav.dagger.rounds import CATEGORIES, round_episodes, round_group
 from ignav.data.features_cache import FeatureWriter
 from ignav.data.packing import ExpertEpisode, pack_scene
 from ignav.data.store import TrajectoryStoreWriter
-from ignav.eval.rollout import LearnedAgent, episode_seed, make_env_factory, rollout
+from ignav.eval.rollout import episode_seed, make_env_factory, rollout
 from ignav.io import atomic_dir
 from ignav.sim.env import load_scene
 from ignav.sim.episodes import save_episodes
@@ -96,17 +97,17 @@ class MixingAgent:
     and `by_expert` (whether the expert's action was executed) into `labels[episode_id]`.
 
     Args:
-        learner: a LearnedAgent.
+        learner: an ignav.agent.Agent.
         beta: probability that the expert's action is executed at a step.
         expert: the data.expert settings (kind, stop_radius, explorer settings).
     """
 
     name = "dagger"
+    needs_env = True  # the labels are the expert's in each env's state
 
-    def __init__(
-        self, learner: LearnedAgent, beta: float, expert: dict, keep_features: bool = False
-    ):
+    def __init__(self, learner: Agent, beta: float, expert: dict, keep_features: bool = False):
         self.learner, self.beta, self.expert = learner, float(beta), dict(expert)
+        self.sensors, self.env_members = learner.sensors, learner.env_members
         self.keep_features = keep_features
         self.experts: dict[int, object] = {}
         self.rngs: dict[int, np.random.Generator] = {}
@@ -126,26 +127,28 @@ class MixingAgent:
     def _captured(self) -> np.ndarray:
         return self._features.detach().float().cpu().numpy().astype(np.float16)
 
-    def reset(self, slots, episodes, obs, envs, seeds) -> None:
-        self.learner.reset(slots, episodes, obs, envs, seeds)
+    def reset(self, batch) -> None:
+        self.learner.reset(batch)
         goals = self._captured() if self.keep_features else None
         radius = float(self.expert.get("stop_radius", 0.25))
-        for i, (slot, ep, seed) in enumerate(zip(slots, episodes, seeds, strict=True)):
-            self.experts[slot] = expert_from_spec(self.expert, envs[slot], ep, radius)
+        rows = zip(batch["slot"], batch["episode"], batch["seed"], batch["env"], strict=True)
+        for i, (slot, ep, seed, env) in enumerate(rows):
+            self.experts[slot] = expert_from_spec(self.expert, env, ep, radius)
             self.rngs[slot] = np.random.default_rng([int(seed), 0x62657461])  # "beta"
             log = {"label": [], "greedy": [], "by_expert": [], "features": []}
             log["goal_feature"] = None if goals is None else goals[i]
             self.current[slot] = self.labels[ep.episode_id] = log
 
-    def act(self, slots, obs, envs) -> list[int]:
-        sampled = self.learner.act(slots, obs, envs)
+    def select_action(self, batch) -> list[int]:
+        slots = batch["slot"]
+        sampled = self.learner.select_action(batch)
         greedy = self.learner.inference.last_logits.argmax(dim=-1).tolist()
         if self.keep_features:
             for slot, f in zip(slots, self._captured(), strict=True):
                 self.current[slot]["features"].append(f)
         actions, overridden = [], []
-        for slot, a, g in zip(slots, sampled, greedy, strict=True):
-            env, expert = envs[slot], self.experts[slot]
+        for slot, env, a, g in zip(slots, batch["env"], sampled, greedy, strict=True):
+            expert = self.experts[slot]
             expert.reset()  # the oracle re-plans from this state; the explorer keeps its map
             label = int(expert.next_action(env.state, bool(getattr(env, "collided", False))))
             by_expert = self.beta > 0 and bool(self.rngs[slot].random() < self.beta)
@@ -168,14 +171,13 @@ def labelled_rollout(
 ):  # fmt: skip
     """Roll out a MixingAgent; `on_episode(log, labels)` gets each finished episode's recording
     (RecordingEnv's fields, `episode`, the final `info`) and its labels; returns the results."""
-    learner = LearnedAgent(
-        module,
+    settings = eval_settings(
         k=int(sampling["k"]),
         temperature=float(sampling["temperature"]),
-        context_length=sampling.get("context_length"),
-        name="dagger",
         stop=str(sampling.get("stop", "sample")),
+        context_length=sampling.get("context_length"),
     )
+    learner = Agent.from_config(settings, module, name="dagger")
     agent = MixingAgent(learner, beta, expert, keep_features)
     make, envs = make_env_factory(sim_cfg), []
 

@@ -12,17 +12,13 @@ from __future__ import annotations
 from collections.abc import Mapping
 from pathlib import Path
 
-from omegaconf import DictConfig, OmegaConf
-
+from ignav.agent import Agent
+from ignav.agent.agent import plain
 from ignav.errors import IgnavError
 from ignav.eval.checkpoints import load_checkpoint, pick_device, warn_sim_mismatch
-from ignav.eval.rollout import ExpertAgent, LearnedAgent, RandomAgent
+from ignav.eval.rollout import ExpertAgent, RandomAgent
 
 BASELINES = ("expert", "random", "random_no_stop")
-
-
-def _plain(node):
-    return OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else node
 
 
 def agent_specs(cfg) -> list[tuple[str, str, str | None]]:
@@ -57,23 +53,5 @@ def build_agent(kind: str, ckpt: str | None, cfg, label: str) -> tuple[object, P
         return RandomAgent(stop=False), None
     path, module = load_checkpoint(ckpt, pick_device(cfg.get("device", "auto")))
     warn_sim_mismatch(path, cfg.sim, label)
-    agent = LearnedAgent(
-        module,
-        k=cfg.eval.sampling.k,
-        temperature=cfg.eval.sampling.temperature,
-        context_length=cfg.eval.online.get("context_length"),
-        name=label,
-        stop=cfg.eval.get("stop", "sample"),
-        inputs=cfg.eval.get("inputs"),
-        stop_head=_plain(cfg.eval.get("stop_head")),
-        stop_prob=cfg.eval.get("stop_prob", 0.5),
-        stop_detector=_plain(cfg.eval.get("stop_detector")),
-        bearing_noise_deg=cfg.eval.get("bearing_noise_deg", 0.0),
-        bearing_noise_kind=cfg.eval.get("bearing_noise_kind", "step"),
-        bearing_bins=cfg.eval.get("bearing_bins", 0),
-        in_view_miss=cfg.eval.get("in_view_miss", 0.0),
-        in_view_false_alarm=cfg.eval.get("in_view_false_alarm", 0.0),
-        in_view_probe=cfg.eval.get("in_view_probe"),
-        in_view_probe_threshold=cfg.eval.get("in_view_probe_threshold", 0.5),
-    )
-    return agent, path
+    eval_cfg = plain(cfg.eval)
+    return Agent.from_config(eval_cfg, module, name=label), path

@@ -1,9 +1,10 @@
 """Batched online rollouts: agents (learned / expert / random) stepping `batch_size` environments.
 
 `rollout` keeps `batch_size` environments stepping together. Every step the agent sees the active
-slots at once, so a learned agent encodes all new observations in one encoder call and its
+slots at once, so a learned agent (ignav.agent.Agent) encodes all new observations in one encoder call and its
 inference object (ignav.models.inference.PolicyInference: FIFO context, action rule) decodes all
-contexts in one policy call. An episode's outcome depends only on that episode: its RNG is seeded
+contexts in one policy call. The loop hands agents batches of observation dicts and fills in the
+privileged sensors an agent names (`sensors`), read from each env through the env protocol. An episode's outcome depends only on that episode: its RNG is seeded
 from (seed, episode_id) with a stable hash, never from the batch order or Python's `hash`, so
 results do not change with the batch size (up to float differences between batched and unbatched
 matmuls).
@@ -21,25 +22,19 @@ import dataclasses
 import hashlib
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Protocol
 
 import numpy as np
-import torch
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
+from ignav.agent import Agent, eval_settings
 from ignav.errors import IgnavError
 from ignav.eval.metrics import classify_failure
-from ignav.eval.scan import Scans, load_detector_rule
-from ignav.models.in_view import load_probe, probe_inputs_problem
-from ignav.models.inference import PolicyInference, action_rule
-from ignav.sim.locator import LocatorErrors
 from ignav.sim.metrics import nrns_success
-from ignav.sim.protocol import env_class, make_env
-from ignav.sim.step_inputs import check_step_inputs
+from ignav.sim.protocol import OBSERVATION_KEYS, env_class, make_env
 from ignav.sim.views import blank_view
-from ignav.sim.visibility import overlap_seen
 from ignav.task import MOVE_FORWARD, NUM_ACTIONS, STOP, TURN_LEFT, TURN_RIGHT
 
 MOVES = (MOVE_FORWARD, TURN_LEFT, TURN_RIGHT)  # every action but STOP
@@ -95,63 +90,28 @@ class EpisodeResult:
 # ------------------------------------------------------------------------------------------------
 
 
-class Agent(Protocol):
-    """A batched agent; slots are indices of the parallel environments."""
+class RolloutAgent(Protocol):
+    """What `rollout` steps: a batched agent (ignav.agent.Agent, the baselines below, DAgger's
+    mixing agent). Batches are dicts of equal-length lists, one entry per episode: `slot` (the env
+    it runs in), the observation keys (`rgb`, `goal_rgb`), at reset `seed` (the episode's RNG
+    seed) and `episode`, and every key of the agent's `sensors` (obs key -> the env protocol's
+    sensor name and keyword arguments, read from each env after every step) and, at reset, of its
+    `env_members` (env protocol members, e.g. `hfov_deg`). An agent with `needs_env = True` (the
+    expert, DAgger's labeller) also gets `env`, the envs themselves."""
 
     name: str
 
-    def reset(
-        self, slots: list[int], episodes: list, obs: list[dict], envs: list, seeds: list[int]
-    ):
-        """Start the given episodes in the given slots."""
+    def reset(self, batch: dict) -> None:
+        """Start the batch's episodes in their slots."""
 
-    def act(self, slots: list[int], obs: list[dict], envs: list) -> list[int]:
-        """Next action for each active slot."""
+    def select_action(self, batch: dict) -> list[int]:
+        """Next action for each row."""
 
 
-def _same_preprocessing(a, b) -> bool:
-    """Whether two goal-fused encoders turn a view into the same input (`preprocess`)."""
-    return type(a).preprocess is type(b).preprocess and a.image_size == b.image_size
-
-
-class LearnedAgent:
-    """A trained policy: encodes observations, then its PolicyInference picks the actions.
-
-    Args:
-        module: a GCBCModule (or anything with .policy, .context_length and .encode or .encoder).
-        k: top-k sampling (1 = greedy).
-        temperature: sampling temperature.
-        context_length: context steps T (default: the module's; at most the policy's positions).
-        name: the agent's label.
-        stop: the stop rule (`eval.stop`: sample | argmax | prob | head | oracle | oracle_view |
-            oracle_seen | detector; see ignav.models.inference.action_rule).
-        stop_head: the head rule's settings (`eval.stop_head`: tau, n).
-        stop_prob: the prob rule's STOP probability threshold (`eval.stop_prob`).
-        stop_detector: the detector rule's settings (`eval.stop_detector`: path, a directory of
-            `python -m ignav.stop_detector`; threshold, the probability from which its "inside
-            the STOP region" counts; n, how many consecutive steps it must say so; scan_policy_prob,
-            scan_detector_prob, scan_oracle, scan_cooldown: when the agent turns a full circle in
-            place, reading the detector at every heading, ignav.eval.scan). Read for stop="detector"
-            only: the agent runs that camera-only detector on every step's (observation, goal
-            image) and STOPs on its word.
-        inputs: the per-step extra inputs requested (`eval.inputs`); None: the module's own
-            (`module.inputs`, what it was trained with). Any other list is an error naming the fix.
-        bearing_noise_deg, bearing_noise_kind, bearing_bins, in_view_miss,
-        in_view_false_alarm: `eval.<same name>`, an imperfect goal locator's errors on the goal
-            inputs (ignav.sim.locator.LocatorErrors: a Gaussian bearing error per step or per
-            episode, a binned bearing, missed and false detections); 0: exact. A checkpoint whose
-            inputs they cannot apply to refuses them, one line naming the fix.
-        in_view_probe: `eval.in_view_probe`: a probe directory (ignav.models.in_view) whose MLP on
-            this agent's own encoder features says whether the goal is in view; the bit of
-            `model.inputs=[goal_in_view]` then comes from it, not from the simulator, so the
-            policy acts on its camera alone. Refused for other goal inputs, beside locator errors,
-            or for a probe fitted on another encoder's features.
-        in_view_probe_threshold: `eval.in_view_probe_threshold`: the probe says "in view" above
-            this probability (0.5 by default; lower: fewer misses, more false alarms).
-
-    The extra inputs (ignav.sim.step_inputs) are computed from each env's state at every step, and a
-    module with `episode_state` carries its recurrent policy's hidden state over whole episodes.
-    """
+class LearnedAgent(Agent):
+    """The learned agent under its former keyword constructor and (slots, obs, envs) calls, for
+    callers written before ignav.agent (experiments/): it is built by `Agent.from_config`, and
+    its old-style calls read the sensors from the envs it is handed."""
 
     def __init__(
         self,
@@ -173,222 +133,67 @@ class LearnedAgent:
         in_view_probe: str | None = None,
         in_view_probe_threshold: float = 0.5,
     ):
-        self.module, self.name = module, name
-        self.policy = module.policy
-        self.inputs = check_step_inputs(getattr(module, "inputs", None) or [])
-        if inputs is not None:
-            wanted = check_step_inputs(inputs, "eval.inputs")
-            if wanted != self.inputs:
-                raise IgnavError(
-                    f"{name}: eval.inputs={wanted} but this checkpoint was trained with "
-                    f"model.inputs={self.inputs}; evaluate a policy trained with those inputs "
-                    f"(python -m ignav.train model.inputs=[{','.join(wanted)}]; "
-                    "+experiment=privileged trains with [goal_pose]), or leave eval.inputs=null "
-                    "to use the checkpoint's own inputs"
-                )
-        self.locator = LocatorErrors(
-            self.inputs,
-            bearing_noise_deg,
-            bearing_noise_kind,
-            bearing_bins,
-            in_view_miss,
-            in_view_false_alarm,
-            who=name,
+        ev = eval_settings(
+            k, temperature, stop, stop_head, stop_prob, stop_detector, context_length
         )
-        self.probe = None
-        if in_view_probe:
-            self.probe = self._load_probe(in_view_probe, module)
-        self.probe_threshold = float(in_view_probe_threshold)
-        if not 0 < self.probe_threshold < 1:
-            raise IgnavError(
-                f"eval.in_view_probe_threshold={in_view_probe_threshold}: give a probability "
-                "strictly between 0 and 1 (e.g. 0.5)"
-            )
-        self.goal_feats: dict[int, torch.Tensor] = {}
-        # GCBCModule.encode moves images to the module's device; a bare encoder is called directly.
-        self.encoder = getattr(module, "encode", None) or module.encoder
-        # A goal-fused encoder encodes each observation with its episode's goal image, kept per slot
-        # as the encoder's preprocessed input (`preprocess`: resized once per episode, not per step).
-        self.goal_fused = bool(getattr(getattr(module, "encoder", None), "goal_fused", False))
-        self.goal_x: dict[int, torch.Tensor] = {}
-        rule = action_rule(k, temperature, stop, stop_head, stop_prob)
-        self.inference = PolicyInference(
-            self.policy,
-            rule=rule,
-            context_length=int(context_length) if context_length else int(module.context_length),
-            episode_state=bool(getattr(module, "episode_state", False)),
+        ev.update(
+            inputs=inputs,
+            bearing_noise_deg=bearing_noise_deg,
+            bearing_noise_kind=bearing_noise_kind,
+            bearing_bins=bearing_bins,
+            in_view_miss=in_view_miss,
+            in_view_false_alarm=in_view_false_alarm,
+            in_view_probe=in_view_probe,
+            in_view_probe_threshold=in_view_probe_threshold,
         )
-        self.detector, self.scans, self.shared_x = None, None, False
-        if getattr(rule, "source", None) == "detector":
-            detector, self.detector_threshold, self.detector_n, scan = load_detector_rule(
-                stop_detector
-            )
-            self.detector = detector.to(self.device)
-            self.detector_runs: dict[int, int] = {}  # slot -> consecutive steps it said "inside"
-            self.detector_goal_x: dict[int, torch.Tensor] = {}  # slot -> its preprocessed goal
-            # The same preprocessing as the policy's encoder: each view is resized once per step.
-            self.shared_x = self.goal_fused and _same_preprocessing(
-                module.encoder, detector.encoder
-            )
-            self.scans = Scans(scan) if scan.active else None
-        # eval.stop=oracle_seen: slot -> whether the goal image's content has been in view yet.
-        self.goal_seen: dict[int, bool] = {}
-        self.T = self.inference.T  # context steps kept per episode
-        self.timings = {"encode": 0.0, "decode": 0.0}
+        self.__dict__.update(Agent.from_config(ev, module, name=name).__dict__)
 
-    def _load_probe(self, path: str, module):
-        problem = probe_inputs_problem(self.inputs)
-        if problem or self.locator.active:
-            raise IgnavError(
-                f"{self.name}: eval.in_view_probe: "
-                + (problem or "it cannot be combined with the eval locator errors")
-                + "; evaluate a policy trained with model.inputs=[goal_in_view] (or "
-                "[goal_overlap]; no locator errors), or leave eval.in_view_probe=null"
-            )
-        probe, _ = load_probe(path, str(getattr(module.encoder, "key", "")), inputs=self.inputs)
-        return probe
-
-    @property
-    def device(self) -> torch.device:
-        return self.inference.device
-
-    def _encode(self, images, slots, images_x: torch.Tensor | None = None) -> torch.Tensor:
-        """Features [n, D] of uint8 views [n,H,W,3] (a list of arrays); a goal-fused encoder pairs
-        each with its slot's preprocessed goal, and takes `images_x`, the views preprocessed
-        already, where the detector's preprocessing gave them."""
-        t0 = time.perf_counter()
-        with torch.no_grad():
-            if self.goal_fused:
-                encoder = self.module.encoder
-                if images_x is None:
-                    images_x = encoder.preprocess(torch.from_numpy(np.stack(images)))
-                goals_x = torch.stack([self.goal_x[s] for s in slots])
-                feats = encoder.fuse(images_x, goals_x).float()
-            else:
-                feats = self.encoder(torch.from_numpy(np.stack(images)).to(self.device)).float()
-        if feats.is_cuda:
-            # Kernels run asynchronously; without a sync the encoder's time would show up as decode.
-            torch.cuda.synchronize(feats.device)
-        self.timings["encode"] += time.perf_counter() - t0
-        return feats
-
-    def reset(self, slots, episodes, obs, envs, seeds) -> None:
-        """Encode the goals of the new episodes and start their contexts."""
-        goals = [o["goal_rgb"] for o in obs]
-        t0 = time.perf_counter()
-        with torch.no_grad():
-            goals_x = None  # the policy's encoder's preprocessed goals (goal-fused only)
-            if self.goal_fused:
-                goals_x = self.module.encoder.preprocess(torch.from_numpy(np.stack(goals)))
-                self.goal_x.update(zip(slots, goals_x))
-            if self.detector is not None:
-                detector_x = goals_x if self.shared_x else None
-                if detector_x is None:
-                    detector_x = self.detector.encoder.preprocess(torch.from_numpy(np.stack(goals)))
-                self.detector_goal_x.update(zip(slots, detector_x))
-                self.detector_runs.update(dict.fromkeys(slots, 0))
-        self.timings["encode"] += time.perf_counter() - t0
-        if self.scans is not None:
-            self.scans.reset(slots)
-        self.goal_seen.update(dict.fromkeys(slots, False))
-        for slot, seed in zip(slots, seeds, strict=True) if self.locator.active else ():
-            self.locator.start(slot, seed)
-        goal_feats = self._encode(goals, slots, goals_x)  # the goal token: (goal, goal) if fused
-        if self.probe is not None:
-            self.goal_feats.update(zip(slots, goal_feats))
-        self.inference.reset(slots, goal_feats, seeds)
+    def reset(self, slots, episodes=None, obs=None, envs=None, seeds=None) -> None:
+        if isinstance(slots, Mapping):
+            return super().reset(slots)
+        return super().reset(_batch(self, slots, obs, envs, seeds=seeds, episodes=episodes))
 
     def act(self, slots, obs, envs) -> list[int]:
-        """Encode the new observations in one batch; decode all contexts in one batch and sample.
+        """Old-style `select_action`: the sensors read from `envs`."""
+        return self.select_action(_batch(self, slots, obs, envs))
 
-        Slots in a scan (`eval.stop_detector.scan_*`, ignav.eval.scan) only read the detector: the
-        policy neither sees nor decides those steps."""
-        det_p, obs_x = (
-            self._detector_probs(obs, slots) if self.detector is not None else (None, None)
-        )
-        detected = self._detector_runs(slots, det_p) if det_p is not None else None
-        scans = self.scans
-        # Rows in a scan as the step begins take the scan's action; the policy decides the rest.
-        in_scan = [scans is not None and scans.scanning(s) for s in slots]
-        deciding = [i for i, scanning in enumerate(in_scan) if not scanning]
-        actions = [STOP] * len(slots)
-        for i, scanning in enumerate(in_scan):
-            if scanning:
-                actions[i] = scans.during(slots[i], detected[i])
-        if not deciding:
-            return actions
-        slots, obs = [slots[i] for i in deciding], [obs[i] for i in deciding]
-        if obs_x is not None and len(deciding) < len(obs_x):
-            obs_x = obs_x[deciding]
-        feats = self._encode([o["rgb"] for o in obs], slots, obs_x)
-        t0 = time.perf_counter()
-        extra = None
-        if self.inputs:
-            if self.probe is not None:  # the probe's bit from the camera, not the simulator
-                said = self._probe_says(feats, slots)
-                rows = [
-                    envs[s].sensor("step_inputs", names=self.inputs, seen=b)
-                    for s, b in zip(slots, said)
-                ]
-            else:
-                rows = [self.locator.row(s, envs[s]) for s in slots]
-            extra = torch.from_numpy(np.stack(rows))
-        at_goal, rule = None, self.inference.rule
-        if getattr(rule, "needs_at_goal", False):
-            if rule.source == "detector":  # eval.stop=detector: the camera's word
-                at_goal = [detected[i] for i in deciding]
-            elif rule.source == "oracle_view":  # eval.stop=oracle_view / oracle (privileged)
-                # The default region: within 0.75 m, facing within 30 deg of the goal heading.
-                at_goal = [envs[s].sensor("at_goal") for s in slots]
-            elif rule.source == "oracle_seen":  # within reach, once the goal view was seen
-                for s in slots:
-                    self.goal_seen[s] = self.goal_seen[s] or bool(
-                        overlap_seen(envs[s].sensor("goal_overlap"))
-                    )
-                at_goal = [
-                    self.goal_seen[s] and envs[s].sensor("stop_would_succeed") for s in slots
-                ]
-            else:
-                at_goal = [envs[s].sensor("stop_would_succeed") for s in slots]
-        kw = {} if at_goal is None else {"at_goal": at_goal}  # only rules that read it get it
-        chosen = self.inference.select_action(slots, feats, extra, **kw)
-        if scans is not None:
-            p_stop = torch.softmax(self.inference.last_logits.float(), dim=-1)[:, STOP].tolist()
-            near = [scans.settings.oracle and envs[s].sensor("stop_would_succeed") for s in slots]
-            chosen = [
-                a if a == STOP else scans.before_move(s, a, p_stop[j], float(det_p[i]), near[j])
-                for j, (i, s, a) in enumerate(zip(deciding, slots, chosen, strict=True))
-            ]
-        for i, a in zip(deciding, chosen, strict=True):
-            actions[i] = a
-        self.timings["decode"] += time.perf_counter() - t0
-        return actions
 
-    def _detector_probs(self, obs, slots) -> tuple[torch.Tensor, torch.Tensor | None]:
-        """The stop detector's probability of "inside the STOP region" per slot [n] (CPU), and the
-        views as it preprocessed them where the policy's encoder preprocesses alike (else None)."""
-        t0 = time.perf_counter()
-        images_x = self.detector.encoder.preprocess(
-            torch.from_numpy(np.stack([o["rgb"] for o in obs]))
-        )
-        goals_x = torch.stack([self.detector_goal_x[s] for s in slots])
-        probs = self.detector.prob_preprocessed(images_x, goals_x).cpu()
-        self.timings["encode"] += time.perf_counter() - t0
-        return probs, (images_x if self.shared_x else None)
+def _batch(agent, slots, obs, envs, seeds=None, episodes=None) -> dict:
+    """The batch of `slots` (their observations `obs`, in order) that `agent` reads: at reset
+    (`seeds` given) its `env_members`, at a step its `sensors`, read from `envs` by slot."""
+    batch: dict = {"slot": list(slots)}
+    for key in OBSERVATION_KEYS:
+        if all(key in o for o in obs):
+            batch[key] = [o[key] for o in obs]
+    if seeds is not None:
+        batch["seed"], batch["episode"] = list(seeds), list(episodes or [None] * len(slots))
+        for key in getattr(agent, "env_members", ()):
+            batch[key] = [getattr(envs[s], key) for s in slots]
+    else:
+        for key, (name, kw) in getattr(agent, "sensors", {}).items():
+            batch[key] = [envs[s].sensor(name, **kw) for s in slots]
+    if getattr(agent, "needs_env", False):
+        batch["env"] = [envs[s] for s in slots]
+    return batch
 
-    def _detector_runs(self, slots, probs: torch.Tensor) -> list[bool]:
-        """Whether the detector has said "inside" for n consecutive steps, per slot."""
-        said = []
-        for s, p in zip(slots, probs, strict=True):
-            run = self.detector_runs.get(s, 0) + 1 if p >= self.detector_threshold else 0
-            self.detector_runs[s] = run
-            said.append(run >= self.detector_n)
-        return said
 
-    def _probe_says(self, feats: torch.Tensor, slots) -> list[bool]:
-        goals = torch.stack([self.goal_feats[s] for s in slots])
-        probe = self.probe.to(feats.device)
-        return [bool(b) for b in probe.in_view(feats, goals, self.probe_threshold).cpu()]
+class _OldStyle:
+    """A rollout agent of the former protocol (`reset(slots, episodes, obs, envs, seeds)`,
+    `act(slots, obs, envs)`; experiments/' wrappers) seen through the batch protocol."""
+
+    def __init__(self, agent, envs: list):
+        self.agent, self.envs, self.name = agent, envs, getattr(agent, "name", "")
+
+    @staticmethod
+    def _obs(batch) -> list[dict]:
+        return [dict(zip(OBSERVATION_KEYS, o)) for o in zip(batch["rgb"], batch["goal_rgb"])]
+
+    def reset(self, batch) -> None:
+        slots, obs = batch["slot"], self._obs(batch)
+        self.agent.reset(slots, batch["episode"], obs, self.envs, batch["seed"])
+
+    def select_action(self, batch) -> list[int]:
+        return self.agent.act(batch["slot"], self._obs(batch), self.envs)
 
 
 class ExpertAgent:
@@ -400,15 +205,17 @@ class ExpertAgent:
         self.stop_radius = stop_radius
         self.followers: dict[int, Any] = {}
 
-    def reset(self, slots, episodes, obs, envs, seeds) -> None:
+    needs_env = True  # it asks each env for its expert (`env.expert()`)
+
+    def reset(self, batch) -> None:
         """Ask each new episode's env for its oracle expert."""
         kw = {} if self.stop_radius is None else {"stop_radius": self.stop_radius}
-        for slot in slots:
-            self.followers[slot] = envs[slot].expert(**kw)
+        for slot, env in zip(batch["slot"], batch["env"], strict=True):
+            self.followers[slot] = env.expert(**kw)
 
-    def act(self, slots, obs, envs) -> list[int]:
+    def select_action(self, batch) -> list[int]:
         """The expert's next action in each env's current state."""
-        return [int(self.followers[s].next_action()) for s in slots]
+        return [int(self.followers[s].next_action()) for s in batch["slot"]]
 
 
 class RandomAgent:
@@ -429,14 +236,15 @@ class RandomAgent:
         self.actions = tuple(range(NUM_ACTIONS)) if self.stop else MOVES
         self.rngs: dict[int, np.random.Generator] = {}
 
-    def reset(self, slots, episodes, obs, envs, seeds) -> None:
+    def reset(self, batch) -> None:
         """One seeded generator per new episode."""
-        for slot, s in zip(slots, seeds):
+        for slot, s in zip(batch["slot"], batch["seed"]):
             self.rngs[slot] = np.random.default_rng(s)
 
-    def act(self, slots, obs, envs) -> list[int]:
+    def select_action(self, batch) -> list[int]:
         """One uniform action per slot."""
-        return [int(self.actions[self.rngs[s].integers(len(self.actions))]) for s in slots]
+        n = len(self.actions)
+        return [int(self.actions[self.rngs[s].integers(n)]) for s in batch["slot"]]
 
 
 # ------------------------------------------------------------------------------------------------
@@ -468,7 +276,7 @@ class _Slot:
 
 
 def rollout(
-    agent: Agent,
+    agent: RolloutAgent,
     episodes: Sequence,
     make_env: Callable[[], Any],
     batch_size: int = 8,
@@ -494,6 +302,8 @@ def rollout(
     record = set(record or ())
     frame_fn = frame_fn or (lambda env, obs: obs["rgb"])
     envs = [make_env() for _ in range(min(batch_size, len(episodes)))]
+    if not hasattr(agent, "select_action"):
+        agent = _OldStyle(agent, envs)
     results: list[EpisodeResult | None] = [None] * len(episodes)
     slots: dict[int, _Slot] = {}
     obs: dict[int, dict] = {}
@@ -526,12 +336,12 @@ def rollout(
             eps.append(ep)
             seeds.append(episode_seed(seed, ep.episode_id))
         if started:
-            agent.reset(started, eps, [obs[s] for s in started], envs, seeds)
+            agent.reset(_batch(agent, started, [obs[s] for s in started], envs, seeds, eps))
 
     start(list(range(len(envs))))
     while slots:
         active = sorted(slots)
-        actions = agent.act(active, [obs[s] for s in active], envs)
+        actions = agent.select_action(_batch(agent, active, [obs[s] for s in active], envs))
         finished = []
         t0 = time.perf_counter()
         for s, a in zip(active, actions):

@@ -1,4 +1,4 @@
-"""The look-around of the camera-only stop (ignav.eval.scan): a full circle in place, the
+"""The look-around of the camera-only stop (ignav.agent.scan): a full circle in place, the
 detector read at every heading, and the policy resuming as if the scan had not happened."""
 
 from __future__ import annotations
@@ -14,10 +14,11 @@ from eval_fixtures import (
     save_tiny_checkpoint,
 )
 
+from ignav.agent.detector import load_detector_rule
+from ignav.agent.scan import Scans, ScanSettings
 from ignav.errors import IgnavError
 from ignav.eval.checkpoints import load_learned_module
 from ignav.eval.rollout import LearnedAgent, rollout
-from ignav.eval.scan import Scans, ScanSettings, load_detector_rule
 from ignav.task import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT
 
 

@@ -16,6 +16,7 @@ from eval_fixtures import (
     save_tiny_checkpoint,
 )
 
+from ignav.agent import Agent, eval_settings
 from ignav.errors import IgnavError
 from ignav.eval.checkpoints import load_learned_module
 from ignav.eval.rollout import LearnedAgent, rollout
@@ -86,16 +87,16 @@ def test_a_goal_fused_rollout_encodes_and_detects_as_the_networks_do_on_the_imag
     save_detector(
         build_detector({**DETECTOR_ARCH, "image_size": detector_size}), tmp_path / "d", {}
     )
-    agent = LearnedAgent(module, stop="detector", stop_detector={"path": str(tmp_path / "d")})
+    settings = eval_settings(stop="detector", stop_detector={"path": str(tmp_path / "d")})
+    agent = Agent.from_config(settings, module)
     rng = np.random.default_rng(0)
     views = rng.integers(0, 256, (5, 3, 128, 128, 3), dtype=np.uint8)  # [step 0..3 + goal, slot]
     slots = [0, 1, 2]
-    agent.reset(slots, [None] * 3, [{"goal_rgb": g} for g in views[4]], [None] * 3, [0, 1, 2])
+    agent.reset({"slot": slots, "seed": [0, 1, 2], "goal_rgb": list(views[4])})
     goals = torch.from_numpy(views[4])
     detector, _ = load_detector(str(tmp_path / "d"))
     for step in range(2):
-        obs = [{"rgb": v} for v in views[step]]
-        probs, obs_x = agent._detector_probs(obs, slots)
+        probs, obs_x = agent._detector_probs(list(views[step]), slots)
         torch.testing.assert_close(probs, detector.prob(torch.from_numpy(views[step]), goals))
         assert (obs_x is not None) == (detector_size == 32)
         feats = agent._encode(list(views[step]), slots, obs_x)

@@ -8,13 +8,13 @@ import torch
 from hydra import compose, initialize_config_dir
 from hydra.utils import instantiate
 
+from ignav.agent import Agent, eval_settings
 from ignav.data.datamodule import TrajectoryDataModule, resize_uint8
 from ignav.data.features_cache import load_features
 from ignav.data.store import TrajectoryStore
 from ignav.data.synthetic import write_synthetic_store
 from ignav.errors import IgnavError
 from ignav.eval.checkpoints import load_learned_module
-from ignav.eval.rollout import LearnedAgent
 from ignav.features import build_features
 from ignav.models.augment import ImageAugment
 from ignav.models.fused_cnn import FusedCNNEncoder
@@ -228,11 +228,11 @@ def test_evaluate_uses_the_trained_encoder(tmp_path):
     for k, v in loaded.encoder.state_dict().items():
         assert torch.equal(v, trained[k]), k
     # The agent encodes each observation with its own episode's goal, through the trained encoder.
-    agent = LearnedAgent(loaded, k=1)
+    agent = Agent.from_config(eval_settings(k=1), loaded)
     g = torch.Generator().manual_seed(1)
     imgs = torch.randint(0, 256, (4, 64, 64, 3), dtype=torch.uint8, generator=g).numpy()
-    agent.reset([0, 1], [None, None], [{"goal_rgb": imgs[0]}, {"goal_rgb": imgs[1]}], [], [0, 0])
-    actions = agent.act([0, 1], [{"rgb": imgs[2]}, {"rgb": imgs[3]}], [])
+    agent.reset({"slot": [0, 1], "seed": [0, 0], "goal_rgb": [imgs[0], imgs[1]]})
+    actions = agent.select_action({"slot": [0, 1], "rgb": [imgs[2], imgs[3]]})
     assert len(actions) == 2
     got = agent._encode([imgs[2], imgs[3]], [0, 1])  # slots 0, 1: goals imgs[0], imgs[1]
     want = module.eval().encode(torch.from_numpy(imgs[2:]), torch.from_numpy(imgs[:2]))

@@ -11,7 +11,7 @@ wherever a STOP would succeed: `oracle`, an upper bound for the trigger), at mos
 
 The scan's steps stay out of the policy's context: it ends where it began, so the policy resumes
 exactly as if its chosen move had followed its last observation. The state here is per slot and
-pure Python; `ignav.eval.rollout.LearnedAgent` feeds it the detector's word and the policy's move.
+pure Python; `ignav.agent.Agent` feeds it the detector's word and the policy's move.
 """
 
 from __future__ import annotations
@@ -19,7 +19,6 @@ from __future__ import annotations
 import dataclasses
 
 from ignav.errors import IgnavError
-from ignav.models.stop_detector import StopDetector, load_stop_detector
 from ignav.sim.agent import NUM_HEADINGS
 from ignav.task import MOVE_FORWARD, STOP, TURN_LEFT
 
@@ -128,11 +127,3 @@ class Scans:
     def _take(self, slot: int, move: int) -> int:
         self.forwards[slot] += int(move == MOVE_FORWARD)
         return int(move)
-
-
-def load_detector_rule(settings: dict) -> tuple[StopDetector, float, int, ScanSettings]:
-    """`eval.stop_detector`'s detector, threshold, consecutive-step count and scan settings;
-    IgnavError (one line) for an unknown key, a bad value or a missing or unreadable detector."""
-    settings = dict(settings or {})
-    scan = ScanSettings.from_settings(settings)
-    return (*load_stop_detector(settings, more=SCAN_KEYS), scan)

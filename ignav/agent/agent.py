@@ -1,0 +1,408 @@
+"""The learned agent: a batch of raw observations in, one action per episode out.
+
+    agent = Agent.from_config(cfg.eval, module, name="ours")  # module: a loaded checkpoint's
+    agent.reset(batch)            # new episodes: {"slot", "seed", "goal_rgb", "rgb"[, "hfov_deg"]}
+    actions = agent.select_action(batch)  # {"slot", "rgb", <the keys of agent.sensors>}
+
+A batch is a dict of equal-length lists, one entry per episode; `slot` names the episode's place
+(the env it runs in), so an agent keeps each episode's state (context, goal, detector runs, scan)
+by slot. `from_config` reads the `eval` group (conf/eval/default.yaml) and composes the parts:
+
+- the policy's inference (ignav.models.inference.PolicyInference: FIFO context, the action rule of
+  `eval.sampling` and `eval.stop`);
+- the step inputs the checkpoint was trained with (`model.inputs`; `eval.inputs` must match), an
+  imperfect goal locator's errors on them (ignav.sim.locator.LocatorErrors) or an in-view probe's
+  bit (`eval.in_view_probe`, ignav.models.in_view);
+- for `eval.stop=detector`, the camera stop (ignav.agent.detector.CameraStop) and its scans
+  (ignav.agent.scan).
+
+Privileged signals arrive as observation keys: `agent.sensors` maps each key the agent reads to the
+env protocol's named sensor (ignav.sim.protocol.SENSORS) and its arguments, and whoever steps the
+envs (ignav.eval.rollout) adds `env.sensor(name, **kwargs)` under that key to every step's batch.
+`agent.env_members` names the env protocol's members the reset batch carries (`hfov_deg`, for the
+locator's false detections). The agent never reads an env itself.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+
+import numpy as np
+import torch
+from omegaconf import DictConfig, OmegaConf
+
+from ignav.agent.detector import CameraStop, load_detector_rule
+from ignav.agent.scan import Scans
+from ignav.errors import IgnavError
+from ignav.models.in_view import load_probe, probe_inputs_problem
+from ignav.models.inference import PolicyInference, action_rule
+from ignav.sim.locator import LocatorErrors
+from ignav.sim.step_inputs import check_step_inputs
+from ignav.sim.visibility import overlap_seen
+from ignav.task import STOP
+
+# The step-input sensor's keys by the in-view bit asked for (None: the env's own).
+STEP_INPUT_KEYS = {None: "step_inputs", True: "step_inputs_seen", False: "step_inputs_unseen"}
+
+
+def plain(node):
+    """A config node as plain Python containers (other values unchanged)."""
+    return OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else node
+
+
+def eval_settings(
+    k: int = 2,
+    temperature: float = 1.0,
+    stop: str = "sample",
+    stop_head: dict | None = None,
+    stop_prob: float = 0.5,
+    stop_detector: dict | None = None,
+    context_length: int | None = None,
+) -> dict:
+    """An `eval` group of the given settings (the others take their defaults), for callers that
+    hold loose settings (the training callbacks, DAgger's rounds)."""
+    return {
+        "sampling": {"k": k, "temperature": temperature},
+        "stop": stop,
+        "stop_head": stop_head,
+        "stop_prob": stop_prob,
+        "stop_detector": stop_detector,
+        "online": {"context_length": context_length},
+    }
+
+
+def check_stop_settings(eval_cfg) -> None:
+    """Refuse bad `eval.stop*` / `eval.sampling` settings (one line) without a model: the training
+    callbacks call it before training begins."""
+    ev = plain(eval_cfg) or {}
+    sampling = ev.get("sampling") or {}
+    stop = ev.get("stop", "sample")
+    if stop == "detector":  # bad settings or a missing detector fail first
+        load_detector_rule(dict(ev.get("stop_detector") or {}))
+    action_rule(
+        sampling.get("k", 2),
+        sampling.get("temperature", 1.0),
+        stop,
+        dict(ev.get("stop_head") or {}),
+        ev.get("stop_prob", 0.5),
+    )
+
+
+def _same_preprocessing(a, b) -> bool:
+    """Whether two goal-fused encoders turn a view into the same input (`preprocess`)."""
+    return type(a).preprocess is type(b).preprocess and a.image_size == b.image_size
+
+
+class _Readings:
+    """One slot's sensor readings, shaped as the env protocol's `sensor` (for LocatorErrors)."""
+
+    def __init__(self, batch: Mapping, i: int, hfov_deg: float | None):
+        self.batch, self.i, self.hfov_deg = batch, i, hfov_deg
+
+    def sensor(self, name: str, names=None, seen=None):
+        if name == "step_inputs":
+            return self.batch[STEP_INPUT_KEYS[None if seen is None else bool(seen)]][self.i]
+        return self.batch[name][self.i]
+
+
+class Agent:
+    """A trained policy behind `reset(batch)` / `select_action(batch)`; build it with `from_config`.
+
+    Args:
+        module: a GCBCModule (or anything with .policy, .context_length and .encode or .encoder).
+        rule: the action rule (ignav.models.inference.action_rule).
+        context_length: context steps T (None: the module's; at most the policy's positions).
+        name: the agent's label.
+        inputs: the per-step extra inputs (checked names; the module's own).
+        locator: the goal locator's errors on those inputs.
+        probe: an in-view probe whose bit replaces the simulator's (or None).
+        probe_threshold: the probe says "in view" above this probability.
+        camera_stop: the detector's word for `eval.stop=detector` (or None).
+        scans: the detector's scans (or None).
+
+    The extra inputs are the env's `step_inputs` sensor at every step, and a module with
+    `episode_state` carries its recurrent policy's hidden state over whole episodes.
+    """
+
+    def __init__(
+        self,
+        module,
+        rule,
+        *,
+        context_length: int | None = None,
+        name: str = "learned",
+        inputs: list[str] | None = None,
+        locator: LocatorErrors | None = None,
+        probe=None,
+        probe_threshold: float = 0.5,
+        camera_stop: CameraStop | None = None,
+        scans: Scans | None = None,
+    ):
+        self.module, self.name = module, name
+        self.policy = module.policy
+        self.inputs = list(inputs or [])
+        self.locator = locator or LocatorErrors(self.inputs, who=name)
+        self.probe, self.probe_threshold = probe, float(probe_threshold)
+        self.goal_feats: dict[int, torch.Tensor] = {}
+        # GCBCModule.encode moves images to the module's device; a bare encoder is called directly.
+        self.encoder = getattr(module, "encode", None) or module.encoder
+        # A goal-fused encoder encodes each observation with its episode's goal image, kept per slot
+        # as the encoder's preprocessed input (`preprocess`: resized once per episode, not per step).
+        self.goal_fused = bool(getattr(getattr(module, "encoder", None), "goal_fused", False))
+        self.goal_x: dict[int, torch.Tensor] = {}
+        self.inference = PolicyInference(
+            self.policy,
+            rule=rule,
+            context_length=int(context_length) if context_length else int(module.context_length),
+            episode_state=bool(getattr(module, "episode_state", False)),
+        )
+        self.camera_stop, self.scans, self.shared_x = camera_stop, scans, False
+        if camera_stop is not None:
+            camera_stop.to(self.device)
+            # The same preprocessing as the policy's encoder: each view is resized once per step.
+            self.shared_x = self.goal_fused and _same_preprocessing(
+                module.encoder, camera_stop.detector.encoder
+            )
+        # eval.stop=oracle_seen: slot -> whether the goal image's content has been in view yet.
+        self.goal_seen: dict[int, bool] = {}
+        self.hfov: dict[int, float] = {}  # slot -> its env's hfov_deg (the locator's false alarms)
+        self.T = self.inference.T  # context steps kept per episode
+        self.timings = {"encode": 0.0, "decode": 0.0}
+        self.sensors = self._sensor_requests()
+        self.env_members = ("hfov_deg",) if self.inputs and self.locator.detector else ()
+
+    @classmethod
+    def from_config(cls, eval_cfg, module, name: str = "learned") -> Agent:
+        """The agent of an `eval` group (conf/eval/default.yaml; missing keys take the defaults)
+        over a loaded checkpoint's module; IgnavError (one line) for settings it cannot apply."""
+        ev = plain(eval_cfg) or {}
+        sampling = ev.get("sampling") or {}
+        inputs = check_step_inputs(getattr(module, "inputs", None) or [])
+        if ev.get("inputs") is not None:
+            wanted = check_step_inputs(ev["inputs"], "eval.inputs")
+            if wanted != inputs:
+                raise IgnavError(
+                    f"{name}: eval.inputs={wanted} but this checkpoint was trained with "
+                    f"model.inputs={inputs}; evaluate a policy trained with those inputs "
+                    f"(python -m ignav.train model.inputs=[{','.join(wanted)}]; "
+                    "+experiment=privileged trains with [goal_pose]), or leave eval.inputs=null "
+                    "to use the checkpoint's own inputs"
+                )
+        locator = LocatorErrors(
+            inputs,
+            ev.get("bearing_noise_deg", 0.0),
+            ev.get("bearing_noise_kind", "step"),
+            ev.get("bearing_bins", 0),
+            ev.get("in_view_miss", 0.0),
+            ev.get("in_view_false_alarm", 0.0),
+            who=name,
+        )
+        probe = None
+        if ev.get("in_view_probe"):
+            probe = _load_probe(ev["in_view_probe"], module, inputs, locator, name)
+        threshold = ev.get("in_view_probe_threshold", 0.5)
+        if not 0 < float(threshold) < 1:
+            raise IgnavError(
+                f"eval.in_view_probe_threshold={threshold}: give a probability "
+                "strictly between 0 and 1 (e.g. 0.5)"
+            )
+        rule = action_rule(
+            sampling.get("k", 2),
+            sampling.get("temperature", 1.0),
+            ev.get("stop", "sample"),
+            ev.get("stop_head"),
+            ev.get("stop_prob", 0.5),
+        )
+        camera_stop, scans = None, None
+        if getattr(rule, "source", None) == "detector":
+            detector, det_threshold, n, scan = load_detector_rule(ev.get("stop_detector"))
+            camera_stop = CameraStop(detector, det_threshold, n)
+            scans = Scans(scan) if scan.active else None
+        agent = cls.__new__(cls)
+        Agent.__init__(
+            agent,
+            module,
+            rule,
+            context_length=(ev.get("online") or {}).get("context_length"),
+            name=name,
+            inputs=inputs,
+            locator=locator,
+            probe=probe,
+            probe_threshold=threshold,
+            camera_stop=camera_stop,
+            scans=scans,
+        )
+        return agent
+
+    def _sensor_requests(self) -> dict[str, tuple[str, dict]]:
+        """obs key -> (the env protocol's sensor, its keyword arguments), for each key read."""
+        want: dict[str, tuple[str, dict]] = {}
+        source = getattr(self.inference.rule, "source", None)
+        if source == "oracle_view":
+            want["at_goal"] = ("at_goal", {})
+        elif source == "oracle_seen":
+            want["goal_overlap"] = ("goal_overlap", {})
+        if source in ("oracle", "oracle_seen") or (self.scans and self.scans.settings.oracle):
+            want["stop_would_succeed"] = ("stop_would_succeed", {})
+        if self.inputs:
+            names = list(self.inputs)
+            if self.probe is None and not self.locator.detector:
+                want["step_inputs"] = ("step_inputs", {"names": names})
+            else:  # the in-view bit is the probe's or the locator's: both readings
+                for seen in (True, False):
+                    want[STEP_INPUT_KEYS[seen]] = ("step_inputs", {"names": names, "seen": seen})
+            if self.probe is None and self.locator.detector:
+                want["goal_visible"] = ("goal_visible", {})
+                want["goal_bearing"] = ("goal_bearing", {})
+        return want
+
+    @property
+    def device(self) -> torch.device:
+        return self.inference.device
+
+    def _encode(self, images, slots, images_x: torch.Tensor | None = None) -> torch.Tensor:
+        """Features [n, D] of uint8 views [n,H,W,3] (a list of arrays); a goal-fused encoder pairs
+        each with its slot's preprocessed goal, and takes `images_x`, the views preprocessed
+        already, where the detector's preprocessing gave them."""
+        t0 = time.perf_counter()
+        with torch.no_grad():
+            if self.goal_fused:
+                encoder = self.module.encoder
+                if images_x is None:
+                    images_x = encoder.preprocess(torch.from_numpy(np.stack(images)))
+                goals_x = torch.stack([self.goal_x[s] for s in slots])
+                feats = encoder.fuse(images_x, goals_x).float()
+            else:
+                feats = self.encoder(torch.from_numpy(np.stack(images)).to(self.device)).float()
+        if feats.is_cuda:
+            # Kernels run asynchronously; without a sync the encoder's time would show up as decode.
+            torch.cuda.synchronize(feats.device)
+        self.timings["encode"] += time.perf_counter() - t0
+        return feats
+
+    def reset(self, batch: Mapping) -> None:
+        """Start new episodes: encode their goals (`goal_rgb`), start their contexts, seeded by
+        `seed` (the episode's own RNG)."""
+        slots, seeds = list(batch["slot"]), list(batch["seed"])
+        goals = list(batch["goal_rgb"])
+        t0 = time.perf_counter()
+        with torch.no_grad():
+            goals_x = None  # the policy's encoder's preprocessed goals (goal-fused only)
+            if self.goal_fused:
+                goals_x = self.module.encoder.preprocess(torch.from_numpy(np.stack(goals)))
+                self.goal_x.update(zip(slots, goals_x))
+            if self.camera_stop is not None:
+                detector_x = goals_x if self.shared_x else None
+                if detector_x is None:
+                    detector_x = self.camera_stop.preprocess(goals)
+                self.camera_stop.reset(slots, detector_x)
+        self.timings["encode"] += time.perf_counter() - t0
+        if self.scans is not None:
+            self.scans.reset(slots)
+        self.goal_seen.update(dict.fromkeys(slots, False))
+        if "hfov_deg" in batch:
+            self.hfov.update(zip(slots, batch["hfov_deg"]))
+        for slot, seed in zip(slots, seeds, strict=True) if self.locator.active else ():
+            self.locator.start(slot, seed)
+        goal_feats = self._encode(goals, slots, goals_x)  # the goal token: (goal, goal) if fused
+        if self.probe is not None:
+            self.goal_feats.update(zip(slots, goal_feats))
+        self.inference.reset(slots, goal_feats, seeds)
+
+    def select_action(self, batch: Mapping) -> list[int]:
+        """One action per row of `batch`: encode the new views (`rgb`) in one batch, decode all
+        contexts in one batch and apply the rule.
+
+        Slots in a scan (`eval.stop_detector.scan_*`, ignav.agent.scan) only read the detector: the
+        policy neither sees nor decides those steps."""
+        slots = list(batch["slot"])
+        images = list(batch["rgb"])
+        det_p, obs_x, detected = None, None, None
+        if self.camera_stop is not None:
+            det_p, obs_x = self._detector_probs(images, slots)
+            detected = self.camera_stop.says_stop(slots, det_p)
+        scans = self.scans
+        # Rows in a scan as the step begins take the scan's action; the policy decides the rest.
+        in_scan = [scans is not None and scans.scanning(s) for s in slots]
+        deciding = [i for i, scanning in enumerate(in_scan) if not scanning]
+        actions = [STOP] * len(slots)
+        for i, scanning in enumerate(in_scan):
+            if scanning:
+                actions[i] = scans.during(slots[i], detected[i])
+        if not deciding:
+            return actions
+        if obs_x is not None and len(deciding) < len(obs_x):
+            obs_x = obs_x[deciding]
+        chosen_slots = [slots[i] for i in deciding]
+        feats = self._encode([images[i] for i in deciding], chosen_slots, obs_x)
+        t0 = time.perf_counter()
+        extra = None
+        if self.inputs:
+            if self.probe is not None:  # the probe's bit from the camera, not the simulator
+                said = self._probe_says(feats, chosen_slots)
+                rows = [batch[STEP_INPUT_KEYS[b]][i] for i, b in zip(deciding, said)]
+            else:
+                rows = [
+                    self.locator.row(s, _Readings(batch, i, self.hfov.get(s)))
+                    for i, s in zip(deciding, chosen_slots)
+                ]
+            extra = torch.from_numpy(np.stack(rows))
+        at_goal, rule = None, self.inference.rule
+        if getattr(rule, "needs_at_goal", False):
+            if rule.source == "detector":  # eval.stop=detector: the camera's word
+                at_goal = [detected[i] for i in deciding]
+            elif rule.source == "oracle_view":  # eval.stop=oracle_view (privileged)
+                # The default region: within 0.75 m, facing within 30 deg of the goal heading.
+                at_goal = [batch["at_goal"][i] for i in deciding]
+            elif rule.source == "oracle_seen":  # within reach, once the goal view was seen
+                for i, s in zip(deciding, chosen_slots):
+                    self.goal_seen[s] = self.goal_seen[s] or bool(
+                        overlap_seen(batch["goal_overlap"][i])
+                    )
+                at_goal = [
+                    self.goal_seen[s] and batch["stop_would_succeed"][i]
+                    for i, s in zip(deciding, chosen_slots)
+                ]
+            else:
+                at_goal = [batch["stop_would_succeed"][i] for i in deciding]
+        kw = {} if at_goal is None else {"at_goal": at_goal}  # only rules that read it get it
+        chosen = self.inference.select_action(chosen_slots, feats, extra, **kw)
+        if scans is not None:
+            p_stop = torch.softmax(self.inference.last_logits.float(), dim=-1)[:, STOP].tolist()
+            near = [scans.settings.oracle and batch["stop_would_succeed"][i] for i in deciding]
+            chosen = [
+                a if a == STOP else scans.before_move(s, a, p_stop[j], float(det_p[i]), near[j])
+                for j, (i, s, a) in enumerate(zip(deciding, chosen_slots, chosen, strict=True))
+            ]
+        for i, a in zip(deciding, chosen, strict=True):
+            actions[i] = a
+        self.timings["decode"] += time.perf_counter() - t0
+        return actions
+
+    def _detector_probs(self, images, slots) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """The stop detector's probability of "inside the STOP region" per slot [n] (CPU), and the
+        views as it preprocessed them where the policy's encoder preprocesses alike (else None)."""
+        t0 = time.perf_counter()
+        images_x = self.camera_stop.preprocess(images)
+        probs = self.camera_stop.probs(slots, images_x)
+        self.timings["encode"] += time.perf_counter() - t0
+        return probs, (images_x if self.shared_x else None)
+
+    def _probe_says(self, feats: torch.Tensor, slots) -> list[bool]:
+        goals = torch.stack([self.goal_feats[s] for s in slots])
+        probe = self.probe.to(feats.device)
+        return [bool(b) for b in probe.in_view(feats, goals, self.probe_threshold).cpu()]
+
+
+def _load_probe(path: str, module, inputs, locator, name: str):
+    problem = probe_inputs_problem(inputs)
+    if problem or locator.active:
+        raise IgnavError(
+            f"{name}: eval.in_view_probe: "
+            + (problem or "it cannot be combined with the eval locator errors")
+            + "; evaluate a policy trained with model.inputs=[goal_in_view] (or "
+            "[goal_overlap]; no locator errors), or leave eval.in_view_probe=null"
+        )
+    probe, _ = load_probe(path, str(getattr(module.encoder, "key", "")), inputs=inputs)
+    return probe

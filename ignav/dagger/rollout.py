@@ -107,7 +107,6 @@ class MixingAgent:
 
     def __init__(self, learner: Agent, beta: float, expert: dict, keep_features: bool = False):
         self.learner, self.beta, self.expert = learner, float(beta), dict(expert)
-        self.sensors, self.env_members = learner.sensors, learner.env_members
         self.keep_features = keep_features
         self.experts: dict[int, object] = {}
         self.rngs: dict[int, np.random.Generator] = {}
@@ -123,6 +122,14 @@ class MixingAgent:
                 return self._features
 
             learner.encoder = capture
+
+    @property
+    def sensors(self) -> dict:
+        return self.learner.sensors  # the learner's privileged observation keys
+
+    @property
+    def env_members(self) -> tuple:
+        return self.learner.env_members
 
     def _captured(self) -> np.ndarray:
         return self._features.detach().float().cpu().numpy().astype(np.float16)

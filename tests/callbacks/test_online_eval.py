@@ -115,12 +115,14 @@ def test_stop_rule_reaches_the_rollout_and_bad_rules_fail_up_front(val_episodes,
         OnlineEvalCallback(str(val_episodes), sim=SIM, stop="never")
     rules = []
 
-    class Spy(online_eval.LearnedAgent):
-        def __init__(self, *a, **kw):
-            super().__init__(*a, **kw)
-            rules.append(self.inference.rule)
+    build = online_eval.Agent.from_config
 
-    monkeypatch.setattr(online_eval, "LearnedAgent", Spy)
+    def spy(*a, **kw):
+        agent = build(*a, **kw)
+        rules.append(agent.inference.rule)
+        return agent
+
+    monkeypatch.setattr(online_eval.Agent, "from_config", spy)
     cb = OnlineEvalCallback(str(val_episodes), num_per_category=1, sim=SIM, stop="argmax")
     trainer = L.Trainer(logger=False, accelerator="cpu", enable_progress_bar=False)
     module = TinyPolicyModule()

@@ -54,21 +54,24 @@ class _StopAgent:
         self.timings = {"encode": 0.0, "decode": 0.0}
         self.starts = 0
 
-    def reset(self, slots, episodes, obs, envs, seeds):
-        self.starts += len(slots)
+    def reset(self, batch):
+        self.starts += len(batch["slot"])
 
-    def act(self, slots, obs, envs):
-        return [STOP] * len(slots)
+    def select_action(self, batch):
+        return [STOP] * len(batch["slot"])
 
 
 def test_bench_rollout_has_episodes_for_its_warm_up_steps(monkeypatch):
     # --context 64 used to run out of episodes (StopIteration): the warm-up steps were not counted.
-    import ignav.eval.rollout as rollout
+    from ignav.agent import Agent
 
     agents = []
-    monkeypatch.setattr(
-        rollout, "LearnedAgent", lambda m, k: agents.append(_StopAgent(m, k)) or agents[-1]
-    )
+
+    def build(settings, module):
+        agents.append(_StopAgent(module, settings["sampling"]["k"]))
+        return agents[-1]
+
+    monkeypatch.setattr(Agent, "from_config", build)
     out = bench._measure(None, bench._episodes(2), batch=2, steps=3, step_limit=10, warm=5)
     assert out["steps_per_s"] > 0
     assert agents[0].starts == 2 + (5 + 3) * 2  # the first batch, then every slot at every step

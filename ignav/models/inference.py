@@ -26,10 +26,10 @@ is the one place that maps that setting to a rule, for ignav.evaluate and the tr
 alike (`oracle`, `oracle_view` and `oracle_seen`, `OracleStop`, privileged: STOP exactly when a
 STOP would succeed, or only in the default `StopRegion` (within 0.75 m, facing the goal heading),
 or only once the goal image's content has been in view this episode, which the
-caller passes as `select_action(..., at_goal=...)`; `ignav.eval.rollout.LearnedAgent` does, so
+caller passes as `select_action(..., at_goal=...)`; `ignav.agent.Agent` does, so
 every rollout (ignav.evaluate, the training callbacks, DAgger) can use them, and a caller that
 passes nothing is refused in one line; `detector`, `DetectorStop`, the same with the word of a
-learned camera-only stop detector, which LearnedAgent runs). A rule that needs more than the logits says so: `needs_distance = True` makes
+learned camera-only stop detector, which the agent runs, ignav.agent.detector). A rule that needs more than the logits says so: `needs_distance = True` makes
 PolicyInference decode with the policy's `heads` and pass the slots' predicted distances (m) and
 slot ids as keywords (`rule(logits, generators, distance=..., slots=...)`), and a rule with
 per-episode state has `reset(slots)`, which PolicyInference calls when episodes start. Every episode samples from
@@ -256,7 +256,7 @@ DETECTOR_STOP_FIX = (
 
 class OracleStop:
     """STOP exactly when the caller says the agent is at the goal, otherwise top-k sampling among
-    the moves; the policy's STOP logit is ignored. The caller (`ignav.eval.rollout.LearnedAgent`)
+    the moves; the policy's STOP logit is ignored. The caller (`ignav.agent.Agent`)
     reads `source` to know where the word comes from. Privileged, the simulator's: an upper bound,
     what a perfect stop detector would buy the policy's navigation. `where` (the source) is one of
     `ORACLE_STOPS`:

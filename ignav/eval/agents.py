@@ -13,7 +13,6 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from ignav.agent import Agent
-from ignav.agent.agent import plain
 from ignav.errors import IgnavError
 from ignav.eval.checkpoints import load_checkpoint, pick_device, warn_sim_mismatch
 from ignav.eval.rollout import ExpertAgent, RandomAgent
@@ -53,5 +52,4 @@ def build_agent(kind: str, ckpt: str | None, cfg, label: str) -> tuple[object, P
         return RandomAgent(stop=False), None
     path, module = load_checkpoint(ckpt, pick_device(cfg.get("device", "auto")))
     warn_sim_mismatch(path, cfg.sim, label)
-    eval_cfg = plain(cfg.eval)
-    return Agent.from_config(eval_cfg, module, name=label), path
+    return Agent.from_config(cfg.eval, module, name=label), path

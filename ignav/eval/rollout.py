@@ -200,12 +200,11 @@ class ExpertAgent:
     """The oracle: the env's shortest-path expert towards the goal pose (`env.expert()`)."""
 
     name = "expert"
+    needs_env = True  # it asks each env for its expert (`env.expert()`)
 
     def __init__(self, stop_radius: float | None = None):
         self.stop_radius = stop_radius
         self.followers: dict[int, Any] = {}
-
-    needs_env = True  # it asks each env for its expert (`env.expert()`)
 
     def reset(self, batch) -> None:
         """Ask each new episode's env for its oracle expert."""

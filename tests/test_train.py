@@ -2,6 +2,7 @@
 bad input, DDP on CPU, multirun with the basic and joblib launchers."""
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -91,7 +92,10 @@ def test_resume_gives_the_same_weights_as_an_uninterrupted_run(smoke_dir, tmp_pa
     run(cfg)
     # The same W&B run continues: both sessions log under the id kept in the run directory.
     wandb_runs = list((tmp_path / "b/wandb").glob("offline-run-*"))
-    assert len(wandb_runs) == 2 and all(p.name.endswith(run_id) for p in wandb_runs)
+    # (W&B names a session's folder by its start second and the run id, adding "-1" when a session
+    # of the same run started in the same second.)
+    named = re.compile(rf"offline-run-\d{{8}}_\d{{6}}-{re.escape(run_id)}(-\d+)?")
+    assert len(wandb_runs) == 2 and all(named.fullmatch(p.name) for p in wandb_runs), wandb_runs
     a = torch.load(tmp_path / "a/checkpoints/last.ckpt", weights_only=True)
     b = torch.load(ckpt, weights_only=True)
     assert a["epoch"] == b["epoch"] == 1 and a["global_step"] == b["global_step"]

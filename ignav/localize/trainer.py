@@ -42,7 +42,7 @@ from ignav.models.pretrainer import (
     MANIFEST,
     REPRODUCE_STEPS,
     atomic_save,
-    holds_other_files,
+    check_out_dir,
     make_pretrain_loggers,
     scene_ranges,
 )
@@ -236,23 +236,8 @@ def train_localizer(cfg: DictConfig, command: str) -> dict | None:
     spec, net_cfg = _spec(cfg), _net_config(cfg)
     fingerprint = _fingerprint(cfg)
     manifest_path = out_dir / MANIFEST
-    if manifest_path.is_file():
-        done = int(json.loads(manifest_path.read_text()).get("steps", 0))
-        state = _checkpoint(out_dir, fingerprint)  # refuses another config's
-        if done == steps and state is not None and int(state["step"]) == steps:
-            print(f"ignav.pretrain: {out_dir} already holds this finished training ({done} "
-                  "steps); nothing to do")  # fmt: skip
-            return None
-        if done >= steps:
-            raise IgnavError(
-                f"{out_dir} already holds a finished training ({done} steps); choose a fresh "
-                "pretrain.out_dir=<dir>, or raise pretrain.steps to continue it"
-            )
-    mine = {CKPT, MANIFEST, "config.json", "model.safetensors", ".hydra", "csv", "pretrain.log"}
-    if holds_other_files(out_dir, mine) and not (out_dir / CKPT).is_file():
-        raise IgnavError(
-            f"pretrain.out_dir={out_dir} exists and holds other files; choose a fresh directory"
-        )
+    if check_out_dir(out_dir, steps, "training", lambda: _checkpoint(out_dir, fingerprint)):
+        return None
     if cfg.get("torch_threads"):
         torch.set_num_threads(int(cfg.torch_threads))
     torch.manual_seed(int(p.seed))

@@ -255,6 +255,30 @@ def holds_other_files(out_dir: Path, mine: set[str]) -> bool:
     return out_dir.is_dir() and any(p.name not in mine for p in out_dir.iterdir())
 
 
+def check_out_dir(out_dir: Path, steps: int, what: str, load_state) -> bool:
+    """True (after one line saying so) when `out_dir` already holds this run of `what`, finished
+    after `steps` steps; IgnavError when it holds a finished run of as many steps or more that is
+    not this one (`load_state()` refuses another config's checkpoint), or files of its own."""
+    manifest_path = out_dir / MANIFEST
+    if manifest_path.is_file():
+        done = int(json.loads(manifest_path.read_text()).get("steps", 0))
+        if done >= steps:
+            state = load_state()
+            if done == steps and state is not None and int(state["step"]) == steps:
+                print(f"ignav.pretrain: {out_dir} already holds this finished {what} ({done} steps); nothing to do")  # fmt: skip
+                return True
+            raise IgnavError(
+                f"{out_dir} already holds a finished {what} ({done} steps); choose a fresh "
+                "pretrain.out_dir=<dir>, or raise pretrain.steps to continue it"
+            )
+    mine = {CKPT, MANIFEST, "config.json", "model.safetensors", ".hydra", "csv", "pretrain.log"}
+    if holds_other_files(out_dir, mine) and not (out_dir / CKPT).is_file():
+        raise IgnavError(
+            f"pretrain.out_dir={out_dir} exists and holds other files; choose a fresh directory"
+        )
+    return False
+
+
 def pretrain(cfg: DictConfig, command: str) -> dict | None:
     """Run (or resume) the configured pretraining; returns the manifest it wrote, or None (after
     one line saying so) when `out_dir` already holds this pretraining, finished."""
@@ -266,23 +290,10 @@ def pretrain(cfg: DictConfig, command: str) -> dict | None:
     train_range, eval_seeds = scene_ranges(cfg)
     fingerprint, legacy = _fingerprint(cfg), _fingerprint(cfg, legacy=True)
     manifest_path = out_dir / MANIFEST
-    if manifest_path.is_file():
-        done = json.loads(manifest_path.read_text()).get("steps", 0)
-        if done >= steps:
-            state = _load_checkpoint(out_dir, fingerprint, legacy)  # refuses another config's
-            if done == steps and state is not None and int(state["step"]) == steps:
-                done_line = f"{out_dir} already holds this finished pretraining ({done} steps)"
-                print(f"ignav.pretrain: {done_line}; nothing to do")
-                return None
-            raise IgnavError(
-                f"{out_dir} already holds a finished pretraining ({done} steps); choose a fresh "
-                "pretrain.out_dir=<dir>, or raise pretrain.steps to continue it"
-            )
-    mine = {CKPT, MANIFEST, "config.json", "model.safetensors", ".hydra", "csv", "pretrain.log"}
-    if holds_other_files(out_dir, mine) and not (out_dir / CKPT).is_file():
-        raise IgnavError(
-            f"pretrain.out_dir={out_dir} exists and holds other files; choose a fresh directory"
-        )
+    if check_out_dir(
+        out_dir, steps, "pretraining", lambda: _load_checkpoint(out_dir, fingerprint, legacy)
+    ):
+        return None
     if cfg.get("torch_threads"):
         torch.set_num_threads(int(cfg.torch_threads))
     encoder, head = build_pretrain_model(cfg)

@@ -219,7 +219,7 @@ BAD = [
         "evaluate",
         "eval.stop=never",
         "eval.stop=never is not valid (stop rule at rollout time): expected one of "
-        "sample | argmax | prob | head | oracle | oracle_view | oracle_seen | detector, e.g. eval.stop=sample",
+        "sample | argmax | prob | head | oracle | oracle_view | oracle_seen | detector | tracking, e.g. eval.stop=sample",
     ),
     (
         "evaluate",

@@ -18,6 +18,9 @@ stop: sample        # when the policy may STOP: sample (the paper: STOP is one m
                     # | detector (camera only: STOP where the learned stop detector at
                     # stop_detector.path says the view is inside that region; otherwise top-k
                     # among the moves)
+                    # | tracking (camera only: STOP where a goal tracker, fed by a goal localiser's
+                    # confident fixes and the agent's own moves, holds the goal within
+                    # tracking.radius, confirmed by a fix in the last tracking.confirmed_within steps)
 stop_prob: 0.5      # eval.stop=prob only: softmax over all actions, in (0, 1) (choose it on val;
                     # sweep with -m eval.stop_prob=0.1,0.2,0.3)
 stop_detector:      # eval.stop=detector only
@@ -31,6 +34,13 @@ stop_detector:      # eval.stop=detector only
   scan_detector_prob: 0.0  # scan where the detector's probability reaches this, in [0, 1)
   scan_oracle: false       # privileged, an upper bound: also scan wherever a STOP would succeed
   scan_cooldown: 8         # forward moves after a scan before the next one, >= 0
+tracking:           # eval.stop=tracking only (ignav.localize.tracker; choose these on val)
+  localizer: geometric  # the goal localiser (conf/localizer/: geometric | learned); its camera is the
+                    # default one (128x128, hfov 90, 1.25 m), checked against every image
+  radius: 0.75      # m: STOP once the tracked goal is this near ...
+  confirmed_within: 8   # ... and a fix confirmed it within this many steps
+  min_confidence: 0.2   # a localiser fix counts from this confidence on
+  forget_steps: 40  # a track no fix confirmed for this many steps is dropped
 stop_head:          # eval.stop=head only (chosen on val; sweep with -m eval.stop_head.tau=0.5,1.0,1.5)
   tau: 1.0          # metres, > 0
   n: 2              # consecutive steps below tau, >= 1

@@ -40,7 +40,7 @@ from ignav.models.inference import PolicyInference, action_rule
 from ignav.sim.locator import LocatorErrors
 from ignav.sim.step_inputs import check_step_inputs
 from ignav.sim.visibility import overlap_seen
-from ignav.task import STOP
+from ignav.task import MOVE_FORWARD, STOP
 
 # The step-input sensor's keys by the in-view bit asked for (None: the env's own).
 STEP_INPUT_KEYS = {None: "step_inputs", True: "step_inputs_seen", False: "step_inputs_unseen"}
@@ -120,6 +120,7 @@ class Agent:
         probe_threshold: the probe says "in view" above this probability.
         camera_stop: the detector's word for `eval.stop=detector` (or None).
         scans: the detector's scans (or None).
+        tracking: the goal localiser and tracker of `eval.stop=tracking` (or None).
 
     The extra inputs are the env's `step_inputs` sensor at every step, and a module with
     `episode_state` carries its recurrent policy's hidden state over whole episodes.
@@ -138,8 +139,10 @@ class Agent:
         probe_threshold: float = 0.5,
         camera_stop: CameraStop | None = None,
         scans: Scans | None = None,
+        tracking: Tracking | None = None,
     ):
         self.module, self.name = module, name
+        self.tracking = tracking
         self.policy = module.policy
         self.inputs = list(inputs or [])
         self.locator = locator or LocatorErrors(self.inputs, who=name)
@@ -219,6 +222,9 @@ class Agent:
             detector, det_threshold, n, scan = load_detector_rule(ev.get("stop_detector"))
             camera_stop = CameraStop(detector, det_threshold, n)
             scans = Scans(scan) if scan.active else None
+        tracking = None
+        if getattr(rule, "source", None) == "tracking":
+            tracking = _tracking(ev.get("tracking") or {})
         agent = cls.__new__(cls)
         Agent.__init__(
             agent,
@@ -232,6 +238,7 @@ class Agent:
             probe_threshold=threshold,
             camera_stop=camera_stop,
             scans=scans,
+            tracking=tracking,
         )
         return agent
 
@@ -301,6 +308,8 @@ class Agent:
         if self.scans is not None:
             self.scans.reset(slots)
         self.goal_seen.update(dict.fromkeys(slots, False))
+        if self.tracking is not None:
+            self.tracking.reset(slots, goals)
         if "hfov_deg" in batch:
             self.hfov.update(zip(slots, batch["hfov_deg"]))
         for slot, seed in zip(slots, seeds, strict=True) if self.locator.active else ():
@@ -352,6 +361,12 @@ class Agent:
         if getattr(rule, "needs_at_goal", False):
             if rule.source == "detector":  # eval.stop=detector: the camera's word
                 at_goal = [detected[i] for i in deciding]
+            elif rule.source == "tracking":  # eval.stop=tracking: the camera's goal tracker
+                t0_loc = time.perf_counter()
+                at_goal = self.tracking.says([images[i] for i in deciding], chosen_slots)
+                self.timings["localize"] = self.timings.get("localize", 0.0) + (
+                    time.perf_counter() - t0_loc
+                )
             elif rule.source == "oracle_view":  # eval.stop=oracle_view (privileged)
                 # The default region: within 0.75 m, facing within 30 deg of the goal heading.
                 at_goal = [batch["at_goal"][i] for i in deciding]
@@ -377,6 +392,8 @@ class Agent:
             ]
         for i, a in zip(deciding, chosen, strict=True):
             actions[i] = a
+        if self.tracking is not None:
+            self.tracking.took(chosen_slots, chosen, [images[i] for i in deciding])
         self.timings["decode"] += time.perf_counter() - t0
         return actions
 
@@ -406,3 +423,65 @@ def _load_probe(path: str, module, inputs, locator, name: str):
         )
     probe, _ = load_probe(path, str(getattr(module.encoder, "key", "")), inputs=inputs)
     return probe
+
+
+class Tracking:
+    """`eval.stop=tracking`'s parts: a goal localiser and a `GoalTracker` over the agent's slots.
+
+    Each step the tracker first carries every slot's track through the action the slot took
+    (a forward move whose view did not change is a collision: the camera's own bump sensor),
+    then takes in the localiser's fixes of the new (goal image, view) pairs; it says STOP where
+    the tracked goal is within `radius` m and a fix confirmed it within `confirmed_within` steps."""
+
+    def __init__(self, localizer, tracker, radius: float, confirmed_within: int):
+        self.localizer, self.tracker = localizer, tracker
+        self.radius, self.confirmed_within = float(radius), int(confirmed_within)
+        self.goals: dict[int, np.ndarray] = {}
+        self.last: dict[int, tuple[int, np.ndarray]] = {}  # slot -> (its action, the view it saw)
+
+    def reset(self, slots, goals) -> None:
+        self.tracker.ensure(max(slots) + 1)
+        self.tracker.reset(list(slots))
+        for s, g in zip(slots, goals, strict=True):
+            self.goals[s] = np.asarray(g)
+            self.last.pop(s, None)
+
+    def says(self, images, slots) -> list[bool]:
+        moved = [i for i, s in enumerate(slots) if s in self.last]
+        if moved:
+            acts = np.array([self.last[slots[i]][0] for i in moved])
+            bumped = np.array(
+                [a == MOVE_FORWARD and np.array_equal(self.last[slots[i]][1], images[i])
+                 for a, i in zip(acts, moved, strict=True)]
+            )  # fmt: skip
+            self.tracker.move(acts, bumped, [slots[i] for i in moved])
+        goals = np.stack([self.goals[s] for s in slots])
+        self.tracker.update(self.localizer.estimate(goals, np.stack(images)), slots)
+        return self.tracker.stop(self.radius, self.confirmed_within, slots).tolist()
+
+    def took(self, slots, actions, images) -> None:
+        for s, a, img in zip(slots, actions, images, strict=True):
+            self.last[s] = (int(a), img)
+
+
+def _tracking(settings: dict) -> Tracking:
+    """`eval.tracking`'s localiser and tracker; one line for a missing localiser."""
+    from ignav.localize import build_localizer
+    from ignav.localize.tracker import GoalTracker, TrackerConfig
+
+    name = settings.get("localizer", "geometric")  # conf/eval/default.yaml's default
+    if not name:
+        raise IgnavError(
+            "eval.stop=tracking needs a goal localiser: set eval.tracking.localizer=geometric "
+            "(or learned)"
+        )
+    config = TrackerConfig(
+        min_confidence=float(settings.get("min_confidence", 0.2)),
+        forget_steps=int(settings.get("forget_steps", 40)),
+    )
+    return Tracking(
+        build_localizer(str(name)),
+        GoalTracker(0, config),
+        settings.get("radius", 0.75),
+        settings.get("confirmed_within", 8),
+    )

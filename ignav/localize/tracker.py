@@ -50,13 +50,25 @@ class TrackerConfig:
 
 class GoalTracker:
     """Tracks B goals, one per slot; `reset`, then per step `move` (the actions taken) and
-    `update` (the localiser's estimate of the new views)."""
+    `update` (the localiser's estimate of the new views). Each call may name the slots it is
+    about (`slots`, indices; default all); `ensure` makes room for more slots."""
 
     def __init__(self, batch: int, config: TrackerConfig | None = None) -> None:
         self.config = config or TrackerConfig()
         self.xy = np.zeros((batch, 2))  # goal position in the agent's frame
         self.weight = np.zeros(batch)  # accumulated fix weight; 0: no track
         self.since_fix = np.zeros(batch, np.int64)  # steps since the last fix that confirmed it
+
+    def ensure(self, batch: int) -> None:
+        """Room for `batch` slots (new ones untracked)."""
+        extra = batch - len(self.weight)
+        if extra > 0:
+            self.xy = np.concatenate([self.xy, np.zeros((extra, 2))])
+            self.weight = np.concatenate([self.weight, np.zeros(extra)])
+            self.since_fix = np.concatenate([self.since_fix, np.zeros(extra, np.int64)])
+
+    def _sel(self, slots) -> np.ndarray:
+        return np.arange(len(self.weight)) if slots is None else np.asarray(slots, np.int64)
 
     @property
     def tracked(self) -> np.ndarray:
@@ -70,43 +82,44 @@ class GoalTracker:
         self.weight[sel] = 0.0
         self.since_fix[sel] = 0
 
-    def move(self, actions, collided) -> None:
-        """Carry every track through the actions just taken ([B] action ids, [B] collided)."""
+    def move(self, actions, collided, slots=None) -> None:
+        """Carry the tracks of `slots` through the actions just taken (action ids, collided)."""
+        idx = self._sel(slots)
         actions = np.asarray(actions)
         collided = np.asarray(collided, bool)
-        fwd = (actions == MOVE_FORWARD) & ~collided
+        fwd = idx[(actions == MOVE_FORWARD) & ~collided]
         self.xy[fwd, 0] -= self.config.forward_step
         for action, sign in ((TURN_LEFT, -1.0), (TURN_RIGHT, 1.0)):
-            m = actions == action
-            if m.any():
+            m = idx[actions == action]
+            if len(m):
                 a = sign * self.config.turn_rad
                 c, s = math.cos(a), math.sin(a)
                 x, y = self.xy[m, 0].copy(), self.xy[m, 1].copy()
                 self.xy[m, 0] = c * x - s * y
                 self.xy[m, 1] = s * x + c * y
-        self.since_fix[self.tracked] += 1
-        lost = self.tracked & (self.since_fix > self.config.forget_steps)
-        self.reset(np.flatnonzero(lost))
+        tracked = idx[self.tracked[idx]]
+        self.since_fix[tracked] += 1
+        self.reset(tracked[self.since_fix[tracked] > self.config.forget_steps])
 
-    def update(self, estimate: GoalEstimate) -> np.ndarray:
-        """Take in the fixes of `estimate` ([B]); bool [B]: the slots whose track a fix started or
-        confirmed."""
+    def update(self, estimate: GoalEstimate, slots=None) -> np.ndarray:
+        """Take in the fixes of `estimate` (one row per slot of `slots`); bool per row: the slots
+        whose track a fix started or confirmed."""
         cfg = self.config
+        idx = self._sel(slots)
         conf = np.asarray(estimate.confidence, np.float64)
         rng = np.asarray(estimate.range, np.float64)
         fix = (conf >= max(cfg.min_confidence, 1e-12)) & np.isfinite(rng)
         bear = np.asarray(estimate.bearing, np.float64)
         q = np.stack([rng * np.cos(bear), rng * np.sin(bear)], 1)
         w = np.where(fix, conf / np.maximum(np.nan_to_num(rng), 0.5) ** 2, 0.0)
-        gap = np.linalg.norm(np.nan_to_num(q) - self.xy, axis=1)
-        inlier = ~self.tracked | (gap <= cfg.gate_m + cfg.gate_rel * np.nan_to_num(rng))
+        gap = np.linalg.norm(np.nan_to_num(q) - self.xy[idx], axis=1)
+        inlier = ~self.tracked[idx] | (gap <= cfg.gate_m + cfg.gate_rel * np.nan_to_num(rng))
         take = fix & inlier
-        total = self.weight[take] + w[take]
-        self.xy[take] = (self.xy[take] * self.weight[take, None] + q[take] * w[take, None]) / total[
-            :, None
-        ]
-        self.weight[take] = total
-        self.since_fix[take] = 0
+        t = idx[take]
+        total = self.weight[t] + w[take]
+        self.xy[t] = (self.xy[t] * self.weight[t, None] + q[take] * w[take, None]) / total[:, None]
+        self.weight[t] = total
+        self.since_fix[t] = 0
         return take
 
     def goal(self) -> GoalEstimate:
@@ -123,9 +136,9 @@ class GoalTracker:
             confidence=np.where(t, 1.0 - self.since_fix / (self.config.forget_steps + 1), 0.0),
         )
 
-    def stop(self, radius: float, confirmed_within: int) -> np.ndarray:
-        """bool [B]: the `eval.stop=tracking` rule, the tracked goal within `radius` m and
-        confirmed by a fix within the last `confirmed_within` steps."""
-        g = self.goal()
-        with np.errstate(invalid="ignore"):
-            return self.tracked & (g.range <= radius) & (self.since_fix <= confirmed_within)
+    def stop(self, radius: float, confirmed_within: int, slots=None) -> np.ndarray:
+        """bool per slot of `slots`: the `eval.stop=tracking` rule, the tracked goal within
+        `radius` m and confirmed by a fix within the last `confirmed_within` steps."""
+        idx = self._sel(slots)
+        near = np.hypot(self.xy[idx, 0], self.xy[idx, 1]) <= radius
+        return self.tracked[idx] & near & (self.since_fix[idx] <= confirmed_within)

@@ -321,6 +321,26 @@ class DetectorStop(OracleStop):
         self.source = "detector"
 
 
+TRACKING_STOP_FIX = (
+    "eval.stop=tracking needs the goal tracker's word at every step, which `ignav.agent.Agent` "
+    "passes (at_goal=) from eval.tracking.localizer; called without it, use eval.stop=sample, "
+    "argmax or head"
+)
+
+
+class TrackingStop(OracleStop):
+    """Camera only (`eval.stop=tracking`, source `tracking`): STOP where a goal tracker
+    (`ignav.localize.tracker`, fed by a goal localiser's confident fixes and the agent's own
+    moves) holds the goal within reach, confirmed recently; otherwise top-k among the moves. The
+    caller passes the tracker's word as `at_goal`."""
+
+    missing_fix = TRACKING_STOP_FIX
+
+    def __init__(self, sampling: TopKSampling):
+        super().__init__(sampling)
+        self.source = "tracking"
+
+
 class ProbStop:
     """STOP once the policy's own STOP probability reaches `p`; otherwise top-k among the moves.
 
@@ -365,6 +385,7 @@ STOP_RULES = {
     "oracle_view": lambda sampling, head, p: OracleStop(sampling, "oracle_view"),
     "oracle_seen": lambda sampling, head, p: OracleStop(sampling, "oracle_seen"),
     "detector": lambda sampling, head, p: DetectorStop(sampling),
+    "tracking": lambda sampling, head, p: TrackingStop(sampling),
 }
 STOP_HEAD_KEYS = ("tau", "n")
 

@@ -82,32 +82,31 @@ def run_config(run_dir):
     return found[0]
 
 
-def offline_results(run_dir) -> list[dict]:
-    """A finished train run's offline test rows (test_accuracy.csv: path_type, difficulty,
-    accuracy, steps; the last row is path_type "all"); IgnavError (naming it, and why) otherwise."""
+def _read(run_dir, kind: str):
+    """`report.runs.read_run` of a folder that must hold a run of `kind` (train | evaluate)."""
     d = Path(run_dir)
     if not d.is_dir():
-        raise IgnavError(f"{d} is not a folder: pass an ignav.train run folder")
+        raise IgnavError(f"{d} is not a folder: pass an ignav.{kind} run folder")
     try:
         run = read_run(d)
     except IgnavError as err:
         raise IgnavError(f"{d}: {err}") from None
-    if run.kind != "train":
-        raise IgnavError(f"{d} is an {run.kind} run: pass an ignav.train run folder")
-    return run.offline
+    if run.kind != kind:
+        article = "an" if run.kind[0] in "aeiou" else "a"
+        raise IgnavError(f"{d} is {article} {run.kind} run: pass an ignav.{kind} run folder")
+    return run
+
+
+def offline_results(run_dir) -> list[dict]:
+    """A finished train run's offline test rows (test_accuracy.csv: path_type, difficulty,
+    accuracy, steps; the last row is path_type "all"); IgnavError (naming it, and why) otherwise."""
+    return _read(run_dir, "train").offline
 
 
 def load_eval_run(run_dir) -> EvalRun:
     """Read a finished `ignav.evaluate` run folder; IgnavError (naming it, and why) otherwise."""
     d = Path(run_dir)
-    if not d.is_dir():
-        raise IgnavError(f"{d} is not a folder: pass an ignav.evaluate run folder")
-    try:
-        run = read_run(d)
-    except IgnavError as err:
-        raise IgnavError(f"{d}: {err}") from None
-    if run.kind != "evaluate":
-        raise IgnavError(f"{d} is a {run.kind} run: pass an ignav.evaluate run folder")
+    run = _read(d, "evaluate")
     if not (d / "episodes.jsonl").is_file():
         raise IgnavError(f"{d} has no episodes.jsonl: interrupted, or not an ignav.evaluate run")
     return EvalRun(path=d, report=run)

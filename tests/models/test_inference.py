@@ -197,7 +197,7 @@ def test_unknown_stop_rule_names_the_choices():
     with pytest.raises(
         IgnavError,
         match=r"eval\.stop must be one of sample, argmax, prob, head, oracle, oracle_view, oracle_seen, detector, "
-        r"got 'never'",
+        r"tracking, got 'never'",
     ):
         action_rule(2, 1.0, "never")
     with pytest.raises(IgnavError, match=r"sampling\.k"):

@@ -39,7 +39,6 @@ from ignav.sim.render import CEILING_SHADE, FOG
 from ignav.sim.scenes import CEILING_COLOURS
 
 BANDS = ((0.95, 1.25), (1.25, 1.6), (1.6, 2.0), (2.0, 2.45))  # world heights of the descriptor (m)
-DESC = 3 * len(BANDS)
 
 
 @dataclass(frozen=True)
@@ -82,32 +81,34 @@ class FitConfig:
     proposal_stride: int = 1
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.proposal_stride, int) and self.proposal_stride >= 1):
-            raise IgnavError(
-                f"localizer.proposal_stride must be an integer >= 1, got {self.proposal_stride!r}"
-            )
-        if not (isinstance(self.candidates, int) and 1 <= self.candidates <= 16):
-            raise IgnavError(
-                f"localizer.candidates must be an integer in [1, 16], got {self.candidates!r}"
-            )
-        for key in ("match_max", "verify_max", "depth_tol"):
+        # key: (integer?, lowest, highest, whether the lowest is allowed)
+        bounds = {
+            "candidates": (True, 1, 16, True),
+            "match_max": (False, 0.0, 1.0, False),
+            "verify_max": (False, 0.0, 1.0, False),
+            "depth_tol": (False, 0.0, 1.0, False),
+            "contradiction_weight": (False, 0.0, math.inf, True),
+            "refine_iters": (True, 0, 10, True),
+            "refine_slack": (False, 0.0, 1.0, True),
+            "min_inliers": (True, 2, math.inf, True),
+            "features_full": (True, 1, math.inf, True),
+            "support_full": (True, 1, math.inf, True),
+            "floor_weight": (False, 0.0, math.inf, True),
+            "rare_max": (False, 0.0, 1.0, True),
+            "rare_weight": (False, 0.0, math.inf, True),
+            "proposal_stride": (True, 1, math.inf, True),
+        }
+        for key, (whole, lo, hi, lo_ok) in bounds.items():
             v = getattr(self, key)
-            if not (isinstance(v, int | float) and 0.0 < v <= 1.0):
-                raise IgnavError(f"localizer.{key} must be a number in (0, 1], got {v!r}")
-        if not (
-            isinstance(self.contradiction_weight, int | float) and self.contradiction_weight >= 0
-        ):
-            raise IgnavError(
-                f"localizer.contradiction_weight must be a number >= 0, got {self.contradiction_weight!r}"
-            )
-        if not (isinstance(self.refine_iters, int) and 0 <= self.refine_iters <= 10):
-            raise IgnavError(
-                f"localizer.refine_iters must be an integer in [0, 10], got {self.refine_iters!r}"
-            )
-        if not (isinstance(self.min_inliers, int) and self.min_inliers >= 2):
-            raise IgnavError(
-                f"localizer.min_inliers must be an integer >= 2, got {self.min_inliers!r}"
-            )
+            kind = (int,) if whole else (int, float)
+            number = isinstance(v, kind) and not isinstance(v, bool)
+            if not (number and (v >= lo if lo_ok else v > lo) and v <= hi):
+                what = "an integer" if whole else "a number"
+                if hi == math.inf:
+                    span = f"{'>=' if lo_ok else '>'} {lo:g}"
+                else:
+                    span = f"in {'[' if lo_ok else '('}{lo:g}, {hi:g}]"
+                raise IgnavError(f"localizer.{key} must be {what} {span}, got {v!r}")
 
 
 @dataclass(frozen=True)

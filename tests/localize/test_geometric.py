@@ -135,6 +135,17 @@ def test_bad_input_is_one_clear_error(pairs):
         build_localizer("geometrc")
     with pytest.raises(IgnavError, match=r"localizer\.depth_tol must be a number in"):
         build_localizer("geometric", depth_tol=-1)
+    # the confidence's and the score's settings: a zero would divide, a negative would invert
+    for key, bad, line in [
+        ("support_full", 0, r"support_full must be an integer >= 1, got 0"),
+        ("features_full", 2.5, r"features_full must be an integer >= 1, got 2\.5"),
+        ("rare_max", -0.1, r"rare_max must be a number in \[0, 1\], got -0\.1"),
+        ("refine_slack", 2, r"refine_slack must be a number in \[0, 1\], got 2"),
+        ("floor_weight", "x", r"floor_weight must be a number >= 0, got 'x'"),
+        ("rare_weight", -1, r"rare_weight must be a number >= 0, got -1"),
+    ]:
+        with pytest.raises(IgnavError, match=line):
+            build_localizer("geometric", **{key: bad})
 
 
 def test_a_localiser_whose_camera_is_not_the_sims_is_refused():

@@ -22,7 +22,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import platform
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -40,11 +39,11 @@ from ignav.models.column_net import ColumnNet, ColumnNetConfig
 from ignav.models.pretrainer import (
     CKPT,
     MANIFEST,
-    REPRODUCE_STEPS,
     atomic_save,
     check_out_dir,
     make_pretrain_loggers,
     scene_ranges,
+    write_manifest,
 )
 
 DEPTH_RANGE = (0.05, 50.0)  # metres: targets are clipped to this before the log
@@ -310,15 +309,8 @@ def train_localizer(cfg: DictConfig, command: str) -> dict | None:
         "seed": int(p.seed),
         "pairs_per_step": int(p.scenes_per_step) * int(p.pairs_per_scene),
         "scenes": {"train_range": list(train_range), "heldout_val": eval_seeds},
-        "heldout_metrics": metrics,
-        "first_losses": history[:REPRODUCE_STEPS],
-        "final_loss": history[-1] if history else math.nan,
-        "command": command,
-        "seconds_this_run": {"train": train_s, "sim": sim_s},
-        "versions": {"torch": torch.__version__, "python": platform.python_version()},
     }
-    manifest_path.write_text(json.dumps(manifest, indent=2) + "\n")
-    return manifest
+    return write_manifest(manifest_path, manifest, metrics, history, command, train_s, sim_s)
 
 
 def report(cfg: DictConfig, manifest: dict | None) -> None:

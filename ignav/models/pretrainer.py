@@ -255,6 +255,25 @@ def holds_other_files(out_dir: Path, mine: set[str]) -> bool:
     return out_dir.is_dir() and any(p.name not in mine for p in out_dir.iterdir())
 
 
+def write_manifest(
+    path: Path, manifest: dict, metrics: dict, history: list, command: str, train_s, sim_s
+) -> dict:
+    """Write a finished training's manifest.json (last, so it marks the run finished): its own
+    fields, then what every ignav training records: held-out figures, the first losses (which a
+    rebuild must reproduce), the final loss, the command, the seconds and the versions."""
+    manifest = {
+        **manifest,
+        "heldout_metrics": metrics,
+        "first_losses": history[:REPRODUCE_STEPS],
+        "final_loss": history[-1] if history else math.nan,
+        "command": command,
+        "seconds_this_run": {"train": train_s, "sim": sim_s},
+        "versions": {"torch": torch.__version__, "python": platform.python_version()},
+    }
+    path.write_text(json.dumps(manifest, indent=2) + "\n")
+    return manifest
+
+
 def check_out_dir(out_dir: Path, steps: int, what: str, load_state) -> bool:
     """True (after one line saying so) when `out_dir` already holds this run of `what`, finished
     after `steps` steps; IgnavError when it holds a finished run of as many steps or more that is
@@ -391,12 +410,5 @@ def pretrain(cfg: DictConfig, command: str) -> dict | None:
             "train_seen": sampler.scenes_until(steps),
             "heldout_val": eval_seeds,
         },
-        "heldout_metrics": metrics,
-        "first_losses": history[:REPRODUCE_STEPS],
-        "final_loss": history[-1] if history else math.nan,
-        "command": command,
-        "seconds_this_run": {"train": train_s, "sim": sim_s},
-        "versions": {"torch": torch.__version__, "python": platform.python_version()},
     }
-    manifest_path.write_text(json.dumps(manifest, indent=2) + "\n")
-    return manifest
+    return write_manifest(manifest_path, manifest, metrics, history, command, train_s, sim_s)

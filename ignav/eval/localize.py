@@ -46,12 +46,12 @@ from ignav.task import DIFFICULTIES, PATH_TYPES, SPLITS
 from ignav.utils.run_dirs import discard_refused_run_dir, hydra_app
 
 
-def split_goals(data_cfg, split: str, sim_cfg) -> dict[int, list[tuple[float, float, float]]]:
-    """{scene seed: goal poses (x, y, heading)} of a split's episodes, as collect samples them."""
+def split_goals(data_cfg, split: str, scene_cfg) -> dict[int, list[tuple[float, float, float]]]:
+    """{scene seed: goal poses (x, y, heading)} of a split's episodes, as collect samples them in
+    scenes built with `scene_cfg`."""
     scenes = data_cfg.scenes[split]
     quota = int(data_cfg.episodes_per_category[split])
     quotas = {(p, d): quota for p in PATH_TYPES for d in DIFFICULTIES}
-    scene_cfg = scene_config(OmegaConf.to_container(sim_cfg, resolve=True))
     out = {}
     for seed in range(int(scenes.seed_start), int(scenes.seed_start) + int(scenes.count)):
         scene, nav = load_scene(f"gridhouse/{seed}", scene_cfg)
@@ -68,10 +68,11 @@ def build_pairs(cfg, split: str, views_per_goal: int) -> Pairs:
         hfov_deg=float(cfg.sim.hfov_deg),
         camera_height=float(cfg.sim.camera_height),
     )
-    goals = split_goals(cfg.data, split, cfg.sim)
+    scene_cfg = scene_config(OmegaConf.to_container(cfg.sim, resolve=True))
+    goals = split_goals(cfg.data, split, scene_cfg)
     parts = []
     for seed, poses in tqdm(goals.items(), desc=f"{split} pairs", disable=not cfg.progress):
-        parts.append(scene_pairs(seed, poses, spec, int(cfg.seed)))
+        parts.append(scene_pairs(seed, poses, spec, int(cfg.seed), scene_cfg))
     return concat(parts)
 
 

@@ -19,6 +19,7 @@ import numpy as np
 from ignav.errors import IgnavError
 from ignav.sim.env import load_scene
 from ignav.sim.render import Renderer
+from ignav.sim.scenes import SceneConfig
 from ignav.sim.views import blank_view
 from ignav.sim.visibility import bearing, goal_overlap, in_view
 
@@ -66,10 +67,15 @@ class Pairs:
 
 
 def scene_pairs(
-    scene_seed: int, goals: list[tuple[float, float, float]], spec: PairSpec, seed: int
+    scene_seed: int,
+    goals: list[tuple[float, float, float]],
+    spec: PairSpec,
+    seed: int,
+    scene_cfg: SceneConfig | None = None,
 ) -> Pairs:
-    """`spec.views_per_goal` pairs around each goal pose (x, y, heading) of one scene."""
-    scene, nav = load_scene(f"gridhouse/{int(scene_seed)}")
+    """`spec.views_per_goal` pairs around each goal pose (x, y, heading) of one scene (built with
+    `scene_cfg`, the sim's scene overrides; None: GridHouse's defaults)."""
+    scene, nav = load_scene(f"gridhouse/{int(scene_seed)}", scene_cfg)
     renderer = Renderer(scene, spec.image_size, spec.image_size, spec.hfov_deg, spec.camera_height)
     cells = nav.standable_points()
     rng = np.random.default_rng([int(seed), int(scene_seed), 0x6C6F63])  # "loc"

@@ -63,13 +63,16 @@ class GoalEstimate:
     in_view: a score in [0, 1], how much of the goal image's content this view shares;
     bearing: radians, the sign of `ignav.sim.visibility.bearing` (0 ahead, positive to the left);
     range: metres from the camera to the goal image's camera (NaN where there is no fix);
-    confidence: in [0, 1], how much to trust bearing and range (0: no fix).
+    confidence: in [0, 1], how much to trust bearing and range (0: no fix);
+    heading: radians, the goal image's camera heading relative to this camera's (0: facing the same
+    way, positive: turned to the left; 0 where there is no fix).
     """
 
     in_view: np.ndarray
     bearing: np.ndarray
     range: np.ndarray
     confidence: np.ndarray
+    heading: np.ndarray
 
     def __len__(self) -> int:
         return len(self.in_view)

@@ -596,7 +596,7 @@ def _wrap(a):
 
 
 STATS = ("inliers", "contradictions", "in_view_columns", "second_score", "rare_inliers",
-         "bearing", "range", "score", "floor")  # fmt: skip
+         "bearing", "range", "score", "floor", "heading")  # fmt: skip
 
 
 @numba.njit(cache=True)
@@ -620,7 +620,7 @@ def _motion_score(th, tx, ty, g, v, focal, W, p, inl_g, inl_v, tmp_a, tmp_b):
     if floor_w > 0 and g[4].shape[0] > 0:
         a, d = _floor_check(th, tx, ty, g[4], g[5], v[6], v[0], focal, cam_h, fog, 0.05, 0.12)
         fl = W * (a - d) / g[4].shape[0]
-    out = np.zeros(9)
+    out = np.zeros(10)
     out[0] = n_in
     out[1] = con
     out[2] = n_vis
@@ -629,6 +629,7 @@ def _motion_score(th, tx, ty, g, v, focal, W, p, inl_g, inl_v, tmp_a, tmp_b):
     out[6] = math.hypot(tx, ty)
     out[7] = both + rare_w * n_rare - cw * con + floor_w * fl
     out[8] = fl
+    out[9] = _wrap(th)  # the goal camera's heading in the view's frame
     return out
 
 
@@ -638,13 +639,14 @@ def fit_pair(
 ):
     """float64 [len(STATS)] of one pair from its two images' analyses (`STATS` names the entries:
     the best motion's goal->view agreements, contradictions, goal columns in view, the best other
-    motion's score, rare agreements, the goal's bearing and range, the score and the floor term).
+    motion's score, rare agreements, the goal's bearing and range, the score, the floor term and
+    the goal camera's heading relative to the view's).
     `p` = (depth_tol, verify_max, contradiction_weight, camera height, fog, floor_weight,
     rare_weight). Proposals come from every `stride`-th goal column. No proposal: zeros with a NaN
     range."""
     gdepth, gpts, gtang, gdesc = g[0], g[1], g[2], g[3]
     vpts, vtang, vdesc = v[1], v[2], v[3]
-    empty = np.zeros(9)
+    empty = np.zeros(10)
     empty[6] = np.nan
     n_goal = 0
     for k in range(W):
@@ -813,4 +815,5 @@ def estimate_from_stats(stats: np.ndarray, cfg: FitConfig, width: int) -> GoalEs
         bearing=np.where(fix, col["bearing"], 0.0),
         range=np.where(fix, col["range"], np.nan),
         confidence=np.where(fix, np.clip(conf, 0.0, 1.0), 0.0),
+        heading=np.where(fix, col["heading"], 0.0),
     )

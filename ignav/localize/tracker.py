@@ -1,10 +1,10 @@
 """A goal tracker: where the goal stands in the agent's frame between a localiser's fixes.
 
-After a confident fix the tracker keeps the goal's position (x forward, y left, metres) in the
-agent's own frame by its own actions: a forward step that did not collide moves the goal back by
+After a confident fix the tracker keeps the goal's position (x forward, y left, metres) and the
+goal camera's heading relative to the agent's in the agent's own frame by its own actions: a forward step that did not collide moves the goal back by
 `forward_step`, a turn rotates it by the opposite angle, a collided step or a STOP changes nothing
 (GridHouse does not slide). Later fixes are averaged in, weighted by confidence over squared range
-(near views locate better), and a fix farther from the track than `gate_m` plus `gate_rel` of its
+(near views locate better; headings as a weighted circular mean), and a fix farther from the track than `gate_m` plus `gate_rel` of its
 range is an outlier and ignored. A track that no fix has confirmed for `forget_steps` steps is
 dropped. Batched over B slots (one per environment), numpy only.
 """
@@ -56,6 +56,7 @@ class GoalTracker:
     def __init__(self, batch: int, config: TrackerConfig | None = None) -> None:
         self.config = config or TrackerConfig()
         self.xy = np.zeros((batch, 2))  # goal position in the agent's frame
+        self.heading = np.zeros(batch)  # the goal camera's heading relative to the agent's
         self.weight = np.zeros(batch)  # accumulated fix weight; 0: no track
         self.since_fix = np.zeros(batch, np.int64)  # steps since the last fix that confirmed it
 
@@ -64,6 +65,7 @@ class GoalTracker:
         extra = batch - len(self.weight)
         if extra > 0:
             self.xy = np.concatenate([self.xy, np.zeros((extra, 2))])
+            self.heading = np.concatenate([self.heading, np.zeros(extra)])
             self.weight = np.concatenate([self.weight, np.zeros(extra)])
             self.since_fix = np.concatenate([self.since_fix, np.zeros(extra, np.int64)])
 
@@ -79,6 +81,7 @@ class GoalTracker:
         """Drop the tracks of `slots` (all by default), e.g. at an episode start."""
         sel = slice(None) if slots is None else np.asarray(slots)
         self.xy[sel] = 0.0
+        self.heading[sel] = 0.0
         self.weight[sel] = 0.0
         self.since_fix[sel] = 0
 
@@ -97,6 +100,9 @@ class GoalTracker:
                 x, y = self.xy[m, 0].copy(), self.xy[m, 1].copy()
                 self.xy[m, 0] = c * x - s * y
                 self.xy[m, 1] = s * x + c * y
+                self.heading[m] = np.arctan2(
+                    np.sin(self.heading[m] + a), np.cos(self.heading[m] + a)
+                )
         tracked = idx[self.tracked[idx]]
         self.since_fix[tracked] += 1
         self.reset(tracked[self.since_fix[tracked] > self.config.forget_steps])
@@ -118,6 +124,11 @@ class GoalTracker:
         t = idx[take]
         total = self.weight[t] + w[take]
         self.xy[t] = (self.xy[t] * self.weight[t, None] + q[take] * w[take, None]) / total[:, None]
+        h, old = np.asarray(estimate.heading, np.float64)[take], self.heading[t]
+        self.heading[t] = np.arctan2(
+            self.weight[t] * np.sin(old) + w[take] * np.sin(h),
+            self.weight[t] * np.cos(old) + w[take] * np.cos(h),
+        )
         self.weight[t] = total
         self.since_fix[t] = 0
         return take
@@ -134,6 +145,7 @@ class GoalTracker:
             bearing=bearing,
             range=np.where(t, np.hypot(self.xy[:, 0], self.xy[:, 1]), np.nan),
             confidence=np.where(t, 1.0 - self.since_fix / (self.config.forget_steps + 1), 0.0),
+            heading=np.where(t, self.heading, 0.0),
         )
 
     def stop(self, radius: float, confirmed_within: int, slots=None) -> np.ndarray:
@@ -142,3 +154,41 @@ class GoalTracker:
         idx = self._sel(slots)
         near = np.hypot(self.xy[idx, 0], self.xy[idx, 1]) <= radius
         return self.tracked[idx] & near & (self.since_fix[idx] <= confirmed_within)
+
+
+def replay(
+    estimates: GoalEstimate,
+    episode_index,
+    actions,
+    collided,
+    config: TrackerConfig | None = None,
+) -> GoalEstimate:
+    """The tracked goal at every frame of stored episodes (frames in episode order): at each
+    frame the track is first carried through the previous frame's action (`collided`: it was
+    blocked), then takes in that frame's estimate, as the agent's tracker does online. Episodes
+    are stepped side by side, one slot each."""
+    episode_index = np.asarray(episode_index, np.int64)
+    actions, collided = np.asarray(actions), np.asarray(collided, bool)
+    n = len(episode_index)
+    starts = np.flatnonzero(np.r_[True, episode_index[1:] != episode_index[:-1]])
+    lengths = np.diff(np.r_[starts, n])
+    tracker = GoalTracker(len(starts), config)
+    out = {f: np.zeros(n) for f in GoalEstimate.__dataclass_fields__}
+    for t in range(int(lengths.max()) if n else 0):
+        live = np.flatnonzero(lengths > t)
+        frame = starts[live] + t
+        if t > 0:
+            tracker.move(actions[frame - 1], collided[frame - 1], live)
+        tracker.update(
+            GoalEstimate(
+                **{
+                    f: np.asarray(getattr(estimates, f))[frame]
+                    for f in GoalEstimate.__dataclass_fields__
+                }
+            ),
+            live,
+        )
+        goal = tracker.goal()
+        for f in out:
+            out[f][frame] = getattr(goal, f)[live]
+    return GoalEstimate(**out)

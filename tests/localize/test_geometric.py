@@ -93,6 +93,16 @@ def test_on_pairs_sharing_the_goal_view_it_beats_straight_ahead(pairs):
     assert auc(est.in_view, pairs.truth["overlap"] >= 0.25) > 0.65
 
 
+def test_the_fit_gives_the_goal_cameras_heading_relative_to_the_view(pairs):
+    est = build_localizer("geometric").estimate(pairs.goal_rgb, pairs.rgb)
+    rel = np.array([g[2] - p[2] for g, p in zip(pairs.goal_pose, pairs.pose, strict=True)])
+    err = np.degrees(np.abs(np.angle(np.exp(1j * (est.heading - rel)))))
+    right = bearing_error_deg(est, pairs.truth) < 10.0  # fixes whose position is right
+    assert right.sum() >= 10
+    assert np.median(err[right]) < 5.0  # the rotation of a right fix is right too
+    assert (est.heading[~np.isfinite(est.range)] == 0).all()
+
+
 def test_pairs_carry_the_simulators_truth(pairs):
     for i in range(0, len(pairs), 7):
         (gx, gy, _), (x, y, h) = pairs.goal_pose[i], pairs.pose[i]
@@ -107,7 +117,7 @@ def test_estimates_are_deterministic_and_batch_independent(pairs):
     a = loc.estimate(pairs.goal_rgb[:12], pairs.rgb[:12])
     b = loc.estimate(pairs.goal_rgb[:12], pairs.rgb[:12])
     one = [loc.estimate(pairs.goal_rgb[i : i + 1], pairs.rgb[i : i + 1]) for i in range(12)]
-    for key in ("in_view", "bearing", "range", "confidence"):
+    for key in ("in_view", "bearing", "range", "confidence", "heading"):
         np.testing.assert_array_equal(getattr(a, key), getattr(b, key))
         np.testing.assert_array_equal(
             getattr(a, key), np.concatenate([getattr(o, key) for o in one])

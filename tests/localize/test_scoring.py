@@ -27,6 +27,7 @@ def _est(bearing, rng, conf, in_view=None):
         bearing=np.radians(np.asarray(bearing, float)),
         range=np.asarray(rng, float),
         confidence=np.asarray(conf, float),
+        heading=np.zeros(n),
     )
 
 

@@ -20,7 +20,7 @@ def _fix(x, y, conf=1.0):
     x, y = np.atleast_1d(x).astype(float), np.atleast_1d(y).astype(float)
     return GoalEstimate(
         in_view=np.ones(len(x)), bearing=np.arctan2(y, x), range=np.hypot(x, y),
-        confidence=np.full(len(x), conf),
+        confidence=np.full(len(x), conf), heading=np.zeros(len(x)),
     )  # fmt: skip
 
 

@@ -365,6 +365,14 @@ TRAIN = (
         what="per-step extra policy inputs; []: none (the paper's model)",
         example="[goal_pose]",
     ),
+    Rule(
+        "model.localizer",
+        "str",
+        nullable=True,
+        choices=("geometric", "learned"),
+        what="the goal localiser behind a goal_estimate input",
+        example="geometric",
+    ),
     Rule("model.episode_state", "bool", what="carry a GRU's state over episodes", example=False),
     Rule(
         "model.distance_weight",
@@ -475,6 +483,14 @@ EVALUATE = (
         check=_below_one,
         what="the STOP probability from which the prob rule stops; eval.stop=prob",
         example=0.3,
+    ),
+    Rule(
+        "eval.goal_source",
+        "str",
+        nullable=True,
+        choices=("tracker",),
+        what="null: each goal input from its own source; tracker: from the goal tracker (camera only)",
+        example="tracker",
     ),
     Rule(
         "eval.tracking.localizer",

@@ -28,7 +28,9 @@ SPLITS = ("train", "val", "test")
 # them: `goal_pose` the goal in the agent's frame (privileged GPS + compass), `goal_pose_in_view` the
 # same only while the goal is in view (what a perfect goal-locating encoder could give),
 # `goal_bearing_in_view` of that only the bearing and the in-view bit, `goal_in_view` the bit alone,
-# `collided` whether the previous action was a blocked move (a bump sensor).
+# `collided` whether the previous action was a blocked move (a bump sensor); `goal_estimate` is a
+# goal localiser's answer from the two images and `goal_tracked` a goal tracker's goal fed by its
+# fixes (ignav.localize.inputs), never the simulator's pose.
 STEP_INPUT_DIMS = {
     "goal_pose": 7,
     "goal_pose_in_view": 8,
@@ -36,6 +38,8 @@ STEP_INPUT_DIMS = {
     "goal_in_view": 1,
     "goal_overlap": 1,
     "collided": 1,
+    "goal_estimate": 5,
+    "goal_tracked": 8,
 }
 STEP_INPUTS = tuple(STEP_INPUT_DIMS)
 

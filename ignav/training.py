@@ -27,6 +27,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 
 from ignav.errors import IgnavError
 from ignav.report.hint import report_command
+from ignav.sim.step_inputs import CAMERA_INPUTS
 from ignav.task import SPLITS
 from ignav.utils.console import quiet_lightning
 from ignav.utils.instantiate import (
@@ -176,8 +177,14 @@ def run(cfg: DictConfig) -> dict:
     # The windows carry the extra per-step inputs the model was built for (model.inputs), and the
     # goal-distance head's targets when it has one.
     kw = {"goal_distance": True} if model.distance_weight > 0 else {}
+    if set(CAMERA_INPUTS) & set(model.inputs):  # the localiser's settings, checked again online
+        model.hparams["localizer_key"] = goal_estimate_key(model.localizer)
     datamodule = make_datamodule(
-        cfg.datamodule, encoder_key=model.encoder.key, inputs=list(model.inputs), **kw
+        cfg.datamodule,
+        encoder_key=model.encoder.key,
+        inputs=list(model.inputs),
+        localizer=model.localizer,
+        **kw,
     )
     callbacks = make_callbacks(cfg.get("callbacks"))
     loggers = make_loggers(
@@ -263,18 +270,55 @@ def feature_job(cfg: DictConfig) -> list[str]:
     return keys
 
 
-def make_datamodule(dm_cfg: DictConfig, encoder_key: str, inputs: list[str], **kwargs):
+def make_datamodule(
+    dm_cfg: DictConfig, encoder_key: str, inputs: list[str], localizer: str | None = None, **kwargs
+):
     """The configured TrajectoryDataModule for a model's encoder key and inputs. With
     `datamodule.in_view_probe`, the in-view bit of `inputs=[goal_in_view]` (or `[goal_overlap]`)
     comes from that probe on each frame's cached features, every split, instead of the
-    simulator: the bits are computed here (`probe_frame_bits`) and passed to the datamodule."""
+    simulator: the bits are computed here (`probe_frame_bits`) and passed to the datamodule.
+    With a camera input (`goal_estimate`, `goal_tracked`), each frame's rows come from what
+    `localizer` (the model's `model.localizer`) says of its goal image and view
+    (`camera_input_frames`; the localiser's answers are cached)."""
     dm_cfg = OmegaConf.create(OmegaConf.to_container(dm_cfg, resolve=True))
     probe = dm_cfg.pop("in_view_probe", None)
     if probe:
         kwargs["frame_bits"] = probe_frame_bits(
             probe, dm_cfg.dir, encoder_key, inputs, dm_cfg.get("source", "features")
         )
+    camera = [n for n in inputs if n in CAMERA_INPUTS]
+    if camera:
+        kwargs["camera_rows"] = camera_input_frames(dm_cfg.dir, localizer, camera)
     return instantiate(dm_cfg, encoder_key=encoder_key, inputs=inputs, **kwargs)
+
+
+def goal_estimate_key(localizer: str | None) -> str:
+    """The cache key of the named localiser's settings (ignav.localize.cache.settings_key)."""
+    from ignav.localize.cache import build_named, localizer_settings, settings_key
+
+    if not localizer:
+        raise IgnavError(
+            "model.inputs=[goal_estimate] needs model.localizer (geometric or learned)"
+        )
+    return settings_key(localizer_settings(build_named(localizer)))
+
+
+def camera_input_frames(data_dir, localizer: str | None, names) -> dict[str, dict]:
+    """{split: {input: float32 [N, width]}}: the camera inputs `names` of every frame of each
+    split's store under `data_dir`, from the named localiser's answers (ignav.localize.cache:
+    computed once, then cached) and, for `goal_tracked`, its tracker along each episode."""
+    from ignav.localize.cache import build_named, frame_estimates
+    from ignav.localize.inputs import frame_camera_rows
+
+    if not localizer:
+        raise IgnavError(f"model.inputs={list(names)} needs model.localizer (geometric or learned)")
+    built = build_named(localizer)
+    out = {}
+    for split in SPLITS:
+        path = Path(data_dir) / f"{split}.zarr"
+        if path.exists():  # (a missing store is refused by the datamodule, naming its command)
+            out[split] = frame_camera_rows(names, frame_estimates(path, built), path)
+    return out
 
 
 def probe_frame_bits(

@@ -225,8 +225,13 @@ def test_report_refuses_an_output_under_a_file(trained_run, tmp_path):
             "eval.online.context_length=99 is larger than the model's 8 positions; use "
             "eval.online.context_length<=8",
         ),
+        (
+            "eval.goal_source=tracker",
+            "ours: eval.goal_source=tracker fills a goal-pose input, but this checkpoint was "
+            "trained with model.inputs=[]",
+        ),
     ],
-    ids=["k", "context_length"],
+    ids=["k", "context_length", "goal_source"],
 )
 def test_evaluate_names_the_keys_as_they_are_spelled(
     tiny_data_dir, trained_run, tmp_path, bad, message

@@ -34,13 +34,18 @@ stop_detector:      # eval.stop=detector only
   scan_detector_prob: 0.0  # scan where the detector's probability reaches this, in [0, 1)
   scan_oracle: false       # privileged, an upper bound: also scan wherever a STOP would succeed
   scan_cooldown: 8         # forward moves after a scan before the next one, >= 0
-tracking:           # eval.stop=tracking only (ignav.localize.tracker; choose these on val)
+tracking:           # eval.stop=tracking and eval.goal_source=tracker (ignav.localize.tracker; choose on val)
   localizer: geometric  # the goal localiser (conf/localizer/: geometric | learned); its camera is the
                     # default one (128x128, hfov 90, 1.25 m), checked against every image
   radius: 0.75      # m: STOP once the tracked goal is this near ...
   confirmed_within: 8   # ... and a fix confirmed it within this many steps
   min_confidence: 0.2   # a localiser fix counts from this confidence on
   forget_steps: 40  # a track no fix confirmed for this many steps is dropped
+goal_source: null   # where a policy's goal inputs come from at rollout: null (their own source: the
+                    # simulator for goal_pose and its in-view variants, the checkpoint's localiser for
+                    # goal_estimate) | tracker (camera only: the goal tracker of eval.tracking, fed by
+                    # its localiser's fixes, fills them; a policy trained with the privileged pose is
+                    # then tested on the camera alone: label it so)
 stop_head:          # eval.stop=head only (chosen on val; sweep with -m eval.stop_head.tau=0.5,1.0,1.5)
   tau: 1.0          # metres, > 0
   n: 2              # consecutive steps below tau, >= 1

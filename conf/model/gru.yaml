@@ -8,8 +8,10 @@ context_length: ${datamodule.context_length}
 # bound) | [goal_pose_in_view] (the same only while the goal is in view: what a perfect goal-locating
 # encoder could give) | [goal_bearing_in_view] (of that, the bearing and the bit only) |
 # [goal_in_view] (the in-view bit alone) | [goal_overlap] (the goal image's content is in view) |
-# [collided] (bump sensor: the previous move was blocked) | [goal_pose, collided].
+# [collided] (bump sensor: the previous move was blocked) | [goal_pose, collided] |
+# [goal_estimate] (camera only: what model.localizer says of the goal image and the view, each step).
 inputs: []
+localizer: geometric  # the goal localiser behind goal_estimate (conf/localizer/: geometric | learned)
 # true: at rollout the GRU steps once per action and keeps its hidden state for the whole episode
 # (training still runs on T-step windows from a zero state; train with a long T, e.g.
 # datamodule.context_length=64, so windows cover whole episodes: +experiment=gru_episode).

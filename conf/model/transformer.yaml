@@ -18,8 +18,10 @@ context_length: ${datamodule.context_length}
 # bound) | [goal_pose_in_view] (the same only while the goal is in view: what a perfect goal-locating
 # encoder could give) | [goal_bearing_in_view] (of that, the bearing and the bit only) |
 # [goal_in_view] (the in-view bit alone) | [goal_overlap] (the goal image's content is in view) |
-# [collided] (bump sensor: the previous move was blocked) | [goal_pose, collided].
+# [collided] (bump sensor: the previous move was blocked) | [goal_pose, collided] |
+# [goal_estimate] (camera only: what model.localizer says of the goal image and the view, each step).
 inputs: []
+localizer: geometric  # the goal localiser behind goal_estimate (conf/localizer/: geometric | learned)
 episode_state: false  # recurrent policies only (model=gru); a Transformer decodes T-step windows
 # > 0: a goal-distance head (log1p geodesic metres) trained jointly with this loss weight; 0: none (the paper)
 distance_weight: 0.0

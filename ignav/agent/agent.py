@@ -14,7 +14,11 @@ by slot. `from_config` reads the `eval` group (conf/eval/default.yaml) and compo
   imperfect goal locator's errors on them (ignav.sim.locator.LocatorErrors) or an in-view probe's
   bit (`eval.in_view_probe`, ignav.models.in_view);
 - for `eval.stop=detector`, the camera stop (ignav.agent.detector.CameraStop) and its scans
-  (ignav.agent.scan).
+  (ignav.agent.scan);
+- for `eval.stop=tracking`, `eval.goal_source=tracker` or a `goal_estimate` input, a goal
+  localiser and its tracker (`Tracking`): the camera's estimate of where the goal is, which fills
+  `goal_estimate` (the checkpoint's `model.localizer`) and, with `goal_source=tracker`, the goal
+  inputs a policy was trained with from the simulator (camera only at test time).
 
 Privileged signals arrive as observation keys: `agent.sensors` maps each key the agent reads to the
 env protocol's named sensor (ignav.sim.protocol.SENSORS) and its arguments, and whoever steps the
@@ -38,9 +42,11 @@ from ignav.errors import IgnavError
 from ignav.models.in_view import load_probe, probe_inputs_problem
 from ignav.models.inference import PolicyInference, action_rule
 from ignav.sim.locator import LocatorErrors
-from ignav.sim.step_inputs import check_step_inputs
+from ignav.sim.step_inputs import CAMERA_INPUTS, GOAL_INPUTS, check_step_inputs
 from ignav.sim.visibility import overlap_seen
-from ignav.task import MOVE_FORWARD, STOP
+from ignav.task import MOVE_FORWARD, STEP_INPUT_DIMS, STOP
+
+GOAL_SOURCES = (None, "tracker")  # eval.goal_source: the goal inputs' own source, or the tracker
 
 # The step-input sensor's keys by the in-view bit asked for (None: the env's own).
 STEP_INPUT_KEYS = {None: "step_inputs", True: "step_inputs_seen", False: "step_inputs_unseen"}
@@ -120,9 +126,13 @@ class Agent:
         probe_threshold: the probe says "in view" above this probability.
         camera_stop: the detector's word for `eval.stop=detector` (or None).
         scans: the detector's scans (or None).
-        tracking: the goal localiser and tracker of `eval.stop=tracking` (or None).
+        tracking: the goal localiser and tracker (`eval.stop=tracking`, `eval.goal_source=tracker`,
+            a `goal_estimate` input), or None.
+        goal_source: None (each goal input from its own source) or "tracker" (the goal inputs of
+            `ignav.sim.step_inputs.GOAL_INPUTS`, and `goal_estimate`, from the tracker).
 
-    The extra inputs are the env's `step_inputs` sensor at every step, and a module with
+    The extra inputs are the env's `step_inputs` sensor at every step (the camera's inputs,
+    `goal_estimate`, and with `goal_source=tracker` the goal inputs, from `tracking` instead), and a module with
     `episode_state` carries its recurrent policy's hidden state over whole episodes.
     """
 
@@ -140,12 +150,20 @@ class Agent:
         camera_stop: CameraStop | None = None,
         scans: Scans | None = None,
         tracking: Tracking | None = None,
+        goal_source: str | None = None,
     ):
         self.module, self.name = module, name
-        self.tracking = tracking
+        self.tracking, self.goal_source = tracking, goal_source
         self.policy = module.policy
         self.inputs = list(inputs or [])
-        self.locator = locator or LocatorErrors(self.inputs, who=name)
+        # The inputs the agent computes from the camera; the env's sensor gives the others.
+        self.camera_inputs = [
+            n
+            for n in self.inputs
+            if n in CAMERA_INPUTS or (goal_source == "tracker" and n in GOAL_INPUTS)
+        ]
+        self.env_inputs = [n for n in self.inputs if n not in self.camera_inputs]
+        self.locator = locator or LocatorErrors(self.env_inputs, who=name)
         self.probe, self.probe_threshold = probe, float(probe_threshold)
         self.goal_feats: dict[int, torch.Tensor] = {}
         # GCBCModule.encode moves images to the module's device; a bare encoder is called directly.
@@ -173,7 +191,7 @@ class Agent:
         self.T = self.inference.T  # context steps kept per episode
         self.timings = {"encode": 0.0, "decode": 0.0}
         self.sensors = self._sensor_requests()
-        self.env_members = ("hfov_deg",) if self.inputs and self.locator.detector else ()
+        self.env_members = ("hfov_deg",) if self.env_inputs and self.locator.detector else ()
 
     @classmethod
     def from_config(cls, eval_cfg, module, name: str = "learned") -> Agent:
@@ -192,8 +210,10 @@ class Agent:
                     "+experiment=privileged trains with [goal_pose]), or leave eval.inputs=null "
                     "to use the checkpoint's own inputs"
                 )
+        goal_source = ev.get("goal_source")
+        camera = _camera_inputs_problem(ev, inputs, goal_source, name)
         locator = LocatorErrors(
-            inputs,
+            [n for n in inputs if n not in camera],
             ev.get("bearing_noise_deg", 0.0),
             ev.get("bearing_noise_kind", "step"),
             ev.get("bearing_bins", 0),
@@ -223,8 +243,9 @@ class Agent:
             camera_stop = CameraStop(detector, det_threshold, n)
             scans = Scans(scan) if scan.active else None
         tracking = None
-        if getattr(rule, "source", None) == "tracking":
-            tracking = _tracking(ev.get("tracking") or {})
+        stop_tracking = getattr(rule, "source", None) == "tracking"
+        if stop_tracking or goal_source == "tracker" or set(CAMERA_INPUTS) & set(inputs):
+            tracking = _tracking(ev.get("tracking") or {}, module, inputs, stop_tracking, name)
         agent = cls.__new__(cls)
         Agent.__init__(
             agent,
@@ -239,6 +260,7 @@ class Agent:
             camera_stop=camera_stop,
             scans=scans,
             tracking=tracking,
+            goal_source=goal_source,
         )
         return agent
 
@@ -252,8 +274,8 @@ class Agent:
             want["goal_overlap"] = ("goal_overlap", {})
         if source in ("oracle", "oracle_seen") or (self.scans and self.scans.settings.oracle):
             want["stop_would_succeed"] = ("stop_would_succeed", {})
-        if self.inputs:
-            names = list(self.inputs)
+        if self.env_inputs:
+            names = list(self.env_inputs)
             if self.probe is None and not self.locator.detector:
                 want["step_inputs"] = ("step_inputs", {"names": names})
             else:  # the in-view bit is the probe's or the locator's: both readings
@@ -346,8 +368,14 @@ class Agent:
         chosen_slots = [slots[i] for i in deciding]
         feats = self._encode([images[i] for i in deciding], chosen_slots, obs_x)
         t0 = time.perf_counter()
+        estimate = None
+        if self.tracking is not None:  # the localiser's fixes of the new views, and the track
+            estimate = self.tracking.observe([images[i] for i in deciding], chosen_slots)
+            self.timings["localize"] = self.timings.get("localize", 0.0) + (
+                time.perf_counter() - t0
+            )
         extra = None
-        if self.inputs:
+        if self.env_inputs:
             if self.probe is not None:  # the probe's bit from the camera, not the simulator
                 said = self._probe_says(feats, chosen_slots)
                 rows = [batch[STEP_INPUT_KEYS[b]][i] for i, b in zip(deciding, said)]
@@ -356,17 +384,17 @@ class Agent:
                     self.locator.row(s, _Readings(batch, i, self.hfov.get(s)))
                     for i, s in zip(deciding, chosen_slots)
                 ]
-            extra = torch.from_numpy(np.stack(rows))
+            extra = np.stack(rows)
+        if self.camera_inputs:
+            extra = self._with_camera_inputs(extra, estimate, chosen_slots)
+        if extra is not None:
+            extra = torch.from_numpy(extra)
         at_goal, rule = None, self.inference.rule
         if getattr(rule, "needs_at_goal", False):
             if rule.source == "detector":  # eval.stop=detector: the camera's word
                 at_goal = [detected[i] for i in deciding]
             elif rule.source == "tracking":  # eval.stop=tracking: the camera's goal tracker
-                t0_loc = time.perf_counter()
-                at_goal = self.tracking.says([images[i] for i in deciding], chosen_slots)
-                self.timings["localize"] = self.timings.get("localize", 0.0) + (
-                    time.perf_counter() - t0_loc
-                )
+                at_goal = self.tracking.says(chosen_slots)
             elif rule.source == "oracle_view":  # eval.stop=oracle_view (privileged)
                 # The default region: within 0.75 m, facing within 30 deg of the goal heading.
                 at_goal = [batch["at_goal"][i] for i in deciding]
@@ -397,6 +425,27 @@ class Agent:
         self.timings["decode"] += time.perf_counter() - t0
         return actions
 
+    def _with_camera_inputs(self, env_rows, estimate, slots) -> np.ndarray:
+        """The step inputs [n, E] in `self.inputs` order: the env's rows of `env_inputs` with the
+        camera's blocks spliced in (`goal_estimate`: the localiser's estimate, or the tracker's
+        goal with `goal_source=tracker`; `goal_tracked` and, with `goal_source=tracker`, the goal
+        inputs: the tracker's goal; ignav.localize.inputs)."""
+        from ignav.localize.inputs import camera_rows, tracked_inputs
+
+        tracked = self.tracking.goal(slots)
+        blocks, at = [], 0
+        for name in self.inputs:
+            width = STEP_INPUT_DIMS[name]
+            if name in CAMERA_INPUTS:
+                seen = tracked if self.goal_source == "tracker" else estimate
+                blocks.append(camera_rows(name, seen, tracked))
+            elif name in self.camera_inputs:
+                blocks.append(tracked_inputs([name], tracked))
+            else:
+                blocks.append(env_rows[:, at : at + width])
+                at += width
+        return np.concatenate(blocks, axis=1).astype(np.float32)
+
     def _detector_probs(self, images, slots) -> tuple[torch.Tensor, torch.Tensor | None]:
         """The stop detector's probability of "inside the STOP region" per slot [n] (CPU), and the
         views as it preprocessed them where the policy's encoder preprocesses alike (else None)."""
@@ -426,12 +475,14 @@ def _load_probe(path: str, module, inputs, locator, name: str):
 
 
 class Tracking:
-    """`eval.stop=tracking`'s parts: a goal localiser and a `GoalTracker` over the agent's slots.
+    """A goal localiser and a `GoalTracker` over the agent's slots: `eval.stop=tracking`,
+    `eval.goal_source=tracker` and a `goal_estimate` input share it.
 
-    Each step the tracker first carries every slot's track through the action the slot took
+    Each step `observe` first carries every slot's track through the action the slot took
     (a forward move whose view did not change is a collision: the camera's own bump sensor),
-    then takes in the localiser's fixes of the new (goal image, view) pairs; it says STOP where
-    the tracked goal is within `radius` m and a fix confirmed it within `confirmed_within` steps."""
+    then takes in the localiser's fixes of the new (goal image, view) pairs and returns that
+    estimate. `says` is the stop rule: the tracked goal within `radius` m, confirmed by a fix
+    within `confirmed_within` steps; `goal` is the tracked goal of the slots."""
 
     def __init__(self, localizer, tracker, radius: float, confirmed_within: int):
         self.localizer, self.tracker = localizer, tracker
@@ -446,7 +497,9 @@ class Tracking:
             self.goals[s] = np.asarray(g)
             self.last.pop(s, None)
 
-    def says(self, images, slots) -> list[bool]:
+    def observe(self, images, slots):
+        """The localiser's estimate of the slots' new views (a GoalEstimate), once the tracks
+        were moved by the slots' last actions and updated with it."""
         moved = [i for i, s in enumerate(slots) if s in self.last]
         if moved:
             acts = np.array([self.last[slots[i]][0] for i in moved])
@@ -456,31 +509,105 @@ class Tracking:
             )  # fmt: skip
             self.tracker.move(acts, bumped, [slots[i] for i in moved])
         goals = np.stack([self.goals[s] for s in slots])
-        self.tracker.update(self.localizer.estimate(goals, np.stack(images)), slots)
+        estimate = self.localizer.estimate(goals, np.stack(images))
+        self.tracker.update(estimate, slots)
+        return estimate
+
+    def says(self, slots) -> list[bool]:
         return self.tracker.stop(self.radius, self.confirmed_within, slots).tolist()
+
+    def goal(self, slots):
+        """The tracked goal (a GoalEstimate) of each slot of `slots`."""
+        from ignav.localize.base import GoalEstimate
+
+        goal, idx = self.tracker.goal(), np.asarray(slots, np.int64)
+        return GoalEstimate(**{f: getattr(goal, f)[idx] for f in GoalEstimate.__dataclass_fields__})
 
     def took(self, slots, actions, images) -> None:
         for s, a, img in zip(slots, actions, images, strict=True):
             self.last[s] = (int(a), img)
 
 
-def _tracking(settings: dict) -> Tracking:
-    """`eval.tracking`'s localiser and tracker; one line for a missing localiser."""
+def _camera_inputs_problem(ev: dict, inputs, goal_source, name: str) -> list[str]:
+    """The inputs the agent will compute from the camera; IgnavError (one line) where
+    `eval.goal_source` cannot apply to this checkpoint or these settings."""
+    if goal_source not in GOAL_SOURCES:
+        raise IgnavError(
+            f"eval.goal_source={goal_source!r}: choose null (each goal input from its own "
+            "source) or tracker (camera only: the goal tracker fills the goal inputs)"
+        )
+    camera = [n for n in inputs if n in CAMERA_INPUTS]
+    if goal_source == "tracker":
+        goal = [n for n in inputs if n in GOAL_INPUTS]
+        if not goal and not camera:
+            raise IgnavError(
+                f"{name}: eval.goal_source=tracker fills a goal-pose input, but this checkpoint "
+                f"was trained with model.inputs={inputs}; evaluate a policy trained with "
+                "[goal_pose] or [goal_pose_in_view] (+experiment=privileged / "
+                "privileged_in_view), or leave eval.goal_source=null"
+            )
+        errors = [
+            k
+            for k in ("bearing_noise_deg", "bearing_bins", "in_view_miss", "in_view_false_alarm")
+            if ev.get(k)
+        ]
+        if errors or ev.get("in_view_probe"):
+            what = f"eval.{errors[0]}" if errors else "eval.in_view_probe"
+            raise IgnavError(
+                f"{name}: eval.goal_source=tracker takes the goal inputs from the tracker, so "
+                f"{what} has nothing to act on; leave it at its default"
+            )
+        camera += goal
+    return camera
+
+
+def _tracking(settings: dict, module, inputs, stop: bool, who: str) -> Tracking:
+    """`eval.tracking`'s localiser and tracker. A camera-input policy's localiser is the one it
+    was trained with (`model.localizer`, its settings checked against the training's);
+    `eval.tracking.localizer` must then name the same one. One line for a missing localiser."""
     from ignav.localize import build_localizer
+    from ignav.localize.cache import localizer_settings, settings_key
     from ignav.localize.tracker import GoalTracker, TrackerConfig
 
     name = settings.get("localizer", "geometric")  # conf/eval/default.yaml's default
-    if not name:
+    camera = [n for n in inputs if n in CAMERA_INPUTS]
+    if camera:
+        trained = getattr(module, "localizer", None)
+        if not trained:
+            raise IgnavError(
+                f"{who}: this checkpoint takes model.inputs=[{camera[0]}] but names no "
+                "model.localizer; retrain it with model.localizer=geometric (or learned)"
+            )
+        if name and str(name) != str(trained):
+            raise IgnavError(
+                f"{who}: eval.tracking.localizer={name} but this {camera[0]} policy was trained "
+                f"with model.localizer={trained}; set eval.tracking.localizer={trained}"
+            )
+        name = trained
+    elif not name:
         raise IgnavError(
             "eval.stop=tracking needs a goal localiser: set eval.tracking.localizer=geometric "
             "(or learned)"
+            if stop
+            else "eval.goal_source=tracker needs a goal localiser: set "
+            "eval.tracking.localizer=geometric (or learned)"
         )
+    localizer = build_localizer(str(name))
+    key = (getattr(module, "hparams", None) or {}).get("localizer_key")
+    if camera and key:
+        now = settings_key(localizer_settings(localizer))
+        if now != key:
+            raise IgnavError(
+                f"{who}: this {camera[0]} policy was trained on localiser {key}, but {name}'s "
+                f"settings now give {now}; retrain it (python -m ignav.train "
+                f"model.inputs=[{camera[0]}] model.localizer={name})"
+            )
     config = TrackerConfig(
         min_confidence=float(settings.get("min_confidence", 0.2)),
         forget_steps=int(settings.get("forget_steps", 40)),
     )
     return Tracking(
-        build_localizer(str(name)),
+        localizer,
         GoalTracker(0, config),
         settings.get("radius", 0.75),
         settings.get("confirmed_within", 8),

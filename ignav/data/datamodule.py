@@ -37,6 +37,7 @@ from ignav.data.windows import (
 )
 from ignav.errors import IgnavError
 from ignav.sim.step_inputs import (
+    CAMERA_INPUTS,
     IN_VIEW_INPUTS,
     bearing_noise_radians,
     check_step_inputs,
@@ -91,6 +92,9 @@ class TrajectoryDataModule(L.LightningDataModule):
             the simulator's: `datamodule.in_view_probe`'s bits, an in-view probe on the frames'
             cached features (`ignav.training.probe_frame_bits`), so a policy trains on what its
             camera's detector says (rollouts: `eval.in_view_probe`).
+        camera_rows: {split: {input: float32 [N, width]}}: the rows of the camera inputs
+            (`goal_estimate`, `goal_tracked`; the simulator never computes them) for every frame
+            of each split's store, from a goal localiser (`ignav.training.camera_input_frames`).
     """
 
     def __init__(
@@ -111,6 +115,7 @@ class TrajectoryDataModule(L.LightningDataModule):
         windows_per_trajectory: int | str = 1,
         bearing_noise_deg: float = 0.0,
         frame_bits: dict | None = None,
+        camera_rows: dict | None = None,
     ):
         super().__init__()
         try:
@@ -128,6 +133,7 @@ class TrajectoryDataModule(L.LightningDataModule):
         if source not in ("features", "images"):
             raise IgnavError(f"datamodule.source={source!r}: choose 'features' or 'images'")
         self.frame_bits = dict(frame_bits or {})
+        self.camera_rows = dict(camera_rows or {})
         if context_length < 1 or batch_size < 1:
             raise IgnavError("datamodule.context_length and datamodule.batch_size must be >= 1")
         self.dir, self.encoder_key = Path(dir), encoder_key
@@ -239,11 +245,29 @@ class TrajectoryDataModule(L.LightningDataModule):
             self._bits(store, split, "goal_overlap", goal_overlap_frames)
             if "goal_overlap" in self.inputs
             else None,
+            self._camera_rows(store, split),
         )
         if self.bearing_noise:
             rng = np.random.default_rng([self.seed, SPLITS.index(split), 0x6E6F6973])
             values = turn_goal_bearing(values, self.inputs, rng.normal(0.0, self.bearing_noise, n))
         return torch.from_numpy(values)
+
+    def _camera_rows(self, store, split: str) -> dict | None:
+        """{input: [N, width]}: the caller's `camera_rows[split]` for the camera inputs, checked
+        against the store (None when the inputs hold none)."""
+        names = [n for n in self.inputs if n in CAMERA_INPUTS]
+        if not names:
+            return None
+        rows = self.camera_rows.get(split) or {}
+        for name in names:
+            got = rows.get(name)
+            if got is None or len(got) != store.num_frames:
+                raise IgnavError(
+                    f"inputs=[{name}]: {'no' if got is None else len(got)} localiser rows for the "
+                    f"{store.num_frames} frames of {self.store_path(split)}; build the datamodule "
+                    "through ignav.training.make_datamodule (it computes them with model.localizer)"
+                )
+        return rows
 
     def _bits(self, store, split: str, name: str, simulator) -> np.ndarray:
         """[N]: each frame's values behind input `name`'s bit: `simulator(store)` (in-view bits or

@@ -50,7 +50,7 @@ from ignav.errors import IgnavError
 from ignav.models.encoder import build_encoder
 from ignav.models.metrics import GroupAccuracy
 from ignav.models.policy import distance_from_log, distance_target
-from ignav.sim.step_inputs import check_step_inputs, step_input_dim
+from ignav.sim.step_inputs import CAMERA_INPUTS, check_step_inputs, step_input_dim
 from ignav.task import DIFFICULTIES, GROUPS
 
 
@@ -83,6 +83,8 @@ class GCBCModule(L.LightningModule):
         inputs: per-step extra policy inputs (names of ignav.task.STEP_INPUTS; [] = the paper's model).
         episode_state: at rollout, carry a recurrent policy's hidden state over whole episodes.
         distance_weight: weight of the goal-distance loss; > 0 adds the head, 0 is the paper's model.
+        localizer: the goal localiser (ignav.localize name) behind a camera input
+            (`goal_estimate`, `goal_tracked`), in training and online alike (None: none).
     """
 
     def __init__(
@@ -95,9 +97,16 @@ class GCBCModule(L.LightningModule):
         inputs: list | tuple | None = (),
         episode_state: bool = False,
         distance_weight: float = 0.0,
+        localizer: str | None = None,
     ):
         super().__init__()
         inputs = check_step_inputs(_plain(inputs))
+        camera = [n for n in inputs if n in CAMERA_INPUTS]
+        if camera and not localizer:
+            raise IgnavError(
+                f"model.inputs=[{camera[0]}] needs a goal localiser: set model.localizer=geometric "
+                "(or learned)"
+            )
         encoder, policy, optimizer, scheduler = map(_plain, (encoder, policy, optimizer, scheduler))
         self.save_hyperparameters(
             {
@@ -109,6 +118,7 @@ class GCBCModule(L.LightningModule):
                 "inputs": inputs,
                 "episode_state": bool(episode_state),
                 "distance_weight": float(distance_weight),
+                "localizer": None if localizer is None else str(localizer),
             }
         )
         if not float(distance_weight) >= 0:
@@ -130,6 +140,7 @@ class GCBCModule(L.LightningModule):
         )
         self.context_length = context_length
         self.inputs = inputs
+        self.localizer = None if localizer is None else str(localizer)
         self.episode_state = bool(episode_state)
         if self.episode_state and not callable(getattr(self.policy, "step", None)):
             raise IgnavError(

@@ -20,6 +20,12 @@ with `model.inputs=[...]` receives beside its observation (concatenated in the c
   it is a question a camera can answer by matching what it sees to the goal image.
 - `collided` (1, a bump sensor): 1.0 when the agent's previous action was a blocked move, else 0.0
   (0.0 before an episode's first action).
+- `goal_estimate` (5, camera only): a goal localiser's answer from the goal image and the view
+  (`ignav.localize.inputs.estimate_inputs`).
+- `goal_tracked` (8, camera only): a goal tracker's goal, fed by that localiser's fixes and the
+  agent's own moves, laid out as `goal_pose_in_view` (`ignav.localize.inputs.tracked_inputs`).
+  Nothing here computes these two (`CAMERA_INPUTS`): training passes each frame's rows
+  (`camera_rows`, ignav.localize.inputs.frame_camera_rows) and online the agent fills them.
 
 The same functions serve training (vectorised over a store's frames: `frame_step_inputs`) and
 rollouts (one env state: `env_step_inputs`), so both see identical numbers for identical poses.
@@ -49,6 +55,8 @@ IN_VIEW_COLUMNS = {
 }
 IN_VIEW_INPUTS = tuple(IN_VIEW_COLUMNS)
 GOAL_INPUTS = ("goal_pose", *IN_VIEW_INPUTS)  # computed from the agent's pose and its goal
+# The inputs a camera computes, not the simulator: the env's `step_inputs` sensor refuses them.
+CAMERA_INPUTS = ("goal_estimate", "goal_tracked")
 GOAL_POSE_SCALE = 5.0  # metres: the hard episodes' goals lie within 10 m, so values stay O(1)
 
 
@@ -179,11 +187,13 @@ def frame_step_inputs(
     goal_heading: np.ndarray,
     in_view: np.ndarray | None = None,
     overlap: np.ndarray | None = None,
+    camera_rows: dict | None = None,
 ) -> np.ndarray:
     """float32 [N, E] for a store's frames: pose [N,2] / [N] before acting, `collided` [N] of each
     frame's own step, `episode_index` [N] into the goals [E,2] / [E]; `in_view` [N] (whether each
     frame saw its goal, `ignav.data.goal_view`) is needed for `IN_VIEW_INPUTS` only, and `overlap`
-    [N] (each frame's `view_overlap` with its goal view) for `goal_overlap` only."""
+    [N] (each frame's `view_overlap` with its goal view) for `goal_overlap` only, and
+    `camera_rows` ({name: [N, width]}, each frame's rows) for `CAMERA_INPUTS` only."""
     names = check_step_inputs(names)
     n = len(heading)
     parts = []
@@ -199,6 +209,13 @@ def frame_step_inputs(
             parts.append(overlap_bit(overlap)[:, None])
         elif name == "collided":
             parts.append(previous_collided(collided, episode_index)[:, None].astype(np.float32))
+        elif name in CAMERA_INPUTS:
+            rows = (camera_rows or {}).get(name)
+            if rows is None or np.shape(rows) != (n, STEP_INPUT_DIMS[name]):
+                raise ValueError(
+                    f"{name} needs each frame's camera rows [{n}, {STEP_INPUT_DIMS[name]}]"
+                )
+            parts.append(np.asarray(rows, np.float32))
     return np.concatenate(parts, axis=1) if parts else np.zeros((n, 0), np.float32)
 
 
@@ -207,6 +224,12 @@ def env_step_inputs(names: Sequence[str], env, seen: bool | None = None) -> np.n
     `seen` overrides the bit of `IN_VIEW_INPUTS` and of `goal_overlap` (None: computed from the
     env's scene)."""
     names = check_step_inputs(names)
+    camera = [n for n in names if n in CAMERA_INPUTS]
+    if camera:
+        raise IgnavError(
+            f"the env's step_inputs sensor cannot give {camera[0]}: a goal localiser computes it "
+            "from the camera (the agent fills it; ignav.localize.inputs)"
+        )
     parts = []
     for name in names:
         if name in GOAL_INPUTS:

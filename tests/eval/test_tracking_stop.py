@@ -34,25 +34,32 @@ class _AheadLocalizer:
         n = len(rgb)
         self.calls += 1
         conf = 1.0 if self.calls <= self.fixes else 0.0
-        return GoalEstimate(np.ones(n), np.zeros(n), np.full(n, self.d), np.full(n, conf))
+        return GoalEstimate(
+            np.ones(n), np.zeros(n), np.full(n, self.d), np.full(n, conf), np.zeros(n)
+        )
+
+
+def _says(t, views, slots):
+    t.observe(views, slots)  # the localiser's fix of the new views, once the track has moved
+    return t.says(slots)
 
 
 def test_the_tracker_carries_a_fix_through_the_moves_and_a_bump_does_not_move_it():
     t = Tracking(_AheadLocalizer(1.5, fixes=1), GoalTracker(0, TrackerConfig()), 0.75, 8)
     views = [np.full((4, 4, 3), v, np.uint8) for v in range(5)]
     t.reset([0], [views[0]])
-    assert t.says([views[0]], [0]) == [False]  # 1.5 m ahead: not yet
+    assert _says(t, [views[0]], [0]) == [False]  # 1.5 m ahead: not yet
     t.took([0], [MOVE_FORWARD], [views[0]])
-    assert t.says([views[1]], [0]) == [False]  # 1.25 m
+    assert _says(t, [views[1]], [0]) == [False]  # 1.25 m
     t.took([0], [MOVE_FORWARD], [views[1]])
-    assert t.says([views[1]], [0]) == [False]  # the view did not change: a bump, still 1.25 m
+    assert _says(t, [views[1]], [0]) == [False]  # the view did not change: a bump, still 1.25 m
     assert t.tracker.xy[0, 0] == pytest.approx(1.25)
     t.took([0], [MOVE_FORWARD], [views[1]])
-    assert t.says([views[2]], [0]) == [False]  # 1.0 m
+    assert _says(t, [views[2]], [0]) == [False]  # 1.0 m
     t.took([0], [MOVE_FORWARD], [views[2]])
-    assert t.says([views[3]], [0]) == [True]  # 0.75 m, fix 4 steps ago: STOP
+    assert _says(t, [views[3]], [0]) == [True]  # 0.75 m, fix 4 steps ago: STOP
     t.took([0], [TURN_LEFT], [views[3]])
-    t.says([views[4]], [0])
+    _says(t, [views[4]], [0])
     x, y = t.tracker.xy[0]
     assert math.degrees(math.atan2(y, x)) == pytest.approx(-30.0)  # turned left: goal to the right
 
@@ -61,10 +68,10 @@ def test_a_stale_track_does_not_stop():
     t = Tracking(_AheadLocalizer(0.5, fixes=1), GoalTracker(0, TrackerConfig()), 0.75, 1)
     views = [np.full((4, 4, 3), v, np.uint8) for v in range(4)]
     t.reset([3], [views[0]])
-    assert t.says([views[0]], [3]) == [True]
+    assert _says(t, [views[0]], [3]) == [True]
     for k in (1, 2):
         t.took([3], [TURN_LEFT], [views[k - 1]])
-        said = t.says([views[k]], [3])
+        said = _says(t, [views[k]], [3])
     assert said == [False]  # within reach, but no fix for 2 steps > confirmed_within=1
 
 

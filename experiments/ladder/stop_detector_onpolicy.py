@@ -24,10 +24,11 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from ignav.agent import Agent
 from ignav.dagger.rollout import RecordingEnv
 from ignav.data.stop_pairs import StopPairConfig
 from ignav.eval.checkpoints import load_learned_module
-from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
+from ignav.eval.rollout import make_env_factory, rollout
 from ignav.models.stop_detector import load_detector, save_detector
 from ignav.models.stop_trainer import ChunkedPairs
 from ignav.results import run_config
@@ -43,16 +44,13 @@ def collect(run_dir: str, episodes: str, out: str, rule: str, n: int = 384) -> N
     module = load_learned_module(run_dir)
     eps = load_episodes(episodes)
     eps = [eps[i] for i in np.random.default_rng(0).permutation(len(eps))[:n]]
-    if rule == "oracle_view":
-        agent = LearnedAgent(module, k=2, stop="oracle_view")
-    else:
+    settings: dict = {"sampling": {"k": 2}, "stop": "oracle_view"}
+    if rule != "oracle_view":
         path, threshold = rule.removeprefix("detector=").rsplit("@", 1)
-        agent = LearnedAgent(
-            module,
-            k=2,
-            stop="detector",
-            stop_detector={"path": path, "threshold": float(threshold)},
+        settings.update(
+            stop="detector", stop_detector={"path": path, "threshold": float(threshold)}
         )
+    agent = Agent.from_config(settings, module)
     make = make_env_factory(run_config(run_dir).sim)  # the training run's simulator
     region, kept = StopRegion(), {"obs": [], "goal_index": [], "label": [], "distance": []}
     goals: list[np.ndarray] = []

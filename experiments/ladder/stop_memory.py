@@ -41,8 +41,9 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from ignav.agent import Agent
 from ignav.eval.checkpoints import load_learned_module
-from ignav.eval.rollout import LearnedAgent, make_env_factory, rollout
+from ignav.eval.rollout import make_env_factory, rollout
 from ignav.io import atomic_file
 from ignav.models.stop_detector import load_detector
 from ignav.results import run_config
@@ -53,10 +54,13 @@ THRESHOLDS = (0.2, 0.25, 0.3, 0.35, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
 
 
 class _Recorder:
-    """Wraps a LearnedAgent: records the detector's reading of every step before the agent acts."""
+    """Wraps an Agent: records the detector's reading of every step before the agent acts, and the
+    label (the env's `stop_would_succeed` sensor, asked for beside the agent's own sensors)."""
 
-    def __init__(self, agent: LearnedAgent, detector, episodes):
+    def __init__(self, agent: Agent, detector, episodes):
         self.agent, self.detector, self.name = agent, detector, agent.name
+        self.sensors = {**agent.sensors, "stop_would_succeed": ("stop_would_succeed", {})}
+        self.env_members = agent.env_members
         self.index = {ep.episode_id: i for i, ep in enumerate(episodes)}
         self.episode: dict[int, int] = {}  # slot -> episode index in the input list
         self.goal: dict[int, torch.Tensor] = {}
@@ -76,20 +80,21 @@ class _Recorder:
 
         policy.act = act_seen
 
-    def reset(self, slots, episodes, obs, envs, seeds) -> None:
-        for s, ep, o in zip(slots, episodes, obs, strict=True):
+    def reset(self, batch) -> None:
+        for s, ep, goal in zip(batch["slot"], batch["episode"], batch["goal_rgb"], strict=True):
             self.episode[s] = self.index[ep.episode_id]
-            self.goal[s] = torch.from_numpy(o["goal_rgb"])
+            self.goal[s] = torch.from_numpy(goal)
             self.prev[s] = STOP  # no previous action yet (STOP never precedes a step)
-        self.agent.reset(slots, episodes, obs, envs, seeds)
+        self.agent.reset(batch)
 
     @torch.no_grad()
-    def act(self, slots, obs, envs):
-        views = torch.from_numpy(np.stack([o["rgb"] for o in obs]))
+    def select_action(self, batch):
+        slots = batch["slot"]
+        views = torch.from_numpy(np.stack(batch["rgb"]))
         goals = torch.stack([self.goal[s] for s in slots])
         feat = self.detector.encoder.features(views, goals)
         logit = self.detector.head(feat).squeeze(-1)
-        actions = self.agent.act(slots, obs, envs)
+        actions = self.agent.select_action(batch)
         p_stop = torch.softmax(self.agent.inference.last_logits.float(), -1)[:, STOP]
         h = self._h
         last = self._lengths - 1 if self._lengths is not None else torch.full((len(h),), -1)
@@ -101,7 +106,7 @@ class _Recorder:
             self.rows["prev"].append(self.prev[s])
             self.rows["p_stop"].append(float(p_stop[i]))
             self.rows["hid"].append(hid[i].numpy().astype(np.float16))
-            self.rows["label"].append(envs[s].stop_would_succeed)
+            self.rows["label"].append(bool(batch["stop_would_succeed"][i]))
             self.prev[s] = int(actions[i])
         return actions
 
@@ -118,7 +123,8 @@ def collect(run_dir: str, det_dir: str, episodes: str, out: str, n: str | None =
         lo = int(size) * int(block or 0)
         draw = np.random.default_rng(0).permutation(len(eps))[lo : lo + int(size)]
         eps = [eps[i] for i in np.sort(draw)]
-    rec = _Recorder(LearnedAgent(module, k=2, stop="oracle_view"), detector, eps)
+    agent = Agent.from_config({"sampling": {"k": 2}, "stop": "oracle_view"}, module)
+    rec = _Recorder(agent, detector, eps)
     sim = run_config(run_dir).sim  # the training run's simulator
     t = time.perf_counter()
     results = rollout(rec, eps, make_env_factory(sim), batch_size=16, seed=0)

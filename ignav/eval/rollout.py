@@ -22,14 +22,13 @@ import dataclasses
 import hashlib
 import math
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
-from ignav.agent import Agent, eval_settings
 from ignav.errors import IgnavError
 from ignav.eval.metrics import classify_failure
 from ignav.sim.metrics import nrns_success
@@ -108,56 +107,6 @@ class RolloutAgent(Protocol):
         """Next action for each row."""
 
 
-class LearnedAgent(Agent):
-    """The learned agent under its former keyword constructor and (slots, obs, envs) calls, for
-    callers written before ignav.agent (experiments/): it is built by `Agent.from_config`, and
-    its old-style calls read the sensors from the envs it is handed."""
-
-    def __init__(
-        self,
-        module,
-        k: int = 2,
-        temperature: float = 1.0,
-        context_length: int | None = None,
-        name: str = "learned",
-        stop: str = "sample",
-        stop_head: dict | None = None,
-        stop_prob: float = 0.5,
-        stop_detector: dict | None = None,
-        inputs=None,
-        bearing_noise_deg: float = 0.0,
-        bearing_noise_kind: str = "step",
-        bearing_bins: int = 0,
-        in_view_miss: float = 0.0,
-        in_view_false_alarm: float = 0.0,
-        in_view_probe: str | None = None,
-        in_view_probe_threshold: float = 0.5,
-    ):
-        ev = eval_settings(
-            k, temperature, stop, stop_head, stop_prob, stop_detector, context_length
-        )
-        ev.update(
-            inputs=inputs,
-            bearing_noise_deg=bearing_noise_deg,
-            bearing_noise_kind=bearing_noise_kind,
-            bearing_bins=bearing_bins,
-            in_view_miss=in_view_miss,
-            in_view_false_alarm=in_view_false_alarm,
-            in_view_probe=in_view_probe,
-            in_view_probe_threshold=in_view_probe_threshold,
-        )
-        self.__dict__.update(Agent.from_config(ev, module, name=name).__dict__)
-
-    def reset(self, slots, episodes=None, obs=None, envs=None, seeds=None) -> None:
-        if isinstance(slots, Mapping):
-            return super().reset(slots)
-        return super().reset(_batch(self, slots, obs, envs, seeds=seeds, episodes=episodes))
-
-    def act(self, slots, obs, envs) -> list[int]:
-        """Old-style `select_action`: the sensors read from `envs`."""
-        return self.select_action(_batch(self, slots, obs, envs))
-
-
 def _batch(agent, slots, obs, envs, seeds=None, episodes=None) -> dict:
     """The batch of `slots` (their observations `obs`, in order) that `agent` reads: at reset
     (`seeds` given) its `env_members`, at a step its `sensors`, read from `envs` by slot."""
@@ -175,25 +124,6 @@ def _batch(agent, slots, obs, envs, seeds=None, episodes=None) -> dict:
     if getattr(agent, "needs_env", False):
         batch["env"] = [envs[s] for s in slots]
     return batch
-
-
-class _OldStyle:
-    """A rollout agent of the former protocol (`reset(slots, episodes, obs, envs, seeds)`,
-    `act(slots, obs, envs)`; experiments/' wrappers) seen through the batch protocol."""
-
-    def __init__(self, agent, envs: list):
-        self.agent, self.envs, self.name = agent, envs, getattr(agent, "name", "")
-
-    @staticmethod
-    def _obs(batch) -> list[dict]:
-        return [dict(zip(OBSERVATION_KEYS, o)) for o in zip(batch["rgb"], batch["goal_rgb"])]
-
-    def reset(self, batch) -> None:
-        slots, obs = batch["slot"], self._obs(batch)
-        self.agent.reset(slots, batch["episode"], obs, self.envs, batch["seed"])
-
-    def select_action(self, batch) -> list[int]:
-        return self.agent.act(batch["slot"], self._obs(batch), self.envs)
 
 
 class ExpertAgent:
@@ -301,8 +231,6 @@ def rollout(
     record = set(record or ())
     frame_fn = frame_fn or (lambda env, obs: obs["rgb"])
     envs = [make_env() for _ in range(min(batch_size, len(episodes)))]
-    if not hasattr(agent, "select_action"):
-        agent = _OldStyle(agent, envs)
     results: list[EpisodeResult | None] = [None] * len(episodes)
     slots: dict[int, _Slot] = {}
     obs: dict[int, dict] = {}

@@ -244,12 +244,12 @@ class HeadStop:
 ORACLE_STOPS = ("oracle", "oracle_view", "oracle_seen")  # OracleStop's sources, privileged
 ORACLE_STOP_FIX = (
     "eval.stop=oracle (and oracle_view, oracle_seen) reads the simulator at every step, which a "
-    "rollout's LearnedAgent passes (at_goal=); called without it, use eval.stop=sample, argmax "
-    "or head"
+    "rollout's ignav.agent.Agent passes (at_goal=); called without it, use eval.stop=sample, "
+    "argmax or head"
 )
 DETECTOR_STOP_FIX = (
     "eval.stop=detector needs the stop detector's word at every step, which a rollout's "
-    "LearnedAgent passes (at_goal=) from eval.stop_detector.path; called without it, use "
+    "ignav.agent.Agent passes (at_goal=) from eval.stop_detector.path; called without it, use "
     "eval.stop=sample, argmax or head"
 )
 

@@ -67,8 +67,9 @@ def test_bad_probe_input_is_one_line_and_writes_nothing(probe_dir, tiny_data_dir
 
 
 def test_a_rollout_reads_its_in_view_bit_from_the_probe(probe_dir, tmp_path, tiny_ckpt_dir):
+    from ignav.agent import Agent
     from ignav.eval.checkpoints import load_learned_module
-    from ignav.eval.rollout import LearnedAgent, rollout
+    from ignav.eval.rollout import rollout
 
     out, _ = probe_dir
     ckpt = save_tiny_checkpoint(
@@ -78,7 +79,7 @@ def test_a_rollout_reads_its_in_view_bit_from_the_probe(probe_dir, tmp_path, tin
     make = gridhouse_envs(5)
     episodes = sample_few_episodes()[:2]
     for answer in (True, False):
-        agent = LearnedAgent(module, k=1, in_view_probe=str(out))
+        agent = Agent.from_config({"sampling": {"k": 1}, "in_view_probe": str(out)}, module)
         agent.probe.in_view = lambda f, g, t, answer=answer: torch.full((len(f),), answer)
         seen, select = [], agent.inference.select_action
 
@@ -91,14 +92,14 @@ def test_a_rollout_reads_its_in_view_bit_from_the_probe(probe_dir, tmp_path, tin
         bits = torch.cat(seen)[:, 0]
         assert (bits == float(answer)).all()  # the probe's word, whatever the simulator's
     with pytest.raises(IgnavError, match=r"eval\.in_view_probe_threshold=1\.0: give a probability"):
-        LearnedAgent(module, in_view_probe=str(out), in_view_probe_threshold=1.0)
+        Agent.from_config({"in_view_probe": str(out), "in_view_probe_threshold": 1.0}, module)
     # A checkpoint without goal_in_view, or with a bearing input, refuses the probe.
     for names in ([], ["goal_bearing_in_view"]):
         other = load_learned_module(tiny_ckpt_dir(names))
         with pytest.raises(
             IgnavError, match=r"eval\.in_view_probe: a probe of goal_in_view gives the bit of"
         ):
-            LearnedAgent(other, in_view_probe=str(out))
+            Agent.from_config({"in_view_probe": str(out)}, other)
 
 
 @pytest.fixture
@@ -166,10 +167,10 @@ def overlap_probe_dir(tiny_data_dir, tmp_path_factory):
 def test_an_overlap_probe_is_fitted_on_overlap_bits_and_gives_only_that_input(
     overlap_probe_dir, probe_dir, tiny_data_dir, tmp_path, tiny_ckpt_dir
 ):
+    from ignav.agent import Agent
     from ignav.data.goal_view import goal_in_view_frames, goal_overlap_frames
     from ignav.data.store import TrajectoryStore
     from ignav.eval.checkpoints import load_learned_module
-    from ignav.eval.rollout import LearnedAgent
     from ignav.sim.step_inputs import overlap_bit
 
     out, manifest = overlap_probe_dir
@@ -188,10 +189,10 @@ def test_an_overlap_probe_is_fitted_on_overlap_bits_and_gives_only_that_input(
         _datamodule(tiny_data_dir, key, out, ["goal_in_view"])
     overlap_policy = load_learned_module(tiny_ckpt_dir(["goal_overlap"]))
     in_view_policy = load_learned_module(tiny_ckpt_dir(["goal_in_view"]))
-    assert LearnedAgent(overlap_policy, in_view_probe=str(out)).probe is not None
+    assert Agent.from_config({"in_view_probe": str(out)}, overlap_policy).probe is not None
     for module, wrong, name in (
         (in_view_policy, out, "goal_overlap"),
         (overlap_policy, probe_dir[0], "goal_in_view"),
     ):
         with pytest.raises(IgnavError, match=rf"eval\.in_view_probe=.*: a probe of {name} gives"):
-            LearnedAgent(module, in_view_probe=str(wrong))
+            Agent.from_config({"in_view_probe": str(wrong)}, module)

@@ -1,6 +1,5 @@
 """The agent API (ignav.agent.Agent): one constructor from the `eval` group, batched observation
-dicts in, privileged signals only as the observation keys it names, and the former rollout
-protocol still stepping the same episodes."""
+dicts in, privileged signals only as the observation keys it names."""
 
 from __future__ import annotations
 
@@ -8,15 +7,12 @@ import numpy as np
 import pytest
 from eval_fixtures import (
     constant_detector,
-    gridhouse_envs,
-    sample_few_episodes,
     save_tiny_checkpoint,
 )
 
 from ignav.agent import Agent, eval_settings
 from ignav.errors import IgnavError
 from ignav.eval.checkpoints import load_learned_module
-from ignav.eval.rollout import LearnedAgent, rollout
 from ignav.task import STOP
 
 
@@ -69,28 +65,3 @@ def test_from_config_refuses_bad_settings_in_one_line(module):
         Agent.from_config({"inputs": ["goal_pose"]}, module)
     with pytest.raises(IgnavError, match=r"in_view_probe_threshold=1\.5"):
         Agent.from_config({"in_view_probe_threshold": 1.5}, module)
-
-
-class _OldStyle:
-    """A wrapper written for the former protocol (experiments/ do this)."""
-
-    def __init__(self, agent):
-        self.agent, self.name, self.calls = agent, agent.name, 0
-
-    def reset(self, slots, episodes, obs, envs, seeds):
-        assert len(envs) >= len(slots) and all("goal_rgb" in o for o in obs)
-        self.agent.reset(slots, episodes, obs, envs, seeds)
-
-    def act(self, slots, obs, envs):
-        self.calls += 1
-        return self.agent.act(slots, obs, envs)
-
-
-def test_the_former_protocol_rolls_out_the_same_episodes(module):
-    make, episodes = gridhouse_envs(40), sample_few_episodes()
-    settings = eval_settings(k=2, stop="oracle_seen")
-    new = rollout(Agent.from_config(settings, module), episodes, make, batch_size=3, seed=4)
-    wrapped = _OldStyle(LearnedAgent(module, k=2, stop="oracle_seen"))
-    old = rollout(wrapped, episodes, make, batch_size=3, seed=4)
-    assert wrapped.calls > 0
-    assert [r.to_json() for r in old] == [r.to_json() for r in new]

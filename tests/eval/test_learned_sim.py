@@ -12,9 +12,10 @@ import torch
 from app_runner import run_app
 from eval_fixtures import ROOT, gridhouse_envs, sample_few_episodes, save_tiny_checkpoint
 
+from ignav.agent import Agent
 from ignav.errors import IgnavError
 from ignav.eval.checkpoints import load_learned_module
-from ignav.eval.rollout import LearnedAgent, rollout
+from ignav.eval.rollout import rollout
 from ignav.sim.step_inputs import env_overlap
 from ignav.sim.visibility import overlap_seen
 
@@ -42,7 +43,7 @@ def test_learned_agent_batch_size_independent(ckpt, few_episodes, request):
     make = gridhouse_envs(30)
 
     def run(bs, k=2):
-        agent = LearnedAgent(module, k=k)
+        agent = Agent.from_config({"sampling": {"k": k}}, module)
         return [(r.actions, r.spl) for r in rollout(agent, few_episodes, make, bs, seed=11)]
 
     base = run(1)
@@ -54,10 +55,10 @@ def test_learned_agent_batch_size_independent(ckpt, few_episodes, request):
 
 def test_context_length_from_checkpoint_and_too_long(tiny_ckpt):
     module = load_learned_module(tiny_ckpt)
-    assert LearnedAgent(module).T == module.context_length == 8
-    assert LearnedAgent(module, context_length=4).T == 4
+    assert Agent.from_config({}, module).T == module.context_length == 8
+    assert Agent.from_config({"online": {"context_length": 4}}, module).T == 4
     with pytest.raises(IgnavError, match="positions"):
-        LearnedAgent(module, context_length=9)
+        Agent.from_config({"online": {"context_length": 9}}, module)
 
 
 def test_directory_resolves_to_last_ckpt(tiny_ckpt):
@@ -126,7 +127,7 @@ def test_rollouts_fill_the_checkpoints_inputs_from_the_env(inputs_ckpts, few_epi
     for ckpt, names in zip(inputs_ckpts, (["goal_pose"], ["goal_pose", "collided"])):
         module = load_learned_module(ckpt)
         assert module.inputs == names  # what the checkpoint recorded
-        agent = LearnedAgent(module, k=1)
+        agent = Agent.from_config({"sampling": {"k": 1}}, module)
         assert agent.inference.episode_state == (names != ["goal_pose"])
         seen = []
         select = agent.inference.select_action
@@ -141,17 +142,23 @@ def test_rollouts_fill_the_checkpoints_inputs_from_the_env(inputs_ckpts, few_epi
         env.reset(options={"episode": few_episodes[0]})
         torch.testing.assert_close(seen[0][0], torch.from_numpy(env_step_inputs(names, env)))
         # Batch size does not change an episode's outcome with extra inputs and carried state.
-        again = rollout(LearnedAgent(module, k=1), few_episodes[:2], make, batch_size=1, seed=3)
+        again = rollout(
+            Agent.from_config({"sampling": {"k": 1}}, module),
+            few_episodes[:2],
+            make,
+            batch_size=1,
+            seed=3,
+        )
         assert [r.actions for r in again] == [r.actions for r in results]
 
 
 def test_privileged_inputs_for_a_checkpoint_trained_without_them_are_refused(tiny_ckpt):
     module = load_learned_module(tiny_ckpt)
-    assert LearnedAgent(module, inputs=[]).inputs == []
+    assert Agent.from_config({"inputs": []}, module).inputs == []
     with pytest.raises(
         IgnavError, match=r"trained with model\.inputs=\[\].*model\.inputs=\[goal_pose\]"
     ):
-        LearnedAgent(module, inputs=["goal_pose"])
+        Agent.from_config({"inputs": ["goal_pose"]}, module)
 
 
 def test_bearing_noise_turns_the_goal_pose_input_reproducibly(
@@ -163,7 +170,10 @@ def test_bearing_noise_turns_the_goal_pose_input_reproducibly(
     module = load_learned_module(inputs_ckpts[0])  # model.inputs=[goal_pose]
 
     def first_inputs(noise):
-        agent, seen = LearnedAgent(module, k=1, bearing_noise_deg=noise), []
+        agent, seen = (
+            Agent.from_config({"sampling": {"k": 1}, "bearing_noise_deg": noise}, module),
+            [],
+        )
         select = agent.inference.select_action
 
         def spy(slots, feats, extra):
@@ -184,14 +194,14 @@ def test_bearing_noise_turns_the_goal_pose_input_reproducibly(
     env.reset(options={"episode": few_episodes[0]})
     np.testing.assert_allclose(exact, env_step_inputs(["goal_pose"], env))
     with pytest.raises(IgnavError, match=r"eval\.bearing_noise_deg=20.*model\.inputs=\[\]"):
-        LearnedAgent(load_learned_module(tiny_ckpt), bearing_noise_deg=20)
+        Agent.from_config({"bearing_noise_deg": 20}, load_learned_module(tiny_ckpt))
     # The detector's errors are refused for a checkpoint without an in-view input, naming the fix.
     with pytest.raises(IgnavError, match=r"eval\.in_view_miss model a goal detector.*goal_pose"):
-        LearnedAgent(module, in_view_miss=0.5)
+        Agent.from_config({"in_view_miss": 0.5}, module)
     with pytest.raises(
         IgnavError, match=r"eval\.bearing_noise_kind='walk': choose step or episode"
     ):
-        LearnedAgent(module, bearing_noise_deg=30, bearing_noise_kind="walk")
+        Agent.from_config({"bearing_noise_deg": 30, "bearing_noise_kind": "walk"}, module)
 
 
 def test_oracle_stop_stops_exactly_when_a_stop_would_succeed(tiny_ckpt, few_episodes):
@@ -207,7 +217,13 @@ def test_oracle_stop_stops_exactly_when_a_stop_would_succeed(tiny_ckpt, few_epis
         few_episodes[0], episode_id="at-goal", start_position=few_episodes[0].goal_position
     )
     episodes = [at_goal, *few_episodes]
-    results = rollout(LearnedAgent(module, k=2, stop="oracle"), episodes, make, 2, seed=3)
+    results = rollout(
+        Agent.from_config({"sampling": {"k": 2}, "stop": "oracle"}, module),
+        episodes,
+        make,
+        2,
+        seed=3,
+    )
     assert results[0].actions == [STOP] and results[0].success == 1.0
     env = make()
     for ep, r in zip(episodes, results, strict=True):
@@ -225,14 +241,26 @@ def test_oracle_stop_stops_exactly_when_a_stop_would_succeed(tiny_ckpt, few_epis
     away = dataclasses.replace(
         at_goal, episode_id="away", start_heading=at_goal.goal_heading + math.pi
     )
-    got = rollout(LearnedAgent(module, k=2, stop="oracle_view"), [facing, away], make, 2, seed=3)
+    got = rollout(
+        Agent.from_config({"sampling": {"k": 2}, "stop": "oracle_view"}, module),
+        [facing, away],
+        make,
+        2,
+        seed=3,
+    )
     assert got[0].actions == [STOP] and got[0].success == 1.0
     assert got[1].actions[0] != STOP and got[1].called_stop == bool(got[1].success)
     # oracle_seen stops where a STOP would succeed, but only once the goal image's content has been
     # in view this episode: at the goal facing away it walks on; replayed, every episode STOPs at
     # the first step that is both.
     seen_eps = [facing, away, *few_episodes]
-    got = rollout(LearnedAgent(module, k=2, stop="oracle_seen"), seen_eps, make, 2, seed=3)
+    got = rollout(
+        Agent.from_config({"sampling": {"k": 2}, "stop": "oracle_seen"}, module),
+        seen_eps,
+        make,
+        2,
+        seed=3,
+    )
     assert got[0].actions == [STOP] and got[1].actions[0] != STOP
     env.reset(options={"episode": away})  # the case the rule must tell from oracle's
     assert env.stop_would_succeed and not overlap_seen(env_overlap(env))

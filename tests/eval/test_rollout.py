@@ -11,8 +11,9 @@ import pytest
 import torch
 from eval_fixtures import FakeEnv, TinyModule
 
+from ignav.agent import Agent
 from ignav.errors import IgnavError
-from ignav.eval.rollout import LearnedAgent, RandomAgent, episode_seed, rollout
+from ignav.eval.rollout import RandomAgent, episode_seed, rollout
 
 
 def test_episode_seed_is_stable_and_distinct():
@@ -39,7 +40,9 @@ def _head_agent():
         policy.distance.net[-1].bias.fill_(0.8)
         policy.distance.net[-1].weight.mul_(100.0)  # and make it vary from step to step
     module = TinyModule(policy=policy)
-    return LearnedAgent(module, k=2, stop="head", stop_head={"tau": 1.0, "n": 3})
+    return Agent.from_config(
+        {"sampling": {"k": 2}, "stop": "head", "stop_head": {"tau": 1.0, "n": 3}}, module
+    )
 
 
 @pytest.mark.parametrize("agent_kind", ["random", "learned", "learned_head"])
@@ -51,7 +54,7 @@ def test_results_independent_of_batch_size(fake_episodes, agent_kind):
         if agent_kind == "random":
             agent = RandomAgent()
         elif agent_kind == "learned":
-            agent = LearnedAgent(TinyModule(), k=2)
+            agent = Agent.from_config({"sampling": {"k": 2}}, TinyModule())
         else:
             agent = _head_agent()
         return rollout(agent, fake_episodes, make_env, batch_size=bs, seed=7)
@@ -90,11 +93,11 @@ def test_step_limit_and_metrics_of_a_rollout(fake_episodes):
     class Spinner:
         name = "spin"
 
-        def reset(self, *a):
+        def reset(self, batch):
             pass
 
-        def act(self, slots, obs, envs):
-            return [2] * len(slots)  # always turn left: never moves, never stops
+        def select_action(self, batch):
+            return [2] * len(batch["slot"])  # always turn left: never moves, never stops
 
     res = rollout(Spinner(), fake_episodes[:4], FakeEnv, batch_size=2)
     for r, ep in zip(res, fake_episodes[:4]):
@@ -111,11 +114,11 @@ def test_recording_keeps_frames_only_for_named_episodes(fake_episodes):
 
 def test_context_longer_than_model_positions_is_an_error():
     with pytest.raises(IgnavError, match="positions"):
-        LearnedAgent(TinyModule(context_length=4), context_length=9)
+        Agent.from_config({"online": {"context_length": 9}}, TinyModule(context_length=4))
     with pytest.raises(IgnavError, match=r"sampling\.k"):
-        LearnedAgent(TinyModule(), k=5)
+        Agent.from_config({"sampling": {"k": 5}}, TinyModule())
     with pytest.raises(IgnavError, match=r"sampling\.temperature"):
-        LearnedAgent(TinyModule(), temperature=0)
+        Agent.from_config({"sampling": {"temperature": 0}}, TinyModule())
 
 
 def test_results_report_the_envs_measures(fake_episodes):
@@ -127,11 +130,11 @@ def test_results_report_the_envs_measures(fake_episodes):
     class StopAtOnce:
         name = "stop"
 
-        def reset(self, *a):
+        def reset(self, batch):
             pass
 
-        def act(self, slots, obs, envs):
-            return [0] * len(slots)
+        def select_action(self, batch):
+            return [0] * len(batch["slot"])
 
     res = rollout(StopAtOnce(), [at_goal, fake_episodes[4]], FakeEnv, batch_size=2)
     # l = p = 0: the walked path equals the shortest one, efficiency 1 (ignav.sim.metrics).
@@ -147,11 +150,11 @@ def test_walking_through_the_goal_is_a_missed_stop_and_wall_collisions_are_count
     class Walker:
         name = "walk"
 
-        def reset(self, *a):
+        def reset(self, batch):
             pass
 
-        def act(self, slots, obs, envs):
-            return [1] * len(slots)
+        def select_action(self, batch):
+            return [1] * len(batch["slot"])
 
     ep = fake_episodes[1]
     assert (ep.goal_position, ep.start_heading, ep.difficulty) == ((2.5, 0.0), 0.0, "easy")

@@ -14,11 +14,12 @@ from eval_fixtures import (
     save_tiny_checkpoint,
 )
 
+from ignav.agent import Agent
 from ignav.agent.detector import load_detector_rule
 from ignav.agent.scan import Scans, ScanSettings
 from ignav.errors import IgnavError
 from ignav.eval.checkpoints import load_learned_module
-from ignav.eval.rollout import LearnedAgent, rollout
+from ignav.eval.rollout import rollout
 from ignav.task import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT
 
 
@@ -82,9 +83,11 @@ def test_scans_stay_out_of_the_policys_context(tmp_path):
     make = gridhouse_envs(80)
     episodes = sample_few_episodes()[:2]
     plain = {"path": _unsure(tmp_path, 0.3), "threshold": 0.5}  # never fires
-    base = rollout(LearnedAgent(module, stop="detector", stop_detector=plain), episodes, make, 1)
+    base = rollout(
+        Agent.from_config({"stop": "detector", "stop_detector": plain}, module), episodes, make, 1
+    )
     scan = {**plain, "scan_detector_prob": 0.25, "scan_cooldown": 3}  # a scan wherever it may
-    agent = LearnedAgent(module, stop="detector", stop_detector=scan)
+    agent = Agent.from_config({"stop": "detector", "stop_detector": scan}, module)
     got = rollout(agent, episodes, make, 1)
     for b, g in zip(base, got, strict=True):
         # The first step is a scan; then a scan after every third forward move.
@@ -109,8 +112,12 @@ def test_the_privileged_trigger_scans_where_a_stop_would_succeed(tmp_path):
     ep = sample_few_episodes()[0]
     at_goal = dataclasses.replace(ep, episode_id="at-goal", start_position=ep.goal_position)
     never = {"path": _unsure(tmp_path, 0.3), "threshold": 0.5, "scan_oracle": True}
-    (got,) = rollout(LearnedAgent(module, stop="detector", stop_detector=never), [at_goal], make, 1)
+    (got,) = rollout(
+        Agent.from_config({"stop": "detector", "stop_detector": never}, module), [at_goal], make, 1
+    )
     assert got.actions[:12] == [TURN_LEFT] * 12 and STOP not in got.actions  # it never fires
     sure = {**never, "path": _unsure(tmp_path, 0.9)}
-    (got,) = rollout(LearnedAgent(module, stop="detector", stop_detector=sure), [at_goal], make, 1)
+    (got,) = rollout(
+        Agent.from_config({"stop": "detector", "stop_detector": sure}, module), [at_goal], make, 1
+    )
     assert got.actions == [STOP] and got.success == 1.0  # it fires before any scan

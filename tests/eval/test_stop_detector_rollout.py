@@ -19,7 +19,7 @@ from eval_fixtures import (
 from ignav.agent import Agent, eval_settings
 from ignav.errors import IgnavError
 from ignav.eval.checkpoints import load_learned_module
-from ignav.eval.rollout import LearnedAgent, rollout
+from ignav.eval.rollout import rollout
 from ignav.models.stop_detector import build_detector, load_detector, save_detector
 from ignav.task import STOP
 
@@ -39,7 +39,7 @@ def test_rollouts_stop_on_the_detectors_word_only(tmp_path):
     )  # fmt: skip
     yes = {"path": _sure(tmp_path, 20.0), "threshold": 0.5}
     got = rollout(
-        LearnedAgent(module, stop="detector", stop_detector=yes),
+        Agent.from_config({"stop": "detector", "stop_detector": yes}, module),
         [at_goal, *episodes],
         make,
         2,
@@ -51,27 +51,35 @@ def test_rollouts_stop_on_the_detectors_word_only(tmp_path):
     assert [r.success for r in got] == [1.0] + [0.0] * len(episodes)
     no = {"path": _sure(tmp_path, -20.0)}
     never = rollout(
-        LearnedAgent(module, stop="detector", stop_detector=no), [at_goal], make, 2, seed=3
+        Agent.from_config({"stop": "detector", "stop_detector": no}, module),
+        [at_goal],
+        make,
+        2,
+        seed=3,
     )
     assert STOP not in never[0].actions and never[0].truncated
     # The threshold is the detector's probability: 0.5 for a zero logit reaches a 0.5 threshold.
     half = {"path": _sure(tmp_path, 0.0), "threshold": 0.5}
     assert rollout(
-        LearnedAgent(module, stop="detector", stop_detector=half), [at_goal], make, 1, seed=3
+        Agent.from_config({"stop": "detector", "stop_detector": half}, module),
+        [at_goal],
+        make,
+        1,
+        seed=3,
     )[0].actions == [STOP]
     # n consecutive steps: a detector that always says so STOPs at the n-th step.
     for n in (2, 3):
-        agent = LearnedAgent(module, stop="detector", stop_detector={**yes, "n": n})
+        agent = Agent.from_config({"stop": "detector", "stop_detector": {**yes, "n": n}}, module)
         run = rollout(agent, [at_goal, episodes[0]], make, 2, seed=3)
         assert [len(r.actions) for r in run] == [n, n] and all(r.called_stop for r in run)
     with pytest.raises(IgnavError, match=r"eval\.stop_detector\.n=0: give an integer >= 1"):
-        LearnedAgent(module, stop="detector", stop_detector={**yes, "n": 0})
+        Agent.from_config({"stop": "detector", "stop_detector": {**yes, "n": 0}}, module)
     with pytest.raises(IgnavError, match=r"needs eval\.stop_detector\.path"):
-        LearnedAgent(module, stop="detector")
+        Agent.from_config({"stop": "detector"}, module)
     with pytest.raises(IgnavError, match=r"threshold=1\.0: give a probability"):
-        LearnedAgent(module, stop="detector", stop_detector={**yes, "threshold": 1.0})
+        Agent.from_config({"stop": "detector", "stop_detector": {**yes, "threshold": 1.0}}, module)
     with pytest.raises(IgnavError, match=r"unknown eval\.stop_detector setting\(s\) \['thresh'\]"):
-        LearnedAgent(module, stop="detector", stop_detector={"thresh": 0.5})
+        Agent.from_config({"stop": "detector", "stop_detector": {"thresh": 0.5}}, module)
 
 
 @pytest.mark.parametrize("detector_size", [32, 64])  # 32: it shares the policy's preprocessing

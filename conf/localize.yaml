@@ -1,4 +1,4 @@
-# python -m ignav.eval.localize: a goal localiser on held-out (goal image, view) pairs around the
+# python -m ignav.analysis.localize: a goal localiser on held-out (goal image, view) pairs around the
 # goals of a split's episodes (ignav.localize.pairs); thresholds chosen on `choose_on`'s pairs.
 defaults:
   - _self_

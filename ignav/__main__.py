@@ -2,8 +2,8 @@
 
 Each command is a module that also runs on its own (`python -m <module> [arguments]`); the front
 door runs it as `python -m` would, with the same arguments and the same `error:` refusals. The
-pipeline's apps take Hydra overrides (`key=value`), the analysis tools and the report take
-argparse arguments (paths, `--flags`), as each did before.
+pipeline's apps and `localize` take Hydra overrides (`key=value`), the other analysis tools and
+the report take argparse arguments (paths, `--flags`), as each did before.
 
     python -m ignav                      # the commands
     python -m ignav train +experiment=smoke
@@ -28,7 +28,7 @@ COMMANDS = {
     "pretrain": ("ignav.pretrain", "pretrain an encoder on GridHouse view pairs"),
     "stop_detector": ("ignav.stop_detector", "train a camera-only stop detector"),
     "bench": ("ignav.bench", "performance figures"),
-    "localize": ("ignav.eval.localize", "score a goal localiser on held-out pairs"),
+    "localize": ("ignav.analysis.localize", "score a goal localiser on held-out pairs"),
     "in_view_probe": ("ignav.analysis.in_view_probe", "fit a goal-in-view probe"),
     "lookalike": ("ignav.analysis.lookalike", "look-alikes of each goal image"),
     "predictability": ("ignav.analysis.predictability", "a policy's accuracy on its own labels"),

@@ -234,7 +234,7 @@ def test_a_missing_or_other_camera_weights_dir_is_refused(weights, tmp_path):
 
 def _app(tmp_path, *args):
     return run_app(
-        "ignav.eval.localize", "data=smoke", "views_per_goal=1", "choose_views_per_goal=1",
+        "ignav.analysis.localize", "data=smoke", "views_per_goal=1", "choose_views_per_goal=1",
         "progress=false", "localizer=learned", *args, cwd=tmp_path,
         env={"IGNAV_ROOT": str(tmp_path)},
     )  # fmt: skip

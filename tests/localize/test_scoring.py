@@ -70,7 +70,7 @@ def test_the_confidence_threshold_is_the_smallest_that_is_precise_and_rarely_fir
 
 def _app(tmp_path, *args):
     return run_app(
-        "ignav.eval.localize", "data=smoke", "views_per_goal=1", "choose_views_per_goal=1",
+        "ignav.analysis.localize", "data=smoke", "views_per_goal=1", "choose_views_per_goal=1",
         "progress=false", *args, cwd=tmp_path, env={"IGNAV_ROOT": str(tmp_path)},
     )  # fmt: skip
 

@@ -1,7 +1,7 @@
-"""`python -m ignav.eval.localize`: a goal localiser on held-out (goal image, view) pairs.
+"""`python -m ignav.analysis.localize`: a goal localiser on held-out (goal image, view) pairs.
 
-    python -m ignav.eval.localize                      # localizer=geometric, data=study, split=test
-    python -m ignav.eval.localize +localizer.verify_max=0.05 split=val
+    python -m ignav.analysis.localize                  # localizer=geometric, data=study, split=test
+    python -m ignav.analysis.localize +localizer.verify_max=0.05 split=val
 
 The pairs (`ignav.localize.pairs`) sit around the goals of a split's episodes, as `ignav.collect`
 samples them for the `data` spec (no store needed), `views_per_goal` views each, with a fixed seed.

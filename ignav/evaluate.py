@@ -24,7 +24,7 @@ def main(cfg: DictConfig) -> float:
         # Deferred: torch takes seconds to import, and `--help` / `--cfg` need none of it.
         import torch
 
-        from ignav.eval.checkpoints import follow_checkpoint_data
+        from ignav.eval.checkpoints import follow_checkpoint_data, follow_checkpoint_eval
         from ignav.eval.online import evaluate
         from ignav.utils.publish import evaluate_config, print_and_log
 
@@ -34,6 +34,10 @@ def main(cfg: DictConfig) -> float:
             torch.set_num_threads(int(cfg.num_threads))
         overrides = list(HydraConfig.get().overrides.task)
         follow_checkpoint_data(cfg, overrides)  # the checkpoint's dataset unless data= is given
+        followed = follow_checkpoint_eval(cfg, overrides)  # its camera-only test, unless given
+        if followed:
+            print(f"evaluate: as the run was trained to be tested: {', '.join(followed)} "
+                  "(camera only; set them on the command line to change them)")  # fmt: skip
         result = evaluate(cfg, cfg.paths.output_dir, overrides)
         print_and_log(result, cfg.get("logger"), cfg.paths.output_dir, job_type=cfg.task_name,
                       config=evaluate_config(cfg, result), verbose=bool(cfg.get("verbose")))  # fmt: skip

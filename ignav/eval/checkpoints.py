@@ -176,6 +176,49 @@ def follow_checkpoint_data(cfg, overrides) -> str | None:
     return str(data.get("name"))
 
 
+# The eval settings of a camera-only test recipe, which travel with its train run (follow_checkpoint_eval).
+FOLLOWED_EVAL = ("goal_source", "stop", "tracking")
+
+
+def follow_checkpoint_eval(cfg, overrides) -> list[str]:
+    """Evaluate a run trained for a camera-only test as its training configured it.
+
+    Where the learned agents' train run (`<run>/config.yaml`) set `eval.goal_source=tracker` or
+    `eval.stop=tracking` (the quickstart does), its `eval.goal_source`, `eval.stop` and
+    `eval.tracking` replace the composed ones (in place), each unless the command line sets it
+    (`eval.stop=...`, `eval.tracking.radius=...`). Agents whose runs differ there are left as
+    composed. Returns the settings followed, as `key=value` strings."""
+    from omegaconf import open_dict
+
+    ckpts = cfg.get("ckpts") or {}
+    paths = list(ckpts.values()) if isinstance(ckpts, Mapping) and ckpts else []
+    if not paths and cfg.get("agent", "learned") == "learned" and cfg.get("ckpt_path"):
+        paths = [cfg.ckpt_path]
+    saved = []
+    for path in paths:
+        file = run_config_file(path)
+        ev = OmegaConf.load(file).get("eval") if file else None
+        ev = OmegaConf.to_container(ev, resolve=True) if ev is not None else {}
+        saved.append({k: ev.get(k) for k in FOLLOWED_EVAL})
+    if not saved or any(s != saved[0] for s in saved):
+        return []
+    run = saved[0]
+    if run.get("goal_source") != "tracker" and run.get("stop") != "tracking":
+        return []
+    keys = [str(o).lstrip("+~").split("=")[0] for o in overrides]
+    composed = OmegaConf.to_container(cfg.eval, resolve=True)
+    followed = []
+    with open_dict(cfg):
+        for key in FOLLOWED_EVAL:
+            given = any(k == f"eval.{key}" or k.startswith(f"eval.{key}.") for k in keys)
+            if given or run.get(key) is None or run[key] == composed.get(key):
+                continue
+            cfg.eval[key] = run[key]
+            value = run[key] if not isinstance(run[key], dict) else "{...}"
+            followed.append(f"eval.{key}={value}")
+    return followed
+
+
 def warn_sim_mismatch(ckpt: Path, sim_cfg, label: str) -> list[str]:
     """Warn when the camera settings differ from those the run was trained with (its config.yaml)."""
     saved = ckpt.parent.parent / "config.yaml"

@@ -85,6 +85,8 @@ class GCBCModule(L.LightningModule):
         distance_weight: weight of the goal-distance loss; > 0 adds the head, 0 is the paper's model.
         localizer: the goal localiser (ignav.localize name) behind a camera input
             (`goal_estimate`, `goal_tracked`), in training and online alike (None: none).
+        localizer_key: its settings' cache key (ignav.localize.cache.settings_key), recorded by
+            ignav.training so that a rollout with other settings is refused (None: unrecorded).
     """
 
     def __init__(
@@ -98,6 +100,7 @@ class GCBCModule(L.LightningModule):
         episode_state: bool = False,
         distance_weight: float = 0.0,
         localizer: str | None = None,
+        localizer_key: str | None = None,
     ):
         super().__init__()
         inputs = check_step_inputs(_plain(inputs))
@@ -119,6 +122,7 @@ class GCBCModule(L.LightningModule):
                 "episode_state": bool(episode_state),
                 "distance_weight": float(distance_weight),
                 "localizer": None if localizer is None else str(localizer),
+                "localizer_key": localizer_key,
             }
         )
         if not float(distance_weight) >= 0:

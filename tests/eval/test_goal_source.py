@@ -102,4 +102,30 @@ def test_refusals_are_one_line(plain, pose_in_view, estimate):
         with pytest.raises(IgnavError, match=r"trained on localiser geometric-0123456789, but"):
             Agent.from_config({}, estimate)
     finally:
-        del estimate.hparams["localizer_key"]
+        estimate.hparams["localizer_key"] = None
+
+
+def test_evaluate_follows_a_runs_camera_only_test_unless_the_command_line_says(tmp_path):
+    from omegaconf import OmegaConf
+
+    from ignav.eval.checkpoints import follow_checkpoint_eval
+
+    run = tmp_path / "run"
+    run.mkdir()
+    trained = {"stop": "tracking", "goal_source": None, "tracking": {"radius": 0.5}}
+    OmegaConf.save(OmegaConf.create({"eval": trained}), run / "config.yaml")
+
+    def composed():
+        ev = {"stop": "sample", "goal_source": None, "tracking": {"radius": 0.75}}
+        return OmegaConf.create({"agent": "learned", "ckpt_path": str(run), "eval": ev})
+
+    cfg = composed()
+    assert follow_checkpoint_eval(cfg, []) == ["eval.stop=tracking", "eval.tracking={...}"]
+    assert cfg.eval.stop == "tracking" and cfg.eval.tracking.radius == 0.5
+    cfg = composed()
+    assert follow_checkpoint_eval(cfg, ["eval.stop=sample"]) == ["eval.tracking={...}"]
+    assert cfg.eval.stop == "sample"
+    OmegaConf.save(OmegaConf.create({"eval": {"stop": "sample"}}), run / "config.yaml")
+    cfg = composed()
+    assert follow_checkpoint_eval(cfg, []) == []  # not a camera-only test recipe: as composed
+    assert cfg.eval.tracking.radius == 0.75

@@ -172,3 +172,17 @@ def test_frozen_encoders_read_cached_features_and_augment_nothing():
         assert not any(enc.augment[k] for k in ("shift", "brightness", "contrast", "saturation"))
     cfg = _compose(["+experiment=features_fused_cnn"])
     assert cfg.encoder.name == "fused_cnn" and cfg.datamodule.source == "features"
+
+
+def test_two_runs_started_in_the_same_second_get_two_run_directories(tmp_path):
+    from ignav.utils.run_dirs import fresh_run_dir, run_dir_of
+
+    stamp = str(tmp_path / "runs" / "2026-12-24_05-43-49")
+    assert run_dir_of(None, stamp) == stamp  # free: the stamp itself, every time in this process
+    Path(stamp).mkdir(parents=True)
+    assert run_dir_of(None, stamp) == stamp
+    other = str(tmp_path / "runs" / "2026-12-24_05-43-50")
+    Path(other).mkdir()
+    (Path(other + "-2")).mkdir()
+    assert fresh_run_dir(other) == other + "-3"  # another process took it (and its -2)
+    assert run_dir_of("null", other) == other + "-3"

@@ -24,16 +24,33 @@ from omegaconf import DictConfig, OmegaConf
 import ignav.utils.launch  # noqa: F401  (registers the SLURM launcher's resolver)
 from ignav.errors import IgnavError, exit_on_error
 
+_FRESH: dict[str, str] = {}  # a fresh run's stamped directory -> the one this process takes
+
+
+def fresh_run_dir(default: str) -> str:
+    """`default` (a time-stamped run directory), or `<default>-2`, `-3`, ... where a run started
+    in the same second already took it; the same answer every time in one process."""
+    if default not in _FRESH:
+        chosen, k = default, 1
+        while Path(chosen).exists():
+            k += 1
+            chosen = f"{default}-{k}"
+        _FRESH[default] = chosen
+    return _FRESH[default]
+
 
 def run_dir_of(ckpt_path, default: str) -> str:
-    """hydra.run.dir: the run directory of `<run>` or `<run>/checkpoints/x.ckpt`, else `default`."""
+    """hydra.run.dir: the run directory of `<run>` or `<run>/checkpoints/x.ckpt`, else `default`
+    (`fresh_run_dir`: two runs started in the same second get two directories)."""
     if ckpt_path in (None, "", "null"):
-        return default
+        return fresh_run_dir(default) if default else default
     path = Path(str(ckpt_path)).expanduser().resolve()
     run = (
         path if path.is_dir() else path.parent.parent
     )  # a run directory, or <run>/checkpoints/x.ckpt
-    return str(run) if (run / "config.yaml").is_file() else default
+    if (run / "config.yaml").is_file():
+        return str(run)
+    return fresh_run_dir(default) if default else default
 
 
 def output_subdir_of(ckpt_path, stamp: str) -> str:

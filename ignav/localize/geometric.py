@@ -12,8 +12,9 @@ Training-free. Every step recovers structure the renderer's model fixes, column 
 2. **A distance-invariant descriptor per column**: the wall's colour in four bands of world height
    (0.95-2.45 m, above any furniture), fog removed with the depth of step 1.
 3. **Correspondences**: each goal column's few nearest view columns by descriptor.
-4. **A rigid fit**: each correspondence, with the wall's direction at both columns (from the
-   neighbouring columns' back-projected points), proposes one 2-D rigid motion; every proposal is
+4. **A rigid fit**: each correspondence, with the wall's direction at both columns (from a line
+   fitted to the inverse depth of up to 8 columns either side: a row-quantised depth is a
+   staircase), proposes one 2-D rigid motion; every proposal is
    verified densely (each goal column moved into the view, projected, and checked against the
    view's depth and descriptor there: agreement, occlusion or see-through contradiction); the best
    is refined by a least-squares fit to its inliers, then verified again.
@@ -116,9 +117,21 @@ class GeometricConfig(FitConfig):
     """Settings of the geometric localiser: `FitConfig`'s, plus
 
     texture_depth: depth of near walls (top edge out of view) from their texture's known heights.
+    tangent_window: half-width of the line fitted to the inverse depth for each column's wall
+        direction (0: from the neighbours two columns away; see `column_geometry`).
+    proposal_stride: as `FitConfig`'s, 2 here: the fitted wall directions give about a third
+        more columns a direction, so every second one proposes (as many proposals as before).
     """
 
     texture_depth: bool = True
+    tangent_window: int = 8
+    proposal_stride: int = 2
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        v = self.tangent_window
+        if not (isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 32):
+            raise IgnavError(f"localizer.tangent_window must be an integer in [0, 32], got {v!r}")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -252,18 +265,62 @@ def _texture_depth(img, c, focal, cam_h, lattices):
 
 
 @numba.njit(cache=True)
-def column_geometry(depth, focal):
+def column_geometry(depth, focal, window=0, quantum=0.0):
     """Per column of a depth row [W] (NaN: none): the back-projected point (forward, left) [W, 2]
-    and the unit wall direction [W, 2] (NaN where the neighbours two columns away are missing or
-    the wall bends: a corner or a depth jump)."""
+    and the unit wall direction [W, 2] (NaN where the wall bends: a corner or a depth jump).
+
+    window 0: the direction from the neighbours two columns away, where depth is smooth.
+    window k > 0: from a straight line fitted to the inverse depth (affine in the column on a
+    plane) over the columns c-k..c+k, halving k down to 2 until every column lies within
+    `quantum` (plus 0.2%) of the line: depth from a pixel row is a staircase, whose flat steps
+    look like a wall facing the camera to the two-column rule."""
     W = depth.shape[0]
     pts = np.full((W, 2), np.nan)
     for c in range(W):
         if depth[c] == depth[c]:
             pts[c, 0] = depth[c]
             pts[c, 1] = depth[c] * (0.5 * W - 0.5 - c) / focal
-    # Wall direction at each column from its neighbours two columns away, where depth is smooth.
     tang = np.full((W, 2), np.nan)
+    if window > 0:
+        for c in range(W):
+            if depth[c] != depth[c]:
+                continue
+            k = window
+            while k >= 2:
+                lo, hi = c - k, c + k
+                ok = lo >= 0 and hi < W
+                if ok:
+                    for q in range(lo, hi + 1):
+                        if depth[q] != depth[q]:
+                            ok = False
+                            break
+                if ok:
+                    # least squares i(q) = a + b (q - c); the columns are symmetric about c
+                    sa = 0.0
+                    sb = 0.0
+                    sxx = 0.0
+                    for q in range(lo, hi + 1):
+                        sa += 1.0 / depth[q]
+                        sb += (q - c) / depth[q]
+                        sxx += (q - c) * (q - c)
+                    a = sa / (2 * k + 1)
+                    b = sb / sxx
+                    for q in range(lo, hi + 1):
+                        if abs(a + b * (q - c) - 1.0 / depth[q]) > quantum + 0.002 / depth[c]:
+                            ok = False
+                            break
+                    if ok and a - b > 0 and a + b > 0:
+                        x0, x1 = 1.0 / (a - b), 1.0 / (a + b)
+                        dx = x1 - x0
+                        dy = x1 * (0.5 * W - 1.5 - c) / focal - x0 * (0.5 * W + 0.5 - c) / focal
+                        n = math.hypot(dx, dy)
+                        if n > 1e-9:
+                            tang[c, 0] = dx / n
+                            tang[c, 1] = dy / n
+                            break
+                k //= 2
+        return pts, tang
+    # Wall direction at each column from its neighbours two columns away, where depth is smooth.
     for c in range(2, W - 2):
         a, b = c - 2, c + 2
         ok = True
@@ -310,8 +367,9 @@ def rare_columns(depth, desc, alike_max, rare_max):
 
 @numba.njit(cache=True)
 def analyse_image(
-    img, s, focal, cam_h, wall_h, fog, c_lo, c_hi, bands, lattices, alike_max, rare_max
-):
+    img, s, focal, cam_h, wall_h, fog, c_lo, c_hi, bands, lattices, alike_max, rare_max,
+    window=0,
+):  # fmt: skip
     """Per column of one image: depth (NaN: none), point (fwd, left), unit wall direction
     (NaN: none) and descriptor [W, 3 * bands]."""
     H, W = img.shape[0], img.shape[1]
@@ -334,7 +392,8 @@ def analyse_image(
         if e >= n_up or e < 1:
             continue
         depth[c] = top_k / (hz - e)
-    pts, tang = column_geometry(depth, focal)
+    # one pixel row of the wall's top edge, in inverse depth
+    pts, tang = column_geometry(depth, focal, window, 0.75 / top_k)
     nb = bands.shape[0]
     desc = np.full((W, 3 * nb), np.nan)
     for c in range(W):
@@ -640,7 +699,7 @@ def fit_pair(
     the best motion's goal->view agreements, contradictions, goal columns in view, the best other
     motion's score, rare agreements, the goal's bearing and range, the score and the floor term).
     `p` = (depth_tol, verify_max, contradiction_weight, camera height, fog, floor_weight,
-    rare_weight). Proposals come from every `stride`-th goal column. No proposal: zeros with a NaN
+    rare_weight. Proposals come from every `stride`-th goal column. No proposal: zeros with a NaN
     range."""
     gdepth, gpts, gtang, gdesc = g[0], g[1], g[2], g[3]
     vpts, vtang, vdesc = v[1], v[2], v[3]
@@ -754,7 +813,7 @@ class GeometricLocalizer:
         return analyse_image(
             img, self._shades, cam.focal, cam.camera_height, cam.wall_height, FOG,
             self._c_range[0], self._c_range[1], self._bands, self._lattices, cfg.verify_max,
-            cfg.rare_max,
+            cfg.rare_max, cfg.tangent_window,
         )  # fmt: skip
 
     def estimate(self, goal_rgb: np.ndarray, rgb: np.ndarray) -> GoalEstimate:

@@ -45,6 +45,33 @@ def test_column_depth_follows_the_renderer_from_the_wall_top_and_the_texture():
     assert len(near) > 100 and np.median(near) < 0.03  # near walls: from the texture's heights
 
 
+def _wall_direction_errors(window: int) -> np.ndarray:
+    """Degrees between each column's wall direction and the nearest world axis, turned into the
+    camera's frame (GridHouse's walls are all axis-aligned), on views at random headings."""
+    loc = build_localizer("geometric", tangent_window=window)
+    scene, nav = load_scene(f"gridhouse/{SCENE}")
+    renderer = Renderer(scene)
+    rng = np.random.default_rng(1)
+    cells = nav.standable_points()
+    errs = []
+    for _ in range(30):
+        x, y = cells[rng.integers(len(cells))]
+        h = rng.uniform(-math.pi, math.pi)
+        tang = loc.analyse(renderer.render(x, y, h))[2]
+        ok = np.isfinite(tang[:, 0])
+        d = np.arctan2(tang[ok, 1], tang[ok, 0]) + h  # an axis direction: a multiple of 90 deg
+        errs += list(np.degrees(np.abs((d + math.pi / 4) % (math.pi / 2) - math.pi / 4)))
+    return np.array(errs)
+
+
+def test_wall_directions_from_a_fitted_line_beat_the_two_column_rule():
+    fitted, local = _wall_direction_errors(8), _wall_direction_errors(0)
+    assert len(fitted) > len(local) > 500  # more columns get a direction
+    assert np.median(fitted) < 2.0 and np.quantile(fitted, 0.75) < 6.0
+    for q in (0.5, 0.75):  # the two-column rule takes the staircase's flat steps for the wall
+        assert np.quantile(fitted, q) < 0.5 * np.quantile(local, q)
+
+
 def test_a_view_stepped_back_from_the_goal_finds_it_straight_ahead():
     loc = build_localizer("geometric")
     scene, nav = load_scene(f"gridhouse/{SCENE}")

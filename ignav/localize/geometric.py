@@ -121,11 +121,17 @@ class GeometricConfig(FitConfig):
         direction (0: from the neighbours two columns away; see `column_geometry`).
     proposal_stride: as `FitConfig`'s, 2 here: the fitted wall directions give about a third
         more columns a direction, so every second one proposes (as many proposals as before).
+    contradiction_weight, rare_weight: as `FitConfig`'s, 4 and 3 here (chosen on val pairs once
+        the wall directions were fitted): in a room whose plain walls all look alike, a wrong
+        motion that lays more wall over wall collects more agreements than the true one, and only
+        its contradictions and the rare columns tell them apart.
     """
 
     texture_depth: bool = True
     tangent_window: int = 8
     proposal_stride: int = 2
+    contradiction_weight: float = 4.0
+    rare_weight: float = 3.0
 
     def __post_init__(self) -> None:
         super().__post_init__()

@@ -18,9 +18,11 @@ Training-free. Every step recovers structure the renderer's model fixes, column 
    verified densely (each goal column moved into the view, projected, and checked against the
    view's depth and descriptor there: agreement, occlusion or see-through contradiction); the best
    is refined by a least-squares fit to its inliers, then verified again.
-5. **Scores**: `in_view` is the share of the goal image's columns the fit verifies (an estimate of
-   how much of the goal view this view shares); `confidence` discounts it by contradictions and by
-   how close the best different motion came (a repeated texture gives two good fits).
+5. **Scores**: `in_view` is a logistic model of "shares the goal view" over the fit's verified
+   columns, contradictions and score, the goal image's columns with a depth and how close the
+   best different motion came (`in_view_features`; six weights in `GeometricConfig`, refitted on val pairs by `python -m ignav.eval.localize_weights`); `confidence` discounts
+   the verified columns by contradictions and by how close the best different motion came (a
+   repeated texture gives two good fits).
 
 The goal stands at the goal camera's origin, moved into the view's frame: its bearing and range
 follow. All kernels are numba, one pair at a time, deterministic (no random sampling).
@@ -29,6 +31,7 @@ follow. All kernels are numba, one pair at a time, deterministic (no random samp
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numba
@@ -40,6 +43,10 @@ from ignav.sim.render import CEILING_SHADE, FOG
 from ignav.sim.scenes import CEILING_COLOURS
 
 BANDS = ((0.95, 1.25), (1.25, 1.6), (1.6, 2.0), (2.0, 2.45))  # world heights of the descriptor (m)
+# What the logistic in-view score reads of a fit (`in_view_features`).
+# (The floor term is in the score already; alone it can sink a right fit: thin floor lines vanish
+# with distance.)
+IN_VIEW_FEATURES = ("inliers", "contradictions", "score", "goal_columns", "ambiguity")
 
 
 @dataclass(frozen=True)
@@ -64,6 +71,8 @@ class FitConfig:
         like it; verified rare columns make the confidence.
     rare_weight: extra score of a motion per agreement at a rare column.
     proposal_stride: proposals come from every this-many-th goal column (1: all; fewer is faster).
+    in_view_weights: logistic weights of the in-view score over `in_view_features` (intercept
+        first; `fit_in_view_weights` fits them); empty: the verified share of the goal's columns.
     """
 
     candidates: int = 3
@@ -80,6 +89,7 @@ class FitConfig:
     rare_max: float = 0.2
     rare_weight: float = 1.0
     proposal_stride: int = 1
+    in_view_weights: tuple = ()
 
     def __post_init__(self) -> None:
         # key: (integer?, lowest, highest, whether the lowest is allowed)
@@ -110,6 +120,15 @@ class FitConfig:
                 else:
                     span = f"in {'[' if lo_ok else '('}{lo:g}, {hi:g}]"
                 raise IgnavError(f"localizer.{key} must be {what} {span}, got {v!r}")
+        w = self.in_view_weights
+        ok = isinstance(w, Sequence) and not isinstance(w, str)
+        ok = ok and len(w) in (0, len(IN_VIEW_FEATURES) + 1)
+        if not (ok and all(isinstance(x, int | float) and not isinstance(x, bool) for x in w)):
+            raise IgnavError(
+                f"localizer.in_view_weights must be empty or {len(IN_VIEW_FEATURES) + 1} numbers "
+                f"(intercept, then {', '.join(IN_VIEW_FEATURES)}), got {w!r}"
+            )
+        object.__setattr__(self, "in_view_weights", tuple(float(x) for x in w))
 
 
 @dataclass(frozen=True)
@@ -125,6 +144,8 @@ class GeometricConfig(FitConfig):
         the wall directions were fitted): in a room whose plain walls all look alike, a wrong
         motion that lays more wall over wall collects more agreements than the true one, and only
         its contradictions and the rare columns tell them apart.
+    in_view_weights: as `FitConfig`'s; here the logistic model (the share of verified columns
+        alone ranks shared content worse: it ignores how many columns the goal image could give).
     """
 
     texture_depth: bool = True
@@ -132,6 +153,8 @@ class GeometricConfig(FitConfig):
     proposal_stride: int = 2
     contradiction_weight: float = 4.0
     rare_weight: float = 3.0
+    # fitted on the 288 val pairs by `python -m ignav.eval.localize_weights` (a test checks it)
+    in_view_weights: tuple = (-0.2229, 0.5849, 1.6321, 1.2371, -1.6648, -0.2555)
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -661,7 +684,8 @@ def _wrap(a):
 
 
 STATS = ("inliers", "contradictions", "in_view_columns", "second_score", "rare_inliers",
-         "bearing", "range", "score", "floor")  # fmt: skip
+         "bearing", "range", "score", "floor", "goal_columns")  # fmt: skip
+N_STATS = len(STATS)  # a plain int for the kernels
 
 
 @numba.njit(cache=True)
@@ -685,7 +709,7 @@ def _motion_score(th, tx, ty, g, v, focal, W, p, inl_g, inl_v, tmp_a, tmp_b):
     if floor_w > 0 and g[4].shape[0] > 0:
         a, d = _floor_check(th, tx, ty, g[4], g[5], v[6], v[0], focal, cam_h, fog, 0.05, 0.12)
         fl = W * (a - d) / g[4].shape[0]
-    out = np.zeros(9)
+    out = np.zeros(N_STATS)
     out[0] = n_in
     out[1] = con
     out[2] = n_vis
@@ -703,18 +727,19 @@ def fit_pair(
 ):
     """float64 [len(STATS)] of one pair from its two images' analyses (`STATS` names the entries:
     the best motion's goal->view agreements, contradictions, goal columns in view, the best other
-    motion's score, rare agreements, the goal's bearing and range, the score and the floor term).
-    `p` = (depth_tol, verify_max, contradiction_weight, camera height, fog, floor_weight,
-    rare_weight. Proposals come from every `stride`-th goal column. No proposal: zeros with a NaN
-    range."""
+    motion's score, rare agreements, the goal's bearing and range, the score, the floor term and
+    the goal image's columns with a depth). `p` = (depth_tol, verify_max, contradiction_weight,
+    camera height, fog, floor_weight, rare_weight). Proposals come from every `stride`-th goal
+    column. No proposal: zeros with a NaN range (and the goal's columns)."""
     gdepth, gpts, gtang, gdesc = g[0], g[1], g[2], g[3]
     vpts, vtang, vdesc = v[1], v[2], v[3]
-    empty = np.zeros(9)
+    empty = np.zeros(N_STATS)
     empty[6] = np.nan
     n_goal = 0
     for k in range(W):
         if gdepth[k] == gdepth[k]:
             n_goal += 1
+    empty[9] = n_goal
     if n_goal < min_in:
         return empty
     cand_j = np.empty(candidates, np.int64)
@@ -794,6 +819,7 @@ def fit_pair(
         if far and scores[h] > second:
             second = scores[h]
     res[3] = second
+    res[9] = n_goal
     return res
 
 
@@ -857,11 +883,43 @@ def fit_batch(goals, views, camera: Camera, cfg: FitConfig) -> np.ndarray:
     return np.stack(rows) if rows else np.zeros((0, len(STATS)))
 
 
+def in_view_features(stats: np.ndarray, width: int) -> np.ndarray:
+    """float64 [B, len(IN_VIEW_FEATURES)] of `fit_batch`'s statistics: each count and score as a
+    share of the image's `width` columns, and the ambiguity (the best other motion's score over
+    the best one's)."""
+    col = {name: stats[:, i] for i, name in enumerate(STATS)}
+    col["ambiguity"] = col["second_score"] / np.maximum(col["score"], 1.0)
+    return np.stack(
+        [col[k] if k == "ambiguity" else col[k] / width for k in IN_VIEW_FEATURES], axis=1
+    )
+
+
+def fit_in_view_weights(stats: np.ndarray, seen: np.ndarray, width: int, l2: float = 1.0):
+    """Logistic weights (intercept, then one per `IN_VIEW_FEATURES`) for "shares the goal view"
+    (`seen`, bool [B]) from `fit_batch`'s statistics: Newton's method on the log-likelihood with
+    an L2 penalty `l2` on the feature weights. Deterministic; fit them on val pairs only."""
+    x = np.concatenate([np.ones((len(stats), 1)), in_view_features(stats, width)], axis=1)
+    y = np.asarray(seen, np.float64)
+    penalty = np.full(x.shape[1], float(l2))
+    penalty[0] = 0.0
+    w = np.zeros(x.shape[1])
+    for _ in range(100):
+        p = 1.0 / (1.0 + np.exp(-(x @ w)))
+        grad = x.T @ (p - y) + penalty * w
+        hess = (x * (p * (1.0 - p))[:, None]).T @ x + np.diag(penalty)
+        step = np.linalg.solve(hess, grad)
+        w -= step
+        if np.abs(step).max() < 1e-10:
+            break
+    return tuple(float(v) for v in w)
+
+
 def estimate_from_stats(stats: np.ndarray, cfg: FitConfig, width: int) -> GoalEstimate:
-    """The estimate from `fit_batch`'s statistics: in view = verified share of the goal image's
-    `width` columns; confidence = rare agreements (up to `features_full`) x agreements (up to
-    `support_full`) x (1 - how close the best other motion came) x the agreements' share among
-    agreements and contradictions."""
+    """The estimate from `fit_batch`'s statistics: in view = the logistic model
+    `cfg.in_view_weights` over `in_view_features` where there are weights, else the verified
+    share of the goal image's `width` columns; confidence = rare agreements (up to
+    `features_full`) x agreements (up to `support_full`) x (1 - how close the best other motion
+    came) x the agreements' share among agreements and contradictions."""
     col = {name: stats[:, i] for i, name in enumerate(STATS)}
     n_in, n_con = col["inliers"], col["contradictions"]
     fix = n_in >= cfg.min_inliers
@@ -873,8 +931,16 @@ def estimate_from_stats(stats: np.ndarray, cfg: FitConfig, width: int) -> GoalEs
         * n_in
         / np.maximum(n_in + n_con, 1.0)
     )
+    if cfg.in_view_weights:
+        w = cfg.in_view_weights
+        z = np.full(len(stats), w[0])
+        for k, x in enumerate(in_view_features(stats, width).T):  # per pair, as in a batch of one
+            z = z + w[k + 1] * x
+        in_view = 1.0 / (1.0 + np.exp(-z))
+    else:
+        in_view = n_in / width
     return GoalEstimate(
-        in_view=n_in / width,
+        in_view=in_view,
         bearing=np.where(fix, col["bearing"], 0.0),
         range=np.where(fix, col["range"], np.nan),
         confidence=np.where(fix, np.clip(conf, 0.0, 1.0), 0.0),

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from ignav.errors import IgnavError
-from ignav.localize import Camera, build_localizer, localizer_from_config
+from ignav.localize import Camera, GeometricConfig, build_localizer, localizer_from_config
+from ignav.localize.geometric import IN_VIEW_FEATURES, fit_in_view_weights, in_view_features
 from ignav.localize.pairs import PairSpec, scene_pairs
 from ignav.localize.scoring import auc, bearing_error_deg
 from ignav.sim.env import load_scene
@@ -170,9 +171,35 @@ def test_bad_input_is_one_clear_error(pairs):
         ("refine_slack", 2, r"refine_slack must be a number in \[0, 1\], got 2"),
         ("floor_weight", "x", r"floor_weight must be a number >= 0, got 'x'"),
         ("rare_weight", -1, r"rare_weight must be a number >= 0, got -1"),
+        ("tangent_window", 1.5, r"tangent_window must be an integer in \[0, 32\], got 1\.5"),
+        ("in_view_weights", (1.0, 2.0), r"in_view_weights must be empty or 6 numbers"),
+        ("in_view_weights", "abc", r"in_view_weights must be empty or 6 numbers"),
     ]:
         with pytest.raises(IgnavError, match=line):
             build_localizer("geometric", **{key: bad})
+
+
+def test_the_shipped_in_view_weights_are_their_refit_on_the_val_pairs():
+    from ignav.eval.localize_weights import refit_in_view_weights
+
+    shipped = GeometricConfig().in_view_weights
+    assert len(shipped) == len(IN_VIEW_FEATURES) + 1
+    np.testing.assert_allclose(refit_in_view_weights(), shipped, atol=1e-4)
+
+
+def test_the_in_view_score_is_the_logistic_model_of_its_features(pairs):
+    loc = build_localizer("geometric")
+    stats = loc.statistics(pairs.goal_rgb, pairs.rgb)
+    w = np.asarray(loc.config.in_view_weights)
+    z = w[0] + in_view_features(stats, 128) @ w[1:]
+    np.testing.assert_allclose(loc.scores(stats).in_view, 1.0 / (1.0 + np.exp(-z)))
+    # no weights: the verified share of the goal's columns, as the learned localiser keeps
+    plain = build_localizer("geometric", in_view_weights=())
+    np.testing.assert_array_equal(plain.scores(stats).in_view, stats[:, 0] / 128)
+    # a refit on these pairs ranks them at least as well as the share
+    seen = pairs.truth["overlap"] >= 0.25
+    refit = build_localizer("geometric", in_view_weights=fit_in_view_weights(stats, seen, 128))
+    assert auc(refit.scores(stats).in_view, seen) >= auc(stats[:, 0], seen)
 
 
 def test_a_localiser_whose_camera_is_not_the_sims_is_refused():

@@ -185,7 +185,7 @@ def test_training_writes_weights_the_localiser_loads(weights):
         np.testing.assert_allclose(
             getattr(a, key), np.concatenate([getattr(o, key) for o in one]), atol=1e-9
         )
-    assert len(a) == 3 and len(STATS) == 9
+    assert len(a) == 3 and len(STATS) == 10
 
 
 def test_an_interrupted_training_resumes_to_the_same_weights_and_a_rerun_is_a_no_op(tmp_path):

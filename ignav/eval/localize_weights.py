@@ -38,7 +38,7 @@ def refit_in_view_weights(overrides=()) -> tuple[float, ...]:
     pairs = build_pairs(cfg, cfg.choose_on, cfg.choose_views_per_goal)
     stats = localizer.statistics(pairs.goal_rgb, pairs.rgb)
     seen = overlap_seen(pairs.truth["overlap"])
-    return fit_in_view_weights(stats, seen, localizer.camera.width)
+    return fit_in_view_weights(stats, seen, localizer.camera.width, localizer.config.floor_weight)
 
 
 def main(argv=None) -> None:

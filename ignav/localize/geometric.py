@@ -8,7 +8,8 @@ Training-free. Every step recovers structure the renderer's model fixes, column 
    times the renderer's fog factor of that row's distance, so down a column the ceiling's colour,
    divided by that factor, stays inside one interval (per room); the first row that leaves it and
    does not start another ceiling run is the wall's top edge. A column whose top row is already wall
-   (a wall nearer than about 1.3 m) gets no depth.
+   (a wall nearer than about 1.3 m) gets no depth (`texture_depth=true`: one from where its
+   texture's colour changes at known heights; off by default, chosen on val pairs).
 2. **A distance-invariant descriptor per column**: the wall's colour in four bands of world height
    (0.95-2.45 m, above any furniture), fog removed with the depth of step 1.
 3. **Correspondences**: each goal column's few nearest view columns by descriptor.
@@ -19,10 +20,12 @@ Training-free. Every step recovers structure the renderer's model fixes, column 
    view's depth and descriptor there: agreement, occlusion or see-through contradiction); the best
    is refined by a least-squares fit to its inliers, then verified again.
 5. **Scores**: `in_view` is a logistic model of "shares the goal view" over the fit's verified
-   columns, contradictions and score, the goal image's columns with a depth and how close the
-   best different motion came (`in_view_features`; six weights in `GeometricConfig`, refitted on val pairs by `python -m ignav.eval.localize_weights`); `confidence` discounts
-   the verified columns by contradictions and by how close the best different motion came (a
-   repeated texture gives two good fits).
+   columns, contradictions, score (its floor term apart, where it agrees), the goal image's
+   columns with a depth and how close the best different motion came (`in_view_features`;
+   seven weights in `GeometricConfig`, refitted on val pairs by
+   `python -m ignav.eval.localize_weights`); `confidence` discounts the verified columns by
+   contradictions and by how close the best different motion came (a repeated texture gives two
+   good fits).
 
 The goal stands at the goal camera's origin, moved into the view's frame: its bearing and range
 follow. All kernels are numba, one pair at a time, deterministic (no random sampling).
@@ -44,9 +47,8 @@ from ignav.sim.scenes import CEILING_COLOURS
 
 BANDS = ((0.95, 1.25), (1.25, 1.6), (1.6, 2.0), (2.0, 2.45))  # world heights of the descriptor (m)
 # What the logistic in-view score reads of a fit (`in_view_features`).
-# (The floor term is in the score already; alone it can sink a right fit: thin floor lines vanish
-# with distance.)
-IN_VIEW_FEATURES = ("inliers", "contradictions", "score", "goal_columns", "ambiguity")
+IN_VIEW_FEATURES = ("inliers", "contradictions", "wall_score", "floor_agreement", "goal_columns",
+                    "ambiguity")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -135,7 +137,9 @@ class FitConfig:
 class GeometricConfig(FitConfig):
     """Settings of the geometric localiser: `FitConfig`'s, plus
 
-    texture_depth: depth of near walls (top edge out of view) from their texture's known heights.
+    texture_depth: depth of near walls (top edge out of view) from their texture's known heights
+        (off: on val pairs those columns cost more in-view AUC (0.853 -> 0.818 with the in-view
+        weights refitted) and bearing (72% -> 68% within 10 deg) than they give).
     tangent_window: half-width of the line fitted to the inverse depth for each column's wall
         direction (0: from the neighbours two columns away; see `column_geometry`).
     proposal_stride: as `FitConfig`'s, 2 here: the fitted wall directions give about a third
@@ -148,13 +152,13 @@ class GeometricConfig(FitConfig):
         alone ranks shared content worse: it ignores how many columns the goal image could give).
     """
 
-    texture_depth: bool = True
+    texture_depth: bool = False
     tangent_window: int = 8
     proposal_stride: int = 2
     contradiction_weight: float = 4.0
     rare_weight: float = 3.0
     # fitted on the 288 val pairs by `python -m ignav.eval.localize_weights` (a test checks it)
-    in_view_weights: tuple = (-0.2229, 0.5849, 1.6321, 1.2371, -1.6648, -0.2555)
+    in_view_weights: tuple = (-0.4673, -0.1633, -0.1119, 1.7160, 1.9036, -2.0314, 0.0730)
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -883,22 +887,29 @@ def fit_batch(goals, views, camera: Camera, cfg: FitConfig) -> np.ndarray:
     return np.stack(rows) if rows else np.zeros((0, len(STATS)))
 
 
-def in_view_features(stats: np.ndarray, width: int) -> np.ndarray:
-    """float64 [B, len(IN_VIEW_FEATURES)] of `fit_batch`'s statistics: each count and score as a
-    share of the image's `width` columns, and the ambiguity (the best other motion's score over
-    the best one's)."""
+def in_view_features(stats: np.ndarray, width: int, floor_weight: float) -> np.ndarray:
+    """float64 [B, len(IN_VIEW_FEATURES)] of `fit_batch`'s statistics, counts and scores as a
+    share of the image's `width` columns: agreements, contradictions, the score without its floor
+    term (`floor_weight` x floor), the floor term where it agrees (a floor that disagrees is no
+    evidence: a furniture top in the goal image passes for floor), the goal image's columns with
+    a depth, and the ambiguity (the best other motion's score over the best one's)."""
     col = {name: stats[:, i] for i, name in enumerate(STATS)}
+    col["wall_score"] = col["score"] - floor_weight * col["floor"]
+    col["floor_agreement"] = np.maximum(col["floor"], 0.0)
     col["ambiguity"] = col["second_score"] / np.maximum(col["score"], 1.0)
     return np.stack(
         [col[k] if k == "ambiguity" else col[k] / width for k in IN_VIEW_FEATURES], axis=1
     )
 
 
-def fit_in_view_weights(stats: np.ndarray, seen: np.ndarray, width: int, l2: float = 1.0):
+def fit_in_view_weights(
+    stats: np.ndarray, seen: np.ndarray, width: int, floor_weight: float, l2: float = 1.0
+):
     """Logistic weights (intercept, then one per `IN_VIEW_FEATURES`) for "shares the goal view"
     (`seen`, bool [B]) from `fit_batch`'s statistics: Newton's method on the log-likelihood with
     an L2 penalty `l2` on the feature weights. Deterministic; fit them on val pairs only."""
-    x = np.concatenate([np.ones((len(stats), 1)), in_view_features(stats, width)], axis=1)
+    feats = in_view_features(stats, width, floor_weight)
+    x = np.concatenate([np.ones((len(stats), 1)), feats], axis=1)
     y = np.asarray(seen, np.float64)
     penalty = np.full(x.shape[1], float(l2))
     penalty[0] = 0.0
@@ -934,7 +945,9 @@ def estimate_from_stats(stats: np.ndarray, cfg: FitConfig, width: int) -> GoalEs
     if cfg.in_view_weights:
         w = cfg.in_view_weights
         z = np.full(len(stats), w[0])
-        for k, x in enumerate(in_view_features(stats, width).T):  # per pair, as in a batch of one
+        for k, x in enumerate(
+            in_view_features(stats, width, cfg.floor_weight).T
+        ):  # per pair, as in a batch of one
             z = z + w[k + 1] * x
         in_view = 1.0 / (1.0 + np.exp(-z))
     else:

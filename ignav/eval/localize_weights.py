@@ -15,7 +15,7 @@ from __future__ import annotations
 import sys
 
 from ignav.errors import IgnavError, exit_on_error
-from ignav.eval.localize import build_pairs
+from ignav.eval.localize import _check, build_pairs
 from ignav.localize import localizer_from_config
 from ignav.localize.geometric import fit_in_view_weights
 from ignav.sim.visibility import overlap_seen
@@ -34,6 +34,7 @@ def refit_in_view_weights(overrides=()) -> tuple[float, ...]:
             cfg = compose("localize", overrides=["progress=false", *overrides])
         except HydraException as err:  # a bad override: one line, as the apps say it
             raise IgnavError(str(err).splitlines()[0]) from None
+    _check(cfg)  # the app's own checks of its config
     localizer = localizer_from_config(cfg.localizer, cfg.sim)
     pairs = build_pairs(cfg, cfg.choose_on, cfg.choose_views_per_goal)
     stats = localizer.statistics(pairs.goal_rgb, pairs.rgb)
@@ -42,9 +43,13 @@ def refit_in_view_weights(overrides=()) -> tuple[float, ...]:
 
 
 def main(argv=None) -> None:
-    """Print the refitted weights."""
+    """Print the refitted weights (`--help`: this module's docstring)."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] in ("-h", "--help"):
+        print(__doc__.strip())
+        return
     with exit_on_error():
-        weights = refit_in_view_weights(sys.argv[1:] if argv is None else argv)
+        weights = refit_in_view_weights(argv)
         print("in_view_weights: tuple = (" + ", ".join(f"{w:.4f}" for w in weights) + ")")
 
 

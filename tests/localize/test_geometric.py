@@ -189,6 +189,18 @@ def test_the_shipped_in_view_weights_are_their_refit_on_the_val_pairs():
     np.testing.assert_allclose(refit_in_view_weights(), shipped, atol=1e-4)
 
 
+def test_the_refit_command_refuses_a_bad_override_in_one_line(capsys):
+    from ignav.eval.localize_weights import main
+
+    with pytest.raises(SystemExit) as exit_info:
+        main(["choose_on=nowhere"])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: choose_on must be one of")
+    main(["--help"])
+    assert "refit the geometric localiser's in-view weights" in capsys.readouterr().out
+
+
 def test_the_in_view_score_is_the_logistic_model_of_its_features(pairs):
     loc = build_localizer("geometric")
     stats = loc.statistics(pairs.goal_rgb, pairs.rgb)

@@ -29,6 +29,7 @@ COMMANDS = {
     "stop_detector": ("ignav.stop_detector", "train a camera-only stop detector"),
     "bench": ("ignav.bench", "performance figures"),
     "localize": ("ignav.analysis.localize", "score a goal localiser on held-out pairs"),
+    "localize_weights": ("ignav.analysis.localize_weights", "refit the geometric in-view weights"),
     "in_view_probe": ("ignav.analysis.in_view_probe", "fit a goal-in-view probe"),
     "lookalike": ("ignav.analysis.lookalike", "look-alikes of each goal image"),
     "predictability": ("ignav.analysis.predictability", "a policy's accuracy on its own labels"),

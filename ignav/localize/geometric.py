@@ -8,18 +8,24 @@ Training-free. Every step recovers structure the renderer's model fixes, column 
    times the renderer's fog factor of that row's distance, so down a column the ceiling's colour,
    divided by that factor, stays inside one interval (per room); the first row that leaves it and
    does not start another ceiling run is the wall's top edge. A column whose top row is already wall
-   (a wall nearer than about 1.3 m) gets no depth.
+   (a wall nearer than about 1.3 m) gets no depth (`texture_depth=true`: one from where its
+   texture's colour changes at known heights; off by default, chosen on val pairs).
 2. **A distance-invariant descriptor per column**: the wall's colour in four bands of world height
    (0.95-2.45 m, above any furniture), fog removed with the depth of step 1.
 3. **Correspondences**: each goal column's few nearest view columns by descriptor.
-4. **A rigid fit**: each correspondence, with the wall's direction at both columns (from the
-   neighbouring columns' back-projected points), proposes one 2-D rigid motion; every proposal is
+4. **A rigid fit**: each correspondence, with the wall's direction at both columns (from a line
+   fitted to the inverse depth of up to 8 columns either side: a row-quantised depth is a
+   staircase), proposes one 2-D rigid motion; every proposal is
    verified densely (each goal column moved into the view, projected, and checked against the
    view's depth and descriptor there: agreement, occlusion or see-through contradiction); the best
    is refined by a least-squares fit to its inliers, then verified again.
-5. **Scores**: `in_view` is the share of the goal image's columns the fit verifies (an estimate of
-   how much of the goal view this view shares); `confidence` discounts it by contradictions and by
-   how close the best different motion came (a repeated texture gives two good fits).
+5. **Scores**: `in_view` is a logistic model of "shares the goal view" over the fit's verified
+   columns, contradictions, score (its floor term apart, where it agrees), the goal image's
+   columns with a depth and how close the best different motion came (`in_view_features`;
+   seven weights in `GeometricConfig`, refitted on val pairs by
+   `python -m ignav.analysis.localize_weights`); `confidence` discounts the verified columns by
+   contradictions and by how close the best different motion came (a repeated texture gives two
+   good fits).
 
 The goal stands at the goal camera's origin, moved into the view's frame: its bearing and range
 follow. All kernels are numba, one pair at a time, deterministic (no random sampling).
@@ -28,6 +34,7 @@ follow. All kernels are numba, one pair at a time, deterministic (no random samp
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numba
@@ -39,6 +46,9 @@ from ignav.sim.render import CEILING_SHADE, FOG
 from ignav.sim.scenes import CEILING_COLOURS
 
 BANDS = ((0.95, 1.25), (1.25, 1.6), (1.6, 2.0), (2.0, 2.45))  # world heights of the descriptor (m)
+# What the logistic in-view score reads of a fit (`in_view_features`).
+IN_VIEW_FEATURES = ("inliers", "contradictions", "wall_score", "floor_agreement", "goal_columns",
+                    "ambiguity")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -63,6 +73,8 @@ class FitConfig:
         like it; verified rare columns make the confidence.
     rare_weight: extra score of a motion per agreement at a rare column.
     proposal_stride: proposals come from every this-many-th goal column (1: all; fewer is faster).
+    in_view_weights: logistic weights of the in-view score over `in_view_features` (intercept
+        first; `fit_in_view_weights` fits them); empty: the verified share of the goal's columns.
     """
 
     candidates: int = 3
@@ -79,6 +91,7 @@ class FitConfig:
     rare_max: float = 0.2
     rare_weight: float = 1.0
     proposal_stride: int = 1
+    in_view_weights: tuple = ()
 
     def __post_init__(self) -> None:
         # key: (integer?, lowest, highest, whether the lowest is allowed)
@@ -109,16 +122,49 @@ class FitConfig:
                 else:
                     span = f"in {'[' if lo_ok else '('}{lo:g}, {hi:g}]"
                 raise IgnavError(f"localizer.{key} must be {what} {span}, got {v!r}")
+        w = self.in_view_weights
+        ok = isinstance(w, Sequence) and not isinstance(w, str)
+        ok = ok and len(w) in (0, len(IN_VIEW_FEATURES) + 1)
+        if not (ok and all(isinstance(x, int | float) and not isinstance(x, bool) for x in w)):
+            raise IgnavError(
+                f"localizer.in_view_weights must be empty or {len(IN_VIEW_FEATURES) + 1} numbers "
+                f"(intercept, then {', '.join(IN_VIEW_FEATURES)}), got {w!r}"
+            )
+        object.__setattr__(self, "in_view_weights", tuple(float(x) for x in w))
 
 
 @dataclass(frozen=True)
 class GeometricConfig(FitConfig):
     """Settings of the geometric localiser: `FitConfig`'s, plus
 
-    texture_depth: depth of near walls (top edge out of view) from their texture's known heights.
+    texture_depth: depth of near walls (top edge out of view) from their texture's known heights
+        (off: on val pairs those columns cost more in-view AUC (0.853 -> 0.818 with the in-view
+        weights refitted) and bearing (72% -> 68% within 10 deg) than they give).
+    tangent_window: half-width of the line fitted to the inverse depth for each column's wall
+        direction (0: from the neighbours two columns away; see `column_geometry`).
+    proposal_stride: as `FitConfig`'s, 2 here: the fitted wall directions give about a third
+        more columns a direction, so every second one proposes (as many proposals as before).
+    contradiction_weight, rare_weight: as `FitConfig`'s, 4 and 3 here (chosen on val pairs once
+        the wall directions were fitted): in a room whose plain walls all look alike, a wrong
+        motion that lays more wall over wall collects more agreements than the true one, and only
+        its contradictions and the rare columns tell them apart.
+    in_view_weights: as `FitConfig`'s; here the logistic model (the share of verified columns
+        alone ranks shared content worse: it ignores how many columns the goal image could give).
     """
 
-    texture_depth: bool = True
+    texture_depth: bool = False
+    tangent_window: int = 8
+    proposal_stride: int = 2
+    contradiction_weight: float = 4.0
+    rare_weight: float = 3.0
+    # fitted on the 288 val pairs by `python -m ignav.analysis.localize_weights` (a test checks it)
+    in_view_weights: tuple = (-0.4673, -0.1633, -0.1119, 1.7160, 1.9036, -2.0314, 0.0730)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        v = self.tangent_window
+        if not (isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 32):
+            raise IgnavError(f"localizer.tangent_window must be an integer in [0, 32], got {v!r}")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -252,18 +298,62 @@ def _texture_depth(img, c, focal, cam_h, lattices):
 
 
 @numba.njit(cache=True)
-def column_geometry(depth, focal):
+def column_geometry(depth, focal, window=0, quantum=0.0):
     """Per column of a depth row [W] (NaN: none): the back-projected point (forward, left) [W, 2]
-    and the unit wall direction [W, 2] (NaN where the neighbours two columns away are missing or
-    the wall bends: a corner or a depth jump)."""
+    and the unit wall direction [W, 2] (NaN where the wall bends: a corner or a depth jump).
+
+    window 0: the direction from the neighbours two columns away, where depth is smooth.
+    window k > 0: from a straight line fitted to the inverse depth (affine in the column on a
+    plane) over the columns c-k..c+k, halving k down to 2 until every column lies within
+    `quantum` (plus 0.2%) of the line: depth from a pixel row is a staircase, whose flat steps
+    look like a wall facing the camera to the two-column rule."""
     W = depth.shape[0]
     pts = np.full((W, 2), np.nan)
     for c in range(W):
         if depth[c] == depth[c]:
             pts[c, 0] = depth[c]
             pts[c, 1] = depth[c] * (0.5 * W - 0.5 - c) / focal
-    # Wall direction at each column from its neighbours two columns away, where depth is smooth.
     tang = np.full((W, 2), np.nan)
+    if window > 0:
+        for c in range(W):
+            if depth[c] != depth[c]:
+                continue
+            k = window
+            while k >= 2:
+                lo, hi = c - k, c + k
+                ok = lo >= 0 and hi < W
+                if ok:
+                    for q in range(lo, hi + 1):
+                        if depth[q] != depth[q]:
+                            ok = False
+                            break
+                if ok:
+                    # least squares i(q) = a + b (q - c); the columns are symmetric about c
+                    sa = 0.0
+                    sb = 0.0
+                    sxx = 0.0
+                    for q in range(lo, hi + 1):
+                        sa += 1.0 / depth[q]
+                        sb += (q - c) / depth[q]
+                        sxx += (q - c) * (q - c)
+                    a = sa / (2 * k + 1)
+                    b = sb / sxx
+                    for q in range(lo, hi + 1):
+                        if abs(a + b * (q - c) - 1.0 / depth[q]) > quantum + 0.002 / depth[c]:
+                            ok = False
+                            break
+                    if ok and a - b > 0 and a + b > 0:
+                        x0, x1 = 1.0 / (a - b), 1.0 / (a + b)
+                        dx = x1 - x0
+                        dy = x1 * (0.5 * W - 1.5 - c) / focal - x0 * (0.5 * W + 0.5 - c) / focal
+                        n = math.hypot(dx, dy)
+                        if n > 1e-9:
+                            tang[c, 0] = dx / n
+                            tang[c, 1] = dy / n
+                            break
+                k //= 2
+        return pts, tang
+    # Wall direction at each column from its neighbours two columns away, where depth is smooth.
     for c in range(2, W - 2):
         a, b = c - 2, c + 2
         ok = True
@@ -310,8 +400,9 @@ def rare_columns(depth, desc, alike_max, rare_max):
 
 @numba.njit(cache=True)
 def analyse_image(
-    img, s, focal, cam_h, wall_h, fog, c_lo, c_hi, bands, lattices, alike_max, rare_max
-):
+    img, s, focal, cam_h, wall_h, fog, c_lo, c_hi, bands, lattices, alike_max, rare_max,
+    window=0,
+):  # fmt: skip
     """Per column of one image: depth (NaN: none), point (fwd, left), unit wall direction
     (NaN: none) and descriptor [W, 3 * bands]."""
     H, W = img.shape[0], img.shape[1]
@@ -334,7 +425,8 @@ def analyse_image(
         if e >= n_up or e < 1:
             continue
         depth[c] = top_k / (hz - e)
-    pts, tang = column_geometry(depth, focal)
+    # one pixel row of the wall's top edge, in inverse depth
+    pts, tang = column_geometry(depth, focal, window, 0.75 / top_k)
     nb = bands.shape[0]
     desc = np.full((W, 3 * nb), np.nan)
     for c in range(W):
@@ -596,7 +688,8 @@ def _wrap(a):
 
 
 STATS = ("inliers", "contradictions", "in_view_columns", "second_score", "rare_inliers",
-         "bearing", "range", "score", "floor", "heading")  # fmt: skip
+         "bearing", "range", "score", "floor", "goal_columns", "heading")  # fmt: skip
+N_STATS = len(STATS)  # a plain int for the kernels
 
 
 @numba.njit(cache=True)
@@ -620,7 +713,7 @@ def _motion_score(th, tx, ty, g, v, focal, W, p, inl_g, inl_v, tmp_a, tmp_b):
     if floor_w > 0 and g[4].shape[0] > 0:
         a, d = _floor_check(th, tx, ty, g[4], g[5], v[6], v[0], focal, cam_h, fog, 0.05, 0.12)
         fl = W * (a - d) / g[4].shape[0]
-    out = np.zeros(10)
+    out = np.zeros(N_STATS)
     out[0] = n_in
     out[1] = con
     out[2] = n_vis
@@ -629,7 +722,7 @@ def _motion_score(th, tx, ty, g, v, focal, W, p, inl_g, inl_v, tmp_a, tmp_b):
     out[6] = math.hypot(tx, ty)
     out[7] = both + rare_w * n_rare - cw * con + floor_w * fl
     out[8] = fl
-    out[9] = _wrap(th)  # the goal camera's heading in the view's frame
+    out[10] = _wrap(th)  # the goal camera's heading in the view's frame
     return out
 
 
@@ -640,18 +733,19 @@ def fit_pair(
     """float64 [len(STATS)] of one pair from its two images' analyses (`STATS` names the entries:
     the best motion's goal->view agreements, contradictions, goal columns in view, the best other
     motion's score, rare agreements, the goal's bearing and range, the score, the floor term and
-    the goal camera's heading relative to the view's).
+    the goal image's columns with a depth, the goal camera's heading relative to the view's).
     `p` = (depth_tol, verify_max, contradiction_weight, camera height, fog, floor_weight,
     rare_weight). Proposals come from every `stride`-th goal column. No proposal: zeros with a NaN
-    range."""
+    range (and the goal's columns)."""
     gdepth, gpts, gtang, gdesc = g[0], g[1], g[2], g[3]
     vpts, vtang, vdesc = v[1], v[2], v[3]
-    empty = np.zeros(10)
+    empty = np.zeros(N_STATS)
     empty[6] = np.nan
     n_goal = 0
     for k in range(W):
         if gdepth[k] == gdepth[k]:
             n_goal += 1
+    empty[9] = n_goal
     if n_goal < min_in:
         return empty
     cand_j = np.empty(candidates, np.int64)
@@ -731,6 +825,7 @@ def fit_pair(
         if far and scores[h] > second:
             second = scores[h]
     res[3] = second
+    res[9] = n_goal
     return res
 
 
@@ -756,7 +851,7 @@ class GeometricLocalizer:
         return analyse_image(
             img, self._shades, cam.focal, cam.camera_height, cam.wall_height, FOG,
             self._c_range[0], self._c_range[1], self._bands, self._lattices, cfg.verify_max,
-            cfg.rare_max,
+            cfg.rare_max, cfg.tangent_window,
         )  # fmt: skip
 
     def estimate(self, goal_rgb: np.ndarray, rgb: np.ndarray) -> GoalEstimate:
@@ -794,11 +889,50 @@ def fit_batch(goals, views, camera: Camera, cfg: FitConfig) -> np.ndarray:
     return np.stack(rows) if rows else np.zeros((0, len(STATS)))
 
 
+def in_view_features(stats: np.ndarray, width: int, floor_weight: float) -> np.ndarray:
+    """float64 [B, len(IN_VIEW_FEATURES)] of `fit_batch`'s statistics, counts and scores as a
+    share of the image's `width` columns: agreements, contradictions, the score without its floor
+    term (`floor_weight` x floor), the floor term where it agrees (a floor that disagrees is no
+    evidence: a furniture top in the goal image passes for floor), the goal image's columns with
+    a depth, and the ambiguity (the best other motion's score over the best one's)."""
+    col = {name: stats[:, i] for i, name in enumerate(STATS)}
+    col["wall_score"] = col["score"] - floor_weight * col["floor"]
+    col["floor_agreement"] = np.maximum(col["floor"], 0.0)
+    col["ambiguity"] = col["second_score"] / np.maximum(col["score"], 1.0)
+    return np.stack(
+        [col[k] if k == "ambiguity" else col[k] / width for k in IN_VIEW_FEATURES], axis=1
+    )
+
+
+def fit_in_view_weights(
+    stats: np.ndarray, seen: np.ndarray, width: int, floor_weight: float, l2: float = 1.0
+):
+    """Logistic weights (intercept, then one per `IN_VIEW_FEATURES`) for "shares the goal view"
+    (`seen`, bool [B]) from `fit_batch`'s statistics: Newton's method on the log-likelihood with
+    an L2 penalty `l2` on the feature weights. Deterministic; fit them on val pairs only."""
+    feats = in_view_features(stats, width, floor_weight)
+    x = np.concatenate([np.ones((len(stats), 1)), feats], axis=1)
+    y = np.asarray(seen, np.float64)
+    penalty = np.full(x.shape[1], float(l2))
+    penalty[0] = 0.0
+    w = np.zeros(x.shape[1])
+    for _ in range(100):
+        p = 1.0 / (1.0 + np.exp(-(x @ w)))
+        grad = x.T @ (p - y) + penalty * w
+        hess = (x * (p * (1.0 - p))[:, None]).T @ x + np.diag(penalty)
+        step = np.linalg.solve(hess, grad)
+        w -= step
+        if np.abs(step).max() < 1e-10:
+            break
+    return tuple(float(v) for v in w)
+
+
 def estimate_from_stats(stats: np.ndarray, cfg: FitConfig, width: int) -> GoalEstimate:
-    """The estimate from `fit_batch`'s statistics: in view = verified share of the goal image's
-    `width` columns; confidence = rare agreements (up to `features_full`) x agreements (up to
-    `support_full`) x (1 - how close the best other motion came) x the agreements' share among
-    agreements and contradictions."""
+    """The estimate from `fit_batch`'s statistics: in view = the logistic model
+    `cfg.in_view_weights` over `in_view_features` where there are weights, else the verified
+    share of the goal image's `width` columns; confidence = rare agreements (up to
+    `features_full`) x agreements (up to `support_full`) x (1 - how close the best other motion
+    came) x the agreements' share among agreements and contradictions."""
     col = {name: stats[:, i] for i, name in enumerate(STATS)}
     n_in, n_con = col["inliers"], col["contradictions"]
     fix = n_in >= cfg.min_inliers
@@ -810,8 +944,18 @@ def estimate_from_stats(stats: np.ndarray, cfg: FitConfig, width: int) -> GoalEs
         * n_in
         / np.maximum(n_in + n_con, 1.0)
     )
+    if cfg.in_view_weights:
+        w = cfg.in_view_weights
+        z = np.full(len(stats), w[0])
+        for k, x in enumerate(
+            in_view_features(stats, width, cfg.floor_weight).T
+        ):  # per pair, as in a batch of one
+            z = z + w[k + 1] * x
+        in_view = 1.0 / (1.0 + np.exp(-z))
+    else:
+        in_view = n_in / width
     return GoalEstimate(
-        in_view=n_in / width,
+        in_view=in_view,
         bearing=np.where(fix, col["bearing"], 0.0),
         range=np.where(fix, col["range"], np.nan),
         confidence=np.where(fix, np.clip(conf, 0.0, 1.0), 0.0),

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from ignav.errors import IgnavError
-from ignav.localize import Camera, build_localizer, localizer_from_config
+from ignav.localize import Camera, GeometricConfig, build_localizer, localizer_from_config
+from ignav.localize.geometric import IN_VIEW_FEATURES, fit_in_view_weights, in_view_features
 from ignav.localize.pairs import PairSpec, scene_pairs
 from ignav.localize.scoring import auc, bearing_error_deg
 from ignav.sim.env import load_scene
@@ -30,7 +31,7 @@ def _views(n: int, seed: int):
 
 
 def test_column_depth_follows_the_renderer_from_the_wall_top_and_the_texture():
-    loc = build_localizer("geometric")
+    loc = build_localizer("geometric", texture_depth=True)
     far, near = [], []
     for rgb, depth in _views(40, 0):
         est = loc.analyse(rgb)[0]
@@ -43,6 +44,33 @@ def test_column_depth_follows_the_renderer_from_the_wall_top_and_the_texture():
     far, near = np.array(far), np.array(near)
     assert np.median(far) < 0.02 and np.quantile(far, 0.9) < 0.05
     assert len(near) > 100 and np.median(near) < 0.03  # near walls: from the texture's heights
+
+
+def _wall_direction_errors(window: int) -> np.ndarray:
+    """Degrees between each column's wall direction and the nearest world axis, turned into the
+    camera's frame (GridHouse's walls are all axis-aligned), on views at random headings."""
+    loc = build_localizer("geometric", tangent_window=window)
+    scene, nav = load_scene(f"gridhouse/{SCENE}")
+    renderer = Renderer(scene)
+    rng = np.random.default_rng(1)
+    cells = nav.standable_points()
+    errs = []
+    for _ in range(30):
+        x, y = cells[rng.integers(len(cells))]
+        h = rng.uniform(-math.pi, math.pi)
+        tang = loc.analyse(renderer.render(x, y, h))[2]
+        ok = np.isfinite(tang[:, 0])
+        d = np.arctan2(tang[ok, 1], tang[ok, 0]) + h  # an axis direction: a multiple of 90 deg
+        errs += list(np.degrees(np.abs((d + math.pi / 4) % (math.pi / 2) - math.pi / 4)))
+    return np.array(errs)
+
+
+def test_wall_directions_from_a_fitted_line_beat_the_two_column_rule():
+    fitted, local = _wall_direction_errors(8), _wall_direction_errors(0)
+    assert len(fitted) > len(local) > 500  # more columns get a direction
+    assert np.median(fitted) < 2.0 and np.quantile(fitted, 0.75) < 6.0
+    for q in (0.5, 0.75):  # the two-column rule takes the staircase's flat steps for the wall
+        assert np.quantile(fitted, q) < 0.5 * np.quantile(local, q)
 
 
 def test_a_view_stepped_back_from_the_goal_finds_it_straight_ahead():
@@ -66,7 +94,9 @@ def test_a_view_stepped_back_from_the_goal_finds_it_straight_ahead():
         assert np.isfinite(est.range[0])  # a fix (its confidence may be low: plain walls)
         assert abs(math.degrees(est.bearing[0])) < 10.0
         assert est.range[0] == pytest.approx(1.5, rel=0.1)
-        assert est.in_view[0] > 0.5
+        # in view: well above the threshold the app chooses on val (0.25); one of these goal
+        # images has a furniture top that passes for floor, which costs its score some
+        assert est.in_view[0] > 0.4
         done += 1
         if done == 3:
             return
@@ -153,9 +183,48 @@ def test_bad_input_is_one_clear_error(pairs):
         ("refine_slack", 2, r"refine_slack must be a number in \[0, 1\], got 2"),
         ("floor_weight", "x", r"floor_weight must be a number >= 0, got 'x'"),
         ("rare_weight", -1, r"rare_weight must be a number >= 0, got -1"),
+        ("tangent_window", 1.5, r"tangent_window must be an integer in \[0, 32\], got 1\.5"),
+        ("in_view_weights", (1.0, 2.0), r"in_view_weights must be empty or 7 numbers"),
+        ("in_view_weights", "abc", r"in_view_weights must be empty or 7 numbers"),
     ]:
         with pytest.raises(IgnavError, match=line):
             build_localizer("geometric", **{key: bad})
+
+
+def test_the_shipped_in_view_weights_are_their_refit_on_the_val_pairs():
+    from ignav.analysis.localize_weights import refit_in_view_weights
+
+    shipped = GeometricConfig().in_view_weights
+    assert len(shipped) == len(IN_VIEW_FEATURES) + 1
+    np.testing.assert_allclose(refit_in_view_weights(), shipped, atol=1e-4)
+
+
+def test_the_refit_command_refuses_a_bad_override_in_one_line(capsys):
+    from ignav.analysis.localize_weights import main
+
+    with pytest.raises(SystemExit) as exit_info:
+        main(["choose_on=nowhere"])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: choose_on must be one of")
+    main(["--help"])
+    assert "refit the geometric localiser's in-view weights" in capsys.readouterr().out
+
+
+def test_the_in_view_score_is_the_logistic_model_of_its_features(pairs):
+    loc = build_localizer("geometric")
+    stats = loc.statistics(pairs.goal_rgb, pairs.rgb)
+    w = np.asarray(loc.config.in_view_weights)
+    z = w[0] + in_view_features(stats, 128, loc.config.floor_weight) @ w[1:]
+    np.testing.assert_allclose(loc.scores(stats).in_view, 1.0 / (1.0 + np.exp(-z)))
+    # no weights: the verified share of the goal's columns, as the learned localiser keeps
+    plain = build_localizer("geometric", in_view_weights=())
+    np.testing.assert_array_equal(plain.scores(stats).in_view, stats[:, 0] / 128)
+    # a refit on these pairs ranks them at least as well as the share
+    seen = pairs.truth["overlap"] >= 0.25
+    weights = fit_in_view_weights(stats, seen, 128, loc.config.floor_weight)
+    refit = build_localizer("geometric", in_view_weights=weights)
+    assert auc(refit.scores(stats).in_view, seen) >= auc(stats[:, 0], seen)
 
 
 def test_a_localiser_whose_camera_is_not_the_sims_is_refused():

@@ -6,161 +6,15 @@ message names the key, the bad value and the fix. `validate(cfg, SCHEMAS[app])` 
 for the first rule broken; each app calls it first thing in its `main`. A key absent from the config
 is skipped (collect is also run from train's config, which lacks collect's own keys); the tests check
 that every key of every schema exists in the app's composed config, so a renamed key cannot silently
-drop its check. New settings get the same treatment by adding a row here.
+drop its check. The structured groups' rules (`eval.*`) come from their fields in `ignav.schema`,
+where each such setting is stated once; any other new setting gets a row here.
 """
 
 from __future__ import annotations
 
-import math
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
-from typing import Any
-
-from ignav.errors import IgnavError
-
-_ABSENT = object()
-
-
-@dataclass(frozen=True)
-class Rule:
-    """What one config key accepts.
-
-    Args:
-        key: dotted key; a `*` segment matches every child (e.g. `data.scenes.*.count`).
-        type: "int", "float" (ints accepted), "str", "bool" or "list".
-        ge / gt / le: inclusive lower, exclusive lower, inclusive upper bound (numbers).
-        choices: the allowed values (any type), checked after `type`.
-        special: values accepted besides the typed ones (e.g. "auto" for a worker count).
-        nullable: null is accepted (say what it means in `what`).
-        what: what the key means / what null means, shown in the message.
-        example: a valid value for the fix (`key=example`).
-        when: the rule applies only when this is true of the whole config.
-        check: an extra test of an accepted value; returns a problem (str) or None.
-    """
-
-    key: str
-    type: str
-    ge: float | None = None
-    gt: float | None = None
-    le: float | None = None
-    choices: tuple | None = None
-    special: tuple = ()
-    nullable: bool = False
-    what: str = ""
-    example: Any = None
-    when: Callable[[Any], bool] | None = None
-    check: Callable[[Any], str | None] | None = None
-
-    def expected(self) -> str:
-        """'an integer >= 1, or auto', for the message."""
-        if self.choices is not None:
-            text = "one of " + " | ".join(_show(c) for c in self.choices)
-        else:
-            text = {
-                "int": "an integer",
-                "float": "a number",
-                "str": "a string",
-                "bool": "true or false",
-                "list": "a list",
-            }[self.type]
-            bounds = [
-                f"{op} {_show(v)}"
-                for op, v in ((">=", self.ge), (">", self.gt), ("<=", self.le))
-                if v is not None
-            ]
-            if bounds:
-                text += " " + " and ".join(bounds)
-        extra = [_show(v) for v in self.special] + (["null"] if self.nullable else [])
-        return text + (", or " + " or ".join(extra) if extra else "")
-
-
-def _show(value) -> str:
-    """A value as the user writes it on the command line."""
-    if value is None:
-        return "null"
-    if isinstance(value, bool):
-        return str(value).lower()
-    if isinstance(value, str):
-        return value if value else "''"
-    if isinstance(value, list | tuple) or type(value).__name__ == "ListConfig":
-        return "[" + ", ".join(_show(v) for v in value) + "]"
-    return repr(value) if not hasattr(value, "_metadata") else str(value)
-
-
-def _type_ok(rule: Rule, value) -> bool:
-    if isinstance(value, bool):
-        return rule.type == "bool"
-    if rule.type == "int":
-        return isinstance(value, int)
-    if rule.type == "float":
-        return isinstance(value, int | float) and math.isfinite(value)
-    if rule.type == "str":
-        return isinstance(value, str)
-    if rule.type == "bool":
-        return False
-    if rule.type == "list":
-        return isinstance(value, list | tuple) or type(value).__name__ == "ListConfig"
-    raise ValueError(f"unknown rule type {rule.type!r} for {rule.key}")
-
-
-def problem(rule: Rule, value) -> str | None:
-    """Why `value` breaks `rule` (None if it does not)."""
-    if value is None and rule.nullable:
-        return None
-    if value in rule.special and not isinstance(value, bool):
-        return None
-    if not _type_ok(rule, value):
-        return f"expected {rule.expected()}"
-    if rule.choices is not None and value not in rule.choices:
-        return f"expected {rule.expected()}"
-    if rule.type in ("int", "float"):
-        too_small = (rule.ge is not None and value < rule.ge) or (
-            rule.gt is not None and value <= rule.gt
-        )
-        if too_small or (rule.le is not None and value > rule.le):
-            return f"expected {rule.expected()}"
-    return rule.check(value) if rule.check else None
-
-
-def _lookup(cfg, key: str) -> list[tuple[str, Any]]:
-    """(concrete key, value) pairs for a dotted key with optional `*` segments; [] if absent."""
-    found = [("", cfg)]
-    for segment in key.split("."):
-        nxt = []
-        for prefix, node in found:
-            if not hasattr(node, "keys") or node is None:
-                continue
-            names = [str(k) for k in node] if segment == "*" else [segment]
-            for name in names:
-                try:
-                    value = node.get(name, _ABSENT)
-                except Exception as err:  # an interpolation that does not resolve
-                    raise IgnavError(
-                        f"{prefix}{name}: cannot be read ({type(err).__name__}: {err})"
-                    ) from None
-                if value is not _ABSENT:
-                    nxt.append((f"{prefix}{name}.", value))
-        found = nxt
-    return [(prefix[:-1], value) for prefix, value in found]
-
-
-def validate(cfg, schema: Sequence[Rule]) -> None:
-    """Check `cfg` against `schema`; IgnavError naming the first bad key, its value and the fix."""
-    for rule in schema:
-        if rule.when is not None and not rule.when(cfg):
-            continue
-        for key, value in _lookup(cfg, rule.key):
-            why = problem(rule, value)
-            if why is None:
-                continue
-            what = f" ({rule.what})" if rule.what else ""
-            fix = f", e.g. {key}={_show(rule.example)}" if rule.example is not None else ""
-            raise IgnavError(f"{key}={_show(value)} is not valid{what}: {why}{fix}")
-
-
-def missing_keys(cfg, schema: Sequence[Rule]) -> list[str]:
-    """Schema keys with no match in `cfg` (a renamed key leaves its rule checking nothing)."""
-    return [rule.key for rule in schema if not _lookup(cfg, rule.key)]
+from ignav.schema import GROUPS, EvalConfig, rules_of
+from ignav.schema.fields import check_known
+from ignav.schema.rules import Rule, missing_keys, problem, step_inputs_problem, validate
 
 
 # ---------------------------------------------------------------------------- custom checks
@@ -189,34 +43,13 @@ def video_format_problem(value) -> str | None:
     return None
 
 
-def stop_rule_problem(value) -> str | None:
-    """An `eval.stop` rule that ignav.models.inference knows (its STOP_RULES name them once)."""
-    # Deferred: collect and features validate their configs without importing torch.
-    from ignav.models.inference import STOP_RULES
-
-    if value not in STOP_RULES:
-        return "expected one of " + " | ".join(STOP_RULES)
-    return None
-
-
-def step_inputs_problem(value) -> str | None:
-    """Names of per-step policy inputs that ignav.task.STEP_INPUTS knows, each once."""
-    from ignav.task import STEP_INPUTS
-
-    names = [str(v) for v in value]
-    unknown = [n for n in names if n not in STEP_INPUTS]
-    if unknown:
-        return f"unknown input {unknown[0]!r}; choose from " + " | ".join(STEP_INPUTS)
-    if len(set(names)) != len(names):
-        return "an input is named twice"
-    return None
-
-
 def _training(cfg) -> bool:
     return bool(cfg.get("train", True))
 
 
 # ---------------------------------------------------------------------------- the apps' schemas
+# The structured groups' rules come from their fields (ignav.schema), stated there once.
+EVAL = rules_of(EvalConfig, "eval")
 DEVICE = dict(type="str", check=device_problem, what="torch device")
 
 
@@ -376,14 +209,8 @@ TRAIN = (
 )
 
 
-def _below_one(value) -> str | None:
-    """A probability threshold that something can reach: below 1."""
-    return None if value < 1 else "give one below 1: no probability exceeds 1"
-
-
 EVALUATE = (
     *SIM,
-    Rule("eval.online.seed", "int", what="per-episode RNG seed", example=0),
     Rule(
         "num_per_category",
         "int",
@@ -392,191 +219,7 @@ EVALUATE = (
         what="episodes per path type x difficulty; null: all",
         example=10,
     ),
-    Rule(
-        "eval.online.context_length",
-        "int",
-        ge=1,
-        nullable=True,
-        what="FIFO length T; null: the checkpoint's T",
-        example="null",
-    ),
-    Rule("eval.online.batch_size", "int", ge=1, what="environments stepping together", example=16),
-    Rule(
-        "eval.stop",
-        "str",
-        check=stop_rule_problem,
-        what="stop rule at rollout time",
-        example="sample",
-    ),
-    Rule(
-        "eval.inputs",
-        "list",
-        nullable=True,
-        check=step_inputs_problem,
-        what="per-step extra policy inputs; null: the checkpoint's own",
-        example="null",
-    ),
-    Rule(
-        "eval.bearing_noise_deg",
-        "float",
-        ge=0,
-        what="std (deg) of the goal-bearing error at rollout; goal inputs only",
-        example=20.0,
-    ),
-    Rule(
-        "eval.bearing_noise_kind",
-        "str",
-        choices=("step", "episode"),
-        what="a fresh bearing error every step, or one per episode",
-        example="step",
-    ),
-    Rule(
-        "eval.bearing_bins",
-        "int",
-        ge=0,
-        what="a visible goal's bearing as the centre of one of N bins across the view; 0: exact",
-        example=3,
-    ),
-    Rule(
-        "eval.in_view_miss",
-        "float",
-        ge=0,
-        le=1,
-        what="per-step probability that a goal in view reads as out of view; in-view inputs",
-        example=0.25,
-    ),
-    Rule(
-        "eval.in_view_false_alarm",
-        "float",
-        ge=0,
-        le=1,
-        what="per-step probability that a goal out of view reads as in view; in-view inputs",
-        example=0.05,
-    ),
-    Rule(
-        "eval.in_view_probe",
-        "str",
-        nullable=True,
-        what="a probe directory giving a goal_in_view policy its bit from the camera; null: none",
-        example="outputs/probe",
-    ),
-    Rule(
-        "eval.in_view_probe_threshold",
-        "float",
-        gt=0,
-        check=lambda v: None if v < 1 else "give one below 1: at 1 the probe never says 'in view'",
-        what="the probability above which the in-view probe says 'in view'",
-        example=0.5,
-    ),
-    Rule(
-        "eval.stop_prob",
-        "float",
-        gt=0,
-        check=_below_one,
-        what="the STOP probability from which the prob rule stops; eval.stop=prob",
-        example=0.3,
-    ),
-    Rule(
-        "eval.tracking.localizer",
-        "str",
-        nullable=True,
-        what="the goal localiser of the tracking stop (geometric | learned); eval.stop=tracking",
-        example="geometric",
-    ),
-    Rule(
-        "eval.tracking.radius",
-        "float",
-        gt=0,
-        what="metres: the tracking stop STOPs once the tracked goal is this near",
-        example=0.75,
-    ),
-    Rule(
-        "eval.tracking.confirmed_within",
-        "int",
-        ge=0,
-        what="steps since the fix that last confirmed the track; eval.stop=tracking",
-        example=8,
-    ),
-    Rule(
-        "eval.tracking.min_confidence",
-        "float",
-        ge=0,
-        le=1,
-        what="the localiser confidence from which a fix counts; eval.stop=tracking",
-        example=0.2,
-    ),
-    Rule(
-        "eval.tracking.forget_steps",
-        "int",
-        ge=1,
-        what="steps without a confirming fix after which the track is dropped",
-        example=40,
-    ),
-    Rule(
-        "eval.stop_detector.path",
-        "str",
-        nullable=True,
-        what="a directory of python -m ignav.stop_detector; eval.stop=detector",
-        example="outputs/stop_detector/stop_detector",
-    ),
-    Rule(
-        "eval.stop_detector.threshold",
-        "float",
-        gt=0,
-        check=_below_one,
-        what="the stop detector's probability from which the agent STOPs; eval.stop=detector",
-        example=0.5,
-    ),
-    Rule(
-        "eval.stop_detector.n",
-        "int",
-        ge=1,
-        what="consecutive steps the stop detector must say so; eval.stop=detector",
-        example=2,
-    ),
-    Rule(
-        "eval.stop_detector.scan_policy_prob",
-        "float",
-        ge=0,
-        check=_below_one,
-        what="the policy's STOP probability from which the agent scans (0: never)",
-        example=0.2,
-    ),
-    Rule(
-        "eval.stop_detector.scan_detector_prob",
-        "float",
-        ge=0,
-        check=_below_one,
-        what="the stop detector's probability from which the agent scans (0: never)",
-        example=0.2,
-    ),
-    Rule(
-        "eval.stop_detector.scan_oracle",
-        "bool",
-        what="privileged: also scan wherever a STOP would succeed (an upper bound for the trigger)",
-        example=False,
-    ),
-    Rule(
-        "eval.stop_detector.scan_cooldown",
-        "int",
-        ge=0,
-        what="forward moves after a scan before the next one",
-        example=8,
-    ),
-    Rule(
-        "eval.stop_head.tau",
-        "float",
-        gt=0,
-        what="distance (m) below which the head rule counts a step; eval.stop=head",
-        example=1.0,
-    ),
-    Rule(
-        "eval.stop_head.n",
-        "int",
-        ge=1,
-        what="consecutive steps below tau before STOP; eval.stop=head",
-        example=2,
-    ),
+    *EVAL,
     Rule("device", **DEVICE),
     Rule("video.num_episodes", "int", ge=0, what="episodes with a video; 0: none", example=4),
     Rule("video.fps", "int", ge=1, example=8),
@@ -825,7 +468,11 @@ SCHEMAS: dict[str, tuple[Rule, ...]] = {
 
 
 def validate_app(cfg, app: str) -> None:
-    """`validate(cfg, SCHEMAS[app])`: the one call at the top of each app's main."""
+    """`validate(cfg, SCHEMAS[app])`, after refusing a key that a structured group lacks (one
+    added with `++eval.x=...`): the one call at the top of each app's main."""
+    for name, cls in GROUPS.items():
+        if cfg.get(name) is not None:
+            check_known(cls, name, cfg[name])
     validate(cfg, SCHEMAS[app])
 
 

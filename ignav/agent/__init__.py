@@ -3,6 +3,6 @@ module)`, then `reset(batch)` / `select_action(batch)`), and the parts it compos
 (`detector`) and its look-around (`scan`). Privileged signals reach it as observation keys that the
 env's named sensors fill (`Agent.sensors`), never by reading an env."""
 
-from ignav.agent.agent import Agent, check_stop_settings, eval_settings
+from ignav.agent.agent import Agent, check_stop_settings, eval_settings, settings_of
 
-__all__ = ["Agent", "check_stop_settings", "eval_settings"]
+__all__ = ["Agent", "check_stop_settings", "eval_settings", "settings_of"]

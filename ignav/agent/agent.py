@@ -6,7 +6,7 @@
 
 A batch is a dict of equal-length lists, one entry per episode; `slot` names the episode's place
 (the env it runs in), so an agent keeps each episode's state (context, goal, detector runs, scan)
-by slot. `from_config` reads the `eval` group (conf/eval/default.yaml) and composes the parts:
+by slot. `from_config` reads the `eval` group (ignav.schema.eval) and composes the parts:
 
 - the policy's inference (ignav.models.inference.PolicyInference: FIFO context, the action rule of
   `eval.sampling` and `eval.stop`);
@@ -37,6 +37,8 @@ from ignav.agent.scan import Scans
 from ignav.errors import IgnavError
 from ignav.models.in_view import load_probe, probe_inputs_problem
 from ignav.models.inference import PolicyInference, action_rule
+from ignav.schema.eval import EvalConfig
+from ignav.schema.fields import as_dict, settle
 from ignav.sim.locator import LocatorErrors
 from ignav.sim.step_inputs import check_step_inputs
 from ignav.sim.visibility import overlap_seen
@@ -51,41 +53,39 @@ def plain(node):
     return OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else node
 
 
-def eval_settings(
-    k: int = 2,
-    temperature: float = 1.0,
-    stop: str = "sample",
-    stop_head: dict | None = None,
-    stop_prob: float = 0.5,
-    stop_detector: dict | None = None,
-    context_length: int | None = None,
-) -> dict:
-    """An `eval` group of the given settings (the others take their defaults), for callers that
-    hold loose settings (the training callbacks, DAgger's rounds)."""
-    return {
-        "sampling": {"k": k, "temperature": temperature},
-        "stop": stop,
-        "stop_head": stop_head,
-        "stop_prob": stop_prob,
-        "stop_detector": stop_detector,
-        "online": {"context_length": context_length},
-    }
+# eval_settings' loose names -> their place in the `eval` group (the rest are top-level keys).
+_LOOSE = {"k": "sampling", "temperature": "sampling"} | dict.fromkeys(
+    ("context_length", "batch_size", "seed"), "online"
+)
+
+
+def eval_settings(**given) -> dict:
+    """An `eval` group of the given settings (`k`, `temperature`, `context_length`, `batch_size`,
+    `seed` and the group's top-level keys; None: not given), for callers that hold loose settings
+    (the training callbacks, DAgger's rounds). `Agent.from_config` fills in the rest from the
+    schema (ignav.schema.eval)."""
+    out: dict = {}
+    for name, value in given.items():
+        if value is not None:
+            node = out.setdefault(_LOOSE[name], {}) if name in _LOOSE else out
+            node[name] = value
+    return out
+
+
+def settings_of(eval_cfg) -> EvalConfig:
+    """An `eval` group (a DictConfig or mapping, possibly partial) over the schema's defaults;
+    IgnavError (one line, naming the nearest valid key) for a key the group lacks."""
+    return settle(EvalConfig, "eval", plain(eval_cfg))
 
 
 def check_stop_settings(eval_cfg) -> None:
     """Refuse bad `eval.stop*` / `eval.sampling` settings (one line) without a model: the training
     callbacks call it before training begins."""
-    ev = plain(eval_cfg) or {}
-    sampling = ev.get("sampling") or {}
-    stop = ev.get("stop", "sample")
-    if stop == "detector":  # bad settings or a missing detector fail first
-        load_detector_rule(dict(ev.get("stop_detector") or {}))
+    ev = settings_of(eval_cfg)
+    if ev.stop == "detector":  # bad settings or a missing detector fail first
+        load_detector_rule(as_dict(ev.stop_detector))
     action_rule(
-        sampling.get("k", 2),
-        sampling.get("temperature", 1.0),
-        stop,
-        dict(ev.get("stop_head") or {}),
-        ev.get("stop_prob", 0.5),
+        ev.sampling.k, ev.sampling.temperature, ev.stop, as_dict(ev.stop_head), ev.stop_prob
     )
 
 
@@ -177,13 +177,12 @@ class Agent:
 
     @classmethod
     def from_config(cls, eval_cfg, module, name: str = "learned") -> Agent:
-        """The agent of an `eval` group (conf/eval/default.yaml; missing keys take the defaults)
+        """The agent of an `eval` group (ignav.schema.eval; missing keys take the defaults)
         over a loaded checkpoint's module; IgnavError (one line) for settings it cannot apply."""
-        ev = plain(eval_cfg) or {}
-        sampling = ev.get("sampling") or {}
+        ev = settings_of(eval_cfg)
         inputs = check_step_inputs(getattr(module, "inputs", None) or [])
-        if ev.get("inputs") is not None:
-            wanted = check_step_inputs(ev["inputs"], "eval.inputs")
+        if ev.inputs is not None:
+            wanted = check_step_inputs(ev.inputs, "eval.inputs")
             if wanted != inputs:
                 raise IgnavError(
                     f"{name}: eval.inputs={wanted} but this checkpoint was trained with "
@@ -194,43 +193,43 @@ class Agent:
                 )
         locator = LocatorErrors(
             inputs,
-            ev.get("bearing_noise_deg", 0.0),
-            ev.get("bearing_noise_kind", "step"),
-            ev.get("bearing_bins", 0),
-            ev.get("in_view_miss", 0.0),
-            ev.get("in_view_false_alarm", 0.0),
+            ev.bearing_noise_deg,
+            ev.bearing_noise_kind,
+            ev.bearing_bins,
+            ev.in_view_miss,
+            ev.in_view_false_alarm,
             who=name,
         )
         probe = None
-        if ev.get("in_view_probe"):
-            probe = _load_probe(ev["in_view_probe"], module, inputs, locator, name)
-        threshold = ev.get("in_view_probe_threshold", 0.5)
+        if ev.in_view_probe:
+            probe = _load_probe(ev.in_view_probe, module, inputs, locator, name)
+        threshold = ev.in_view_probe_threshold
         if not 0 < float(threshold) < 1:
             raise IgnavError(
                 f"eval.in_view_probe_threshold={threshold}: give a probability "
                 "strictly between 0 and 1 (e.g. 0.5)"
             )
         rule = action_rule(
-            sampling.get("k", 2),
-            sampling.get("temperature", 1.0),
-            ev.get("stop", "sample"),
-            ev.get("stop_head"),
-            ev.get("stop_prob", 0.5),
+            ev.sampling.k,
+            ev.sampling.temperature,
+            ev.stop,
+            as_dict(ev.stop_head),
+            ev.stop_prob,
         )
         camera_stop, scans = None, None
         if getattr(rule, "source", None) == "detector":
-            detector, det_threshold, n, scan = load_detector_rule(ev.get("stop_detector"))
+            detector, det_threshold, n, scan = load_detector_rule(as_dict(ev.stop_detector))
             camera_stop = CameraStop(detector, det_threshold, n)
             scans = Scans(scan) if scan.active else None
         tracking = None
         if getattr(rule, "source", None) == "tracking":
-            tracking = _tracking(ev.get("tracking") or {})
+            tracking = _tracking(as_dict(ev.tracking))
         agent = cls.__new__(cls)
         Agent.__init__(
             agent,
             module,
             rule,
-            context_length=(ev.get("online") or {}).get("context_length"),
+            context_length=ev.online.context_length,
             name=name,
             inputs=inputs,
             locator=locator,
@@ -469,19 +468,19 @@ def _tracking(settings: dict) -> Tracking:
     from ignav.localize import build_localizer
     from ignav.localize.tracker import GoalTracker, TrackerConfig
 
-    name = settings.get("localizer", "geometric")  # conf/eval/default.yaml's default
+    name = settings["localizer"]
     if not name:
         raise IgnavError(
             "eval.stop=tracking needs a goal localiser: set eval.tracking.localizer=geometric "
             "(or learned)"
         )
     config = TrackerConfig(
-        min_confidence=float(settings.get("min_confidence", 0.2)),
-        forget_steps=int(settings.get("forget_steps", 40)),
+        min_confidence=float(settings["min_confidence"]),
+        forget_steps=int(settings["forget_steps"]),
     )
     return Tracking(
         build_localizer(str(name)),
         GoalTracker(0, config),
-        settings.get("radius", 0.75),
-        settings.get("confirmed_within", 8),
+        settings["radius"],
+        settings["confirmed_within"],
     )

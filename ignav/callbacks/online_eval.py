@@ -16,7 +16,7 @@ from __future__ import annotations
 import lightning as L
 import torch
 
-from ignav.agent import Agent, check_stop_settings, eval_settings
+from ignav.agent import Agent, check_stop_settings, eval_settings, settings_of
 from ignav.eval.episodes import load_eval_episodes
 from ignav.eval.rollout import make_env_factory, rollout
 
@@ -28,17 +28,20 @@ class OnlineEvalCallback(L.Callback):
         episodes: Habitat json.gz of the episodes (typically `${data.dir}/val.json.gz`).
         num_per_category: seeded sample size per path type x difficulty (None: every episode).
         every_n_epochs: roll out after the validation of every n-th epoch (and the first).
-        batch_size: environments stepping together.
-        k: top-k sampling (1 = greedy).
-        temperature: sampling temperature.
+        batch_size: environments stepping together (`eval.online.batch_size`).
+        k: top-k sampling (1 = greedy; `eval.sampling.k`).
+        temperature: sampling temperature (`eval.sampling.temperature`).
         stop: the stop rule (`eval.stop`; ignav.models.inference.STOP_RULES).
         stop_head: the head rule's settings (`eval.stop_head`: tau, n).
         stop_prob: the prob rule's STOP probability threshold (`eval.stop_prob`).
         stop_detector: the detector rule's settings (`eval.stop_detector`: path, threshold, n,
             scan_*).
-        seed: episode sample and per-episode RNG seed (fixed: every evaluation sees the same list).
+        seed: episode sample and per-episode RNG seed (fixed: every evaluation sees the same list;
+            `eval.online.seed`).
         sim: the `sim` config (image size, FOV, step limits, success distance).
         prefix: metric name prefix.
+
+    The `eval` settings left None take the eval group's defaults (ignav.schema.eval).
     """
 
     def __init__(
@@ -46,37 +49,33 @@ class OnlineEvalCallback(L.Callback):
         episodes: str,
         num_per_category: int | None = 2,
         every_n_epochs: int = 1,
-        batch_size: int = 16,
-        k: int = 2,
-        temperature: float = 1.0,
-        stop: str = "sample",
+        batch_size: int | None = None,
+        k: int | None = None,
+        temperature: float | None = None,
+        stop: str | None = None,
         stop_head: dict | None = None,
-        stop_prob: float = 0.5,
+        stop_prob: float | None = None,
         stop_detector: dict | None = None,
-        seed: int = 0,
+        seed: int | None = None,
         sim: dict | None = None,
         prefix: str = "val/online_",
     ):
         super().__init__()
         self.episodes_path, self.num_per_category = episodes, num_per_category
         self.every_n_epochs = max(1, int(every_n_epochs))
-        self.batch_size, self.k, self.temperature, self.seed = batch_size, k, temperature, seed
-        self.stop_head = dict(stop_head or {})
-        self.stop_prob = stop_prob
-        self.stop_detector = dict(stop_detector or {})
-        self.stop = stop
-        check_stop_settings(self._eval())  # bad settings or a missing detector fail before training
+        # The `eval` settings given (None: the eval group's default), as the agent reads them.
+        self.eval = eval_settings(
+            k=k, temperature=temperature, stop=stop, stop_head=stop_head, stop_prob=stop_prob,
+            stop_detector=stop_detector, batch_size=batch_size, seed=seed,
+        )  # fmt: skip
+        check_stop_settings(self.eval)  # bad settings or a missing detector fail before training
+        online = settings_of(self.eval).online
+        self.batch_size, self.seed = online.batch_size, online.seed
         self.sim = dict(sim or {})
         self.prefix = prefix
         self._episodes: list | None = None
         self.last: dict[str, float] | None = None
         self.history: list[dict] = []
-
-    def _eval(self) -> dict:
-        """The `eval` settings this callback was given, as the agent reads them."""
-        return eval_settings(
-            self.k, self.temperature, self.stop, self.stop_head, self.stop_prob, self.stop_detector
-        )
 
     def episodes(self) -> list:
         """The fixed episode sample (loaded on first use: the data may be built after __init__)."""
@@ -92,7 +91,7 @@ class OnlineEvalCallback(L.Callback):
     def evaluate(self, trainer: L.Trainer, pl_module) -> dict[str, float]:
         """Roll out this process's share of the episodes; reduce sums over processes."""
         eps = self.episodes()[trainer.global_rank :: trainer.world_size]
-        agent = Agent.from_config(self._eval(), pl_module, name="online")
+        agent = Agent.from_config(self.eval, pl_module, name="online")
         results = rollout(
             agent,
             eps,

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import lightning as L
 
-from ignav.agent import Agent, check_stop_settings, eval_settings
+from ignav.agent import Agent, check_stop_settings, eval_settings, settings_of
 from ignav.eval.episodes import load_eval_episodes, picture_sample
 from ignav.eval.rollout import make_env_factory, rollout
 from ignav.eval.video import topdown_frame_fn, write_video
@@ -24,17 +24,19 @@ class RolloutVideoCallback(L.Callback):
         output_dir: run directory; videos go to its `videos/` folder.
         num_episodes: episodes per video round (round-robin over categories, seeded).
         every_n_epochs: record after the validation of every n-th epoch (0: never).
-        k: top-k sampling (1 = greedy).
-        temperature: sampling temperature.
+        k: top-k sampling (1 = greedy; `eval.sampling.k`).
+        temperature: sampling temperature (`eval.sampling.temperature`).
         stop: the stop rule (`eval.stop`; ignav.models.inference.STOP_RULES).
         stop_head: the head rule's settings (`eval.stop_head`: tau, n).
         stop_prob: the prob rule's STOP probability threshold (`eval.stop_prob`).
         stop_detector: the detector rule's settings (`eval.stop_detector`: path, threshold, n,
             scan_*).
-        seed: episode choice and per-episode RNG seed.
+        seed: episode choice and per-episode RNG seed (`eval.online.seed`).
         sim: the `sim` config.
         fmt: gif | mp4 | auto.
         fps: frames per second.
+
+    The `eval` settings left None take the eval group's defaults (ignav.schema.eval).
     """
 
     def __init__(
@@ -43,13 +45,13 @@ class RolloutVideoCallback(L.Callback):
         output_dir: str,
         num_episodes: int = 2,
         every_n_epochs: int = 5,
-        k: int = 2,
-        temperature: float = 1.0,
-        stop: str = "sample",
+        k: int | None = None,
+        temperature: float | None = None,
+        stop: str | None = None,
         stop_head: dict | None = None,
-        stop_prob: float = 0.5,
+        stop_prob: float | None = None,
         stop_detector: dict | None = None,
-        seed: int = 0,
+        seed: int | None = None,
         sim: dict | None = None,
         fmt: str = "gif",
         fps: int = 8,
@@ -57,20 +59,15 @@ class RolloutVideoCallback(L.Callback):
         super().__init__()
         self.episodes_path, self.output_dir = episodes, Path(output_dir)
         self.num_episodes, self.every_n_epochs = num_episodes, int(every_n_epochs)
-        self.k, self.temperature, self.seed = k, temperature, seed
-        self.stop_head = dict(stop_head or {})
-        self.stop_prob = stop_prob
-        self.stop_detector = dict(stop_detector or {})
-        self.stop = stop
-        check_stop_settings(self._eval())  # bad settings or a missing detector fail before training
+        # The `eval` settings given (None: the eval group's default), as the agent reads them.
+        self.eval = eval_settings(
+            k=k, temperature=temperature, stop=stop, stop_head=stop_head, stop_prob=stop_prob,
+            stop_detector=stop_detector, seed=seed,
+        )  # fmt: skip
+        check_stop_settings(self.eval)  # bad settings or a missing detector fail before training
+        self.seed = settings_of(self.eval).online.seed
         self.sim, self.fmt, self.fps = dict(sim or {}), fmt, fps
         self.written: list[Path] = []
-
-    def _eval(self) -> dict:
-        """The `eval` settings this callback was given, as the agent reads them."""
-        return eval_settings(
-            self.k, self.temperature, self.stop, self.stop_head, self.stop_prob, self.stop_detector
-        )
 
     def on_validation_epoch_end(self, trainer: L.Trainer, pl_module) -> None:
         epoch = trainer.current_epoch
@@ -82,7 +79,7 @@ class RolloutVideoCallback(L.Callback):
         episodes = load_eval_episodes(self.episodes_path, sim=self.sim)
         ids = set(picture_sample(episodes, self.num_episodes, self.seed))
         chosen = [e for e in episodes if e.episode_id in ids]
-        agent = Agent.from_config(self._eval(), pl_module, name="video")
+        agent = Agent.from_config(self.eval, pl_module, name="video")
         results = rollout(
             agent,
             chosen,

@@ -181,7 +181,7 @@ def labelled_rollout(
     settings = eval_settings(
         k=int(sampling["k"]),
         temperature=float(sampling["temperature"]),
-        stop=str(sampling.get("stop", "sample")),
+        stop=sampling.get("stop"),
         context_length=sampling.get("context_length"),
     )
     learner = Agent.from_config(settings, module, name="dagger")

@@ -113,39 +113,10 @@ class LearnedAgent(Agent):
     callers written before ignav.agent (experiments/): it is built by `Agent.from_config`, and
     its old-style calls read the sensors from the envs it is handed."""
 
-    def __init__(
-        self,
-        module,
-        k: int = 2,
-        temperature: float = 1.0,
-        context_length: int | None = None,
-        name: str = "learned",
-        stop: str = "sample",
-        stop_head: dict | None = None,
-        stop_prob: float = 0.5,
-        stop_detector: dict | None = None,
-        inputs=None,
-        bearing_noise_deg: float = 0.0,
-        bearing_noise_kind: str = "step",
-        bearing_bins: int = 0,
-        in_view_miss: float = 0.0,
-        in_view_false_alarm: float = 0.0,
-        in_view_probe: str | None = None,
-        in_view_probe_threshold: float = 0.5,
-    ):
-        ev = eval_settings(
-            k, temperature, stop, stop_head, stop_prob, stop_detector, context_length
-        )
-        ev.update(
-            inputs=inputs,
-            bearing_noise_deg=bearing_noise_deg,
-            bearing_noise_kind=bearing_noise_kind,
-            bearing_bins=bearing_bins,
-            in_view_miss=in_view_miss,
-            in_view_false_alarm=in_view_false_alarm,
-            in_view_probe=in_view_probe,
-            in_view_probe_threshold=in_view_probe_threshold,
-        )
+    def __init__(self, module, name: str = "learned", **settings):
+        """`settings`: `eval_settings`' names (k, temperature, context_length, stop, stop_head,
+        stop_prob, stop_detector, inputs, bearing_noise_deg, ...; None or absent: the default)."""
+        ev = eval_settings(**settings)
         self.__dict__.update(Agent.from_config(ev, module, name=name).__dict__)
 
     def reset(self, slots, episodes=None, obs=None, envs=None, seeds=None) -> None:

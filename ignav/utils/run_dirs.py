@@ -2,12 +2,14 @@
 
 Importing this module registers the resolvers behind conf/hydra/default.yaml (`ignav_run_dir`,
 `ignav_output_subdir`: a resumed run writes into its own run directory; and, by importing
-`ignav.utils.launch`, `ignav_slurm_gpus`). `hydra_app` is the one
-decorator every Hydra app's `main` uses: it refuses an unknown option of a config group
-(`data=smok`) in one line before Hydra composes anything. `RunDirGuard` (a Hydra callback named in
-conf/hydra/default.yaml) notes, before Hydra makes the run directory, what of it already exists, so
-that `discard_refused_run_dir` can take back exactly what a refused command added: the folders it
-created, a resume's `.hydra/resume-<stamp>/` and the lines it appended to a log.
+`ignav.utils.launch`, `ignav_slurm_gpus`) and, by importing `ignav.schema`, the structured config
+groups (Hydra's ConfigStore). `hydra_app` is the one decorator every Hydra app's `main` uses: it
+refuses an unknown option of a config group (`data=smok`) and an unknown key of a structured group
+(`eval.stpo=sample`, naming `eval.stop`) in one line before Hydra composes anything. `RunDirGuard`
+(a Hydra callback named in conf/hydra/default.yaml) notes, before Hydra makes the run directory,
+what of it already exists, so that `discard_refused_run_dir` can take back exactly what a refused
+command added: the folders it created, a resume's `.hydra/resume-<stamp>/` and the lines it
+appended to a log.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from omegaconf import DictConfig, OmegaConf
 
 import ignav.utils.launch  # noqa: F401  (registers the SLURM launcher's resolver)
 from ignav.errors import IgnavError, exit_on_error
+from ignav.schema import command_line_problem  # (+ the structured groups in Hydra's ConfigStore)
 
 
 def run_dir_of(ckpt_path, default: str) -> str:
@@ -82,7 +85,8 @@ def unknown_option(conf_dir: Path, args: list[str]) -> str | None:
 
 def hydra_app(config_path: str, config_name: str) -> Callable:
     """`hydra.main(version_base="1.3", config_path=..., config_name=...)` that first refuses an
-    unknown config-group option on the command line with one `error:` line (exit 2)."""
+    unknown config-group option or structured-group key on the command line with one `error:` line
+    (exit 2)."""
     import hydra
 
     def decorate(task: Callable) -> Callable:
@@ -94,7 +98,7 @@ def hydra_app(config_path: str, config_name: str) -> Callable:
         @functools.wraps(hydra_main)
         def main():
             with exit_on_error():
-                why = unknown_option(conf_dir, sys.argv[1:])
+                why = unknown_option(conf_dir, sys.argv[1:]) or command_line_problem(sys.argv[1:])
                 if why:
                     raise IgnavError(why)
             return hydra_main()

@@ -6,7 +6,7 @@
 #   python -m ignav.evaluate -m +experiment=ablate_topk ckpt_path=runs/a   # the same, named
 #   python -m ignav.evaluate -m ckpt_path=runs/a eval.stop=sample,argmax   # the stop rules
 # Sampling, stop rule, seed, batch size, context length and bootstrap are the eval.* settings
-# (conf/eval/).
+# (ignav/schema/eval.py: each one's default, range and meaning).
 defaults:
   - _self_
   - paths: default

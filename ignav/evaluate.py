@@ -1,7 +1,7 @@
 """`python -m ignav.evaluate`: online rollouts and result tables (thin Hydra app over ignav.eval.online).
 
 Agents, episodes and outputs: conf/evaluate.yaml; sampling, stop rule, seed, batch size, context
-length and bootstrap: the `eval.*` settings (conf/eval/default.yaml), e.g.
+length and bootstrap: the `eval.*` settings (ignav/schema/eval.py), e.g.
 `-m eval.sampling.k=1,2,3,4` or `-m eval.stop=sample,argmax`.
 """
 

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pytest
 
+import ignav.schema  # (the structured config groups, in the ConfigStore every composition reads)
+
 os.environ.setdefault("WANDB_MODE", "offline")
 os.environ.setdefault("WANDB_SILENT", "true")
 os.environ.setdefault("MPLBACKEND", "Agg")

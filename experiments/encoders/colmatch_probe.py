@@ -36,6 +36,7 @@ from hydra import compose, initialize_config_dir
 from torch import nn
 
 import ignav.models.pretrainer as P
+import ignav.schema  # noqa: F401  (the structured config groups, for compose)
 from ignav.data.pairs import ROLES, build_bank
 from ignav.errors import IgnavError, exit_on_error
 from ignav.io import atomic_file

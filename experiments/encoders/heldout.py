@@ -17,6 +17,7 @@ from pathlib import Path
 import torch
 from hydra import compose, initialize_config_dir
 
+import ignav.schema  # noqa: F401  (the structured config groups, for compose)
 from ignav.data.pairs import build_bank
 from ignav.models.encoder import FrozenEncoder
 from ignav.models.pretrain import PairHead

@@ -13,6 +13,7 @@ import torch
 from hydra import compose, initialize_config_dir
 
 import ignav.models.pretrainer as P
+import ignav.schema  # noqa: F401  (the structured config groups, for compose)
 from ignav.data.pairs import build_bank
 from ignav.models.pretrain import angle_error_deg
 from ignav.sim.render import Renderer

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 from hydra import compose, initialize_config_dir
 
+import ignav.schema  # noqa: F401  (the structured config groups, for compose)
 from ignav.data.collection import job_spec
 from ignav.data.expert import make_env, run_expert
 from ignav.eval.metrics import bootstrap_ci

@@ -16,6 +16,7 @@ from pathlib import Path
 import torch
 from hydra import compose, initialize_config_dir
 
+import ignav.schema  # noqa: F401  (the structured config groups, for compose)
 from ignav.data.stop_pairs import StopPairs, render_stop_pairs
 from ignav.io import atomic_file
 from ignav.models.pretrainer import scene_ranges

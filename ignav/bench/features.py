@@ -43,6 +43,7 @@ import torch
 import torch.nn.functional as F
 from hydra import compose, initialize_config_dir
 
+import ignav.schema  # noqa: F401  (the structured config groups, for compose)
 from ignav import CONF_DIR
 
 CONF = str(CONF_DIR)

@@ -20,6 +20,7 @@ import time
 import torch
 from hydra import compose, initialize_config_dir
 
+import ignav.schema  # noqa: F401  (the structured config groups, for compose)
 from ignav import CONF_DIR
 from ignav.data.pairs import PairSampler
 from ignav.models.pretrainer import (

@@ -26,6 +26,7 @@ import time
 
 import torch
 
+import ignav.schema  # noqa: F401  (the structured config groups, for compose)
 from ignav.task import DIFFICULTIES, PATH_TYPES
 
 BATCH_SIZES = (1, 8, 32)

@@ -41,6 +41,7 @@ import torch.nn.functional as F
 from hydra import compose, initialize_config_dir
 from hydra.utils import instantiate
 
+import ignav.schema  # noqa: F401  (the structured config groups, for compose)
 from ignav import CONF_DIR
 from ignav.data.datamodule import TrajectoryDataModule
 from ignav.data.features_cache import FeatureWriter

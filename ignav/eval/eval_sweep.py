@@ -89,6 +89,7 @@ def _evaluate_defaults():
     from hydra import compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
+    import ignav.schema  # noqa: F401  (the structured config groups)
     from ignav import CONF_DIR
 
     if GlobalHydra.instance().is_initialized():

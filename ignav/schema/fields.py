@@ -89,12 +89,16 @@ def unknown_problem(cls: type, prefix: str, node: str, names: list[str]) -> str:
     """'unknown eval.stop_detector setting(s) ['thresh']; did you mean
     eval.stop_detector.threshold?' for unknown `names` of the node `node` (a key of the group)."""
     valid = keys_of(cls, prefix)
-    wanted = f"{node}.{names[0]}"
-    close = difflib.get_close_matches(wanted, valid, n=1, cutoff=0.6)
+    name = sorted(names)[0]
+    siblings = [k.rpartition(".")[2] for k in valid if k.rpartition(".")[0] == node]
+    # The nearest among the node's own settings, else the setting of that name elsewhere.
+    close = [f"{node}.{c}" for c in difflib.get_close_matches(name, siblings, n=1, cutoff=0.6)]
+    if not close:
+        by_name = {k.rpartition(".")[2]: k for k in reversed(valid)}
+        close = [by_name[c] for c in difflib.get_close_matches(name, list(by_name), 1, 0.75)]
     if close:
         hint = f"did you mean {close[0]}?"
     else:
-        siblings = [k.rpartition(".")[2] for k in valid if k.rpartition(".")[0] == node]
         hint = f"{node} has " + (" | ".join(siblings) if siblings else "no settings below it")
     return f"unknown {node} setting(s) {sorted(names)}; {hint}"
 

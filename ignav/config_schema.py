@@ -6,13 +6,13 @@ message names the key, the bad value and the fix. `validate(cfg, SCHEMAS[app])` 
 for the first rule broken; each app calls it first thing in its `main`. A key absent from the config
 is skipped (collect is also run from train's config, which lacks collect's own keys); the tests check
 that every key of every schema exists in the app's composed config, so a renamed key cannot silently
-drop its check. The structured groups' rules (`eval.*`) come from their fields in `ignav.schema`,
-where each such setting is stated once; any other new setting gets a row here.
+drop its check. The structured groups' rules (`eval.*`, `data.*`) come from their fields in
+`ignav.schema`, where each such setting is stated once; any other new setting gets a row here.
 """
 
 from __future__ import annotations
 
-from ignav.schema import GROUPS, EvalConfig, rules_of
+from ignav.schema import GROUPS, DataConfig, EvalConfig, rules_of
 from ignav.schema.fields import check_known
 from ignav.schema.rules import Rule, missing_keys, problem, step_inputs_problem, validate
 
@@ -75,43 +75,9 @@ SIM = (
     Rule("sim.step_limits.*", "int", ge=1, what="steps before an episode ends", example=100),
 )  # fmt: skip
 
-# The dataset spec (conf/data/*.yaml), read by collect and by train (which builds missing data).
-DATA_SPEC = (
-    Rule("data.image_size", "int", ge=1, what="frame size in pixels", example=128),
-    Rule("data.seed", "int", what="episode sampling seed", example=0),
-    Rule("data.scenes.*.seed_start", "int", ge=0, what="first scene seed of the split", example=0),
-    Rule("data.scenes.*.count", "int", ge=1, what="number of scenes of the split", example=2),
-    Rule(
-        "data.episodes_per_category.*",
-        "int",
-        ge=1,
-        what="episodes per scene per path type x difficulty",
-        example=1,
-    ),
-    Rule("data.expert.noise", "float", ge=0, le=1, what="random-action probability", example=0.0),
-    Rule(
-        "data.expert.stop_region.kind",
-        "str",
-        choices=("pose", "region"),
-        what="where the expert labels STOP",
-        example="pose",
-    ),
-    Rule(
-        "data.expert.stop_region.radius",
-        "float",
-        gt=0,
-        what="geodesic radius (m) of the STOP region; stop_region.kind=region",
-        example=0.75,
-    ),
-    Rule(
-        "data.expert.stop_region.angle_deg",
-        "float",
-        ge=0,
-        le=180,
-        what="largest heading difference to the goal heading inside the STOP region",
-        example=30.0,
-    ),
-)
+# The dataset spec (conf/data/*.yaml over ignav.schema.data), read by collect and by train (which
+# builds missing data).
+DATA_SPEC = rules_of(DataConfig, "data")
 
 COLLECT = (
     *DATA_SPEC,
@@ -123,7 +89,7 @@ COLLECT = (
 )
 
 FEATURES = (
-    DATA_SPEC[0],  # data.image_size: the stores' frame size
+    *(r for r in DATA_SPEC if r.key == "data.image_size"),  # the stores' frame size
     Rule("split", "str", choices=("train", "val", "test", "all"), example="all"),
     Rule("batch_size", "int", ge=1, what="frames per encoder batch", example=64),
     Rule("device", **DEVICE),

@@ -18,8 +18,9 @@ from test_architecture import imports_of, module_names
 from ignav.agent import check_stop_settings, eval_settings, settings_of
 from ignav.config_schema import SCHEMAS, validate_app
 from ignav.errors import IgnavError
-from ignav.schema import GROUPS, EvalConfig, command_line_problem, rules_of, settle
+from ignav.schema import GROUPS, DataConfig, EvalConfig, command_line_problem, rules_of, settle
 from ignav.schema.fields import docs_of, keys_of
+from ignav.utils.run_dirs import unknown_option
 
 ROOT = Path(__file__).resolve().parents[1]
 CONF = ROOT / "conf"
@@ -51,6 +52,29 @@ def test_the_eval_group_is_the_dataclass_alone(app):
     assert sorted(keys) == sorted(_leaves(cfg.eval, "eval"))
     assert set(keys) <= {r.key for r in SCHEMAS["evaluate"]}
     assert all(docs_of(EvalConfig, "eval").values())
+
+
+DATA_OPTIONS = sorted(p.stem for p in (CONF / "data").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("option", DATA_OPTIONS)
+def test_each_dataset_option_extends_the_data_schema_and_states_only_its_own_values(option):
+    cfg = _compose("collect", [f"data={option}"])
+    keys = [r.key for r in rules_of(DataConfig, "data")]
+    assert sorted(keys) == sorted(_leaves(cfg.data, "data"))  # every key checked, no other key
+    assert set(keys) <= {r.key for r in SCHEMAS["collect"]}
+    assert all(docs_of(DataConfig, "data").values())
+    # What an option sets is its own: a shared default is not restated (the schema holds it).
+    defaults = OmegaConf.structured(DataConfig)
+    mine = OmegaConf.load(CONF / "data" / f"{option}.yaml")
+    for key in _leaves(mine, "data"):
+        if key != "data.defaults":
+            default = OmegaConf.select(defaults, key[5:], throw_on_missing=False)
+            assert default is None or OmegaConf.select(mine, key[5:]) != default, key
+
+
+def test_the_data_schema_node_is_no_option():
+    assert unknown_option(CONF, ["data=schema"]).startswith("data=schema is not valid")
 
 
 def test_every_composing_module_registers_the_groups_first():
@@ -92,6 +116,12 @@ def test_every_composing_module_registers_the_groups_first():
          "below it"),
         ("eval.sampling.qqq=1", "eval.sampling.qqq=1 is not valid: unknown eval.sampling "
          "setting(s) ['qqq']; eval.sampling has k | temperature"),
+        ("data.scenes.trian.count=3", "data.scenes.trian.count=3 is not valid: unknown data.scenes "
+         "setting(s) ['trian']; did you mean data.scenes.train?"),
+        ("data.expert.stop_regoin.kind=region", "data.expert.stop_regoin.kind=region is not valid: "
+         "unknown data.expert setting(s) ['stop_regoin']; did you mean data.expert.stop_region?"),
+        ("data.imagesize=64", "data.imagesize=64 is not valid: unknown data setting(s) "
+         "['imagesize']; did you mean data.image_size?"),
     ],
 )  # fmt: skip
 def test_an_unknown_key_on_the_command_line_names_the_nearest_valid_one(arg, message):
@@ -101,7 +131,8 @@ def test_an_unknown_key_on_the_command_line_names_the_nearest_valid_one(arg, mes
 @pytest.mark.parametrize(
     "arg",
     ["eval.sampling.k=1,2", "eval.stop_detector.path=null", "eval=default", "~eval.stop",
-     "evaluation.x=1", "data.eval=3", "-m", "eval.tracking={radius: 1}"],
+     "evaluation.x=1", "datamodule.x=3", "-m", "eval.tracking={radius: 1}", "data=smoke",
+     "data.scenes.train.count=3", "+data.expert.stop_region.kind=region"],
 )  # fmt: skip
 def test_known_keys_and_other_arguments_pass(arg):
     assert command_line_problem([arg]) is None
@@ -163,7 +194,7 @@ def test_loose_settings_land_where_the_group_keeps_them():
 
 
 def test_structured_groups_are_named_once():
-    assert {"eval": EvalConfig} == GROUPS
+    assert {"eval": EvalConfig, "data": DataConfig} == GROUPS
     keys = keys_of(EvalConfig, "eval")
     assert len(keys) == len(set(keys)) and "eval.stop_detector.scan_cooldown" in keys
     # The dataclass' fields are the only place a default lives: no YAML under conf/ names an

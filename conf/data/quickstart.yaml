@@ -2,10 +2,10 @@
 # The dataset spec, read by ignav.collect (what to build), ignav.features and ignav.train (where it
 # is). Scene seed ranges per split are disjoint (unseen test scenes). The windows that train reads
 # from it are the datamodule group's job (conf/datamodule/).
+defaults:
+  - schema               # the settings' types, ranges, meanings and shared defaults: ignav/schema/data.py
+  - _self_
 name: quickstart
-dir: ${paths.data_dir}/${data.name}
-image_size: 128
-seed: 0
 scenes:
   train: {seed_start: 0, count: 48}
   val: {seed_start: 100000, count: 2}
@@ -14,15 +14,3 @@ episodes_per_category:   # per scene, per (path type, difficulty)
   train: 4
   val: 1
   test: 2
-expert:
-  kind: oracle           # oracle (reads the map and goal) | explorer (maps from its own depth views)
-  explorer:              # explorer settings (ignav.sim.explorer.ExplorerConfig; ignored by the oracle)
-    view_range: 4.0      # the goal counts as seen once in view within this distance (m)
-    trigger: in_view     # what makes the goal seen: in_view (its position) | overlap (the goal image's content)
-  noise: 0.0             # probability of a random action per step (the expert then recovers)
-  stop_radius: 0.25      # the expert walks to within this of the goal, turns to its heading, STOPs
-  stop_region:           # where STOP is labelled (ignav.sim.experts): pose (walk to stop_radius, turn to
-    kind: pose           # the goal heading, STOP) | region (STOP anywhere within radius of the goal,
-    radius: 0.75         # geodesic m, heading within angle_deg of the goal heading); region settings
-    angle_deg: 30.0      # are recorded in the store's expert attrs and fingerprint
-  keep_failed: false     # failed expert episodes are dropped (and replaced), counted in the summary

@@ -19,7 +19,7 @@ from ignav.agent import check_stop_settings, eval_settings, settings_of
 from ignav.config_schema import SCHEMAS, validate_app
 from ignav.errors import IgnavError
 from ignav.schema import GROUPS, DataConfig, EvalConfig, command_line_problem, rules_of, settle
-from ignav.schema.fields import docs_of, keys_of
+from ignav.schema.fields import checked_elsewhere, docs_of, keys_of
 from ignav.utils.run_dirs import unknown_option
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -47,9 +47,12 @@ def test_the_eval_group_is_the_dataclass_alone(app):
     assert "default.yaml" in ConfigStore.instance().repo["eval"]
     cfg = _compose(app)
     assert OmegaConf.to_container(cfg.eval) == dataclasses.asdict(EvalConfig())
-    # Every leaf has its rule (so every eval key is checked) and says what it means.
+    # Every leaf has its rule, or the library that takes it checks it (sampling: TopKSampling's
+    # message), and says what it means.
     keys = [r.key for r in rules_of(EvalConfig, "eval")]
-    assert sorted(keys) == sorted(_leaves(cfg.eval, "eval"))
+    elsewhere = checked_elsewhere(EvalConfig, "eval")
+    assert elsewhere == ["eval.sampling.k", "eval.sampling.temperature"]
+    assert sorted(keys + elsewhere) == sorted(_leaves(cfg.eval, "eval"))
     assert set(keys) <= {r.key for r in SCHEMAS["evaluate"]}
     assert all(docs_of(EvalConfig, "eval").values())
 
@@ -61,6 +64,7 @@ DATA_OPTIONS = sorted(p.stem for p in (CONF / "data").glob("*.yaml"))
 def test_each_dataset_option_extends_the_data_schema_and_states_only_its_own_values(option):
     cfg = _compose("collect", [f"data={option}"])
     keys = [r.key for r in rules_of(DataConfig, "data")]
+    assert checked_elsewhere(DataConfig, "data") == []
     assert sorted(keys) == sorted(_leaves(cfg.data, "data"))  # every key checked, no other key
     assert set(keys) <= {r.key for r in SCHEMAS["collect"]}
     assert all(docs_of(DataConfig, "data").values())

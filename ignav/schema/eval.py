@@ -15,7 +15,6 @@ from typing import Any
 
 from ignav.schema.fields import group, setting
 from ignav.schema.rules import below_one, step_inputs_problem, stop_rule_problem
-from ignav.task import NUM_ACTIONS
 
 # fmt: off
 
@@ -24,9 +23,9 @@ from ignav.task import NUM_ACTIONS
 class Sampling:
     """`eval.sampling`: how an action is drawn from the policy's logits."""
 
-    k: Any = setting(2, "int", ge=1, le=NUM_ACTIONS, example=2,
+    k: Any = setting(2, None, checked_by="ignav.models.inference.TopKSampling: 1..the actions",
                      what="top-k sampling of the policy's action logits (k=1: greedy)")
-    temperature: Any = setting(1.0, "float", gt=0, example=1.0,
+    temperature: Any = setting(1.0, None, checked_by="ignav.models.inference.TopKSampling: > 0",
                                what="the softmax temperature of the top-k sampling")
 
 

@@ -25,10 +25,19 @@ from ignav.errors import IgnavError
 from ignav.schema.rules import Rule
 
 
-def setting(default: Any, type: str, what: str = "", doc: str = "", **rule) -> Any:
+def setting(
+    default: Any, type: str | None, what: str = "", doc: str = "", checked_by: str = "", **rule
+) -> Any:
     """A leaf: its default, its `Rule` (type, ge/gt/le, choices, special, nullable, example,
-    check; the key comes from where it sits), `what` it means (in messages) and its `doc`."""
-    meta = {"rule": {"type": type, "what": what, **rule}, "doc": doc or what}
+    check; the key comes from where it sits), `what` it means (in messages) and its `doc`.
+    `type=None` with `checked_by`: the library that takes the value checks it (its one message
+    and range), so the schema states no rule of its own."""
+    if (type is None) != bool(checked_by):
+        raise ValueError("a setting has a type, or names what checks it (checked_by)")
+    meta = {
+        "rule": None if type is None else {"type": type, "what": what, **rule},
+        "doc": (doc or what) + (f" (checked by {checked_by})" if checked_by else ""),
+    }
     if isinstance(default, list | dict):
         return dataclasses.field(default_factory=lambda: copy.deepcopy(default), metadata=meta)
     return dataclasses.field(default=default, metadata=meta)
@@ -51,8 +60,23 @@ def rules_of(cls: type, prefix: str) -> tuple[Rule, ...]:
     out: list[Rule] = []
     for name, f, inner in _children(cls):
         key = f"{prefix}.{name}"
-        out.extend(rules_of(inner, key) if inner else [Rule(key, **f.metadata["rule"])])
+        if inner:
+            out.extend(rules_of(inner, key))
+        elif f.metadata["rule"] is not None:
+            out.append(Rule(key, **f.metadata["rule"]))
     return tuple(out)
+
+
+def checked_elsewhere(cls: type, prefix: str) -> list[str]:
+    """The leaves without a rule here: the library that takes each value checks it."""
+    out: list[str] = []
+    for name, f, inner in _children(cls):
+        key = f"{prefix}.{name}"
+        if inner:
+            out.extend(checked_elsewhere(inner, key))
+        elif f.metadata["rule"] is None:
+            out.append(key)
+    return out
 
 
 def keys_of(cls: type, prefix: str) -> list[str]:
@@ -156,6 +180,7 @@ def as_dict(node: Any) -> dict:
 __all__ = [
     "as_dict",
     "check_known",
+    "checked_elsewhere",
     "docs_of",
     "group",
     "keys_of",

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -207,3 +208,23 @@ def test_structured_groups_are_named_once():
         tree = OmegaConf.load(path)
         if "eval" in tree and "# @package _global_" not in path.read_text():
             pytest.fail(f"{path} restates the eval group")
+
+
+def test_a_dataset_option_without_a_mandatory_value_is_refused_in_one_line(tmp_path):
+    # An option of the data group must give its scene ranges (no default): a user's own option that
+    # forgets one is named, the fix shown.
+    conf = tmp_path / "conf"
+    shutil.copytree(CONF, conf, symlinks=True)
+    (conf / "data" / "mine.yaml").write_text(
+        "defaults:\n  - schema\n  - _self_\nname: mine\nscenes:\n  train: {seed_start: 0, count: 2}\n"
+        "  val: {seed_start: 100000}\n  test: {seed_start: 200000, count: 1}\n"
+        "episodes_per_category: {train: 1, val: 1, test: 1}\n"
+    )
+    with initialize_config_dir(config_dir=str(conf), version_base="1.3"):
+        cfg = compose("collect", overrides=["data=mine"])
+    with pytest.raises(IgnavError) as info:
+        validate_app(cfg, "collect")
+    assert str(info.value) == (
+        "data.scenes.val.count is not set: this config has no default for it; give it "
+        "(e.g. data.scenes.val.count=2)"
+    )

@@ -135,12 +135,13 @@ def check_known(cls: type, prefix: str, given: Mapping | None, node: str | None 
         return
     inner_cls = _node_class(cls, node.split(".")[1:])
     names = dict((n, i) for n, _, i in _children(inner_cls)) if inner_cls else {}
-    unknown = [str(k) for k in given if str(k) not in names]
+    keys = list(given.keys())  # (not the values: a `???` one raises when read)
+    unknown = [str(k) for k in keys if str(k) not in names]
     if unknown:
         raise IgnavError(unknown_problem(cls, prefix, node, unknown))
-    for k, value in given.items():
+    for k in keys:
         if names[str(k)] is not None:
-            check_known(cls, prefix, value, f"{node}.{k}")
+            check_known(cls, prefix, given[k], f"{node}.{k}")
 
 
 def override_problem(cls: type, prefix: str, arg: str) -> str | None:

@@ -119,6 +119,20 @@ def problem(rule: Rule, value) -> str | None:
     return rule.check(value) if rule.check else None
 
 
+NOT_SET = "???"  # OmegaConf's mark of a mandatory value not given (a structured group's field)
+
+
+def _is_missing(node, name: str) -> bool:
+    from omegaconf import DictConfig, OmegaConf
+
+    # `name in node` is False for a missing value; its keys still hold it.
+    return (
+        isinstance(node, DictConfig)
+        and name in set(node.keys())
+        and OmegaConf.is_missing(node, name)
+    )
+
+
 def _lookup(cfg, key: str) -> list[tuple[str, Any]]:
     """(concrete key, value) pairs for a dotted key with optional `*` segments; [] if absent."""
     found = [("", cfg)]
@@ -129,6 +143,9 @@ def _lookup(cfg, key: str) -> list[tuple[str, Any]]:
                 continue
             names = [str(k) for k in node] if segment == "*" else [segment]
             for name in names:
+                if _is_missing(node, name):  # `???`: a value the config must give
+                    nxt.append((f"{prefix}{name}.", NOT_SET))
+                    continue
                 try:
                     value = node.get(name, _ABSENT)
                 except Exception as err:  # an interpolation that does not resolve
@@ -147,6 +164,11 @@ def validate(cfg, schema: Sequence[Rule]) -> None:
         if rule.when is not None and not rule.when(cfg):
             continue
         for key, value in _lookup(cfg, rule.key):
+            if value is NOT_SET:
+                fix = f" (e.g. {key}={show(rule.example)})" if rule.example is not None else ""
+                raise IgnavError(
+                    f"{key} is not set: this config has no default for it; give it{fix}"
+                )
             why = problem(rule, value)
             if why is None:
                 continue

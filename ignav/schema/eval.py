@@ -4,6 +4,10 @@ video callbacks, DAgger's learner and `ignav.agent.Agent.from_config` (one name 
 Each field states its default, its type and range (the rule `python -m ignav.evaluate` checks first,
 one `error:` line per mistake) and what it means, once; `python -m ignav.evaluate --cfg job` shows the
 resolved values. A new setting is one `setting(...)` line in the class it belongs to.
+
+`ignav.evaluate`'s agents read the whole group. The training callbacks take the sampling and stop
+settings (`eval.online` seed and batch size too), and DAgger's learner the sampling, `eval.stop` and
+the context length; the rest stay at these defaults there (no locator errors, no probe).
 """
 
 # `setting` and `group` return dataclasses.field(...) (RUF009 sees a call in a default).

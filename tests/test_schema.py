@@ -228,3 +228,22 @@ def test_a_dataset_option_without_a_mandatory_value_is_refused_in_one_line(tmp_p
         "data.scenes.val.count is not set: this config has no default for it; give it "
         "(e.g. data.scenes.val.count=2)"
     )
+
+
+def test_the_callbacks_take_the_eval_defaults_for_what_they_are_not_given(tmp_path):
+    from ignav.callbacks.online_eval import OnlineEvalCallback
+    from ignav.callbacks.video import RolloutVideoCallback
+
+    default, episodes = EvalConfig(), str(tmp_path / "val.json.gz")  # read only when rolling out
+    cb = OnlineEvalCallback(episodes)
+    assert settings_of(cb.eval) == default
+    assert (cb.batch_size, cb.seed) == (default.online.batch_size, default.online.seed)
+    cb = OnlineEvalCallback(episodes, k=1, seed=3, stop="head", stop_head={"tau": 0.5})
+    ev = settings_of(cb.eval)
+    assert (ev.sampling.k, ev.online.seed, cb.seed, ev.stop) == (1, 3, 3, "head")
+    assert (ev.stop_head.tau, ev.stop_head.n) == (0.5, default.stop_head.n)
+    assert RolloutVideoCallback(episodes, str(tmp_path)).seed == default.online.seed
+    with pytest.raises(
+        IgnavError, match=r"unknown eval\.stop_detector setting\(s\) \['treshold'\]"
+    ):
+        OnlineEvalCallback(episodes, stop_detector={"treshold": 0.5})

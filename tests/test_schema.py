@@ -175,6 +175,10 @@ def test_a_partial_group_takes_the_defaults_for_the_rest():
     assert ev.stop_head.tau == 0.5 and ev.stop_head.n == default.stop_head.n
     assert ev.sampling == default.sampling and ev.online == default.online
     assert settings_of(None) == default == settings_of(OmegaConf.create({}))
+    assert settings_of({"stop_detector": None}) == default  # a group given as None: its defaults
+    with pytest.raises(IgnavError, match=r"^eval\.sampling=3 is not valid: eval\.sampling is a "
+                       r"group of settings \(k \| temperature\)$"):  # fmt: skip
+        settings_of({"sampling": 3})
     # Values stay as written (an int stays an int); the rules check them, not OmegaConf.
     assert settings_of({"stop_prob": 1}).stop_prob == 1
     assert type(settings_of({"stop_prob": 1}).stop_prob) is int

@@ -22,7 +22,7 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 
 from ignav.errors import IgnavError
-from ignav.schema.rules import Rule
+from ignav.schema.rules import Rule, show
 
 
 def setting(
@@ -168,9 +168,28 @@ def settle(cls: type, prefix: str, given: Any = None) -> Any:
     themselves are checked where they are used and by the app's rule table."""
     if isinstance(given, DictConfig):
         given = OmegaConf.to_container(given, resolve=True)
-    check_known(cls, prefix, given or {})
-    merged = OmegaConf.merge(OmegaConf.structured(cls), given or {})
-    return OmegaConf.to_object(merged)
+    given = _without_null_groups(cls, prefix, given or {})
+    check_known(cls, prefix, given)
+    return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(cls), given))
+
+
+def _without_null_groups(cls: type, node: str, given: Any) -> Any:
+    """`given` without the inner groups given as None (a caller's "not given": the defaults);
+    IgnavError for an inner group given as something other than a mapping."""
+    if not isinstance(given, Mapping):
+        return given
+    inner = {n: i for n, _, i in _children(cls) if i is not None}
+    out = {}
+    for k, v in given.items():
+        if k in inner and v is None:
+            continue
+        if k in inner and not isinstance(v, Mapping):
+            names = " | ".join(n for n, _, _ in _children(inner[k]))
+            raise IgnavError(
+                f"{node}.{k}={show(v)} is not valid: {node}.{k} is a group of settings ({names})"
+            )
+        out[k] = _without_null_groups(inner[k], f"{node}.{k}", v) if k in inner else v
+    return out
 
 
 def as_dict(node: Any) -> dict:

@@ -23,14 +23,12 @@ from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
-from omegaconf import DictConfig, OmegaConf
-from tqdm import tqdm
+from omegaconf import DictConfig
 
-from ignav.data.expert import episode_seed
-from ignav.errors import IgnavError, exit_on_error
+from ignav.errors import exit_on_error
 from ignav.io import atomic_file
 from ignav.localize import localizer_from_config
-from ignav.localize.pairs import TRUTH, Pairs, PairSpec, concat, scene_pairs
+from ignav.localize.pairs import TRUTH, Pairs, build_pairs, check_pairs_config
 from ignav.localize.scoring import (
     band_rows,
     bearing_error_deg,
@@ -39,53 +37,7 @@ from ignav.localize.scoring import (
     right,
     rows_markdown,
 )
-from ignav.sim.env import load_scene
-from ignav.sim.episodes import sample_episodes
-from ignav.sim.scenes import scene_config
-from ignav.task import DIFFICULTIES, PATH_TYPES, SPLITS
 from ignav.utils.run_dirs import discard_refused_run_dir, hydra_app
-
-
-def split_goals(data_cfg, split: str, scene_cfg) -> dict[int, list[tuple[float, float, float]]]:
-    """{scene seed: goal poses (x, y, heading)} of a split's episodes, as collect samples them in
-    scenes built with `scene_cfg`."""
-    scenes = data_cfg.scenes[split]
-    quota = int(data_cfg.episodes_per_category[split])
-    quotas = {(p, d): quota for p in PATH_TYPES for d in DIFFICULTIES}
-    out = {}
-    for seed in range(int(scenes.seed_start), int(scenes.seed_start) + int(scenes.count)):
-        scene, nav = load_scene(f"gridhouse/{seed}", scene_cfg)
-        episodes = sample_episodes(scene, nav, quotas, seed=episode_seed(int(data_cfg.seed), seed))
-        out[seed] = [(*e.goal_position, e.goal_heading) for e in episodes]
-    return out
-
-
-def build_pairs(cfg, split: str, views_per_goal: int) -> Pairs:
-    """The held-out pairs of one split (progress per scene)."""
-    spec = PairSpec(
-        views_per_goal=int(views_per_goal),
-        image_size=int(cfg.sim.width),
-        hfov_deg=float(cfg.sim.hfov_deg),
-        camera_height=float(cfg.sim.camera_height),
-    )
-    scene_cfg = scene_config(OmegaConf.to_container(cfg.sim, resolve=True))
-    goals = split_goals(cfg.data, split, scene_cfg)
-    parts = []
-    for seed, poses in tqdm(goals.items(), desc=f"{split} pairs", disable=not cfg.progress):
-        parts.append(scene_pairs(seed, poses, spec, int(cfg.seed), scene_cfg))
-    return concat(parts)
-
-
-def _check(cfg) -> None:
-    for key in ("split", "choose_on"):
-        if cfg[key] not in SPLITS:
-            raise IgnavError(f"{key} must be one of {', '.join(SPLITS)}, got {cfg[key]!r}")
-    for key in ("views_per_goal", "choose_views_per_goal"):
-        v = cfg[key]
-        if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
-            raise IgnavError(f"{key} must be an integer >= 1, got {v!r}")
-    if cfg.sim.width != cfg.sim.height:
-        raise IgnavError("the pairs need square images: set sim.width == sim.height")
 
 
 def _plot(path, pairs: Pairs, estimate, conf_threshold: float) -> None:
@@ -150,7 +102,7 @@ def _plot(path, pairs: Pairs, estimate, conf_threshold: float) -> None:
 
 def run(cfg) -> dict:
     """Build both pair sets, choose the thresholds, score, write the files; the summary."""
-    _check(cfg)
+    check_pairs_config(cfg)
     localizer = localizer_from_config(cfg.localizer, cfg.sim)
     out = Path(cfg.paths.output_dir)
     choose = build_pairs(cfg, cfg.choose_on, cfg.choose_views_per_goal)

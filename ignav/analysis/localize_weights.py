@@ -14,10 +14,10 @@ from __future__ import annotations
 
 import sys
 
-from ignav.analysis.localize import _check, build_pairs
 from ignav.errors import IgnavError, exit_on_error
 from ignav.localize import localizer_from_config
 from ignav.localize.geometric import fit_in_view_weights
+from ignav.localize.pairs import build_pairs, check_pairs_config
 from ignav.sim.visibility import overlap_seen
 
 
@@ -34,7 +34,7 @@ def refit_in_view_weights(overrides=()) -> tuple[float, ...]:
             cfg = compose("localize", overrides=["progress=false", *overrides])
         except HydraException as err:  # a bad override: one line, as the apps say it
             raise IgnavError(str(err).splitlines()[0]) from None
-    _check(cfg)  # the app's own checks of its config
+    check_pairs_config(cfg)  # the app's own checks of its config
     localizer = localizer_from_config(cfg.localizer, cfg.sim)
     pairs = build_pairs(cfg, cfg.choose_on, cfg.choose_views_per_goal)
     stats = localizer.statistics(pairs.goal_rgb, pairs.rgb)

@@ -15,13 +15,18 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from omegaconf import OmegaConf
+from tqdm import tqdm
 
+from ignav.data.expert import episode_seed
 from ignav.errors import IgnavError
 from ignav.sim.env import load_scene
+from ignav.sim.episodes import sample_episodes
 from ignav.sim.render import Renderer
-from ignav.sim.scenes import SceneConfig
+from ignav.sim.scenes import SceneConfig, scene_config
 from ignav.sim.views import blank_view
 from ignav.sim.visibility import bearing, goal_overlap, in_view
+from ignav.task import DIFFICULTIES, PATH_TYPES, SPLITS
 
 TRUTH = ("bearing", "range", "in_frustum", "overlap", "facing_wall_m", "blank_goal")
 
@@ -139,3 +144,46 @@ def concat(parts: list[Pairs]) -> Pairs:
         scene_seed=np.concatenate([p.scene_seed for p in parts]),
         truth={k: np.concatenate([p.truth[k] for p in parts]) for k in TRUTH},
     )
+
+
+def split_goals(data_cfg, split: str, scene_cfg) -> dict[int, list[tuple[float, float, float]]]:
+    """{scene seed: goal poses (x, y, heading)} of a split's episodes, as collect samples them in
+    scenes built with `scene_cfg`."""
+    scenes = data_cfg.scenes[split]
+    quota = int(data_cfg.episodes_per_category[split])
+    quotas = {(p, d): quota for p in PATH_TYPES for d in DIFFICULTIES}
+    out = {}
+    for seed in range(int(scenes.seed_start), int(scenes.seed_start) + int(scenes.count)):
+        scene, nav = load_scene(f"gridhouse/{seed}", scene_cfg)
+        episodes = sample_episodes(scene, nav, quotas, seed=episode_seed(int(data_cfg.seed), seed))
+        out[seed] = [(*e.goal_position, e.goal_heading) for e in episodes]
+    return out
+
+
+def build_pairs(cfg, split: str, views_per_goal: int) -> Pairs:
+    """The held-out pairs of one split (progress per scene)."""
+    spec = PairSpec(
+        views_per_goal=int(views_per_goal),
+        image_size=int(cfg.sim.width),
+        hfov_deg=float(cfg.sim.hfov_deg),
+        camera_height=float(cfg.sim.camera_height),
+    )
+    scene_cfg = scene_config(OmegaConf.to_container(cfg.sim, resolve=True))
+    goals = split_goals(cfg.data, split, scene_cfg)
+    parts = []
+    for seed, poses in tqdm(goals.items(), desc=f"{split} pairs", disable=not cfg.progress):
+        parts.append(scene_pairs(seed, poses, spec, int(cfg.seed), scene_cfg))
+    return concat(parts)
+
+
+def check_pairs_config(cfg) -> None:
+    """The pairs settings of conf/localize.yaml (split, choose_on, views per goal; square images)."""
+    for key in ("split", "choose_on"):
+        if cfg[key] not in SPLITS:
+            raise IgnavError(f"{key} must be one of {', '.join(SPLITS)}, got {cfg[key]!r}")
+    for key in ("views_per_goal", "choose_views_per_goal"):
+        v = cfg[key]
+        if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
+            raise IgnavError(f"{key} must be an integer >= 1, got {v!r}")
+    if cfg.sim.width != cfg.sim.height:
+        raise IgnavError("the pairs need square images: set sim.width == sim.height")

@@ -255,7 +255,7 @@ BAD = [
         "model.inputs=[goal_pose,gps]",
         "model.inputs=[goal_pose, gps] is not valid (per-step extra policy inputs; []: none (the "
         "paper's model)): unknown input 'gps'; choose from goal_pose | goal_pose_in_view | "
-        "goal_bearing_in_view | goal_in_view | goal_overlap | collided, "
+        "goal_bearing_in_view | goal_in_view | goal_overlap | collided | goal_estimate | goal_tracked, "
         "e.g. model.inputs=[goal_pose]",
     ),
     ("train", "model.inputs=goal_pose", "model.inputs=goal_pose is not valid"),

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import sys
 
+import ignav.schema  # noqa: F401  (registers the structured groups before composing)
 from ignav.errors import IgnavError, exit_on_error
 from ignav.localize import localizer_from_config
 from ignav.localize.geometric import fit_in_view_weights

@@ -42,10 +42,13 @@ STEP_INPUT_DIMS = {
     "goal_tracked": 8,
 }
 STEP_INPUTS = tuple(STEP_INPUT_DIMS)
+# The inputs a camera computes (a goal localiser and its tracker), never an env's sensor.
+CAMERA_INPUTS = ("goal_estimate", "goal_tracked")
 
 __all__ = [
     "ACTION_NAMES",
     "BOS",
+    "CAMERA_INPUTS",
     "DIFFICULTIES",
     "GROUPS",
     "MOVE_FORWARD",

@@ -20,7 +20,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from ignav.errors import IgnavError
-from ignav.task import ACTION_NAMES, NUM_ACTIONS, STEP_INPUT_DIMS, STOP
+from ignav.task import ACTION_NAMES, CAMERA_INPUTS, NUM_ACTIONS, STEP_INPUT_DIMS, STOP
 
 GRIDHOUSE = "ignav.sim.env.GridHouseEnv"
 OBSERVATION_KEYS = ("rgb", "goal_rgb")  # uint8 [H, W, 3]: the agent's view, the goal image
@@ -149,6 +149,10 @@ def _info_problems(info, where: str) -> list[str]:
     return out
 
 
+# The inputs an env's `step_inputs` sensor gives: all but those a camera computes (the agent's).
+SIM_INPUTS = tuple(n for n in STEP_INPUT_DIMS if n not in CAMERA_INPUTS)
+
+
 def _sensor_problems(env, where: str, inputs: Sequence[str]) -> list[str]:
     out = []
     kinds = {
@@ -179,7 +183,7 @@ def _sensor_problems(env, where: str, inputs: Sequence[str]) -> list[str]:
 
 
 def conformance_problems(
-    make: Callable[[], Any], episodes: Sequence, inputs: Sequence[str] = tuple(STEP_INPUT_DIMS)
+    make: Callable[[], Any], episodes: Sequence, inputs: Sequence[str] = SIM_INPUTS
 ) -> list[str]:
     """What breaks the protocol when an env from `make()` runs its own expert through `episodes`
     (empty: it conforms). Checked: the attributes, the observation and info keys and types after

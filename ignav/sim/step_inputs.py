@@ -41,7 +41,7 @@ import numpy as np
 from ignav.errors import IgnavError
 from ignav.sim.visibility import goal_overlap, overlap_seen
 from ignav.sim.visibility import in_view as goal_in_view
-from ignav.task import STEP_INPUT_DIMS, STEP_INPUTS
+from ignav.task import CAMERA_INPUTS, STEP_INPUT_DIMS, STEP_INPUTS
 
 # The inputs that carry the goal's bearing, with the offsets of their (x, y) pairs that turn with it
 # (`turn_goal_bearing`), and those that need the in-view bit of each step.
@@ -55,8 +55,6 @@ IN_VIEW_COLUMNS = {
 }
 IN_VIEW_INPUTS = tuple(IN_VIEW_COLUMNS)
 GOAL_INPUTS = ("goal_pose", *IN_VIEW_INPUTS)  # computed from the agent's pose and its goal
-# The inputs a camera computes, not the simulator: the env's `step_inputs` sensor refuses them.
-CAMERA_INPUTS = ("goal_estimate", "goal_tracked")
 GOAL_POSE_SCALE = 5.0  # metres: the hard episodes' goals lie within 10 m, so values stay O(1)
 
 

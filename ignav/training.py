@@ -27,8 +27,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 
 from ignav.errors import IgnavError
 from ignav.report.hint import report_command
-from ignav.sim.step_inputs import CAMERA_INPUTS
-from ignav.task import SPLITS
+from ignav.task import CAMERA_INPUTS, SPLITS
 from ignav.utils.console import quiet_lightning
 from ignav.utils.instantiate import (
     check_trainer_config,

@@ -124,7 +124,7 @@ def test_unknown_or_repeated_input_names_are_one_clear_error():
         check_step_inputs(["gps"], "eval.inputs")
     with pytest.raises(IgnavError, match="twice"):
         check_step_inputs(["collided", "collided"])
-    assert step_input_dim(list(STEP_INPUT_DIMS)) == sum(STEP_INPUT_DIMS.values()) == 21
+    assert step_input_dim(list(STEP_INPUT_DIMS)) == sum(STEP_INPUT_DIMS.values()) == 34
 
 
 def test_env_inputs_follow_the_env_state_and_its_last_collision():

@@ -1,7 +1,7 @@
 """Which part of a camera-only tracker run failed: the fix rate along the walk, the tracker's error,
 and the stops (issue 35's replay figures).
 
-    python experiments/tracking/diagnose.py RUN [RUN ...] --out OUT_PREFIX
+    python experiments/tracking/diagnose.py [LABEL=]RUN [[LABEL=]RUN ...] --out OUT_PREFIX
 
 RUN is an `ignav.evaluate` folder of an agent with a goal tracker (`eval.goal_source=tracker` or
 `eval.stop=tracking`, default `eval.tracking` settings). Each episode is stepped again through its
@@ -132,8 +132,8 @@ def main() -> None:
     args = parser.parse_args()
     rows, lines = [], ["# Camera-only tracker runs: where they fail", ""]
     plots = {}
-    for run_dir in args.runs:
-        name = Path(run_dir).name
+    for arg in args.runs:
+        name, run_dir = arg.split("=", 1) if "=" in arg else (Path(arg).name, arg)
         steps, episodes = trace(run_dir)
         b = bucket_rows(name, steps)
         rows += b

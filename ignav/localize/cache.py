@@ -83,6 +83,7 @@ def frame_estimates(store_path, localizer: Localizer, progress: bool = True) -> 
         "store_fingerprint": store.attrs.get("fingerprint"),
         "num_frames": int(n),
     }
+    manifest = json.loads(json.dumps(manifest, sort_keys=True, default=str))  # as it reads back
     if final.exists() and meta.exists() and json.loads(meta.read_text()) == manifest:
         values = np.load(final)
         if values.shape == (n, len(FIELDS)):

@@ -91,13 +91,18 @@ def test_replay_steps_each_episode_as_a_tracker_would_online():
         start += length
 
 
+@dataclass(frozen=True)
+class _Settings:
+    weights: tuple = (0.5, -1.0)  # a tuple reads back from JSON as a list: still the same cache
+
+
 @dataclass
 class _Counting:
-    """A localiser that says the frame index's parity, and counts the pairs it was shown."""
+    """A localiser that says each view's mean brightness, and counts the pairs it was shown."""
 
     name: str = "counting"
     camera: Camera = field(default_factory=Camera)
-    config: dict | None = None
+    config: _Settings = field(default_factory=_Settings)
     pairs: int = 0
     fail_after: int | None = None
 

@@ -135,3 +135,14 @@ def test_tiny_run_from_the_command_line_writes_one_json(tmp_path):
     assert summary["train_batch"] == 16
     assert st["features"]["result"]["encoder"].startswith("tiny.")
     assert st["train"]["result"]["encoder"] == "tiny"
+
+
+def test_the_tracking_bench_times_rollouts_with_and_without_the_localiser():
+    from ignav.bench import tracking
+
+    result = tracking.run(quick=True, batch=2)
+    assert result["batch"] == 2
+    assert result["steps_per_s_without_localizer"] > 0 and result["steps_per_s_with_localizer"] > 0
+    assert result["ratio"] == pytest.approx(
+        result["steps_per_s_with_localizer"] / result["steps_per_s_without_localizer"]
+    )

@@ -13,7 +13,7 @@ import sys
 
 from ignav.errors import IgnavError, exit_on_error
 
-NAMES = ("sim", "features", "train", "rollout", "pretrain", "localize", "all")
+NAMES = ("sim", "features", "train", "rollout", "pretrain", "localize", "tracking", "all")
 CONTEXT_BENCHES = ("train", "rollout")  # the benchmarks with a --context option
 
 

@@ -75,17 +75,23 @@ def _episodes(n: int) -> list:
 
 
 def _measure(
-    module, episodes: list, batch: int, steps: int, step_limit: int, warm: int = 0
+    module,
+    episodes: list,
+    batch: int,
+    steps: int,
+    step_limit: int,
+    warm: int = 0,
+    eval_cfg: dict | None = None,
 ) -> dict:
     """Steady-state throughput: `steps` batched steps with every slot busy (finished slots refill),
-    timed after `warm` untimed steps."""
+    timed after `warm` untimed steps; `eval_cfg`: the agent's `eval` settings (default k=2)."""
     from ignav.agent import Agent, eval_settings
     from ignav.eval.rollout import episode_seed, make_env_factory
 
     limits = dict.fromkeys(DIFFICULTIES, step_limit)
     make_env = make_env_factory({"step_limits": limits})
     envs = [make_env() for _ in range(batch)]
-    agent = Agent.from_config(eval_settings(k=2), module)
+    agent = Agent.from_config(eval_cfg or eval_settings(k=2), module)
     # Enough episodes for the worst case, every slot ending its episode at every step (warm-up
     # steps included): the batch's first episodes plus one per slot and step.
     queue = iter(episodes * (1 + ((warm + steps + 1) * batch) // max(len(episodes), 1)))

@@ -45,7 +45,7 @@ def main() -> None:
     out = Path(sys.argv[1])
     rows = []
     for arg in sys.argv[2:]:
-        label, runs = arg.split("=", 1)
+        label, runs = arg.rsplit("=", 1)  # a label may hold "=", a run folder does not
         rows.append(row(label, runs.split(",")))
     out.parent.mkdir(parents=True, exist_ok=True)
     with open(out.with_suffix(".csv"), "w", newline="") as f:

@@ -27,6 +27,19 @@ from ignav.io import atomic_file
 log = logging.getLogger(__name__)
 
 
+def camera_notes(cfg, agents) -> list[str]:
+    """Lines every table of this evaluation carries: where a learned row's goal inputs came from
+    when the camera, not the simulator, gave them (`eval.goal_source=tracker`)."""
+    learned = [label for label, agent, _ in agents if getattr(agent, "goal_source", None)]
+    if not learned:
+        return []
+    return [
+        f"{', '.join(learned)}: camera only at test. Every goal input came from the goal tracker "
+        f"(eval.goal_source=tracker, localiser {cfg.eval.tracking.localizer}), not the "
+        "simulator; the policy was trained with the privileged pose."
+    ]
+
+
 def evaluate(cfg, output_dir, overrides: list[str] | None = None) -> dict[str, Any]:
     """Run every configured agent on the episodes, write tables, pictures and per-episode lines."""
     out = Path(output_dir)
@@ -84,6 +97,8 @@ def evaluate(cfg, output_dir, overrides: list[str] | None = None) -> dict[str, A
         "batch_size": int(online.batch_size),
         "agent_steps_per_s": speed,
         "agent_wall_s": elapsed,
+        "goal_source": cfg.eval.get("goal_source"),
+        "notes": camera_notes(cfg, agents),
     }
     files = write_results(out, summaries, records, extra)
     # The resolved config beside the results (as a train run keeps its own): the report reads the

@@ -139,9 +139,13 @@ def detail_markdown(label: str, rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def full_markdown(summaries: Mapping[str, list[dict]], title: str = "Online evaluation") -> str:
-    """The Table 2 layout followed by one detailed table per agent."""
-    parts = [f"# {title}", "", table2_markdown(summaries), ""]
+def full_markdown(
+    summaries: Mapping[str, list[dict]], title: str = "Online evaluation", notes=()
+) -> str:
+    """The Table 2 layout followed by one detailed table per agent; `notes`: lines under the
+    title (what the rows' inputs were, e.g. camera only at test)."""
+    parts = [f"# {title}", "", *[f"> {n}" for n in notes], *([""] if notes else [])]
+    parts += [table2_markdown(summaries), ""]
     for label, rows in summaries.items():
         parts += [detail_markdown(label, rows), ""]
     return "\n".join(parts)
@@ -191,7 +195,7 @@ def write_results(
     out.mkdir(parents=True, exist_ok=True)
     md = out / "results.md"
     with atomic_file(md) as tmp:
-        tmp.write_text(full_markdown(summaries) + "\n")
+        tmp.write_text(full_markdown(summaries, notes=(extra or {}).get("notes") or ()) + "\n")
     summary = out / "summary.json"
     with atomic_file(summary) as tmp:
         tmp.write_text(json.dumps({"agents": summaries, **(extra or {})}, indent=1, default=str))

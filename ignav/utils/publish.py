@@ -18,7 +18,7 @@ def print_and_log(
     """Print the tables and log metrics, tables and pictures to the configured loggers (`config`:
     the run config W&B records, `ignav.utils.instantiate.logged_config`)."""
     summaries = result["summaries"]
-    print(full_markdown(summaries, title))
+    print(full_markdown(summaries, title, result.get("notes") or ()))
     print(f"results: {result['files']['markdown'].parent}")
     for logger in make_loggers(
         logger_cfg, run_dir, job_type=job_type, config=config, verbose=verbose

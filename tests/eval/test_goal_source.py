@@ -129,3 +129,23 @@ def test_evaluate_follows_a_runs_camera_only_test_unless_the_command_line_says(t
     cfg = composed()
     assert follow_checkpoint_eval(cfg, []) == []  # not a camera-only test recipe: as composed
     assert cfg.eval.tracking.radius == 0.75
+
+
+def test_every_table_of_a_tracker_run_says_it_is_camera_only(pose_in_view):
+    from omegaconf import OmegaConf
+
+    from ignav.eval.online import camera_notes
+    from ignav.eval.tables import full_markdown
+
+    cfg = OmegaConf.create(
+        {"eval": {"goal_source": "tracker", "tracking": {"localizer": "geometric"}}}
+    )
+    cam = Agent.from_config({"goal_source": "tracker"}, pose_in_view, name="ours")
+    sim = Agent.from_config({}, pose_in_view, name="sim")
+    notes = camera_notes(cfg, [("ours", cam, None), ("sim", sim, None)])
+    assert len(notes) == 1 and notes[0].startswith("ours: camera only at test")
+    assert "localiser geometric" in notes[0]
+    assert camera_notes(cfg, [("sim", sim, None)]) == []
+    lines = full_markdown({}, notes=notes).splitlines()
+    assert lines[0] == "# Online evaluation" and lines[2] == f"> {notes[0]}"
+    assert "camera only" not in full_markdown({})

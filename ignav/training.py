@@ -177,7 +177,7 @@ def run(cfg: DictConfig) -> dict:
     # goal-distance head's targets when it has one.
     kw = {"goal_distance": True} if model.distance_weight > 0 else {}
     if set(CAMERA_INPUTS) & set(model.inputs):  # the localiser's settings, checked again online
-        model.hparams["localizer_key"] = goal_estimate_key(model.localizer)
+        model.hparams["localizer_key"] = localizer_key(model.localizer)
     datamodule = make_datamodule(
         cfg.datamodule,
         encoder_key=model.encoder.key,
@@ -291,27 +291,25 @@ def make_datamodule(
     return instantiate(dm_cfg, encoder_key=encoder_key, inputs=inputs, **kwargs)
 
 
-def goal_estimate_key(localizer: str | None) -> str:
+def localizer_key(localizer: str) -> str:
     """The cache key of the named localiser's settings (ignav.localize.cache.settings_key)."""
-    from ignav.localize.cache import build_named, localizer_settings, settings_key
+    from ignav.localize import build_localizer
+    from ignav.localize.cache import localizer_settings, settings_key
 
-    if not localizer:
-        raise IgnavError(
-            "model.inputs=[goal_estimate] needs model.localizer (geometric or learned)"
-        )
-    return settings_key(localizer_settings(build_named(localizer)))
+    return settings_key(localizer_settings(build_localizer(localizer)))
 
 
 def camera_input_frames(data_dir, localizer: str | None, names) -> dict[str, dict]:
     """{split: {input: float32 [N, width]}}: the camera inputs `names` of every frame of each
     split's store under `data_dir`, from the named localiser's answers (ignav.localize.cache:
     computed once, then cached) and, for `goal_tracked`, its tracker along each episode."""
-    from ignav.localize.cache import build_named, frame_estimates
+    from ignav.localize import build_localizer
+    from ignav.localize.cache import frame_estimates
     from ignav.localize.inputs import frame_camera_rows
 
     if not localizer:
         raise IgnavError(f"model.inputs={list(names)} needs model.localizer (geometric or learned)")
-    built = build_named(localizer)
+    built = build_localizer(str(localizer))
     out = {}
     for split in SPLITS:
         path = Path(data_dir) / f"{split}.zarr"

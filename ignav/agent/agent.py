@@ -210,7 +210,7 @@ class Agent:
                     "to use the checkpoint's own inputs"
                 )
         goal_source = ev.goal_source
-        camera = _camera_inputs_problem(ev, inputs, goal_source, name)
+        camera = _camera_inputs(ev, inputs, goal_source, name)
         locator = LocatorErrors(
             [n for n in inputs if n not in camera],
             ev.bearing_noise_deg,
@@ -527,7 +527,7 @@ class Tracking:
             self.last[s] = (int(a), img)
 
 
-def _camera_inputs_problem(ev, inputs, goal_source, name: str) -> list[str]:
+def _camera_inputs(ev, inputs, goal_source, name: str) -> list[str]:
     """The inputs the agent will compute from the camera; IgnavError (one line) where
     `eval.goal_source` cannot apply to this checkpoint or these settings."""
     if goal_source not in GOAL_SOURCES:

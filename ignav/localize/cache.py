@@ -27,7 +27,6 @@ from tqdm import tqdm
 
 from ignav.data.store import TrajectoryStore
 from ignav.io import atomic_file
-from ignav.localize import build_localizer
 from ignav.localize.base import GoalEstimate, Localizer
 
 BLOCK = 512  # frames per saved block: a rerun after an interruption loses at most one
@@ -59,11 +58,6 @@ def settings_key(settings: dict) -> str:
     """`<name>-<hash>`: the cache key of a localiser's settings."""
     blob = json.dumps(settings, sort_keys=True, default=str).encode()
     return f"{settings['name']}-{hashlib.sha1(blob).hexdigest()[:10]}"
-
-
-def build_named(name: str) -> Localizer:
-    """The localiser a policy's `model.localizer` names (its default settings)."""
-    return build_localizer(str(name))
 
 
 def frame_estimates(store_path, localizer: Localizer, progress: bool = True) -> GoalEstimate:

@@ -157,11 +157,7 @@ class Agent:
         self.policy = module.policy
         self.inputs = list(inputs or [])
         # The inputs the agent computes from the camera; the env's sensor gives the others.
-        self.camera_inputs = [
-            n
-            for n in self.inputs
-            if n in CAMERA_INPUTS or (goal_source == "tracker" and n in GOAL_INPUTS)
-        ]
+        self.camera_inputs = camera_inputs(self.inputs, goal_source)
         self.env_inputs = [n for n in self.inputs if n not in self.camera_inputs]
         self.locator = locator or LocatorErrors(self.env_inputs, who=name)
         self.probe, self.probe_threshold = probe, float(probe_threshold)
@@ -210,7 +206,8 @@ class Agent:
                     "to use the checkpoint's own inputs"
                 )
         goal_source = ev.goal_source
-        camera = _camera_inputs(ev, inputs, goal_source, name)
+        _check_goal_source(ev, inputs, name)
+        camera = camera_inputs(inputs, goal_source)
         locator = LocatorErrors(
             [n for n in inputs if n not in camera],
             ev.bearing_noise_deg,
@@ -517,19 +514,25 @@ class Tracking:
 
     def goal(self, slots):
         """The tracked goal (a GoalEstimate) of each slot of `slots`."""
-        from ignav.localize.base import GoalEstimate
-
-        goal, idx = self.tracker.goal(), np.asarray(slots, np.int64)
-        return GoalEstimate(**{f: getattr(goal, f)[idx] for f in GoalEstimate.__dataclass_fields__})
+        return self.tracker.goal().take(np.asarray(slots, np.int64))
 
     def took(self, slots, actions, images) -> None:
         for s, a, img in zip(slots, actions, images, strict=True):
             self.last[s] = (int(a), img)
 
 
-def _camera_inputs(ev, inputs, goal_source, name: str) -> list[str]:
-    """The inputs the agent will compute from the camera; IgnavError (one line) where
-    `eval.goal_source` cannot apply to this checkpoint or these settings."""
+def camera_inputs(inputs, goal_source) -> list[str]:
+    """The inputs of `inputs` the agent computes from the camera: `CAMERA_INPUTS`, and with
+    `goal_source=tracker` the goal inputs too (the env's sensor gives the others)."""
+    return [
+        n for n in inputs if n in CAMERA_INPUTS or (goal_source == "tracker" and n in GOAL_INPUTS)
+    ]
+
+
+def _check_goal_source(ev, inputs, name: str) -> None:
+    """IgnavError (one line) where `eval.goal_source` cannot apply to this checkpoint or these
+    settings."""
+    goal_source = ev.goal_source
     if goal_source not in GOAL_SOURCES:
         raise IgnavError(
             f"eval.goal_source={goal_source!r}: choose null (each goal input from its own "
@@ -556,8 +559,6 @@ def _camera_inputs(ev, inputs, goal_source, name: str) -> list[str]:
                 f"{name}: eval.goal_source=tracker takes the goal inputs from the tracker, so "
                 f"{what} has nothing to act on; leave it at its default"
             )
-        camera += goal
-    return camera
 
 
 def _tracking(settings: dict, module, inputs, stop: bool, who: str) -> Tracking:

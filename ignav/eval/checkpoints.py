@@ -140,6 +140,16 @@ def explicit_data(overrides) -> bool:
     return any(k == "data" or k.startswith("data.") or k.startswith("data/") for k in keys)
 
 
+def learned_checkpoints(cfg) -> list:
+    """The checkpoints (run dirs or files) of an evaluate config's learned rows: `ckpts`' values,
+    or `ckpt_path` for `agent=learned`."""
+    ckpts = cfg.get("ckpts") or {}
+    paths = list(ckpts.values()) if isinstance(ckpts, Mapping) and ckpts else []
+    if not paths and cfg.get("agent", "learned") == "learned" and cfg.get("ckpt_path"):
+        paths = [cfg.ckpt_path]
+    return paths
+
+
 def follow_checkpoint_data(cfg, overrides) -> str | None:
     """Evaluate on the dataset the checkpoints were trained on, unless the command line names one.
 
@@ -151,10 +161,7 @@ def follow_checkpoint_data(cfg, overrides) -> str | None:
 
     if explicit_data(overrides):
         return None
-    ckpts = cfg.get("ckpts") or {}
-    paths = list(ckpts.values()) if isinstance(ckpts, Mapping) and ckpts else []
-    if not paths and cfg.get("agent", "learned") == "learned" and cfg.get("ckpt_path"):
-        paths = [cfg.ckpt_path]
+    paths = learned_checkpoints(cfg)
     specs = {}
     for path in paths:
         saved = run_config_file(path)
@@ -190,10 +197,7 @@ def follow_checkpoint_eval(cfg, overrides) -> list[str]:
     composed. Returns the settings followed, as `key=value` strings."""
     from omegaconf import open_dict
 
-    ckpts = cfg.get("ckpts") or {}
-    paths = list(ckpts.values()) if isinstance(ckpts, Mapping) and ckpts else []
-    if not paths and cfg.get("agent", "learned") == "learned" and cfg.get("ckpt_path"):
-        paths = [cfg.ckpt_path]
+    paths = learned_checkpoints(cfg)
     saved = []
     for path in paths:
         file = run_config_file(path)

@@ -77,6 +77,12 @@ class GoalEstimate:
     def __len__(self) -> int:
         return len(self.in_view)
 
+    def take(self, idx) -> GoalEstimate:
+        """The rows `idx` (indices or a mask) of every field."""
+        return GoalEstimate(
+            **{f: np.asarray(getattr(self, f))[idx] for f in GoalEstimate.__dataclass_fields__}
+        )
+
 
 @runtime_checkable
 class Localizer(Protocol):

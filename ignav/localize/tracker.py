@@ -179,16 +179,8 @@ def replay(
         frame = starts[live] + t
         if t > 0:
             tracker.move(actions[frame - 1], collided[frame - 1], live)
-        tracker.update(
-            GoalEstimate(
-                **{
-                    f: np.asarray(getattr(estimates, f))[frame]
-                    for f in GoalEstimate.__dataclass_fields__
-                }
-            ),
-            live,
-        )
-        goal = tracker.goal()
+        tracker.update(estimates.take(frame), live)
+        goal = tracker.goal().take(live)
         for f in out:
-            out[f][frame] = getattr(goal, f)[live]
+            out[f][frame] = getattr(goal, f)
     return GoalEstimate(**out)

@@ -45,14 +45,13 @@ def fresh_run_dir(default: str) -> str:
 def run_dir_of(ckpt_path, default: str) -> str:
     """hydra.run.dir: the run directory of `<run>` or `<run>/checkpoints/x.ckpt`, else `default`
     (`fresh_run_dir`: two runs started in the same second get two directories)."""
-    if ckpt_path in (None, "", "null"):
-        return fresh_run_dir(default) if default else default
-    path = Path(str(ckpt_path)).expanduser().resolve()
-    run = (
-        path if path.is_dir() else path.parent.parent
-    )  # a run directory, or <run>/checkpoints/x.ckpt
-    if (run / "config.yaml").is_file():
-        return str(run)
+    if ckpt_path not in (None, "", "null"):
+        path = Path(str(ckpt_path)).expanduser().resolve()
+        run = (
+            path if path.is_dir() else path.parent.parent
+        )  # a run dir, or <run>/checkpoints/x.ckpt
+        if (run / "config.yaml").is_file():
+            return str(run)
     return fresh_run_dir(default) if default else default
 
 

@@ -13,6 +13,7 @@ defaults:
   - logger: wandb
   - trainer: default
   - eval: default
+  - goal: tracker     # privileged training, camera-only test; goal=image: the goal image only
   - hydra: default
   - optional local: default
 

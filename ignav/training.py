@@ -39,7 +39,8 @@ from ignav.utils.instantiate import (
 )
 
 GROUPS = (
-    "paths", "sim", "data", "datamodule", "encoder", "model", "callbacks", "logger", "trainer", "eval"
+    "paths", "sim", "data", "datamodule", "encoder", "model", "callbacks", "logger", "trainer", "eval",
+    "goal",
 )  # fmt: skip
 
 

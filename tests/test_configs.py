@@ -12,7 +12,7 @@ import ignav.utils.run_dirs  # noqa: F401  (registers the run-directory resolver
 CONF = Path(__file__).parents[1] / "conf"
 APPS = ("train", "evaluate", "collect", "features")
 TRAIN_GROUPS = (
-    "model", "trainer", "logger", "callbacks", "eval", "data", "datamodule", "encoder"
+    "model", "trainer", "logger", "callbacks", "eval", "data", "datamodule", "encoder", "goal"
 )  # fmt: skip
 # The experiments each app accepts with `+experiment=<name>`: evaluate has no model or encoder
 # group, so only experiments that change no group reach it.
@@ -126,6 +126,33 @@ def test_defaults_are_the_quickstart_and_paper_is_the_paper():
     assert _compose(["+experiment=baseline_gru"]).model.policy._target_.endswith("BCGRU")
     assert _compose(["+experiment=smoke"]).datamodule.batch_size == 4
     assert list(_compose(["+experiment=privileged_in_view"]).model.inputs) == ["goal_pose_in_view"]
+
+
+def _goal(cfg) -> tuple:
+    return list(cfg.model.inputs), cfg.eval.goal_source, cfg.eval.stop
+
+
+TRACKER = (["goal_pose_in_view"], "tracker", "tracking")  # privileged train, camera-only test
+IMAGE = ([], None, "sample")  # the goal image only, the policy's own STOP
+
+
+def test_the_default_trains_privileged_and_tests_on_the_tracker_and_goal_image_is_the_image_alone():
+    assert _goal(_compose()) == TRACKER
+    assert _goal(_compose(["+experiment=quickstart"])) == TRACKER
+    assert _goal(_compose(["+experiment=privileged_tracker"])) == TRACKER
+    assert _goal(_compose(["goal=image"])) == IMAGE
+    # sweeps and the GRU baseline are the default recipe with one thing changed
+    for name in ("ablate_topk", "ablate_context", "memory", "baseline_gru"):
+        assert _goal(_compose([f"+experiment={name}"])) == TRACKER, name
+    # the image path's experiments, and those that set their own inputs, name goal=image
+    for name in ("smoke", "paper", "quickstart_tiny", "e2e_fused_cnn", "features_fused_cnn"):
+        assert _goal(_compose([f"+experiment={name}"])) == IMAGE, name
+    assert _goal(_compose(["+experiment=privileged"])) == (["goal_pose"], None, "sample")
+    assert _goal(_compose(["+experiment=bump_sensor"])) == (["collided"], None, "sample")
+    assert _goal(_compose(["+experiment=camera_tracked"])) == (["goal_tracked"], None, "tracking")
+    # the command line's goal= wins over an experiment's
+    assert _goal(_compose(["+experiment=privileged_tracker", "goal=image"])) == IMAGE
+    assert _goal(_compose(["+experiment=smoke", "goal=tracker"])) == TRACKER
 
 
 @pytest.mark.parametrize(

@@ -47,7 +47,11 @@ def test_the_eval_group_is_the_dataclass_alone(app):
     assert not (CONF / "eval").exists()
     assert "default.yaml" in ConfigStore.instance().repo["eval"]
     cfg = _compose(app)
-    assert OmegaConf.to_container(cfg.eval) == dataclasses.asdict(EvalConfig())
+    expected = dataclasses.asdict(EvalConfig())
+    if app == "train":  # the goal group's default (conf/goal/tracker.yaml) sets its eval keys
+        expected.update(OmegaConf.to_container(OmegaConf.load(CONF / "goal" / "tracker.yaml").eval))
+        assert expected["goal_source"] == "tracker" and expected["stop"] == "tracking"
+    assert OmegaConf.to_container(cfg.eval) == expected
     # Every leaf has its rule, or the library that takes it checks it (sampling: TopKSampling's
     # message), and says what it means.
     keys = [r.key for r in rules_of(EvalConfig, "eval")]

@@ -4,6 +4,8 @@
 # image, view) and the agent's own moves, replayed along the stored episodes in training), and
 # STOPs where the tracker holds the goal within reach (eval.stop=tracking). Training first caches
 # the localiser's answer for every frame (<data.dir>/goal_estimates/). Findings: experiments/tracking/.
+defaults:
+  - override /goal: image
 model:
   inputs: [goal_tracked]
 eval:

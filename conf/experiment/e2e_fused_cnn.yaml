@@ -3,6 +3,7 @@
 # views: `python -m ignav.train +experiment=e2e_fused_cnn [data=study ...]`. Batches carry images
 # (held in memory at the encoder's size), not cached features; checkpoints hold the encoder.
 defaults:
+  - override /goal: image
   - override /encoder: fused_cnn
 experiment_name: e2e_fused_cnn
 encoder:

@@ -2,6 +2,7 @@
 # The paper's settings: frozen DINOv2 ViT-B/14-reg (pretrained weights from the local HF cache),
 # L=12/H=8/d=384 decoder, T=8, batch 16, 20 epochs, AdamW 1e-4 / wd 0.01, top-k sampling k=2.
 defaults:
+  - override /goal: image
   - override /data: paper
   - override /encoder: dinov2_vitb14_reg
   - override /model: transformer

@@ -4,6 +4,8 @@
 # rollout. Same data, training and rollout as the plain policy; it should succeed almost always
 # online, else the training or rollout loop has a defect. On the study data:
 #   python -m ignav.train +experiment=privileged data=study datamodule.batch_size=32
+defaults:
+  - override /goal: image
 model:
   inputs: [goal_pose]
 experiment_name: privileged

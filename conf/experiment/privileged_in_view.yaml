@@ -5,6 +5,8 @@
 # (ignav.sim.step_inputs.goal_pose_in_view). It bounds what an encoder that locates a visible goal
 # perfectly would buy; out of view the policy has its camera only. On the study data:
 #   python -m ignav.train +experiment=privileged_in_view data=study datamodule.batch_size=32
+defaults:
+  - override /goal: image
 model:
   inputs: [goal_pose_in_view]
 experiment_name: privileged_in_view

@@ -5,9 +5,6 @@
 # geometric localiser's fixes and the agent's own moves), with the tracker's stop
 # (eval.stop=tracking). `python -m ignav.evaluate ckpt_path=<run>` follows these eval settings
 # (ignav.eval.checkpoints.follow_checkpoint_eval). Findings: experiments/tracking/.
-model:
-  inputs: [goal_pose_in_view]
-eval:
-  goal_source: tracker
-  stop: tracking
+defaults:
+  - override /goal: tracker
 experiment_name: privileged_tracker

@@ -3,6 +3,7 @@
 # per-image encoder fused late with the goal token) with the seeded random `tiny` encoder.
 # `python -m ignav.train +experiment=quickstart_tiny`.
 defaults:
+  - override /goal: image
   - override /data: quickstart
   - override /encoder: tiny
   - override /model: transformer_small

@@ -1,6 +1,7 @@
 # @package _global_
 # Seconds: the smoke dataset, the tiny encoder, a 2-layer 32-wide decoder, 2 short epochs.
 defaults:
+  - override /goal: image
   - override /data: smoke
   - override /encoder: tiny
   - override /model: transformer_tiny

@@ -11,7 +11,7 @@ DATA=${DATA:-study_tinypt}
 ENCO=("encoder=${ENCODER:-tiny}" encoder.pretrained=true "encoder.weights=$ENC")
 python -m ignav.features data=study "data.name=$DATA" "${ENCO[@]}" hydra.run.dir="$RUN/features"
 [ -f "$RUN/train/checkpoints/last.ckpt" ] || python -m ignav.train data=study "data.name=$DATA" \
-  "${ENCO[@]}" model=transformer_small datamodule.batch_size=32 logger=csv build_data=false \
+  "${ENCO[@]}" goal=image model=transformer_small datamodule.batch_size=32 logger=csv build_data=false \
   trainer.max_epochs=20 hydra.run.dir="$RUN/train"
 for k in 1 2; do
   python -m ignav.evaluate data=study "data.name=$DATA" ckpt_path="$RUN/train" eval.sampling.k=$k \

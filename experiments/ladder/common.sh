@@ -9,7 +9,7 @@ mkdir -p "$O"; exec 9> "$O/.lock-$(basename "$0" .sh)"
 flock -n 9 || { echo "another $(basename "$0") is running (lock $O/.lock-$(basename "$0" .sh))"; exit 1; }
 PY="nice -n 5 python"
 D=$IGNAV_ROOT/data
-TRAIN="data=study model=transformer_small datamodule.batch_size=32 logger=csv build_data=false trainer.max_epochs=20 trainer.enable_progress_bar=false"
+TRAIN="data=study goal=image model=transformer_small datamodule.batch_size=32 logger=csv build_data=false trainer.max_epochs=20 trainer.enable_progress_bar=false"
 EVAL="data=study logger=none num_threads=1 progress=false video.num_episodes=0"
 FUSED="encoder=fused_cnn_gridhouse"
 # The rows: each adds one change to the row above (README.md, "The rows", says why r5 branches off).

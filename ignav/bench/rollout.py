@@ -2,8 +2,9 @@
 
 Runs the real rollout loop (ignav.eval.rollout) with a learned agent (the paper's decoder, L=12,
 d=384, random weights) over GridHouse test-scene episodes for 1, 8 and 32 parallel environments,
-with two encoders: `tiny` and ViT-S (dinov2_vits14_reg, random weights, bf16). The headline keys
-(steps_per_s, encoder_share, batch_speedup) are ViT-S's; the tiny encoder's figures and the share of
+with two encoders: `tiny` and ViT-S (dinov2_vits14_reg, random weights, bf16), on the goal image
+alone (`goal=image`; `python -m ignav.bench tracking` adds the localiser and tracker). The headline
+keys (steps_per_s, encoder_share, batch_speedup) are ViT-S's; the tiny encoder's figures and the share of
 time in simulation / encoding / decoding per encoder at each batch size are reported beside them.
 A step is one agent step (one env step). Figures are steady state: an episode ends at STOP or a short
 step limit and its slot is refilled at once, so every measured batched step has all slots busy. Each
@@ -54,7 +55,9 @@ def _module(overrides: list[str], device: str):
     from ignav import CONF_DIR
 
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        cfg = compose("train", overrides=["logger=none", "model=transformer", *overrides])
+        cfg = compose(
+            "train", overrides=["logger=none", "model=transformer", "goal=image", *overrides]
+        )
     torch.manual_seed(0)
     return instantiate(cfg.model).to(device).eval()
 

@@ -219,6 +219,7 @@ def _compose(encoder: str, T: int, extra: tuple[str, ...] = ()):
             "train",
             overrides=[
                 "model=transformer",  # the paper-size policy
+                "goal=image",  # the synthetic batches carry no step inputs
                 f"encoder={encoder}",
                 "encoder.pretrained=false",
                 "encoder.weights=null",

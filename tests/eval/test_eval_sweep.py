@@ -46,6 +46,9 @@ def test_ablate_topk_trains_once_then_evaluates_each_k(topk_run, tiny_data_dir):
         assert summary["sampling"]["k"] == k
         assert summary["episodes_file"] == str(tiny_data_dir / "test.json.gz")  # the test split
         assert summary["agents_spec"][0]["checkpoint"].startswith(str(run / "checkpoints"))
+        # the default recipe (goal=tracker): camera only at test, and the tables say so
+        assert summary["goal_source"] == "tracker" and summary["stop"] == "tracking"
+        assert any("camera only at test" in note for note in summary["notes"]), summary["notes"]
         assert f"online eval.sampling.k={k} ours: Success " in proc.stdout
     assert (sweep / "sweep.csv").is_file() and (sweep / "sweep_stops.png").is_file()
     assert f"eval_sweep_md : {sweep / 'sweep.md'}" in proc.stdout
@@ -67,7 +70,9 @@ def test_train_wandb_run_carries_the_resolved_config(topk_run, tiny_data_dir):
     config = read_offline_run(run)["config"]
     assert config["data"]["name"] == "smoke" and config["data"]["dir"] == str(tiny_data_dir)
     assert config["encoder"]["name"] == "tiny" and config["datamodule"]["batch_size"] == 4
-    assert config["eval"]["sampling"]["k"] == 2 and config["eval"]["stop"] == "sample"
+    assert config["eval"]["sampling"]["k"] == 2 and config["eval"]["stop"] == "tracking"
+    assert config["eval"]["goal_source"] == "tracker"  # the default goal=tracker
+    assert config["model"]["inputs"] == ["goal_pose_in_view"]
     assert config["seed"] == 0 and config["eval"]["online"]["seed"] == 0
     assert config["trainer"]["max_epochs"] == 1 and config["experiment_name"] == "ablate_topk"
     assert "hydra" not in config
@@ -87,7 +92,9 @@ def test_evaluate_follows_the_checkpoints_dataset(topk_run, tiny_data_dir, tmp_p
     saved = yaml.safe_load((tmp_path / "ev" / "config.yaml").read_text())
     assert saved["data"]["name"] == "smoke" and saved["task_name"] == "evaluate"
     config = read_offline_run(tmp_path / "ev")["config"]
-    assert config["data"]["name"] == "smoke" and config["eval"]["stop"] == "sample"
+    # it follows the run's eval.goal_source and eval.stop (the default goal=tracker)
+    assert config["data"]["name"] == "smoke" and config["eval"]["stop"] == "tracking"
+    assert config["eval"]["goal_source"] == "tracker"
     assert config["eval"]["online"]["seed"] == 0 and config["ckpt_path"] == str(run)
     assert config["checkpoint"]["ours"].startswith(str(run / "checkpoints"))
     assert config["train"]["encoder"]["name"] == "tiny" and config["train"]["seed"] == 0

@@ -133,6 +133,7 @@ def test_optimizer_and_epoch_schedule():
 def test_gru_model_trains_through_the_module():
     module = _module(
         "+experiment=baseline_gru",
+        "goal=image",  # the synthetic batch carries no step inputs
         "encoder=tiny",
         "model.policy.d_model=32",
         "model.policy.feature_hidden=32",

@@ -387,12 +387,13 @@ def rare_columns(depth, desc, alike_max, rare_max):
     for c in range(W):
         if depth[c] == depth[c]:
             n_valid += 1
+    dist = _desc_dists(desc, desc)
     for c in range(W):
         if depth[c] != depth[c]:
             continue
         alike = 0
         for c2 in range(W):
-            if depth[c2] == depth[c2] and _desc_dist(desc, c, desc, c2) <= alike_max:
+            if depth[c2] == depth[c2] and dist[c, c2] <= alike_max:
                 alike += 1
         rare[c] = alike <= rare_max * n_valid
     return rare
@@ -521,13 +522,46 @@ def _desc_dist(a, i, b, j):
 
 
 @numba.njit(cache=True)
+def _desc_dists(gdesc, vdesc):
+    """float64 [W, W]: `_desc_dist` of every goal column (rows) to every view column, computed
+    once per pair (the proposals and every motion's verification look them up)."""
+    n, D = vdesc.shape[0], vdesc.shape[1]
+    vt = np.ascontiguousarray(vdesc.T)  # [D, W]: the inner loop runs along view columns
+    v_ok = np.ones(n, np.bool_)
+    for j in range(n):
+        for k in range(D):
+            if vdesc[j, k] != vdesc[j, k]:
+                v_ok[j] = False
+    out = np.full((gdesc.shape[0], n), 1e9)
+    acc = np.empty(n)
+    for i in range(gdesc.shape[0]):
+        ok = True
+        for k in range(D):
+            if gdesc[i, k] != gdesc[i, k]:
+                ok = False
+        if not ok:
+            continue
+        acc[:] = 0.0
+        for k in range(D):  # the same sums, in the same order, as `_desc_dist`
+            x = gdesc[i, k]
+            for j in range(n):
+                acc[j] += abs(x - vt[k, j])
+        for j in range(n):
+            if v_ok[j]:
+                out[i, j] = acc[j] / D
+    return out
+
+
+@numba.njit(cache=True)
 def _verify(
-    th, tx, ty, gpts, gtang, gdesc, grare, vdepth, vdesc, focal, W, depth_tol, verify_max, inl_g,
+    th, tx, ty, gpts, gtang, grare, vdepth, dist, swap, focal, W, depth_tol, verify_max, inl_g,
     inl_v,
 ):  # fmt: skip
     """(agreements, contradictions, columns predicted in view, agreements at rare columns) of
     motion (th, tx, ty); fills the inlier column pairs. A goal wall that the motion turns away
-    from the view (the view would see its back) is a contradiction."""
+    from the view (the view would see its back) is a contradiction. `dist` holds the descriptor
+    distances (`_desc_dists`) of goal column k to view column j at [k, j], or at [j, k] when
+    `swap` (the inverse motion, view columns carried into the goal image)."""
     ct, st = math.cos(th), math.sin(th)
     n_in = 0
     n_con = 0
@@ -569,7 +603,7 @@ def _verify(
                 seen_near = True  # the view has a wall nearer than its depth range here
                 continue
             if abs(dv - px) <= tol:
-                d = _desc_dist(gdesc, k, vdesc, j)
+                d = dist[j, k] if swap else dist[k, j]
                 if d <= verify_max and d < best_d:
                     best = j
                     best_d = d
@@ -654,20 +688,22 @@ def _floor_check(th, tx, ty, fpts, fcol, vimg, vdepth, focal, cam_h, fog, agree_
 
 
 @numba.njit(cache=True)
-def _two_way(th, tx, ty, g, v, focal, W, depth_tol, verify_max, inl_g, inl_v, tmp_a, tmp_b):
+def _two_way(
+    th, tx, ty, g, v, dist, focal, W, depth_tol, verify_max, inl_g, inl_v, tmp_a, tmp_b
+):
     """Verify a motion both ways: goal columns moved into the view, and view columns moved into
     the goal image by the inverse motion. (goal->view agreements, total agreements, total
     contradictions, goal columns predicted in view, total agreements at rare columns); fills the
     goal->view inlier pairs."""
     n_in, n_con, n_vis, n_rare = _verify(
-        th, tx, ty, g[1], g[2], g[3], g[7], v[0], v[3], focal, W, depth_tol, verify_max,
+        th, tx, ty, g[1], g[2], g[7], v[0], dist, False, focal, W, depth_tol, verify_max,
         inl_g, inl_v,
     )  # fmt: skip
     ct, st = math.cos(th), math.sin(th)
     ix = -(ct * tx + st * ty)
     iy = -(-st * tx + ct * ty)
     m_in, m_con, _, m_rare = _verify(
-        -th, ix, iy, v[1], v[2], v[3], v[7], g[0], g[3], focal, W, depth_tol, verify_max,
+        -th, ix, iy, v[1], v[2], v[7], g[0], dist, True, focal, W, depth_tol, verify_max,
         tmp_a, tmp_b,
     )  # fmt: skip
     # Each camera must stand in the other's free space: not behind a wall the other one sees.
@@ -693,7 +729,7 @@ N_STATS = len(STATS)  # a plain int for the kernels
 
 
 @numba.njit(cache=True)
-def _motion_score(th, tx, ty, g, v, focal, W, p, inl_g, inl_v, tmp_a, tmp_b):
+def _motion_score(th, tx, ty, g, v, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_b):
     """float64 [len(STATS)] of a motion (second_score left 0). Score: agreements both ways, plus
     `rare_weight` per agreement at a rare column, minus contradictions, plus the floor term (the
     share of agreeing minus differing goal floor samples, scaled to the image width)."""
@@ -707,7 +743,7 @@ def _motion_score(th, tx, ty, g, v, focal, W, p, inl_g, inl_v, tmp_a, tmp_b):
         p[6],
     )
     n_in, both, con, n_vis, n_rare = _two_way(
-        th, tx, ty, g, v, focal, W, depth_tol, verify_max, inl_g, inl_v, tmp_a, tmp_b
+        th, tx, ty, g, v, dist, focal, W, depth_tol, verify_max, inl_g, inl_v, tmp_a, tmp_b
     )
     fl = 0.0
     if floor_w > 0 and g[4].shape[0] > 0:
@@ -748,6 +784,7 @@ def fit_pair(
     empty[9] = n_goal
     if n_goal < min_in:
         return empty
+    dist = _desc_dists(gdesc, vdesc)
     cand_j = np.empty(candidates, np.int64)
     cand_d = np.empty(candidates)
     # Proposals: every goal column with a wall direction, against its nearest view columns; the
@@ -762,7 +799,7 @@ def fit_pair(
         for j in range(W):
             if vtang[j, 0] != vtang[j, 0]:
                 continue
-            d = _desc_dist(gdesc, i, vdesc, j)
+            d = dist[i, j]
             if d > match_max or d >= cand_d[candidates - 1]:
                 continue
             q = candidates - 1
@@ -798,21 +835,22 @@ def fit_pair(
     best_h = 0
     for h in range(nh):
         scores[h] = _motion_score(
-            hyps[h, 0], hyps[h, 1], hyps[h, 2], g, v, focal, W, p, inl_g, inl_v, tmp_a, tmp_b
+            hyps[h, 0], hyps[h, 1], hyps[h, 2], g, v, dist, focal, W, p, inl_g, inl_v, tmp_a,
+            tmp_b,
         )[7]
         if scores[h] > scores[best_h]:
             best_h = h
     th, tx, ty = hyps[best_h, 0], hyps[best_h, 1], hyps[best_h, 2]
-    res = _motion_score(th, tx, ty, g, v, focal, W, p, inl_g, inl_v, tmp_a, tmp_b)
+    res = _motion_score(th, tx, ty, g, v, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_b)
     # Least-squares refinement on the inliers, kept while it lowers the score by at most
     # `refine_slack` (the count of agreeing columns is coarse; the least-squares fit is not).
     for _ in range(refine_iters):
         if res[0] < 3:
             break
         th2, tx2, ty2 = _procrustes(gpts, vpts, inl_g, inl_v, int(res[0]))
-        res2 = _motion_score(th2, tx2, ty2, g, v, focal, W, p, inl_g, inl_v, tmp_a, tmp_b)
+        res2 = _motion_score(th2, tx2, ty2, g, v, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_b)
         if res2[7] < res[7] - refine_slack * abs(res[7]):
-            res = _motion_score(th, tx, ty, g, v, focal, W, p, inl_g, inl_v, tmp_a, tmp_b)
+            res = _motion_score(th, tx, ty, g, v, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_b)
             break
         th, tx, ty, res = th2, tx2, ty2, res2
     # The best proposal that puts the goal somewhere else (> 0.75 m or 20 degrees away).

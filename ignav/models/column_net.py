@@ -67,15 +67,28 @@ class ColumnNet(nn.Module):
         self.out = nn.Conv1d(config.hidden, 2 + config.desc_dim, 1)
 
     def forward(self, images: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        x = images.permute(0, 3, 1, 2).float() * (1.0 / 255.0) - 0.5
-        if x.shape[2] != self.config.rows:
-            x = F.adaptive_avg_pool2d(x, (self.config.rows, x.shape[3]))
+        x = images.float() * (1.0 / 255.0) - 0.5  # [B, H, W, 3]
+        b, h, w, c = x.shape
+        rows = self.config.rows
+        if h != rows and h % rows == 0:
+            # Average each run of h // rows rows in place of adaptive_avg_pool2d: the same sums
+            # (bitwise equal for 2 rows), without the pooling kernel's slow strided path.
+            k = h // rows
+            x = x.view(b, rows, k, w, c)
+            pooled = x[:, :, 0]
+            for q in range(1, k):
+                pooled = pooled + x[:, :, q]
+            x = (pooled / k).permute(0, 3, 1, 2)  # channels-last strides, as the convs like
+        else:
+            x = x.permute(0, 3, 1, 2)
+            if h != rows:
+                x = F.adaptive_avg_pool2d(x, (rows, w))
         for conv in self.convs:
-            x = F.relu(conv(x))
+            x = F.relu(conv(x), inplace=True)
         b, c, h, w = x.shape
-        x = F.relu(self.fold(x.reshape(b, c * h, w)))
+        x = F.relu(self.fold(x.reshape(b, c * h, w)), inplace=True)
         for conv in self.columns:
-            x = x + F.relu(conv(x))
+            x = x + F.relu(conv(x), inplace=True)
         y = self.out(x)
         log_scale = y[:, 1].clamp(*LOG_SCALE_RANGE)
         return y[:, 0], log_scale, F.normalize(y[:, 2:], dim=1).transpose(1, 2)

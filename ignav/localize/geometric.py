@@ -688,9 +688,7 @@ def _floor_check(th, tx, ty, fpts, fcol, vimg, vdepth, focal, cam_h, fog, agree_
 
 
 @numba.njit(cache=True)
-def _two_way(
-    th, tx, ty, g, v, dist, focal, W, depth_tol, verify_max, inl_g, inl_v, tmp_a, tmp_b
-):
+def _two_way(th, tx, ty, g, v, dist, focal, W, depth_tol, verify_max, inl_g, inl_v, tmp_a, tmp_b):
     """Verify a motion both ways: goal columns moved into the view, and view columns moved into
     the goal image by the inverse motion. (goal->view agreements, total agreements, total
     contradictions, goal columns predicted in view, total agreements at rare columns); fills the
@@ -835,8 +833,7 @@ def fit_pair(
     best_h = 0
     for h in range(nh):
         scores[h] = _motion_score(
-            hyps[h, 0], hyps[h, 1], hyps[h, 2], g, v, dist, focal, W, p, inl_g, inl_v, tmp_a,
-            tmp_b,
+            hyps[h, 0], hyps[h, 1], hyps[h, 2], g, v, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_b
         )[7]
         if scores[h] > scores[best_h]:
             best_h = h

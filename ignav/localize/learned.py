@@ -32,6 +32,7 @@ from ignav.localize.geometric import (
 
 SHIPPED = "ignav:localizers/column_net_gridhouse"  # ignav:<path> = a directory under ignav/assets/
 WEIGHT_FILES = ("model.safetensors", "config.json", "manifest.json")
+PRECISIONS = ("float32", "bfloat16")
 
 
 @dataclass(frozen=True)
@@ -44,6 +45,9 @@ class LearnedConfig(FitConfig):
     weights: the directory holding model.safetensors, config.json and manifest.json (`ignav:<path>`
         names one shipped under ignav/assets/).
     batch: images through the network at once.
+    precision: the network's arithmetic on the CPU: "float32", or "bfloat16" (torch's CPU
+        autocast: about twice as fast where the CPU has bfloat16 instructions; its answers differ
+        slightly from float32's and may differ between CPU kinds).
     """
 
     match_max: float = 0.15
@@ -52,9 +56,14 @@ class LearnedConfig(FitConfig):
     depth_scale_max: float = 0.1
     weights: str = SHIPPED
     batch: int = 256
+    precision: str = "float32"
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if self.precision not in PRECISIONS:
+            raise IgnavError(
+                f"localizer.precision must be one of {', '.join(PRECISIONS)}, got {self.precision!r}"
+            )
         v = self.depth_scale_max
         if not (isinstance(v, int | float) and not isinstance(v, bool) and v > 0):
             raise IgnavError(f"localizer.depth_scale_max must be a number > 0, got {v!r}")
@@ -145,10 +154,11 @@ class LearnedLocalizer:
         import torch
 
         outs = []
-        with torch.no_grad():
+        bf16 = self.config.precision == "bfloat16"
+        with torch.inference_mode(), torch.autocast("cpu", torch.bfloat16, enabled=bf16):
             for k in range(0, len(images), self.config.batch):
                 outs.append(self.net(torch.from_numpy(images[k : k + self.config.batch])))
-        return tuple(np.concatenate([o[i].numpy() for o in outs]) for i in range(3))
+        return tuple(np.concatenate([o[i].float().numpy() for o in outs]) for i in range(3))
 
     def analyse(self, images: np.ndarray) -> list:
         """The analyses (`analyses`) of uint8 images [N, H, W, 3]."""

@@ -2,9 +2,10 @@
 
 The pairs are the held-out kind (`ignav.localize.pairs`: views 0.3-5 m around goal poses) in three
 study test scenes, built once and untimed. Following `ignav.bench.sim`, the work is cut into
-batches of 32 pairs that do identical work on every repeat; each batch keeps its fastest repeat and
-the rate is pairs over the sum of those minima (`pairs_per_s`), beside the plain wall-clock rate
-(`pairs_per_s_wall`). Numba compilation and cache loading are excluded (a warm-up pair first).
+batches of 32 pairs (`--batch`) that do identical work on every repeat; each batch keeps its
+fastest repeat and the rate is pairs over the sum of those minima (`pairs_per_s`), beside the plain
+wall-clock rate (`pairs_per_s_wall`) and the same minima in process CPU time (`pairs_per_s_cpu`:
+steadier on a shared machine, where other jobs stretch the wall clock). Numba compilation and cache loading are excluded (a warm-up pair first).
 `--localizer learned` runs the learned one with torch on one thread (its network sees each run of
 one repeated goal image once; here three views share each goal: about 1.3 images per pair).
 """
@@ -15,6 +16,7 @@ import time
 
 import numpy as np
 
+from ignav.errors import IgnavError
 from ignav.localize import build_localizer
 from ignav.localize.pairs import PairSpec, concat, scene_pairs
 from ignav.sim.env import load_scene
@@ -35,8 +37,10 @@ def _pairs(goals_per_scene: int):
     return concat(parts)
 
 
-def run(quick: bool = False, name: str = "geometric") -> dict:
-    """Figures of `localizer=name` with its default settings."""
+def run(quick: bool = False, name: str = "geometric", batch: int = BATCH) -> dict:
+    """Figures of `localizer=name` with its default settings, `batch` pairs a call."""
+    if not (isinstance(batch, int) and not isinstance(batch, bool) and batch >= 1):
+        raise IgnavError(f"--batch must be an integer >= 1, got {batch!r}")
     pairs = _pairs(8 if quick else 32)
     localizer = build_localizer(name)
     if name == "learned":
@@ -44,19 +48,23 @@ def run(quick: bool = False, name: str = "geometric") -> dict:
 
         torch.set_num_threads(1)  # one core, as the geometric figure
     localizer.estimate(pairs.goal_rgb[:1], pairs.rgb[:1])
-    batches = [slice(k, k + BATCH) for k in range(0, len(pairs), BATCH)]
+    batches = [slice(k, k + batch) for k in range(0, len(pairs), batch)]
     repeats = 2 if quick else 3
     times = np.zeros((repeats, len(batches)))
+    cpu = np.zeros((repeats, len(batches)))
     for rep in range(repeats):
         for b, sl in enumerate(batches):
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), time.process_time()
             localizer.estimate(pairs.goal_rgb[sl], pairs.rgb[sl])
             times[rep, b] = time.perf_counter() - start
+            cpu[rep, b] = time.process_time() - start_cpu
     n = len(pairs)
     return {
         "localizer": name,
         "pairs": n,
+        "batch": batch,
         "image_size": int(pairs.rgb.shape[1]),
         "pairs_per_s": float(n / times.min(0).sum()),
         "pairs_per_s_wall": float(n * repeats / times.sum()),
+        "pairs_per_s_cpu": float(n / cpu.min(0).sum()),
     }

@@ -553,13 +553,29 @@ def _desc_dists(gdesc, vdesc):
 
 
 @numba.njit(cache=True)
+def _normals(pts, tang):
+    """float64 [W, 2]: each column's unit wall normal turned towards its camera (NaN: no wall
+    direction), computed once per image of a pair for every motion's verification."""
+    out = np.full(tang.shape, np.nan)
+    for k in range(tang.shape[0]):
+        if tang[k, 0] == tang[k, 0]:
+            nx, ny = -tang[k, 1], tang[k, 0]
+            if nx * pts[k, 0] + ny * pts[k, 1] > 0:
+                nx, ny = -nx, -ny
+            out[k, 0] = nx
+            out[k, 1] = ny
+    return out
+
+
+@numba.njit(cache=True)
 def _verify(
-    th, tx, ty, gpts, gtang, grare, vdepth, dist, swap, focal, W, depth_tol, verify_max, inl_g,
+    th, tx, ty, gpts, gnorm, grare, vdepth, dist, swap, focal, W, depth_tol, verify_max, inl_g,
     inl_v,
 ):  # fmt: skip
     """(agreements, contradictions, columns predicted in view, agreements at rare columns) of
     motion (th, tx, ty); fills the inlier column pairs. A goal wall that the motion turns away
-    from the view (the view would see its back) is a contradiction. `dist` holds the descriptor
+    from the view (the view would see its back) is a contradiction. `gnorm`: the goal walls'
+    normals turned towards the goal camera (`_normals`). `dist` holds the descriptor
     distances (`_desc_dists`) of goal column k to view column j at [k, j], or at [j, k] when
     `swap` (the inverse motion, view columns carried into the goal image)."""
     ct, st = math.cos(th), math.sin(th)
@@ -576,11 +592,10 @@ def _verify(
         py = st * gx + ct * gy + ty
         if px < 0.3:
             continue
-        if gtang[k, 0] == gtang[k, 0]:
+        nx = gnorm[k, 0]
+        if nx == nx:
             # the wall's normal towards the goal camera, moved into the view's frame
-            nx, ny = -gtang[k, 1], gtang[k, 0]
-            if nx * gx + ny * gy > 0:
-                nx, ny = -nx, -ny
+            ny = gnorm[k, 1]
             if (ct * nx - st * ny) * -px + (st * nx + ct * ny) * -py < 0:
                 cv = 0.5 * W - 0.5 - focal * py / px
                 if -0.5 <= cv <= W - 0.5:
@@ -688,20 +703,23 @@ def _floor_check(th, tx, ty, fpts, fcol, vimg, vdepth, focal, cam_h, fog, agree_
 
 
 @numba.njit(cache=True)
-def _two_way(th, tx, ty, g, v, dist, focal, W, depth_tol, verify_max, inl_g, inl_v, tmp_a, tmp_b):
+def _two_way(
+    th, tx, ty, g, v, gnorm, vnorm, dist, focal, W, depth_tol, verify_max, inl_g, inl_v, tmp_a,
+    tmp_b,
+):  # fmt: skip
     """Verify a motion both ways: goal columns moved into the view, and view columns moved into
     the goal image by the inverse motion. (goal->view agreements, total agreements, total
     contradictions, goal columns predicted in view, total agreements at rare columns); fills the
     goal->view inlier pairs."""
     n_in, n_con, n_vis, n_rare = _verify(
-        th, tx, ty, g[1], g[2], g[7], v[0], dist, False, focal, W, depth_tol, verify_max,
+        th, tx, ty, g[1], gnorm, g[7], v[0], dist, False, focal, W, depth_tol, verify_max,
         inl_g, inl_v,
     )  # fmt: skip
     ct, st = math.cos(th), math.sin(th)
     ix = -(ct * tx + st * ty)
     iy = -(-st * tx + ct * ty)
     m_in, m_con, _, m_rare = _verify(
-        -th, ix, iy, v[1], v[2], v[7], g[0], dist, True, focal, W, depth_tol, verify_max,
+        -th, ix, iy, v[1], vnorm, v[7], g[0], dist, True, focal, W, depth_tol, verify_max,
         tmp_a, tmp_b,
     )  # fmt: skip
     # Each camera must stand in the other's free space: not behind a wall the other one sees.
@@ -727,7 +745,7 @@ N_STATS = len(STATS)  # a plain int for the kernels
 
 
 @numba.njit(cache=True)
-def _motion_score(th, tx, ty, g, v, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_b):
+def _motion_score(th, tx, ty, g, v, nrm, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_b):
     """float64 [len(STATS)] of a motion (second_score left 0). Score: agreements both ways, plus
     `rare_weight` per agreement at a rare column, minus contradictions, plus the floor term (the
     share of agreeing minus differing goal floor samples, scaled to the image width)."""
@@ -741,8 +759,9 @@ def _motion_score(th, tx, ty, g, v, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_
         p[6],
     )
     n_in, both, con, n_vis, n_rare = _two_way(
-        th, tx, ty, g, v, dist, focal, W, depth_tol, verify_max, inl_g, inl_v, tmp_a, tmp_b
-    )
+        th, tx, ty, g, v, nrm[0], nrm[1], dist, focal, W, depth_tol, verify_max, inl_g, inl_v,
+        tmp_a, tmp_b,
+    )  # fmt: skip
     fl = 0.0
     if floor_w > 0 and g[4].shape[0] > 0:
         a, d = _floor_check(th, tx, ty, g[4], g[5], v[6], v[0], focal, cam_h, fog, 0.05, 0.12)
@@ -783,6 +802,7 @@ def fit_pair(
     if n_goal < min_in:
         return empty
     dist = _desc_dists(gdesc, vdesc)
+    nrm = (_normals(gpts, gtang), _normals(vpts, vtang))
     cand_j = np.empty(candidates, np.int64)
     cand_d = np.empty(candidates)
     # Proposals: every goal column with a wall direction, against its nearest view columns; the
@@ -833,21 +853,38 @@ def fit_pair(
     best_h = 0
     for h in range(nh):
         scores[h] = _motion_score(
-            hyps[h, 0], hyps[h, 1], hyps[h, 2], g, v, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_b
+            hyps[h, 0],
+            hyps[h, 1],
+            hyps[h, 2],
+            g,
+            v,
+            nrm,
+            dist,
+            focal,
+            W,
+            p,
+            inl_g,
+            inl_v,
+            tmp_a,
+            tmp_b,
         )[7]
         if scores[h] > scores[best_h]:
             best_h = h
     th, tx, ty = hyps[best_h, 0], hyps[best_h, 1], hyps[best_h, 2]
-    res = _motion_score(th, tx, ty, g, v, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_b)
+    res = _motion_score(th, tx, ty, g, v, nrm, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_b)
     # Least-squares refinement on the inliers, kept while it lowers the score by at most
     # `refine_slack` (the count of agreeing columns is coarse; the least-squares fit is not).
     for _ in range(refine_iters):
         if res[0] < 3:
             break
         th2, tx2, ty2 = _procrustes(gpts, vpts, inl_g, inl_v, int(res[0]))
-        res2 = _motion_score(th2, tx2, ty2, g, v, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_b)
+        res2 = _motion_score(
+            th2, tx2, ty2, g, v, nrm, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_b
+        )
         if res2[7] < res[7] - refine_slack * abs(res[7]):
-            res = _motion_score(th, tx, ty, g, v, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_b)
+            res = _motion_score(
+                th, tx, ty, g, v, nrm, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_b
+            )
             break
         th, tx, ty, res = th2, tx2, ty2, res2
     # The best proposal that puts the goal somewhere else (> 0.75 m or 20 degrees away).

@@ -37,8 +37,10 @@ PRECISIONS = ("float32", "bfloat16")
 
 @dataclass(frozen=True)
 class LearnedConfig(FitConfig):
-    """Settings of the learned localiser: `FitConfig`'s (its own descriptor thresholds, chosen on
-    val-split pairs; no floor check: the network gives no floor samples), plus
+    """Settings of the learned localiser: `FitConfig`'s (its own descriptor thresholds and two
+    candidates per goal column, chosen on val-split pairs: two give the same bearing errors and
+    confident coverage there as three, in two thirds of the fit's time; no floor check: the
+    network gives no floor samples), plus
 
     depth_scale_max: columns whose predicted error scale of log depth exceeds this get no depth
         (as the geometric localiser's columns with no wall edge).
@@ -50,6 +52,7 @@ class LearnedConfig(FitConfig):
         slightly from float32's and may differ between CPU kinds).
     """
 
+    candidates: int = 2
     match_max: float = 0.15
     verify_max: float = 0.12
     floor_weight: float = 0.0

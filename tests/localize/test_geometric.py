@@ -9,7 +9,13 @@ import pytest
 
 from ignav.errors import IgnavError
 from ignav.localize import Camera, GeometricConfig, build_localizer, localizer_from_config
-from ignav.localize.geometric import IN_VIEW_FEATURES, fit_in_view_weights, in_view_features
+from ignav.localize.geometric import (
+    IN_VIEW_FEATURES,
+    _desc_dist,
+    _desc_dists,
+    fit_in_view_weights,
+    in_view_features,
+)
 from ignav.localize.pairs import PairSpec, scene_pairs
 from ignav.localize.scoring import auc, bearing_error_deg
 from ignav.sim.env import load_scene
@@ -140,6 +146,19 @@ def test_pairs_carry_the_simulators_truth(pairs):
         assert pairs.truth["range"][i] == pytest.approx(math.hypot(gx - x, gy - y))
         assert 0.3 - 1e-9 <= pairs.truth["range"][i] <= 5.0 + 1e-9
     assert 0.3 < pairs.truth["in_frustum"].mean() < 0.7
+
+
+def test_the_fits_distance_table_holds_each_columns_descriptor_distance():
+    """`fit_pair` looks descriptor distances up in one table per pair; the table must hold
+    exactly what `_desc_dist` gives (NaN descriptors: 1e9), so that the answers stay the same."""
+    rng = np.random.default_rng(3)
+    a, b = rng.uniform(0, 1, (40, 12)), rng.uniform(0, 1, (37, 12))
+    a[[3, 9], 5] = np.nan
+    b[[0, 20], 11] = np.nan
+    table = _desc_dists(a, b)
+    want = np.array([[_desc_dist(a, i, b, j) for j in range(37)] for i in range(40)])
+    np.testing.assert_array_equal(table, want)
+    assert (table[[3, 9]] == 1e9).all() and (table[:, [0, 20]] == 1e9).all()
 
 
 def test_estimates_are_deterministic_and_batch_independent(pairs):

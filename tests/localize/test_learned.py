@@ -22,7 +22,7 @@ from ignav.data.column_pairs import ColumnPairSpec, column_batch, column_matches
 from ignav.errors import IgnavError
 from ignav.localize import Camera, build_localizer
 from ignav.localize.geometric import STATS, estimate_from_stats, fit_batch
-from ignav.localize.learned import LearnedConfig, analyses
+from ignav.localize.learned import LearnedConfig, LearnedLocalizer, analyses
 from ignav.localize.trainer import train_localizer
 from ignav.models.column_net import ColumnNet, ColumnNetConfig
 from ignav.models.encoder import ASSETS
@@ -132,6 +132,37 @@ def test_column_net_keeps_every_column_and_gives_unit_descriptors():
     depth, scale, desc = net(x)
     assert depth.shape == scale.shape == (2, 128) and desc.shape == (2, 128, 12)
     assert torch.allclose(desc.norm(dim=-1), torch.ones(2, 128), atol=1e-5)
+
+
+def test_column_net_pools_rows_as_adaptive_average_pooling_does_bitwise():
+    """The forward pass averages row pairs itself (faster); it must give what the shipped weights
+    were trained and measured with, `adaptive_avg_pool2d` on the permuted image."""
+    torch.manual_seed(0)
+    net = ColumnNet(ColumnNetConfig(channels=(4, 8, 8), hidden=16, desc_dim=8)).eval()
+    x = torch.from_numpy(np.random.default_rng(1).integers(0, 255, (3, 128, 128, 3), np.uint8))
+    ref = x.permute(0, 3, 1, 2).float() * (1.0 / 255.0) - 0.5
+    ref = torch.nn.functional.adaptive_avg_pool2d(ref, (64, 128))
+    seen = {}
+    hook = net.convs[0].register_forward_pre_hook(lambda m, a: seen.setdefault("x", a[0]))
+    with torch.no_grad():
+        net(x)
+    hook.remove()
+    assert seen["x"].shape == ref.shape and torch.equal(seen["x"], ref)
+
+
+def test_the_learned_network_runs_in_bfloat16_on_request():
+    net = ColumnNet(ColumnNetConfig(channels=(4, 8, 8), hidden=16, desc_dim=8)).eval()
+    cam, rng = Camera(), np.random.default_rng(2)
+    images = rng.integers(0, 255, (2, 128, 128, 3), np.uint8)
+    outs = []
+    for precision in ("float32", "bfloat16"):
+        loc = LearnedLocalizer(camera=cam, config=LearnedConfig(precision=precision), net=net)
+        outs.append(loc.network(images))
+    for a, b in zip(*outs, strict=True):
+        assert a.dtype == b.dtype == np.float32 and a.shape == b.shape
+        assert not np.array_equal(a, b) and np.allclose(a, b, atol=0.1)
+    with pytest.raises(IgnavError, match=r"localizer\.precision must be one of float32, bfloat16"):
+        LearnedConfig(precision="float16")
 
 
 def test_the_fit_on_true_depth_finds_a_stepped_back_goal_straight_ahead():
@@ -280,8 +311,24 @@ def test_the_benchmark_times_the_learned_localiser(capsys):
         assert main(["localize", "--quick", "--json", "--localizer", "learned"]) == 0
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert result["localizer"] == "learned" and result["pairs"] == 72 and result["pairs_per_s"] > 0
+    assert result["batch"] == 32 and result["pairs_per_s_cpu"] > 0
     with pytest.raises(SystemExit):
         main(["sim", "--localizer", "learned"])
+    with pytest.raises(SystemExit):
+        main(["sim", "--batch", "64"])
+
+
+def test_the_benchmark_takes_a_batch_size_and_refuses_a_bad_one(capsys):
+    from ignav.bench.__main__ import main
+
+    assert main(["localize", "--quick", "--json", "--batch", "64"]) == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert result["localizer"] == "geometric" and result["batch"] == 64
+    with pytest.raises(SystemExit) as exit_info:
+        main(["localize", "--quick", "--batch", "0"])
+    assert exit_info.value.code == 2
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert lines == ["error: --batch must be an integer >= 1, got 0"]
 
 
 @pytest.mark.slow

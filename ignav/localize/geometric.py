@@ -73,6 +73,11 @@ class FitConfig:
         like it; verified rare columns make the confidence.
     rare_weight: extra score of a motion per agreement at a rare column.
     proposal_stride: proposals come from every this-many-th goal column (1: all; fewer is faster).
+    score_full: the motion's score at which the confidence's support term reaches 1 (0: the
+        support term counts agreements instead, up to `support_full`).
+    explained_power: the confidence is multiplied by the share of the goal columns the motion
+        puts in view that agree, to this power (0: not).
+    in_view_power: the confidence is multiplied by the in-view score to this power (0: not).
     in_view_weights: logistic weights of the in-view score over `in_view_features` (intercept
         first; `fit_in_view_weights` fits them); empty: the verified share of the goal's columns.
     """
@@ -91,6 +96,9 @@ class FitConfig:
     rare_max: float = 0.2
     rare_weight: float = 1.0
     proposal_stride: int = 1
+    score_full: float = 0.0
+    explained_power: float = 0.0
+    in_view_power: float = 0.0
     in_view_weights: tuple = ()
 
     def __post_init__(self) -> None:
@@ -110,6 +118,9 @@ class FitConfig:
             "rare_max": (False, 0.0, 1.0, True),
             "rare_weight": (False, 0.0, math.inf, True),
             "proposal_stride": (True, 1, math.inf, True),
+            "score_full": (False, 0.0, math.inf, True),
+            "explained_power": (False, 0.0, math.inf, True),
+            "in_view_power": (False, 0.0, math.inf, True),
         }
         for key, (whole, lo, hi, lo_ok) in bounds.items():
             v = getattr(self, key)
@@ -150,6 +161,12 @@ class GeometricConfig(FitConfig):
         its contradictions and the rare columns tell them apart.
     in_view_weights: as `FitConfig`'s; here the logistic model (the share of verified columns
         alone ranks shared content worse: it ignores how many columns the goal image could give).
+    score_full, explained_power, in_view_power: as `FitConfig`'s, 256 (two agreements for each
+        of the 128 columns), 3 and 1 here (chosen on val pairs, third round): a wrong motion in a
+        room of look-alike walls collects as many agreements as the true one but leaves more of
+        the goal columns it puts in view unexplained, and scores lower once its contradictions
+        count; with them the confident answers' false alarms on the held-out train-scene pairs
+        fall from 3.1% to 0.9% at the threshold chosen on val.
     """
 
     texture_depth: bool = False
@@ -159,6 +176,9 @@ class GeometricConfig(FitConfig):
     rare_weight: float = 3.0
     # fitted on the 288 val pairs by `python -m ignav.analysis.localize_weights` (a test checks it)
     in_view_weights: tuple = (-0.4673, -0.1633, -0.1119, 1.7160, 1.9036, -2.0314, 0.0730)
+    score_full: float = 256.0
+    explained_power: float = 3.0
+    in_view_power: float = 1.0
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -1003,19 +1023,27 @@ def estimate_from_stats(stats: np.ndarray, cfg: FitConfig, width: int) -> GoalEs
     """The estimate from `fit_batch`'s statistics: in view = the logistic model
     `cfg.in_view_weights` over `in_view_features` where there are weights, else the verified
     share of the goal image's `width` columns; confidence = rare agreements (up to
-    `features_full`) x agreements (up to `support_full`) x (1 - how close the best other motion
-    came) x the agreements' share among agreements and contradictions."""
+    `features_full`) x support (agreements up to `support_full`, or the score up to `score_full`)
+    x (1 - how close the best other motion came) x the agreements' share among agreements and
+    contradictions [x the agreeing share of the goal columns put in view ^ `explained_power`]
+    [x in view ^ `in_view_power`]."""
     col = {name: stats[:, i] for i, name in enumerate(STATS)}
     n_in, n_con = col["inliers"], col["contradictions"]
     fix = n_in >= cfg.min_inliers
     ambiguity = col["second_score"] / np.maximum(col["score"], 1.0)
+    if cfg.score_full > 0:
+        support = np.clip(col["score"] / cfg.score_full, 0.0, 1.0)
+    else:
+        support = np.minimum(n_in / cfg.support_full, 1.0)
     conf = (
         np.minimum(col["rare_inliers"] / cfg.features_full, 1.0)
-        * np.minimum(n_in / cfg.support_full, 1.0)
+        * support
         * np.clip(1.0 - ambiguity, 0.0, 1.0)
         * n_in
         / np.maximum(n_in + n_con, 1.0)
     )
+    if cfg.explained_power > 0:
+        conf = conf * (n_in / np.maximum(col["in_view_columns"], 1.0)) ** cfg.explained_power
     if cfg.in_view_weights:
         w = cfg.in_view_weights
         z = np.full(len(stats), w[0])
@@ -1026,6 +1054,8 @@ def estimate_from_stats(stats: np.ndarray, cfg: FitConfig, width: int) -> GoalEs
         in_view = 1.0 / (1.0 + np.exp(-z))
     else:
         in_view = n_in / width
+    if cfg.in_view_power > 0:
+        conf = conf * in_view**cfg.in_view_power
     return GoalEstimate(
         in_view=in_view,
         bearing=np.where(fix, col["bearing"], 0.0),

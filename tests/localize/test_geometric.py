@@ -11,13 +11,14 @@ from ignav.errors import IgnavError
 from ignav.localize import Camera, GeometricConfig, build_localizer, localizer_from_config
 from ignav.localize.geometric import (
     IN_VIEW_FEATURES,
+    STATS,
     _desc_dist,
     _desc_dists,
     fit_in_view_weights,
     in_view_features,
 )
 from ignav.localize.pairs import PairSpec, scene_pairs
-from ignav.localize.scoring import auc, bearing_error_deg
+from ignav.localize.scoring import auc, bearing_error_deg, right
 from ignav.sim.env import load_scene
 from ignav.sim.render import Renderer
 from ignav.sim.visibility import bearing
@@ -205,6 +206,9 @@ def test_bad_input_is_one_clear_error(pairs):
         ("tangent_window", 1.5, r"tangent_window must be an integer in \[0, 32\], got 1\.5"),
         ("in_view_weights", (1.0, 2.0), r"in_view_weights must be empty or 7 numbers"),
         ("in_view_weights", "abc", r"in_view_weights must be empty or 7 numbers"),
+        ("score_full", -1, r"score_full must be a number >= 0, got -1"),
+        ("explained_power", "x", r"explained_power must be a number >= 0, got 'x'"),
+        ("in_view_power", -0.5, r"in_view_power must be a number >= 0, got -0\.5"),
     ]:
         with pytest.raises(IgnavError, match=line):
             build_localizer("geometric", **{key: bad})
@@ -244,6 +248,41 @@ def test_the_in_view_score_is_the_logistic_model_of_its_features(pairs):
     weights = fit_in_view_weights(stats, seen, 128, loc.config.floor_weight)
     refit = build_localizer("geometric", in_view_weights=weights)
     assert auc(refit.scores(stats).in_view, seen) >= auc(stats[:, 0], seen)
+
+
+def test_the_confidence_is_the_documented_product_and_ranks_better_than_the_old_one(pairs):
+    loc = build_localizer("geometric")
+    cfg = loc.config
+    stats = loc.statistics(pairs.goal_rgb, pairs.rgb)
+    est = loc.scores(stats)
+    col = {name: stats[:, i] for i, name in enumerate(STATS)}
+    n_in = col["inliers"]
+    want = (
+        np.minimum(col["rare_inliers"] / cfg.features_full, 1.0)
+        * np.clip(col["score"] / cfg.score_full, 0.0, 1.0)
+        * np.clip(1.0 - col["second_score"] / np.maximum(col["score"], 1.0), 0.0, 1.0)
+        * n_in
+        / np.maximum(n_in + col["contradictions"], 1.0)
+        * (n_in / np.maximum(col["in_view_columns"], 1.0)) ** cfg.explained_power
+        * est.in_view**cfg.in_view_power
+    )
+    fix = n_in >= cfg.min_inliers
+    np.testing.assert_allclose(est.confidence, np.where(fix, np.clip(want, 0, 1), 0.0))
+    # the second round's confidence, with the three settings off
+    old = build_localizer("geometric", score_full=0, explained_power=0, in_view_power=0)
+    conf_old = old.scores(stats).confidence
+    want_old = (
+        np.minimum(col["rare_inliers"] / cfg.features_full, 1.0)
+        * np.minimum(n_in / cfg.support_full, 1.0)
+        * np.clip(1.0 - col["second_score"] / np.maximum(col["score"], 1.0), 0.0, 1.0)
+        * n_in
+        / np.maximum(n_in + col["contradictions"], 1.0)
+    )
+    np.testing.assert_allclose(conf_old, np.where(fix, np.clip(want_old, 0, 1), 0.0))
+    # on these val-scene pairs: right answers on shared content against pairs sharing nothing
+    ok = right(est, pairs.truth) & (pairs.truth["overlap"] >= 0.25)
+    judged = ok | (pairs.truth["overlap"] <= 0)
+    assert auc(est.confidence[judged], ok[judged]) >= auc(conf_old[judged], ok[judged])
 
 
 def test_a_localiser_whose_camera_is_not_the_sims_is_refused():

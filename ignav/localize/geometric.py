@@ -73,6 +73,11 @@ class FitConfig:
         like it; verified rare columns make the confidence.
     rare_weight: extra score of a motion per agreement at a rare column.
     proposal_stride: proposals come from every this-many-th goal column (1: all; fewer is faster).
+    score_full: the motion's score at which the confidence's support term reaches 1 (0: the
+        support term counts agreements instead, up to `support_full`).
+    explained_power: the confidence is multiplied by the share of the goal columns the motion
+        puts in view that agree, to this power (0: not).
+    in_view_power: the confidence is multiplied by the in-view score to this power (0: not).
     in_view_weights: logistic weights of the in-view score over `in_view_features` (intercept
         first; `fit_in_view_weights` fits them); empty: the verified share of the goal's columns.
     """
@@ -91,6 +96,9 @@ class FitConfig:
     rare_max: float = 0.2
     rare_weight: float = 1.0
     proposal_stride: int = 1
+    score_full: float = 0.0
+    explained_power: float = 0.0
+    in_view_power: float = 0.0
     in_view_weights: tuple = ()
 
     def __post_init__(self) -> None:
@@ -110,6 +118,9 @@ class FitConfig:
             "rare_max": (False, 0.0, 1.0, True),
             "rare_weight": (False, 0.0, math.inf, True),
             "proposal_stride": (True, 1, math.inf, True),
+            "score_full": (False, 0.0, math.inf, True),
+            "explained_power": (False, 0.0, math.inf, True),
+            "in_view_power": (False, 0.0, math.inf, True),
         }
         for key, (whole, lo, hi, lo_ok) in bounds.items():
             v = getattr(self, key)
@@ -150,6 +161,12 @@ class GeometricConfig(FitConfig):
         its contradictions and the rare columns tell them apart.
     in_view_weights: as `FitConfig`'s; here the logistic model (the share of verified columns
         alone ranks shared content worse: it ignores how many columns the goal image could give).
+    score_full, explained_power, in_view_power: as `FitConfig`'s, 256 (two agreements for each
+        of the 128 columns), 3 and 1 here (chosen on val pairs, third round): a wrong motion in a
+        room of look-alike walls collects as many agreements as the true one but leaves more of
+        the goal columns it puts in view unexplained, and scores lower once its contradictions
+        count; with them the confident answers' false alarms on the held-out train-scene pairs
+        fall from 3.1% to 0.9% at the threshold chosen on val.
     """
 
     texture_depth: bool = False
@@ -159,6 +176,9 @@ class GeometricConfig(FitConfig):
     rare_weight: float = 3.0
     # fitted on the 288 val pairs by `python -m ignav.analysis.localize_weights` (a test checks it)
     in_view_weights: tuple = (-0.4673, -0.1633, -0.1119, 1.7160, 1.9036, -2.0314, 0.0730)
+    score_full: float = 256.0
+    explained_power: float = 3.0
+    in_view_power: float = 1.0
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -387,12 +407,13 @@ def rare_columns(depth, desc, alike_max, rare_max):
     for c in range(W):
         if depth[c] == depth[c]:
             n_valid += 1
+    dist = _desc_dists(desc, desc)
     for c in range(W):
         if depth[c] != depth[c]:
             continue
         alike = 0
         for c2 in range(W):
-            if depth[c2] == depth[c2] and _desc_dist(desc, c, desc, c2) <= alike_max:
+            if depth[c2] == depth[c2] and dist[c, c2] <= alike_max:
                 alike += 1
         rare[c] = alike <= rare_max * n_valid
     return rare
@@ -521,13 +542,62 @@ def _desc_dist(a, i, b, j):
 
 
 @numba.njit(cache=True)
+def _desc_dists(gdesc, vdesc):
+    """float64 [W, W]: `_desc_dist` of every goal column (rows) to every view column, computed
+    once per pair (the proposals and every motion's verification look them up)."""
+    n, D = vdesc.shape[0], vdesc.shape[1]
+    vt = np.ascontiguousarray(vdesc.T)  # [D, W]: the inner loop runs along view columns
+    v_ok = np.ones(n, np.bool_)
+    for j in range(n):
+        for k in range(D):
+            if vdesc[j, k] != vdesc[j, k]:
+                v_ok[j] = False
+    out = np.full((gdesc.shape[0], n), 1e9)
+    acc = np.empty(n)
+    for i in range(gdesc.shape[0]):
+        ok = True
+        for k in range(D):
+            if gdesc[i, k] != gdesc[i, k]:
+                ok = False
+        if not ok:
+            continue
+        acc[:] = 0.0
+        for k in range(D):  # the same sums, in the same order, as `_desc_dist`
+            x = gdesc[i, k]
+            for j in range(n):
+                acc[j] += abs(x - vt[k, j])
+        for j in range(n):
+            if v_ok[j]:
+                out[i, j] = acc[j] / D
+    return out
+
+
+@numba.njit(cache=True)
+def _normals(pts, tang):
+    """float64 [W, 2]: each column's unit wall normal turned towards its camera (NaN: no wall
+    direction), computed once per image of a pair for every motion's verification."""
+    out = np.full(tang.shape, np.nan)
+    for k in range(tang.shape[0]):
+        if tang[k, 0] == tang[k, 0]:
+            nx, ny = -tang[k, 1], tang[k, 0]
+            if nx * pts[k, 0] + ny * pts[k, 1] > 0:
+                nx, ny = -nx, -ny
+            out[k, 0] = nx
+            out[k, 1] = ny
+    return out
+
+
+@numba.njit(cache=True)
 def _verify(
-    th, tx, ty, gpts, gtang, gdesc, grare, vdepth, vdesc, focal, W, depth_tol, verify_max, inl_g,
+    th, tx, ty, gpts, gnorm, grare, vdepth, dist, swap, focal, W, depth_tol, verify_max, inl_g,
     inl_v,
 ):  # fmt: skip
     """(agreements, contradictions, columns predicted in view, agreements at rare columns) of
     motion (th, tx, ty); fills the inlier column pairs. A goal wall that the motion turns away
-    from the view (the view would see its back) is a contradiction."""
+    from the view (the view would see its back) is a contradiction. `gnorm`: the goal walls'
+    normals turned towards the goal camera (`_normals`). `dist` holds the descriptor
+    distances (`_desc_dists`) of goal column k to view column j at [k, j], or at [j, k] when
+    `swap` (the inverse motion, view columns carried into the goal image)."""
     ct, st = math.cos(th), math.sin(th)
     n_in = 0
     n_con = 0
@@ -542,11 +612,10 @@ def _verify(
         py = st * gx + ct * gy + ty
         if px < 0.3:
             continue
-        if gtang[k, 0] == gtang[k, 0]:
+        nx = gnorm[k, 0]
+        if nx == nx:
             # the wall's normal towards the goal camera, moved into the view's frame
-            nx, ny = -gtang[k, 1], gtang[k, 0]
-            if nx * gx + ny * gy > 0:
-                nx, ny = -nx, -ny
+            ny = gnorm[k, 1]
             if (ct * nx - st * ny) * -px + (st * nx + ct * ny) * -py < 0:
                 cv = 0.5 * W - 0.5 - focal * py / px
                 if -0.5 <= cv <= W - 0.5:
@@ -569,7 +638,7 @@ def _verify(
                 seen_near = True  # the view has a wall nearer than its depth range here
                 continue
             if abs(dv - px) <= tol:
-                d = _desc_dist(gdesc, k, vdesc, j)
+                d = dist[j, k] if swap else dist[k, j]
                 if d <= verify_max and d < best_d:
                     best = j
                     best_d = d
@@ -654,20 +723,23 @@ def _floor_check(th, tx, ty, fpts, fcol, vimg, vdepth, focal, cam_h, fog, agree_
 
 
 @numba.njit(cache=True)
-def _two_way(th, tx, ty, g, v, focal, W, depth_tol, verify_max, inl_g, inl_v, tmp_a, tmp_b):
+def _two_way(
+    th, tx, ty, g, v, gnorm, vnorm, dist, focal, W, depth_tol, verify_max, inl_g, inl_v, tmp_a,
+    tmp_b,
+):  # fmt: skip
     """Verify a motion both ways: goal columns moved into the view, and view columns moved into
     the goal image by the inverse motion. (goal->view agreements, total agreements, total
     contradictions, goal columns predicted in view, total agreements at rare columns); fills the
     goal->view inlier pairs."""
     n_in, n_con, n_vis, n_rare = _verify(
-        th, tx, ty, g[1], g[2], g[3], g[7], v[0], v[3], focal, W, depth_tol, verify_max,
+        th, tx, ty, g[1], gnorm, g[7], v[0], dist, False, focal, W, depth_tol, verify_max,
         inl_g, inl_v,
     )  # fmt: skip
     ct, st = math.cos(th), math.sin(th)
     ix = -(ct * tx + st * ty)
     iy = -(-st * tx + ct * ty)
     m_in, m_con, _, m_rare = _verify(
-        -th, ix, iy, v[1], v[2], v[3], v[7], g[0], g[3], focal, W, depth_tol, verify_max,
+        -th, ix, iy, v[1], vnorm, v[7], g[0], dist, True, focal, W, depth_tol, verify_max,
         tmp_a, tmp_b,
     )  # fmt: skip
     # Each camera must stand in the other's free space: not behind a wall the other one sees.
@@ -693,7 +765,7 @@ N_STATS = len(STATS)  # a plain int for the kernels
 
 
 @numba.njit(cache=True)
-def _motion_score(th, tx, ty, g, v, focal, W, p, inl_g, inl_v, tmp_a, tmp_b):
+def _motion_score(th, tx, ty, g, v, nrm, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_b):
     """float64 [len(STATS)] of a motion (second_score left 0). Score: agreements both ways, plus
     `rare_weight` per agreement at a rare column, minus contradictions, plus the floor term (the
     share of agreeing minus differing goal floor samples, scaled to the image width)."""
@@ -707,8 +779,9 @@ def _motion_score(th, tx, ty, g, v, focal, W, p, inl_g, inl_v, tmp_a, tmp_b):
         p[6],
     )
     n_in, both, con, n_vis, n_rare = _two_way(
-        th, tx, ty, g, v, focal, W, depth_tol, verify_max, inl_g, inl_v, tmp_a, tmp_b
-    )
+        th, tx, ty, g, v, nrm[0], nrm[1], dist, focal, W, depth_tol, verify_max, inl_g, inl_v,
+        tmp_a, tmp_b,
+    )  # fmt: skip
     fl = 0.0
     if floor_w > 0 and g[4].shape[0] > 0:
         a, d = _floor_check(th, tx, ty, g[4], g[5], v[6], v[0], focal, cam_h, fog, 0.05, 0.12)
@@ -748,6 +821,8 @@ def fit_pair(
     empty[9] = n_goal
     if n_goal < min_in:
         return empty
+    dist = _desc_dists(gdesc, vdesc)
+    nrm = (_normals(gpts, gtang), _normals(vpts, vtang))
     cand_j = np.empty(candidates, np.int64)
     cand_d = np.empty(candidates)
     # Proposals: every goal column with a wall direction, against its nearest view columns; the
@@ -762,7 +837,7 @@ def fit_pair(
         for j in range(W):
             if vtang[j, 0] != vtang[j, 0]:
                 continue
-            d = _desc_dist(gdesc, i, vdesc, j)
+            d = dist[i, j]
             if d > match_max or d >= cand_d[candidates - 1]:
                 continue
             q = candidates - 1
@@ -798,21 +873,38 @@ def fit_pair(
     best_h = 0
     for h in range(nh):
         scores[h] = _motion_score(
-            hyps[h, 0], hyps[h, 1], hyps[h, 2], g, v, focal, W, p, inl_g, inl_v, tmp_a, tmp_b
+            hyps[h, 0],
+            hyps[h, 1],
+            hyps[h, 2],
+            g,
+            v,
+            nrm,
+            dist,
+            focal,
+            W,
+            p,
+            inl_g,
+            inl_v,
+            tmp_a,
+            tmp_b,
         )[7]
         if scores[h] > scores[best_h]:
             best_h = h
     th, tx, ty = hyps[best_h, 0], hyps[best_h, 1], hyps[best_h, 2]
-    res = _motion_score(th, tx, ty, g, v, focal, W, p, inl_g, inl_v, tmp_a, tmp_b)
+    res = _motion_score(th, tx, ty, g, v, nrm, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_b)
     # Least-squares refinement on the inliers, kept while it lowers the score by at most
     # `refine_slack` (the count of agreeing columns is coarse; the least-squares fit is not).
     for _ in range(refine_iters):
         if res[0] < 3:
             break
         th2, tx2, ty2 = _procrustes(gpts, vpts, inl_g, inl_v, int(res[0]))
-        res2 = _motion_score(th2, tx2, ty2, g, v, focal, W, p, inl_g, inl_v, tmp_a, tmp_b)
+        res2 = _motion_score(
+            th2, tx2, ty2, g, v, nrm, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_b
+        )
         if res2[7] < res[7] - refine_slack * abs(res[7]):
-            res = _motion_score(th, tx, ty, g, v, focal, W, p, inl_g, inl_v, tmp_a, tmp_b)
+            res = _motion_score(
+                th, tx, ty, g, v, nrm, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_b
+            )
             break
         th, tx, ty, res = th2, tx2, ty2, res2
     # The best proposal that puts the goal somewhere else (> 0.75 m or 20 degrees away).
@@ -931,19 +1023,27 @@ def estimate_from_stats(stats: np.ndarray, cfg: FitConfig, width: int) -> GoalEs
     """The estimate from `fit_batch`'s statistics: in view = the logistic model
     `cfg.in_view_weights` over `in_view_features` where there are weights, else the verified
     share of the goal image's `width` columns; confidence = rare agreements (up to
-    `features_full`) x agreements (up to `support_full`) x (1 - how close the best other motion
-    came) x the agreements' share among agreements and contradictions."""
+    `features_full`) x support (agreements up to `support_full`, or the score up to `score_full`)
+    x (1 - how close the best other motion came) x the agreements' share among agreements and
+    contradictions [x the agreeing share of the goal columns put in view ^ `explained_power`]
+    [x in view ^ `in_view_power`]."""
     col = {name: stats[:, i] for i, name in enumerate(STATS)}
     n_in, n_con = col["inliers"], col["contradictions"]
     fix = n_in >= cfg.min_inliers
     ambiguity = col["second_score"] / np.maximum(col["score"], 1.0)
+    if cfg.score_full > 0:
+        support = np.clip(col["score"] / cfg.score_full, 0.0, 1.0)
+    else:
+        support = np.minimum(n_in / cfg.support_full, 1.0)
     conf = (
         np.minimum(col["rare_inliers"] / cfg.features_full, 1.0)
-        * np.minimum(n_in / cfg.support_full, 1.0)
+        * support
         * np.clip(1.0 - ambiguity, 0.0, 1.0)
         * n_in
         / np.maximum(n_in + n_con, 1.0)
     )
+    if cfg.explained_power > 0:
+        conf = conf * (n_in / np.maximum(col["in_view_columns"], 1.0)) ** cfg.explained_power
     if cfg.in_view_weights:
         w = cfg.in_view_weights
         z = np.full(len(stats), w[0])
@@ -954,6 +1054,8 @@ def estimate_from_stats(stats: np.ndarray, cfg: FitConfig, width: int) -> GoalEs
         in_view = 1.0 / (1.0 + np.exp(-z))
     else:
         in_view = n_in / width
+    if cfg.in_view_power > 0:
+        conf = conf * in_view**cfg.in_view_power
     return GoalEstimate(
         in_view=in_view,
         bearing=np.where(fix, col["bearing"], 0.0),

@@ -32,29 +32,41 @@ from ignav.localize.geometric import (
 
 SHIPPED = "ignav:localizers/column_net_gridhouse"  # ignav:<path> = a directory under ignav/assets/
 WEIGHT_FILES = ("model.safetensors", "config.json", "manifest.json")
+PRECISIONS = ("float32", "bfloat16")
 
 
 @dataclass(frozen=True)
 class LearnedConfig(FitConfig):
-    """Settings of the learned localiser: `FitConfig`'s (its own descriptor thresholds, chosen on
-    val-split pairs; no floor check: the network gives no floor samples), plus
+    """Settings of the learned localiser: `FitConfig`'s (its own descriptor thresholds and two
+    candidates per goal column, chosen on val-split pairs: two give the same bearing errors and
+    confident coverage there as three, in two thirds of the fit's time; no floor check: the
+    network gives no floor samples), plus
 
     depth_scale_max: columns whose predicted error scale of log depth exceeds this get no depth
         (as the geometric localiser's columns with no wall edge).
     weights: the directory holding model.safetensors, config.json and manifest.json (`ignav:<path>`
         names one shipped under ignav/assets/).
     batch: images through the network at once.
+    precision: the network's arithmetic on the CPU: "float32", or "bfloat16" (torch's CPU
+        autocast: about twice as fast where the CPU has bfloat16 instructions; its answers differ
+        slightly from float32's and may differ between CPU kinds).
     """
 
+    candidates: int = 2
     match_max: float = 0.15
     verify_max: float = 0.12
     floor_weight: float = 0.0
     depth_scale_max: float = 0.1
     weights: str = SHIPPED
     batch: int = 256
+    precision: str = "float32"
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if self.precision not in PRECISIONS:
+            raise IgnavError(
+                f"localizer.precision must be one of {', '.join(PRECISIONS)}, got {self.precision!r}"
+            )
         v = self.depth_scale_max
         if not (isinstance(v, int | float) and not isinstance(v, bool) and v > 0):
             raise IgnavError(f"localizer.depth_scale_max must be a number > 0, got {v!r}")
@@ -145,10 +157,11 @@ class LearnedLocalizer:
         import torch
 
         outs = []
-        with torch.no_grad():
+        bf16 = self.config.precision == "bfloat16"
+        with torch.inference_mode(), torch.autocast("cpu", torch.bfloat16, enabled=bf16):
             for k in range(0, len(images), self.config.batch):
                 outs.append(self.net(torch.from_numpy(images[k : k + self.config.batch])))
-        return tuple(np.concatenate([o[i].numpy() for o in outs]) for i in range(3))
+        return tuple(np.concatenate([o[i].float().numpy() for o in outs]) for i in range(3))
 
     def analyse(self, images: np.ndarray) -> list:
         """The analyses (`analyses`) of uint8 images [N, H, W, 3]."""

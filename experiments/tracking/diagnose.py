@@ -39,10 +39,7 @@ def trace(run_dir) -> tuple[list[dict], list[dict]]:
     """Per-step rows and per-episode rows of one evaluation run."""
     run = load_eval_run(run_dir)
     settings = dict((run.config.get("eval") or {}).get("tracking") or {})
-    config = TrackerConfig(
-        min_confidence=float(settings.get("min_confidence", 0.2)),
-        forget_steps=int(settings.get("forget_steps", 40)),
-    )
+    config = TrackerConfig.from_settings(settings)
     steps, episodes = [], []
     state = {}
 

@@ -602,10 +602,7 @@ def _tracking(settings: dict, module, inputs, stop: bool, who: str) -> Tracking:
                 f"settings now give {now}; retrain it (python -m ignav.train "
                 f"model.inputs=[{camera[0]}] model.localizer={name})"
             )
-    config = TrackerConfig(
-        min_confidence=float(settings["min_confidence"]),
-        forget_steps=int(settings["forget_steps"]),
-    )
+    config = TrackerConfig.from_settings(settings)
     return Tracking(
         localizer,
         GoalTracker(0, config),

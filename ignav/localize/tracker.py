@@ -7,6 +7,14 @@ goal camera's heading relative to the agent's in the agent's own frame by its ow
 (near views locate better; headings as a weighted circular mean), and a fix farther from the track than `gate_m` plus `gate_rel` of its
 range is an outlier and ignored. A track that no fix has confirmed for `forget_steps` steps is
 dropped. Batched over B slots (one per environment), numpy only.
+
+Temporal confirmation (`weak_confidence`; None: off, the tracker above unchanged): a weak fix
+(confidence in [`weak_confidence`, `min_confidence`)) on an untracked slot does not start a track.
+It is kept as a candidate, carried by the agent's moves exactly like a track, for
+`candidate_steps` steps. A later fix (weak or strong) that lands within the gate of a candidate
+that has since moved (another view, not the same image again after a bump) makes the two the track,
+fused as fixes are. With `weak_confirms` a weak fix that is an inlier of an existing track is taken
+in and confirms it (for `forget_steps` and the tracking stop).
 """
 
 from __future__ import annotations
@@ -25,7 +33,10 @@ from ignav.task import MOVE_FORWARD, TURN_LEFT, TURN_RIGHT
 @dataclass(frozen=True)
 class TrackerConfig:
     """min_confidence: a fix counts from this confidence on; gate_m, gate_rel: the outlier gate;
-    forget_steps: steps without a confirming fix after which the track is dropped."""
+    forget_steps: steps without a confirming fix after which the track is dropped;
+    weak_confidence: a weak fix's lowest confidence (None: weak fixes are ignored);
+    candidate_steps: steps a weak fix waits as a candidate for an agreeing one;
+    weak_confirms: a weak fix inside an existing track's gate confirms it."""
 
     min_confidence: float = 0.2
     gate_m: float = 0.75
@@ -34,6 +45,27 @@ class TrackerConfig:
     forward_step: float = FORWARD_STEP
     turn_rad: float = TURN_ANGLE
     hfov_deg: float = 90.0
+    weak_confidence: float | None = None
+    candidate_steps: int = 5
+    weak_confirms: bool = False
+
+    @classmethod
+    def from_settings(cls, settings) -> TrackerConfig:
+        """The config of `eval.tracking`'s settings (a mapping; missing keys keep the defaults)."""
+        kinds = {
+            "min_confidence": float,
+            "forget_steps": int,
+            "weak_confidence": float,
+            "candidate_steps": int,
+            "weak_confirms": bool,
+        }
+        return cls(
+            **{
+                k: None if settings[k] is None else kind(settings[k])
+                for k, kind in kinds.items()
+                if k in settings
+            }
+        )
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.min_confidence <= 1.0:
@@ -45,6 +77,16 @@ class TrackerConfig:
         if not (isinstance(self.forget_steps, int) and self.forget_steps >= 1):
             raise IgnavError(
                 f"tracker.forget_steps must be an integer >= 1, got {self.forget_steps!r}"
+            )
+        weak = self.weak_confidence
+        if weak is not None and not 0.0 <= weak <= self.min_confidence:
+            raise IgnavError(
+                f"tracker.weak_confidence must lie in [0, min_confidence={self.min_confidence:g}] "
+                f"or be null (off), got {weak!r}"
+            )
+        if not (isinstance(self.candidate_steps, int) and self.candidate_steps >= 1):
+            raise IgnavError(
+                f"tracker.candidate_steps must be an integer >= 1, got {self.candidate_steps!r}"
             )
 
 
@@ -59,6 +101,13 @@ class GoalTracker:
         self.heading = np.zeros(batch)  # the goal camera's heading relative to the agent's
         self.weight = np.zeros(batch)  # accumulated fix weight; 0: no track
         self.since_fix = np.zeros(batch, np.int64)  # steps since the last fix that confirmed it
+        # candidates (weak fixes waiting for an agreeing one), K per slot: weight 0 is an empty one
+        k = self.config.candidate_steps + 1
+        self.cand_xy = np.zeros((batch, k, 2))
+        self.cand_heading = np.zeros((batch, k))
+        self.cand_weight = np.zeros((batch, k))
+        self.cand_age = np.zeros((batch, k), np.int64)  # steps since the weak fix
+        self.cand_moved = np.zeros((batch, k), bool)  # the agent moved or turned since
 
     def ensure(self, batch: int) -> None:
         """Room for `batch` slots (new ones untracked)."""
@@ -68,6 +117,9 @@ class GoalTracker:
             self.heading = np.concatenate([self.heading, np.zeros(extra)])
             self.weight = np.concatenate([self.weight, np.zeros(extra)])
             self.since_fix = np.concatenate([self.since_fix, np.zeros(extra, np.int64)])
+            for name in ("cand_xy", "cand_heading", "cand_weight", "cand_age", "cand_moved"):
+                a = getattr(self, name)
+                setattr(self, name, np.concatenate([a, np.zeros((extra, *a.shape[1:]), a.dtype)]))
 
     def _sel(self, slots) -> np.ndarray:
         return np.arange(len(self.weight)) if slots is None else np.asarray(slots, np.int64)
@@ -84,6 +136,14 @@ class GoalTracker:
         self.heading[sel] = 0.0
         self.weight[sel] = 0.0
         self.since_fix[sel] = 0
+        self._drop_candidates(sel)
+
+    def _drop_candidates(self, sel) -> None:
+        self.cand_xy[sel] = 0.0
+        self.cand_heading[sel] = 0.0
+        self.cand_weight[sel] = 0.0
+        self.cand_age[sel] = 0
+        self.cand_moved[sel] = False
 
     def move(self, actions, collided, slots=None) -> None:
         """Carry the tracks of `slots` through the actions just taken (action ids, collided)."""
@@ -92,6 +152,8 @@ class GoalTracker:
         collided = np.asarray(collided, bool)
         fwd = idx[(actions == MOVE_FORWARD) & ~collided]
         self.xy[fwd, 0] -= self.config.forward_step
+        self.cand_xy[fwd, :, 0] -= self.config.forward_step
+        moved = [fwd]
         for action, sign in ((TURN_LEFT, -1.0), (TURN_RIGHT, 1.0)):
             m = idx[actions == action]
             if len(m):
@@ -103,9 +165,20 @@ class GoalTracker:
                 self.heading[m] = np.arctan2(
                     np.sin(self.heading[m] + a), np.cos(self.heading[m] + a)
                 )
+                x, y = self.cand_xy[m, :, 0].copy(), self.cand_xy[m, :, 1].copy()
+                self.cand_xy[m, :, 0] = c * x - s * y
+                self.cand_xy[m, :, 1] = s * x + c * y
+                h = self.cand_heading[m] + a
+                self.cand_heading[m] = np.arctan2(np.sin(h), np.cos(h))
+                moved.append(m)
         tracked = idx[self.tracked[idx]]
         self.since_fix[tracked] += 1
         self.reset(tracked[self.since_fix[tracked] > self.config.forget_steps])
+        if self.config.weak_confidence is not None:
+            self.cand_moved[np.concatenate(moved)] = True
+            self.cand_age[idx] += 1
+            expired = self.cand_age[idx] > self.config.candidate_steps
+            self.cand_weight[idx] = np.where(expired, 0.0, self.cand_weight[idx])
 
     def update(self, estimate: GoalEstimate, slots=None) -> np.ndarray:
         """Take in the fixes of `estimate` (one row per slot of `slots`); bool per row: the slots
@@ -121,6 +194,8 @@ class GoalTracker:
         gap = np.linalg.norm(np.nan_to_num(q) - self.xy[idx], axis=1)
         inlier = ~self.tracked[idx] | (gap <= cfg.gate_m + cfg.gate_rel * np.nan_to_num(rng))
         take = fix & inlier
+        if cfg.weak_confidence is not None:
+            take, w = self._confirm(idx, take, fix, conf, rng, q, estimate.heading)
         t = idx[take]
         total = self.weight[t] + w[take]
         self.xy[t] = (self.xy[t] * self.weight[t, None] + q[take] * w[take, None]) / total[:, None]
@@ -132,6 +207,43 @@ class GoalTracker:
         self.weight[t] = total
         self.since_fix[t] = 0
         return take
+
+    def _confirm(self, idx, take, fix, conf, rng, q, heading):
+        """Temporal confirmation (the module docstring): seeds the slots whose fix agrees with a
+        candidate with that candidate (the fusion then adds the fix), keeps the other weak fixes
+        of untracked slots as candidates, drops the candidates of every slot that now has a track;
+        returns `take` with the weak fixes that are taken in, and every fix's weight."""
+        cfg = self.config
+        weak = (conf >= max(cfg.weak_confidence, 1e-12)) & ~fix & np.isfinite(rng)
+        w = np.where(fix | weak, conf / np.maximum(np.nan_to_num(rng), 0.5) ** 2, 0.0)
+        was = self.tracked[idx]
+        if cfg.weak_confirms:
+            gap = np.linalg.norm(np.nan_to_num(q) - self.xy[idx], axis=1)
+            take = take | (weak & was & (gap <= cfg.gate_m + cfg.gate_rel * np.nan_to_num(rng)))
+        fresh = (fix | weak) & ~was
+        gate = cfg.gate_m + cfg.gate_rel * np.nan_to_num(rng)
+        gaps = np.linalg.norm(self.cand_xy[idx] - np.nan_to_num(q)[:, None], axis=2)
+        ok = (self.cand_weight[idx] > 0) & self.cand_moved[idx] & (gaps <= gate[:, None])
+        agree = fresh & ok.any(1)
+        rows = np.flatnonzero(agree)
+        best = np.where(ok, gaps, np.inf).argmin(1)[rows]
+        s = idx[rows]
+        self.xy[s] = self.cand_xy[s, best]
+        self.heading[s] = self.cand_heading[s, best]
+        self.weight[s] = self.cand_weight[s, best]
+        take = take | agree
+        keep = weak & ~was & ~agree
+        for r in np.flatnonzero(keep):
+            slot = idx[r]
+            free = self.cand_weight[slot] <= 0
+            j = int(np.argmax(free)) if free.any() else int(np.argmax(self.cand_age[slot]))
+            self.cand_xy[slot, j] = q[r]
+            self.cand_heading[slot, j] = np.asarray(heading, np.float64)[r]
+            self.cand_weight[slot, j] = w[r]
+            self.cand_age[slot, j] = 0
+            self.cand_moved[slot, j] = False
+        self._drop_candidates(idx[take & ~was])
+        return take, w
 
     def goal(self) -> GoalEstimate:
         """The tracked goal as an estimate: in_view 1 where it is tracked inside the field of view

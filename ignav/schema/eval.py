@@ -94,6 +94,19 @@ class Tracking:
     forget_steps: Any = setting(40, "int", ge=1, example=40,
                                 what="steps without a confirming fix after which the track is "
                                 "dropped")
+    weak_confidence: Any = setting(None, "float", ge=0, le=1, nullable=True, example=0.1,
+                                   what="temporal confirmation: a weak fix (confidence from this "
+                                   "to min_confidence) starts a track only when a later fix from "
+                                   "another view agrees with it; null: off (weak fixes ignored)",
+                                   doc="weak fixes wait as candidates, carried by the agent's moves, "
+                                   "for candidate_steps steps; at most min_confidence "
+                                   "(ignav.localize.tracker)")
+    candidate_steps: Any = setting(5, "int", ge=1, example=5,
+                                   what="steps a weak fix waits for an agreeing fix; "
+                                   "weak_confidence set")
+    weak_confirms: Any = setting(False, "bool", example=False,
+                                 what="a weak fix inside the track's gate confirms it (forget_steps, "
+                                 "the tracking stop); weak_confidence set")
 
 
 @dataclass

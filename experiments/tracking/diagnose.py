@@ -7,7 +7,8 @@ RUN is an `ignav.evaluate` folder of an agent with a goal tracker (`eval.goal_so
 `eval.stop=tracking`, default `eval.tracking` settings). Each episode is stepped again through its
 recorded actions (`ignav.results.replay`); beside it a tracker of the same settings takes the same
 views, so its state at every step is the agent's (the localiser is deterministic). Per step it keeps
-whether a fix counted, whether the goal image's content was in view (`goal_overlap` >= 0.25) and the
+whether a fix counted (confidence >= min_confidence), whether the tracker took a fix in (a counted
+fix inside the gate, or with `weak_confidence` set a confirmed weak one), whether the goal image's content was in view (`goal_overlap` >= 0.25) and the
 tracked goal's error against the simulator's goal position in the agent's frame. Per episode: the
 error at the last step (the STOP, where it stopped) and the failure class the run recorded.
 
@@ -60,11 +61,13 @@ def trace(run_dir) -> tuple[list[dict], list[dict]]:
         c, sn = math.cos(s.heading), math.sin(s.heading)
         truth = np.array([dx * c + dy * sn, -dx * sn + dy * c])
         tracked = bool(tracking.tracker.tracked[0])
+        taken = tracked and int(tracking.tracker.since_fix[0]) == 0
         err = float(np.hypot(*(tracking.tracker.xy[0] - truth))) if tracked else math.nan
         row = {
             "episode": rec["episode_id"],
             "t": t,
             "fix": bool(est.confidence[0] >= config.min_confidence),
+            "taken": taken,
             "shared": bool(env.sensor("goal_overlap") >= SHARED),
             "tracked": tracked,
             "error_m": err,
@@ -114,6 +117,9 @@ def bucket_rows(name: str, steps: list[dict]) -> list[dict]:
                 "n_steps": len(sel),
                 "fix_rate": np.mean([r["fix"] for r in sel]),
                 "fix_rate_when_shared": np.mean([r["fix"] for r in shared]) if shared else math.nan,
+                "taken_rate_when_shared": (
+                    np.mean([r["taken"] for r in shared]) if shared else math.nan
+                ),
                 "shared_rate": np.mean([r["shared"] for r in sel]),
                 "tracked_rate": np.mean([r["tracked"] for r in sel]),
                 "median_error_m": float(np.median(errs)) if errs else math.nan,
@@ -152,16 +158,20 @@ def main() -> None:
             f"- failed episodes that came within 1 m of the goal (a missed stop): {len(reached)}",
             f"- steps with a fix {np.mean([r['fix'] for r in steps]):.1%}; with the goal's content "
             f"in view {np.mean([r['shared'] for r in steps]):.1%}, and of those with a fix "
-            f"{np.mean([r['fix'] for r in steps if r['shared']] or [math.nan]):.1%}",
+            f"{np.mean([r['fix'] for r in steps if r['shared']] or [math.nan]):.1%}; fixes "
+            f"taken in {np.mean([r['taken'] for r in steps]):.1%} of steps, "
+            f"{np.mean([r['taken'] for r in steps if r['shared']] or [math.nan]):.1%} with the "
+            "content in view",
             "",
-            "| steps | n | fix rate | fix rate, content in view | content in view | tracked | "
-            "median tracker error (m) |",
-            "|---|---|---|---|---|---|---|",
+            "| steps | n | fix rate | fix rate, content in view | taken, content in view | "
+            "content in view | tracked | median tracker error (m) |",
+            "|---|---|---|---|---|---|---|---|",
         ]
         for r in b:
             lines.append(
                 f"| {r['steps']} | {r['n_steps']} | {r['fix_rate']:.1%} | "
-                f"{r['fix_rate_when_shared']:.1%} | {r['shared_rate']:.1%} | "
+                f"{r['fix_rate_when_shared']:.1%} | {r['taken_rate_when_shared']:.1%} | "
+                f"{r['shared_rate']:.1%} | "
                 f"{r['tracked_rate']:.1%} | {r['median_error_m']:.2f} |"
             )
         lines.append("")

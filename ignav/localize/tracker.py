@@ -13,7 +13,8 @@ Temporal confirmation (`weak_confidence`; None: off, the tracker above unchanged
 It is kept as a candidate, carried by the agent's moves exactly like a track, for
 `candidate_steps` steps. A later fix (weak or strong) that lands within the gate of a candidate
 that has since moved (another view, not the same image again after a bump) makes the two the track,
-fused as fixes are. With `weak_confirms` a weak fix that is an inlier of an existing track is taken
+fused as fixes are. Such a track is provisional until a strong fix confirms it: a strong fix outside
+its gate replaces it (a strong fix is never gated out by weak ones). With `weak_confirms` a weak fix that is an inlier of an existing track is taken
 in and confirms it (for `forget_steps` and the tracking stop).
 """
 
@@ -108,6 +109,7 @@ class GoalTracker:
         self.cand_weight = np.zeros((batch, k))
         self.cand_age = np.zeros((batch, k), np.int64)  # steps since the weak fix
         self.cand_moved = np.zeros((batch, k), bool)  # the agent moved or turned since
+        self.strong = np.zeros(batch, bool)  # a strong fix supports the track (else provisional)
 
     def ensure(self, batch: int) -> None:
         """Room for `batch` slots (new ones untracked)."""
@@ -117,7 +119,7 @@ class GoalTracker:
             self.heading = np.concatenate([self.heading, np.zeros(extra)])
             self.weight = np.concatenate([self.weight, np.zeros(extra)])
             self.since_fix = np.concatenate([self.since_fix, np.zeros(extra, np.int64)])
-            for name in ("cand_xy", "cand_heading", "cand_weight", "cand_age", "cand_moved"):
+            for name in ("cand_xy", "cand_heading", "cand_weight", "cand_age", "cand_moved", "strong"):
                 a = getattr(self, name)
                 setattr(self, name, np.concatenate([a, np.zeros((extra, *a.shape[1:]), a.dtype)]))
 
@@ -136,6 +138,7 @@ class GoalTracker:
         self.heading[sel] = 0.0
         self.weight[sel] = 0.0
         self.since_fix[sel] = 0
+        self.strong[sel] = False
         self._drop_candidates(sel)
 
     def _drop_candidates(self, sel) -> None:
@@ -216,12 +219,17 @@ class GoalTracker:
         cfg = self.config
         weak = (conf >= max(cfg.weak_confidence, 1e-12)) & ~fix & np.isfinite(rng)
         w = np.where(fix | weak, conf / np.maximum(np.nan_to_num(rng), 0.5) ** 2, 0.0)
-        was = self.tracked[idx]
-        if cfg.weak_confirms:
-            gap = np.linalg.norm(np.nan_to_num(q) - self.xy[idx], axis=1)
-            take = take | (weak & was & (gap <= cfg.gate_m + cfg.gate_rel * np.nan_to_num(rng)))
-        fresh = (fix | weak) & ~was
         gate = cfg.gate_m + cfg.gate_rel * np.nan_to_num(rng)
+        inlier = np.linalg.norm(np.nan_to_num(q) - self.xy[idx], axis=1) <= gate
+        was = self.tracked[idx]
+        # a strong fix outside a provisional track's gate replaces it
+        replace = fix & was & ~inlier & ~self.strong[idx]
+        self.reset(idx[replace])
+        take = take | replace
+        was = was & ~replace
+        if cfg.weak_confirms:
+            take = take | (weak & was & inlier)
+        fresh = (fix | weak) & ~was
         gaps = np.linalg.norm(self.cand_xy[idx] - np.nan_to_num(q)[:, None], axis=2)
         ok = (self.cand_weight[idx] > 0) & self.cand_moved[idx] & (gaps <= gate[:, None])
         agree = fresh & ok.any(1)
@@ -243,6 +251,7 @@ class GoalTracker:
             self.cand_age[slot, j] = 0
             self.cand_moved[slot, j] = False
         self._drop_candidates(idx[take & ~was])
+        self.strong[idx[take & fix]] = True
         return take, w
 
     def goal(self) -> GoalEstimate:

@@ -119,7 +119,14 @@ class GoalTracker:
             self.heading = np.concatenate([self.heading, np.zeros(extra)])
             self.weight = np.concatenate([self.weight, np.zeros(extra)])
             self.since_fix = np.concatenate([self.since_fix, np.zeros(extra, np.int64)])
-            for name in ("cand_xy", "cand_heading", "cand_weight", "cand_age", "cand_moved", "strong"):
+            for name in (
+                "cand_xy",
+                "cand_heading",
+                "cand_weight",
+                "cand_age",
+                "cand_moved",
+                "strong",
+            ):
                 a = getattr(self, name)
                 setattr(self, name, np.concatenate([a, np.zeros((extra, *a.shape[1:]), a.dtype)]))
 

@@ -89,3 +89,20 @@ def test_eval_stop_tracking_without_a_localiser_is_one_line(module):
         Agent.from_config({"stop": "tracking", "tracking": {"localizer": None}}, module)
     with pytest.raises(IgnavError, match="unknown localizer 'geometrc'"):
         Agent.from_config({"stop": "tracking", "tracking": {"localizer": "geometrc"}}, module)
+
+
+def test_eval_tracking_confirmation_settings_reach_the_agents_tracker(module):
+    agent = Agent.from_config(
+        {
+            "stop": "tracking",
+            "tracking": {"weak_confidence": 0.1, "candidate_steps": 3, "weak_confirms": True},
+        },
+        module,
+    )
+    config = agent.tracking.tracker.config
+    assert (config.weak_confidence, config.candidate_steps, config.weak_confirms) == (0.1, 3, True)
+    assert (
+        Agent.from_config({"stop": "tracking"}, module).tracking.tracker.config == TrackerConfig()
+    )
+    with pytest.raises(IgnavError, match=r"weak_confidence must lie in \[0, min_confidence=0.2\]"):
+        Agent.from_config({"stop": "tracking", "tracking": {"weak_confidence": 0.3}}, module)

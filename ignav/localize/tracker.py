@@ -37,7 +37,9 @@ class TrackerConfig:
     forget_steps: steps without a confirming fix after which the track is dropped;
     weak_confidence: a weak fix's lowest confidence (None: weak fixes are ignored);
     candidate_steps: steps a weak fix waits as a candidate for an agreeing one;
-    weak_confirms: a weak fix inside an existing track's gate confirms it."""
+    weak_confirms: a weak fix inside an existing track's gate confirms it;
+    reacquire: fixes outside the track's gate wait as candidates too, and two that agree replace
+    the track."""
 
     min_confidence: float = 0.2
     gate_m: float = 0.75
@@ -49,6 +51,12 @@ class TrackerConfig:
     weak_confidence: float | None = None
     candidate_steps: int = 5
     weak_confirms: bool = False
+    reacquire: bool = False
+
+    @property
+    def confirming(self) -> bool:
+        """Candidates are kept (weak fixes, or with `reacquire` fixes outside the track's gate)."""
+        return self.weak_confidence is not None or self.reacquire
 
     @classmethod
     def from_settings(cls, settings) -> TrackerConfig:
@@ -59,6 +67,7 @@ class TrackerConfig:
             "weak_confidence": float,
             "candidate_steps": int,
             "weak_confirms": bool,
+            "reacquire": bool,
         }
         return cls(
             **{
@@ -184,7 +193,7 @@ class GoalTracker:
         tracked = idx[self.tracked[idx]]
         self.since_fix[tracked] += 1
         self.reset(tracked[self.since_fix[tracked] > self.config.forget_steps])
-        if self.config.weak_confidence is not None:
+        if self.config.confirming:
             self.cand_moved[np.concatenate(moved)] = True
             self.cand_age[idx] += 1
             expired = self.cand_age[idx] > self.config.candidate_steps
@@ -204,7 +213,7 @@ class GoalTracker:
         gap = np.linalg.norm(np.nan_to_num(q) - self.xy[idx], axis=1)
         inlier = ~self.tracked[idx] | (gap <= cfg.gate_m + cfg.gate_rel * np.nan_to_num(rng))
         take = fix & inlier
-        if cfg.weak_confidence is not None:
+        if cfg.confirming:
             take, w = self._confirm(idx, take, fix, conf, rng, q, estimate.heading)
         t = idx[take]
         total = self.weight[t] + w[take]
@@ -220,11 +229,12 @@ class GoalTracker:
 
     def _confirm(self, idx, take, fix, conf, rng, q, heading):
         """Temporal confirmation (the module docstring): seeds the slots whose fix agrees with a
-        candidate with that candidate (the fusion then adds the fix), keeps the other weak fixes
-        of untracked slots as candidates, drops the candidates of every slot that now has a track;
-        returns `take` with the weak fixes that are taken in, and every fix's weight."""
+        candidate with that candidate (the fusion then adds the fix), keeps the other waiting
+        fixes as candidates, drops the candidates of every slot whose track started or was
+        replaced; returns `take` with the fixes that are taken in, and every fix's weight."""
         cfg = self.config
-        weak = (conf >= max(cfg.weak_confidence, 1e-12)) & ~fix & np.isfinite(rng)
+        lo = cfg.min_confidence if cfg.weak_confidence is None else cfg.weak_confidence
+        weak = (conf >= max(lo, 1e-12)) & ~fix & np.isfinite(rng)
         w = np.where(fix | weak, conf / np.maximum(np.nan_to_num(rng), 0.5) ** 2, 0.0)
         gate = cfg.gate_m + cfg.gate_rel * np.nan_to_num(rng)
         inlier = np.linalg.norm(np.nan_to_num(q) - self.xy[idx], axis=1) <= gate
@@ -237,18 +247,18 @@ class GoalTracker:
         if cfg.weak_confirms:
             take = take | (weak & was & inlier)
         fresh = (fix | weak) & ~was
+        contrary = (fix | weak) & was & ~inlier if cfg.reacquire else np.zeros_like(was)
         gaps = np.linalg.norm(self.cand_xy[idx] - np.nan_to_num(q)[:, None], axis=2)
         ok = (self.cand_weight[idx] > 0) & self.cand_moved[idx] & (gaps <= gate[:, None])
-        agree = fresh & ok.any(1)
+        agree = (fresh | contrary) & ok.any(1)
         rows = np.flatnonzero(agree)
         best = np.where(ok, gaps, np.inf).argmin(1)[rows]
         s = idx[rows]
-        self.xy[s] = self.cand_xy[s, best]
-        self.heading[s] = self.cand_heading[s, best]
-        self.weight[s] = self.cand_weight[s, best]
+        seed = self.cand_xy[s, best], self.cand_heading[s, best], self.cand_weight[s, best]
+        self.reset(s)  # a contrary pair replaces the track
+        self.xy[s], self.heading[s], self.weight[s] = seed
         take = take | agree
-        keep = weak & ~was & ~agree
-        for r in np.flatnonzero(keep):
+        for r in np.flatnonzero(((weak & ~was) | contrary) & ~agree):
             slot = idx[r]
             free = self.cand_weight[slot] <= 0
             j = int(np.argmax(free)) if free.any() else int(np.argmax(self.cand_age[slot]))

@@ -102,11 +102,14 @@ class Tracking:
                                    "for candidate_steps steps; at most min_confidence "
                                    "(ignav.localize.tracker)")
     candidate_steps: Any = setting(5, "int", ge=1, example=5,
-                                   what="steps a weak fix waits for an agreeing fix; "
-                                   "weak_confidence set")
+                                   what="steps a waiting fix (weak_confidence, reacquire) stays a "
+                                   "candidate for an agreeing one")
     weak_confirms: Any = setting(False, "bool", example=False,
                                  what="a weak fix inside the track's gate confirms it (forget_steps, "
                                  "the tracking stop); weak_confidence set")
+    reacquire: Any = setting(False, "bool", example=False,
+                             what="fixes outside the track's gate wait as candidates; two that "
+                             "agree (another view) replace the track")
 
 
 @dataclass

@@ -5,17 +5,21 @@ goal camera's heading relative to the agent's in the agent's own frame by its ow
 `forward_step`, a turn rotates it by the opposite angle, a collided step or a STOP changes nothing
 (GridHouse does not slide). Later fixes are averaged in, weighted by confidence over squared range
 (near views locate better; headings as a weighted circular mean), and a fix farther from the track than `gate_m` plus `gate_rel` of its
-range is an outlier and ignored. A track that no fix has confirmed for `forget_steps` steps is
-dropped. Batched over B slots (one per environment), numpy only.
+range is an outlier. A track that no fix has confirmed for `forget_steps` steps is dropped.
+Batched over B slots (one per environment), numpy only.
 
-Temporal confirmation (`weak_confidence`; None: off, the tracker above unchanged): a weak fix
-(confidence in [`weak_confidence`, `min_confidence`)) on an untracked slot does not start a track.
-It is kept as a candidate, carried by the agent's moves exactly like a track, for
-`candidate_steps` steps. A later fix (weak or strong) that lands within the gate of a candidate
-that has since moved (another view, not the same image again after a bump) makes the two the track,
-fused as fixes are. Such a track is provisional until a strong fix confirms it: a strong fix outside
-its gate replaces it (a strong fix is never gated out by weak ones). With `weak_confirms` a weak fix that is an inlier of an existing track is taken
-in and confirms it (for `forget_steps` and the tracking stop).
+Fixes that wait for an agreeing one (candidates, carried by the agent's moves exactly like the
+track, for `candidate_steps` steps; a later fix agrees when it lands within the gate of a
+candidate that has since moved or turned: another view, not the same image again after a bump):
+- `reacquire` (default on): an outlier is kept as a candidate, and a second outlier that agrees
+  with it replaces the track with the two fused (one wrong fix taken in no longer holds the track
+  against the right ones until it is forgotten); off: outliers are ignored.
+- `weak_confidence` (None: off): a weak fix (confidence in [`weak_confidence`, `min_confidence`))
+  on an untracked slot does not start a track; it waits, and a later fix (weak or strong) that
+  agrees with it makes the two the track. Such a track is provisional until a strong fix confirms
+  it: a strong fix outside its gate replaces it. With `weak_confirms` a weak fix inside an existing
+  track's gate is taken in and confirms it (for `forget_steps` and the tracking stop).
+With both off this is the tracker without candidates, step for step.
 """
 
 from __future__ import annotations
@@ -51,7 +55,7 @@ class TrackerConfig:
     weak_confidence: float | None = None
     candidate_steps: int = 5
     weak_confirms: bool = False
-    reacquire: bool = False
+    reacquire: bool = True
 
     @property
     def confirming(self) -> bool:

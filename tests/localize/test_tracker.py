@@ -93,7 +93,7 @@ def test_bad_settings_are_refused():
 
 # --- temporal confirmation (eval.tracking.weak_confidence) ---
 
-WEAK = TrackerConfig(weak_confidence=0.1, candidate_steps=3)
+WEAK = TrackerConfig(weak_confidence=0.1, candidate_steps=3, reacquire=False)
 
 
 def test_one_weak_fix_alone_starts_no_track():
@@ -186,7 +186,8 @@ def test_a_weak_track_is_provisional_until_a_strong_fix_confirms_it():
 
 def test_weak_confirms_refreshes_an_existing_track_only_when_asked():
     for confirms in (False, True):
-        tracker = GoalTracker(1, TrackerConfig(weak_confidence=0.1, weak_confirms=confirms))
+        config = TrackerConfig(weak_confidence=0.1, weak_confirms=confirms, reacquire=False)
+        tracker = GoalTracker(1, config)
         tracker.update(_fix(2.0, 0.0, conf=0.5))
         tracker.move([STOP], [False])
         tracker.move([STOP], [False])
@@ -204,21 +205,17 @@ def test_off_is_the_tracker_of_before_on_a_recorded_walk():
     rec = np.load(Path(__file__).with_name("tracker_walk.npz"))
     fields = GoalEstimate.__dataclass_fields__
     est = GoalEstimate(**{f: rec[f] for f in fields})
-    for config in (
-        None,
-        TrackerConfig(weak_confidence=None, candidate_steps=9, weak_confirms=True),
-    ):
+    off = (
+        TrackerConfig(reacquire=False),
+        TrackerConfig(reacquire=False, weak_confidence=None, candidate_steps=9, weak_confirms=True),
+    )
+    for config in off:
         got = replay(est, rec["episode_index"], rec["action"], rec["collided"], config)
         for f in fields:
             assert np.array_equal(getattr(got, f), rec[f"tracked_{f}"], equal_nan=True), f
-    on = replay(
-        est,
-        rec["episode_index"],
-        rec["action"],
-        rec["collided"],
-        TrackerConfig(weak_confidence=0.05),
-    )
-    assert not np.array_equal(on.range, rec["tracked_range"], equal_nan=True)
+    for config in (None, TrackerConfig(reacquire=False, weak_confidence=0.05)):
+        on = replay(est, rec["episode_index"], rec["action"], rec["collided"], config)
+        assert not np.array_equal(on.range, rec["tracked_range"], equal_nan=True)
 
 
 def test_bad_confirmation_settings_are_refused():
@@ -236,3 +233,35 @@ def test_the_eval_defaults_are_the_trackers_defaults():
     from ignav.schema.eval import Tracking
 
     assert TrackerConfig.from_settings(asdict(Tracking())) == TrackerConfig()
+
+
+# --- reacquisition (eval.tracking.reacquire, on by default) ---
+
+
+def test_two_agreeing_outliers_replace_the_track_and_one_does_not():
+    tracker = GoalTracker(1)
+    tracker.update(_fix(2.0, 0.0, conf=0.5))  # the track, 2 m ahead
+    # an outlier 3 m to the left (gate 0.75 + 0.25 * 3.6): ignored, but it waits
+    assert tracker.update(_fix(2.0, 3.0, conf=0.4)).tolist() == [False]
+    np.testing.assert_allclose(tracker.xy[0], [2.0, 0.0])
+    tracker.move([MOVE_FORWARD], [False])  # track (1.75, 0), candidate (1.75, 3)
+    assert tracker.update(_fix(1.75, 2.8, conf=0.3)).tolist() == [True]
+    w1, w2 = 0.4 / (4 + 9), 0.3 / (1.75**2 + 2.8**2)
+    np.testing.assert_allclose(tracker.xy[0], [1.75, (3.0 * w1 + 2.8 * w2) / (w1 + w2)], atol=1e-12)
+    assert tracker.weight[0] == pytest.approx(w1 + w2) and tracker.since_fix[0] == 0
+
+
+def test_an_outlier_again_after_a_bump_or_off_does_not_replace_the_track():
+    for config, action, collided in (
+        (TrackerConfig(), MOVE_FORWARD, True),  # the same image again: not another view
+        (TrackerConfig(reacquire=False), TURN_LEFT, False),
+    ):
+        tracker = GoalTracker(1, config)
+        tracker.update(_fix(2.0, 0.0, conf=0.5))
+        tracker.update(_fix(2.0, 3.0, conf=0.4))
+        tracker.move([action], [collided])
+        before = tracker.xy[0].copy()
+        c, s = math.cos(math.radians(-30)), math.sin(math.radians(-30))
+        again = (2.0, 3.0) if collided else (c * 2.0 - s * 3.0, s * 2.0 + c * 3.0)
+        assert tracker.update(_fix(*again, conf=0.4)).tolist() == [False]
+        np.testing.assert_allclose(tracker.xy[0], before)

@@ -11,7 +11,7 @@ Batched over B slots (one per environment), numpy only.
 Fixes that wait for an agreeing one (candidates, carried by the agent's moves exactly like the
 track, for `candidate_steps` steps; a later fix agrees when it lands within the gate of a
 candidate that has since moved or turned: another view, not the same image again after a bump):
-- `reacquire` (default on): an outlier is kept as a candidate, and a second outlier that agrees
+- `reacquire` (default off): an outlier is kept as a candidate, and a second outlier that agrees
   with it replaces the track with the two fused (one wrong fix taken in no longer holds the track
   against the right ones until it is forgotten); off: outliers are ignored.
 - `weak_confidence` (None: off): a weak fix (confidence in [`weak_confidence`, `min_confidence`))
@@ -55,7 +55,7 @@ class TrackerConfig:
     weak_confidence: float | None = None
     candidate_steps: int = 5
     weak_confirms: bool = False
-    reacquire: bool = True
+    reacquire: bool = False
 
     @property
     def confirming(self) -> bool:

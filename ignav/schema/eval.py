@@ -107,10 +107,9 @@ class Tracking:
     weak_confirms: Any = setting(False, "bool", example=False,
                                  what="a weak fix inside the track's gate confirms it (forget_steps, "
                                  "the tracking stop); weak_confidence set")
-    reacquire: Any = setting(True, "bool", example=True,
+    reacquire: Any = setting(False, "bool", example=True,
                              what="fixes outside the track's gate wait as candidates; two that "
-                             "agree (another view) replace the track; false: the tracker before "
-                             "(a wrong track holds until forget_steps)")
+                             "agree (another view) replace the track (false: outliers ignored)")
 
 
 @dataclass

@@ -205,15 +205,12 @@ def test_off_is_the_tracker_of_before_on_a_recorded_walk():
     rec = np.load(Path(__file__).with_name("tracker_walk.npz"))
     fields = GoalEstimate.__dataclass_fields__
     est = GoalEstimate(**{f: rec[f] for f in fields})
-    off = (
-        TrackerConfig(reacquire=False),
-        TrackerConfig(reacquire=False, weak_confidence=None, candidate_steps=9, weak_confirms=True),
-    )
+    off = (None, TrackerConfig(weak_confidence=None, candidate_steps=9, weak_confirms=True))
     for config in off:
         got = replay(est, rec["episode_index"], rec["action"], rec["collided"], config)
         for f in fields:
             assert np.array_equal(getattr(got, f), rec[f"tracked_{f}"], equal_nan=True), f
-    for config in (None, TrackerConfig(reacquire=False, weak_confidence=0.05)):
+    for config in (TrackerConfig(reacquire=True), TrackerConfig(weak_confidence=0.05)):
         on = replay(est, rec["episode_index"], rec["action"], rec["collided"], config)
         assert not np.array_equal(on.range, rec["tracked_range"], equal_nan=True)
 
@@ -235,11 +232,11 @@ def test_the_eval_defaults_are_the_trackers_defaults():
     assert TrackerConfig.from_settings(asdict(Tracking())) == TrackerConfig()
 
 
-# --- reacquisition (eval.tracking.reacquire, on by default) ---
+# --- reacquisition (eval.tracking.reacquire) ---
 
 
 def test_two_agreeing_outliers_replace_the_track_and_one_does_not():
-    tracker = GoalTracker(1)
+    tracker = GoalTracker(1, TrackerConfig(reacquire=True))
     tracker.update(_fix(2.0, 0.0, conf=0.5))  # the track, 2 m ahead
     # an outlier 3 m to the left (gate 0.75 + 0.25 * 3.6): ignored, but it waits
     assert tracker.update(_fix(2.0, 3.0, conf=0.4)).tolist() == [False]
@@ -253,7 +250,7 @@ def test_two_agreeing_outliers_replace_the_track_and_one_does_not():
 
 def test_an_outlier_again_after_a_bump_or_off_does_not_replace_the_track():
     for config, action, collided in (
-        (TrackerConfig(), MOVE_FORWARD, True),  # the same image again: not another view
+        (TrackerConfig(reacquire=True), MOVE_FORWARD, True),  # the same image: not another view
         (TrackerConfig(reacquire=False), TURN_LEFT, False),
     ):
         tracker = GoalTracker(1, config)

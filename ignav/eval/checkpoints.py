@@ -193,8 +193,8 @@ def follow_checkpoint_eval(cfg, overrides) -> list[str]:
     Where the learned agents' train run (`<run>/config.yaml`) set `eval.goal_source=tracker` or
     `eval.stop=tracking` (the quickstart does), its `eval.goal_source`, `eval.stop` and
     `eval.tracking` replace the composed ones (in place), each unless the command line sets it
-    (`eval.stop=...`, `eval.tracking.radius=...`). Agents whose runs differ there are left as
-    composed. Returns the settings followed, as `key=value` strings."""
+    (`eval.stop=...`, `eval.tracking.radius=...`); a setting of `eval.tracking` the run does not
+    record keeps its composed value. Agents whose runs differ there are left as composed. Returns the settings followed, as `key=value` strings."""
     from omegaconf import open_dict
 
     paths = learned_checkpoints(cfg)
@@ -215,10 +215,14 @@ def follow_checkpoint_eval(cfg, overrides) -> list[str]:
     with open_dict(cfg):
         for key in FOLLOWED_EVAL:
             given = any(k == f"eval.{key}" or k.startswith(f"eval.{key}.") for k in keys)
-            if given or run.get(key) is None or run[key] == composed.get(key):
+            saved_value = run.get(key)
+            if isinstance(saved_value, dict) and isinstance(composed.get(key), dict):
+                # settings added since the run was trained keep their defaults
+                saved_value = {**composed[key], **saved_value}
+            if given or saved_value is None or saved_value == composed.get(key):
                 continue
-            cfg.eval[key] = run[key]
-            value = run[key] if not isinstance(run[key], dict) else "{...}"
+            cfg.eval[key] = saved_value
+            value = saved_value if not isinstance(saved_value, dict) else "{...}"
             followed.append(f"eval.{key}={value}")
     return followed
 

@@ -125,6 +125,15 @@ def test_evaluate_follows_a_runs_camera_only_test_unless_the_command_line_says(t
     cfg = composed()
     assert follow_checkpoint_eval(cfg, ["eval.stop=sample"]) == ["eval.tracking={...}"]
     assert cfg.eval.stop == "sample"
+    # a run trained before a tracking setting existed: the new one keeps its composed value
+    cfg = composed()
+    cfg.eval.tracking.reacquire = True
+    follow_checkpoint_eval(cfg, [])
+    assert cfg.eval.tracking.radius == 0.5 and cfg.eval.tracking.reacquire is True
+    OmegaConf.save(
+        OmegaConf.create({"eval": {**trained, "tracking": {"radius": 0.75}}}), run / "config.yaml"
+    )
+    assert follow_checkpoint_eval(composed(), []) == ["eval.stop=tracking"]  # the same tracking
     OmegaConf.save(OmegaConf.create({"eval": {"stop": "sample"}}), run / "config.yaml")
     cfg = composed()
     assert follow_checkpoint_eval(cfg, []) == []  # not a camera-only test recipe: as composed

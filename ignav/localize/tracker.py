@@ -34,13 +34,16 @@ from ignav.localize.base import GoalEstimate
 from ignav.sim.agent import FORWARD_STEP, TURN_ANGLE
 from ignav.task import MOVE_FORWARD, TURN_LEFT, TURN_RIGHT
 
+# the per-slot arrays of temporal confirmation (besides the track's own)
+_CANDIDATE_STATE = ("cand_xy", "cand_heading", "cand_weight", "cand_age", "cand_moved", "strong")
+
 
 @dataclass(frozen=True)
 class TrackerConfig:
     """min_confidence: a fix counts from this confidence on; gate_m, gate_rel: the outlier gate;
     forget_steps: steps without a confirming fix after which the track is dropped;
     weak_confidence: a weak fix's lowest confidence (None: weak fixes are ignored);
-    candidate_steps: steps a weak fix waits as a candidate for an agreeing one;
+    candidate_steps: steps a waiting fix stays a candidate for an agreeing one;
     weak_confirms: a weak fix inside an existing track's gate confirms it;
     reacquire: fixes outside the track's gate wait as candidates too, and two that agree replace
     the track."""
@@ -115,12 +118,12 @@ class GoalTracker:
         self.heading = np.zeros(batch)  # the goal camera's heading relative to the agent's
         self.weight = np.zeros(batch)  # accumulated fix weight; 0: no track
         self.since_fix = np.zeros(batch, np.int64)  # steps since the last fix that confirmed it
-        # candidates (weak fixes waiting for an agreeing one), K per slot: weight 0 is an empty one
+        # candidates (fixes waiting for an agreeing one), K per slot: weight 0 is an empty one
         k = self.config.candidate_steps + 1
         self.cand_xy = np.zeros((batch, k, 2))
         self.cand_heading = np.zeros((batch, k))
         self.cand_weight = np.zeros((batch, k))
-        self.cand_age = np.zeros((batch, k), np.int64)  # steps since the weak fix
+        self.cand_age = np.zeros((batch, k), np.int64)  # steps since the fix
         self.cand_moved = np.zeros((batch, k), bool)  # the agent moved or turned since
         self.strong = np.zeros(batch, bool)  # a strong fix supports the track (else provisional)
 
@@ -132,14 +135,7 @@ class GoalTracker:
             self.heading = np.concatenate([self.heading, np.zeros(extra)])
             self.weight = np.concatenate([self.weight, np.zeros(extra)])
             self.since_fix = np.concatenate([self.since_fix, np.zeros(extra, np.int64)])
-            for name in (
-                "cand_xy",
-                "cand_heading",
-                "cand_weight",
-                "cand_age",
-                "cand_moved",
-                "strong",
-            ):
+            for name in _CANDIDATE_STATE:
                 a = getattr(self, name)
                 setattr(self, name, np.concatenate([a, np.zeros((extra, *a.shape[1:]), a.dtype)]))
 

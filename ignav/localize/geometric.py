@@ -161,12 +161,12 @@ class GeometricConfig(FitConfig):
         its contradictions and the rare columns tell them apart.
     in_view_weights: as `FitConfig`'s; here the logistic model (the share of verified columns
         alone ranks shared content worse: it ignores how many columns the goal image could give).
-    score_full, explained_power, in_view_power: as `FitConfig`'s, 256 (two agreements for each
-        of the 128 columns), 3 and 1 here (chosen on val pairs, third round): a wrong motion in a
-        room of look-alike walls collects as many agreements as the true one but leaves more of
-        the goal columns it puts in view unexplained, and scores lower once its contradictions
-        count; with them the confident answers' false alarms on the held-out train-scene pairs
-        fall from 3.1% to 0.9% at the threshold chosen on val.
+    score_full, explained_power, in_view_power: as `FitConfig`'s, 0 (off) by default. The third
+        round's confidence (256: two agreements for each of the 128 columns, 3 and 1; chosen on
+        val pairs) cuts the confident answers' false alarms on held-out train-scene pairs from
+        3.1% to 0.9%: a wrong motion in a room of look-alike walls leaves more of the goal columns
+        it puts in view unexplained. It is opt-in because the goal tracker, its consumer, did not
+        gain in rollouts chosen on val (experiments/localize/README.md, "Third round").
     """
 
     texture_depth: bool = False
@@ -176,9 +176,9 @@ class GeometricConfig(FitConfig):
     rare_weight: float = 3.0
     # fitted on the 288 val pairs by `python -m ignav.analysis.localize_weights` (a test checks it)
     in_view_weights: tuple = (-0.4673, -0.1633, -0.1119, 1.7160, 1.9036, -2.0314, 0.0730)
-    score_full: float = 256.0
-    explained_power: float = 3.0
-    in_view_power: float = 1.0
+    score_full: float = 0.0
+    explained_power: float = 0.0
+    in_view_power: float = 0.0
 
     def __post_init__(self) -> None:
         super().__post_init__()

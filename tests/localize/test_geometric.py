@@ -250,8 +250,14 @@ def test_the_in_view_score_is_the_logistic_model_of_its_features(pairs):
     assert auc(refit.scores(stats).in_view, seen) >= auc(stats[:, 0], seen)
 
 
+THIRD_ROUND = {"score_full": 256.0, "explained_power": 3.0, "in_view_power": 1.0}  # opt-in
+
+
 def test_the_confidence_is_the_documented_product_and_ranks_better_than_the_old_one(pairs):
-    loc = build_localizer("geometric")
+    # the default keeps the second round's confidence (the tracker did not gain from the third's)
+    default = build_localizer("geometric").config
+    assert (default.score_full, default.explained_power, default.in_view_power) == (0, 0, 0)
+    loc = build_localizer("geometric", **THIRD_ROUND)
     cfg = loc.config
     stats = loc.statistics(pairs.goal_rgb, pairs.rgb)
     est = loc.scores(stats)
@@ -268,8 +274,8 @@ def test_the_confidence_is_the_documented_product_and_ranks_better_than_the_old_
     )
     fix = n_in >= cfg.min_inliers
     np.testing.assert_allclose(est.confidence, np.where(fix, np.clip(want, 0, 1), 0.0))
-    # the second round's confidence, with the three settings off
-    old = build_localizer("geometric", score_full=0, explained_power=0, in_view_power=0)
+    # the second round's confidence (the default), with the three settings off
+    old = build_localizer("geometric")
     conf_old = old.scores(stats).confidence
     want_old = (
         np.minimum(col["rare_inliers"] / cfg.features_full, 1.0)

@@ -22,4 +22,7 @@ log "chosen on val16 (seed 0): $best"
 [ "$best" = _trk ] && STOP=tracking || STOP=sample
 for s in 1 2; do TAG=$best evaluate est $s val16 2 $N eval.stop=$STOP & done; wait
 for s in 0 1 2; do TAG=$best evaluate est $s test 2 $N eval.stop=$STOP & done; wait
+# row (1) alone (its own STOP) as a row of its own, whichever stop was chosen: val16 and test
+for s in 0 1 2; do TAG=_own evaluate est $s val16 2 $N eval.stop=sample; done
+for s in 0 1 2; do TAG=_own evaluate est $s test 2 $N eval.stop=sample & done; wait
 log "done"

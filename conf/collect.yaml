@@ -6,6 +6,7 @@ defaults:
   - paths: default
   - sim: default
   - data: quickstart
+  - goal: none     # no policy to train here (conf/goal/none.yaml)
   - hydra: default
 
 task_name: collect

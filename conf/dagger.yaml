@@ -18,6 +18,7 @@ defaults:
   - logger: csv
   - trainer: default
   - eval: default
+  - goal: image     # DAgger keeps the goal image alone (train's default is goal=tracker)
   - hydra: default
   - optional local: default
 

@@ -14,6 +14,7 @@ defaults:
   - data: quickstart
   - eval: default
   - logger: wandb
+  - goal: none     # no policy to train here (conf/goal/none.yaml)
   - hydra: default
   - optional local: default
 

@@ -5,6 +5,7 @@ defaults:
   - sim: default
   - data: quickstart
   - encoder: fused_cnn_gridhouse   # the quickstart encoder, as in train.yaml; paper: encoder=dinov2_vitb14_reg
+  - goal: none     # no policy to train here (conf/goal/none.yaml)
   - hydra: default
 
 task_name: features

@@ -156,6 +156,23 @@ def test_the_default_trains_privileged_and_tests_on_the_tracker_and_goal_image_i
 
 
 @pytest.mark.parametrize(
+    ("app", "experiment"),
+    [("features", "features_fused_cnn"), ("features", "e2e_fused_cnn"), ("dagger", "smoke"),
+     ("dagger", "privileged"), ("dagger", "privileged_tracker"), ("evaluate", "privileged_tracker"),
+     ("collect", "privileged")],
+)  # fmt: skip
+def test_an_experiments_goal_composes_in_every_app_that_takes_it(app, experiment):
+    cfg = _compose([f"+experiment={experiment}"], app=app)
+    assert cfg.experiment_name == experiment
+    if app == "dagger":  # DAgger keeps the goal image unless the experiment says otherwise
+        assert _goal(_compose(app="dagger")) == IMAGE
+        want = {"smoke": IMAGE, "privileged": (["goal_pose"], None, "sample")}.get(
+            experiment, TRACKER
+        )
+        assert _goal(cfg) == want
+
+
+@pytest.mark.parametrize(
     ("app", "experiment", "key", "values"),
     [
         ("train", "ablate_topk", "eval.sampling.k", "1,2,3,4"),

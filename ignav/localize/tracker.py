@@ -171,7 +171,9 @@ class GoalTracker:
         collided = np.asarray(collided, bool)
         fwd = idx[(actions == MOVE_FORWARD) & ~collided]
         self.xy[fwd, 0] -= self.config.forward_step
-        self.cand_xy[fwd, :, 0] -= self.config.forward_step
+        confirming = self.config.confirming  # candidates are carried only when they are kept
+        if confirming:
+            self.cand_xy[fwd, :, 0] -= self.config.forward_step
         moved = [fwd]
         for action, sign in ((TURN_LEFT, -1.0), (TURN_RIGHT, 1.0)):
             m = idx[actions == action]
@@ -184,16 +186,17 @@ class GoalTracker:
                 self.heading[m] = np.arctan2(
                     np.sin(self.heading[m] + a), np.cos(self.heading[m] + a)
                 )
-                x, y = self.cand_xy[m, :, 0].copy(), self.cand_xy[m, :, 1].copy()
-                self.cand_xy[m, :, 0] = c * x - s * y
-                self.cand_xy[m, :, 1] = s * x + c * y
-                h = self.cand_heading[m] + a
-                self.cand_heading[m] = np.arctan2(np.sin(h), np.cos(h))
-                moved.append(m)
+                if confirming:
+                    x, y = self.cand_xy[m, :, 0].copy(), self.cand_xy[m, :, 1].copy()
+                    self.cand_xy[m, :, 0] = c * x - s * y
+                    self.cand_xy[m, :, 1] = s * x + c * y
+                    h = self.cand_heading[m] + a
+                    self.cand_heading[m] = np.arctan2(np.sin(h), np.cos(h))
+                    moved.append(m)
         tracked = idx[self.tracked[idx]]
         self.since_fix[tracked] += 1
         self.reset(tracked[self.since_fix[tracked] > self.config.forget_steps])
-        if self.config.confirming:
+        if confirming:
             self.cand_moved[np.concatenate(moved)] = True
             self.cand_age[idx] += 1
             expired = self.cand_age[idx] > self.config.candidate_steps
@@ -210,11 +213,11 @@ class GoalTracker:
         bear = np.asarray(estimate.bearing, np.float64)
         q = np.stack([rng * np.cos(bear), rng * np.sin(bear)], 1)
         w = np.where(fix, conf / np.maximum(np.nan_to_num(rng), 0.5) ** 2, 0.0)
-        gap = np.linalg.norm(np.nan_to_num(q) - self.xy[idx], axis=1)
-        inlier = ~self.tracked[idx] | (gap <= cfg.gate_m + cfg.gate_rel * np.nan_to_num(rng))
-        take = fix & inlier
+        gate = cfg.gate_m + cfg.gate_rel * np.nan_to_num(rng)
+        within = np.linalg.norm(np.nan_to_num(q) - self.xy[idx], axis=1) <= gate
+        take = fix & (~self.tracked[idx] | within)
         if cfg.confirming:
-            take, w = self._confirm(idx, take, fix, conf, rng, q, estimate.heading)
+            take, w = self._confirm(idx, take, fix, conf, rng, q, estimate.heading, gate, within)
         t = idx[take]
         total = self.weight[t] + w[take]
         self.xy[t] = (self.xy[t] * self.weight[t, None] + q[take] * w[take, None]) / total[:, None]
@@ -227,17 +230,16 @@ class GoalTracker:
         self.since_fix[t] = 0
         return take
 
-    def _confirm(self, idx, take, fix, conf, rng, q, heading):
+    def _confirm(self, idx, take, fix, conf, rng, q, heading, gate, inlier):
         """Temporal confirmation (the module docstring): seeds the slots whose fix agrees with a
         candidate with that candidate (the fusion then adds the fix), keeps the other waiting
         fixes as candidates, drops the candidates of every slot whose track started or was
-        replaced; returns `take` with the fixes that are taken in, and every fix's weight."""
+        replaced; returns `take` with the fixes that are taken in, and every fix's weight.
+        `gate`, `inlier`: each fix's gate and whether it lies within it of the track."""
         cfg = self.config
         lo = cfg.min_confidence if cfg.weak_confidence is None else cfg.weak_confidence
         weak = (conf >= max(lo, 1e-12)) & ~fix & np.isfinite(rng)
         w = np.where(fix | weak, conf / np.maximum(np.nan_to_num(rng), 0.5) ** 2, 0.0)
-        gate = cfg.gate_m + cfg.gate_rel * np.nan_to_num(rng)
-        inlier = np.linalg.norm(np.nan_to_num(q) - self.xy[idx], axis=1) <= gate
         was = self.tracked[idx]
         # a strong fix outside a provisional track's gate replaces it
         replace = fix & was & ~inlier & ~self.strong[idx]

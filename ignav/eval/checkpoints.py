@@ -194,7 +194,8 @@ def follow_checkpoint_eval(cfg, overrides) -> list[str]:
     `eval.stop=tracking` (the quickstart does), its `eval.goal_source`, `eval.stop` and
     `eval.tracking` replace the composed ones (in place), each unless the command line sets it
     (`eval.stop=...`, `eval.tracking.radius=...`); a setting of `eval.tracking` the run does not
-    record keeps its composed value. Agents whose runs differ there are left as composed. Returns the settings followed, as `key=value` strings."""
+    record keeps its composed value. Agents whose runs differ there are left as composed. Returns
+    the settings followed, as `key=value` strings."""
     from omegaconf import open_dict
 
     paths = learned_checkpoints(cfg)

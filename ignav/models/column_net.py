@@ -66,8 +66,10 @@ class ColumnNet(nn.Module):
         )
         self.out = nn.Conv1d(config.hidden, 2 + config.desc_dim, 1)
 
-    def forward(self, images: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        x = images.float() * (1.0 / 255.0) - 0.5  # [B, H, W, 3]
+    def pool(self, images: torch.Tensor) -> torch.Tensor:
+        """The network's input: uint8 images [B, H, W, 3] scaled to [-0.5, 0.5] and averaged to
+        `rows` rows, float32 [B, 3, rows, W] (channels-last strides, as the convolutions like)."""
+        x = images.float().mul(1.0 / 255.0).sub_(0.5)  # [B, H, W, 3]; a copy, never the input
         b, h, w, c = x.shape
         rows = self.config.rows
         if h != rows and h % rows == 0:
@@ -75,20 +77,48 @@ class ColumnNet(nn.Module):
             # (bitwise equal for 2 rows), without the pooling kernel's slow strided path.
             k = h // rows
             x = x.view(b, rows, k, w, c)
-            pooled = x[:, :, 0]
-            for q in range(1, k):
-                pooled = pooled + x[:, :, q]
-            x = (pooled / k).permute(0, 3, 1, 2)  # channels-last strides, as the convs like
-        else:
-            x = x.permute(0, 3, 1, 2)
-            if h != rows:
-                x = F.adaptive_avg_pool2d(x, (rows, w))
-        for conv in self.convs:
-            x = F.relu(conv(x), inplace=True)
+            pooled = torch.add(x[:, :, 0], x[:, :, 1])
+            for q in range(2, k):
+                pooled.add_(x[:, :, q])
+            return pooled.div_(k).permute(0, 3, 1, 2)
+        x = x.permute(0, 3, 1, 2)
+        return F.adaptive_avg_pool2d(x, (rows, w)) if h != rows else x
+
+    def forward(self, images: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        x = self.pool(images)
+        conv = _conv_relu if _fused(x) else _conv_then_relu
+        for layer in self.convs:
+            x = conv(x, layer, True)
         b, c, h, w = x.shape
-        x = F.relu(self.fold(x.reshape(b, c * h, w)), inplace=True)
-        for conv in self.columns:
-            x = x + F.relu(conv(x), inplace=True)
-        y = self.out(x)
+        x = conv(x.reshape(b, c * h, w), self.fold, True)
+        for layer in self.columns:
+            x = x + conv(x, layer, True)
+        y = conv(x, self.out, False)
         log_scale = y[:, 1].clamp(*LOG_SCALE_RANGE)
         return y[:, 0], log_scale, F.normalize(y[:, 2:], dim=1).transpose(1, 2)
+
+
+def _fused(x: torch.Tensor) -> bool:
+    """Whether the forward pass may use oneDNN's fused convolution + ReLU: inference (no
+    gradients) in float32 on a CPU build with oneDNN, outside autocast. It gives the same numbers
+    as a convolution then a ReLU (`tests/localize/test_learned.py` checks it bitwise) in less
+    time: no second pass over each layer's output."""
+    return (
+        not torch.is_grad_enabled()
+        and x.device.type == "cpu"
+        and x.dtype == torch.float32
+        and not torch.is_autocast_enabled("cpu")
+        and torch.backends.mkldnn.is_available()
+    )
+
+
+def _conv_relu(x: torch.Tensor, layer: nn.Module, relu: bool) -> torch.Tensor:
+    return torch.ops.mkldnn._convolution_pointwise(
+        x, layer.weight, layer.bias, layer.padding, layer.stride, layer.dilation, layer.groups,
+        "relu" if relu else "none", [], "",
+    )  # fmt: skip
+
+
+def _conv_then_relu(x: torch.Tensor, layer: nn.Module, relu: bool) -> torch.Tensor:
+    y = layer(x)
+    return F.relu(y, inplace=True) if relu else y

@@ -137,17 +137,30 @@ def test_column_net_keeps_every_column_and_gives_unit_descriptors():
 def test_column_net_pools_rows_as_adaptive_average_pooling_does_bitwise():
     """The forward pass averages row pairs itself (faster); it must give what the shipped weights
     were trained and measured with, `adaptive_avg_pool2d` on the permuted image."""
-    torch.manual_seed(0)
     net = ColumnNet(ColumnNetConfig(channels=(4, 8, 8), hidden=16, desc_dim=8)).eval()
     x = torch.from_numpy(np.random.default_rng(1).integers(0, 255, (3, 128, 128, 3), np.uint8))
     ref = x.permute(0, 3, 1, 2).float() * (1.0 / 255.0) - 0.5
     ref = torch.nn.functional.adaptive_avg_pool2d(ref, (64, 128))
-    seen = {}
-    hook = net.convs[0].register_forward_pre_hook(lambda m, a: seen.setdefault("x", a[0]))
-    with torch.no_grad():
-        net(x)
-    hook.remove()
-    assert seen["x"].shape == ref.shape and torch.equal(seen["x"], ref)
+    pooled = net.pool(x)
+    assert pooled.shape == ref.shape and torch.equal(pooled, ref)
+    floats = x.float()
+    net.pool(floats)
+    assert torch.equal(floats, x.float())  # a float input is left as it was
+
+
+def test_column_net_inference_gives_the_training_pass_numbers_bitwise():
+    """Without gradients the forward pass fuses each convolution with its ReLU (oneDNN); it must
+    give exactly what the training pass (a convolution, then a ReLU) gives."""
+    torch.manual_seed(0)
+    net = ColumnNet(ColumnNetConfig(channels=(4, 8, 8), hidden=16, desc_dim=8)).eval()
+    x = torch.from_numpy(np.random.default_rng(1).integers(0, 255, (5, 128, 128, 3), np.uint8))
+    with torch.inference_mode():
+        fast = net(x)
+    with torch.enable_grad():
+        plain = net(x)
+    assert plain[0].requires_grad and not fast[0].requires_grad
+    for a, b in zip(fast, plain, strict=True):
+        assert a.shape == b.shape and torch.equal(a, b.detach())
 
 
 def test_the_learned_network_runs_in_bfloat16_on_request():

@@ -7,7 +7,9 @@ Out come, at full column resolution W, log perpendicular depth [B, W], the log s
 [B, W] (a Laplace fit: large where the image says little, e.g. a plain wall too near for its top
 edge to show) and an L2-normalised descriptor [B, W, D]. The
 learned localiser (`ignav.localize.learned`) builds the geometric localiser's per-column analysis
-from them.
+from them. Without gradients on the CPU the forward pass takes a faster route to the same function
+(`ColumnNet._infer`: the image's scaling folded into the first layer, every layer on channels-last
+tensors with its ReLU fused in oneDNN); its outputs match the training pass up to float rounding.
 """
 
 from __future__ import annotations
@@ -85,40 +87,68 @@ class ColumnNet(nn.Module):
         return F.adaptive_avg_pool2d(x, (rows, w)) if h != rows else x
 
     def forward(self, images: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        if _fast(self, images):
+            return self._infer(images)
         x = self.pool(images)
-        conv = _conv_relu if _fused(x) else _conv_then_relu
         for layer in self.convs:
-            x = conv(x, layer, True)
+            x = F.relu(layer(x), inplace=True)
         b, c, h, w = x.shape
-        x = conv(x.reshape(b, c * h, w), self.fold, True)
+        x = F.relu(self.fold(x.reshape(b, c * h, w)), inplace=True)
         for layer in self.columns:
-            x = x + conv(x, layer, True)
-        y = conv(x, self.out, False)
-        log_scale = y[:, 1].clamp(*LOG_SCALE_RANGE)
-        return y[:, 0], log_scale, F.normalize(y[:, 2:], dim=1).transpose(1, 2)
+            x = x + F.relu(layer(x), inplace=True)
+        return _heads(self.out(x))
+
+    def _infer(self, images: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """`forward` without gradients on the CPU (oneDNN): the same function in exact arithmetic,
+        in about three quarters of the time; float rounding apart (about 1e-6 on the outputs) the
+        same numbers. Every layer keeps channels-last strides and fuses its ReLU, so no layer's
+        output is copied or passed over again:
+        - the image's scaling folds into the first convolution: its input is the sum of each run
+          of k = H / rows rows minus 127.5 k (integers, exact in float32; zero where the scaled
+          image is zero, so the zero padding stays the same) and its weights are divided by 255 k;
+        - the fold reads the last convolution's rows as one (rows, 1) convolution, and the column
+          layers run as (1, kernel) convolutions on the same tensor (their weights, viewed)."""
+        b, h, w, c = images.shape
+        k = h // self.config.rows
+        u = images.reshape(b, self.config.rows, k, w, c)
+        x = u[:, :, 0].to(torch.float32, copy=True)  # never the input itself
+        for q in range(1, k):
+            x.add_(u[:, :, q])
+        x = x.sub_(127.5 * k).permute(0, 3, 1, 2)
+        first = self.convs[0]
+        x = _conv(x, first.weight * (1.0 / (255.0 * k)), first.bias, first.stride, first.padding)
+        for layer in self.convs[1:]:
+            x = _conv(x, layer.weight, layer.bias, layer.stride, layer.padding)
+        c, h = x.shape[1], x.shape[2]
+        x = _conv(x, self.fold.weight.view(-1, c, h, 1), self.fold.bias)
+        for layer in self.columns:
+            x = x + _conv(x, layer.weight.unsqueeze(2), layer.bias, padding=(0, layer.padding[0]))
+        y = _conv(x, self.out.weight.unsqueeze(2), self.out.bias, relu=False)
+        return _heads(y[:, :, 0])
 
 
-def _fused(x: torch.Tensor) -> bool:
-    """Whether the forward pass may use oneDNN's fused convolution + ReLU: inference (no
-    gradients) in float32 on a CPU build with oneDNN, outside autocast. It gives the same numbers
-    as a convolution then a ReLU (`tests/localize/test_learned.py` checks it bitwise) in less
-    time: no second pass over each layer's output."""
+def _heads(y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """(log depth, clamped log error scale, unit descriptors [B, W, D]) of the last layer [B, C, W]."""
+    log_scale = y[:, 1].clamp(*LOG_SCALE_RANGE)
+    return y[:, 0], log_scale, F.normalize(y[:, 2:], dim=1).transpose(1, 2)
+
+
+def _fast(net: ColumnNet, images: torch.Tensor) -> bool:
+    """Whether `forward` takes `ColumnNet._infer`: no gradients, float32 weights on a CPU build
+    with oneDNN, outside autocast, an image height a whole multiple of `rows`."""
+    weight = net.out.weight
     return (
         not torch.is_grad_enabled()
-        and x.device.type == "cpu"
-        and x.dtype == torch.float32
+        and weight.device.type == "cpu"
+        and weight.dtype == torch.float32
         and not torch.is_autocast_enabled("cpu")
         and torch.backends.mkldnn.is_available()
+        and images.shape[1] % net.config.rows == 0
     )
 
 
-def _conv_relu(x: torch.Tensor, layer: nn.Module, relu: bool) -> torch.Tensor:
+def _conv(x, weight, bias, stride=(1, 1), padding=(0, 0), relu=True) -> torch.Tensor:
+    """oneDNN's 2-D convolution, its ReLU fused (`relu`)."""
     return torch.ops.mkldnn._convolution_pointwise(
-        x, layer.weight, layer.bias, layer.padding, layer.stride, layer.dilation, layer.groups,
-        "relu" if relu else "none", [], "",
-    )  # fmt: skip
-
-
-def _conv_then_relu(x: torch.Tensor, layer: nn.Module, relu: bool) -> torch.Tensor:
-    y = layer(x)
-    return F.relu(y, inplace=True) if relu else y
+        x, weight, bias, padding, stride, (1, 1), 1, "relu" if relu else "none", [], ""
+    )

@@ -148,19 +148,41 @@ def test_column_net_pools_rows_as_adaptive_average_pooling_does_bitwise():
     assert torch.equal(floats, x.float())  # a float input is left as it was
 
 
-def test_column_net_inference_gives_the_training_pass_numbers_bitwise():
-    """Without gradients the forward pass fuses each convolution with its ReLU (oneDNN); it must
-    give exactly what the training pass (a convolution, then a ReLU) gives."""
+def test_column_net_fuses_a_convolution_with_its_relu_bitwise():
+    """Inference runs each convolution through oneDNN with its ReLU fused: the same numbers as
+    the layer and then a ReLU."""
+    from ignav.models.column_net import _conv
+
     torch.manual_seed(0)
-    net = ColumnNet(ColumnNetConfig(channels=(4, 8, 8), hidden=16, desc_dim=8)).eval()
-    x = torch.from_numpy(np.random.default_rng(1).integers(0, 255, (5, 128, 128, 3), np.uint8))
+    layer = torch.nn.Conv2d(4, 8, 3, stride=(2, 1), padding=1)
+    x = torch.randn(3, 4, 32, 128).contiguous(memory_format=torch.channels_last)
+    with torch.inference_mode():
+        fused = _conv(x, layer.weight, layer.bias, layer.stride, layer.padding)
+        assert torch.equal(fused, torch.relu(layer(x)))
+
+
+@pytest.mark.parametrize("size", [128, 64])
+def test_column_net_inference_is_the_training_pass_up_to_rounding(size):
+    """Without gradients `ColumnNet` takes its inference path (the image's scaling folded into
+    the first layer, the fold and column layers as 2-D convolutions on channels-last tensors):
+    the same function, so the training pass's outputs up to float rounding. A float image is
+    left as it was."""
+    torch.manual_seed(0)
+    cfg = ColumnNetConfig(image_size=size, channels=(4, 8, 8), hidden=16, desc_dim=8)
+    net = ColumnNet(cfg).eval()
+    x = torch.from_numpy(np.random.default_rng(1).integers(0, 255, (5, size, 128, 3), np.uint8))
+    floats = x.float()
     with torch.inference_mode():
         fast = net(x)
+        assert all(torch.equal(a, b) for a, b in zip(fast, net(floats), strict=True))
+    assert torch.equal(floats, x.float())
     with torch.enable_grad():
         plain = net(x)
     assert plain[0].requires_grad and not fast[0].requires_grad
     for a, b in zip(fast, plain, strict=True):
-        assert a.shape == b.shape and torch.equal(a, b.detach())
+        assert a.shape == b.shape
+        torch.testing.assert_close(a, b.detach(), rtol=0, atol=1e-5)
+        assert not torch.equal(a, b.detach()) or a.abs().max() == 0  # two paths, not one
 
 
 def test_the_learned_network_runs_in_bfloat16_on_request():

@@ -46,7 +46,9 @@ class LearnedConfig(FitConfig):
         (as the geometric localiser's columns with no wall edge).
     weights: the directory holding model.safetensors, config.json and manifest.json (`ignav:<path>`
         names one shipped under ignav/assets/).
-    batch: images through the network at once.
+    batch: images through the network at once (8: each layer's output is small enough to stay
+        in the CPU's caches and for the allocator to reuse, not map afresh each time; faster
+        than 86 at once, with the same numbers).
     precision: the network's arithmetic on the CPU: "float32", or "bfloat16" (torch's CPU
         autocast: about twice as fast where the CPU has bfloat16 instructions; its answers differ
         slightly from float32's and may differ between CPU kinds).
@@ -58,7 +60,7 @@ class LearnedConfig(FitConfig):
     floor_weight: float = 0.0
     depth_scale_max: float = 0.1
     weights: str = SHIPPED
-    batch: int = 256
+    batch: int = 8
     precision: str = "float32"
 
     def __post_init__(self) -> None:

@@ -185,6 +185,16 @@ def test_column_net_inference_is_the_training_pass_up_to_rounding(size):
         assert not torch.equal(a, b.detach()) or a.abs().max() == 0  # two paths, not one
 
 
+def test_the_learned_network_gives_the_same_numbers_in_any_batch():
+    """`LearnedConfig.batch` (images through the network at once) only changes the speed."""
+    loc = build_localizer("learned")
+    images = np.random.default_rng(3).integers(0, 255, (19, 128, 128, 3), np.uint8)
+    ref = LearnedLocalizer(camera=loc.camera, config=LearnedConfig(batch=256), net=loc.net)
+    assert loc.config.batch == 8
+    for a, b in zip(loc.network(images), ref.network(images), strict=True):
+        assert a.shape == b.shape and np.array_equal(a, b)
+
+
 def test_the_learned_network_runs_in_bfloat16_on_request():
     net = ColumnNet(ColumnNetConfig(channels=(4, 8, 8), hidden=16, desc_dim=8)).eval()
     cam, rng = Camera(), np.random.default_rng(2)

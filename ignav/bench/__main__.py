@@ -48,6 +48,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--batch", type=int, default=None, help="localize: pairs per call (default 32)"
     )
+    parser.add_argument(
+        "--threads",
+        type=int,
+        default=None,
+        help="localize --localizer learned: threads for its network and fit (default 1)",
+    )
     parser.add_argument("--out", default=None, help="all: the JSON file (default $OUT/...)")
     parser.add_argument("--tiny", action="store_true", help="all: smoke-test sizes, seconds on CPU")
     parser.add_argument("--stages", default=None, help="all: comma-separated subset of stages")
@@ -56,11 +62,13 @@ def main(argv: list[str] | None = None) -> int:
         return _all(args, sys.argv[1:] if argv is None else argv)
     if args.out is not None or args.tiny or args.stages is not None:
         parser.error("--out, --tiny and --stages apply to `all` only")
-    if (args.localizer is not None or args.batch is not None) and args.name != "localize":
-        parser.error("--localizer and --batch apply to localize only")
+    localize = {"batch": args.batch, "threads": args.threads}
+    localize = {k: v for k, v in localize.items() if v is not None}
+    if (args.localizer is not None or localize) and args.name != "localize":
+        parser.error("--localizer, --batch and --threads apply to localize only")
     module = importlib.import_module(f"ignav.bench.{args.name}")
-    if args.localizer is not None or args.batch is not None:
-        extra = {} if args.batch is None else {"batch": args.batch}
+    if args.localizer is not None or localize:
+        extra = localize
         with exit_on_error():
             result = module.run(quick=args.quick, name=args.localizer or "geometric", **extra)
     elif args.context is None:

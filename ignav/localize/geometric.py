@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numba
@@ -964,20 +965,40 @@ class GeometricLocalizer:
         return estimate_from_stats(stats, self.config, self.camera.width)
 
 
-def fit_batch(goals, views, camera: Camera, cfg: FitConfig) -> np.ndarray:
+@numba.njit(cache=True, nogil=True)
+def _fit_pair_nogil(
+    g, v, focal, W, candidates, match_max, min_in, refine_iters, refine_slack, p, stride
+):
+    """`fit_pair`, run without Python's lock held (for `fit_batch`'s threads)."""
+    return fit_pair(
+        g, v, focal, W, candidates, match_max, min_in, refine_iters, refine_slack, p, stride
+    )
+
+
+def fit_batch(goals, views, camera: Camera, cfg: FitConfig, threads: int = 1) -> np.ndarray:
     """float64 [B, len(STATS)]: `fit_pair` of every (goal, view) pair of analyses (the tuples
-    `analyse_image` returns; `goals` may repeat one object)."""
+    `analyse_image` returns; `goals` may repeat one object). `threads` > 1 splits the pairs over
+    that many threads (every `threads`-th pair to one; the same numbers)."""
     p = np.array(
         [cfg.depth_tol, cfg.verify_max, cfg.contradiction_weight, camera.camera_height, FOG,
          cfg.floor_weight, cfg.rare_weight], np.float64,
     )  # fmt: skip
-    rows = []
-    for g, v in zip(goals, views, strict=True):
-        row = fit_pair(
-            g, v, camera.focal, camera.width, cfg.candidates, cfg.match_max, cfg.min_inliers,
-            cfg.refine_iters, cfg.refine_slack, p, cfg.proposal_stride,
-        )  # fmt: skip
-        rows.append(row)
+    args = (
+        camera.focal, camera.width, cfg.candidates, cfg.match_max, cfg.min_inliers,
+        cfg.refine_iters, cfg.refine_slack, p, cfg.proposal_stride,
+    )  # fmt: skip
+    if threads > 1:
+        pairs = list(zip(goals, views, strict=True))
+        out = np.zeros((len(pairs), len(STATS)))
+
+        def part(t: int) -> None:
+            for i in range(t, len(pairs), threads):
+                out[i] = _fit_pair_nogil(*pairs[i], *args)
+
+        with ThreadPoolExecutor(threads) as pool:
+            list(pool.map(part, range(threads)))
+        return out
+    rows = [fit_pair(g, v, *args) for g, v in zip(goals, views, strict=True)]
     return np.stack(rows) if rows else np.zeros((0, len(STATS)))
 
 

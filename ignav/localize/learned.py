@@ -15,6 +15,7 @@ torch is imported only when a `LearnedLocalizer` is built (`import ignav.localiz
 from __future__ import annotations
 
 import json
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -49,6 +50,8 @@ class LearnedConfig(FitConfig):
     batch: images through the network at once (8: each layer's output is small enough to stay
         in the CPU's caches and for the allocator to reuse, not map afresh each time; faster
         than 86 at once, with the same numbers).
+    threads: the network's batches and the rigid fit's pairs are spread over this many threads
+        (torch's own threads apart: `torch.set_num_threads`); the same numbers.
     precision: the network's arithmetic on the CPU: "float32", or "bfloat16" (torch's CPU
         autocast: about twice as fast where the CPU has bfloat16 instructions; its answers differ
         slightly from float32's and may differ between CPU kinds).
@@ -62,6 +65,7 @@ class LearnedConfig(FitConfig):
     weights: str = SHIPPED
     batch: int = 8
     precision: str = "float32"
+    threads: int = 1
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -74,6 +78,9 @@ class LearnedConfig(FitConfig):
             raise IgnavError(f"localizer.depth_scale_max must be a number > 0, got {v!r}")
         if not (isinstance(self.batch, int) and self.batch >= 1):
             raise IgnavError(f"localizer.batch must be an integer >= 1, got {self.batch!r}")
+        t = self.threads
+        if not (isinstance(t, int) and not isinstance(t, bool) and t >= 1):
+            raise IgnavError(f"localizer.threads must be an integer >= 1, got {t!r}")
 
 
 def weights_dir(weights: str) -> Path:
@@ -155,14 +162,23 @@ class LearnedLocalizer:
 
     def network(self, images: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(log depth [N, W], log error scale [N, W], descriptors [N, W, D]) of uint8 images
-        [N, H, W, 3]."""
+        [N, H, W, 3], `batch` images a call (spread over `threads` threads)."""
         import torch
 
-        outs = []
         bf16 = self.config.precision == "bfloat16"
-        with torch.inference_mode(), torch.autocast("cpu", torch.bfloat16, enabled=bf16):
-            for k in range(0, len(images), self.config.batch):
-                outs.append(self.net(torch.from_numpy(images[k : k + self.config.batch])))
+
+        def run(part: np.ndarray):
+            # inference and autocast modes belong to the calling thread
+            with torch.inference_mode(), torch.autocast("cpu", torch.bfloat16, enabled=bf16):
+                return self.net(torch.from_numpy(part))
+
+        n, threads = self.config.batch, self.config.threads
+        parts = [images[k : k + n] for k in range(0, len(images), n)]
+        if threads > 1 and len(parts) > 1:
+            with ThreadPoolExecutor(threads) as pool:
+                outs = list(pool.map(run, parts))
+        else:
+            outs = [run(part) for part in parts]
         return tuple(np.concatenate([o[i].float().numpy() for o in outs]) for i in range(3))
 
     def analyse(self, images: np.ndarray) -> list:
@@ -186,7 +202,7 @@ class LearnedLocalizer:
         an = self.analyse(np.concatenate([goal_rgb[first], rgb]))
         goal_of = np.cumsum(np.isin(np.arange(len(rgb)), first)) - 1
         goals = [an[i] for i in goal_of]
-        return fit_batch(goals, an[len(first) :], self.camera, self.config)
+        return fit_batch(goals, an[len(first) :], self.camera, self.config, self.config.threads)
 
     def scores(self, stats: np.ndarray) -> GoalEstimate:
         return estimate_from_stats(stats, self.config, self.camera.width)

@@ -195,6 +195,28 @@ def test_the_learned_network_gives_the_same_numbers_in_any_batch():
         assert a.shape == b.shape and np.array_equal(a, b)
 
 
+def test_threads_spread_the_network_and_the_fit_with_the_same_answers():
+    """`LearnedConfig.threads` splits the network's batches and the fit's pairs over threads
+    (`geometric.fit_batch(..., threads)`): the same statistics, bitwise."""
+    base = build_localizer("learned", batch=2)
+    two = LearnedLocalizer(
+        camera=base.camera, config=LearnedConfig(batch=2, threads=2), net=base.net
+    )
+    pairs = _bench_pairs()
+    a = base.statistics(pairs.goal_rgb[:9], pairs.rgb[:9])
+    b = two.statistics(pairs.goal_rgb[:9], pairs.rgb[:9])
+    assert (a[:, 0] >= 6).sum() >= 3  # pairs with a fix among them
+    np.testing.assert_array_equal(a, b)
+    with pytest.raises(IgnavError, match=r"localizer\.threads must be an integer >= 1, got 0"):
+        LearnedConfig(threads=0)
+
+
+def _bench_pairs():
+    from ignav.bench.localize import _pairs
+
+    return _pairs(1)
+
+
 def test_the_learned_network_runs_in_bfloat16_on_request():
     net = ColumnNet(ColumnNetConfig(channels=(4, 8, 8), hidden=16, desc_dim=8)).eval()
     cam, rng = Camera(), np.random.default_rng(2)
@@ -356,9 +378,16 @@ def test_the_benchmark_times_the_learned_localiser(capsys):
         assert main(["localize", "--quick", "--json", "--localizer", "learned"]) == 0
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert result["localizer"] == "learned" and result["pairs"] == 72 and result["pairs_per_s"] > 0
-    assert result["batch"] == 32 and result["pairs_per_s_cpu"] > 0
+    assert result["batch"] == 32 and result["threads"] == 1 and result["pairs_per_s_cpu"] > 0
+    with torch.random.fork_rng(devices=[]):
+        assert (
+            main(["localize", "--quick", "--json", "--localizer", "learned", "--threads", "2"]) == 0
+        )
+    assert json.loads(capsys.readouterr().out.strip().splitlines()[-1])["threads"] == 2
     with pytest.raises(SystemExit):
         main(["sim", "--localizer", "learned"])
+    with pytest.raises(SystemExit):
+        main(["sim", "--threads", "2"])
     with pytest.raises(SystemExit):
         main(["sim", "--batch", "64"])
 
@@ -374,6 +403,11 @@ def test_the_benchmark_takes_a_batch_size_and_refuses_a_bad_one(capsys):
     assert exit_info.value.code == 2
     lines = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
     assert lines == ["error: --batch must be an integer >= 1, got 0"]
+    with pytest.raises(SystemExit) as exit_info:
+        main(["localize", "--quick", "--threads", "2"])
+    assert exit_info.value.code == 2
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert lines == ["error: --threads applies to --localizer learned only, not geometric"]
 
 
 @pytest.mark.slow

@@ -14,6 +14,7 @@ tensors with its ReLU fused in oneDNN); its outputs match the training pass up t
 
 from __future__ import annotations
 
+import functools
 from dataclasses import asdict, dataclass
 
 import torch
@@ -134,16 +135,24 @@ def _heads(y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
 
 
 def _fast(net: ColumnNet, images: torch.Tensor) -> bool:
-    """Whether `forward` takes `ColumnNet._infer`: no gradients, float32 weights on a CPU build
-    with oneDNN, outside autocast, an image height a whole multiple of `rows`."""
+    """Whether `forward` takes `ColumnNet._infer`: no gradients, float32 weights on the CPU of a
+    torch with oneDNN, outside autocast, an image height a whole multiple of `rows`."""
     weight = net.out.weight
     return (
         not torch.is_grad_enabled()
         and weight.device.type == "cpu"
         and weight.dtype == torch.float32
         and not torch.is_autocast_enabled("cpu")
-        and torch.backends.mkldnn.is_available()
+        and _has_onednn()
         and images.shape[1] % net.config.rows == 0
+    )
+
+
+@functools.cache
+def _has_onednn() -> bool:
+    """Whether this torch has oneDNN and its fused convolution (a CPU build's)."""
+    return torch.backends.mkldnn.is_available() and hasattr(
+        torch.ops.mkldnn, "_convolution_pointwise"
     )
 
 

@@ -15,6 +15,7 @@ tensors with its ReLU fused in oneDNN); its outputs match the training pass up t
 from __future__ import annotations
 
 import functools
+import weakref
 from dataclasses import asdict, dataclass
 
 import torch
@@ -116,16 +117,48 @@ class ColumnNet(nn.Module):
         for q in range(1, k):
             x.add_(u[:, :, q])
         x = x.sub_(127.5 * k).permute(0, 3, 1, 2)
-        first = self.convs[0]
-        x = _conv(x, first.weight * (1.0 / (255.0 * k)), first.bias, first.stride, first.padding)
-        for layer in self.convs[1:]:
-            x = _conv(x, layer.weight, layer.bias, layer.stride, layer.padding)
-        c, h = x.shape[1], x.shape[2]
-        x = _conv(x, self.fold.weight.view(-1, c, h, 1), self.fold.bias)
-        for layer in self.columns:
-            x = x + _conv(x, layer.weight.unsqueeze(2), layer.bias, padding=(0, layer.padding[0]))
-        y = _conv(x, self.out.weight.unsqueeze(2), self.out.bias, relu=False)
-        return _heads(y[:, :, 0])
+        layers = _packed(self, b, k, w)
+        n = len(self.convs)
+        for layer in layers[: n + 1]:  # the row-halving convolutions, then the fold
+            x = _conv(x, *layer)
+        for layer in layers[n + 1 : -1]:
+            x = x + _conv(x, *layer)
+        return _heads(_conv(x, *layers[-1], relu=False)[:, :, 0])
+
+
+# Per network: (its parameters' stamp, {input shape: `_packed` layers}); see `_packed`.
+_PACKS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _packed(net: ColumnNet, b: int, k: int, w: int) -> list:
+    """`ColumnNet._infer`'s layers (weight, bias, stride, padding) for b images of k * rows rows
+    and w columns: the first layer's weights divided by 255 k, the fold's viewed as an (rows, 1)
+    kernel, the 1-D layers' as (1, kernel) ones, each reordered once to oneDNN's own layout for
+    that input. Cached per network and shape; a change to any parameter (training, loading)
+    rebuilds them."""
+    stamp = tuple((p.data_ptr(), p._version) for p in net.parameters())
+    cached = _PACKS.get(net)
+    if cached is None or cached[0] != stamp:
+        cached = _PACKS[net] = (stamp, {})
+    if (b, k, w) not in cached[1]:
+        specs, c_in, rows = [], 3, net.config.rows
+        for i, layer in enumerate(net.convs):
+            weight = layer.weight * (1.0 / (255.0 * k)) if i == 0 else layer.weight
+            specs.append((weight, layer.bias, layer.stride, layer.padding, (b, c_in, rows, w)))
+            c_in, rows = layer.out_channels, (rows + 1) // 2
+        fold = net.fold.weight.view(-1, c_in, rows, 1)
+        specs.append((fold, net.fold.bias, (1, 1), (0, 0), (b, c_in, rows, w)))
+        size = (b, net.config.hidden, 1, w)
+        for layer in net.columns:
+            pad = (0, layer.padding[0])
+            specs.append((layer.weight.unsqueeze(2), layer.bias, (1, 1), pad, size))
+        specs.append((net.out.weight.unsqueeze(2), net.out.bias, (1, 1), (0, 0), size))
+        reorder = torch._C._nn.mkldnn_reorder_conv2d_weight
+        cached[1][(b, k, w)] = [
+            (reorder(wt.contiguous().to_mkldnn(), [*pad], [*st], [1, 1], 1, [*sz]), bias, st, pad)
+            for wt, bias, st, pad, sz in specs
+        ]
+    return cached[1][(b, k, w)]
 
 
 def _heads(y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
@@ -151,8 +184,10 @@ def _fast(net: ColumnNet, images: torch.Tensor) -> bool:
 @functools.cache
 def _has_onednn() -> bool:
     """Whether this torch has oneDNN and its fused convolution (a CPU build's)."""
-    return torch.backends.mkldnn.is_available() and hasattr(
-        torch.ops.mkldnn, "_convolution_pointwise"
+    return (
+        torch.backends.mkldnn.is_available()
+        and hasattr(torch.ops.mkldnn, "_convolution_pointwise")
+        and hasattr(torch._C._nn, "mkldnn_reorder_conv2d_weight")
     )
 
 

@@ -3,6 +3,7 @@ rebuild of the shipped weights), the localiser on the geometric fit, and its ref
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 import shlex
@@ -183,6 +184,18 @@ def test_column_net_inference_is_the_training_pass_up_to_rounding(size):
         assert a.shape == b.shape
         torch.testing.assert_close(a, b.detach(), rtol=0, atol=1e-5)
         assert not torch.equal(a, b.detach()) or a.abs().max() == 0  # two paths, not one
+    # its layers are prepared once per shape; a parameter changed in place (training, loading)
+    # prepares them again, and the network still copies (nothing of the cache lives on it)
+    with torch.no_grad():
+        net.fold.weight.mul_(-1.0)
+    with torch.inference_mode():
+        again = net(x)
+    with torch.enable_grad():
+        plain = net(x)
+    for a, b in zip(again, plain, strict=True):
+        torch.testing.assert_close(a, b.detach(), rtol=0, atol=1e-5)
+    assert not torch.allclose(again[0], fast[0], atol=1e-3)
+    copy.deepcopy(net)
 
 
 def test_the_learned_network_gives_the_same_numbers_in_any_batch():

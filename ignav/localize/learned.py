@@ -134,11 +134,12 @@ def analyses(
     columns."""
     out = []
     no_pts, no_col = np.zeros((0, 2)), np.zeros((0, 3))
+    depths = np.exp(np.asarray(log_depth, np.float64))  # the whole batch at once: the same numbers
+    if log_scale is not None:
+        depths[np.exp(log_scale) > scale_max] = np.nan
+    descs = np.ascontiguousarray(desc, np.float64)
     for k in range(len(images)):
-        depth = np.exp(log_depth[k].astype(np.float64))
-        if log_scale is not None:
-            depth[np.exp(log_scale[k]) > scale_max] = np.nan
-        d = np.ascontiguousarray(desc[k], np.float64)
+        depth, d = depths[k], descs[k]
         pts, tang = column_geometry(depth, camera.focal)
         rare = rare_columns(depth, d, cfg.verify_max, cfg.rare_max)
         out.append((depth, pts, tang, d, no_pts, no_col, images[k], rare))

@@ -102,9 +102,9 @@ class ColumnNet(nn.Module):
 
     def _infer(self, images: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """`forward` without gradients on the CPU (oneDNN): the same function in exact arithmetic,
-        in about three quarters of the time; float rounding apart (about 1e-6 on the outputs) the
+        in about two thirds of the time; float rounding apart (about 1e-6 on the outputs) the
         same numbers. Every layer keeps channels-last strides and fuses its ReLU, so no layer's
-        output is copied or passed over again:
+        output is copied or passed over again, and its weights are prepared once (`_packed`):
         - the image's scaling folds into the first convolution: its input is the sum of each run
           of k = H / rows rows minus 127.5 k (integers, exact in float32; zero where the scaled
           image is zero, so the zero padding stays the same) and its weights are divided by 255 k;

@@ -4,9 +4,11 @@
     python -m ignav.analysis.localize_weights data.seed=1   # any `ignav.analysis.localize` override
 
 The in-view score of `localizer=geometric` is a logistic model over a few statistics of its fit
-(`ignav.localize.geometric.in_view_features`). Its weights are fitted here on the pairs that
-`python -m ignav.analysis.localize` chooses its thresholds on (`choose_on`, val: 288 pairs), never on
-the pairs it reports, and printed as the line to paste into `GeometricConfig`; nothing is written.
+(`ignav.localize.geometric.in_view_features`). Its weights are fitted here on pairs around the
+goals of training scenes, whose labels the renderer gives for free (`WEIGHT_PAIRS`: the first 40
+scenes of the `train` split, 4 episodes per category, 3 views per goal: 2,880 pairs for
+`data=study`), never on the pairs `python -m ignav.analysis.localize` chooses its thresholds on
+(val) or reports (test). The line to paste into `GeometricConfig` is printed; nothing is written.
 `tests/localize/test_geometric.py` checks that the shipped weights are this refit.
 """
 
@@ -21,10 +23,19 @@ from ignav.localize.geometric import fit_in_view_weights
 from ignav.localize.pairs import build_pairs, check_pairs_config
 from ignav.sim.visibility import overlap_seen
 
+# The pairs the weights are fitted on: a split and its scene/episode settings (applied before the
+# command line's overrides), and the views drawn around each goal.
+WEIGHT_PAIRS = {
+    "split": "train",
+    "overrides": ("data.scenes.train.count=40", "data.episodes_per_category.train=4"),
+    "views_per_goal": 3,
+}
+
 
 def refit_in_view_weights(overrides=()) -> tuple[float, ...]:
-    """The in-view weights fitted on `ignav.analysis.localize`'s `choose_on` pairs (its config with
-    `overrides`), the in-view label being shared content (`goal_overlap` >= 25%)."""
+    """The in-view weights fitted on the `WEIGHT_PAIRS` pairs (`ignav.analysis.localize`'s config
+    with those settings, then `overrides`), the in-view label being shared content
+    (`goal_overlap` >= 25%)."""
     from hydra import compose, initialize_config_dir
     from hydra.errors import HydraException
 
@@ -32,12 +43,15 @@ def refit_in_view_weights(overrides=()) -> tuple[float, ...]:
 
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
         try:
-            cfg = compose("localize", overrides=["progress=false", *overrides])
+            cfg = compose(
+                "localize",
+                overrides=["progress=false", *WEIGHT_PAIRS["overrides"], *overrides],
+            )
         except HydraException as err:  # a bad override: one line, as the apps say it
             raise IgnavError(str(err).splitlines()[0]) from None
     check_pairs_config(cfg)  # the app's own checks of its config
     localizer = localizer_from_config(cfg.localizer, cfg.sim)
-    pairs = build_pairs(cfg, cfg.choose_on, cfg.choose_views_per_goal)
+    pairs = build_pairs(cfg, WEIGHT_PAIRS["split"], WEIGHT_PAIRS["views_per_goal"])
     stats = localizer.statistics(pairs.goal_rgb, pairs.rgb)
     seen = overlap_seen(pairs.truth["overlap"])
     return fit_in_view_weights(stats, seen, localizer.camera.width, localizer.config.floor_weight)

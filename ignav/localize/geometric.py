@@ -21,9 +21,10 @@ Training-free. Every step recovers structure the renderer's model fixes, column 
    is refined by a least-squares fit to its inliers, then verified again.
 5. **Scores**: `in_view` is a logistic model of "shares the goal view" over the fit's verified
    columns, contradictions, score (its floor term apart, where it agrees), the goal image's
-   columns with a depth and how close the best different motion came (`in_view_features`;
-   seven weights in `GeometricConfig`, refitted on val pairs by
-   `python -m ignav.analysis.localize_weights`); `confidence` discounts the verified columns by
+   columns with a depth, how close the best different motion came, and how far off the view's
+   axis the fitted goal lies (`in_view_features`; nine weights in `GeometricConfig`, fitted on
+   training-scene pairs, whose labels are free, by `python -m ignav.analysis.localize_weights`);
+   `confidence` discounts the verified columns by
    contradictions and by how close the best different motion came (a repeated texture gives two
    good fits).
 
@@ -48,7 +49,7 @@ from ignav.sim.scenes import CEILING_COLOURS
 BANDS = ((0.95, 1.25), (1.25, 1.6), (1.6, 2.0), (2.0, 2.45))  # world heights of the descriptor (m)
 # What the logistic in-view score reads of a fit (`in_view_features`).
 IN_VIEW_FEATURES = ("inliers", "contradictions", "wall_score", "floor_agreement", "goal_columns",
-                    "ambiguity")  # fmt: skip
+                    "ambiguity", "log_inliers", "abs_bearing")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -174,8 +175,11 @@ class GeometricConfig(FitConfig):
     proposal_stride: int = 2
     contradiction_weight: float = 4.0
     rare_weight: float = 3.0
-    # fitted on the 288 val pairs by `python -m ignav.analysis.localize_weights` (a test checks it)
-    in_view_weights: tuple = (-0.4673, -0.1633, -0.1119, 1.7160, 1.9036, -2.0314, 0.0730)
+    # fitted on 2,880 train-scene pairs by `python -m ignav.analysis.localize_weights` (a test
+    # checks it)
+    in_view_weights: tuple = (
+        -0.3064, -2.4444, -1.4148, 1.8131, 1.3436, -3.5646, -0.0787, 0.8556, -0.4556,
+    )  # fmt: skip
     score_full: float = 0.0
     explained_power: float = 0.0
     in_view_power: float = 0.0
@@ -800,33 +804,15 @@ def _motion_score(th, tx, ty, g, v, nrm, dist, focal, W, p, inl_g, inl_v, tmp_a,
 
 
 @numba.njit(cache=True)
-def fit_pair(
-    g, v, focal, W, candidates, match_max, min_in, refine_iters, refine_slack, p, stride=1
-):
-    """float64 [len(STATS)] of one pair from its two images' analyses (`STATS` names the entries:
-    the best motion's goal->view agreements, contradictions, goal columns in view, the best other
-    motion's score, rare agreements, the goal's bearing and range, the score, the floor term and
-    the goal image's columns with a depth, the goal camera's heading relative to the view's).
-    `p` = (depth_tol, verify_max, contradiction_weight, camera height, fog, floor_weight,
-    rare_weight). Proposals come from every `stride`-th goal column. No proposal: zeros with a NaN
-    range (and the goal's columns)."""
-    gdepth, gpts, gtang, gdesc = g[0], g[1], g[2], g[3]
-    vpts, vtang, vdesc = v[1], v[2], v[3]
-    empty = np.zeros(N_STATS)
-    empty[6] = np.nan
-    n_goal = 0
-    for k in range(W):
-        if gdepth[k] == gdepth[k]:
-            n_goal += 1
-    empty[9] = n_goal
-    if n_goal < min_in:
-        return empty
-    dist = _desc_dists(gdesc, vdesc)
-    nrm = (_normals(gpts, gtang), _normals(vpts, vtang))
+def _proposals(g, v, dist, W, candidates, match_max, stride):
+    """float64 [n, 3]: the rigid motions (th, tx, ty) that `fit_pair` verifies. Every `stride`-th
+    goal column with a wall direction, against its `candidates` nearest view columns by
+    descriptor (within `match_max`); the wall's normal, turned towards each camera, fixes the
+    rotation."""
+    gpts, gtang = g[1], g[2]
+    vpts, vtang = v[1], v[2]
     cand_j = np.empty(candidates, np.int64)
     cand_d = np.empty(candidates)
-    # Proposals: every goal column with a wall direction, against its nearest view columns; the
-    # wall's normal, turned towards each camera, fixes the rotation.
     hyps = np.empty((W * candidates, 3))
     nh = 0
     for i in range(0, W, stride):
@@ -863,6 +849,35 @@ def fit_pair(
             hyps[nh, 1] = vpts[j, 0] - (ct * gpts[i, 0] - st * gpts[i, 1])
             hyps[nh, 2] = vpts[j, 1] - (st * gpts[i, 0] + ct * gpts[i, 1])
             nh += 1
+    return hyps[:nh]
+
+
+@numba.njit(cache=True)
+def fit_pair(
+    g, v, focal, W, candidates, match_max, min_in, refine_iters, refine_slack, p, stride=1
+):
+    """float64 [len(STATS)] of one pair from its two images' analyses (`STATS` names the entries:
+    the best motion's goal->view agreements, contradictions, goal columns in view, the best other
+    motion's score, rare agreements, the goal's bearing and range, the score, the floor term and
+    the goal image's columns with a depth, the goal camera's heading relative to the view's).
+    `p` = (depth_tol, verify_max, contradiction_weight, camera height, fog, floor_weight,
+    rare_weight). Proposals come from every `stride`-th goal column. No proposal: zeros with a NaN
+    range (and the goal's columns)."""
+    gdepth, gpts, gtang, gdesc = g[0], g[1], g[2], g[3]
+    vpts, vtang, vdesc = v[1], v[2], v[3]
+    empty = np.zeros(N_STATS)
+    empty[6] = np.nan
+    n_goal = 0
+    for k in range(W):
+        if gdepth[k] == gdepth[k]:
+            n_goal += 1
+    empty[9] = n_goal
+    if n_goal < min_in:
+        return empty
+    dist = _desc_dists(gdesc, vdesc)
+    nrm = (_normals(gpts, gtang), _normals(vpts, vtang))
+    hyps = _proposals(g, v, dist, W, candidates, match_max, stride)
+    nh = hyps.shape[0]
     if nh == 0:
         return empty
     inl_g = np.empty(W, np.int64)
@@ -964,13 +979,18 @@ class GeometricLocalizer:
         return estimate_from_stats(stats, self.config, self.camera.width)
 
 
-def fit_batch(goals, views, camera: Camera, cfg: FitConfig) -> np.ndarray:
-    """float64 [B, len(STATS)]: `fit_pair` of every (goal, view) pair of analyses (the tuples
-    `analyse_image` returns; `goals` may repeat one object)."""
-    p = np.array(
+def _score_params(camera: Camera, cfg: FitConfig) -> np.ndarray:
+    """The `p` of `fit_pair` and `_motion_score`."""
+    return np.array(
         [cfg.depth_tol, cfg.verify_max, cfg.contradiction_weight, camera.camera_height, FOG,
          cfg.floor_weight, cfg.rare_weight], np.float64,
     )  # fmt: skip
+
+
+def fit_batch(goals, views, camera: Camera, cfg: FitConfig) -> np.ndarray:
+    """float64 [B, len(STATS)]: `fit_pair` of every (goal, view) pair of analyses (the tuples
+    `analyse_image` returns; `goals` may repeat one object)."""
+    p = _score_params(camera, cfg)
     rows = []
     for g, v in zip(goals, views, strict=True):
         row = fit_pair(
@@ -981,19 +1001,46 @@ def fit_batch(goals, views, camera: Camera, cfg: FitConfig) -> np.ndarray:
     return np.stack(rows) if rows else np.zeros((0, len(STATS)))
 
 
+def fit_proposals(g, v, camera: Camera, cfg: FitConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Every motion `fit_pair` verifies for one pair of analyses, before it picks and refines the
+    best: (float64 [n, 3] motions (th, tx, ty), float64 [n, len(STATS)] their verification, with
+    `second_score` 0 and the goal image's columns with a depth). For analyses of the search
+    (e.g. whether any proposal is right); n = 0 where the goal image has fewer than
+    `cfg.min_inliers` columns with a depth, as `fit_pair` gives no fix there."""
+    W = camera.width
+    n_goal = int(np.sum(g[0] == g[0]))
+    if n_goal < cfg.min_inliers:
+        return np.zeros((0, 3)), np.zeros((0, N_STATS))
+    dist = _desc_dists(g[3], v[3])
+    nrm = (_normals(g[1], g[2]), _normals(v[1], v[2]))
+    hyps = _proposals(g, v, dist, W, cfg.candidates, cfg.match_max, cfg.proposal_stride)
+    p = _score_params(camera, cfg)
+    buf = [np.empty(W, np.int64) for _ in range(4)]
+    rows = [
+        _motion_score(th, tx, ty, g, v, nrm, dist, camera.focal, W, p, *buf) for th, tx, ty in hyps
+    ]
+    stats = np.stack(rows) if rows else np.zeros((0, N_STATS))
+    stats[:, STATS.index("goal_columns")] = n_goal
+    return hyps, stats
+
+
 def in_view_features(stats: np.ndarray, width: int, floor_weight: float) -> np.ndarray:
     """float64 [B, len(IN_VIEW_FEATURES)] of `fit_batch`'s statistics, counts and scores as a
     share of the image's `width` columns: agreements, contradictions, the score without its floor
     term (`floor_weight` x floor), the floor term where it agrees (a floor that disagrees is no
     evidence: a furniture top in the goal image passes for floor), the goal image's columns with
-    a depth, and the ambiguity (the best other motion's score over the best one's)."""
+    a depth; then, unscaled, the ambiguity (the best other motion's score over the best one's),
+    log(1 + agreements) (the first agreements say more than the last) and the fitted goal's
+    bearing off the view's axis, in radians (a goal camera fitted far to the side, or behind,
+    seldom shares the view: the fit found wall that looks alike)."""
     col = {name: stats[:, i] for i, name in enumerate(STATS)}
     col["wall_score"] = col["score"] - floor_weight * col["floor"]
     col["floor_agreement"] = np.maximum(col["floor"], 0.0)
     col["ambiguity"] = col["second_score"] / np.maximum(col["score"], 1.0)
-    return np.stack(
-        [col[k] if k == "ambiguity" else col[k] / width for k in IN_VIEW_FEATURES], axis=1
-    )
+    col["log_inliers"] = np.log1p(col["inliers"])
+    col["abs_bearing"] = np.abs(col["bearing"])
+    unscaled = ("ambiguity", "log_inliers", "abs_bearing")
+    return np.stack([col[k] if k in unscaled else col[k] / width for k in IN_VIEW_FEATURES], axis=1)
 
 
 def fit_in_view_weights(

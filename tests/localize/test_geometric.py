@@ -15,6 +15,7 @@ from ignav.localize.geometric import (
     _desc_dist,
     _desc_dists,
     fit_in_view_weights,
+    fit_proposals,
     in_view_features,
 )
 from ignav.localize.pairs import PairSpec, scene_pairs
@@ -204,8 +205,8 @@ def test_bad_input_is_one_clear_error(pairs):
         ("floor_weight", "x", r"floor_weight must be a number >= 0, got 'x'"),
         ("rare_weight", -1, r"rare_weight must be a number >= 0, got -1"),
         ("tangent_window", 1.5, r"tangent_window must be an integer in \[0, 32\], got 1\.5"),
-        ("in_view_weights", (1.0, 2.0), r"in_view_weights must be empty or 7 numbers"),
-        ("in_view_weights", "abc", r"in_view_weights must be empty or 7 numbers"),
+        ("in_view_weights", (1.0, 2.0), r"in_view_weights must be empty or 9 numbers"),
+        ("in_view_weights", "abc", r"in_view_weights must be empty or 9 numbers"),
         ("score_full", -1, r"score_full must be a number >= 0, got -1"),
         ("explained_power", "x", r"explained_power must be a number >= 0, got 'x'"),
         ("in_view_power", -0.5, r"in_view_power must be a number >= 0, got -0\.5"),
@@ -214,8 +215,11 @@ def test_bad_input_is_one_clear_error(pairs):
             build_localizer("geometric", **{key: bad})
 
 
-def test_the_shipped_in_view_weights_are_their_refit_on_the_val_pairs():
-    from ignav.analysis.localize_weights import refit_in_view_weights
+@pytest.mark.slow
+def test_the_shipped_in_view_weights_are_their_refit_on_the_train_scene_pairs():
+    from ignav.analysis.localize_weights import WEIGHT_PAIRS, refit_in_view_weights
+
+    assert WEIGHT_PAIRS["split"] == "train"  # free labels; never the pairs that choose or report
 
     shipped = GeometricConfig().in_view_weights
     assert len(shipped) == len(IN_VIEW_FEATURES) + 1
@@ -232,6 +236,36 @@ def test_the_refit_command_refuses_a_bad_override_in_one_line(capsys):
     assert len(err) == 1 and err[0].startswith("error: choose_on must be one of")
     main(["--help"])
     assert "refit the geometric localiser's in-view weights" in capsys.readouterr().out
+
+
+def test_fit_proposals_is_the_search_the_fit_picks_its_best_motion_from(pairs):
+    loc = build_localizer("geometric", refine_iters=0)  # the best proposal, unrefined
+    stats = loc.statistics(pairs.goal_rgb, pairs.rgb)
+    score, checked = STATS.index("score"), 0
+    for b in range(len(pairs)):
+        hyps, st = fit_proposals(loc.analyse(pairs.goal_rgb[b]), loc.analyse(pairs.rgb[b]),
+                                 loc.camera, loc.config)  # fmt: skip
+        assert hyps.shape == (len(st), 3) and st.shape[1] == len(STATS)
+        if len(st) == 0:
+            assert stats[b, 0] == 0  # no proposal, no fix
+            continue
+        best = st[np.argmax(st[:, score])]
+        keep = [i for i, n in enumerate(STATS) if n != "second_score"]
+        np.testing.assert_array_equal(best[keep], stats[b, keep])
+        checked += 1
+    assert checked >= len(pairs) // 2
+
+
+def test_the_in_view_features_of_a_hand_made_fit():
+    row = np.zeros((1, len(STATS)))
+    for name, value in [("inliers", 32), ("contradictions", 8), ("score", 100.0), ("floor", 10.0),
+                        ("goal_columns", 64), ("second_score", 25.0), ("bearing", -0.5)]:  # fmt: skip
+        row[0, STATS.index(name)] = value
+    got = dict(zip(IN_VIEW_FEATURES, in_view_features(row, 128, floor_weight=2.0)[0], strict=True))
+    want = {"inliers": 0.25, "contradictions": 0.0625, "wall_score": 80 / 128,
+            "floor_agreement": 10 / 128, "goal_columns": 0.5, "ambiguity": 0.25,
+            "log_inliers": np.log(33.0), "abs_bearing": 0.5}  # fmt: skip
+    assert got == pytest.approx(want)
 
 
 def test_the_in_view_score_is_the_logistic_model_of_its_features(pairs):

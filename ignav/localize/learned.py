@@ -40,7 +40,10 @@ class LearnedConfig(FitConfig):
     """Settings of the learned localiser: `FitConfig`'s (its own descriptor thresholds and two
     candidates per goal column, chosen on val-split pairs: two give the same bearing errors and
     confident coverage there as three, in two thirds of the fit's time; no floor check: the
-    network gives no floor samples), plus
+    network gives no floor samples; the in-view score is `FitConfig`'s logistic model, its weights
+    fitted on the same 2,880 train-scene pairs as the geometric localiser's by
+    `python -m ignav.analysis.localize_weights localizer=learned`: in-view AUC on val 0.753 ->
+    0.854 against the verified share), plus
 
     depth_scale_max: columns whose predicted error scale of log depth exceeds this get no depth
         (as the geometric localiser's columns with no wall edge).
@@ -56,6 +59,10 @@ class LearnedConfig(FitConfig):
     match_max: float = 0.15
     verify_max: float = 0.12
     floor_weight: float = 0.0
+    # fitted on 2,880 train-scene pairs (a test checks it); the floor term is 0 without a floor check
+    in_view_weights: tuple = (
+        -0.2667, -1.0051, -1.8355, 1.9802, 0.0000, -3.1315, -0.1411, 0.6912, -0.7028,
+    )  # fmt: skip
     depth_scale_max: float = 0.1
     weights: str = SHIPPED
     batch: int = 256

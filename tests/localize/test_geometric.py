@@ -216,7 +216,7 @@ def test_bad_input_is_one_clear_error(pairs):
 
 
 @pytest.mark.slow
-def test_the_shipped_in_view_weights_are_their_refit_on_the_train_scene_pairs():
+def test_the_shipped_in_view_weights_are_their_refit_on_the_train_scene_pairs():  # both localisers
     from ignav.analysis.localize_weights import WEIGHT_PAIRS, refit_in_view_weights
 
     assert WEIGHT_PAIRS["split"] == "train"  # free labels; never the pairs that choose or report
@@ -224,6 +224,11 @@ def test_the_shipped_in_view_weights_are_their_refit_on_the_train_scene_pairs():
     shipped = GeometricConfig().in_view_weights
     assert len(shipped) == len(IN_VIEW_FEATURES) + 1
     np.testing.assert_allclose(refit_in_view_weights(), shipped, atol=1e-4)
+    # the learned localiser's, fitted on its own statistics of the same pairs
+    from ignav.localize.learned import LearnedConfig
+
+    learned = refit_in_view_weights(["localizer=learned"])
+    np.testing.assert_allclose(learned, LearnedConfig().in_view_weights, atol=1e-4)
 
 
 def test_the_refit_command_refuses_a_bad_override_in_one_line(capsys):

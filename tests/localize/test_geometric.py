@@ -279,7 +279,7 @@ def test_the_in_view_score_is_the_logistic_model_of_its_features(pairs):
     w = np.asarray(loc.config.in_view_weights)
     z = w[0] + in_view_features(stats, 128, loc.config.floor_weight) @ w[1:]
     np.testing.assert_allclose(loc.scores(stats).in_view, 1.0 / (1.0 + np.exp(-z)))
-    # no weights: the verified share of the goal's columns, as the learned localiser keeps
+    # no weights: the verified share of the goal's columns
     plain = build_localizer("geometric", in_view_weights=())
     np.testing.assert_array_equal(plain.scores(stats).in_view, stats[:, 0] / 128)
     # a refit on these pairs ranks them at least as well as the share

@@ -66,7 +66,7 @@ class LearnedConfig(FitConfig):
     floor_weight: float = 0.0
     # fitted on 2,880 train-scene pairs (a test checks it); the floor term is 0 without a floor check
     in_view_weights: tuple = (
-        -0.2667, -1.0051, -1.8355, 1.9802, 0.0000, -3.1315, -0.1411, 0.6912, -0.7028,
+        -0.2670, -1.0088, -1.8417, 1.9798, 0.0000, -3.1308, -0.1447, 0.6924, -0.7027,
     )  # fmt: skip
     depth_scale_max: float = 0.1
     weights: str = SHIPPED

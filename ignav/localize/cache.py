@@ -45,13 +45,14 @@ def as_estimate(values: np.ndarray) -> GoalEstimate:
 
 
 def localizer_settings(localizer: Localizer) -> dict:
-    """Every setting of a built localiser, as plain JSON-able values (name, camera, config)."""
+    """Every setting of a built localiser that can change its answers, as plain JSON-able values
+    (name, camera, config; a config's `SPEED_ONLY` fields, such as how many images go through a
+    network at once, are left out: the same answers share one cache and one checkpoint key)."""
     config = getattr(localizer, "config", None)
-    return {
-        "name": localizer.name,
-        "camera": asdict(localizer.camera),
-        "config": asdict(config) if config is not None else {},
-    }
+    fields = asdict(config) if config is not None else {}
+    for name in getattr(config, "SPEED_ONLY", ()):
+        fields.pop(name, None)
+    return {"name": localizer.name, "camera": asdict(localizer.camera), "config": fields}
 
 
 def settings_key(settings: dict) -> str:

@@ -18,6 +18,7 @@ import json
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
@@ -73,6 +74,9 @@ class LearnedConfig(FitConfig):
     batch: int = 8
     precision: str = "float32"
     threads: int = 1
+    # settings that change how fast, not what it answers (tests check the same numbers): left out
+    # of a localiser's cache key (`ignav.localize.cache.localizer_settings`)
+    SPEED_ONLY: ClassVar[tuple[str, ...]] = ("batch", "threads")
 
     def __post_init__(self) -> None:
         super().__post_init__()

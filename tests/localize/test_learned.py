@@ -224,6 +224,22 @@ def test_threads_spread_the_network_and_the_fit_with_the_same_answers():
         LearnedConfig(threads=0)
 
 
+def test_the_speed_only_settings_leave_the_cache_key_alone():
+    """Batch and threads give the same answers (above), so the goal-estimate caches and the
+    checkpoints trained on them keep their key; a setting that changes answers changes it."""
+    from ignav.localize.cache import localizer_settings, settings_key
+
+    base = build_localizer("learned")
+
+    def key(**overrides):
+        cfg = LearnedConfig(**overrides)
+        return settings_key(localizer_settings(LearnedLocalizer(base.camera, cfg, net=base.net)))
+
+    assert key(batch=64, threads=2) == key() == settings_key(localizer_settings(base))
+    assert key(match_max=0.1) != key()
+    assert "batch" not in localizer_settings(base)["config"]
+
+
 def _bench_pairs():
     from ignav.bench.localize import _pairs
 

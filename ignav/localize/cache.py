@@ -4,8 +4,8 @@ A policy trained with a camera input (`model.inputs=[goal_estimate]` or `[goal_t
 every frame, what its goal localiser says of (the episode's goal image, the frame's view), as it
 will online. The localiser is named by
 `model.localizer` and rebuilt from its full settings (`localizer_settings`), so the cache key
-(`settings_key`: the name and a hash of every setting, the camera included) changes with any of
-them. Layout, under the store's dataset folder:
+(`settings_key`: the name and a hash of every setting, the camera included, but for those a
+config names `SPEED_ONLY`) changes with any of them. Layout, under the store's dataset folder:
 
     goal_estimates/<key>/<split>.npy     float64 [N, 5]: the `GoalEstimate` fields (`FIELDS`)
     goal_estimates/<key>/<split>.json    the settings, the store's fingerprint and frame count

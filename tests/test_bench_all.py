@@ -68,14 +68,14 @@ def test_a_failed_absent_or_slow_stage_is_recorded_and_the_others_run(monkeypatc
     assert report["summary"] == {"fine_value": 3.5}
 
 
-def test_localize_is_a_stage_skipped_until_its_module_lands():
+def test_the_stages_fit_eight_minutes_and_a_missing_module_is_skipped_with_its_reason():
     assert [s.name for s in suite.STAGES] == ["features", "train", "rollout", "localize"]
     # Every stage stopped at its budget + grace: the whole run ends within 8 minutes.
     assert sum(s.budget_s + suite.GRACE_S for s in suite.STAGES) <= 8 * 60 - 30
-    localize = suite.STAGES[-1]
-    if importlib.util.find_spec("ignav.bench.localize") is None:
-        record = suite.run_stage(localize, tiny=True, device="cpu")
-        assert record["status"] == "skipped" and "localize" in record["reason"]
+    assert all(importlib.util.find_spec(f"ignav.bench.{s.name}") for s in suite.STAGES)
+    # a stage whose module a checkout lacks is skipped, not an error
+    record = suite.run_stage(suite.Stage("nowhere", 1.0), tiny=True, device="cpu")
+    assert record["status"] == "skipped" and "ignav.bench.nowhere" in record["reason"]
 
 
 def test_rollout_over_budget_keeps_its_first_measurement():

@@ -68,9 +68,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--localizer, --batch and --threads apply to localize only")
     module = importlib.import_module(f"ignav.bench.{args.name}")
     if args.localizer is not None or localize:
-        extra = localize
         with exit_on_error():
-            result = module.run(quick=args.quick, name=args.localizer or "geometric", **extra)
+            result = module.run(quick=args.quick, name=args.localizer or "geometric", **localize)
     elif args.context is None:
         result = module.run(quick=args.quick)
     else:

@@ -854,6 +854,36 @@ def _proposals(g, v, dist, W, candidates, match_max, stride):
 
 
 @numba.njit(cache=True)
+def _search(g, v, focal, W, candidates, match_max, min_in, p, stride):
+    """The search of one pair: (motions float64 [n, 3] from `_proposals`, their `_motion_score`
+    rows float64 [n, len(STATS)], the descriptor distances, the normals, the goal image's columns
+    with a depth). n = 0 where that count is below `min_in` (no fix)."""
+    gdepth, gpts, gtang, gdesc = g[0], g[1], g[2], g[3]
+    vpts, vtang, vdesc = v[1], v[2], v[3]
+    n_goal = 0
+    for k in range(W):
+        if gdepth[k] == gdepth[k]:
+            n_goal += 1
+    if n_goal < min_in:  # nothing computed: no fix
+        none = np.zeros((0, 2))
+        return np.zeros((0, 3)), np.zeros((0, N_STATS)), np.zeros((0, 0)), (none, none), n_goal
+    dist = _desc_dists(gdesc, vdesc)
+    nrm = (_normals(gpts, gtang), _normals(vpts, vtang))
+    hyps = _proposals(g, v, dist, W, candidates, match_max, stride)
+    inl_g = np.empty(W, np.int64)
+    inl_v = np.empty(W, np.int64)
+    tmp_a = np.empty(W, np.int64)
+    tmp_b = np.empty(W, np.int64)
+    rows = np.empty((hyps.shape[0], N_STATS))
+    for h in range(hyps.shape[0]):
+        rows[h] = _motion_score(
+            hyps[h, 0], hyps[h, 1], hyps[h, 2], g, v, nrm, dist, focal, W, p, inl_g, inl_v,
+            tmp_a, tmp_b,
+        )  # fmt: skip
+    return hyps, rows, dist, nrm, n_goal
+
+
+@numba.njit(cache=True)
 def fit_pair(
     g, v, focal, W, candidates, match_max, min_in, refine_iters, refine_slack, p, stride=1
 ):
@@ -864,46 +894,23 @@ def fit_pair(
     `p` = (depth_tol, verify_max, contradiction_weight, camera height, fog, floor_weight,
     rare_weight). Proposals come from every `stride`-th goal column. No proposal: zeros with a NaN
     range (and the goal's columns)."""
-    gdepth, gpts, gtang, gdesc = g[0], g[1], g[2], g[3]
-    vpts, vtang, vdesc = v[1], v[2], v[3]
-    empty = np.zeros(N_STATS)
-    empty[6] = np.nan
-    n_goal = 0
-    for k in range(W):
-        if gdepth[k] == gdepth[k]:
-            n_goal += 1
-    empty[9] = n_goal
-    if n_goal < min_in:
-        return empty
-    dist = _desc_dists(gdesc, vdesc)
-    nrm = (_normals(gpts, gtang), _normals(vpts, vtang))
-    hyps = _proposals(g, v, dist, W, candidates, match_max, stride)
+    gpts, vpts = g[1], v[1]
+    hyps, rows, dist, nrm, n_goal = _search(
+        g, v, focal, W, candidates, match_max, min_in, p, stride
+    )
     nh = hyps.shape[0]
     if nh == 0:
+        empty = np.zeros(N_STATS)
+        empty[6] = np.nan
+        empty[9] = n_goal
         return empty
     inl_g = np.empty(W, np.int64)
     inl_v = np.empty(W, np.int64)
     tmp_a = np.empty(W, np.int64)
     tmp_b = np.empty(W, np.int64)
-    scores = np.empty(nh)
+    scores = rows[:, 7]
     best_h = 0
     for h in range(nh):
-        scores[h] = _motion_score(
-            hyps[h, 0],
-            hyps[h, 1],
-            hyps[h, 2],
-            g,
-            v,
-            nrm,
-            dist,
-            focal,
-            W,
-            p,
-            inl_g,
-            inl_v,
-            tmp_a,
-            tmp_b,
-        )[7]
         if scores[h] > scores[best_h]:
             best_h = h
     th, tx, ty = hyps[best_h, 0], hyps[best_h, 1], hyps[best_h, 2]
@@ -1028,21 +1035,12 @@ def fit_proposals(g, v, camera: Camera, cfg: FitConfig) -> tuple[np.ndarray, np.
     `second_score` 0 and the goal image's columns with a depth). For analyses of the search
     (e.g. whether any proposal is right); n = 0 where the goal image has fewer than
     `cfg.min_inliers` columns with a depth, as `fit_pair` gives no fix there."""
-    W = camera.width
-    n_goal = int(np.sum(g[0] == g[0]))
-    if n_goal < cfg.min_inliers:
-        return np.zeros((0, 3)), np.zeros((0, N_STATS))
-    dist = _desc_dists(g[3], v[3])
-    nrm = (_normals(g[1], g[2]), _normals(v[1], v[2]))
-    hyps = _proposals(g, v, dist, W, cfg.candidates, cfg.match_max, cfg.proposal_stride)
-    p = _score_params(camera, cfg)
-    buf = [np.empty(W, np.int64) for _ in range(4)]
-    rows = [
-        _motion_score(th, tx, ty, g, v, nrm, dist, camera.focal, W, p, *buf) for th, tx, ty in hyps
-    ]
-    stats = np.stack(rows) if rows else np.zeros((0, N_STATS))
-    stats[:, STATS.index("goal_columns")] = n_goal
-    return hyps, stats
+    hyps, rows, _, _, n_goal = _search(
+        g, v, camera.focal, camera.width, cfg.candidates, cfg.match_max, cfg.min_inliers,
+        _score_params(camera, cfg), cfg.proposal_stride,
+    )  # fmt: skip
+    rows[:, STATS.index("goal_columns")] = n_goal
+    return hyps, rows
 
 
 def in_view_features(stats: np.ndarray, width: int, floor_weight: float) -> np.ndarray:

@@ -33,7 +33,7 @@ from ignav import CONF_DIR
 from ignav.localize import build_localizer
 from ignav.localize.geometric import STATS, estimate_from_stats, fit_in_view_weights, fit_proposals
 from ignav.localize.pairs import build_pairs
-from ignav.localize.scoring import choose_confidence_threshold, right
+from ignav.localize.scoring import bearing_error_deg, choose_confidence_threshold, right
 from ignav.sim.visibility import overlap_seen
 
 HERE = Path(__file__).resolve().parent
@@ -131,12 +131,9 @@ def main() -> None:
     for name, (split, overrides, views) in SETS.items():
         pairs = pair_set(split, overrides, views)
         stats, props = search(loc, pairs)
-        share = pairs.truth["overlap"] >= 0.25
-        answer_ok = angle(stats[:, STATS.index("bearing")] - pairs.truth["bearing"]) <= TEN
-        answer_ok &= stats[:, 0] >= loc.config.min_inliers
-        answer_ok |= ~(stats[:, 0] >= loc.config.min_inliers) & (
-            angle(pairs.truth["bearing"]) <= TEN
-        )
+        share = overlap_seen(pairs.truth["overlap"])
+        # the localiser's answer (no fix: straight ahead), as the app scores it
+        answer_ok = bearing_error_deg(loc.scores(stats), pairs.truth) <= 10.0
         n_goal = stats[:, STATS.index("goal_columns")]
         top_ok, any_ok = np.zeros(len(pairs), bool), np.zeros(len(pairs), bool)
         groups = []

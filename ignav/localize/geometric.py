@@ -75,6 +75,9 @@ class FitConfig:
         like it; verified rare columns make the confidence.
     rare_weight: extra score of a motion per agreement at a rare column.
     proposal_stride: proposals come from every this-many-th goal column (1: all; fewer is faster).
+    preview_step: each proposal is first verified on every this-many-th column of both images
+        and floor sample (1: no preview, every proposal verified in full).
+    preview_keep: with a preview, the proposals verified in full: the best this many of it.
     score_full: the motion's score at which the confidence's support term reaches 1 (0: the
         support term counts agreements instead, up to `support_full`).
     explained_power: the confidence is multiplied by the share of the goal columns the motion
@@ -98,6 +101,8 @@ class FitConfig:
     rare_max: float = 0.2
     rare_weight: float = 1.0
     proposal_stride: int = 1
+    preview_step: int = 1
+    preview_keep: int = 16
     score_full: float = 0.0
     explained_power: float = 0.0
     in_view_power: float = 0.0
@@ -120,6 +125,8 @@ class FitConfig:
             "rare_max": (False, 0.0, 1.0, True),
             "rare_weight": (False, 0.0, math.inf, True),
             "proposal_stride": (True, 1, math.inf, True),
+            "preview_step": (True, 1, 16, True),
+            "preview_keep": (True, 1, math.inf, True),
             "score_full": (False, 0.0, math.inf, True),
             "explained_power": (False, 0.0, math.inf, True),
             "in_view_power": (False, 0.0, math.inf, True),
@@ -592,23 +599,24 @@ def _normals(pts, tang):
     return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _verify(
     th, tx, ty, gpts, gnorm, grare, vdepth, dist, swap, focal, W, depth_tol, verify_max, inl_g,
-    inl_v,
+    inl_v, step=1,
 ):  # fmt: skip
     """(agreements, contradictions, columns predicted in view, agreements at rare columns) of
     motion (th, tx, ty); fills the inlier column pairs. A goal wall that the motion turns away
     from the view (the view would see its back) is a contradiction. `gnorm`: the goal walls'
     normals turned towards the goal camera (`_normals`). `dist` holds the descriptor
     distances (`_desc_dists`) of goal column k to view column j at [k, j], or at [j, k] when
-    `swap` (the inverse motion, view columns carried into the goal image)."""
+    `swap` (the inverse motion, view columns carried into the goal image). Only every `step`-th
+    goal column is checked (a preview of the motion)."""
     ct, st = math.cos(th), math.sin(th)
     n_in = 0
     n_con = 0
     n_vis = 0
     n_rare = 0
-    for k in range(gpts.shape[0]):
+    for k in range(0, gpts.shape[0], step):
         gx = gpts[k, 0]
         if gx != gx:
             continue
@@ -692,15 +700,17 @@ def _procrustes(gpts, vpts, inl_g, inl_v, n):
 
 
 @numba.njit(cache=True)
-def _floor_check(th, tx, ty, fpts, fcol, vimg, vdepth, focal, cam_h, fog, agree_max, differ_min):
+def _floor_check(
+    th, tx, ty, fpts, fcol, vimg, vdepth, focal, cam_h, fog, agree_max, differ_min, step=1
+):
     """(agreeing, differing) floor samples of the goal image under motion (th, tx, ty), among those
-    that land on the view's visible floor."""
+    that land on the view's visible floor (every `step`-th sample)."""
     H, W = vimg.shape[0], vimg.shape[1]
     hz = 0.5 * H
     ct, st = math.cos(th), math.sin(th)
     agree = 0
     differ = 0
-    for i in range(fpts.shape[0]):
+    for i in range(0, fpts.shape[0], step):
         px = ct * fpts[i, 0] - st * fpts[i, 1] + tx
         py = st * fpts[i, 0] + ct * fpts[i, 1] + ty
         if px < 0.3:
@@ -727,25 +737,25 @@ def _floor_check(th, tx, ty, fpts, fcol, vimg, vdepth, focal, cam_h, fog, agree_
     return agree, differ
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _two_way(
     th, tx, ty, g, v, gnorm, vnorm, dist, focal, W, depth_tol, verify_max, inl_g, inl_v, tmp_a,
-    tmp_b,
+    tmp_b, step=1,
 ):  # fmt: skip
     """Verify a motion both ways: goal columns moved into the view, and view columns moved into
     the goal image by the inverse motion. (goal->view agreements, total agreements, total
     contradictions, goal columns predicted in view, total agreements at rare columns); fills the
-    goal->view inlier pairs."""
+    goal->view inlier pairs. `step` > 1: every `step`-th column of each image (a preview)."""
     n_in, n_con, n_vis, n_rare = _verify(
         th, tx, ty, g[1], gnorm, g[7], v[0], dist, False, focal, W, depth_tol, verify_max,
-        inl_g, inl_v,
+        inl_g, inl_v, step,
     )  # fmt: skip
     ct, st = math.cos(th), math.sin(th)
     ix = -(ct * tx + st * ty)
     iy = -(-st * tx + ct * ty)
     m_in, m_con, _, m_rare = _verify(
         -th, ix, iy, v[1], vnorm, v[7], g[0], dist, True, focal, W, depth_tol, verify_max,
-        tmp_a, tmp_b,
+        tmp_a, tmp_b, step,
     )  # fmt: skip
     # Each camera must stand in the other's free space: not behind a wall the other one sees.
     behind = 0
@@ -755,7 +765,7 @@ def _two_way(
             if -0.5 <= cv <= W - 0.5:
                 d = depth[min(max(math.floor(cv + 0.5), 0), W - 1)]
                 if d == d and d < ox - (depth_tol * ox + 0.1):
-                    behind += W // 8
+                    behind += (W // 8) // step
     return n_in, n_in + m_in, n_con + m_con + behind, n_vis, n_rare + m_rare
 
 
@@ -769,11 +779,13 @@ STATS = ("inliers", "contradictions", "in_view_columns", "second_score", "rare_i
 N_STATS = len(STATS)  # a plain int for the kernels
 
 
-@numba.njit(cache=True)
-def _motion_score(th, tx, ty, g, v, nrm, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_b):
-    """float64 [len(STATS)] of a motion (second_score left 0). Score: agreements both ways, plus
-    `rare_weight` per agreement at a rare column, minus contradictions, plus the floor term (the
-    share of agreeing minus differing goal floor samples, scaled to the image width)."""
+@numba.njit(cache=True, inline="always")
+def _motion_terms(th, tx, ty, g, v, nrm, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_b, step):
+    """(goal->view agreements, contradictions, goal columns in view, rare agreements, score,
+    floor term) of a motion. Score: agreements both ways, plus `rare_weight` per agreement at a
+    rare column, minus contradictions, plus the floor term (the share of agreeing minus differing
+    goal floor samples, scaled to the image width). `step` > 1: a preview on every `step`-th
+    column and floor sample (`_search`)."""
     depth_tol, verify_max, cw, cam_h, fog, floor_w, rare_w = (
         p[0],
         p[1],
@@ -785,12 +797,21 @@ def _motion_score(th, tx, ty, g, v, nrm, dist, focal, W, p, inl_g, inl_v, tmp_a,
     )
     n_in, both, con, n_vis, n_rare = _two_way(
         th, tx, ty, g, v, nrm[0], nrm[1], dist, focal, W, depth_tol, verify_max, inl_g, inl_v,
-        tmp_a, tmp_b,
+        tmp_a, tmp_b, step,
     )  # fmt: skip
     fl = 0.0
     if floor_w > 0 and g[4].shape[0] > 0:
-        a, d = _floor_check(th, tx, ty, g[4], g[5], v[6], v[0], focal, cam_h, fog, 0.05, 0.12)
-        fl = W * (a - d) / g[4].shape[0]
+        a, d = _floor_check(th, tx, ty, g[4], g[5], v[6], v[0], focal, cam_h, fog, 0.05, 0.12, step)
+        fl = W * (a - d) * step / g[4].shape[0]
+    return n_in, con, n_vis, n_rare, both + rare_w * n_rare - cw * con + floor_w * fl, fl
+
+
+@numba.njit(cache=True)
+def _motion_score(th, tx, ty, g, v, nrm, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_b):
+    """float64 [len(STATS)] of a motion verified in full (`_motion_terms`; second_score left 0)."""
+    n_in, con, n_vis, n_rare, score, fl = _motion_terms(
+        th, tx, ty, g, v, nrm, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_b, 1
+    )
     out = np.zeros(N_STATS)
     out[0] = n_in
     out[1] = con
@@ -798,10 +819,16 @@ def _motion_score(th, tx, ty, g, v, nrm, dist, focal, W, p, inl_g, inl_v, tmp_a,
     out[4] = n_rare
     out[5] = math.atan2(ty, tx)
     out[6] = math.hypot(tx, ty)
-    out[7] = both + rare_w * n_rare - cw * con + floor_w * fl
+    out[7] = score
     out[8] = fl
     out[10] = _wrap(th)  # the goal camera's heading in the view's frame
     return out
+
+
+@numba.njit(cache=True)
+def _far(a, b):
+    """Whether motions a and b (th, tx, ty) put the goal elsewhere: > 20 degrees or 0.75 m apart."""
+    return abs(_wrap(a[0] - b[0])) > 0.35 or math.hypot(a[1] - b[1], a[2] - b[2]) > 0.75
 
 
 @numba.njit(cache=True)
@@ -854,10 +881,15 @@ def _proposals(g, v, dist, W, candidates, match_max, stride):
 
 
 @numba.njit(cache=True)
-def _search(g, v, focal, W, candidates, match_max, min_in, p, stride):
+def _search(g, v, focal, W, candidates, match_max, min_in, p, stride, preview_step=1, keep=0):
     """The search of one pair: (motions float64 [n, 3] from `_proposals`, their `_motion_score`
     rows float64 [n, len(STATS)], the descriptor distances, the normals, the goal image's columns
-    with a depth). n = 0 where that count is below `min_in` (no fix)."""
+    with a depth). n = 0 where that count is below `min_in` (no fix). `preview_step` > 1 and more
+    than `keep` proposals: each is first scored on every `preview_step`-th column; the `keep` best
+    of that preview (ties: the earlier) are verified in full, and so are the `keep` best of it
+    that are `_far` from the best of those (where `fit_pair` looks for the best other motion);
+    the others' rows are zeros with a score of -inf (never chosen, never the best other
+    motion)."""
     gdepth, gpts, gtang, gdesc = g[0], g[1], g[2], g[3]
     vpts, vtang, vdesc = v[1], v[2], v[3]
     n_goal = 0
@@ -874,29 +906,59 @@ def _search(g, v, focal, W, candidates, match_max, min_in, p, stride):
     inl_v = np.empty(W, np.int64)
     tmp_a = np.empty(W, np.int64)
     tmp_b = np.empty(W, np.int64)
-    rows = np.empty((hyps.shape[0], N_STATS))
-    for h in range(hyps.shape[0]):
+    nh = hyps.shape[0]
+    rows = np.empty((nh, N_STATS))
+    if preview_step <= 1 or nh <= keep:
+        for h in range(nh):
+            rows[h] = _motion_score(
+                hyps[h, 0], hyps[h, 1], hyps[h, 2], g, v, nrm, dist, focal, W, p, inl_g, inl_v,
+                tmp_a, tmp_b,
+            )  # fmt: skip
+        return hyps, rows, dist, nrm, n_goal
+    pre = np.empty(nh)
+    for h in range(nh):
+        pre[h] = -_motion_terms(
+            hyps[h, 0], hyps[h, 1], hyps[h, 2], g, v, nrm, dist, focal, W, p, inl_g, inl_v,
+            tmp_a, tmp_b, preview_step,
+        )[4]  # fmt: skip
+    order = np.argsort(pre, kind="mergesort")  # the preview's best first; ties: the earlier
+    rows[:] = 0.0
+    rows[:, 7] = -np.inf
+    best = order[0]
+    n_far = 0
+    for q in range(nh):
+        h = order[q]
+        if q >= keep:
+            # then the preview's best motions elsewhere, for the fit's best other motion
+            if n_far == keep:
+                break
+            if not _far(hyps[h], hyps[best]):
+                continue
+            n_far += 1
         rows[h] = _motion_score(
             hyps[h, 0], hyps[h, 1], hyps[h, 2], g, v, nrm, dist, focal, W, p, inl_g, inl_v,
             tmp_a, tmp_b,
         )  # fmt: skip
+        if q < keep and rows[h, 7] > rows[best, 7]:
+            best = h
     return hyps, rows, dist, nrm, n_goal
 
 
 @numba.njit(cache=True)
 def fit_pair(
-    g, v, focal, W, candidates, match_max, min_in, refine_iters, refine_slack, p, stride=1
-):
+    g, v, focal, W, candidates, match_max, min_in, refine_iters, refine_slack, p, stride=1,
+    preview_step=1, keep=0,
+):  # fmt: skip
     """float64 [len(STATS)] of one pair from its two images' analyses (`STATS` names the entries:
     the best motion's goal->view agreements, contradictions, goal columns in view, the best other
     motion's score, rare agreements, the goal's bearing and range, the score, the floor term and
     the goal image's columns with a depth, the goal camera's heading relative to the view's).
     `p` = (depth_tol, verify_max, contradiction_weight, camera height, fog, floor_weight,
-    rare_weight). Proposals come from every `stride`-th goal column. No proposal: zeros with a NaN
-    range (and the goal's columns)."""
+    rare_weight). Proposals come from every `stride`-th goal column; `preview_step`, `keep`: see
+    `_search`. No proposal: zeros with a NaN range (and the goal's columns)."""
     gpts, vpts = g[1], v[1]
     hyps, rows, dist, nrm, n_goal = _search(
-        g, v, focal, W, candidates, match_max, min_in, p, stride
+        g, v, focal, W, candidates, match_max, min_in, p, stride, preview_step, keep
     )
     nh = hyps.shape[0]
     if nh == 0:
@@ -932,12 +994,9 @@ def fit_pair(
         th, tx, ty, res = th2, tx2, ty2, res2
     # The best proposal that puts the goal somewhere else (> 0.75 m or 20 degrees away).
     second = 0.0
+    here = np.array([th, tx, ty])
     for h in range(nh):
-        far = (
-            abs(_wrap(hyps[h, 0] - th)) > 0.35
-            or math.hypot(hyps[h, 1] - tx, hyps[h, 2] - ty) > 0.75
-        )
-        if far and scores[h] > second:
+        if _far(hyps[h], here) and scores[h] > second:
             second = scores[h]
     res[3] = second
     res[9] = n_goal
@@ -997,12 +1056,14 @@ def _score_params(camera: Camera, cfg: FitConfig) -> np.ndarray:
 
 @numba.njit(cache=True, nogil=True)
 def _fit_pair_nogil(
-    g, v, focal, W, candidates, match_max, min_in, refine_iters, refine_slack, p, stride
-):
+    g, v, focal, W, candidates, match_max, min_in, refine_iters, refine_slack, p, stride,
+    preview_step, keep,
+):  # fmt: skip
     """`fit_pair`, run without Python's lock held (for `fit_batch`'s threads)."""
     return fit_pair(
-        g, v, focal, W, candidates, match_max, min_in, refine_iters, refine_slack, p, stride
-    )
+        g, v, focal, W, candidates, match_max, min_in, refine_iters, refine_slack, p, stride,
+        preview_step, keep,
+    )  # fmt: skip
 
 
 def fit_batch(goals, views, camera: Camera, cfg: FitConfig, threads: int = 1) -> np.ndarray:
@@ -1012,7 +1073,8 @@ def fit_batch(goals, views, camera: Camera, cfg: FitConfig, threads: int = 1) ->
     p = _score_params(camera, cfg)
     args = (
         camera.focal, camera.width, cfg.candidates, cfg.match_max, cfg.min_inliers,
-        cfg.refine_iters, cfg.refine_slack, p, cfg.proposal_stride,
+        cfg.refine_iters, cfg.refine_slack, p, cfg.proposal_stride, cfg.preview_step,
+        cfg.preview_keep,
     )  # fmt: skip
     if threads > 1:
         pairs = list(zip(goals, views, strict=True))
@@ -1037,7 +1099,7 @@ def fit_proposals(g, v, camera: Camera, cfg: FitConfig) -> tuple[np.ndarray, np.
     `cfg.min_inliers` columns with a depth, as `fit_pair` gives no fix there."""
     hyps, rows, _, _, n_goal = _search(
         g, v, camera.focal, camera.width, cfg.candidates, cfg.match_max, cfg.min_inliers,
-        _score_params(camera, cfg), cfg.proposal_stride,
+        _score_params(camera, cfg), cfg.proposal_stride, cfg.preview_step, cfg.preview_keep,
     )  # fmt: skip
     rows[:, STATS.index("goal_columns")] = n_goal
     return hyps, rows

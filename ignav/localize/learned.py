@@ -45,7 +45,9 @@ class LearnedConfig(FitConfig):
     network gives no floor samples; the in-view score is `FitConfig`'s logistic model, its weights
     fitted on the same 2,880 train-scene pairs as the geometric localiser's by
     `python -m ignav.analysis.localize_weights localizer=learned`: in-view AUC on val 0.753 ->
-    0.854 against the verified share), plus
+    0.854 against the verified share; a preview of every proposal on every 8th column, whose best
+    8, and best 8 elsewhere, are verified in full: the same bearing errors, in-view AUC and
+    confident answers on val and held-out train-scene pairs in about half the fit's time), plus
 
     depth_scale_max: columns whose predicted error scale of log depth exceeds this get no depth
         (as the geometric localiser's columns with no wall edge).
@@ -65,9 +67,11 @@ class LearnedConfig(FitConfig):
     match_max: float = 0.15
     verify_max: float = 0.12
     floor_weight: float = 0.0
+    preview_step: int = 8
+    preview_keep: int = 8
     # fitted on 2,880 train-scene pairs (a test checks it); the floor term is 0 without a floor check
     in_view_weights: tuple = (
-        -0.2670, -1.0088, -1.8417, 1.9798, 0.0000, -3.1308, -0.1447, 0.6924, -0.7027,
+        -0.2586, -0.9565, -1.9329, 1.9847, 0.0000, -3.1095, -0.0769, 0.6663, -0.6981,
     )  # fmt: skip
     depth_scale_max: float = 0.1
     weights: str = SHIPPED

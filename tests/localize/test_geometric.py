@@ -163,6 +163,32 @@ def test_the_fits_distance_table_holds_each_columns_descriptor_distance():
     assert (table[[3, 9]] == 1e9).all() and (table[:, [0, 20]] == 1e9).all()
 
 
+def test_the_preview_verifies_in_full_exactly_the_best_of_it(pairs):
+    """With a preview, `keep` proposals (the best of the preview) and up to `keep` more (the best
+    of it elsewhere) are verified in full, with the rows a full verification gives them; the
+    others can never be chosen. A `keep` as large as every proposal gives the same answers as no
+    preview, and a preview changes no proposal."""
+    full = build_localizer("geometric")
+    prev = build_localizer("geometric", preview_step=4, preview_keep=5)
+    cut = 0
+    for b in range(0, 80, 4):
+        g, v = full.analyse(pairs.goal_rgb[b]), full.analyse(pairs.rgb[b])
+        hyps, rows = fit_proposals(g, v, full.camera, full.config)
+        hyps_p, rows_p = fit_proposals(g, v, prev.camera, prev.config)
+        np.testing.assert_array_equal(hyps, hyps_p)
+        kept = np.isfinite(rows_p[:, STATS.index("score")])
+        assert min(len(hyps), 5) <= kept.sum() <= min(len(hyps), 10)
+        np.testing.assert_array_equal(rows_p[kept], rows[kept])
+        assert (rows_p[~kept, STATS.index("score")] == -np.inf).all()
+        cut += len(hyps) > 5
+    assert cut >= 10  # most pairs have more proposals than the preview keeps
+    everything = build_localizer("geometric", preview_step=4, preview_keep=10**6)
+    np.testing.assert_array_equal(
+        everything.statistics(pairs.goal_rgb[:20], pairs.rgb[:20]),
+        full.statistics(pairs.goal_rgb[:20], pairs.rgb[:20]),
+    )
+
+
 def test_estimates_are_deterministic_and_batch_independent(pairs):
     loc = build_localizer("geometric")
     a = loc.estimate(pairs.goal_rgb[:12], pairs.rgb[:12])
@@ -210,6 +236,8 @@ def test_bad_input_is_one_clear_error(pairs):
         ("score_full", -1, r"score_full must be a number >= 0, got -1"),
         ("explained_power", "x", r"explained_power must be a number >= 0, got 'x'"),
         ("in_view_power", -0.5, r"in_view_power must be a number >= 0, got -0\.5"),
+        ("preview_step", 0, r"preview_step must be an integer in \[1, 16\], got 0"),
+        ("preview_keep", 0, r"preview_keep must be an integer >= 1, got 0"),
     ]:
         with pytest.raises(IgnavError, match=line):
             build_localizer("geometric", **{key: bad})

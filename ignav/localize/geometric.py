@@ -17,7 +17,8 @@ Training-free. Every step recovers structure the renderer's model fixes, column 
    fitted to the inverse depth of up to 8 columns either side: a row-quantised depth is a
    staircase), proposes one 2-D rigid motion; every proposal is
    verified densely (each goal column moved into the view, projected, and checked against the
-   view's depth and descriptor there: agreement, occlusion or see-through contradiction); the best
+   view's depth and descriptor there: agreement, occlusion or see-through contradiction; with
+   `preview_step`, first on every few columns, and in full only the preview's best); the best
    is refined by a least-squares fit to its inliers, then verified again.
 5. **Scores**: `in_view` is a logistic model of "shares the goal view" over the fit's verified
    columns, contradictions, score (its floor term apart, where it agrees), the goal image's

@@ -425,12 +425,9 @@ def rare_columns(depth, desc, alike_max, rare_max):
 
 
 @numba.njit(cache=True)
-def analyse_image(
-    img, s, focal, cam_h, wall_h, fog, c_lo, c_hi, bands, lattices, alike_max, rare_max,
-    window=0,
-):  # fmt: skip
-    """Per column of one image: depth (NaN: none), point (fwd, left), unit wall direction
-    (NaN: none) and descriptor [W, 3 * bands]."""
+def column_depths(img, s, focal, cam_h, wall_h, c_lo, c_hi, lattices):
+    """float64 [W]: each column's perpendicular wall depth from the wall's top edge (NaN: none;
+    a column whose top row is already wall gets one from its texture where `lattices` has rows)."""
     H, W = img.shape[0], img.shape[1]
     hz = 0.5 * H
     n_up = 0
@@ -451,6 +448,19 @@ def analyse_image(
         if e >= n_up or e < 1:
             continue
         depth[c] = top_k / (hz - e)
+    return depth
+
+
+@numba.njit(cache=True)
+def describe_columns(img, depth, focal, cam_h, wall_h, fog, bands, alike_max, rare_max, window=0):
+    """The analysis of one image whose per-column depth is given (`column_depths`, or a near
+    wall's plane): the tuple `analyse_image` returns."""
+    H, W = img.shape[0], img.shape[1]
+    hz = 0.5 * H
+    n_up = 0
+    while n_up < H and n_up + 0.5 < hz:
+        n_up += 1
+    top_k = (wall_h - cam_h) * focal
     # one pixel row of the wall's top edge, in inverse depth
     pts, tang = column_geometry(depth, focal, window, 0.75 / top_k)
     nb = bands.shape[0]
@@ -527,6 +537,20 @@ def analyse_image(
             fcol[keep] = fcol[i]
             keep += 1
     return depth, pts, tang, desc, fpts[:keep], fcol[:keep], img, rare
+
+
+@numba.njit(cache=True)
+def analyse_image(
+    img, s, focal, cam_h, wall_h, fog, c_lo, c_hi, bands, lattices, alike_max, rare_max,
+    window=0,
+):  # fmt: skip
+    """Per column of one image: depth (NaN: none), point (fwd, left), unit wall direction
+    (NaN: none), descriptor [W, 3 * bands], floor samples and their colours, the image and
+    "looks rare" (`column_depths`, then `describe_columns`)."""
+    depth = column_depths(img, s, focal, cam_h, wall_h, c_lo, c_hi, lattices)
+    return describe_columns(
+        img, depth, focal, cam_h, wall_h, fog, bands, alike_max, rare_max, window
+    )
 
 
 # ---------------------------------------------------------------------------------------------

@@ -37,7 +37,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numba
 import numpy as np
@@ -172,6 +172,9 @@ class GeometricConfig(FitConfig):
     """
 
     texture_depth: bool = False
+    near_wall: bool = False
+    near_wall_planes: int = 2
+    near_wall_confidence: float = 0.0
     tangent_window: int = 8
     proposal_stride: int = 2
     contradiction_weight: float = 4.0
@@ -190,6 +193,16 @@ class GeometricConfig(FitConfig):
         v = self.tangent_window
         if not (isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 32):
             raise IgnavError(f"localizer.tangent_window must be an integer in [0, 32], got {v!r}")
+        if not isinstance(self.near_wall, bool):
+            raise IgnavError(f"localizer.near_wall must be true or false, got {self.near_wall!r}")
+        v = self.near_wall_planes
+        if not (isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 4):
+            raise IgnavError(f"localizer.near_wall_planes must be an integer in [1, 4], got {v!r}")
+        v = self.near_wall_confidence
+        if not (isinstance(v, int | float) and not isinstance(v, bool) and 0.0 <= v <= 1.0):
+            raise IgnavError(
+                f"localizer.near_wall_confidence must be a number in [0, 1], got {v!r}"
+            )
 
 
 # ---------------------------------------------------------------------------------------------
@@ -551,6 +564,179 @@ def analyse_image(
     return describe_columns(
         img, depth, focal, cam_h, wall_h, fog, bands, alike_max, rare_max, window
     )
+
+
+# ---------------------------------------------------------------------------------------------
+# Step 1b (`near_wall=true`): a goal image that faces a wall nearer than about 1.27 m.
+#
+# Such a wall fills its columns from top to bottom (the camera is at half the wall's height), so
+# they get no depth from a top edge. The row just below the horizon sees the wall at about camera
+# height whatever its distance, and the renderer's fog makes its colour the wall's colour times
+# 1 / (1 + fog * depth): a view column whose depth is known gives that wall colour, so a goal
+# column of the same wall face gets its depth from the ratio (to within the colours' uint8 steps).
+# The near wall is one plane, or two at a corner: the planes that most goal columns agree with,
+# over a grid of distances and normal angles, give those columns a depth, and the usual fit runs
+# on the goal image described with that depth, in bands of height that a wall 0.15 m away still
+# shows in full.
+
+NEAR_BANDS = ((1.1, 1.25), (1.25, 1.4))  # world heights of the near-wall descriptor (m)
+NEAR_DEPTHS = (0.1, 0.02, 60)  # the depth bins of the fog check: first (m), width (m), count
+# the planes tried: distance (m) and normal angle (radians) grids
+NEAR_GRID_D = np.arange(0.12, 1.2801, 0.02)
+NEAR_GRID_PHI = np.radians(np.arange(-60.0, 60.01, 2.5))
+
+
+@numba.njit(cache=True)
+def plane_depth(d, phi, focal, W):
+    """float64 [W]: the perpendicular depth at which each column's ray meets the vertical plane
+    n . p = d (n = (cos phi, sin phi) in the camera's (forward, left) frame: phi is the angle of
+    the plane's normal, positive to the left); NaN where the ray runs parallel or away from it."""
+    out = np.full(W, np.nan)
+    cp, sp = math.cos(phi), math.sin(phi)
+    for c in range(W):
+        den = cp + sp * (0.5 * W - 0.5 - c) / focal
+        if den > 1e-9:
+            out[c] = d / den
+    return out
+
+
+@numba.njit(cache=True)
+def fog_depth_bins(gimg, gdepth, vimg, vdepth, fog, top_k, z0, bin_w, nb):
+    """bool [W, nb]: for each goal column without a depth, the depth bins [z0 + k bin_w,
+    z0 + (k + 1) bin_w) that the fog allows against some view column with a depth: the wall's
+    colour at camera height (the row below the horizon), fog removed with the view's depth (give
+    or take one row of its top edge), against the goal's colour there, channel by channel, with
+    both colours' uint8 truncation."""
+    H, W = gimg.shape[0], gimg.shape[1]
+    r = H // 2
+    out = np.zeros((W, nb), np.bool_)
+    vlo = np.zeros((W, 3))
+    vhi = np.zeros((W, 3))
+    vok = np.zeros(W, np.bool_)
+    for j in range(W):
+        dv = vdepth[j]
+        if dv != dv:
+            continue
+        vok[j] = True
+        slack = 0.5 * dv * dv / top_k
+        f_lo = 1.0 / (1.0 + fog * (dv + slack))
+        f_hi = 1.0 / (1.0 + fog * max(dv - slack, 0.0))
+        for ch in range(3):
+            x = float(vimg[r, j, ch])
+            vlo[j, ch] = x / f_hi
+            vhi[j, ch] = (x + 1.0) / f_lo if x < 255.0 else np.inf
+    z_end = z0 + nb * bin_w
+    for i in range(W):
+        if gdepth[i] == gdepth[i]:
+            continue
+        for j in range(W):
+            if not vok[j]:
+                continue
+            lo = 1.0 / (1.0 + fog * z_end)  # the goal column's fog factor, within the bins
+            hi = 1.0 / (1.0 + fog * z0)
+            for ch in range(3):
+                x = float(gimg[r, i, ch])
+                lo = max(lo, x / vhi[j, ch])
+                if x < 255.0 and vlo[j, ch] > 0:
+                    hi = min(hi, (x + 1.0) / vlo[j, ch])
+            if lo >= hi:
+                continue
+            k0 = max(math.floor(((1.0 / hi - 1.0) / fog - z0) / bin_w), 0)
+            k1 = min(math.floor(((1.0 / lo - 1.0) / fog - z0) / bin_w), nb - 1)
+            for k in range(k0, k1 + 1):
+                out[i, k] = True
+    return out
+
+
+@numba.njit(cache=True)
+def _plane_hits(bins, use, d, phi, focal, z0, bin_w, hit):
+    """Columns `use` whose depth on plane (d, phi) lies in one of their allowed bins (into `hit`)."""
+    W, nb = bins.shape
+    cp, sp = math.cos(phi), math.sin(phi)
+    n = 0
+    for c in range(W):
+        hit[c] = False
+        if not use[c]:
+            continue
+        den = cp + sp * (0.5 * W - 0.5 - c) / focal
+        if den <= 1e-9:
+            continue
+        k = math.floor((d / den - z0) / bin_w)
+        if 0 <= k < nb and bins[c, k]:
+            hit[c] = True
+            n += 1
+    return n
+
+
+@numba.njit(cache=True)
+def _best_plane(bins, use, focal, z0, bin_w, ds, phis, hit):
+    """(columns agreeing, d, phi) of the grid plane most columns `use` agree with (ties: the
+    first), refined by a line fitted to the inverse depth at the centres of the agreeing
+    columns' runs of allowed bins; fills `hit` with the grid plane's columns."""
+    W, nb = bins.shape
+    best_n, best_d, best_phi = 0, np.nan, np.nan
+    for a in range(ds.shape[0]):
+        for b in range(phis.shape[0]):
+            n = _plane_hits(bins, use, ds[a], phis[b], focal, z0, bin_w, hit)
+            if n > best_n:
+                best_n, best_d, best_phi = n, ds[a], phis[b]
+    if best_n == 0:
+        return 0, best_d, best_phi
+    _plane_hits(bins, use, best_d, best_phi, focal, z0, bin_w, hit)
+    cp, sp = math.cos(best_phi), math.sin(best_phi)
+    s1 = sx = sxx = sy = sxy = 0.0
+    for c in range(W):
+        if not hit[c]:
+            continue
+        x = (0.5 * W - 0.5 - c) / focal
+        k = math.floor((best_d / (cp + sp * x) - z0) / bin_w)
+        k0, k1 = k, k
+        while k0 > 0 and bins[c, k0 - 1]:
+            k0 -= 1
+        while k1 < nb - 1 and bins[c, k1 + 1]:
+            k1 += 1
+        y = 1.0 / (z0 + 0.5 * (k0 + k1 + 1) * bin_w)
+        s1 += 1.0
+        sx += x
+        sxx += x * x
+        sy += y
+        sxy += x * y
+    det = s1 * sxx - sx * sx
+    if det > 1e-12:
+        # 1 / z = (cos phi + sin phi x) / d
+        ca = (sxx * sy - sx * sxy) / det
+        cb = (s1 * sxy - sx * sy) / det
+        if ca > 0:
+            return best_n, 1.0 / math.hypot(ca, cb), math.atan2(cb, ca)
+    return best_n, best_d, best_phi
+
+
+@numba.njit(cache=True)
+def near_wall_depth(gimg, gdepth, vimg, vdepth, focal, fog, top_k, ds, phis, min_cols, planes):
+    """float64 [W]: the goal image's depth with its columns that had none given one from up to
+    `planes` planes (each agreed with by at least `min_cols` of them through `fog_depth_bins`,
+    the first the most; NaN: no plane's), and the planes' (d, phi) [planes, 2] (NaN: none)."""
+    z0, bin_w, nb = NEAR_DEPTHS
+    W = gimg.shape[1]
+    bins = fog_depth_bins(gimg, gdepth, vimg, vdepth, fog, top_k, z0, bin_w, nb)
+    depth = gdepth.copy()
+    use = np.zeros(W, np.bool_)
+    for c in range(W):
+        use[c] = gdepth[c] != gdepth[c]
+    hit = np.zeros(W, np.bool_)
+    found = np.full((planes, 2), np.nan)
+    for q in range(planes):
+        n, d, phi = _best_plane(bins, use, focal, z0, bin_w, ds, phis, hit)
+        if n < min_cols:
+            break
+        found[q, 0] = d
+        found[q, 1] = phi
+        z = plane_depth(d, phi, focal, W)
+        for c in range(W):
+            if hit[c]:
+                depth[c] = z[c]
+                use[c] = False
+    return depth, found
 
 
 # ---------------------------------------------------------------------------------------------
@@ -982,6 +1168,7 @@ class GeometricLocalizer:
         self._c_range = (lo * 255.0 - 1.0, hi * 255.0 + 1.0)
         self._bands = np.asarray(BANDS, np.float64)
         self._lattices = TEXTURE_LATTICES if self.config.texture_depth else TEXTURE_LATTICES[:0]
+        self._near_bands = np.asarray(NEAR_BANDS, np.float64)
 
     def analyse(self, img: np.ndarray):
         """The analysis of one uint8 [H, W, 3] image: per column depth, point, wall direction and
@@ -993,22 +1180,62 @@ class GeometricLocalizer:
             cfg.rare_max, cfg.tangent_window,
         )  # fmt: skip
 
+    def describe(self, img: np.ndarray, depth: np.ndarray, bands: np.ndarray):
+        """`analyse`'s tuple of one image with a given per-column depth, in `bands` of height."""
+        cam, cfg = self.camera, self.config
+        return describe_columns(
+            img, depth, cam.focal, cam.camera_height, cam.wall_height, FOG, bands,
+            cfg.verify_max, cfg.rare_max, cfg.tangent_window,
+        )  # fmt: skip
+
+    def near_wall_pair(self, g, v):
+        """(goal, view) analyses for `fit_pair` of a goal image with too few columns with a
+        depth (`near_wall_depth` against the view; both described in `NEAR_BANDS`), and the
+        near wall's planes (d, phi) [near_wall_planes, 2] (NaN: none found)."""
+        cam, cfg = self.camera, self.config
+        top_k = (cam.wall_height - cam.camera_height) * cam.focal
+        depth, planes = near_wall_depth(
+            g[6], g[0], v[6], v[0], cam.focal, FOG, top_k, NEAR_GRID_D, NEAR_GRID_PHI,
+            cfg.min_inliers, cfg.near_wall_planes,
+        )  # fmt: skip
+        bands = self._near_bands
+        return self.describe(g[6], depth, bands), self.describe(v[6], v[0], bands), planes
+
     def estimate(self, goal_rgb: np.ndarray, rgb: np.ndarray) -> GoalEstimate:
         goal_rgb, rgb = check_images(self.camera, goal_rgb, rgb)
         return self.scores(self.statistics(goal_rgb, rgb))
 
     def statistics(self, goal_rgb: np.ndarray, rgb: np.ndarray) -> np.ndarray:
-        """float64 [B, len(STATS)]: `fit_pair` of every pair (checked uint8 batches)."""
+        """float64 [B, len(STATS)]: `fit_pair` of every pair (checked uint8 batches); with
+        `near_wall`, a goal image with fewer than `min_inliers` columns with a depth is fitted
+        through `near_wall_pair` (its `goal_columns` stays the image's own count)."""
         goals, g = [], None
         for b in range(len(rgb)):
             if g is None or not np.array_equal(goal_rgb[b], goal_rgb[b - 1]):
                 g = self.analyse(goal_rgb[b])  # a batch often repeats one goal image
             goals.append(g)
-        return fit_batch(goals, (self.analyse(v) for v in rgb), self.camera, self.config)
+        cfg = self.config
+        if not cfg.near_wall:
+            return fit_batch(goals, (self.analyse(v) for v in rgb), self.camera, cfg)
+        views = [self.analyse(v) for v in rgb]
+        stats = fit_batch(goals, views, self.camera, cfg)
+        col = STATS.index("goal_columns")
+        for b in np.flatnonzero(stats[:, col] < cfg.min_inliers):
+            gs, vs, _ = self.near_wall_pair(goals[b], views[b])
+            stats[b] = fit_batch([gs], [vs], self.camera, cfg)[0]
+            stats[b, col] = np.isfinite(goals[b][0]).sum()
+        return stats
 
     def scores(self, stats: np.ndarray) -> GoalEstimate:
-        """The estimate from `statistics` (see `estimate_from_stats`)."""
-        return estimate_from_stats(stats, self.config, self.camera.width)
+        """The estimate from `statistics` (see `estimate_from_stats`); with `near_wall`, the
+        confidence of a near-wall fit times `near_wall_confidence`."""
+        cfg = self.config
+        est = estimate_from_stats(stats, cfg, self.camera.width)
+        if cfg.near_wall and cfg.near_wall_confidence < 1.0:
+            near = stats[:, STATS.index("goal_columns")] < cfg.min_inliers
+            conf = np.where(near, cfg.near_wall_confidence * est.confidence, est.confidence)
+            est = replace(est, confidence=conf)
+        return est
 
 
 def _score_params(camera: Camera, cfg: FitConfig) -> np.ndarray:

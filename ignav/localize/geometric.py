@@ -153,6 +153,15 @@ class GeometricConfig(FitConfig):
     texture_depth: depth of near walls (top edge out of view) from their texture's known heights
         (off: on val pairs those columns cost more in-view AUC (0.853 -> 0.818 with the in-view
         weights refitted) and bearing (72% -> 68% within 10 deg) than they give).
+    near_wall: a goal image with fewer than `min_inliers` columns with a depth (it faces a wall
+        nearer than about 1.27 m) is fitted on a depth from the near wall's planes, which the fog
+        checks against the view (`near_wall_depth`; on by default: on the val pairs sharing the
+        goal view, within 10 deg 72% -> 78%, in-view AUC 0.874 -> 0.882 with the weights
+        refitted); its `goal_columns` statistic stays the image's own count.
+    near_wall_planes: at most this many planes (2: a corner).
+    near_wall_confidence: the confidence of a near-wall fit is multiplied by this (0: never
+        confident; on val a plain near wall fits too many views sharing nothing: at 1 the
+        confidence threshold chosen on val rises from 0.31 to 0.70 and covers a third as many).
     tangent_window: half-width of the line fitted to the inverse depth for each column's wall
         direction (0: from the neighbours two columns away; see `column_geometry`).
     proposal_stride: as `FitConfig`'s, 2 here: the fitted wall directions give about a third
@@ -172,7 +181,7 @@ class GeometricConfig(FitConfig):
     """
 
     texture_depth: bool = False
-    near_wall: bool = False
+    near_wall: bool = True
     near_wall_planes: int = 2
     near_wall_confidence: float = 0.0
     tangent_window: int = 8
@@ -182,7 +191,7 @@ class GeometricConfig(FitConfig):
     # fitted on 2,880 train-scene pairs by `python -m ignav.analysis.localize_weights` (a test
     # checks it)
     in_view_weights: tuple = (
-        -0.3064, -2.4444, -1.4148, 1.8131, 1.3436, -3.5646, -0.0787, 0.8556, -0.4556,
+        -2.0651, -3.4816, -1.5744, 1.6995, 1.9864, -1.9014, -0.2012, 0.9712, -0.3040,
     )  # fmt: skip
     score_full: float = 0.0
     explained_power: float = 0.0

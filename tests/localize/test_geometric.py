@@ -246,19 +246,25 @@ def test_the_refit_command_refuses_a_bad_override_in_one_line(capsys):
 def test_fit_proposals_is_the_search_the_fit_picks_its_best_motion_from(pairs):
     loc = build_localizer("geometric", refine_iters=0)  # the best proposal, unrefined
     stats = loc.statistics(pairs.goal_rgb, pairs.rgb)
-    score, checked = STATS.index("score"), 0
+    score, goal_columns = STATS.index("score"), STATS.index("goal_columns")
+    checked = near = 0
     for b in range(len(pairs)):
-        hyps, st = fit_proposals(loc.analyse(pairs.goal_rgb[b]), loc.analyse(pairs.rgb[b]),
-                                 loc.camera, loc.config)  # fmt: skip
+        g, v = loc.analyse(pairs.goal_rgb[b]), loc.analyse(pairs.rgb[b])
+        own = np.isfinite(g[0]).sum()
+        if own < loc.config.min_inliers:  # a near wall: the search runs on its planes' depth
+            g, v, _ = loc.near_wall_pair(g, v)
+            near += 1
+        hyps, st = fit_proposals(g, v, loc.camera, loc.config)
         assert hyps.shape == (len(st), 3) and st.shape[1] == len(STATS)
+        assert stats[b, goal_columns] == own  # the image's own count, near wall or not
         if len(st) == 0:
             assert stats[b, 0] == 0  # no proposal, no fix
             continue
         best = st[np.argmax(st[:, score])]
-        keep = [i for i, n in enumerate(STATS) if n != "second_score"]
+        keep = [i for i, n in enumerate(STATS) if n not in ("second_score", "goal_columns")]
         np.testing.assert_array_equal(best[keep], stats[b, keep])
         checked += 1
-    assert checked >= len(pairs) // 2
+    assert checked >= len(pairs) // 2 and near >= 2
 
 
 def test_the_in_view_features_of_a_hand_made_fit():

@@ -318,6 +318,10 @@ def test_the_confidence_is_the_documented_product_and_ranks_better_than_the_old_
         * est.in_view**cfg.in_view_power
     )
     fix = n_in >= cfg.min_inliers
+    # a near-wall fit (the goal image's own columns with a depth too few) is scaled down
+    near = np.where(col["goal_columns"] < cfg.min_inliers, cfg.near_wall_confidence, 1.0)
+    assert cfg.near_wall_confidence == 0.0 and (fix & (near == 0)).any()
+    want = want * near
     np.testing.assert_allclose(est.confidence, np.where(fix, np.clip(want, 0, 1), 0.0))
     # the second round's confidence (the default), with the three settings off
     old = build_localizer("geometric")
@@ -329,7 +333,7 @@ def test_the_confidence_is_the_documented_product_and_ranks_better_than_the_old_
         * n_in
         / np.maximum(n_in + col["contradictions"], 1.0)
     )
-    np.testing.assert_allclose(conf_old, np.where(fix, np.clip(want_old, 0, 1), 0.0))
+    np.testing.assert_allclose(conf_old, np.where(fix, np.clip(want_old * near, 0, 1), 0.0))
     # on these val-scene pairs: right answers on shared content against pairs sharing nothing
     ok = right(est, pairs.truth) & (pairs.truth["overlap"] >= 0.25)
     judged = ok | (pairs.truth["overlap"] <= 0)

@@ -10,6 +10,15 @@ Training-free. Every step recovers structure the renderer's model fixes, column 
    does not start another ceiling run is the wall's top edge. A column whose top row is already wall
    (a wall nearer than about 1.3 m) gets no depth (`texture_depth=true`: one from where its
    texture's colour changes at known heights; off by default, chosen on val pairs).
+   **A goal image facing a near wall** (`near_wall=true`, the default), with fewer than
+   `min_inliers` columns with a depth, gets one from the wall's plane, paired with each view:
+   the row below the horizon sees the wall at camera height at any distance, so the view's
+   colour there, fog removed with its depth, against the goal's gives each goal column the
+   depths the fog allows (`fog_depth_bins`); the planes (distance, normal angle; up to two, a
+   corner) that most goal columns agree with give them a depth (`near_wall_depth`), and both
+   images are described in bands of height a wall 0.15 m away still shows (`NEAR_BANDS`) for the
+   usual fit. Its `goal_columns` statistic stays the image's own count; its confidence is
+   scaled by `near_wall_confidence` (0 by default: a plain near wall fits too many views).
 2. **A distance-invariant descriptor per column**: the wall's colour in four bands of world height
    (0.95-2.45 m, above any furniture), fog removed with the depth of step 1.
 3. **Correspondences**: each goal column's few nearest view columns by descriptor.

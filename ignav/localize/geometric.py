@@ -192,6 +192,7 @@ class GeometricConfig(FitConfig):
     texture_depth: bool = False
     near_wall: bool = True
     near_wall_planes: int = 2
+    near_wall_columns: int = 6
     near_wall_confidence: float = 0.0
     tangent_window: int = 8
     proposal_stride: int = 2
@@ -216,6 +217,9 @@ class GeometricConfig(FitConfig):
         v = self.near_wall_planes
         if not (isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 4):
             raise IgnavError(f"localizer.near_wall_planes must be an integer in [1, 4], got {v!r}")
+        v = self.near_wall_columns
+        if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
+            raise IgnavError(f"localizer.near_wall_columns must be an integer >= 1, got {v!r}")
         v = self.near_wall_confidence
         if not (isinstance(v, int | float) and not isinstance(v, bool) and 0.0 <= v <= 1.0):
             raise IgnavError(
@@ -688,14 +692,51 @@ def _plane_hits(bins, use, d, phi, focal, z0, bin_w, hit):
 
 @numba.njit(cache=True)
 def _best_plane(bins, use, focal, z0, bin_w, ds, phis, hit):
-    """(columns agreeing, d, phi) of the grid plane most columns `use` agree with (ties: the
-    first), refined by a line fitted to the inverse depth at the centres of the agreeing
-    columns' runs of allowed bins; fills `hit` with the grid plane's columns."""
+    """(columns agreeing, d, phi) of the grid plane most columns `use` agree with (`ds` an
+    even grid; ties: the first angle, then the first distance), refined by a line fitted to the
+    inverse depth at the centres of the agreeing columns' runs of allowed bins; fills `hit` with
+    the grid plane's columns. Votes: at each angle, a column's run of allowed depth bins is a
+    range of plane distances (depth times the ray's cosine to the normal), counted at once."""
     W, nb = bins.shape
+    runs = np.empty((W, nb, 2), np.int64)  # each column's runs of allowed bins [k0, k1)
+    n_runs = np.zeros(W, np.int64)
+    for c in range(W):
+        if not use[c]:
+            continue
+        k = 0
+        while k < nb:
+            if not bins[c, k]:
+                k += 1
+                continue
+            runs[c, n_runs[c], 0] = k
+            while k < nb and bins[c, k]:
+                k += 1
+            runs[c, n_runs[c], 1] = k
+            n_runs[c] += 1
+    nd = ds.shape[0]
+    d0, step = ds[0], ds[1] - ds[0]
+    votes = np.zeros(nd + 1, np.int64)
     best_n, best_d, best_phi = 0, np.nan, np.nan
-    for a in range(ds.shape[0]):
-        for b in range(phis.shape[0]):
-            n = _plane_hits(bins, use, ds[a], phis[b], focal, z0, bin_w, hit)
+    for b in range(phis.shape[0]):
+        cp, sp = math.cos(phis[b]), math.sin(phis[b])
+        votes[:] = 0
+        for c in range(W):
+            if n_runs[c] == 0:
+                continue
+            den = cp + sp * (0.5 * W - 0.5 - c) / focal
+            if den <= 1e-9:
+                continue
+            for q in range(n_runs[c]):
+                lo = den * (z0 + runs[c, q, 0] * bin_w)
+                hi = den * (z0 + runs[c, q, 1] * bin_w)
+                a0 = max(math.ceil((lo - d0) / step), 0)
+                a1 = min(math.ceil((hi - d0) / step), nd)
+                if a0 < a1:
+                    votes[a0] += 1
+                    votes[a1] -= 1
+        n = 0
+        for a in range(nd):
+            n += votes[a]
             if n > best_n:
                 best_n, best_d, best_phi = n, ds[a], phis[b]
     if best_n == 0:
@@ -1236,12 +1277,18 @@ class GeometricLocalizer:
         if not cfg.near_wall:
             return fit_batch(goals, (self.analyse(v) for v in rgb), self.camera, cfg)
         views = [self.analyse(v) for v in rgb]
-        stats = fit_batch(goals, views, self.camera, cfg)
-        col = STATS.index("goal_columns")
-        for b in np.flatnonzero(stats[:, col] < cfg.min_inliers):
+        own = np.array([np.isfinite(g[0]).sum() for g in goals])
+        near = own < cfg.near_wall_columns
+        stats = np.zeros((len(rgb), len(STATS)))
+        plain = np.flatnonzero(~near)
+        if len(plain):
+            stats[plain] = fit_batch(
+                [goals[b] for b in plain], [views[b] for b in plain], self.camera, cfg
+            )
+        for b in np.flatnonzero(near):
             gs, vs, _ = self.near_wall_pair(goals[b], views[b])
             stats[b] = fit_batch([gs], [vs], self.camera, cfg)[0]
-            stats[b, col] = np.isfinite(goals[b][0]).sum()
+            stats[b, STATS.index("goal_columns")] = own[b]
         return stats
 
     def scores(self, stats: np.ndarray) -> GoalEstimate:
@@ -1250,7 +1297,7 @@ class GeometricLocalizer:
         cfg = self.config
         est = estimate_from_stats(stats, cfg, self.camera.width)
         if cfg.near_wall and cfg.near_wall_confidence < 1.0:
-            near = stats[:, STATS.index("goal_columns")] < cfg.min_inliers
+            near = stats[:, STATS.index("goal_columns")] < cfg.near_wall_columns
             conf = np.where(near, cfg.near_wall_confidence * est.confidence, est.confidence)
             est = replace(est, confidence=conf)
         return est

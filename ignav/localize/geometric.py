@@ -192,8 +192,8 @@ class GeometricConfig(FitConfig):
     texture_depth: bool = False
     near_wall: bool = True
     near_wall_planes: int = 2
-    near_wall_columns: int = 6
-    near_wall_confidence: float = 0.0
+    near_wall_columns: int = 90
+    near_wall_confidence: float = 0.5
     tangent_window: int = 8
     proposal_stride: int = 2
     contradiction_weight: float = 4.0
@@ -201,7 +201,7 @@ class GeometricConfig(FitConfig):
     # fitted on 2,880 train-scene pairs by `python -m ignav.analysis.localize_weights` (a test
     # checks it)
     in_view_weights: tuple = (
-        -2.0651, -3.4816, -1.5744, 1.6995, 1.9864, -1.9014, -0.2012, 0.9712, -0.3040,
+        -3.1442, -2.8369, -1.8927, 1.7832, 1.5717, -1.2363, -0.2072, 1.0796, -0.4276,
     )  # fmt: skip
     score_full: float = 0.0
     explained_power: float = 0.0

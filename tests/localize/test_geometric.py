@@ -251,7 +251,7 @@ def test_fit_proposals_is_the_search_the_fit_picks_its_best_motion_from(pairs):
     for b in range(len(pairs)):
         g, v = loc.analyse(pairs.goal_rgb[b]), loc.analyse(pairs.rgb[b])
         own = np.isfinite(g[0]).sum()
-        if own < loc.config.min_inliers:  # a near wall: the search runs on its planes' depth
+        if own < loc.config.near_wall_columns:  # a near wall: the search runs on its planes' depth
             g, v, _ = loc.near_wall_pair(g, v)
             near += 1
         hyps, st = fit_proposals(g, v, loc.camera, loc.config)
@@ -319,8 +319,8 @@ def test_the_confidence_is_the_documented_product_and_ranks_better_than_the_old_
     )
     fix = n_in >= cfg.min_inliers
     # a near-wall fit (the goal image's own columns with a depth too few) is scaled down
-    near = np.where(col["goal_columns"] < cfg.min_inliers, cfg.near_wall_confidence, 1.0)
-    assert cfg.near_wall_confidence == 0.0 and (fix & (near == 0)).any()
+    near = np.where(col["goal_columns"] < cfg.near_wall_columns, cfg.near_wall_confidence, 1.0)
+    assert cfg.near_wall_confidence < 1.0 and (fix & (near < 1) & (want > 0)).any()
     want = want * near
     np.testing.assert_allclose(est.confidence, np.where(fix, np.clip(want, 0, 1), 0.0))
     # the second round's confidence (the default), with the three settings off

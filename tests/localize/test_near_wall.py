@@ -96,11 +96,12 @@ def test_a_goal_facing_a_near_wall_gets_a_fix_within_10_degrees(texture):
     assert bearing_error_deg(est, truth)[0] < 10.0
     assert est.range[0] == pytest.approx(math.dist(view[:2], goal[:2]), rel=0.25)
     assert stats[0, STATS.index("goal_columns")] == 0  # the image's own count
-    assert est.confidence[0] == 0.0  # near_wall_confidence=0: never confident
+    # the confidence of a near-wall fit is scaled by near_wall_confidence
+    full = build_localizer("geometric", near_wall_confidence=1.0).scores(stats).confidence[0]
+    assert full > 0 and est.confidence[0] == pytest.approx(loc.config.near_wall_confidence * full)
     # without the switch the goal image gives no fix
     off = build_localizer("geometric", near_wall=False).estimate(g, v)
     assert np.isnan(off.range[0]) and off.bearing[0] == 0.0
-    assert build_localizer("geometric", near_wall_confidence=1.0).estimate(g, v).confidence[0] > 0
 
 
 def test_with_the_switch_off_the_fit_is_the_edge_depth_one_and_on_it_changes_only_near_walls():
@@ -115,11 +116,15 @@ def test_with_the_switch_off_the_fit_is_the_edge_depth_one_and_on_it_changes_onl
     goals_an = [off.analyse(g) for g in pairs.goal_rgb]
     views_an = [off.analyse(v) for v in pairs.rgb]
     np.testing.assert_array_equal(s_off, fit_batch(goals_an, views_an, off.camera, off.config))
-    near = s_off[:, STATS.index("goal_columns")] < off.config.min_inliers
-    assert 2 <= near.sum() < len(pairs) - 10
+    own = s_off[:, STATS.index("goal_columns")]
+    near = own < on.config.near_wall_columns
+    assert 4 <= near.sum() < len(pairs) - 10
     np.testing.assert_array_equal(s_on[~near], s_off[~near])  # bitwise, where the edge gives depth
-    assert (s_off[near, 0] == 0).all() and np.isnan(s_off[near, STATS.index("range")]).all()
-    assert (s_on[near, 0] > 0).any()
+    np.testing.assert_array_equal(s_on[:, STATS.index("goal_columns")], own)
+    none = own < off.config.min_inliers  # no depth at all: no fix without the switch
+    assert none.any() and (none <= near).all()
+    assert (s_off[none, 0] == 0).all() and np.isnan(s_off[none, STATS.index("range")]).all()
+    assert (s_on[none, 0] > 0).any()
     # an analysis is its edge depth described: the split of `analyse_image` changes nothing
     cam, cfg = off.camera, off.config
     for img, an in zip(pairs.goal_rgb[:6], goals_an[:6], strict=True):

@@ -11,14 +11,14 @@ Training-free. Every step recovers structure the renderer's model fixes, column 
    (a wall nearer than about 1.3 m) gets no depth (`texture_depth=true`: one from where its
    texture's colour changes at known heights; off by default, chosen on val pairs).
    **A goal image facing a near wall** (`near_wall=true`, the default), with fewer than
-   `min_inliers` columns with a depth, gets one from the wall's plane, paired with each view:
-   the row below the horizon sees the wall at camera height at any distance, so the view's
-   colour there, fog removed with its depth, against the goal's gives each goal column the
-   depths the fog allows (`fog_depth_bins`); the planes (distance, normal angle; up to two, a
-   corner) that most goal columns agree with give them a depth (`near_wall_depth`), and both
-   images are described in bands of height a wall 0.15 m away still shows (`NEAR_BANDS`) for the
-   usual fit. Its `goal_columns` statistic stays the image's own count; its confidence is
-   scaled by `near_wall_confidence` (0 by default: a plain near wall fits too many views).
+   `near_wall_columns` columns with a depth, gets one for the others from the wall's plane,
+   paired with each view: the row below the horizon sees the wall at camera height at any
+   distance, so the view's colour there, fog removed with its depth, against the goal's gives each
+   goal column the depths the fog allows (`fog_depth_bins`); the planes (distance, normal angle;
+   up to two, a corner) that most goal columns agree with give them a depth (`near_wall_depth`),
+   and both images are described in bands of height a wall 0.15 m away still shows
+   (`NEAR_BANDS`) for the usual fit. Its `goal_columns` statistic stays the image's own count;
+   its confidence is scaled by `near_wall_confidence`.
 2. **A distance-invariant descriptor per column**: the wall's colour in four bands of world height
    (0.95-2.45 m, above any furniture), fog removed with the depth of step 1.
 3. **Correspondences**: each goal column's few nearest view columns by descriptor.
@@ -162,15 +162,17 @@ class GeometricConfig(FitConfig):
     texture_depth: depth of near walls (top edge out of view) from their texture's known heights
         (off: on val pairs those columns cost more in-view AUC (0.853 -> 0.818 with the in-view
         weights refitted) and bearing (72% -> 68% within 10 deg) than they give).
-    near_wall: a goal image with fewer than `min_inliers` columns with a depth (it faces a wall
-        nearer than about 1.27 m) is fitted on a depth from the near wall's planes, which the fog
-        checks against the view (`near_wall_depth`; on by default: on the val pairs sharing the
-        goal view, within 10 deg 72% -> 78%, in-view AUC 0.874 -> 0.882 with the weights
-        refitted); its `goal_columns` statistic stays the image's own count.
+    near_wall: a goal image with fewer than `near_wall_columns` columns with a depth (a wall
+        nearer than about 1.27 m fills the others) is fitted on a depth from the near wall's
+        planes, which the fog checks against the view (`near_wall_depth`; on by default: on the
+        val pairs sharing the goal view, within 10 deg 72% -> 84%, in-view AUC 0.874 -> 0.909
+        with the weights refitted); its `goal_columns` statistic stays the image's own count.
     near_wall_planes: at most this many planes (2: a corner).
-    near_wall_confidence: the confidence of a near-wall fit is multiplied by this (0: never
-        confident; on val a plain near wall fits too many views sharing nothing: at 1 the
-        confidence threshold chosen on val rises from 0.31 to 0.70 and covers a third as many).
+    near_wall_columns: the goal images with fewer columns with a depth than this take the
+        near-wall path (90, chosen on val over 6 / 60 / 90 / 110; its columns with a depth keep
+        theirs, the path's two bands describe the whole pair).
+    near_wall_confidence: the confidence of a near-wall fit is multiplied by this (0.5, chosen on
+        val over 0 / 0.5 / 1: a plain near wall fits views that share nothing too).
     tangent_window: half-width of the line fitted to the inverse depth for each column's wall
         direction (0: from the neighbours two columns away; see `column_geometry`).
     proposal_stride: as `FitConfig`'s, 2 here: the fitted wall directions give about a third
@@ -1266,7 +1268,7 @@ class GeometricLocalizer:
 
     def statistics(self, goal_rgb: np.ndarray, rgb: np.ndarray) -> np.ndarray:
         """float64 [B, len(STATS)]: `fit_pair` of every pair (checked uint8 batches); with
-        `near_wall`, a goal image with fewer than `min_inliers` columns with a depth is fitted
+        `near_wall`, a goal image with fewer than `near_wall_columns` columns with a depth is fitted
         through `near_wall_pair` (its `goal_columns` stays the image's own count)."""
         goals, g = [], None
         for b in range(len(rgb)):

@@ -142,6 +142,7 @@ def test_with_the_switch_off_the_fit_is_the_edge_depth_one_and_on_it_changes_onl
         ("near_wall", "yes", "localizer.near_wall must be true or false, got 'yes'"),
         ("near_wall_planes", 0, r"near_wall_planes must be an integer in \[1, 4\], got 0"),
         ("near_wall_planes", 1.5, r"near_wall_planes must be an integer in \[1, 4\], got 1\.5"),
+        ("near_wall_columns", 0, r"localizer.near_wall_columns must be an integer >= 1, got 0"),
         ("near_wall_confidence", -0.1, r"near_wall_confidence must be a number in \[0, 1\], got -"),
         ("near_wall_confidence", True, r"near_wall_confidence must be a number in \[0, 1\], got T"),
     ],

@@ -104,6 +104,34 @@ def test_a_goal_facing_a_near_wall_gets_a_fix_within_10_degrees(texture):
     assert np.isnan(off.range[0]) and off.bearing[0] == 0.0
 
 
+@pytest.mark.parametrize("texture", [0, 3])
+@pytest.mark.parametrize("view_at", [(3.0, 2.5, 15.0), (2.5, 3.0, 75.0)])
+def test_a_goal_facing_a_near_corner_gets_a_fix_within_10_degrees(texture, view_at):
+    """A goal camera 0.5 m from the east wall and 0.4 m from the north wall, turned 30 degrees:
+    the image is one corner of two near walls. The fog's tolerance at that range lets one plane
+    through the corner pass for both (a coarse depth), and the fit is still right."""
+    scene = custom_scene(
+        6.0, 6.0, pictures=[(61, 55, 0, (0.8, 0.2, 0.2)), (58, 61, 2, (0.2, 0.2, 0.8))]
+    )
+    scene = replace(scene, wall_tex=np.full_like(scene.wall_tex, texture))
+    renderer = Renderer(scene)
+    east, north = CELL * (scene.kind.shape[1] - 1), CELL * (scene.kind.shape[0] - 1)
+    goal = (east - 0.5, north - 0.4, math.radians(30.0))
+    view = (east - view_at[0], north - view_at[1], math.radians(view_at[2]))
+    (g, true_depth), v = renderer.render_rgbd(*goal), renderer.render(*view)
+    truth = {"bearing": np.array([bearing(*view, *goal[:2])])}
+    assert abs(math.degrees(truth["bearing"][0])) > 15
+    loc = build_localizer("geometric")
+    ga = loc.analyse(g)
+    assert not np.isfinite(ga[0]).any()
+    gs, _, _ = loc.near_wall_pair(ga, loc.analyse(v))
+    assert np.isfinite(gs[0]).all()
+    assert np.median(np.abs(gs[0] - true_depth[64]) / true_depth[64]) < 0.2
+    est = loc.estimate(g[None], v[None])
+    assert bearing_error_deg(est, truth)[0] < 10.0
+    assert est.range[0] == pytest.approx(math.dist(view[:2], goal[:2]), rel=0.25)
+
+
 def test_with_the_switch_off_the_fit_is_the_edge_depth_one_and_on_it_changes_only_near_walls():
     _, nav = load_scene("gridhouse/100000")
     rng = np.random.default_rng(5)

@@ -203,7 +203,7 @@ class GeometricConfig(FitConfig):
     # fitted on 2,880 train-scene pairs by `python -m ignav.analysis.localize_weights` (a test
     # checks it)
     in_view_weights: tuple = (
-        -3.1442, -2.8369, -1.8927, 1.7832, 1.5717, -1.2363, -0.2072, 1.0796, -0.4276,
+        -3.1583, -2.8533, -1.8638, 1.7916, 1.5705, -1.2339, -0.2030, 1.0844, -0.4396,
     )  # fmt: skip
     score_full: float = 0.0
     explained_power: float = 0.0
@@ -1269,7 +1269,8 @@ class GeometricLocalizer:
     def statistics(self, goal_rgb: np.ndarray, rgb: np.ndarray) -> np.ndarray:
         """float64 [B, len(STATS)]: `fit_pair` of every pair (checked uint8 batches); with
         `near_wall`, a goal image with fewer than `near_wall_columns` columns with a depth is fitted
-        through `near_wall_pair` (its `goal_columns` stays the image's own count)."""
+        through `near_wall_pair` where it finds a plane (its `goal_columns` stays the image's own
+        count)."""
         goals, g = [], None
         for b in range(len(rgb)):
             if g is None or not np.array_equal(goal_rgb[b], goal_rgb[b - 1]):
@@ -1288,7 +1289,9 @@ class GeometricLocalizer:
                 [goals[b] for b in plain], [views[b] for b in plain], self.camera, cfg
             )
         for b in np.flatnonzero(near):
-            gs, vs, _ = self.near_wall_pair(goals[b], views[b])
+            gs, vs, planes = self.near_wall_pair(goals[b], views[b])
+            if np.isnan(planes[0, 0]):  # no plane against this view: the edge depth's own fit
+                gs, vs = goals[b], views[b]
             stats[b] = fit_batch([gs], [vs], self.camera, cfg)[0]
             stats[b, STATS.index("goal_columns")] = own[b]
         return stats

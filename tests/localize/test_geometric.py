@@ -252,8 +252,10 @@ def test_fit_proposals_is_the_search_the_fit_picks_its_best_motion_from(pairs):
         g, v = loc.analyse(pairs.goal_rgb[b]), loc.analyse(pairs.rgb[b])
         own = np.isfinite(g[0]).sum()
         if own < loc.config.near_wall_columns:  # a near wall: the search runs on its planes' depth
-            g, v, _ = loc.near_wall_pair(g, v)
-            near += 1
+            gs, vs, planes = loc.near_wall_pair(g, v)
+            if not np.isnan(planes[0, 0]):  # else the edge depth's own search
+                g, v = gs, vs
+                near += 1
         hyps, st = fit_proposals(g, v, loc.camera, loc.config)
         assert hyps.shape == (len(st), 3) and st.shape[1] == len(STATS)
         assert stats[b, goal_columns] == own  # the image's own count, near wall or not

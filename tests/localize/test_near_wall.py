@@ -132,6 +132,18 @@ def test_a_goal_facing_a_near_corner_gets_a_fix_within_10_degrees(texture, view_
     assert est.range[0] == pytest.approx(math.dist(view[:2], goal[:2]), rel=0.25)
 
 
+def test_where_no_plane_agrees_with_the_view_the_pair_keeps_the_edge_depths_fit():
+    renderer, (gx, gy, gh), _ = _room(3)
+    goal = renderer.render(gx - 0.2, gy, gh)[None]  # 0.6 m away: a few columns see a top edge
+    view = renderer.render(gx, gy - 1.0, 0.0)[None]  # 0.4 m from the wall, facing it: no depth
+    on, off = build_localizer("geometric"), build_localizer("geometric", near_wall=False)
+    ga, va = on.analyse(goal[0]), on.analyse(view[0])
+    assert off.config.min_inliers <= np.isfinite(ga[0]).sum() < on.config.near_wall_columns
+    assert not np.isfinite(va[0]).any()
+    assert np.isnan(on.near_wall_pair(ga, va)[2]).all()
+    np.testing.assert_array_equal(on.statistics(goal, view), off.statistics(goal, view))
+
+
 def test_with_the_switch_off_the_fit_is_the_edge_depth_one_and_on_it_changes_only_near_walls():
     _, nav = load_scene("gridhouse/100000")
     rng = np.random.default_rng(5)

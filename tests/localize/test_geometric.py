@@ -274,19 +274,27 @@ def test_the_refit_command_refuses_a_bad_override_in_one_line(capsys):
 def test_fit_proposals_is_the_search_the_fit_picks_its_best_motion_from(pairs):
     loc = build_localizer("geometric", refine_iters=0)  # the best proposal, unrefined
     stats = loc.statistics(pairs.goal_rgb, pairs.rgb)
-    score, checked = STATS.index("score"), 0
+    score, goal_columns = STATS.index("score"), STATS.index("goal_columns")
+    checked = near = 0
     for b in range(len(pairs)):
-        hyps, st = fit_proposals(loc.analyse(pairs.goal_rgb[b]), loc.analyse(pairs.rgb[b]),
-                                 loc.camera, loc.config)  # fmt: skip
+        g, v = loc.analyse(pairs.goal_rgb[b]), loc.analyse(pairs.rgb[b])
+        own = np.isfinite(g[0]).sum()
+        if own < loc.config.near_wall_columns:  # a near wall: the search runs on its planes' depth
+            gs, vs, planes = loc.near_wall_pair(g, v)
+            if not np.isnan(planes[0, 0]):  # else the edge depth's own search
+                g, v = gs, vs
+                near += 1
+        hyps, st = fit_proposals(g, v, loc.camera, loc.config)
         assert hyps.shape == (len(st), 3) and st.shape[1] == len(STATS)
+        assert stats[b, goal_columns] == own  # the image's own count, near wall or not
         if len(st) == 0:
             assert stats[b, 0] == 0  # no proposal, no fix
             continue
         best = st[np.argmax(st[:, score])]
-        keep = [i for i, n in enumerate(STATS) if n != "second_score"]
+        keep = [i for i, n in enumerate(STATS) if n not in ("second_score", "goal_columns")]
         np.testing.assert_array_equal(best[keep], stats[b, keep])
         checked += 1
-    assert checked >= len(pairs) // 2
+    assert checked >= len(pairs) // 2 and near >= 2
 
 
 def test_the_in_view_features_of_a_hand_made_fit():
@@ -340,6 +348,10 @@ def test_the_confidence_is_the_documented_product_and_ranks_better_than_the_old_
         * est.in_view**cfg.in_view_power
     )
     fix = n_in >= cfg.min_inliers
+    # a near-wall fit (the goal image's own columns with a depth too few) is scaled down
+    near = np.where(col["goal_columns"] < cfg.near_wall_columns, cfg.near_wall_confidence, 1.0)
+    assert cfg.near_wall_confidence < 1.0 and (fix & (near < 1) & (want > 0)).any()
+    want = want * near
     np.testing.assert_allclose(est.confidence, np.where(fix, np.clip(want, 0, 1), 0.0))
     # the second round's confidence (the default), with the three settings off
     old = build_localizer("geometric")
@@ -351,7 +363,7 @@ def test_the_confidence_is_the_documented_product_and_ranks_better_than_the_old_
         * n_in
         / np.maximum(n_in + col["contradictions"], 1.0)
     )
-    np.testing.assert_allclose(conf_old, np.where(fix, np.clip(want_old, 0, 1), 0.0))
+    np.testing.assert_allclose(conf_old, np.where(fix, np.clip(want_old * near, 0, 1), 0.0))
     # on these val-scene pairs: right answers on shared content against pairs sharing nothing
     ok = right(est, pairs.truth) & (pairs.truth["overlap"] >= 0.25)
     judged = ok | (pairs.truth["overlap"] <= 0)

@@ -3,7 +3,9 @@
     python experiments/localize/ceiling.py            # writes experiments/localize/ceiling.{md,csv}
 
 For the pairs of three sets (val: 288; the in-view weights' 2,880 train-scene pairs, scenes 0-39;
-2,160 more train-scene pairs, scenes 40-69), on the pairs sharing >= 25% of the goal view:
+2,160 more train-scene pairs, scenes 40-69), on the pairs sharing >= 25% of the goal view (the
+proposals of the analyses the localiser fits: near-wall ones where it takes that path,
+`GeometricLocalizer.fitted_analyses`):
 - by the goal image's columns with a depth (0: a wall nearer than about 1.3 m fills its top row),
   the share the localiser gets within 10 deg, the share where its best-scored proposal is within
   10 deg before refinement, and where *any* proposal is (the most a better choice could give);
@@ -74,7 +76,9 @@ def search(loc, pairs):
     props = []
     for b in range(len(pairs)):
         g, v = loc.analyse(pairs.goal_rgb[b]), loc.analyse(pairs.rgb[b])
-        props.append(fit_proposals(g, v, loc.camera, loc.config))
+        hyps, rows = fit_proposals(*loc.fitted_analyses(g, v), loc.camera, loc.config)
+        rows[:, STATS.index("goal_columns")] = np.isfinite(g[0]).sum()  # the image's own count
+        props.append((hyps, rows))
     return stats, props
 
 

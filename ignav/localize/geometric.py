@@ -1349,12 +1349,22 @@ class GeometricLocalizer:
                 [goals[b] for b in plain], [views[b] for b in plain], self.camera, cfg
             )
         for b in np.flatnonzero(near):
-            gs, vs, planes = self.near_wall_pair(goals[b], views[b])
-            if np.isnan(planes[0, 0]):  # no plane against this view: the edge depth's own fit
-                gs, vs = goals[b], views[b]
+            gs, vs = self.fitted_analyses(goals[b], views[b])
             stats[b] = fit_batch([gs], [vs], self.camera, cfg)[0]
             stats[b, STATS.index("goal_columns")] = own[b]
         return stats
+
+    def fitted_analyses(self, g, v):
+        """The (goal, view) analyses that `statistics` fits for one pair of `analyse` tuples: the
+        near-wall ones (`near_wall_pair`) where `near_wall` is on, the goal image has fewer than
+        `near_wall_columns` columns with a depth and a plane is found, else the two given."""
+        cfg = self.config
+        if not cfg.near_wall or np.isfinite(g[0]).sum() >= cfg.near_wall_columns:
+            return g, v
+        gs, vs, planes = self.near_wall_pair(g, v)
+        if np.isnan(planes[0, 0]):  # no plane against this view: the edge depth's own fit
+            return g, v
+        return gs, vs
 
     def scores(self, stats: np.ndarray) -> GoalEstimate:
         """The estimate from `statistics` (see `estimate_from_stats`); with `near_wall`, the

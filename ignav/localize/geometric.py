@@ -469,16 +469,23 @@ def rare_columns(depth, desc, alike_max, rare_max):
     return rare
 
 
+@numba.njit(cache=True, inline="always")
+def _rows(H, focal, cam_h, wall_h):
+    """(the horizon's row coordinate, the rows above it, the wall top's row offset x depth) of an
+    image H rows tall."""
+    hz = 0.5 * H
+    n_up = 0
+    while n_up < H and n_up + 0.5 < hz:
+        n_up += 1
+    return hz, n_up, (wall_h - cam_h) * focal
+
+
 @numba.njit(cache=True)
 def column_depths(img, s, focal, cam_h, wall_h, c_lo, c_hi, lattices):
     """float64 [W]: each column's perpendicular wall depth from the wall's top edge (NaN: none;
     a column whose top row is already wall gets one from its texture where `lattices` has rows)."""
     H, W = img.shape[0], img.shape[1]
-    hz = 0.5 * H
-    n_up = 0
-    while n_up < H and n_up + 0.5 < hz:
-        n_up += 1
-    top_k = (wall_h - cam_h) * focal
+    hz, n_up, top_k = _rows(H, focal, cam_h, wall_h)
     depth = np.full(W, np.nan)
     for c in range(W):
         lo = np.full(3, -1e9)
@@ -501,11 +508,7 @@ def describe_columns(img, depth, focal, cam_h, wall_h, fog, bands, alike_max, ra
     """The analysis of one image whose per-column depth is given (`column_depths`, or a near
     wall's plane): the tuple `analyse_image` returns."""
     H, W = img.shape[0], img.shape[1]
-    hz = 0.5 * H
-    n_up = 0
-    while n_up < H and n_up + 0.5 < hz:
-        n_up += 1
-    top_k = (wall_h - cam_h) * focal
+    hz, n_up, top_k = _rows(H, focal, cam_h, wall_h)
     # one pixel row of the wall's top edge, in inverse depth
     pts, tang = column_geometry(depth, focal, window, 0.75 / top_k)
     nb = bands.shape[0]

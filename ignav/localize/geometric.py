@@ -191,12 +191,16 @@ class GeometricConfig(FitConfig):
         its contradictions and the rare columns tell them apart.
     in_view_weights: as `FitConfig`'s; here the logistic model (the share of verified columns
         alone ranks shared content worse: it ignores how many columns the goal image could give).
-    score_full, explained_power, in_view_power: as `FitConfig`'s, 0 (off) by default. The third
-        round's confidence (256: two agreements for each of the 128 columns, 3 and 1; chosen on
-        val pairs) cuts the confident answers' false alarms on held-out train-scene pairs from
-        3.1% to 0.9%: a wrong motion in a room of look-alike walls leaves more of the goal columns
-        it puts in view unexplained. It is opt-in because the goal tracker, its consumer, did not
+    score_full, explained_power: as `FitConfig`'s, 0 (off) by default. The third round's
+        confidence (256: two agreements for each of the 128 columns, and 3, with
+        `in_view_power=1`; chosen on val pairs) cut the confident answers' false alarms on
+        held-out train-scene pairs from 3.1% to 0.9%, but the goal tracker, its consumer, did not
         gain in rollouts chosen on val (experiments/localize/README.md, "Third round").
+    in_view_power: as `FitConfig`'s, 2 here (fifth round, with the near-wall fits and the in-view
+        score of AUC 0.9: on val the confident answers cover 30.6% of the sharing pairs at 100%
+        right against 27.8% at 96.7%, false alarms 0.6% both; on train scenes 40-69 false alarms
+        3.2% -> 1.1%). It lowers the confidence's scale: the tracker's gate
+        (`eval.tracking.min_confidence`) went from 0.2 to 0.1 with it, chosen on val rollouts.
     """
 
     texture_depth: bool = False
@@ -215,7 +219,7 @@ class GeometricConfig(FitConfig):
     )  # fmt: skip
     score_full: float = 0.0
     explained_power: float = 0.0
-    in_view_power: float = 0.0
+    in_view_power: float = 2.0
 
     def __post_init__(self) -> None:
         super().__post_init__()

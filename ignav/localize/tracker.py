@@ -48,7 +48,7 @@ class TrackerConfig:
     reacquire: fixes outside the track's gate wait as candidates too, and two that agree replace
     the track."""
 
-    min_confidence: float = 0.2
+    min_confidence: float = 0.1
     gate_m: float = 0.75
     gate_rel: float = 0.25
     forget_steps: int = 40

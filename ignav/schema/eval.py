@@ -88,9 +88,11 @@ class Tracking:
                                     what="steps since the fix that last confirmed the track; "
                                     "eval.stop=tracking",
                                     doc="... and a fix confirmed it within this many steps")
-    min_confidence: Any = setting(0.2, "float", ge=0, le=1, example=0.2,
+    min_confidence: Any = setting(0.1, "float", ge=0, le=1, example=0.1,
                                   what="the localiser confidence from which a fix counts; "
-                                  "eval.stop=tracking")
+                                  "eval.stop=tracking",
+                                  doc="0.1, chosen on val rollouts with the geometric "
+                                  "localiser's confidence (which reads its in-view score)")
     forget_steps: Any = setting(40, "int", ge=1, example=40,
                                 what="steps without a confirming fix after which the track is "
                                 "dropped")

@@ -104,5 +104,5 @@ def test_eval_tracking_confirmation_settings_reach_the_agents_tracker(module):
     assert (
         Agent.from_config({"stop": "tracking"}, module).tracking.tracker.config == TrackerConfig()
     )
-    with pytest.raises(IgnavError, match=r"weak_confidence must lie in \[0, min_confidence=0.2\]"):
+    with pytest.raises(IgnavError, match=r"weak_confidence must lie in \[0, min_confidence=0.1\]"):
         Agent.from_config({"stop": "tracking", "tracking": {"weak_confidence": 0.3}}, module)

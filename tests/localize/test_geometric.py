@@ -329,9 +329,10 @@ THIRD_ROUND = {"score_full": 256.0, "explained_power": 3.0, "in_view_power": 1.0
 
 
 def test_the_confidence_is_the_documented_product_and_ranks_better_than_the_old_one(pairs):
-    # the default keeps the second round's confidence (the tracker did not gain from the third's)
+    # the default is the second round's confidence times the in-view score squared (fifth round;
+    # the tracker did not gain from the third round's)
     default = build_localizer("geometric").config
-    assert (default.score_full, default.explained_power, default.in_view_power) == (0, 0, 0)
+    assert (default.score_full, default.explained_power, default.in_view_power) == (0, 0, 2)
     loc = build_localizer("geometric", **THIRD_ROUND)
     cfg = loc.config
     stats = loc.statistics(pairs.goal_rgb, pairs.rgb)
@@ -353,8 +354,8 @@ def test_the_confidence_is_the_documented_product_and_ranks_better_than_the_old_
     assert cfg.near_wall_confidence < 1.0 and (fix & (near < 1) & (want > 0)).any()
     want = want * near
     np.testing.assert_allclose(est.confidence, np.where(fix, np.clip(want, 0, 1), 0.0))
-    # the second round's confidence (the default), with the three settings off
-    old = build_localizer("geometric")
+    # the second round's confidence, with the three settings off
+    old = build_localizer("geometric", in_view_power=0.0)
     conf_old = old.scores(stats).confidence
     want_old = (
         np.minimum(col["rare_inliers"] / cfg.features_full, 1.0)
@@ -364,6 +365,11 @@ def test_the_confidence_is_the_documented_product_and_ranks_better_than_the_old_
         / np.maximum(n_in + col["contradictions"], 1.0)
     )
     np.testing.assert_allclose(conf_old, np.where(fix, np.clip(want_old * near, 0, 1), 0.0))
+    # the default: that times the in-view score squared
+    now = build_localizer("geometric").scores(stats)
+    np.testing.assert_allclose(
+        now.confidence, np.where(fix, np.clip(want_old * now.in_view**2 * near, 0, 1), 0.0)
+    )
     # on these val-scene pairs: right answers on shared content against pairs sharing nothing
     ok = right(est, pairs.truth) & (pairs.truth["overlap"] >= 0.25)
     judged = ok | (pairs.truth["overlap"] <= 0)

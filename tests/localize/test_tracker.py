@@ -93,7 +93,7 @@ def test_bad_settings_are_refused():
 
 # --- temporal confirmation (eval.tracking.weak_confidence) ---
 
-WEAK = TrackerConfig(weak_confidence=0.1, candidate_steps=3, reacquire=False)
+WEAK = TrackerConfig(min_confidence=0.2, weak_confidence=0.1, candidate_steps=3, reacquire=False)
 
 
 def test_one_weak_fix_alone_starts_no_track():
@@ -186,7 +186,9 @@ def test_a_weak_track_is_provisional_until_a_strong_fix_confirms_it():
 
 def test_weak_confirms_refreshes_an_existing_track_only_when_asked():
     for confirms in (False, True):
-        config = TrackerConfig(weak_confidence=0.1, weak_confirms=confirms, reacquire=False)
+        config = TrackerConfig(
+            min_confidence=0.2, weak_confidence=0.1, weak_confirms=confirms, reacquire=False
+        )
         tracker = GoalTracker(1, config)
         tracker.update(_fix(2.0, 0.0, conf=0.5))
         tracker.move([STOP], [False])
@@ -205,18 +207,26 @@ def test_off_is_the_tracker_of_before_on_a_recorded_walk():
     rec = np.load(Path(__file__).with_name("tracker_walk.npz"))
     fields = GoalEstimate.__dataclass_fields__
     est = GoalEstimate(**{f: rec[f] for f in fields})
-    off = (None, TrackerConfig(weak_confidence=None, candidate_steps=9, weak_confirms=True))
+    # recorded with the gate of then (min_confidence 0.2; the default is 0.1 since the fifth round)
+    was = {"min_confidence": 0.2}
+    off = (
+        TrackerConfig(**was),
+        TrackerConfig(**was, weak_confidence=None, candidate_steps=9, weak_confirms=True),
+    )
     for config in off:
         got = replay(est, rec["episode_index"], rec["action"], rec["collided"], config)
         for f in fields:
             assert np.array_equal(getattr(got, f), rec[f"tracked_{f}"], equal_nan=True), f
-    for config in (TrackerConfig(reacquire=True), TrackerConfig(weak_confidence=0.05)):
+    for config in (
+        TrackerConfig(**was, reacquire=True),
+        TrackerConfig(**was, weak_confidence=0.05),
+    ):
         on = replay(est, rec["episode_index"], rec["action"], rec["collided"], config)
         assert not np.array_equal(on.range, rec["tracked_range"], equal_nan=True)
 
 
 def test_bad_confirmation_settings_are_refused():
-    with pytest.raises(IgnavError, match=r"weak_confidence must lie in \[0, min_confidence=0.2\]"):
+    with pytest.raises(IgnavError, match=r"weak_confidence must lie in \[0, min_confidence=0.1\]"):
         TrackerConfig(weak_confidence=0.3)
     with pytest.raises(IgnavError, match="candidate_steps must be an integer >= 1"):
         TrackerConfig(weak_confidence=0.1, candidate_steps=0)

@@ -1343,22 +1343,10 @@ class GeometricLocalizer:
             if g is None or not np.array_equal(goal_rgb[b], goal_rgb[b - 1]):
                 g = self.analyse(goal_rgb[b])  # a batch often repeats one goal image
             goals.append(g)
-        cfg = self.config
-        if not cfg.near_wall:
-            return fit_batch(goals, (self.analyse(v) for v in rgb), self.camera, cfg)
-        views = [self.analyse(v) for v in rgb]
-        own = np.array([np.isfinite(g[0]).sum() for g in goals])
-        near = own < cfg.near_wall_columns
-        stats = np.zeros((len(rgb), len(STATS)))
-        plain = np.flatnonzero(~near)
-        if len(plain):
-            stats[plain] = fit_batch(
-                [goals[b] for b in plain], [views[b] for b in plain], self.camera, cfg
-            )
-        for b in np.flatnonzero(near):
-            gs, vs = self.fitted_analyses(goals[b], views[b])
-            stats[b] = fit_batch([gs], [vs], self.camera, cfg)[0]
-            stats[b, STATS.index("goal_columns")] = own[b]
+        fitted = [self.fitted_analyses(g, self.analyse(v)) for g, v in zip(goals, rgb)]
+        stats = fit_batch([f[0] for f in fitted], [f[1] for f in fitted], self.camera, self.config)
+        # a near-wall fit counts its goal image's own columns with a depth, not the plane's
+        stats[:, STATS.index("goal_columns")] = [np.isfinite(g[0]).sum() for g in goals]
         return stats
 
     def fitted_analyses(self, g, v):

@@ -170,6 +170,12 @@ class GeometricConfig(FitConfig):
     texture_depth: depth of near walls (top edge out of view) from their texture's known heights
         (off: on val pairs those columns cost more in-view AUC (0.853 -> 0.818 with the in-view
         weights refitted) and bearing (72% -> 68% within 10 deg) than they give).
+    shade_free_score, shade_free_confidence: the rare columns that the motion's score rewards
+        (`rare_weight`) and those the confidence counts (`rare_inliers`) are found shade-free
+        (`rare_codes`: the renderer's two wall faces, 1.0 and 0.8 bright, are one kind) instead
+        of by colour. Off (sixth round): the score's gave more answers within 10 deg on val
+        and held-out train scenes (+0.9 and +1.7 points), none more on test, and 0.7-3 points
+        less Success in val rollouts; the confidence's covers half as much.
     near_wall: a goal image with fewer than `near_wall_columns` columns with a depth (a wall
         nearer than about 1.27 m fills the others) is fitted on a depth from the near wall's
         planes, which the fog checks against the view (`near_wall_depth`; on by default: on the
@@ -204,6 +210,8 @@ class GeometricConfig(FitConfig):
     """
 
     texture_depth: bool = False
+    shade_free_score: bool = False
+    shade_free_confidence: bool = False
     near_wall: bool = True
     near_wall_planes: int = 2
     near_wall_columns: int = 90
@@ -226,6 +234,11 @@ class GeometricConfig(FitConfig):
         v = self.tangent_window
         if not (isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 32):
             raise IgnavError(f"localizer.tangent_window must be an integer in [0, 32], got {v!r}")
+        for key in ("shade_free_score", "shade_free_confidence"):
+            if not isinstance(getattr(self, key), bool):
+                raise IgnavError(
+                    f"localizer.{key} must be true or false, got {getattr(self, key)!r}"
+                )
         if not isinstance(self.near_wall, bool):
             raise IgnavError(f"localizer.near_wall must be true or false, got {self.near_wall!r}")
         v = self.near_wall_planes
@@ -451,16 +464,20 @@ def column_geometry(depth, focal, window=0, quantum=0.0):
 
 
 @numba.njit(cache=True)
-def rare_columns(depth, desc, alike_max, rare_max):
+def rare_columns(depth, desc, alike_max, rare_max, shade_free=False):
     """bool [W]: columns with a depth whose descriptor at most `rare_max` of the image's columns
     with a depth match within `alike_max` (a picture, another room through a door: the plain
-    walls of one room look alike everywhere, so only these pin a motion down)."""
+    walls of one room look alike everywhere, so only these pin a motion down). `shade_free`:
+    compared over each column's own mean brightness (times the image's), so that the two faces
+    of one wall, 1.0 and 0.8 bright in the renderer, are one kind."""
     W = depth.shape[0]
     rare = np.zeros(W, np.bool_)
     n_valid = 0
     for c in range(W):
         if depth[c] == depth[c]:
             n_valid += 1
+    if shade_free:
+        desc = shade_normalised(desc)
     dist = _desc_dists(desc, desc)
     for c in range(W):
         if depth[c] != depth[c]:
@@ -471,6 +488,55 @@ def rare_columns(depth, desc, alike_max, rare_max):
                 alike += 1
         rare[c] = alike <= rare_max * n_valid
     return rare
+
+
+RARE_CONFIDENCE, RARE_SCORE = 1, 2  # the bits of `rare_codes`
+
+
+@numba.njit(cache=True)
+def rare_codes(depth, desc, alike_max, rare_max, shade_free=0):
+    """int8 [W]: per column, `RARE_CONFIDENCE` where it looks rare for the confidence's count of
+    rare agreements, plus `RARE_SCORE` where it does for the motion's score (`rare_columns`;
+    `shade_free` holds the bits that compare shade-free descriptors, the others compare
+    colours)."""
+    colour = rare_columns(depth, desc, alike_max, rare_max, False)
+    free = rare_columns(depth, desc, alike_max, rare_max, True) if shade_free else colour
+    out = np.zeros(depth.shape[0], np.int8)
+    for c in range(depth.shape[0]):
+        for bit in (RARE_CONFIDENCE, RARE_SCORE):
+            if free[c] if shade_free & bit else colour[c]:
+                out[c] += bit
+    return out
+
+
+@numba.njit(cache=True)
+def shade_normalised(desc):
+    """float64 [W, D]: each column's descriptor over its mean (over its finite entries), times
+    the mean of those means; a column with no finite entry stays NaN."""
+    W, D = desc.shape[0], desc.shape[1]
+    out = np.full((W, D), np.nan)
+    means = np.full(W, np.nan)
+    total = 0.0
+    n_cols = 0
+    for c in range(W):
+        acc = 0.0
+        n = 0
+        for k in range(D):
+            if desc[c, k] == desc[c, k]:
+                acc += desc[c, k]
+                n += 1
+        if n and acc > 0.0:
+            means[c] = acc / n
+            total += acc / n
+            n_cols += 1
+    if n_cols == 0:
+        return out
+    scale = total / n_cols
+    for c in range(W):
+        if means[c] == means[c]:
+            for k in range(D):
+                out[c, k] = desc[c, k] / means[c] * scale
+    return out
 
 
 @numba.njit(cache=True, inline="always")
@@ -508,7 +574,9 @@ def column_depths(img, s, focal, cam_h, wall_h, c_lo, c_hi, lattices):
 
 
 @numba.njit(cache=True)
-def describe_columns(img, depth, focal, cam_h, wall_h, fog, bands, alike_max, rare_max, window=0):
+def describe_columns(
+    img, depth, focal, cam_h, wall_h, fog, bands, alike_max, rare_max, window=0, shade_free=0
+):  # fmt: skip
     """The analysis of one image whose per-column depth is given (`column_depths`, or a near
     wall's plane): the tuple `analyse_image` returns."""
     H, W = img.shape[0], img.shape[1]
@@ -571,7 +639,7 @@ def describe_columns(img, depth, focal, cam_h, wall_h, fog, bands, alike_max, ra
             fcol[ns, 2] = img[r, c, 2] * k
             ns += 1
     # Columns that look rare in this image (a picture, another room through a door).
-    rare = rare_columns(depth, desc, alike_max, rare_max)
+    rare = rare_codes(depth, desc, alike_max, rare_max, shade_free)
     # Keep the floor samples whose colour is frequent among them: the floor's two colours cover
     # most of the image's lower part; a furniture block (not on the floor plane) is dropped.
     hist = np.zeros(16 * 16 * 16, np.int64)
@@ -594,14 +662,15 @@ def describe_columns(img, depth, focal, cam_h, wall_h, fog, bands, alike_max, ra
 @numba.njit(cache=True)
 def analyse_image(
     img, s, focal, cam_h, wall_h, fog, c_lo, c_hi, bands, lattices, alike_max, rare_max,
-    window=0,
+    window=0, shade_free=0,
 ):  # fmt: skip
     """Per column of one image: depth (NaN: none), point (fwd, left), unit wall direction
     (NaN: none), descriptor [W, 3 * bands], floor samples and their colours, the image and
-    "looks rare" (`column_depths`, then `describe_columns`)."""
+    per column rare codes (`rare_codes`; `shade_free`: its bits) (`column_depths`, then
+    `describe_columns`)."""
     depth = column_depths(img, s, focal, cam_h, wall_h, c_lo, c_hi, lattices)
     return describe_columns(
-        img, depth, focal, cam_h, wall_h, fog, bands, alike_max, rare_max, window
+        img, depth, focal, cam_h, wall_h, fog, bands, alike_max, rare_max, window, shade_free
     )
 
 
@@ -895,6 +964,7 @@ def _verify(
     n_con = 0
     n_vis = 0
     n_rare = 0
+    n_rare_s = 0
     for k in range(0, gpts.shape[0], step):
         gx = gpts[k, 0]
         if gx != gx:
@@ -945,11 +1015,13 @@ def _verify(
             inl_g[n_in] = k
             inl_v[n_in] = best
             n_in += 1
-            if grare[k]:
+            if grare[k] & 1:
                 n_rare += 1
+            if grare[k] & 2:
+                n_rare_s += 1
         elif (seen_far or looks_else) and not seen_near:
             n_con += 1  # the view sees through the goal's wall, or the wall looks different
-    return n_in, n_con, n_vis, n_rare
+    return n_in, n_con, n_vis, n_rare, n_rare_s
 
 
 @numba.njit(cache=True)
@@ -1025,14 +1097,14 @@ def _two_way(
     the goal image by the inverse motion. (goal->view agreements, total agreements, total
     contradictions, goal columns predicted in view, total agreements at rare columns); fills the
     goal->view inlier pairs. `step` > 1: every `step`-th column of each image (a preview)."""
-    n_in, n_con, n_vis, n_rare = _verify(
+    n_in, n_con, n_vis, n_rare, s_rare = _verify(
         th, tx, ty, g[1], gnorm, g[7], v[0], dist, False, focal, W, depth_tol, verify_max,
         inl_g, inl_v, step,
     )  # fmt: skip
     ct, st = math.cos(th), math.sin(th)
     ix = -(ct * tx + st * ty)
     iy = -(-st * tx + ct * ty)
-    m_in, m_con, _, m_rare = _verify(
+    m_in, m_con, _, m_rare, t_rare = _verify(
         -th, ix, iy, v[1], vnorm, v[7], g[0], dist, True, focal, W, depth_tol, verify_max,
         tmp_a, tmp_b, step,
     )  # fmt: skip
@@ -1045,7 +1117,7 @@ def _two_way(
                 d = depth[min(max(math.floor(cv + 0.5), 0), W - 1)]
                 if d == d and d < ox - (depth_tol * ox + 0.1):
                     behind += (W // 8) // step
-    return n_in, n_in + m_in, n_con + m_con + behind, n_vis, n_rare + m_rare
+    return n_in, n_in + m_in, n_con + m_con + behind, n_vis, n_rare + m_rare, s_rare + t_rare
 
 
 @numba.njit(cache=True)
@@ -1074,7 +1146,7 @@ def _motion_terms(th, tx, ty, g, v, nrm, dist, focal, W, p, inl_g, inl_v, tmp_a,
         p[5],
         p[6],
     )
-    n_in, both, con, n_vis, n_rare = _two_way(
+    n_in, both, con, n_vis, n_rare, s_rare = _two_way(
         th, tx, ty, g, v, nrm[0], nrm[1], dist, focal, W, depth_tol, verify_max, inl_g, inl_v,
         tmp_a, tmp_b, step,
     )  # fmt: skip
@@ -1082,7 +1154,7 @@ def _motion_terms(th, tx, ty, g, v, nrm, dist, focal, W, p, inl_g, inl_v, tmp_a,
     if floor_w > 0 and g[4].shape[0] > 0:
         a, d = _floor_check(th, tx, ty, g[4], g[5], v[6], v[0], focal, cam_h, fog, 0.05, 0.12, step)
         fl = W * (a - d) * step / g[4].shape[0]
-    return n_in, con, n_vis, n_rare, both + rare_w * n_rare - cw * con + floor_w * fl, fl
+    return n_in, con, n_vis, n_rare, both + rare_w * s_rare - cw * con + floor_w * fl, fl
 
 
 @numba.njit(cache=True)
@@ -1297,15 +1369,19 @@ class GeometricLocalizer:
         self._bands = np.asarray(BANDS, np.float64)
         self._lattices = TEXTURE_LATTICES if self.config.texture_depth else TEXTURE_LATTICES[:0]
         self._near_bands = np.asarray(NEAR_BANDS, np.float64)
+        cfg = self.config
+        self._shade_free = (
+            RARE_SCORE * cfg.shade_free_score + RARE_CONFIDENCE * cfg.shade_free_confidence
+        )
 
     def analyse(self, img: np.ndarray):
         """The analysis of one uint8 [H, W, 3] image: per column depth, point, wall direction and
-        descriptor; floor samples and colours; the image; per column "looks rare"."""
+        descriptor; floor samples and colours; the image; per column rare codes (`rare_codes`)."""
         cam, cfg = self.camera, self.config
         return analyse_image(
             img, self._shades, cam.focal, cam.camera_height, cam.wall_height, FOG,
             self._c_range[0], self._c_range[1], self._bands, self._lattices, cfg.verify_max,
-            cfg.rare_max, cfg.tangent_window,
+            cfg.rare_max, cfg.tangent_window, self._shade_free,
         )  # fmt: skip
 
     def describe(self, img: np.ndarray, depth: np.ndarray, bands: np.ndarray):
@@ -1313,7 +1389,7 @@ class GeometricLocalizer:
         cam, cfg = self.camera, self.config
         return describe_columns(
             img, depth, cam.focal, cam.camera_height, cam.wall_height, FOG, bands,
-            cfg.verify_max, cfg.rare_max, cfg.tangent_window,
+            cfg.verify_max, cfg.rare_max, cfg.tangent_window, self._shade_free,
         )  # fmt: skip
 
     def near_wall_pair(self, g, v):

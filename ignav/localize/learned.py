@@ -29,7 +29,7 @@ from ignav.localize.geometric import (
     column_geometry,
     estimate_from_stats,
     fit_batch,
-    rare_columns,
+    rare_codes,
 )
 
 SHIPPED = "ignav:localizers/column_net_gridhouse"  # ignav:<path> = a directory under ignav/assets/
@@ -146,7 +146,7 @@ def analyses(
     """Per image, the tuple `geometric.analyse_image` returns, from the network's outputs
     (log depth [N, W], descriptors [N, W, D], log error scale [N, W]: columns above `scale_max`
     get no depth): depth, points, wall directions, descriptors, no floor samples, the image, rare
-    columns."""
+    codes (`rare_codes`, by colour)."""
     out = []
     no_pts, no_col = np.zeros((0, 2)), np.zeros((0, 3))
     depths = np.exp(np.asarray(log_depth, np.float64))  # the whole batch at once: the same numbers
@@ -156,7 +156,7 @@ def analyses(
     for k in range(len(images)):
         depth, d = depths[k], descs[k]
         pts, tang = column_geometry(depth, camera.focal)
-        rare = rare_columns(depth, d, cfg.verify_max, cfg.rare_max)
+        rare = rare_codes(depth, d, cfg.verify_max, cfg.rare_max)
         out.append((depth, pts, tang, d, no_pts, no_col, images[k], rare))
     return out
 

@@ -11,12 +11,16 @@ from ignav.errors import IgnavError
 from ignav.localize import Camera, GeometricConfig, build_localizer, localizer_from_config
 from ignav.localize.geometric import (
     IN_VIEW_FEATURES,
+    RARE_CONFIDENCE,
+    RARE_SCORE,
     STATS,
     _desc_dist,
     _desc_dists,
     fit_in_view_weights,
     fit_proposals,
     in_view_features,
+    rare_codes,
+    rare_columns,
 )
 from ignav.localize.pairs import PairSpec, scene_pairs
 from ignav.localize.scoring import auc, bearing_error_deg, right
@@ -161,6 +165,50 @@ def test_the_fits_distance_table_holds_each_columns_descriptor_distance():
     want = np.array([[_desc_dist(a, i, b, j) for j in range(37)] for i in range(40)])
     np.testing.assert_array_equal(table, want)
     assert (table[[3, 9]] == 1e9).all() and (table[:, [0, 20]] == 1e9).all()
+
+
+def test_a_wall_face_in_the_renderers_lesser_shade_is_rare_by_colour_but_not_shade_free():
+    """The renderer draws x-facing walls 1.0 bright and y-facing ones 0.8: by colour, the few
+    columns of a room's other face look rare; shade-free (over each column's mean) they are the
+    same wall, and only a picture's columns stay rare."""
+    wall = np.array([0.6, 0.5, 0.4, 0.3, 0.6, 0.5, 0.4, 0.3, 0.6, 0.5, 0.4, 0.3])  # 4 bands x rgb
+    picture = np.array([0.1, 0.8, 0.2] * 4)
+    desc = np.stack([wall] * 100 + [0.8 * wall] * 10 + [picture] * 6)
+    depth = np.full(len(desc), 2.0)
+    depth[-1] = np.nan  # a column without a depth is never rare
+    rare = np.zeros(len(desc), bool)
+    rare[100:115] = True
+    np.testing.assert_array_equal(rare_columns(depth, desc, 0.04, 0.2), rare)
+    rare[100:110] = False
+    np.testing.assert_array_equal(rare_columns(depth, desc, 0.04, 0.2, True), rare)
+    # the codes: each bit from its own rarity; without shade-free bits both are the colour's
+    both = RARE_CONFIDENCE + RARE_SCORE
+    colour = rare_columns(depth, desc, 0.04, 0.2)
+    np.testing.assert_array_equal(rare_codes(depth, desc, 0.04, 0.2), both * colour)
+    codes = rare_codes(depth, desc, 0.04, 0.2, RARE_SCORE)
+    np.testing.assert_array_equal(codes[100:110], RARE_CONFIDENCE)  # rare for the confidence only
+    np.testing.assert_array_equal(codes[110:115], both)
+    assert not codes[:100].any() and codes[115] == 0
+
+
+def test_the_shade_free_score_changes_the_choice_not_the_confidences_count(pairs):
+    """`shade_free_score` (opt-in) scores motions with the shade-free rare columns; the
+    statistic the confidence reads (`rare_inliers`) still counts the colour's."""
+    off = build_localizer("geometric")
+    on = build_localizer("geometric", shade_free_score=True)
+    assert not (off.config.shade_free_score or off.config.shade_free_confidence)
+    a, b = off.statistics(pairs.goal_rgb, pairs.rgb), on.statistics(pairs.goal_rgb, pairs.rgb)
+    assert not np.array_equal(a, b)
+    # where both fits chose the same motion with the same agreements, the count is the same
+    same = (a[:, 0] == b[:, 0]) & (a[:, STATS.index("bearing")] == b[:, STATS.index("bearing")])
+    rare = STATS.index("rare_inliers")
+    assert same.sum() > len(a) // 2 and (a[same, rare] == b[same, rare]).all()
+    both = build_localizer(
+        "geometric", shade_free_score=True, shade_free_confidence=True
+    ).statistics(pairs.goal_rgb[same], pairs.rgb[same])
+    assert (both[:, rare] <= b[same, rare]).all() and (both[:, rare] < b[same, rare]).any()
+    with pytest.raises(IgnavError, match=r"localizer\.shade_free_score must be true or false"):
+        build_localizer("geometric", shade_free_score=1)
 
 
 def test_the_preview_verifies_in_full_exactly_the_best_of_it(pairs):

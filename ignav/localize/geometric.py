@@ -502,9 +502,10 @@ def rare_codes(depth, desc, alike_max, rare_max, shade_free=0):
     colour = rare_columns(depth, desc, alike_max, rare_max, False)
     free = rare_columns(depth, desc, alike_max, rare_max, True) if shade_free else colour
     out = np.zeros(depth.shape[0], np.int8)
-    for c in range(depth.shape[0]):
-        for bit in (RARE_CONFIDENCE, RARE_SCORE):
-            if free[c] if shade_free & bit else colour[c]:
+    for bit in (RARE_CONFIDENCE, RARE_SCORE):
+        rare = free if shade_free & bit else colour
+        for c in range(depth.shape[0]):
+            if rare[c]:
                 out[c] += bit
     return out
 

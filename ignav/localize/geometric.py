@@ -953,7 +953,8 @@ def _verify(
     th, tx, ty, gpts, gnorm, grare, vdepth, dist, swap, focal, W, depth_tol, verify_max, inl_g,
     inl_v, step=1,
 ):  # fmt: skip
-    """(agreements, contradictions, columns predicted in view, agreements at rare columns) of
+    """(agreements, contradictions, columns predicted in view, agreements at columns rare for the
+    confidence, agreements at columns rare for the score: `rare_codes`' bits in `grare`) of
     motion (th, tx, ty); fills the inlier column pairs. A goal wall that the motion turns away
     from the view (the view would see its back) is a contradiction. `gnorm`: the goal walls'
     normals turned towards the goal camera (`_normals`). `dist` holds the descriptor
@@ -1016,9 +1017,9 @@ def _verify(
             inl_g[n_in] = k
             inl_v[n_in] = best
             n_in += 1
-            if grare[k] & 1:
+            if grare[k] & RARE_CONFIDENCE:
                 n_rare += 1
-            if grare[k] & 2:
+            if grare[k] & RARE_SCORE:
                 n_rare_s += 1
         elif (seen_far or looks_else) and not seen_near:
             n_con += 1  # the view sees through the goal's wall, or the wall looks different
@@ -1096,8 +1097,8 @@ def _two_way(
 ):  # fmt: skip
     """Verify a motion both ways: goal columns moved into the view, and view columns moved into
     the goal image by the inverse motion. (goal->view agreements, total agreements, total
-    contradictions, goal columns predicted in view, total agreements at rare columns); fills the
-    goal->view inlier pairs. `step` > 1: every `step`-th column of each image (a preview)."""
+    contradictions, goal columns predicted in view, total agreements at columns rare for the
+    confidence, and for the score); fills the goal->view inlier pairs. `step` > 1: every `step`-th column of each image (a preview)."""
     n_in, n_con, n_vis, n_rare, s_rare = _verify(
         th, tx, ty, g[1], gnorm, g[7], v[0], dist, False, focal, W, depth_tol, verify_max,
         inl_g, inl_v, step,
@@ -1133,9 +1134,9 @@ N_STATS = len(STATS)  # a plain int for the kernels
 
 @numba.njit(cache=True, inline="always")
 def _motion_terms(th, tx, ty, g, v, nrm, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_b, step):
-    """(goal->view agreements, contradictions, goal columns in view, rare agreements, score,
-    floor term) of a motion. Score: agreements both ways, plus `rare_weight` per agreement at a
-    rare column, minus contradictions, plus the floor term (the share of agreeing minus differing
+    """(goal->view agreements, contradictions, goal columns in view, rare agreements (for the
+    confidence), score, floor term) of a motion. Score: agreements both ways, plus `rare_weight`
+    per agreement at a column rare for the score (`RARE_SCORE`), minus contradictions, plus the floor term (the share of agreeing minus differing
     goal floor samples, scaled to the image width). `step` > 1: a preview on every `step`-th
     column and floor sample (`_search`)."""
     depth_tol, verify_max, cw, cam_h, fog, floor_w, rare_w = (

@@ -1,6 +1,6 @@
 """What limits `localizer=geometric` within 10 degrees: its depth, or the two images themselves?
 
-    python experiments/localize/limits.py        # writes experiments/localize/limits.{md,csv}
+    python experiments/localize/limits.py   # writes experiments/localize/limits.{md,csv}, limits_misses.png
 
 Three checks on the pairs sharing >= 25% of the goal view; no setting was chosen by them:
 
@@ -35,6 +35,7 @@ import csv
 import math
 from pathlib import Path
 
+import imageio.v2 as imageio
 import numpy as np
 from hydra import compose, initialize_config_dir
 from tqdm import tqdm
@@ -66,6 +67,7 @@ SETS = {  # name: (split, overrides, views per goal, run the alias search)
 }
 ALIAS_MAX = 0.5  # of 255: an alias draws the goal image again to within this
 COLUMN_DIFFERS = 8.0  # of 255: a goal column differs from the one drawn at the answer
+PANEL_ROWS = 8  # val misses shown in limits_misses.png
 # the refinement's levels: (half width m, step m, half width deg, step deg)
 LEVELS = ((0.2, 0.02, 4.0, 0.5), (0.02, 0.004, 0.5, 0.125), (0.004, 0.001, 0.125, 0.03125))
 
@@ -190,23 +192,42 @@ def where_they_differ(ren, cam, goal_rgb, place, view_pose):
 
 
 def alias_search(loc, pairs, stats, name):
-    """Per sharing pair: ({start: (difference, bearing off the truth in degrees)}, and
-    `where_they_differ` at the answer's refined place (None: no answer))."""
+    """Per sharing pair: ({start: (difference, bearing off the truth in degrees)},
+    `where_they_differ` at the answer's refined place (None: no answer), and that image)."""
     out, cache = {}, {}
     shared = np.flatnonzero(overlap_seen(pairs.truth["overlap"]))
     for b in tqdm(shared, desc=f"{name} aliases"):
         scene, ren = scene_renderer(cache, int(pairs.scene_seed[b]), loc.camera)
         x, y, h = pairs.pose[b]
         true_b = pairs.truth["bearing"][b]
-        found, where = {}, None
+        found, where, drawn = {}, None, None
         for start, pose in starts(scene, stats[b], pairs.goal_pose[b], pairs.pose[b]).items():
             q, diff = refine(ren, scene, pairs.goal_rgb[b], pose)
             off = bearing(x, y, h, q[0], q[1]) - true_b
             found[start] = (diff, abs(math.degrees(math.atan2(math.sin(off), math.cos(off)))))
             if start == "answer":
                 where = where_they_differ(ren, loc.camera, pairs.goal_rgb[b], q, pairs.pose[b])
-        out[int(b)] = (found, where)
+                drawn = ren.render(*q)
+        out[int(b)] = (found, where, drawn)
     return out
+
+
+def save_panel(pairs, found, rows) -> None:
+    """`limits_misses.png`: per miss, the goal image, the image drawn at the answer's refined
+    place, their largest channel difference, and the view."""
+    tiles = []
+    for b in rows:
+        drawn = found[int(b)][2]
+        if drawn is None:
+            continue
+        diff = np.abs(drawn.astype(np.int16) - pairs.goal_rgb[b]).max(axis=2).astype(np.uint8)
+        tiles.append(
+            np.concatenate(
+                [pairs.goal_rgb[b], drawn, np.repeat(diff[..., None], 3, 2), pairs.rgb[b]], 1
+            )
+        )
+    if tiles:
+        imageio.imwrite(HERE / "limits_misses.png", np.concatenate(tiles, 0))
 
 
 def is_alias(found) -> bool:
@@ -273,8 +294,10 @@ def main() -> None:
                  f"{np.median(share):.0%}", f"{int((share >= 0.25).sum())} of {len(share)}",
                  *(f"{v / parts.sum():.0%}" for v in parts))
             )  # fmt: skip
+            if name == "val":
+                save_panel(pairs, found, idx[miss & ~al][:PANEL_ROWS])
         for b in np.flatnonzero(shared):
-            f = found.get(int(b), ({}, None))[0]
+            f = found.get(int(b), ({}, None, None))[0]
             csv_rows.append(
                 {
                     "set": name,
@@ -330,6 +353,9 @@ def main() -> None:
         f"alias): goal columns differing by more than {COLUMN_DIFFERS:g} of 255 on average, the share of",
         "them showing a wall the view sees at the same depth, and where in those columns the",
         "difference lies (rows above the descriptor's bands, inside them, below them).",
+        "",
+        "`limits_misses.png`: the first val misses of this table (goal image, the image drawn at",
+        "the answer's refined place, their largest channel difference, the view).",
         "",
         "| set | misses | differing columns (median) | seen by the view (median share) | pairs whose view sees >= 25% of them | above the bands | in the bands | below the bands |",
         "|---|---|---|---|---|---|---|---|",

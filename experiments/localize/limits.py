@@ -131,10 +131,18 @@ def scene_renderer(cache, seed, cam):
     return cache[seed]
 
 
-def perfect_depth_stats(loc, pairs):
-    """`fit_batch`'s statistics of every pair with the renderer's per-column wall depth."""
+def wall_row(cam) -> int:
+    """The image row just above the horizon: its rays meet walls only (furniture stays below
+    0.9 m), so the renderer's depth there is each column's wall depth."""
+    return cam.height // 2 - 1
+
+
+def perfect_depth_stats(loc, pairs, stats):
+    """`fit_batch`'s statistics of every pair with the renderer's per-column wall depth (`stats`:
+    the localiser's own, whose `goal_columns` say which goal images take the near-wall path)."""
     cfg, cam = loc.config, loc.camera
-    row = cam.height // 2 - 1  # the ray just above the horizon meets walls only
+    row = wall_row(cam)
+    own = stats[:, STATS.index("goal_columns")]
     cache, goals, views = {}, [], []
     for b in range(len(pairs)):
         _, ren = scene_renderer(cache, int(pairs.scene_seed[b]), cam)
@@ -143,8 +151,7 @@ def perfect_depth_stats(loc, pairs):
             d = ren.render_depth(*pose)[row].astype(np.float64)
             d[~np.isfinite(d)] = np.nan
             depths.append(d)
-        own = np.isfinite(loc.analyse(pairs.goal_rgb[b])[0]).sum()
-        bands = np.asarray(BANDS if own >= cfg.near_wall_columns else NEAR_BANDS, np.float64)
+        bands = np.asarray(BANDS if own[b] >= cfg.near_wall_columns else NEAR_BANDS, np.float64)
         goals.append(loc.describe(pairs.goal_rgb[b], depths[0], bands))
         views.append(loc.describe(pairs.rgb[b], depths[1], bands))
     return fit_batch(goals, views, cam, cfg)
@@ -155,17 +162,18 @@ def where_they_differ(ren, cam, goal_rgb, place, view_pose):
     (goal columns differing by more than `COLUMN_DIFFERS` of 255 on average, how many of them
     show a wall the view sees at the same depth (within 10% + 0.1 m), and the difference of
     those columns summed over the rows above the descriptor's bands (ceiling, upper wall),
-    inside them, and below them (lower wall, floor, furniture))."""
+    inside them, and below them (lower wall, floor, furniture)), and the image drawn there."""
     rgb, depth = ren.render_rgbd(*place)
+    row = wall_row(cam)
     col_diff = np.abs(rgb.astype(np.int16) - goal_rgb).mean(axis=2)  # [H, W]
     differ = np.flatnonzero(col_diff.mean(axis=0) > COLUMN_DIFFERS)
     x, y, h = view_pose
-    vdepth = ren.render_depth(x, y, h)[cam.height // 2 - 1]
+    vdepth = ren.render_depth(x, y, h)[row]
     angles = cam.column_angles()
     hz, z_lo, z_hi = 0.5 * cam.height, BANDS[0][0], BANDS[-1][1]
     seen, parts = 0, np.zeros(3)
     for k in differ:
-        t = float(depth[cam.height // 2 - 1, k])
+        t = float(depth[row, k])
         if not np.isfinite(t):
             continue
         a = place[2] + angles[k]
@@ -188,7 +196,7 @@ def where_they_differ(ren, cam, goal_rgb, place, view_pose):
             col_diff[r_top:r_low, k].sum(),
             col_diff[r_low:, k].sum(),
         )
-    return len(differ), seen, parts
+    return len(differ), seen, parts, rgb
 
 
 def alias_search(loc, pairs, stats, name):
@@ -206,8 +214,9 @@ def alias_search(loc, pairs, stats, name):
             off = bearing(x, y, h, q[0], q[1]) - true_b
             found[start] = (diff, abs(math.degrees(math.atan2(math.sin(off), math.cos(off)))))
             if start == "answer":
-                where = where_they_differ(ren, loc.camera, pairs.goal_rgb[b], q, pairs.pose[b])
-                drawn = ren.render(*q)
+                *where, drawn = where_they_differ(
+                    ren, loc.camera, pairs.goal_rgb[b], q, pairs.pose[b]
+                )
         out[int(b)] = (found, where, drawn)
     return out
 
@@ -247,7 +256,7 @@ def main() -> None:
         pairs = pair_set(split, overrides, views)
         stats = loc.statistics(pairs.goal_rgb, pairs.rgb)
         shared = overlap_seen(pairs.truth["overlap"])
-        est, est_p = loc.scores(stats), loc.scores(perfect_depth_stats(loc, pairs))
+        est, est_p = loc.scores(stats), loc.scores(perfect_depth_stats(loc, pairs, stats))
         err, err_p = bearing_error_deg(est, pairs.truth), bearing_error_deg(est_p, pairs.truth)
         if name == "val":  # the confidence thresholds, chosen here as the analysis chooses them
             thresholds = [choose_confidence_threshold(e, pairs.truth) for e in (est, est_p)]

@@ -1098,7 +1098,8 @@ def _two_way(
     """Verify a motion both ways: goal columns moved into the view, and view columns moved into
     the goal image by the inverse motion. (goal->view agreements, total agreements, total
     contradictions, goal columns predicted in view, total agreements at columns rare for the
-    confidence, and for the score); fills the goal->view inlier pairs. `step` > 1: every `step`-th column of each image (a preview)."""
+    confidence, and for the score); fills the goal->view inlier pairs. `step` > 1: every
+    `step`-th column of each image (a preview)."""
     n_in, n_con, n_vis, n_rare, s_rare = _verify(
         th, tx, ty, g[1], gnorm, g[7], v[0], dist, False, focal, W, depth_tol, verify_max,
         inl_g, inl_v, step,
@@ -1136,9 +1137,9 @@ N_STATS = len(STATS)  # a plain int for the kernels
 def _motion_terms(th, tx, ty, g, v, nrm, dist, focal, W, p, inl_g, inl_v, tmp_a, tmp_b, step):
     """(goal->view agreements, contradictions, goal columns in view, rare agreements (for the
     confidence), score, floor term) of a motion. Score: agreements both ways, plus `rare_weight`
-    per agreement at a column rare for the score (`RARE_SCORE`), minus contradictions, plus the floor term (the share of agreeing minus differing
-    goal floor samples, scaled to the image width). `step` > 1: a preview on every `step`-th
-    column and floor sample (`_search`)."""
+    per agreement at a column rare for the score (`RARE_SCORE`), minus contradictions, plus the
+    floor term (the share of agreeing minus differing goal floor samples, scaled to the image
+    width). `step` > 1: a preview on every `step`-th column and floor sample (`_search`)."""
     depth_tol, verify_max, cw, cam_h, fog, floor_w, rare_w = (
         p[0],
         p[1],

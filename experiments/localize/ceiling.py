@@ -28,10 +28,8 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from hydra import compose, initialize_config_dir
 
-import ignav.schema  # noqa: F401  (registers the structured config groups)
-from ignav import CONF_DIR
+from ignav.analysis.localize import compose_config
 from ignav.localize import build_localizer
 from ignav.localize.geometric import STATS, estimate_from_stats, fit_in_view_weights, fit_proposals
 from ignav.localize.pairs import build_pairs
@@ -58,12 +56,6 @@ SETS = {  # name: (split, overrides, views per goal)
 }
 BANDS = ((0, 1), (1, 30), (30, 60), (60, 129))  # goal columns with a depth
 TEN = math.radians(10.0)
-
-
-def pair_set(split, overrides, views):
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        cfg = compose("localize", overrides=["progress=false", *overrides])
-    return build_pairs(cfg, split, views)
 
 
 def angle(a):
@@ -133,7 +125,7 @@ def main() -> None:
     score_col = STATS.index("score")
     rows, data = [], {}
     for name, (split, overrides, views) in SETS.items():
-        pairs = pair_set(split, overrides, views)
+        pairs = build_pairs(compose_config(overrides), split, views)
         stats, props = search(loc, pairs)
         share = overlap_seen(pairs.truth["overlap"])
         # the localiser's answer (no fix: straight ahead), as the app scores it

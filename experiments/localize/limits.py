@@ -37,11 +37,9 @@ from pathlib import Path
 
 import imageio.v2 as imageio
 import numpy as np
-from hydra import compose, initialize_config_dir
 from tqdm import tqdm
 
-import ignav.schema  # noqa: F401  (registers the structured config groups)
-from ignav import CONF_DIR
+from ignav.analysis.localize import compose_config
 from ignav.localize import build_localizer
 from ignav.localize.geometric import BANDS, NEAR_BANDS, STATS, fit_batch
 from ignav.localize.pairs import build_pairs
@@ -70,12 +68,6 @@ COLUMN_DIFFERS = 8.0  # of 255: a goal column differs from the one drawn at the 
 PANEL_ROWS = 8  # val misses shown in limits_misses.png
 # the refinement's levels: (half width m, step m, half width deg, step deg)
 LEVELS = ((0.2, 0.02, 4.0, 0.5), (0.02, 0.004, 0.5, 0.125), (0.004, 0.001, 0.125, 0.03125))
-
-
-def pair_set(split, overrides, views):
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        cfg = compose("localize", overrides=["progress=false", *overrides])
-    return build_pairs(cfg, split, views)
 
 
 def image_difference(renderer, goal_rgb, pose) -> float:
@@ -253,7 +245,7 @@ def main() -> None:
     depth_rows, conf_rows, alias_rows, where_rows, csv_rows = [], [], [], [], []
     thresholds = []
     for name, (split, overrides, views, aliases) in SETS.items():
-        pairs = pair_set(split, overrides, views)
+        pairs = build_pairs(compose_config(overrides), split, views)
         stats = loc.statistics(pairs.goal_rgb, pairs.rgb)
         shared = overlap_seen(pairs.truth["overlap"])
         est, est_p = loc.scores(stats), loc.scores(perfect_depth_stats(loc, pairs, stats))

@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import sys
 
-import ignav.schema  # noqa: F401  (registers the structured groups before composing)
-from ignav.errors import IgnavError, exit_on_error
+from ignav.analysis.localize import compose_config
+from ignav.errors import exit_on_error
 from ignav.localize import localizer_from_config
 from ignav.localize.geometric import fit_in_view_weights
 from ignav.localize.pairs import build_pairs, check_pairs_config
@@ -36,19 +36,7 @@ def refit_in_view_weights(overrides=()) -> tuple[float, ...]:
     """The in-view weights fitted on the `WEIGHT_PAIRS` pairs (`ignav.analysis.localize`'s config
     with those settings, then `overrides`), the in-view label being shared content
     (`goal_overlap` >= 25%)."""
-    from hydra import compose, initialize_config_dir
-    from hydra.errors import HydraException
-
-    from ignav import CONF_DIR
-
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        try:
-            cfg = compose(
-                "localize",
-                overrides=["progress=false", *WEIGHT_PAIRS["overrides"], *overrides],
-            )
-        except HydraException as err:  # a bad override: one line, as the apps say it
-            raise IgnavError(str(err).splitlines()[0]) from None
+    cfg = compose_config([*WEIGHT_PAIRS["overrides"], *overrides])
     check_pairs_config(cfg)  # the app's own checks of its config
     localizer = localizer_from_config(cfg.localizer, cfg.sim)
     pairs = build_pairs(cfg, WEIGHT_PAIRS["split"], WEIGHT_PAIRS["views_per_goal"])

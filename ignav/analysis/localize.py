@@ -34,9 +34,11 @@ from ignav.localize.scoring import (
     bearing_error_deg,
     choose_confidence_threshold,
     choose_in_view_threshold,
+    false_alarms,
     right,
     rows_markdown,
 )
+from ignav.sim.visibility import OVERLAP_SEEN
 from ignav.utils.run_dirs import discard_refused_run_dir, hydra_app
 
 
@@ -100,6 +102,16 @@ def _plot(path, pairs: Pairs, estimate, conf_threshold: float) -> None:
     plt.close(fig)
 
 
+def _alarms_line(alarms: dict) -> str:
+    """The false alarms of both sets (`false_alarms`) in words."""
+    (a, n), (b, m) = alarms["sharing_nothing"], alarms["out_of_view"]
+    return (
+        f"False alarms (confident answers): {a} of the {n} pairs sharing nothing "
+        f"({a / max(n, 1):.2%}); {b} of the {m} out of view by shared content, sharing less "
+        f"than {OVERLAP_SEEN:.0%} ({b / max(m, 1):.2%})."
+    )
+
+
 def compose_config(overrides=()) -> DictConfig:
     """This app's config (conf/localize.yaml) with `overrides` after `progress=false`, for scripts
     that build its pairs without running it (`build_pairs(compose_config(...), split, views)`).
@@ -133,6 +145,7 @@ def run(cfg) -> dict:
     t_view = choose_in_view_threshold(est_choose, choose.truth)
     t_conf = choose_confidence_threshold(est_choose, choose.truth)
     rows = band_rows(estimate, pairs.truth, t_view, t_conf)
+    alarms = false_alarms(estimate, pairs.truth, t_conf)
     settings = {
         "name": localizer.name,
         "camera": asdict(localizer.camera),
@@ -149,6 +162,7 @@ def run(cfg) -> dict:
         "in_view_threshold": t_view,
         "confidence_threshold": t_conf,
         "pairs_per_s": pairs_per_s,
+        "false_alarms": alarms,
         "rows": rows,
     }
     md = (
@@ -159,7 +173,11 @@ def run(cfg) -> dict:
         "In view = sharing >= 25% of the goal image's horizon surfaces (AUC by the frustum "
         "label beside it). Bearing over every pair of a band (no fix: straight ahead). "
         "Confident right = bearing within 10 deg and range within 25%; in the `overlap 0` band, "
-        "`confident` is the false-alarm rate.\n\n" + rows_markdown(rows) + "\n"
+        "`confident` is the false-alarm rate.\n"
+        + _alarms_line(alarms)
+        + "\n\n"
+        + rows_markdown(rows)
+        + "\n"
     )
     with atomic_file(out / "localize.md") as tmp:
         tmp.write_text(md)

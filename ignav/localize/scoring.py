@@ -109,6 +109,17 @@ def choose_confidence_threshold(
     return best
 
 
+def false_alarms(estimate: GoalEstimate, truth: dict, confidence_threshold: float) -> dict:
+    """Confident answers (confidence >= `confidence_threshold`) on pairs that do not share the goal
+    view, as {set: (confident, pairs)} for two sets: `sharing_nothing` (overlap 0: the set
+    `choose_confidence_threshold` holds to its limit) and `out_of_view` (sharing less than
+    `OVERLAP_SEEN`: out of view by shared content, which includes the first)."""
+    conf = np.asarray(estimate.confidence) >= confidence_threshold
+    overlap = np.asarray(truth["overlap"])
+    sets = {"sharing_nothing": overlap <= 0.0, "out_of_view": ~overlap_seen(overlap)}
+    return {k: (int((conf & m).sum()), int(m.sum())) for k, m in sets.items()}
+
+
 def band_rows(
     estimate: GoalEstimate, truth: dict, in_view_threshold: float, confidence_threshold: float
 ) -> list[dict]:

@@ -16,6 +16,7 @@ from ignav.localize.scoring import (
     bearing_error_deg,
     choose_confidence_threshold,
     f1,
+    false_alarms,
     right,
 )
 
@@ -69,6 +70,14 @@ def test_the_confidence_threshold_is_the_smallest_that_is_precise_and_rarely_fir
     assert rows["overlap >= 0.25"]["bearing_within_10"] == pytest.approx(5 / 7)
 
 
+def test_false_alarms_count_on_the_pairs_sharing_nothing_and_on_all_out_of_view():
+    # overlaps 0, 0.1, 0.3, 0, 0.2; the third shares the goal view, so it is no false alarm
+    est = _est(np.zeros(5), np.ones(5), [0.5, 0.5, 0.5, 0.1, 0.39])
+    truth = _truth(np.zeros(5), np.ones(5), [0.0, 0.1, 0.3, 0.0, 0.2])
+    assert false_alarms(est, truth, 0.4) == {"sharing_nothing": (1, 2), "out_of_view": (2, 4)}
+    assert false_alarms(est, truth, 0.39)["out_of_view"] == (3, 4)  # from the threshold on
+
+
 def _app(tmp_path, *args):
     return run_app(
         "ignav.analysis.localize", "data=smoke", "views_per_goal=1", "choose_views_per_goal=1",
@@ -84,6 +93,10 @@ def test_the_benchmark_writes_its_tables_for_the_smoke_split(tmp_path):
     assert summary["pairs"] == 6 and summary["chosen_on"]["pairs"] == 6  # 6 goals, 1 view each
     assert summary["localizer"]["name"] == "geometric" and summary["pairs_per_s"] > 0
     assert summary["rows"][0]["band"] == "all"
+    rows = {r["band"]: r for r in summary["rows"]}
+    fired, nothing = summary["false_alarms"]["sharing_nothing"]  # the band's rate, as counts
+    assert nothing == rows["overlap 0"]["n"] and fired == rows["overlap 0"]["confident_n"]
+    assert "False alarms (confident answers):" in (run / "localize.md").read_text()
     for name in ("localize.md", "localize.csv", "pairs.csv", "localize.png"):
         assert (run / name).stat().st_size > 0
     assert len((run / "pairs.csv").read_text().splitlines()) == 7

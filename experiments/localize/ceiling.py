@@ -29,12 +29,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from ignav.analysis.localize import compose_config
 from ignav.localize import build_localizer
 from ignav.localize.geometric import STATS, estimate_from_stats, fit_in_view_weights, fit_proposals
 from ignav.localize.pairs import build_pairs
 from ignav.localize.scoring import bearing_error_deg, choose_confidence_threshold, right
 from ignav.sim.visibility import overlap_seen
+from ignav.utils.run_dirs import compose_app_config
 
 HERE = Path(__file__).resolve().parent
 SETS = {  # name: (split, overrides, views per goal)
@@ -125,7 +125,9 @@ def main() -> None:
     score_col = STATS.index("score")
     rows, data = [], {}
     for name, (split, overrides, views) in SETS.items():
-        pairs = build_pairs(compose_config(overrides), split, views)
+        pairs = build_pairs(
+            compose_app_config("localize", ["progress=false", *overrides]), split, views
+        )
         stats, props = search(loc, pairs)
         share = overlap_seen(pairs.truth["overlap"])
         # the localiser's answer (no fix: straight ahead), as the app scores it

@@ -39,7 +39,6 @@ import imageio.v2 as imageio
 import numpy as np
 from tqdm import tqdm
 
-from ignav.analysis.localize import compose_config
 from ignav.localize import build_localizer
 from ignav.localize.geometric import BANDS, NEAR_BANDS, STATS, fit_batch
 from ignav.localize.pairs import build_pairs
@@ -47,6 +46,7 @@ from ignav.localize.scoring import bearing_error_deg, choose_confidence_threshol
 from ignav.sim.env import load_scene
 from ignav.sim.render import Renderer
 from ignav.sim.visibility import bearing, overlap_seen
+from ignav.utils.run_dirs import compose_app_config
 
 HERE = Path(__file__).resolve().parent
 SETS = {  # name: (split, overrides, views per goal, run the alias search)
@@ -245,7 +245,9 @@ def main() -> None:
     depth_rows, conf_rows, alias_rows, where_rows, csv_rows = [], [], [], [], []
     thresholds = []
     for name, (split, overrides, views, aliases) in SETS.items():
-        pairs = build_pairs(compose_config(overrides), split, views)
+        pairs = build_pairs(
+            compose_app_config("localize", ["progress=false", *overrides]), split, views
+        )
         stats = loc.statistics(pairs.goal_rgb, pairs.rgb)
         shared = overlap_seen(pairs.truth["overlap"])
         est, est_p = loc.scores(stats), loc.scores(perfect_depth_stats(loc, pairs, stats))

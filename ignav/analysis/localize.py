@@ -112,24 +112,6 @@ def _alarms_line(alarms: dict) -> str:
     )
 
 
-def compose_config(overrides=()) -> DictConfig:
-    """This app's config (conf/localize.yaml) with `overrides` after `progress=false`, for scripts
-    that build its pairs without running it (`build_pairs(compose_config(...), split, views)`).
-    IgnavError (one line) on a bad override."""
-    from hydra import compose, initialize_config_dir
-    from hydra.errors import HydraException
-
-    import ignav.schema  # noqa: F401  (registers the structured groups before composing)
-    from ignav import CONF_DIR
-    from ignav.errors import IgnavError
-
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        try:
-            return compose("localize", overrides=["progress=false", *overrides])
-        except HydraException as err:  # a bad override: one line, as the apps say it
-            raise IgnavError(str(err).splitlines()[0]) from None
-
-
 def run(cfg) -> dict:
     """Build both pair sets, choose the thresholds, score, write the files; the summary."""
     check_pairs_config(cfg)

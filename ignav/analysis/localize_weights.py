@@ -16,12 +16,12 @@ from __future__ import annotations
 
 import sys
 
-from ignav.analysis.localize import compose_config
 from ignav.errors import exit_on_error
 from ignav.localize import localizer_from_config
 from ignav.localize.geometric import fit_in_view_weights
 from ignav.localize.pairs import build_pairs, check_pairs_config
 from ignav.sim.visibility import overlap_seen
+from ignav.utils.run_dirs import compose_app_config
 
 # The pairs the weights are fitted on: a split and its scene/episode settings (applied before the
 # command line's overrides), and the views drawn around each goal.
@@ -36,7 +36,7 @@ def refit_in_view_weights(overrides=()) -> tuple[float, ...]:
     """The in-view weights fitted on the `WEIGHT_PAIRS` pairs (`ignav.analysis.localize`'s config
     with those settings, then `overrides`), the in-view label being shared content
     (`goal_overlap` >= 25%)."""
-    cfg = compose_config([*WEIGHT_PAIRS["overrides"], *overrides])
+    cfg = compose_app_config("localize", ["progress=false", *WEIGHT_PAIRS["overrides"], *overrides])
     check_pairs_config(cfg)  # the app's own checks of its config
     localizer = localizer_from_config(cfg.localizer, cfg.sim)
     pairs = build_pairs(cfg, WEIGHT_PAIRS["split"], WEIGHT_PAIRS["views_per_goal"])

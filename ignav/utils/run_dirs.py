@@ -9,7 +9,7 @@ refuses an unknown option of a config group (`data=smok`) and an unknown key of 
 (a Hydra callback named in conf/hydra/default.yaml) notes, before Hydra makes the run directory,
 what of it already exists, so that `discard_refused_run_dir` can take back exactly what a refused
 command added: the folders it created, a resume's `.hydra/resume-<stamp>/` and the lines it
-appended to a log.
+appended to a log. `compose_app_config` composes an app's config for a script that does not run it.
 """
 
 from __future__ import annotations
@@ -122,6 +122,22 @@ def hydra_app(config_path: str, config_name: str) -> Callable:
         return main
 
     return decorate
+
+
+def compose_app_config(config_name: str, overrides=()) -> DictConfig:
+    """An app's config (conf/<config_name>.yaml) composed with `overrides`, as the app would
+    compose it, for a script that uses it without running the app (the structured groups are
+    registered by this module). IgnavError (one line) on a bad override."""
+    from hydra import compose, initialize_config_dir
+    from hydra.errors import HydraException
+
+    from ignav import CONF_DIR
+
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        try:
+            return compose(config_name, overrides=list(overrides))
+        except HydraException as err:  # a bad override: one line, as the apps say it
+            raise IgnavError(str(err).splitlines()[0]) from None
 
 
 # ---------------------------------------------------------------------------- refused commands

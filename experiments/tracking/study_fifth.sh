@@ -5,7 +5,7 @@
 # had the second round's). No training. The stop (the tracker's or the policy's own) is chosen
 # again on the 192 val16 episodes, then the test is run once; study_gru.sh's BC-GRU policies too,
 # with that stop. Tags _trk5 / _own5 beside the old ones.
-# Run after study_p4v.sh: IGNAV_ROOT=<root> bash experiments/tracking/study_fifth.sh  (~40 min, 2 cores)
+# Run after study_p4v.sh: IGNAV_ROOT=<root> bash experiments/tracking/study_fifth.sh  (~30 min, 2 cores)
 . "$(dirname "$0")/../ladder/common.sh"
 N="data.name=study_xnoise_fusedpt"
 TRK="eval.goal_source=tracker eval.stop=tracking"

@@ -44,6 +44,16 @@ evaluate() {
   $PY -m ignav.evaluate $EVAL "$@" ckpt_path=$O/$row/s$seed/train eval.sampling.k=$k \
     episodes=$eps hydra.run.dir=$dir > $dir.log 2>&1 || log "FAILED evaluate $row s$seed $split k$k"
 }
+# best_tag ROW TAG...: of ROW's val16 runs (k = 2) under each TAG, the TAG with the highest
+# Success, averaged over seeds 0-2 (the first TAG on a tie)
+best_tag() {
+  python - "$O/$1" "${@:2}" <<'PY'
+import json, statistics, sys
+def mean(tag):
+    return statistics.mean(json.load(open(f"{sys.argv[1]}/s{s}/val16_k2{tag}/summary.json"))["agents"].popitem()[1][-1]["success"] for s in range(3))
+print(max(sys.argv[2:], key=mean))
+PY
+}
 # p7dagger SEED ROUNDS SCHEDULE LOG: row p7's oracle-relabelled DAgger run from $O/p7/sSEED/train into
 # $O/p7dagger/sSEED/dagger (privileged_bump.sh; privileged_bump_more.sh extends the same runs),
 # every round tested at k = 1, 2 on the test episodes; output to LOG

@@ -14,13 +14,7 @@ for s in 0 1 2; do [ -f "$O/p4v/s$s/train/test_accuracy.md" ] || { echo "run stu
 (for s in 0 1 2; do TAG=_trk5 evaluate p4v $s val16 2 $N $TRK; done) &
 (for s in 0 1 2; do TAG=_own5 evaluate p4v $s val16 2 $N $OWN; done) &
 wait
-best=$(python - "$O/p4v" <<'PY'
-import json, statistics, sys
-def mean(tag):
-    return statistics.mean(json.load(open(f"{sys.argv[1]}/s{s}/val16_k2{tag}/summary.json"))["agents"].popitem()[1][-1]["success"] for s in range(3))
-print(max(["_trk5", "_own5"], key=mean))
-PY
-)
+best=$(best_tag p4v _trk5 _own5)
 log "chosen on val16: $best"
 [ "$best" = _trk5 ] && STOP="$TRK" || STOP="$OWN"
 TAG=$best evaluate p4v 0 test 2 $N $STOP & TAG=$best evaluate p4v 1 test 2 $N $STOP & wait

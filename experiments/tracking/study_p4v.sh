@@ -21,13 +21,7 @@ for s in 0 1; do TAG=_trk evaluate p4v $s val16 2 $N $TRK; TAG=_own evaluate p4v
 wait
 TAG=_trk evaluate p4v 2 val16 2 $N $TRK; TAG=_own evaluate p4v 2 val16 2 $N $OWN
 # the stop with the higher val Success (mean over the seeds) is the one tested
-best=$(python - "$O/p4v" <<'PY'
-import json, statistics, sys
-def mean(tag):
-    return statistics.mean(json.load(open(f"{sys.argv[1]}/s{s}/val16_k2{tag}/summary.json"))["agents"].popitem()[1][-1]["success"] for s in range(3))
-print(max(["_trk", "_own"], key=mean))
-PY
-)
+best=$(best_tag p4v _trk _own)
 log "chosen on val16: $best"
 [ "$best" = _trk ] && STOP="$TRK" || STOP="$OWN"
 for s in 0 1 2; do TAG=$best evaluate p4v $s test 2 $N $STOP & done; wait

@@ -85,30 +85,6 @@ def choose_in_view_threshold(estimate: GoalEstimate, truth: dict) -> float:
     return float(grid[int(np.argmax(scores))])
 
 
-def choose_confidence_threshold(
-    estimate: GoalEstimate, truth: dict, precision: float = 0.95, false_alarm: float = 0.01
-) -> float:
-    """The smallest confidence threshold at which the confident answers on the pairs sharing the
-    goal view are `precision` right and fire on at most `false_alarm` of the pairs sharing
-    nothing (choose it on val); where none reaches both, the most precise one that fires at all."""
-    conf = np.asarray(estimate.confidence)
-    ok = right(estimate, truth)
-    shared = overlap_seen(truth["overlap"])
-    empty = np.asarray(truth["overlap"]) <= 0.0
-    best, best_p = 1.0, -1.0
-    for t in np.round(np.arange(0.01, 1.0, 0.01), 2):
-        c = conf >= t
-        if not (c & shared).any():
-            break
-        p = float(ok[c & shared].mean())
-        fa = float(c[empty].mean()) if empty.any() else 0.0
-        if p >= precision and fa <= false_alarm:
-            return float(t)
-        if p > best_p:
-            best, best_p = float(t), p
-    return best
-
-
 def false_alarms(estimate: GoalEstimate, truth: dict, confidence_threshold: float) -> dict:
     """Confident answers (confidence >= `confidence_threshold`) on pairs that do not share the goal
     view, as {set: (confident, pairs)} for two sets: `sharing_nothing` (overlap 0: the set
@@ -118,6 +94,30 @@ def false_alarms(estimate: GoalEstimate, truth: dict, confidence_threshold: floa
     overlap = np.asarray(truth["overlap"])
     sets = {"sharing_nothing": overlap <= 0.0, "out_of_view": ~overlap_seen(overlap)}
     return {k: (int((conf & m).sum()), int(m.sum())) for k, m in sets.items()}
+
+
+def choose_confidence_threshold(
+    estimate: GoalEstimate, truth: dict, precision: float = 0.95, false_alarm: float = 0.01
+) -> float:
+    """The smallest confidence threshold at which the confident answers on the pairs sharing the
+    goal view are `precision` right and fire on at most `false_alarm` of the pairs sharing
+    nothing (choose it on val); where none reaches both, the most precise one that fires at all."""
+    conf = np.asarray(estimate.confidence)
+    ok = right(estimate, truth)
+    shared = overlap_seen(truth["overlap"])
+    best, best_p = 1.0, -1.0
+    for t in np.round(np.arange(0.01, 1.0, 0.01), 2):
+        c = conf >= t
+        if not (c & shared).any():
+            break
+        p = float(ok[c & shared].mean())
+        fired, nothing = false_alarms(estimate, truth, t)["sharing_nothing"]
+        fa = fired / nothing if nothing else 0.0
+        if p >= precision and fa <= false_alarm:
+            return float(t)
+        if p > best_p:
+            best, best_p = float(t), p
+    return best
 
 
 def band_rows(

@@ -32,7 +32,12 @@ import torch
 from ignav.localize import build_localizer
 from ignav.localize.geometric import STATS, estimate_from_stats, fit_in_view_weights, fit_proposals
 from ignav.localize.pairs import build_pairs
-from ignav.localize.scoring import bearing_error_deg, choose_confidence_threshold, right
+from ignav.localize.scoring import (
+    bearing_error_deg,
+    choose_confidence_threshold,
+    right,
+    shares_nothing,
+)
 from ignav.sim.visibility import overlap_seen
 from ignav.utils.run_dirs import compose_app_config
 
@@ -189,7 +194,10 @@ def main() -> None:
             pairs, _, _, _, st = data[name]
             est = score(st)
             c, ok = est.confidence >= t, right(est, pairs.truth)
-            shared, empty = overlap_seen(pairs.truth["overlap"]), pairs.truth["overlap"] <= 0
+            shared, empty = (
+                overlap_seen(pairs.truth["overlap"]),
+                shares_nothing(pairs.truth["overlap"]),
+            )
             conf_rows.append({"confidence": kind, "threshold (val)": round(t, 2), "pairs": name,
                               "coverage (sharing)": round(float(c[shared].mean()), 3),
                               "right": round(float(ok[c & shared].mean()), 3) if (c & shared).any() else "",

@@ -42,7 +42,12 @@ from tqdm import tqdm
 from ignav.localize import build_localizer
 from ignav.localize.geometric import BANDS, NEAR_BANDS, STATS, fit_batch
 from ignav.localize.pairs import build_pairs
-from ignav.localize.scoring import bearing_error_deg, choose_confidence_threshold, right
+from ignav.localize.scoring import (
+    bearing_error_deg,
+    choose_confidence_threshold,
+    right,
+    shares_nothing,
+)
 from ignav.sim.env import load_scene
 from ignav.sim.render import Renderer
 from ignav.sim.visibility import bearing, overlap_seen
@@ -254,7 +259,7 @@ def main() -> None:
         err, err_p = bearing_error_deg(est, pairs.truth), bearing_error_deg(est_p, pairs.truth)
         if name == "val":  # the confidence thresholds, chosen here as the analysis chooses them
             thresholds = [choose_confidence_threshold(e, pairs.truth) for e in (est, est_p)]
-        nothing = pairs.truth["overlap"] <= 0
+        nothing = shares_nothing(pairs.truth["overlap"])
         confident = []
         for e, t in zip((est, est_p), thresholds, strict=True):
             c = e.confidence >= t

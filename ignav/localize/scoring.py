@@ -18,9 +18,16 @@ RIGHT_BEARING_DEG = 10.0
 RIGHT_RANGE = 0.25
 FACING_WALL_M = 0.75
 
+
+def shares_nothing(overlap) -> np.ndarray:
+    """bool: the pairs whose view shows none of the goal image's surfaces (overlap 0), the set the
+    confidence threshold's false alarms are held on."""
+    return np.asarray(overlap) <= 0.0
+
+
 BANDS = (
     ("all", lambda t: np.ones(len(t["overlap"]), bool)),
-    ("overlap 0", lambda t: t["overlap"] <= 0.0),
+    ("overlap 0", lambda t: shares_nothing(t["overlap"])),
     (f"overlap (0, {OVERLAP_SEEN:g})", lambda t: (t["overlap"] > 0) & ~overlap_seen(t["overlap"])),
     (f"overlap >= {OVERLAP_SEEN:g}", lambda t: overlap_seen(t["overlap"])),
     ("overlap >= 0.5", lambda t: t["overlap"] >= 0.5 - 1e-9),
@@ -92,7 +99,7 @@ def false_alarms(estimate: GoalEstimate, truth: dict, confidence_threshold: floa
     `OVERLAP_SEEN`: out of view by shared content, which includes the first)."""
     conf = np.asarray(estimate.confidence) >= confidence_threshold
     overlap = np.asarray(truth["overlap"])
-    sets = {"sharing_nothing": overlap <= 0.0, "out_of_view": ~overlap_seen(overlap)}
+    sets = {"sharing_nothing": shares_nothing(overlap), "out_of_view": ~overlap_seen(overlap)}
     return {k: (int((conf & m).sum()), int(m.sum())) for k, m in sets.items()}
 
 
@@ -105,14 +112,14 @@ def choose_confidence_threshold(
     conf = np.asarray(estimate.confidence)
     ok = right(estimate, truth)
     shared = overlap_seen(truth["overlap"])
+    empty = shares_nothing(truth["overlap"])
     best, best_p = 1.0, -1.0
     for t in np.round(np.arange(0.01, 1.0, 0.01), 2):
         c = conf >= t
         if not (c & shared).any():
             break
         p = float(ok[c & shared].mean())
-        fired, nothing = false_alarms(estimate, truth, t)["sharing_nothing"]
-        fa = fired / nothing if nothing else 0.0
+        fa = float(c[empty].mean()) if empty.any() else 0.0
         if p >= precision and fa <= false_alarm:
             return float(t)
         if p > best_p:
